@@ -1,0 +1,182 @@
+"""Covariance laws: named, parameterised pure functions from a controller's evidence to the
+information (1/variance) of its proposal on each channel (v in m/s, omega in rad/s).
+
+A law is chosen by name from :data:`LAWS` (never by eval) and bound to its parameter values with
+:func:`make_law`, which returns a plain function ``law(distance_m, var_v, var_w) -> (Iv, Iw)``:
+
+* ``distance_m``: the distance the controller reacts to (m), e.g. one sonar's range; None if the
+  controller has none.
+* ``var_v``, ``var_w``: the controller's own estimate of its output variance ((m/s)^2, (rad/s)^2),
+  e.g. propagated from the corridor estimator; None if it has none.
+
+Information is in (m/s)^-2 and (rad/s)^-2. Information 0 means "no opinion" on that channel.
+Variances are floored at :data:`VAR_MIN` so that information is always finite.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+
+from navfusion.config import LawInfo, LawSpec, Param, resolved
+
+VAR_MIN = 1e-12
+"""Smallest variance any law returns (its information is then 1e12)."""
+
+LawFn = Callable[[float | None, float | None, float | None], tuple[float, float]]
+
+_SIGMA_V = Param(
+    "sigma_v", 0.05, "m/s", 1e-4, math.inf,
+    "standard deviation of the v proposal; inf = no opinion on v",
+)
+_SIGMA_W = Param(
+    "sigma_w", 0.3, "rad/s", 1e-4, math.inf,
+    "standard deviation of the omega proposal; inf = no opinion on omega",
+)
+
+LAWS: dict[str, LawInfo] = {
+    "constant": LawInfo(
+        "constant",
+        "Fixed standard deviations: Iv = 1/sigma_v^2, Iw = 1/sigma_w^2, whatever the state. "
+        "Default for the goal controller (navigation-fusion.md §7).",
+        (_SIGMA_V, _SIGMA_W),
+    ),
+    "distance": LawInfo(
+        "distance",
+        "The seed's law (§4.2): variance = the measured distance, in the seed's units. "
+        "var_v = scale * (d/d_unit) * v_unit^2 and var_w = scale * (d/d_unit) * w_unit^2, i.e. "
+        "with the defaults, variance = d in mm on (mm/s)^2 and (deg/s)^2, converted to SI. "
+        "Always on (no activation distance): far sonars keep pulling (navigation-fusion.md §8.3).",
+        (
+            Param("d_unit", 0.001, "m", 1e-6, 10.0, "unit of distance of the law (seed: mm)"),
+            Param("v_unit", 0.001, "m/s", 1e-6, 10.0, "unit of v of the law (seed: mm/s)"),
+            Param(
+                "w_unit", math.radians(1.0), "rad/s", 1e-6, 10.0,
+                "unit of omega of the law (seed: deg/s)",
+            ),
+            Param("scale", 1.0, "", 1e-9, 1e9, "dimensionless multiplier on both variances"),
+            Param("d_min", 0.05, "m", 1e-3, 5.0, "distances are clamped to >= d_min"),
+        ),
+    ),
+    "inverse_distance": LawInfo(
+        "inverse_distance",
+        "Information ramp (navigation-fusion.md §7): I = g(d) * (1/sigma_v^2, 1/sigma_w^2) with "
+        "g(d) = max(0, length/max(d, d_min) - length/activation) (dimensionless). Zero at and "
+        "beyond the activation distance, growing as the obstacle gets closer.",
+        (
+            _SIGMA_V,
+            _SIGMA_W,
+            Param("activation", 1.5, "m", 0.2, 10.0, "distance at which the information is 0"),
+            Param("d_min", 0.15, "m", 0.01, 5.0, "distances are clamped to >= d_min"),
+            Param("length", 1.0, "m", 1e-3, 100.0, "length scale l of g(d)"),
+        ),
+    ),
+    "estimator": LawInfo(
+        "estimator",
+        "From the controller's own estimator: var_w = scale * var_est_w + sigma_w_floor^2 "
+        "(the corridor estimator propagates sonar noise through its law, §7); "
+        "var_v = sigma_v^2. The controller is silent (I = 0) when it has no estimate.",
+        (
+            Param("sigma_v", 0.2, "m/s", 1e-4, math.inf, "standard deviation of the v proposal"),
+            Param(
+                "sigma_w_floor", 0.05, "rad/s", 0.0, 10.0,
+                "added to the estimator's omega standard deviation (model error)",
+            ),
+            Param("scale", 1.0, "", 1e-6, 1e6, "multiplier on the estimator's variance"),
+        ),
+    ),
+}
+
+
+def _info(sigma: float) -> float:
+    """1/sigma^2 with sigma = inf -> 0 (no opinion)."""
+    if math.isinf(sigma):
+        return 0.0
+    return 1.0 / max(sigma * sigma, VAR_MIN)
+
+
+def make_law(spec: LawSpec) -> LawFn:
+    """Bind a law to its parameters; raise ValueError naming the law if it is unknown."""
+    info = LAWS.get(spec.name)
+    if info is None:
+        raise ValueError(f"unknown covariance law {spec.name!r}; known: {', '.join(LAWS)}")
+    p = resolved(info.params, spec.params)
+    return _FACTORIES[spec.name](p)
+
+
+def _constant(p: Mapping[str, float]) -> LawFn:
+    iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
+
+    def law(d, var_v, var_w):
+        return iv, iw
+
+    return law
+
+
+def _distance(p: Mapping[str, float]) -> LawFn:
+    d_unit, d_min, scale = p["d_unit"], p["d_min"], p["scale"]
+    kv = scale * p["v_unit"] ** 2 / d_unit
+    kw = scale * p["w_unit"] ** 2 / d_unit
+
+    def law(d, var_v, var_w):
+        if d is None:
+            return 0.0, 0.0
+        dd = d if d > d_min else d_min
+        return 1.0 / max(kv * dd, VAR_MIN), 1.0 / max(kw * dd, VAR_MIN)
+
+    return law
+
+
+def _inverse_distance(p: Mapping[str, float]) -> LawFn:
+    iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
+    ell, d_min = p["length"], p["d_min"]
+    off = ell / p["activation"]
+
+    def law(d, var_v, var_w):
+        if d is None:
+            return 0.0, 0.0
+        g = ell / (d if d > d_min else d_min) - off
+        if g <= 0.0:
+            return 0.0, 0.0
+        return g * iv, g * iw
+
+    return law
+
+
+def _estimator(p: Mapping[str, float]) -> LawFn:
+    iv = _info(p["sigma_v"])
+    floor2 = p["sigma_w_floor"] ** 2
+    scale = p["scale"]
+
+    def law(d, var_v, var_w):
+        if var_w is None:
+            return 0.0, 0.0
+        return iv, 1.0 / max(scale * var_w + floor2, VAR_MIN)
+
+    return law
+
+
+_FACTORIES: dict[str, Callable[[Mapping[str, float]], LawFn]] = {
+    "constant": _constant,
+    "distance": _distance,
+    "inverse_distance": _inverse_distance,
+    "estimator": _estimator,
+}
+
+
+def ramp(d: float, activation: float, d_min: float = 0.15, length: float = 1.0) -> float:
+    """The dimensionless information ramp g(d) of §7 (d, activation, d_min, length in m)."""
+    return max(0.0, length / max(d, d_min) - length / activation)
+
+
+def describe_laws() -> str:
+    """Human-readable table of every law and its parameters (for ``navfusion laws``)."""
+    lines: list[str] = []
+    for law in LAWS.values():
+        lines.append(f"{law.name}: {law.doc}")
+        for prm in law.params:
+            lines.append(
+                f"    {prm.name} = {prm.default:g} {prm.unit}  "
+                f"[{prm.min:g}, {prm.max:g}]  {prm.doc}"
+            )
+    return "\n".join(lines)
