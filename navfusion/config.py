@@ -1,5 +1,5 @@
-"""Configuration types of the fused controller: parameter descriptors, registries' record types,
-and the frozen specs a mission (or a preset) turns into a running :class:`~navfusion.loop.FusedLoop`.
+"""Configuration types of the fused controller: parameter descriptors, registry record types,
+and the frozen specs that a mission (or a preset) turns into a :class:`~navfusion.loop.FusedLoop`.
 
 Everything is SI: m, s, rad, m/s, rad/s. A spec is plain data; :func:`validate_spec` checks it
 against the registries (:data:`navfusion.laws.LAWS`, :data:`navfusion.controllers.CONTROLLERS`,
@@ -269,6 +269,7 @@ def validate_spec(spec: FusionSpec) -> list[str]:
             )
         else:
             known = {p.name: p for p in law.params}
+            n_before = len(msgs)
             for k, v in c.law.params.items():
                 p = known.get(k)
                 if p is None:
@@ -280,7 +281,7 @@ def validate_spec(spec: FusionSpec) -> list[str]:
                 err = p.check(v)
                 if err:
                     msgs.append(f"{lwhere}.{k}: {err}")
-            if law.name == "inverse_distance":
+            if law.name == "inverse_distance" and len(msgs) == n_before:
                 act = float(c.law.params.get("activation", law.param("activation").default))
                 dmin = float(c.law.params.get("d_min", law.param("d_min").default))
                 if dmin >= act:

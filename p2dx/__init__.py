@@ -16,3 +16,13 @@ import logging
 __version__ = "0.1.0"
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+__all__ = ["Robot", "__version__", "connect"]
+
+
+def __getattr__(name: str):  # lazy: importing p2dx does not start the I/O layer
+    if name in ("Robot", "connect"):
+        from p2dx import robot
+
+        return getattr(robot, name)
+    raise AttributeError(f"module 'p2dx' has no attribute {name!r}")

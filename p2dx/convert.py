@@ -11,11 +11,17 @@ import math
 
 from p2dx.conventions import SONAR_COUNT, wrap_angle
 from p2dx.params import ModelParams
+from p2dx.protocol._fast import frozen_builder
 from p2dx.protocol.sip import Sip
 from p2dx.state import RobotState
 
 _WRAP = 0x8000
 _HALF = 0x1000
+_DECIDEG = math.pi / 1800.0
+"""rad/s per ROTVEL unit (0.1 deg/s)."""
+
+_build_state = frozen_builder(RobotState)
+"""Positional RobotState constructor (hot path; same object as RobotState(...))."""
 
 
 def unwrap_delta(prev15: int, now15: int) -> int:
@@ -32,7 +38,12 @@ def unwrap_delta(prev15: int, now15: int) -> int:
 
 
 class SipConverter:
-    """Turns successive raw SIPs into :class:`RobotState` values in SI units."""
+    """Turns successive raw SIPs into :class:`RobotState` values in SI units.
+
+    Position: the first SIP sets the origin at its raw counters (like ARIA, which starts from
+    the robot's reported position); later SIPs add the 15-bit wrapped deltas of
+    :func:`unwrap_delta`, so the pose keeps counting past the 27.5 m (p2dx) counter range.
+    """
 
     def __init__(self, params: ModelParams, sonar_count: int = SONAR_COUNT) -> None:
         self.params = params
@@ -46,6 +57,12 @@ class SipConverter:
         self._y_units = 0
         self._ranges: list[float | None] = [None] * sonar_count
         self._times: list[float | None] = [None] * sonar_count
+        # Factors from raw units to SI, computed once (hot path).
+        self._m_per_unit = params.dist_conv_factor / 1000.0
+        self._ms_per_unit = params.vel_conv_factor / 1000.0
+        self._range_m = params.range_conv_factor / 1000.0
+        self._rad_per_unit = params.angle_conv_factor
+        self._half_diff = params.diff_conv_factor / 2.0
 
     def reset_odometry(self) -> None:
         """Forget the accumulated position (after SETO or a reconnect)."""
@@ -54,53 +71,72 @@ class SipConverter:
 
     def update(self, sip: Sip, t: float) -> RobotState:
         """Convert ``sip``, decoded at clock time ``t`` (s), into a :class:`RobotState`."""
-        p = self.params
         x15 = sip.xpos & 0x7FFF
         y15 = sip.ypos & 0x7FFF
         if self._x15 is None:
             self._x_units, self._y_units = x15, y15
         else:
-            self._x_units += unwrap_delta(self._x15, x15)
-            self._y_units += unwrap_delta(self._y15, y15)
-        self._x15, self._y15 = x15, y15
-        mm = p.dist_conv_factor / 1000.0
-        vel = p.vel_conv_factor / 1000.0
-        left = sip.lvel * vel
-        right = sip.rvel * vel
-        if sip.rotvel is not None:
-            omega = math.radians(sip.rotvel / 10.0)
+            # unwrap_delta, inlined (hot path)
+            dx = x15 - self._x15
+            if dx > _HALF:
+                dx -= _WRAP
+            elif dx < -_HALF:
+                dx += _WRAP
+            dy = y15 - self._y15
+            if dy > _HALF:
+                dy -= _WRAP
+            elif dy < -_HALF:
+                dy += _WRAP
+            self._x_units += dx
+            self._y_units += dy
+        self._x15 = x15
+        self._y15 = y15
+        vel = self._ms_per_unit
+        lv = sip.lvel
+        rv = sip.rvel
+        left = lv * vel
+        right = rv * vel
+        rotvel = sip.rotvel
+        if rotvel is not None:
+            omega = rotvel * _DECIDEG
         else:
-            omega = (sip.rvel - sip.lvel) / 2.0 * p.diff_conv_factor
-        battery = (sip.battery_x10 if sip.battery_x10 is not None else sip.battery) / 10.0
+            omega = (rv - lv) * self._half_diff
+        bx10 = sip.battery_x10
+        battery = (bx10 if bx10 is not None else sip.battery) / 10.0
         new: list[int] = []
-        rng = p.range_conv_factor / 1000.0
-        for num, raw in sip.sonar:
-            if num >= self.sonar_count:
-                self.ignored_sonar += 1
-                continue
-            self._ranges[num] = raw * rng
-            self._times[num] = t
-            new.append(num)
+        if sip.sonar:
+            rng = self._range_m
+            ranges = self._ranges
+            times = self._times
+            limit = self.sonar_count
+            for num, raw in sip.sonar:
+                if num >= limit:
+                    self.ignored_sonar += 1
+                    continue
+                ranges[num] = raw * rng
+                times[num] = t
+                new.append(num)
         self.seq += 1
         sb = sip.stall_bumpers
-        return RobotState(
-            t=t,
-            seq=self.seq,
-            x=self._x_units * mm,
-            y=self._y_units * mm,
-            theta=wrap_angle(sip.thpos * p.angle_conv_factor),
-            v=(left + right) / 2.0,
-            omega=omega,
-            left_vel=left,
-            right_vel=right,
-            battery_v=battery,
-            stall_left=bool(sb & 0x0001),
-            stall_right=bool(sb & 0x0100),
-            bumpers_rear=(sb >> 1) & 0x7F,
-            bumpers_front=(sb >> 9) & 0x7F,
-            motors_enabled=bool(sip.flags & 0x0001),
-            moving=sip.type == 0x33,
-            sonar_range=tuple(self._ranges),
-            sonar_time=tuple(self._times),
-            sonar_new=frozenset(new),
+        mm = self._m_per_unit
+        return _build_state(
+            t,
+            self.seq,
+            self._x_units * mm,
+            self._y_units * mm,
+            wrap_angle(sip.thpos * self._rad_per_unit),
+            (left + right) / 2.0,
+            omega,
+            left,
+            right,
+            battery,
+            bool(sb & 0x0001),
+            bool(sb & 0x0100),
+            (sb >> 9) & 0x7F,
+            (sb >> 1) & 0x7F,
+            bool(sip.flags & 0x0001),
+            sip.type == 0x33,
+            tuple(self._ranges),
+            tuple(self._times),
+            frozenset(new),
         )

@@ -67,7 +67,7 @@ def _check_scalar(node: yaml.ScalarNode, file: str) -> None:
             file,
             line,
             f"{value!r} is read by YAML 1.1 as a boolean; write true/false, or quote it "
-            f"(\"{value}\") if you mean text",
+            f'("{value}") if you mean text',
         )
     if node.tag in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float"):
         if _SEXAGESIMAL.match(value):
@@ -94,7 +94,9 @@ def _walk(node: yaml.Node, path: PathKey, doc: YamlDoc, loader: yaml.SafeLoader)
         out: dict[Any, Any] = {}
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                raise YamlSourceError(doc.file, key_node.start_mark.line + 1, "keys must be plain text")
+                raise YamlSourceError(
+                    doc.file, key_node.start_mark.line + 1, "keys must be plain text"
+                )
             _check_scalar(key_node, doc.file)
             key = loader.construct_object(key_node, deep=True)
             if key in out:

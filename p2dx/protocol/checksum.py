@@ -11,14 +11,21 @@ import struct
 _WORDS = [struct.Struct(f">{n}H") for n in range(128)]
 
 
-def checksum(body: bytes | bytearray | memoryview) -> int:
-    """Return the checksum of ``body`` (type byte .. last payload byte) as an int 0..65535."""
-    n = len(body)
+def checksum(body: bytes | bytearray | memoryview, start: int = 0, end: int | None = None) -> int:
+    """Return the checksum of ``body[start:end]`` (type byte .. last payload byte), 0..65535.
+
+    ``start``/``end`` let the framer check a packet in place, without copying it.
+    """
+    if end is None:
+        end = len(body)
+    n = end - start
+    if n <= 0:
+        return 0
     half = n >> 1
     if half < 128:
-        c = sum(_WORDS[half].unpack_from(body, 0)) & 0xFFFF
+        c = sum(_WORDS[half].unpack_from(body, start)) & 0xFFFF
     else:
-        c = sum(struct.unpack_from(f">{half}H", body, 0)) & 0xFFFF
+        c = sum(struct.unpack_from(f">{half}H", body, start)) & 0xFFFF
     if n & 1:
-        c ^= body[n - 1]
+        c ^= body[end - 1]
     return c

@@ -239,7 +239,8 @@ def encode_command(cmd: int, arg: int | bytes | str | None = None) -> bytes:
     if isinstance(arg, int):
         if kind in (ArgKind.STR, ArgKind.NONE):
             raise ValueError(f"{name} takes {kind.value}, not an int")
-        lo, hi = (-INT_MAX, INT_MAX) if kind is ArgKind.SINT else (0, INT_MAX)
+        signed = kind is ArgKind.SINT or cmd not in _KIND  # unknown numbers: any short
+        lo, hi = (-INT_MAX, INT_MAX) if signed else (0, INT_MAX)
         lo, hi = _RANGE.get(cmd, (lo, hi))
         if not lo <= arg <= hi:
             raise ValueError(f"{name} argument {arg} is out of range {lo}..{hi}")
@@ -372,7 +373,9 @@ def parse_command(pkt: Packet) -> CommandPacket:
     at = p[0]
     if at in (ArgType.INT, ArgType.NINT):
         if len(p) < 3:
-            return CommandPacket(pkt.type, at, None, None, p[1:], None if len(p) == 1 else "short int")
+            # "07 3B" (p2os SETO: an argument-type byte and no value) is not an error.
+            problem = None if len(p) == 1 else "int argument of 1 byte"
+            return CommandPacket(pkt.type, at, None, None, p[1:], problem)
         m = p[1] | (p[2] << 8)
         return CommandPacket(pkt.type, at, m if at == ArgType.INT else -m, None, p[3:])
     if at == ArgType.STR:

@@ -3,19 +3,23 @@
 Hunts the ``FA FB`` header, checks the count and the checksum. After a bad checksum (or an
 impossible count) it rescans from the byte after that header, so a real packet hidden inside
 a corrupt candidate is still found (ARIA skips the whole candidate and loses it). A partial
-packet older than ``stale_after_s`` is dropped the same way. Every dropped byte is counted.
-It never raises, whatever bytes arrive.
+packet older than ``stale_after_s`` is dropped the same way (only its header is skipped, and
+the bytes after it are scanned again). Every dropped byte is counted, so at any time
+``bytes_in == sum(packet sizes) + garbage_bytes + pending``. It never raises, whatever bytes
+arrive.
 """
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from p2dx.protocol._fast import frozen_builder
 from p2dx.protocol.checksum import checksum
 from p2dx.protocol.packet import Packet
 
 _FA = 0xFA
 _HEADER = b"\xfa\xfb"
+_build_packet = frozen_builder(Packet)
 
 
 @dataclass(slots=True)
@@ -29,6 +33,8 @@ class FramerStats:
     """Candidates whose count byte is below 3 (no room for type + checksum)."""
     stale_partials: int = 0
     """Partial packets dropped because the rest did not arrive before the deadline."""
+    partials_at_end: int = 0
+    """Partial packets dropped by :meth:`Framer.finish` (the stream ended inside them)."""
     garbage_bytes: int = 0
     """Bytes outside any valid packet (before headers, inside rejected candidates)."""
 
@@ -57,29 +63,54 @@ class Framer:
         """Bytes held while waiting for the rest of a packet."""
         return len(self._buf)
 
-    def _discard(self, n: int) -> None:
+    @property
+    def offset(self) -> int:
+        """Stream offset of the next byte not yet consumed (= bytes_in - pending)."""
+        return self._buf_offset
+
+    def _drop_head(self) -> None:
+        # Skip this header only: a real header may sit inside the dropped candidate.
+        n = 2 if self._buf.startswith(_HEADER) else 1
         del self._buf[:n]
         self._buf_offset += n
         self.stats.garbage_bytes += n
         self._partial_since = None
 
-    def expire(self, now: float) -> None:
-        """Drop a partial packet older than the deadline (call when a read times out)."""
+    def expire(self, now: float) -> list[Packet]:
+        """Drop a partial packet older than the deadline (call when a read times out).
+
+        Returns the packets found when the bytes after the dropped header are rescanned.
+        """
+        out: list[Packet] = []
         if (
             self.stale_after_s is not None
             and self._partial_since is not None
-            and now - self._partial_since > self.stale_after_s
             and self._buf
+            and now - self._partial_since > self.stale_after_s
         ):
             self.stats.stale_partials += 1
-            # Skip this header only: a real header may sit inside the stale bytes.
-            self._discard(2 if self._buf.startswith(_HEADER) else 1)
+            self._drop_head()
+            self._scan(out, now)
+        return out
 
-    def feed(self, data: bytes | bytearray, now: float | None = None) -> list[Packet]:
-        """Consume ``data``; return every complete, verified packet in stream order."""
+    def finish(self, now: float | None = None) -> list[Packet]:
+        """End of stream: drop every partial packet, rescanning the bytes after each header.
+
+        Afterwards nothing is pending; returns the packets found by the rescans.
+        """
         out: list[Packet] = []
-        if now is not None:
-            self.expire(now)
+        while self._buf:
+            self.stats.partials_at_end += 1
+            self._drop_head()
+            self._scan(out, now)
+        return out
+
+    def feed(self, data: bytes | bytearray | memoryview, now: float | None = None) -> list[Packet]:
+        """Consume ``data``; return every complete, verified packet in stream order.
+
+        ``now`` (s, any clock) stamps the packets and drives the stale-partial deadline.
+        """
+        out = self.expire(now) if now is not None else []
         if data:
             self.stats.bytes_in += len(data)
             self._buf += data
@@ -88,42 +119,50 @@ class Framer:
 
     def _scan(self, out: list[Packet], now: float | None) -> None:
         buf = self._buf
+        size = len(buf)
+        if not size:
+            return
         stats = self.stats
+        find = buf.find
+        base = self._buf_offset
+        pos = 0
+        garbage = 0
         while True:
-            i = buf.find(_HEADER)
+            i = find(_HEADER, pos)
             if i < 0:
                 # Keep a trailing FA: it may be the first half of a header.
-                keep = 1 if buf and buf[-1] == _FA else 0
-                if len(buf) > keep:
-                    self._discard(len(buf) - keep)
-                if keep:
-                    self._mark_partial(now)
-                return
-            if i:
-                self._discard(i)
-            if len(buf) < 3:
-                self._mark_partial(now)
-                return
-            n = buf[2]
+                keep = size - 1 if buf[size - 1] == _FA else size
+                if keep > pos:
+                    garbage += keep - pos
+                    pos = keep
+                break
+            garbage += i - pos
+            pos = i
+            if size - pos < 3:
+                break
+            n = buf[pos + 2]
             if n < 3:
                 stats.bad_counts += 1
-                self._discard(2)
+                garbage += 2
+                pos += 2
                 continue
-            end = 3 + n
-            if len(buf) < end:
-                self._mark_partial(now)
-                return
+            end = pos + 3 + n
+            if end > size:
+                break
             body_end = end - 2
-            if checksum(memoryview(buf)[3:body_end]) != (buf[body_end] << 8 | buf[body_end + 1]):
+            if checksum(buf, pos + 3, body_end) != (buf[body_end] << 8 | buf[body_end + 1]):
                 stats.checksum_errors += 1
-                self._discard(2)
+                garbage += 2
+                pos += 2
                 continue
-            out.append(Packet(buf[3], bytes(buf[4:body_end]), self._buf_offset, now))
+            out.append(_build_packet(buf[pos + 3], bytes(buf[pos + 4 : body_end]), base + pos, now))
             stats.packets += 1
-            del buf[:end]
-            self._buf_offset += end
-            self._partial_since = None
-
-    def _mark_partial(self, now: float | None) -> None:
-        if self._partial_since is None:
+            pos = end
+        stats.garbage_bytes += garbage
+        if pos:
+            del buf[:pos]
+            self._buf_offset = base + pos
+            # What remains (if anything) is a new candidate, first seen now.
+            self._partial_since = now if buf else None
+        elif self._partial_since is None:
             self._partial_since = now

@@ -12,6 +12,7 @@ import struct
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+from p2dx.protocol._fast import frozen_builder
 from p2dx.protocol.packet import Packet, frame
 
 SIP_STOPPED = 0x32
@@ -98,47 +99,88 @@ class Sip:
     """Set when the packet ends early inside a field (the field and later ones are None)."""
 
 
+_build_sip = frozen_builder(Sip)
+
+
+def _sonar_struct(n: int) -> struct.Struct:
+    st = _SONAR_BLOCKS.get(n)
+    if st is None:
+        st = _SONAR_BLOCKS[n] = struct.Struct("<" + "BH" * n)
+    return st
+
+
+_SONAR_BLOCKS: dict[int, struct.Struct] = {}
+
+# Fast path for the trailing groups: a SIP whose bytes after DIGOUT end exactly at a field
+# boundary (every real firmware) is read with one precompiled struct.
+_TAIL5 = struct.Struct("<5B")
+_TRAIL_EXACT: dict[int, tuple[int, struct.Struct]] = {}
+_acc = 0
+for _i, (_n, _st) in enumerate(_TRAILING):
+    _acc += _st.size
+    _TRAIL_EXACT[_acc] = (
+        _i + 1, struct.Struct("<" + "".join(f[1:] for _, f in SIP_TRAILING_FIELDS[: _i + 1]))
+    )
+_NONE9 = (None,) * len(_TRAILING)
+del _acc, _i, _n, _st
+
+
 def decode_sip(pkt: Packet) -> Sip | RawPacket:
-    """Decode a standard SIP; a payload too short for the mandatory head is a RawPacket."""
+    """Decode a standard SIP; a payload too short for the mandatory head is a RawPacket.
+
+    A SIP that ends inside the sonar block, before DIGOUT or inside a trailing field is
+    returned with ``problem`` set and the incomplete field and everything after it None
+    (never guessed).
+    """
     p = pkt.payload
-    if len(p) < _SIP_HEAD.size:
-        return RawPacket(pkt.type, p, f"SIP of {len(p)} data bytes is shorter than 19")
-    x, y, th, lv, rv, bat, stall, ctl, flags, compass, count = _SIP_HEAD.unpack_from(p, 0)
-    pos = _SIP_HEAD.size
-    need = pos + 3 * count
-    if len(p) < need:
-        have = (len(p) - pos) // 3
-        sonar = tuple(_SONAR.unpack_from(p, pos + 3 * i) for i in range(have))
+    size = len(p)
+    if size < 19:
+        return RawPacket(pkt.type, p, f"SIP of {size} data bytes is shorter than 19")
+    head = _SIP_HEAD.unpack_from(p, 0)
+    count = head[10]
+    need = 19 + 3 * count
+    if size < need:
+        have = (size - 19) // 3
+        flat = _sonar_struct(have).unpack_from(p, 19)
         return Sip(
-            pkt.type, x, y, th, lv, rv, bat, stall, ctl, flags, compass, sonar,
+            pkt.type, *head[:10], tuple(zip(flat[0::2], flat[1::2], strict=True)),
             problem=f"SIP ends inside the sonar block ({have} of {count} readings)",
         )
-    sonar = tuple(_SONAR.unpack_from(p, pos + 3 * i) for i in range(count))
+    if count:
+        flat = _sonar_struct(count).unpack_from(p, 19)
+        sonar = tuple(zip(flat[0::2], flat[1::2], strict=True))
+    else:
+        sonar = ()
     pos = need
-    tail = p[pos : pos + 5]
-    if len(tail) < 5:
-        vals: list[int | None] = list(tail) + [None] * (5 - len(tail))
+    if size < pos + 5:
+        tail: list[int | None] = list(p[pos:size])
         names = ("grip_state", "anport", "analog", "digin", "digout")
-        return Sip(
-            pkt.type, x, y, th, lv, rv, bat, stall, ctl, flags, compass, sonar, *vals,
-            problem=f"SIP ends before {names[len(tail)]}",
-        )
+        problem = f"SIP ends before {names[len(tail)]}"
+        tail += [None] * (5 - len(tail))
+        return Sip(pkt.type, *head[:10], sonar, *tail, problem=problem)
+    tail5 = _TAIL5.unpack_from(p, pos)
     pos += 5
-    opt: dict[str, Any] = {}
+    rest = size - pos
+    if rest == 0:
+        return _build_sip(pkt.type, *head[:10], sonar, *tail5, *_NONE9, b"", None)
+    exact = _TRAIL_EXACT.get(rest)
+    if exact is not None:
+        k, st = exact
+        opt = st.unpack_from(p, pos)
+        return _build_sip(pkt.type, *head[:10], sonar, *tail5, *opt, *_NONE9[k:], b"", None)
+    vals: list[int | None] = []
     problem = None
     for name, st in _TRAILING:
-        if pos >= len(p):
+        if pos >= size:
             break
-        if pos + st.size > len(p):
-            problem = f"SIP ends inside {name} ({len(p) - pos} of {st.size} bytes)"
+        if pos + st.size > size:
+            problem = f"SIP ends inside {name} ({size - pos} of {st.size} bytes)"
             break
-        opt[name] = st.unpack_from(p, pos)[0]
+        vals.append(st.unpack_from(p, pos)[0])
         pos += st.size
-    extra = p[pos:] if problem is None else b""
-    return Sip(
-        pkt.type, x, y, th, lv, rv, bat, stall, ctl, flags, compass, sonar,
-        tail[0], tail[1], tail[2], tail[3], tail[4], extra=bytes(extra), problem=problem, **opt,
-    )
+    extra = bytes(p[pos:]) if problem is None else b""
+    vals += [None] * (len(_TRAILING) - len(vals))
+    return Sip(pkt.type, *head[:10], sonar, *tail5, *vals, extra, problem)
 
 
 def _u(name: str, v: int | None, fmt: str) -> bytes:
@@ -444,6 +486,24 @@ def decode_packet(pkt: Packet) -> Decoded:
     return RawPacket(t, pkt.payload)
 
 
+PACKET_TYPE_NAMES: dict[int, str] = {
+    0x00: "SYNC0", 0x01: "SYNC1", 0x02: "SYNC2", SIP_STOPPED: "SIP", SIP_MOVING: "SIP",
+    CONFIG_TYPE: "CONFIG", ENCODER_TYPE: "ENCODER", IO_TYPE: "IO", GRIPPER_TYPE: "GRIPPER",
+    0xB0: "AUX1", 0xB8: "AUX2", 0xC8: "AUX3", 0x98: "GYRO", 0xA0: "ARM_STATUS",
+    0xA1: "ARM_INFO", 0xC0: "COMPASS", 0xF8: "JOYSTICK", 0xFA: "BATTERY_INFO",
+    0xFE: "RESET", 0xFF: "RESET", 0x60: "SIM_LASER", 0x61: "SIM_LASER_EXT",
+    0x62: "SIMSTAT", 0x63: "SIMINFO", 0x66: "SIM_MAP_CHANGED",
+}
+"""Robot -> client packet type names (§4.1); a SYNC2 reply with data is ``IDENTITY``."""
+
+
+def packet_type_name(msg: Decoded, type_: int) -> str:
+    """Name of a decoded robot -> client packet: ``SIP``, ``IDENTITY``, ``TYPE_0x42``..."""
+    if isinstance(msg, Identity):
+        return "IDENTITY"
+    return PACKET_TYPE_NAMES.get(type_, f"TYPE_0x{type_:02X}")
+
+
 def packet_fields(msg: Decoded) -> dict[str, Any]:
     """The fields of a decoded packet as a JSON-ready dict (bytes as hex strings)."""
     out: dict[str, Any] = {}
@@ -480,6 +540,8 @@ __all__ = [
     "encode_identity",
     "encode_sip",
     "packet_fields",
+    "packet_type_name",
+    "PACKET_TYPE_NAMES",
     "replace",
     "field",
 ]

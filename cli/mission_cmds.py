@@ -1,0 +1,421 @@
+"""Mission commands: ``validate``, ``run``, ``sim``, ``demo``, ``laws``, ``plot``.
+
+Only option parsing and printing live here; the work is in :mod:`navfusion.mission_loader`,
+:mod:`navfusion.runner`, :mod:`navfusion.sim`, :mod:`navfusion.metrics` and :mod:`navfusion.plot`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from cli.common import (
+    EXIT_ABORTED,
+    EXIT_CONNECT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    handle_errors,
+)
+from navfusion.config import FUSION_METHODS
+
+MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
+
+
+def _parse_goals(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> list:
+    from navfusion.mission_loader import parse_goal
+
+    out = []
+    for v in values:
+        try:
+            out.append(parse_goal(v))
+        except ValueError as exc:
+            raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
+    return out
+
+
+def _parse_laws(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> list:
+    from navfusion.mission_loader import parse_law
+
+    out = []
+    for v in values:
+        try:
+            out.append(parse_law(v))
+        except ValueError as exc:
+            raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
+    return out
+
+
+_goal_opt = click.option(
+    "--goal", "goals", multiple=True, callback=_parse_goals, metavar="X,Y[,TOL]",
+    help="Goal position in metres (world frame), optional tolerance in m; repeat for waypoints. "
+    "Replaces the file's goal/waypoints.",
+)
+_law_opt = click.option(
+    "--law", "laws", multiple=True, callback=_parse_laws, metavar="CONTROLLER=LAW[:P=V,...]",
+    help="Covariance law of a controller, e.g. avoid=distance or goal=constant:sigma_v=0.1 "
+    "(SI units; see `navfusion laws`). Repeatable.",
+)
+_print_opt = click.option(
+    "--print-mission", is_flag=True,
+    help="Print the merged mission as YAML and exit (nothing runs).",
+)
+
+
+def _load(mission: str, **overrides: Any):
+    """Load and validate, or print every problem and exit 2."""
+    from navfusion.mission_loader import MissionError, load_mission
+
+    try:
+        return load_mission(mission, **overrides)
+    except MissionError as exc:
+        for line in exc.errors:
+            click.echo(line, err=True)
+        n = len(exc.errors)
+        click.echo(f"Error: mission invalid ({n} problem{'s' if n != 1 else ''})", err=True)
+        sys.exit(EXIT_USAGE)
+
+
+def _describe(m, sim: bool = False) -> str:
+    wps = ", ".join(f"({w.x:g}, {w.y:g}) ±{w.tolerance_m:g} m" for w in m.waypoints)
+    ctrls = ", ".join(
+        f"{c.name}:{c.law.name}" for c in m.fusion.controllers if c.enabled
+    )
+    wname = Path(m.world).name if m.world and "/" in m.world else m.world
+    world = f", world {wname}" if m.world and (sim or m.robot.is_mock) else ""
+    port = "mock (simulated clock)" if sim else m.robot.port
+    return (
+        f"mission {m.name!r}: port {port} @ {m.robot.baud} baud ({m.robot.model}){world}; "
+        f"start ({m.start.x:g}, {m.start.y:g}, {m.start.heading_deg:g} deg); "
+        f"{'goal' if len(m.waypoints) == 1 else 'waypoints'} {wps}; "
+        f"fusion {m.fusion.method} [{ctrls}]; max {m.limits.max_speed_m_s:g} m/s, "
+        f"{m.limits.max_turn_rate_deg_s:g} deg/s, timeout {m.limits.timeout_s:g} s"
+    )
+
+
+# --------------------------------------------------------------------------- validate
+
+
+@click.command()
+@click.argument("mission", metavar="MISSION")
+@click.option("--first", is_flag=True, help="Report only the first problem.")
+@handle_errors
+def validate(mission: str, first: bool) -> None:
+    """Check MISSION (schema, ranges, names, world file) without touching a robot.
+
+    MISSION is a YAML file or a built-in mission name (paper, corridor, obstacles). Every
+    problem is printed as `file:line: message`; exit 2 if there is any, 0 with a one-line
+    summary if the mission is valid.
+    """
+    from navfusion.mission_loader import MissionError, load_mission
+
+    try:
+        m = load_mission(mission)
+    except MissionError as exc:
+        errs = exc.errors[:1] if first else exc.errors
+        for line in errs:
+            click.echo(line, err=True)
+        n = len(exc.errors)
+        click.echo(f"Error: mission invalid ({n} problem{'s' if n != 1 else ''})", err=True)
+        sys.exit(EXIT_USAGE)
+    click.echo(f"{mission}: OK - {_describe(m)}")
+
+
+# --------------------------------------------------------------------------- laws
+
+
+@click.command()
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+def laws(as_json: bool) -> None:
+    """List every covariance law: parameters, units, defaults, valid ranges, and which
+    controllers may use it (from the fusion registry)."""
+    from navfusion.controllers import CONTROLLERS
+    from navfusion.laws import LAWS
+
+    def users(name: str) -> list[str]:
+        return [
+            f"{c.name}{' (default)' if c.default_law == name else ''}"
+            for c in CONTROLLERS.values()
+            if name in c.allowed_laws
+        ]
+
+    if as_json:
+        import json
+
+        out = {
+            law.name: {
+                "doc": law.doc,
+                "controllers": users(law.name),
+                "params": [
+                    {"name": p.name, "default": _jnum(p.default), "unit": p.unit,
+                     "min": _jnum(p.min), "max": _jnum(p.max), "doc": p.doc}
+                    for p in law.params
+                ],
+            }
+            for law in LAWS.values()
+        }
+        click.echo(json.dumps(out, indent=2))
+        return
+    for law in LAWS.values():
+        click.echo(f"{law.name}  (controllers: {', '.join(users(law.name)) or '-'})")
+        click.echo(_wrap(law.doc, "    "))
+        for p in law.params:
+            unit = f" {p.unit}" if p.unit else ""
+            click.echo(
+                f"    {p.name:<14} default {p.default:<10.6g}{unit:<8} "
+                f"range [{p.min:g}, {p.max:g}]  {p.doc}"
+            )
+        click.echo("")
+    click.echo("Use in a mission:  fusion.controllers.<name>.covariance: {law: NAME, PARAM: VALUE}")
+    click.echo("or on the command line:  --law avoid=inverse_distance:activation=1.2")
+
+
+def _jnum(v: float) -> float | str:
+    return v if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+
+
+def _wrap(text: str, indent: str) -> str:
+    import textwrap
+
+    return textwrap.fill(text, width=96, initial_indent=indent, subsequent_indent=indent)
+
+
+# --------------------------------------------------------------------------- run / sim
+
+
+class _Progress:
+    """A progress line: rewritten in place on a terminal, plain lines every second otherwise."""
+
+    def __init__(self, quiet: bool = False) -> None:
+        self.tty = sys.stdout.isatty()
+        self.quiet = quiet
+        self._last_t = -math.inf
+        self._width = 0
+
+    def __call__(self, p: dict[str, Any]) -> None:
+        if self.quiet:
+            return
+        shares = ", ".join(f"{n} {s * 100:.0f}%" for n, s in p["shares"].items() if s >= 0.05)
+        line = (
+            f"t {p['t']:6.1f} s  goal {p['waypoint'] + 1}/{p['waypoints']}  "
+            f"dist {p['distance_m']:6.2f} m  v {p['v']:+.2f} m/s  w {p['w']:+.2f} rad/s  "
+            f"info(w): {shares or 'none'}"
+        )
+        if self.tty:
+            pad = max(0, self._width - len(line))
+            sys.stdout.write("\r" + line + " " * pad)
+            sys.stdout.flush()
+            self._width = len(line)
+        elif p["t"] - self._last_t >= 1.0:
+            click.echo(line)
+            self._last_t = p["t"]
+
+    def event(self, kind: str, t: float, detail: str) -> None:
+        if self.quiet and kind not in ("aborted",):
+            return
+        self.finish()
+        click.echo(f"t {t:6.1f} s  {kind}: {detail}" if detail else f"t {t:6.1f} s  {kind}")
+
+    def finish(self) -> None:
+        if self.tty and self._width:
+            sys.stdout.write("\n")
+            sys.stdout.flush()
+            self._width = 0
+
+
+def _exit_for(result) -> int:
+    if result.outcome == "goal_reached":
+        return EXIT_OK
+    if result.outcome == "interrupted":
+        return EXIT_INTERRUPTED
+    if result.outcome == "connect_failed":
+        return EXIT_CONNECT
+    return EXIT_ABORTED
+
+
+def _finish(result, quiet: bool) -> None:
+    from navfusion.metrics import format_summary
+
+    if result.summary is not None and not quiet:
+        click.echo(format_summary(result.summary))
+    if result.log_path:
+        click.echo(f"log: {result.log_path}")
+    code = _exit_for(result)
+    if code != EXIT_OK:
+        click.echo(f"Error: mission not completed: {result.outcome}"
+                   + (f" ({result.reason})" if result.reason and result.reason != result.outcome
+                      else ""), err=True)
+    sys.exit(code)
+
+
+@click.command()
+@click.argument("mission", metavar="MISSION")
+@click.option("--port", help="Robot port: /dev/ttyUSB0, COM3, socket://HOST:PORT, rfc2217://..., "
+              "a pty from `navfusion mock --pty`, or `mock` (in-process mock, real time). "
+              "Overrides robot.port.", envvar="P2DX_PORT", show_envvar=True)
+@click.option("--log", "log_path", type=click.Path(dir_okay=False),
+              help="Telemetry log (JSON lines), flushed every cycle. Overrides the file's log.")
+@click.option("--capture", type=click.Path(dir_okay=False),
+              help="Raw wire capture of every byte both ways (for `navfusion decode`).")
+@click.option("--fusion", type=click.Choice(FUSION_METHODS),
+              help="Fusion method (overrides the file).")
+@_goal_opt
+@_law_opt
+@_print_opt
+@click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress line, no summary.")
+@handle_errors
+def run(
+    mission: str, port: str | None, log_path: str | None, capture: str | None,
+    fusion: str | None, goals: list, laws: list, print_mission: bool, quiet_run: bool,
+) -> None:
+    """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
+
+    The robot is always stopped and the connection closed at the end. Exit 0 when the (last)
+    goal is reached; 5 on timeout / collision / stall / link loss / e-stop; 3 if the robot
+    cannot be reached; 130 on Ctrl-C; 2 for an invalid mission or option.
+    """
+    from navfusion.mission_loader import mission_yaml
+
+    m = _load(mission, port=port, goals=goals, laws=laws, fusion_method=fusion, log=log_path,
+              capture=capture)
+    if print_mission:
+        click.echo(mission_yaml(m), nl=False)
+        return
+    from navfusion.runner import run_mission
+
+    prog = _Progress(quiet_run)
+    if not quiet_run:
+        click.echo(f"run: {_describe(m)}")
+    try:
+        result = run_mission(m, progress=prog, on_event=prog.event)
+    finally:
+        prog.finish()
+    _finish(result, quiet_run)
+
+
+@click.command()
+@click.argument("mission", metavar="MISSION")
+@click.option("--fusion", type=click.Choice(FUSION_METHODS),
+              help="Fusion method (overrides the file).")
+@click.option("--seed", type=click.IntRange(min=0), help="Random seed of the simulator.")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False),
+              help="Telemetry log (JSON lines).")
+@click.option("--sonar-noise", type=click.FloatRange(0.0, 1.0), default=0.01,
+              show_default=True,
+              help="Std of the simulated sonar range noise (m), seeded by --seed; 0 = ideal.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
+              help="Also draw the run into this PNG (needs matplotlib: pip install '.[plot]').")
+@_goal_opt
+@_law_opt
+@_print_opt
+@click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress lines, no summary.")
+@handle_errors
+def sim(
+    mission: str, fusion: str | None, seed: int | None, log_path: str | None,
+    sonar_noise: float, plot_path: str | None, goals: list, laws: list, print_mission: bool,
+    quiet_run: bool,
+) -> None:
+    """Simulate MISSION: the same loop, client and mock robot on a simulated clock, as fast as
+    the machine allows. The log has the true pose, collisions and the summary (outcome, time,
+    path length, min clearance, RMS angular acceleration, RMS jerk).
+
+    Exit 0 when the goal is reached, 5 otherwise, 2 for an invalid mission or option.
+    """
+    from navfusion.mission_loader import mission_yaml
+
+    m = _load(mission, goals=goals, laws=laws, fusion_method=fusion, seed=seed, log=log_path)
+    if print_mission:
+        click.echo(mission_yaml(m), nl=False)
+        return
+    from navfusion.sim import simulate
+
+    prog = _Progress(quiet_run)
+    prog.tty = False  # simulated time runs faster than a terminal line is worth redrawing
+    if not quiet_run:
+        click.echo(f"sim: {_describe(m, sim=True)}")
+    result = simulate(m, progress=None, on_event=prog.event,
+                      mock_options={"sonar_noise_m": sonar_noise})
+    if plot_path and result.log_path:
+        _plot_or_hint(result.log_path, plot_path)
+    _finish(result, quiet_run)
+
+
+def _plot_or_hint(log_file: str | Path, png: str | Path) -> bool:
+    from navfusion.plot import PlotUnavailable, plot_log
+
+    try:
+        plot_log(log_file, png)
+    except PlotUnavailable as exc:
+        click.echo(f"note: no plot: {exc}", err=True)
+        return False
+    click.echo(f"plot: {png}")
+    return True
+
+
+# --------------------------------------------------------------------------- demo / plot
+
+
+@click.command()
+@click.option("--fusion", type=click.Choice(FUSION_METHODS), default="dif", show_default=True,
+              help="Fusion method.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=".",
+              show_default=True, help="Directory for demo.jsonl and demo.png.")
+@handle_errors
+def demo(fusion: str, seed: int, out_dir: str) -> None:
+    """The seed paper's experiment on the mock: start (0, 0), goal (15 m, 5 m), a corridor and
+    obstacles, in simulated time. Writes demo.jsonl and demo.png and prints the summary."""
+    from navfusion.metrics import format_summary
+    from navfusion.sim import simulate
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    log_file = out / "demo.jsonl"
+    png = out / "demo.png"
+    m = _load("paper", fusion_method=fusion, seed=seed, log=str(log_file))
+    click.echo(f"demo: {_describe(m, sim=True)}")
+    result = simulate(m, progress=None, on_event=None)
+    if result.summary is not None:
+        click.echo(format_summary(result.summary))
+    click.echo(f"log: {log_file}")
+    _plot_or_hint(log_file, png)
+    sys.exit(_exit_for(result))
+
+
+def _size(ctx: click.Context, param: click.Parameter, value: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in value.lower().split("x"))
+        if not (100 <= w <= 10000 and 100 <= h <= 10000):
+            raise ValueError
+    except ValueError:
+        raise click.BadParameter(f"expected WIDTHxHEIGHT in pixels (100..10000), got {value!r}",
+                                 ctx=ctx, param=param) from None
+    return w, h
+
+
+@click.command()
+@click.argument("log_file", metavar="LOG", type=click.Path(exists=True, dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="PNG file to write.")
+@click.option("--size", default="1000x1100", show_default=True, callback=_size,
+              help="Picture size WIDTHxHEIGHT in pixels.")
+@handle_errors
+def plot(log_file: str, output: str, size: tuple[int, int]) -> None:
+    """Draw a run log: world, path (odometry and true pose), start, goals, sonar echoes; commanded
+    v and omega over time and each controller's share of the information (needs matplotlib)."""
+    from navfusion.plot import PlotUnavailable, plot_log
+    from navfusion.telemetry import TelemetryError
+
+    try:
+        plot_log(log_file, output, size_px=size)
+    except PlotUnavailable as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(1)
+    except TelemetryError as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(EXIT_USAGE)
+    click.echo(f"plot: {output}")

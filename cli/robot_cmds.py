@@ -1,0 +1,237 @@
+"""``navfusion info`` and ``navfusion drive``: talk to a robot (or the mock) directly."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+from typing import Any
+
+import click
+
+from cli.common import EXIT_INTERRUPTED, handle_errors
+from p2dx.protocol.sip import packet_fields
+
+_PORT_HELP = (
+    "Robot port: /dev/ttyUSB0, COM3, socket://HOST:8101 (MobileSim or a serial-TCP bridge), "
+    "rfc2217://HOST:PORT, or `mock` / `mock:mobilesim` (built-in mock robot)."
+)
+_BAUDS = ["9600", "19200", "38400", "57600", "115200"]
+
+
+def _port_options(f: Any) -> Any:
+    f = click.option(
+        "--capture",
+        type=click.Path(dir_okay=False, writable=True),
+        help="Write every byte in both directions to this raw wire capture file.",
+    )(f)
+    f = click.option(
+        "--model",
+        default=None,
+        metavar="MODEL",
+        help="Conversion factors to use (p2dx, p2de, p3dx ...). "
+        "Default: the subclass the robot reports.",
+    )(f)
+    f = click.option(
+        "--baud",
+        type=click.Choice(_BAUDS),
+        default="9600",
+        show_default=True,
+        envvar="P2DX_BAUD",
+        show_envvar=True,
+        help="Starting line speed in bits/s (ignored for socket://).",
+    )(f)
+    f = click.option(
+        "--port", required=True, envvar="P2DX_PORT", show_envvar=True, help=_PORT_HELP
+    )(f)
+    return f
+
+
+def _install_sigterm() -> None:
+    """SIGTERM behaves like Ctrl-C: the robot is stopped and closed on the way out."""
+
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not in the main thread (CliRunner in a thread)
+        pass
+
+
+def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw: Any) -> Any:
+    from p2dx.robot import Robot
+
+    return Robot.connect(port, int(baud), model=model, capture=capture, **kw)
+
+
+def _si_state(st: Any) -> dict[str, Any]:
+    return {
+        "t_s": st.t,
+        "x_m": round(st.x, 4),
+        "y_m": round(st.y, 4),
+        "heading_deg": round(math.degrees(st.theta), 2),
+        "v_m_s": round(st.v, 4),
+        "omega_deg_s": round(math.degrees(st.omega), 2),
+        "left_m_s": round(st.left_vel, 4),
+        "right_m_s": round(st.right_vel, 4),
+        "battery_v": round(st.battery_v, 2),
+        "motors_enabled": st.motors_enabled,
+        "stall_left": st.stall_left,
+        "stall_right": st.stall_right,
+        "bumpers_front": st.bumpers_front,
+        "bumpers_rear": st.bumpers_rear,
+        "sonar_m": [None if r is None else round(r, 3) for r in st.sonar_range],
+    }
+
+
+@click.command()
+@_port_options
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+@handle_errors
+def info(port: str, baud: str, model: str | None, capture: str | None, as_json: bool) -> None:
+    """Connect, print the robot's identity, its CONFIG packet and one SIP in SI units, close.
+
+    The motors are never enabled. Units: m, m/s, deg, deg/s, V; CONFIG values are the
+    robot's raw units (mm/s, deg/s, ms).
+
+    Example: navfusion info --port /dev/ttyUSB0
+    """
+    _install_sigterm()
+    with _connect(port, baud, model, capture) as robot:
+        st = robot.wait_sip(2.0)
+        # a second SIP fills in the sonar of a P2OS robot (it fires a few per cycle)
+        try:
+            st = robot.wait_sip(0.5)
+        except (TimeoutError, Exception):
+            pass
+        ident = robot.identity
+        cfg = robot.config
+        out = {
+            "port": robot.description,
+            "baud": robot.baud,
+            "identity": {
+                "name": ident.name,
+                "class": ident.robot_class,
+                "subclass": ident.subclass,
+            },
+            "model": robot.params.name,
+            "config": packet_fields(cfg) if cfg is not None else None,
+            "sip": _si_state(st),
+            "stats": robot.stats().as_dict(),
+        }
+    if as_json:
+        click.echo(json.dumps(out))
+        return
+    click.echo(
+        f"robot:    {ident.name} ({ident.robot_class} / {ident.subclass}), "
+        f"{out['model']} parameters"
+    )
+    click.echo(f"port:     {out['port']}" + (f" at {out['baud']} baud" if out["baud"] else ""))
+    if cfg is None:
+        click.echo("config:   (the robot sent no CONFIG packet)")
+    else:
+        keys = (
+            "serial_number",
+            "version",
+            "trans_vel_top",
+            "rot_vel_top",
+            "trans_acc_top",
+            "rot_acc_top",
+            "sip_cycle",
+            "watchdog",
+            "host_baud",
+            "autobaud",
+        )
+        shown = ", ".join(f"{k}={getattr(cfg, k)}" for k in keys if getattr(cfg, k) is not None)
+        click.echo(f"config:   {shown}")
+    s = out["sip"]
+    click.echo(
+        f"pose:     x={s['x_m']:.3f} m  y={s['y_m']:.3f} m  heading={s['heading_deg']:.1f} deg"
+    )
+    click.echo(f"velocity: v={s['v_m_s']:.3f} m/s  omega={s['omega_deg_s']:.1f} deg/s")
+    click.echo(
+        f"battery:  {s['battery_v']:.1f} V   motors {'on' if s['motors_enabled'] else 'off'}"
+        f"   stall L/R {int(s['stall_left'])}/{int(s['stall_right'])}"
+    )
+    sonar = " ".join("-" if r is None else f"{r:.2f}" for r in s["sonar_m"])
+    click.echo(f"sonar m:  {sonar}")
+
+
+@click.command()
+@_port_options
+@click.option(
+    "--speed",
+    type=float,
+    default=0.0,
+    show_default=True,
+    metavar="M_S",
+    help="Forward speed in m/s (negative = backwards).",
+)
+@click.option(
+    "--turn-rate",
+    type=float,
+    default=0.0,
+    show_default=True,
+    metavar="DEG_S",
+    help="Turn rate in deg/s (positive = counter-clockwise / left).",
+)
+@click.option(
+    "--for",
+    "duration",
+    type=click.FloatRange(min=0.0),
+    required=True,
+    metavar="SECONDS",
+    help="How long to drive, in seconds; then the robot stops.",
+)
+@click.option(
+    "--deadman",
+    type=click.FloatRange(min=0.05),
+    default=0.5,
+    show_default=True,
+    metavar="SECONDS",
+    help="Host dead-man: stop if this program stalls this long.",
+)
+@handle_errors
+def drive(
+    port: str,
+    baud: str,
+    model: str | None,
+    capture: str | None,
+    speed: float,
+    turn_rate: float,
+    duration: float,
+    deadman: float,
+) -> None:
+    """Enable the motors, drive at --speed and --turn-rate for --for seconds, then stop.
+
+    The command is re-sent every SIP (100 ms). Ctrl-C (or SIGTERM) stops the robot at once
+    and exits 130. Limits are checked before anything moves: a speed the robot model cannot
+    do is refused, never clipped.
+
+    Example: navfusion drive --port mock --speed 0.2 --turn-rate 10 --for 3
+    """
+    _install_sigterm()
+    omega = math.radians(turn_rate)
+    try:
+        with _connect(port, baud, model, capture, deadman_s=deadman, reconnect=False) as robot:
+            # check the limits before enabling anything
+            robot._session.max_speed()  # noqa: SLF001 - warm the CONFIG-based limits
+            robot.enable_motors()
+            robot.set_velocity(speed, omega)
+            t_end = robot.wait_sip(2.0).t + duration
+            st = None
+            while True:
+                st = robot.wait_sip(2.0)
+                if st.t >= t_end:
+                    break
+                robot.set_velocity(speed, omega)
+            robot.stop()
+            click.echo(
+                f"drove {duration:.2f} s: x={st.x:.3f} m y={st.y:.3f} m "
+                f"heading={math.degrees(st.theta):.1f} deg; robot stopped"
+            )
+    except KeyboardInterrupt:
+        click.echo("interrupted: robot stopped", err=True)
+        sys.exit(EXIT_INTERRUPTED)

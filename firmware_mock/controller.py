@@ -1,0 +1,698 @@
+"""The mock microcontroller: a sans-I/O state machine that speaks the Pioneer bytes.
+
+Feed it the client's bytes with :meth:`MockRobot.receive`, move its clock with
+:meth:`MockRobot.advance_to`, and take the bytes its UART has finished sending with
+:meth:`MockRobot.read_output`. Nothing here does I/O or reads a clock: endpoints
+(:mod:`firmware_mock.endpoints`) and :class:`firmware_mock.simlink.SimLink` drive it.
+
+Firmware time runs in 10 ms ticks: each tick steps the physics; every 4th tick (40 ms) one
+transducer of each sonar bank fires; every 10th tick (100 ms) the SIP cycle sends a SIP
+while the connection is open. Profiles: ``p2os`` (a Pioneer 2 DX running P2OS) and
+``mobilesim`` (what MobileSim / AMRISim send). See docs/mock.md.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+from firmware_mock.link import Faults, Uart
+from firmware_mock.physics import Drive, MotionLimits, OdometryNoise
+from firmware_mock.sonar import SONAR_PERIOD_S, SonarRing
+from firmware_mock.world import Pose, World, load_world
+from p2dx.params import ModelParams, params_for_subclass
+from p2dx.protocol.commands import Cmd, CommandPacket, parse_command
+from p2dx.protocol.framer import Framer
+from p2dx.protocol.packet import frame
+from p2dx.protocol.sip import (
+    Config,
+    Sip,
+    encode_config,
+    encode_encoder,
+    encode_identity,
+    encode_sip,
+)
+
+TICK_S = 0.010
+_TICKS_PER_SIP = 10
+_TICKS_PER_SONAR = round(SONAR_PERIOD_S / TICK_S)
+_THPOS_UNITS = 4096  # firmware heading units per revolution
+BAUD_BY_CODE = {0: 9600, 1: 19200, 2: 38400, 3: 57600, 4: 115200}
+CODE_BY_BAUD = {v: k for k, v in BAUD_BY_CODE.items()}
+PROFILES = ("p2os", "mobilesim")
+
+_ACCEPTED_NOOP = {
+    Cmd.POLLING, Cmd.SAY, Cmd.BATTERYINFO, Cmd.GRIPPER, Cmd.ADSEL, Cmd.GRIPPERVAL,
+    Cmd.GRIPREQUEST, Cmd.PTUPOS, Cmd.TTY2, Cmd.GETAUX, Cmd.TCM2, Cmd.DOCK, Cmd.JOYDRIVE,
+    Cmd.JOYINFO, Cmd.GYRO, Cmd.SOUNDTOG, Cmd.ESTALL, Cmd.SETRVDIR,
+}
+
+
+@dataclass
+class Counters:
+    """What the firmware saw and did, for tests and logs."""
+
+    bad_packets: int = 0
+    """Checksum errors and impossible counts in the client's stream."""
+    garbage_bytes: int = 0
+    """Bytes outside any valid packet (the WMS2 preamble, line noise, corrupt packets)."""
+    unknown_commands: int = 0
+    bad_arguments: int = 0
+    ignored_not_open: int = 0
+    """Valid packets that mean nothing before the connection is open."""
+    commands: int = 0
+    sips_sent: int = 0
+    tx_dropped: int = 0
+    """Packets dropped because the UART buffer was full (baud budget)."""
+    watchdog_trips: int = 0
+    watchdog_warnings: int = 0
+    collisions: int = 0
+
+
+@dataclass(frozen=True)
+class LoggedCommand:
+    """One command the firmware acted on: time (s), number, name and parsed argument."""
+
+    t: float
+    cmd: int
+    name: str
+    value: int | None
+    data: bytes | None
+
+
+@dataclass
+class _Profile:
+    name: str
+    robot_name: str
+    subclass: str
+    sip_type_fixed: bool
+    extended_sip: bool
+    all_sonar_each_cycle: bool
+    watchdog_stops: bool
+    close_ends_session: bool
+    extended_config: bool
+    serial: str
+    version: str
+    digout: int
+
+
+def _profile(name: str) -> _Profile:
+    if name == "p2os":
+        return _Profile("p2os", "navfusion-mock", "p2dx", False, False, False, True, False,
+                        False, "NFM-0001", "1.M", 0x00)
+    if name == "mobilesim":
+        return _Profile("mobilesim", "MobileSim", "p3dx", True, True, True, False, True,
+                        True, "SIM", "S.0", 0xFF)
+    raise ValueError(f"unknown profile {name!r}; known: {', '.join(PROFILES)}")
+
+
+@dataclass
+class _Requests:
+    encoder: int = 0
+    io: int = 0
+    pending: list[bytes] = field(default_factory=list)
+
+
+class MockRobot:
+    """A software Pioneer microcontroller in a simulated world.
+
+    Args:
+        world: a :class:`World`, a built-in world name / file path, or None (empty).
+        profile: ``p2os`` (default) or ``mobilesim``.
+        seed: seeds odometry and sonar noise (only used when noise is on).
+        name, robot_class, subclass: the SYNC2 identity (defaults per profile: p2os
+            ``navfusion-mock`` / ``Pioneer`` / ``p2dx``; mobilesim ``MobileSim`` / ``Pioneer`` /
+            ``p3dx``). The subclass also selects the model parameters (conversion factors,
+            sonar poses, radius).
+        start: true start pose (default: the world's start).
+        baud: initial HOST-port baud (bits/s); ``paced`` False sends output unpaced (TCP).
+        limits: firmware motion limits (CONFIG values); defaults in docs/mock.md.
+        odometry_noise: odometry error model (off by default).
+        sonar_noise_m, sonar_dropout: sonar noise (off by default).
+        faults: fault injection (see :class:`firmware_mock.link.Faults`).
+        watchdog_s: firmware watchdog (s).
+        battery_v: reported battery voltage (V).
+        t0: initial firmware time (s).
+    """
+
+    def __init__(
+        self,
+        world: World | str | None = None,
+        profile: str = "p2os",
+        *,
+        seed: int | None = None,
+        name: str | None = None,
+        robot_class: str = "Pioneer",
+        subclass: str | None = None,
+        start: Pose | None = None,
+        baud: int = 9600,
+        paced: bool = True,
+        limits: MotionLimits | None = None,
+        odometry_noise: OdometryNoise | None = None,
+        sonar_noise_m: float = 0.0,
+        sonar_dropout: float = 0.0,
+        faults: Faults | None = None,
+        watchdog_s: float = 2.0,
+        battery_v: float = 13.0,
+        t0: float = 0.0,
+    ) -> None:
+        self.profile = _profile(profile)
+        self.world = world if isinstance(world, World) or world is None else load_world(world)
+        self.name = name if name is not None else self.profile.robot_name
+        self.robot_class = robot_class
+        self.subclass = subclass if subclass is not None else self.profile.subclass
+        self.params: ModelParams = params_for_subclass(self.subclass)
+        self.limits = limits if limits is not None else MotionLimits()
+        self.watchdog_s = watchdog_s
+        self.battery_v = battery_v
+        self.faults = faults if faults is not None else Faults()
+        self.seed = seed
+        self.drive = Drive(
+            world=self.world,
+            radius_m=self.params.robot_radius_m,
+            track_mm=2.0 / self.params.diff_conv_factor,
+            start=start if start is not None else (self.world.start if self.world else Pose()),
+            limits=self.limits,
+            noise=odometry_noise if odometry_noise is not None else OdometryNoise(),
+            seed=seed,
+        )
+        self.sonar = SonarRing(
+            self.params.sonar_poses, noise_sigma_m=sonar_noise_m, dropout=sonar_dropout,
+            seed=None if seed is None else seed + 1,
+        )
+        self._banks = self.sonar.banks()
+        self.paced = paced
+        self.uart = Uart(baud if paced else 0)
+        self.baud = baud
+        """The HOST-port baud the firmware expects (bits/s), also when unpaced."""
+        self.framer = Framer(stale_after_s=0.5)
+        self.counters = Counters()
+        self.commands: deque[LoggedCommand] = deque(maxlen=10000)
+        self._tick = 0
+        self._t0 = float(t0)
+        self._delayed: list[tuple[float, int, bytes]] = []
+        self._seq = 0
+        self.link_down = False
+        """Set when a ``disconnect`` fault fires; endpoints then drop the client."""
+        self.session_ended = False
+        """Set when a mobilesim CLOSE ends the session; endpoints close the connection."""
+        self._reset_connection()
+
+    # ------------------------------------------------------------------ state
+    def _reset_connection(self) -> None:
+        self.state = "wait"  # wait | ready (after SYNC2) | open
+        self.motors_enabled = False
+        self.sonar_on = True
+        self.watchdog_tripped = False
+        self._watch_warned = False
+        self._last_cmd_t = self.now
+        self._fired: list[tuple[int, float, float, float]] = []
+        self._slot = 0
+        self._req = _Requests()
+        self.digout = self.profile.digout
+        self.bumpstall = 0
+        self.estopped = False
+        self.drive.stop()
+
+    @property
+    def now(self) -> float:
+        """Firmware time (s)."""
+        return self._t0 + self._tick * TICK_S
+
+    @property
+    def is_open(self) -> bool:
+        """True between OPEN and CLOSE (SIPs are being sent)."""
+        return self.state == "open"
+
+    @property
+    def true_pose(self) -> Pose:
+        """The robot's real pose in the world (m, rad)."""
+        d = self.drive
+        return Pose(d.x, d.y, d.theta)
+
+    @property
+    def odometry(self) -> Pose:
+        """The firmware's dead-reckoned pose since OPEN / SETO (m, rad)."""
+        d = self.drive
+        return Pose(d.odo_x / 1000.0, d.odo_y / 1000.0, d.odo_th)
+
+    @property
+    def wheel_speeds(self) -> tuple[float, float]:
+        """Current (left, right) wheel speeds (m/s)."""
+        left, right = self.drive.wheel_speeds
+        return left / 1000.0, right / 1000.0
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """Current (v m/s, omega rad/s)."""
+        return self.drive.v / 1000.0, math.radians(self.drive.w)
+
+    @property
+    def stalled(self) -> bool:
+        """True while a wheel is stalled (pushing into an obstacle)."""
+        return self.drive.stall_left or self.drive.stall_right
+
+    def new_session(self) -> None:
+        """Start over as for a new connection (mobilesim: each TCP client is one session)."""
+        self._reset_connection()
+        self.session_ended = False
+        self.framer = Framer(stale_after_s=0.5)
+
+    # ------------------------------------------------------------------ input
+    def receive(self, data: bytes) -> None:
+        """Bytes from the client, arriving at the current firmware time."""
+        if not data:
+            return
+        data2, _ = self.faults.apply("c2r", self.now, bytes(data))
+        if data2 is None:
+            return
+        st = self.framer.stats
+        b0, c0 = st.garbage_bytes, st.checksum_errors + st.bad_counts
+        pkts = self.framer.feed(data2, self.now)
+        self.counters.garbage_bytes += st.garbage_bytes - b0
+        self.counters.bad_packets += st.checksum_errors + st.bad_counts - c0
+        for p in pkts:
+            self._handle(parse_command(p))
+
+    def _log(self, cp: CommandPacket) -> None:
+        self.commands.append(LoggedCommand(self.now, cp.cmd, cp.name, cp.value, cp.data))
+
+    def _handle(self, cp: CommandPacket) -> None:
+        c = cp.cmd
+        bare = cp.arg_type is None
+        if self.state != "open":
+            if c in (0, 1, 2) and bare:
+                self._log(cp)
+                if c == 2:
+                    self._emit(encode_identity(self.name, self.robot_class, self.subclass))
+                    self.state = "ready"
+                elif c == 1 and self.state == "ready":
+                    self._open()
+                else:
+                    self._emit(frame(bytes((c,))))  # echo SYNC0 / SYNC1
+                    self.state = "wait"
+            elif c == Cmd.OPEN:  # OPEN with an argument (ARIA's "dislodge", or after SYNC2)
+                self._log(cp)
+                self._open()
+            elif c == Cmd.CLOSE:
+                self._log(cp)  # CLOSE int 1 to a closed robot: nothing to do
+            else:
+                self.counters.ignored_not_open += 1
+            return
+        self.counters.commands += 1
+        self._last_cmd_t = self.now
+        if self.watchdog_tripped:
+            self.watchdog_tripped = False
+        self._watch_warned = False
+        handler = _HANDLERS.get(c)
+        if handler is None:
+            if c in _ACCEPTED_NOOP:
+                self._log(cp)
+            else:
+                self.counters.unknown_commands += 1
+            return
+        if cp.problem is not None:
+            self.counters.bad_arguments += 1
+        self._log(cp)
+        handler(self, cp)
+
+    def _open(self) -> None:
+        self.state = "open"
+        self.motors_enabled = False
+        self.sonar_on = True
+        self._last_cmd_t = self.now
+        self.watchdog_tripped = False
+        self.drive.stop()
+        self.drive.v = self.drive.w = 0.0
+        self.drive.reset_odometry()
+        self._fired = []
+
+    def _close(self) -> None:
+        self.drive.stop()
+        self.drive.v = self.drive.w = 0.0
+        self._reset_connection()
+        if self.profile.close_ends_session:
+            self.session_ended = True
+
+    # ------------------------------------------------------------------ commands
+    def _arg(self, cp: CommandPacket, default: int | None = None) -> int | None:
+        return cp.value if cp.value is not None else default
+
+    def _c_pulse(self, cp: CommandPacket) -> None:
+        pass
+
+    def _c_close(self, cp: CommandPacket) -> None:
+        self._close()
+
+    def _c_enable(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is None:
+            return
+        self.motors_enabled = v != 0
+        self.estopped = False
+        self.drive.stop()
+
+    def _c_seta(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is None or v == 0:
+            return
+        lim = self.limits
+        if v > 0:
+            lim.trans_accel = min(v, lim.trans_acc_top)
+        else:
+            lim.trans_decel = min(-v, lim.trans_acc_top)
+
+    def _c_setra(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is None or v == 0:
+            return
+        lim = self.limits
+        if v > 0:
+            lim.rot_accel = min(v, lim.rot_acc_top)
+        else:
+            lim.rot_decel = min(-v, lim.rot_acc_top)
+
+    def _c_setv(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None and v >= 0:
+            self.limits.trans_vel_max = min(v, self.limits.trans_vel_top)
+
+    def _c_setrv(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None and v >= 0:
+            self.limits.rot_vel_max = min(v, self.limits.rot_vel_top)
+
+    def _c_seto(self, cp: CommandPacket) -> None:
+        self.drive.reset_odometry()
+
+    def _motion_ok(self) -> bool:
+        return self.motors_enabled
+
+    def _c_vel(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None and self._motion_ok():
+            self.drive.set_vel(v)
+
+    def _c_rvel(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None and self._motion_ok():
+            self.drive.set_rvel(v)
+
+    def _c_move(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None and self._motion_ok():
+            self.drive.set_move(v)
+
+    def _c_head(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None and self._motion_ok():
+            self.drive.set_head(v)
+
+    def _c_dhead(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None and self._motion_ok():
+            self.drive.set_dhead(v)
+
+    def _c_dchead(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is None or not self._motion_ok():
+            return
+        d = self.drive
+        base = d.head_target if d.rot_mode == "head" else math.degrees(d.odo_th)
+        d.set_head(base + v)
+
+    def _c_vel2(self, cp: CommandPacket) -> None:
+        hl = cp.high_low
+        if hl is None or not self._motion_ok():
+            return
+        left, right = hl
+        k = self.params.vel2_divisor
+        self.drive.set_wheels(left * k, right * k)
+
+    def _c_stop(self, cp: CommandPacket) -> None:
+        self.drive.stop()
+
+    def _c_estop(self, cp: CommandPacket) -> None:
+        self.drive.estop()
+        self.estopped = True
+
+    def _c_sonar(self, cp: CommandPacket) -> None:
+        v = self._arg(cp, 1)
+        self.sonar_on = v != 0
+        if not self.sonar_on:
+            self._fired = []
+
+    def _c_digout(self, cp: CommandPacket) -> None:
+        r = cp.raw16
+        if r is None:
+            return
+        mask, val = r >> 8, r & 0xFF
+        self.digout = (self.digout & ~mask & 0xFF) | (val & mask)
+
+    def _c_config(self, cp: CommandPacket) -> None:
+        self._emit(self.config_packet())
+
+    def _c_encoder(self, cp: CommandPacket) -> None:
+        v = self._arg(cp, 1)
+        self._req.encoder = v if v >= 2 else 0
+        if v == 1:
+            self._emit(self._encoder_packet())
+
+    def _c_ioreq(self, cp: CommandPacket) -> None:
+        v = self._arg(cp, 1)
+        self._req.io = v if v >= 2 else 0
+        if v == 1:
+            self._emit(self._io_packet())
+
+    def _c_bumpstall(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is not None:
+            self.bumpstall = v
+
+    def _c_hostbaud(self, cp: CommandPacket) -> None:
+        v = self._arg(cp)
+        if v is None or v not in BAUD_BY_CODE:
+            self.counters.bad_arguments += 1
+            return
+        self.baud = BAUD_BY_CODE[v]
+        if self.paced:
+            self.uart.set_baud(self.baud, self.now)
+
+    # ------------------------------------------------------------------ packets out
+    def config_packet(self) -> bytes:
+        """The CONFIG (0x20) reply as a wire packet."""
+        lim, pr = self.limits, self.profile
+        cfg = dict(
+            robot_type=self.robot_class, subtype=self.subclass, serial_number=pr.serial,
+            four_mots=0, rot_vel_top=lim.rot_vel_top, trans_vel_top=lim.trans_vel_top,
+            rot_acc_top=lim.rot_acc_top, trans_acc_top=lim.trans_acc_top, pwm_max=500,
+            name=self.name, sip_cycle=100, host_baud=CODE_BY_BAUD.get(self.baud, 0),
+            aux1_baud=0, gripper=0, front_sonar=1, rear_sonar=1, low_battery=110,
+            rev_count=16570, watchdog=round(self.watchdog_s * 1000), p2mpacs=0,
+            stall_val=400, stall_count=200, joy_vel=300, joy_rvel=40,
+            rot_vel_max=lim.rot_vel_max, trans_vel_max=lim.trans_vel_max,
+            rot_accel=lim.rot_accel, rot_decel=lim.rot_decel, rot_kp=40, rot_kv=20, rot_ki=0,
+            trans_accel=lim.trans_accel, trans_decel=lim.trans_decel, trans_kp=40,
+            trans_kv=30, trans_ki=0,
+        )
+        if pr.extended_config:
+            cfg.update(
+                front_bumps=0, rear_bumps=0, charger=0, sonar_cycle=40, autobaud=2,
+                has_gyro=0, drift_factor=0, aux2_baud=0, aux3_baud=0, ticks_mm=0,
+                shutdown_volts=0, version=pr.version, gyro_cw=0, gyro_ccw=0,
+                kinematics_delay=0, lat_vel_top=0, lat_acc_top=0, lat_vel_max=0, lat_accel=0,
+                lat_decel=0, charge_threshold=0,
+            )
+        return encode_config(Config(**cfg))
+
+    def _encoder_packet(self) -> bytes:
+        ticks_per_mm = 76.0  # P2DX: 500-line encoders x4, 19.7:1 gearing, 165 mm wheels
+        d = self.drive
+
+        def i32(v: float) -> int:
+            return (int(round(v)) + 2**31) % 2**32 - 2**31
+
+        return encode_encoder(i32(d.enc_left * ticks_per_mm), i32(d.enc_right * ticks_per_mm))
+
+    def _io_packet(self) -> bytes:
+        body = bytes((0xF0, 1, 0xFF, 1, self.digout, 5)) + b"\x00\x00" * 5
+        return frame(body)
+
+    def sip(self) -> Sip:
+        """The SIP the firmware would send now (without consuming sonar readings)."""
+        return self._build_sip(())
+
+    def _build_sip(self, sonar: tuple[tuple[int, int], ...]) -> Sip:
+        d, pr, p = self.drive, self.profile, self.params
+        xpos = int(round(d.odo_x / p.dist_conv_factor)) & 0xFFFF
+        ypos = int(round(d.odo_y / p.dist_conv_factor)) & 0xFFFF
+        th = int(round(d.odo_th / (2 * math.pi / _THPOS_UNITS))) % _THPOS_UNITS
+        if pr.name == "mobilesim" and th >= _THPOS_UNITS // 2:
+            th -= _THPOS_UNITS
+        left, right = d.wheel_speeds
+        stall = (
+            (1 if d.stall_left else 0) | ((d.bumpers_rear & 0x1F) << 1)
+            | (0x100 if d.stall_right else 0) | ((d.bumpers_front & 0x1F) << 9)
+        )
+        flags = (1 if self.motors_enabled else 0) | (0x1E if self.sonar_on else 0)
+        if self.estopped:
+            flags |= 0x20
+        if pr.name == "p2os":
+            sip_type = 0x33 if d.moving else 0x32
+            if d.rot_mode == "head":
+                control = int(round(math.radians(d.head_target) / (2 * math.pi / 4096))) % 4096
+            else:
+                control = th
+        else:
+            sip_type, control = 0x32, 0
+        extra = {}
+        if pr.extended_sip:
+            extra = dict(
+                battery_x10=int(round(self.battery_v * 10)), charge_state=0,
+                rotvel=int(round(d.w * 10)), fault_flags=0, latvel=0, temperature=-127,
+                state_of_charge=0,
+            )
+        vc = p.vel_conv_factor
+        return Sip(
+            type=sip_type, xpos=xpos, ypos=ypos, thpos=th,
+            lvel=int(round(left / vc)), rvel=int(round(right / vc)),
+            battery=min(255, int(round(self.battery_v * 10))), stall_bumpers=stall,
+            control=control, flags=flags, compass=0, sonar=sonar,
+            grip_state=0, anport=5 if pr.name == "p2os" else 0, analog=0, digin=0xFF,
+            digout=self.digout, **extra,
+        )
+
+    def _emit(self, packet: bytes) -> None:
+        data, delay = self.faults.apply("r2c", self.now, packet)
+        if data is None:
+            return
+        if delay > 0:
+            self._seq += 1
+            heapq.heappush(self._delayed, (self.now + delay, self._seq, data))
+            return
+        if not self.uart.write(data, self.now):
+            self.counters.tx_dropped += 1
+
+    # ------------------------------------------------------------------ time
+    def advance_to(self, t_s: float) -> None:
+        """Run the firmware up to time ``t_s`` (s): physics, sonar, SIP cycle, watchdog."""
+        n = int(math.floor((t_s - self._t0) / TICK_S + 1e-9))
+        while self._tick < n:
+            self._tick += 1
+            self._run_tick()
+
+    def _run_tick(self) -> None:
+        t = self.now
+        if self._delayed:
+            while self._delayed and self._delayed[0][0] <= t:
+                _, _, data = heapq.heappop(self._delayed)
+                if not self.uart.write(data, t):
+                    self.counters.tx_dropped += 1
+        if self.faults.faults and self.faults.disconnect_due(t):
+            self.link_down = True
+        d = self.drive
+        if self.state == "open":
+            if t - self._last_cmd_t > self.watchdog_s:
+                if self.profile.watchdog_stops:
+                    if not self.watchdog_tripped:
+                        self.watchdog_tripped = True
+                        self.counters.watchdog_trips += 1
+                elif not self._watch_warned:
+                    self._watch_warned = True
+                    self.counters.watchdog_warnings += 1
+            c0 = d.collisions
+            d.step(TICK_S, self.motors_enabled and not self.estopped, self.watchdog_tripped)
+            self.counters.collisions += d.collisions - c0
+            if self.sonar_on and not self.profile.all_sonar_each_cycle:
+                if self._tick % _TICKS_PER_SONAR == 0:
+                    k = self._slot
+                    self._slot += 1
+                    for bank in self._banks:
+                        self._fired.append((bank[k % len(bank)], d.x, d.y, d.theta))
+            if self._tick % _TICKS_PER_SIP == 0:
+                self._sip_cycle()
+        elif d.moving:
+            d.step(TICK_S, False)
+
+    def _sip_cycle(self) -> None:
+        d = self.drive
+        if not self.sonar_on:
+            firings: list[tuple[int, float, float, float]] = []
+        elif self.profile.all_sonar_each_cycle:
+            firings = [(i, d.x, d.y, d.theta) for i in range(self.sonar.count)]
+        else:
+            firings, self._fired = self._fired, []
+        readings: tuple[tuple[int, int], ...] = ()
+        if firings:
+            ranges = self.sonar.measure(self.world, firings)
+            rc = self.params.range_conv_factor
+            readings = tuple(
+                (f[0], min(0xFFFF, int(round(r * 1000.0 / rc))))
+                for f, r in zip(firings, ranges, strict=True)
+            )
+        self._emit(encode_sip(self._build_sip(readings)))
+        self.counters.sips_sent += 1
+        if self._req.encoder:
+            self._emit(self._encoder_packet())
+        if self._req.io:
+            self._emit(self._io_packet())
+
+    # ------------------------------------------------------------------ output
+    def read_output(self) -> bytes:
+        """Bytes the UART has finished transmitting by the current firmware time."""
+        return self.uart.pump(self.now)
+
+    @property
+    def output_queued(self) -> int:
+        """Bytes waiting in the UART (not yet transmitted)."""
+        return self.uart.queued
+
+    def next_output_time(self, nbytes: int = 1) -> float:
+        """Earliest firmware time at which ``nbytes`` more output bytes can be read.
+
+        Without queued bytes this is the next tick that may produce output (the next SIP
+        cycle when open, a delayed packet, or +inf when the robot is waiting and silent).
+        """
+        if self.uart.queued:
+            return max(self.now, self.uart.last_t + self.uart.time_until(nbytes))
+        cands = []
+        if self.state == "open":
+            nxt = (self._tick // _TICKS_PER_SIP + 1) * _TICKS_PER_SIP
+            cands.append(self._t0 + nxt * TICK_S)
+        if self._delayed:
+            cands.append(self._delayed[0][0])
+        if self.faults.faults:
+            cands.append(self.now + TICK_S)
+        return min(cands) if cands else math.inf
+
+
+_HANDLERS = {
+    Cmd.PULSE: MockRobot._c_pulse,
+    Cmd.OPEN: MockRobot._c_pulse,
+    Cmd.CLOSE: MockRobot._c_close,
+    Cmd.ENABLE: MockRobot._c_enable,
+    Cmd.SETA: MockRobot._c_seta,
+    Cmd.SETV: MockRobot._c_setv,
+    Cmd.SETO: MockRobot._c_seto,
+    Cmd.MOVE: MockRobot._c_move,
+    Cmd.ROTATE: MockRobot._c_rvel,
+    Cmd.SETRV: MockRobot._c_setrv,
+    Cmd.VEL: MockRobot._c_vel,
+    Cmd.HEAD: MockRobot._c_head,
+    Cmd.DHEAD: MockRobot._c_dhead,
+    Cmd.RVEL: MockRobot._c_rvel,
+    Cmd.DCHEAD: MockRobot._c_dchead,
+    Cmd.SETRA: MockRobot._c_setra,
+    Cmd.SONAR: MockRobot._c_sonar,
+    Cmd.STOP: MockRobot._c_stop,
+    Cmd.ESTOP: MockRobot._c_estop,
+    Cmd.DIGOUT: MockRobot._c_digout,
+    Cmd.VEL2: MockRobot._c_vel2,
+    Cmd.CONFIG: MockRobot._c_config,
+    Cmd.ENCODER: MockRobot._c_encoder,
+    Cmd.IOREQUEST: MockRobot._c_ioreq,
+    Cmd.BUMPSTALL: MockRobot._c_bumpstall,
+    Cmd.HOSTBAUD: MockRobot._c_hostbaud,
+}

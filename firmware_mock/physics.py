@@ -1,0 +1,318 @@
+"""Differential-drive motion of the mock robot: setpoints, limits, true pose and odometry.
+
+Raw firmware units at the interface (mm, mm/s, mm/s², deg, deg/s, deg/s²) because that is
+what the commands carry; the true pose is kept in SI (m, rad) for the world.
+
+Model (as P2OS / ARCOS describe their motor servers):
+
+* Translation and rotation have separate velocity setpoints; each current velocity moves
+  toward its setpoint at the acceleration limit when speeding up and at the deceleration
+  limit when slowing down (or reversing), and is capped at TRANSVELMAX / ROTVELMAX.
+* Position modes: MOVE (distance) and HEAD / DHEAD (heading) pick a velocity setpoint each
+  step that stops at the target at the deceleration limit.
+* VEL2 wheel speeds are recomposed into translation / rotation (ARCOS manual) and get the
+  same limits.
+* Wheel speeds: left = v - w * track / 2, right = v + w * track / 2, with the track implied by
+  DiffConvFactor (rot. vel = (R - L) / 2 * DiffConvFactor rad/s, i.e. track = 2 / 0.0056 mm).
+* The footprint is a disc of the model's RobotRadius (250 mm for a P2DX); a step that would
+  make it touch an obstacle is not taken: both wheels stall, current speeds drop to zero.
+* Odometry integrates the wheel speeds the encoders see; with noise off it equals the
+  true pose exactly (relative to the start pose).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import dataclass, field
+
+from firmware_mock.world import Pose, World
+
+
+@dataclass
+class MotionLimits:
+    """Firmware motion limits (raw units). Defaults: see docs/mock.md "Defaults".
+
+    ``*_top`` are the FLASH ceilings (CONFIG TRANSVELTOP ...); the others are the working
+    values a client changes with SETV / SETRV / SETA / SETRA.
+    """
+
+    trans_vel_top: int = 1500
+    rot_vel_top: int = 360
+    trans_acc_top: int = 2000
+    rot_acc_top: int = 500
+    trans_vel_max: int = 1200
+    rot_vel_max: int = 300
+    trans_accel: int = 300
+    trans_decel: int = 300
+    rot_accel: int = 100
+    rot_decel: int = 100
+
+
+@dataclass
+class OdometryNoise:
+    """Seeded odometry error: per-wheel scale error (drawn once) and per-step noise.
+
+    ``scale_sigma``: std of the fixed relative scale error of each wheel's encoder;
+    ``step_sigma``: std of the relative error of each step's wheel distance;
+    ``slip_sigma``: std of relative slip of the true motion (encoders see the commanded
+    wheel speed, the floor moves the robot by a slightly different amount).
+    """
+
+    scale_sigma: float = 0.0
+    step_sigma: float = 0.0
+    slip_sigma: float = 0.0
+
+    @property
+    def enabled(self) -> bool:
+        """True if any noise term is non-zero."""
+        return self.scale_sigma > 0 or self.step_sigma > 0 or self.slip_sigma > 0
+
+
+def _approach(cur: float, target: float, accel: float, decel: float, dt: float) -> float:
+    """Move ``cur`` toward ``target``: accel when |speed| grows, decel when it shrinks."""
+    if cur == target:
+        return cur
+    speeding_up = (cur >= 0 and target > cur) or (cur <= 0 and target < cur)
+    rate = accel if speeding_up else decel
+    step = rate * dt
+    if target > cur:
+        nxt = cur + step
+        # Crossing zero while reversing: stop at zero first (decel), then accel.
+        if cur < 0 < nxt and not speeding_up:
+            return 0.0 if target > 0 else min(nxt, target)
+        return min(nxt, target)
+    nxt = cur - step
+    if cur > 0 > nxt and not speeding_up:
+        return 0.0 if target < 0 else max(nxt, target)
+    return max(nxt, target)
+
+
+@dataclass
+class Drive:
+    """Motor server state and integrator.
+
+    Args:
+        world: obstacles (None: empty world).
+        radius_m: footprint radius (m).
+        track_mm: distance between the wheels (mm).
+        start: true start pose.
+        limits: firmware limits.
+        noise: odometry noise model (off by default).
+        seed: RNG seed for the noise.
+    """
+
+    world: World | None = None
+    radius_m: float = 0.25
+    track_mm: float = 2.0 / 0.0056
+    start: Pose = field(default_factory=Pose)
+    limits: MotionLimits = field(default_factory=MotionLimits)
+    noise: OdometryNoise = field(default_factory=OdometryNoise)
+    seed: int | None = None
+
+    def __post_init__(self) -> None:
+        self.rng = random.Random(self.seed)
+        self.x, self.y, self.theta = self.start.x, self.start.y, self.start.theta
+        # odometry (mm, rad) relative to the origin set at OPEN / SETO
+        self.odo_x = 0.0
+        self.odo_y = 0.0
+        self.odo_th = 0.0
+        self.enc_left = 0.0  # mm of wheel travel the encoders saw
+        self.enc_right = 0.0
+        self.v = 0.0  # current translational velocity, mm/s
+        self.w = 0.0  # current rotational velocity, deg/s
+        self.mode = "vel"  # vel | move | wheels
+        self.v_set = 0.0
+        self.w_set = 0.0
+        self.rot_mode = "vel"  # vel | head
+        self.move_left = 0.0  # mm still to travel in MOVE mode (signed)
+        self.head_target = 0.0  # odometry heading target, deg
+        self.stall_left = False
+        self.stall_right = False
+        self.bumpers_front = 0
+        self.bumpers_rear = 0
+        self.collisions = 0
+        self._free = -1.0  # guaranteed collision-free travel left (m), < 0 = recompute
+        n = self.noise
+        self._scale_l = 1.0 + (self.rng.gauss(0, n.scale_sigma) if n.scale_sigma else 0.0)
+        self._scale_r = 1.0 + (self.rng.gauss(0, n.scale_sigma) if n.scale_sigma else 0.0)
+
+    # ------------------------------------------------------------------ setpoints
+    def set_vel(self, v_mm_s: float) -> None:
+        """VEL: translational velocity setpoint (mm/s)."""
+        if self.mode == "wheels":
+            self.w_set = 0.0 if self.rot_mode == "vel" else self.w_set
+        self.mode = "vel"
+        self.v_set = float(v_mm_s)
+
+    def set_rvel(self, w_deg_s: float) -> None:
+        """RVEL / ROTATE: rotational velocity setpoint (deg/s)."""
+        if self.mode == "wheels":
+            self.mode = "vel"
+            self.v_set = 0.0
+        self.rot_mode = "vel"
+        self.w_set = float(w_deg_s)
+
+    def set_move(self, dist_mm: float) -> None:
+        """MOVE: translate ``dist_mm`` (signed) from here, stopping at the decel limit."""
+        self.mode = "move"
+        self.move_left = float(dist_mm)
+
+    def set_head(self, heading_deg: float) -> None:
+        """HEAD: turn to the absolute odometry heading (deg)."""
+        if self.mode == "wheels":
+            self.mode = "vel"
+            self.v_set = 0.0
+        self.rot_mode = "head"
+        self.head_target = float(heading_deg)
+
+    def set_dhead(self, delta_deg: float) -> None:
+        """DHEAD: turn by ``delta_deg`` relative to the current heading."""
+        self.set_head(math.degrees(self.odo_th) + delta_deg)
+
+    def set_wheels(self, left_mm_s: float, right_mm_s: float) -> None:
+        """VEL2: wheel velocities (mm/s), recomposed into translation and rotation."""
+        self.mode = "wheels"
+        self.rot_mode = "vel"
+        self.v_set = (left_mm_s + right_mm_s) / 2.0
+        self.w_set = math.degrees((right_mm_s - left_mm_s) / self.track_mm)
+
+    def stop(self) -> None:
+        """STOP: both setpoints to zero (decelerates at the limits; motors stay enabled)."""
+        self.mode = "vel"
+        self.rot_mode = "vel"
+        self.v_set = 0.0
+        self.w_set = 0.0
+
+    def estop(self) -> None:
+        """E_STOP: stop at once, overriding deceleration."""
+        self.stop()
+        self.v = 0.0
+        self.w = 0.0
+
+    def reset_odometry(self) -> None:
+        """SETO / OPEN: odometry origin at the current pose."""
+        self.odo_x = self.odo_y = self.odo_th = 0.0
+        if self.rot_mode == "head":
+            self.rot_mode = "vel"
+            self.w_set = 0.0
+
+    # ------------------------------------------------------------------ integration
+    @property
+    def wheel_speeds(self) -> tuple[float, float]:
+        """Current (left, right) wheel velocities, mm/s."""
+        half = math.radians(self.w) * self.track_mm / 2.0
+        return self.v - half, self.v + half
+
+    @property
+    def moving(self) -> bool:
+        """True while either velocity is non-zero."""
+        return self.v != 0.0 or self.w != 0.0
+
+    def _targets(self, enabled: bool) -> tuple[float, float]:
+        lim = self.limits
+        if not enabled:
+            return 0.0, 0.0
+        vmax, wmax = float(lim.trans_vel_max), float(lim.rot_vel_max)
+        if self.mode == "move":
+            d = self.move_left
+            if abs(d) < 0.5:
+                vt = 0.0
+            else:
+                vt = math.copysign(min(vmax, math.sqrt(2.0 * lim.trans_decel * abs(d))), d)
+        else:
+            vt = max(-vmax, min(vmax, self.v_set))
+        if self.rot_mode == "head":
+            err = (self.head_target - math.degrees(self.odo_th) + 180.0) % 360.0 - 180.0
+            if abs(err) < 0.2:
+                wt = 0.0
+            else:
+                wt = math.copysign(min(wmax, math.sqrt(2.0 * lim.rot_decel * abs(err))), err)
+        else:
+            wt = max(-wmax, min(wmax, self.w_set))
+        return vt, wt
+
+    def step(self, dt: float, enabled: bool, halted: bool = False) -> None:
+        """Advance ``dt`` seconds. ``enabled``: motors on; ``halted``: watchdog stop."""
+        lim = self.limits
+        if halted:
+            vt, wt = 0.0, 0.0
+        else:
+            vt, wt = self._targets(enabled)
+        if not enabled:
+            # Motors off: the wheels are not driven; model it as an immediate stop.
+            self.v = self.w = 0.0
+        else:
+            self.v = _approach(self.v, vt, lim.trans_accel, lim.trans_decel, dt)
+            self.w = _approach(self.w, wt, lim.rot_accel, lim.rot_decel, dt)
+        if self.v == 0.0 and self.w == 0.0:
+            if vt == 0.0 and wt == 0.0:
+                self.stall_left = self.stall_right = False
+            return
+        left, right = self.wheel_speeds
+        self._integrate(left * dt, right * dt)
+
+    def _integrate(self, dl_mm: float, dr_mm: float) -> None:
+        n = self.noise
+        rng = self.rng
+        # true motion (slip: the floor moves the robot a bit differently than the wheels)
+        tl, tr = dl_mm, dr_mm
+        if n.slip_sigma:
+            tl *= 1.0 + rng.gauss(0, n.slip_sigma)
+            tr *= 1.0 + rng.gauss(0, n.slip_sigma)
+        ds = (tl + tr) / 2000.0  # m
+        dth = (tr - tl) / self.track_mm
+        mid = self.theta + dth / 2.0
+        nx = self.x + ds * math.cos(mid)
+        ny = self.y + ds * math.sin(mid)
+        if self.world is not None and self._blocked(nx, ny, abs(ds)):
+            self.v = self.w = 0.0
+            self.stall_left = self.stall_right = True
+            self.collisions += 1
+            return
+        self.x, self.y = nx, ny
+        self.theta = math.remainder(self.theta + dth, math.tau)
+        self.stall_left = self.stall_right = False
+        # odometry: what the encoders saw
+        el, er = dl_mm * self._scale_l, dr_mm * self._scale_r
+        if n.step_sigma:
+            el *= 1.0 + rng.gauss(0, n.step_sigma)
+            er *= 1.0 + rng.gauss(0, n.step_sigma)
+        self.enc_left += el
+        self.enc_right += er
+        ods = (el + er) / 2.0
+        odth = (er - el) / self.track_mm
+        omid = self.odo_th + odth / 2.0
+        self.odo_x += ods * math.cos(omid)
+        self.odo_y += ods * math.sin(omid)
+        self.odo_th = math.remainder(self.odo_th + odth, math.tau)
+        if self.mode == "move":
+            self.move_left -= ods
+
+    def _blocked(self, nx: float, ny: float, travel: float) -> bool:
+        """Collision test of the footprint at (nx, ny), with a free-travel budget cache."""
+        self._free -= travel
+        if self._free > 0.0:
+            return False
+        world = self.world
+        assert world is not None
+        d, px, py = world.clearance(nx, ny)
+        if d >= self.radius_m:
+            self._free = d - self.radius_m
+            self.bumpers_front = self.bumpers_rear = 0
+            return False
+        self._free = -1.0
+        if d >= world.clearance(self.x, self.y)[0] - 1e-9 and (nx, ny) != (self.x, self.y):
+            return False  # in contact but moving away (or along): allowed
+        if (nx, ny) == (self.x, self.y):
+            return False  # turning in place never changes a disc's footprint
+        # contact bearing in the robot frame -> bumper segment bits (5 front, 5 rear)
+        bearing = math.remainder(math.atan2(py - self.y, px - self.x) - self.theta, math.tau)
+        if abs(bearing) <= math.pi / 2:
+            seg = min(4, int((math.pi / 2 - bearing) / (math.pi / 5)))  # 0 = left .. 4 = right
+            self.bumpers_front |= 1 << seg
+        else:
+            b = math.remainder(bearing - math.pi, math.tau)  # 0 = straight back
+            seg = min(4, max(0, int((b + math.pi / 2) / (math.pi / 5))))
+            self.bumpers_rear |= 1 << seg
+        return True

@@ -1,0 +1,199 @@
+"""In-process links to a :class:`MockRobot` implementing :class:`p2dx.transport_base.Transport`.
+
+* :class:`SimLink`: simulated time. A client ``read`` advances the shared
+  :class:`~p2dx.clock.SimClock` until the robot's UART has delivered bytes or the timeout
+  passes, so a mission runs far faster than real time with the same bytes.
+* :class:`ThreadLink`: real time. The robot runs on a background thread paced by
+  :func:`time.monotonic`; used for ``--port mock``.
+
+Both emulate a serial line: if the client's baud (``set_baud``) differs from the baud the
+firmware expects (9600, or what HOSTBAUD set), bytes in both directions are garbled, as a
+real UART at the wrong speed would read them.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+from firmware_mock.controller import MockRobot
+from p2dx.clock import SimClock
+from p2dx.errors import LinkClosed
+
+
+def garble(data: bytes) -> bytes:
+    """What a UART at the wrong baud makes of ``data`` (deterministic nonsense)."""
+    return bytes(((b * 37) ^ 0x5A) & 0xFF for b in data)
+
+
+class SimLink:
+    """A Transport to ``robot`` on simulated time ``clock`` (shared with the client).
+
+    Args:
+        robot: the mock (its firmware time follows ``clock``).
+        clock: the simulated clock; ``read`` advances it.
+        baud: the client's initial line speed (bits/s).
+    """
+
+    def __init__(self, robot: MockRobot, clock: SimClock | None = None, baud: int = 9600) -> None:
+        self.robot = robot
+        self.clock = clock if clock is not None else SimClock(robot.now)
+        wname = robot.world.name if robot.world else "empty"
+        self.description = f"mock:sim ({robot.profile.name}, world {wname})"
+        self._baud = baud
+        self._rx = bytearray()
+        self._closed = False
+
+    def _sync(self) -> None:
+        r = self.robot
+        r.advance_to(self.clock.now())
+        out = r.read_output()
+        if out:
+            self._rx += garble(out) if self._mismatch() else out
+        if r.link_down:
+            self._closed = True
+
+    def _mismatch(self) -> bool:
+        return self._baud != self.robot.baud
+
+    def read(self, max_bytes: int, timeout_s: float) -> bytes:
+        """Return up to ``max_bytes`` bytes, advancing simulated time by at most ``timeout_s``."""
+        self._check()
+        deadline = self.clock.now() + max(0.0, timeout_s)
+        self._sync()
+        while len(self._rx) < 1:
+            if self._closed:
+                raise LinkClosed(f"{self.description}: disconnected (fault injection)")
+            if self.clock.now() >= deadline:
+                return b""
+            want = max(1, max_bytes - len(self._rx))
+            t_next = self.robot.next_output_time(min(want, max(1, self.robot.output_queued)))
+            t = min(deadline, t_next if math.isfinite(t_next) else deadline)
+            # step at least one firmware tick so time always moves
+            if t <= self.clock.now():
+                t = min(deadline, self.clock.now() + 1e-3)
+            self.clock.advance_to(t)
+            self._sync()
+        n = min(max_bytes, len(self._rx))
+        out = bytes(self._rx[:n])
+        del self._rx[:n]
+        return out
+
+    def write(self, data: bytes) -> None:
+        """Deliver ``data`` to the robot at the current simulated time."""
+        self._check()
+        self._sync()
+        if self._closed:
+            raise LinkClosed(f"{self.description}: disconnected (fault injection)")
+        self.robot.receive(garble(data) if self._mismatch() else bytes(data))
+
+    def _check(self) -> None:
+        if self._closed and not self._rx:
+            raise LinkClosed(f"{self.description}: closed")
+
+    def set_baud(self, baud: int) -> None:
+        """Change the client's line speed (bits/s)."""
+        self._sync()
+        self._baud = int(baud)
+
+    @property
+    def baud(self) -> int:
+        """The client's line speed (bits/s)."""
+        return self._baud
+
+    @property
+    def is_serial(self) -> bool:
+        """Always True: the mock emulates the robot's HOST serial port."""
+        return True
+
+    def close(self) -> None:
+        """Close the link (idempotent); the robot stays as it is, like a pulled cable."""
+        self._closed = True
+
+
+class ThreadLink:
+    """A Transport to ``robot`` running in real time on a background thread."""
+
+    def __init__(self, robot: MockRobot, baud: int = 9600) -> None:
+        self.robot = robot
+        self.description = f"mock ({robot.profile.name})"
+        self._baud = baud
+        self._rx = bytearray()
+        self._cv = threading.Condition()
+        self._wake = threading.Event()
+        self._closed = False
+        self._t0 = time.monotonic() - robot.now
+        self._thread = threading.Thread(target=self._run, name="mock-robot", daemon=True)
+        self._thread.start()
+
+    def _now(self) -> float:
+        return time.monotonic() - self._t0
+
+    def _run(self) -> None:
+        r = self.robot
+        while True:
+            with self._cv:
+                if self._closed:
+                    return
+                r.advance_to(self._now())
+                out = r.read_output()
+                if out:
+                    self._rx += garble(out) if self._baud != r.baud else out
+                    self._cv.notify_all()
+                if r.link_down:
+                    self._closed = True
+                    self._cv.notify_all()
+                    return
+                t_next = min(r.next_output_time(), r.now + 0.010)
+            self._wake.wait(max(0.0005, t_next - self._now()))
+            self._wake.clear()
+
+    def read(self, max_bytes: int, timeout_s: float) -> bytes:
+        """Return up to ``max_bytes`` bytes, waiting at most ``timeout_s`` seconds."""
+        end = time.monotonic() + max(0.0, timeout_s)
+        with self._cv:
+            while not self._rx:
+                if self._closed:
+                    raise LinkClosed(f"{self.description}: closed")
+                left = end - time.monotonic()
+                if left <= 0:
+                    return b""
+                self._cv.wait(left)
+            n = min(max_bytes, len(self._rx))
+            out = bytes(self._rx[:n])
+            del self._rx[:n]
+            return out
+
+    def write(self, data: bytes) -> None:
+        """Deliver ``data`` to the robot now."""
+        with self._cv:
+            if self._closed:
+                raise LinkClosed(f"{self.description}: closed")
+            self.robot.advance_to(self._now())
+            self.robot.receive(garble(data) if self._baud != self.robot.baud else bytes(data))
+        self._wake.set()
+
+    def set_baud(self, baud: int) -> None:
+        """Change the client's line speed (bits/s)."""
+        with self._cv:
+            self._baud = int(baud)
+
+    @property
+    def baud(self) -> int:
+        """The client's line speed (bits/s)."""
+        return self._baud
+
+    @property
+    def is_serial(self) -> bool:
+        """Always True: the mock emulates the robot's HOST serial port."""
+        return True
+
+    def close(self) -> None:
+        """Stop the robot thread (idempotent)."""
+        with self._cv:
+            self._closed = True
+            self._cv.notify_all()
+        self._wake.set()
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)

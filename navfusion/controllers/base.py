@@ -1,0 +1,51 @@
+"""What every controller returns: a proposal u = (v, omega) and its information."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from p2dx.state import RobotState
+
+
+@dataclass(frozen=True, slots=True)
+class Proposal:
+    """One controller's output for one cycle.
+
+    Attributes:
+        v: proposed translational velocity (m/s).
+        w: proposed rotational velocity (rad/s, CCW positive).
+        iv: information on v, 1/sigma_v^2 ((m/s)^-2); 0 = no opinion.
+        iw: information on w, 1/sigma_w^2 ((rad/s)^-2); 0 = no opinion.
+        detail: small JSON-ready dict for telemetry (estimates, tie-break side...), or None.
+    """
+
+    v: float
+    w: float
+    iv: float
+    iw: float
+    detail: dict[str, Any] | None = None
+
+    @property
+    def active(self) -> bool:
+        """True if the proposal carries information on either channel."""
+        return self.iv > 0.0 or self.iw > 0.0
+
+
+SILENT = Proposal(0.0, 0.0, 0.0, 0.0)
+
+
+class Controller(Protocol):
+    """A controller of the fused loop (pure law + at most a little explicit memory)."""
+
+    name: str
+
+    def propose(self, state: RobotState, ranges: Sequence[float | None]) -> Proposal:
+        """Proposal for ``state``. ``ranges``: the 16 sonar ranges (m) that are fresh enough to
+        use, None where there is no usable reading."""
+        ...
+
+    def reset(self) -> None:
+        """Forget any memory (hysteresis, ...)."""
+        ...

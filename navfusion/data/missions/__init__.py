@@ -1,0 +1,1 @@
+"""Example missions shipped with navfusion (paper, corridor, obstacles)."""

@@ -1,0 +1,81 @@
+"""Hard limits applied after fusion (navigation-fusion.md §7, post-fusion constraints), in order:
+
+1. ``slowdown`` / ``stop``: v <= v_max * clip((d_front - d_stop)/(d_slow - d_stop), 0, 1) with
+   d_front = min of the fresh ranges of sonars 2..5 (m, from the transducer, not the body);
+   ``blind`` when none of them has a fresh reading (v <= blind_speed).
+2. ``bumper``: a pressed front bumper forbids v > 0.
+3. ``reverse``: v >= 0 unless reversing is allowed (no rear sensing is assumed).
+4. ``max_speed`` / ``max_turn_rate``: abs(v) <= max speed, abs(w) <= max turn rate (each also
+   capped by the robot model's maximum).
+
+Each name is reported only when the limit actually changed the command.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from navfusion.config import LimitsSpec
+
+FRONT_LIMIT_SONARS = (2, 3, 4, 5)
+
+
+def front_distance(ranges: Sequence[float | None]) -> float | None:
+    """Minimum fresh range (m) over sonars 2..5, or None if none has a reading."""
+    best: float | None = None
+    for i in FRONT_LIMIT_SONARS:
+        if i < len(ranges):
+            r = ranges[i]
+            if r is not None and (best is None or r < best):
+                best = r
+    return best
+
+
+def apply_limits(
+    v: float,
+    w: float,
+    ranges: Sequence[float | None],
+    limits: LimitsSpec,
+    model_max_v: float = float("inf"),
+    model_max_w: float = float("inf"),
+    bumpers_front: int = 0,
+) -> tuple[float, float, tuple[str, ...]]:
+    """Limit a fused command (v m/s, w rad/s). Returns (v, w, names of the limits that acted)."""
+    active: list[str] = []
+    vmax = min(limits.max_speed_m_s, model_max_v)
+    wmax = min(limits.max_turn_rate_rad_s, model_max_w)
+    d = front_distance(ranges)
+    if d is None:
+        if v > limits.blind_speed_m_s:
+            v = limits.blind_speed_m_s
+            active.append("blind")
+    else:
+        span = limits.slow_distance_m - limits.stop_distance_m
+        f = (d - limits.stop_distance_m) / span if span > 0.0 else (
+            1.0 if d > limits.stop_distance_m else 0.0
+        )
+        if f < 1.0:
+            f = max(f, 0.0)
+            cap = vmax * f
+            if v > cap:
+                v = cap
+                active.append("stop" if f == 0.0 else "slowdown")
+    if limits.bumper_stop and bumpers_front and v > 0.0:
+        v = 0.0
+        active.append("bumper")
+    if not limits.allow_reverse and v < 0.0:
+        v = 0.0
+        active.append("reverse")
+    if v > vmax:
+        v = vmax
+        active.append("max_speed")
+    elif v < -vmax:
+        v = -vmax
+        active.append("max_speed")
+    if w > wmax:
+        w = wmax
+        active.append("max_turn_rate")
+    elif w < -wmax:
+        w = -wmax
+        active.append("max_turn_rate")
+    return v, w, tuple(active)

@@ -1,0 +1,247 @@
+"""Summary figures of a run, computed from its telemetry records only.
+
+The runner writes the summary with :func:`summarize` over the records it has just written, and
+anyone can recompute it from the log file (``summarize(read_log(f).records)``) and get the same
+numbers. Definitions (navigation-fusion.md §4, with its two pitfalls fixed):
+
+* ``outcome``: ``goal_reached`` (a final ``goal_reached`` event), else the ``reason`` of the
+  ``aborted`` event (``timeout``, ``collision``, ``stall``, ``link_lost``, ``estop``,
+  ``interrupted``, ``error``), else ``incomplete`` (the log just ends).
+* ``time_s``: from the first to the last cycle (s); ``time_to_goal_s``: to the final
+  ``goal_reached`` event, None if not reached.
+* ``path_length_m``: sum of the distances between successive positions, true pose in
+  simulation (``path_source: true_pose``), odometry otherwise; ``odometry_path_length_m`` always.
+* ``min_clearance_m``: in simulation, the smallest distance from the robot's footprint (disc of
+  the model's radius) to any obstacle of the world in the header, at the true poses
+  (``clearance_source: world``); otherwise the smallest sonar range seen (``sonar``: the
+  transducers sit on the body's edge, so a range is a clearance).
+* smoothness on the commands sent: ``rms_angular_accel_rad_s2`` = RMS of Δω/Δt,
+  ``rms_linear_accel_m_s2`` = RMS of Δv/Δt and ``rms_linear_jerk_m_s3`` = RMS of the second
+  difference of v, each difference divided by its own Δt (midpoint times for the second),
+  Δt floored at half a SIP cycle (:data:`MIN_DT_S`).
+* ``aol_rad_m``: angle over length, Σ abs(wrapped Δθ) / path length (rad/m).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from p2dx.conventions import SIP_CYCLE_S, wrap_angle
+
+SUMMARY_KEYS = (
+    "outcome", "reason", "method", "waypoints_reached", "waypoints", "time_s", "time_to_goal_s",
+    "path_length_m", "path_source", "odometry_path_length_m", "min_clearance_m",
+    "clearance_source", "collisions", "rms_angular_accel_rad_s2", "rms_linear_accel_m_s2",
+    "rms_linear_jerk_m_s3", "aol_rad_m", "mean_speed_m_s", "final_distance_to_goal_m", "cycles",
+    "missed_sips", "overruns",
+)
+
+
+def _rms(xs: Sequence[float]) -> float | None:
+    if not xs:
+        return None
+    return math.sqrt(sum(x * x for x in xs) / len(xs))
+
+
+MIN_DT_S = 0.5 * SIP_CYCLE_S
+"""Floor on Δt in the smoothness figures (s): half a SIP cycle, the loop's own rule. Two SIPs
+decoded a few ms apart (a backlog right after OPEN) would otherwise turn one ordinary command
+change into an enormous acceleration."""
+
+
+def derivatives(
+    ts: Sequence[float], xs: Sequence[float], min_dt: float = 0.0
+) -> tuple[list[float], list[float]]:
+    """First and second finite differences of ``xs`` over times ``ts``, divided by Δt.
+
+    Returns (first, second): first[k] = (x[k+1]-x[k])/max(t[k+1]-t[k], min_dt) at the midpoint
+    times; second = the same applied to first over the midpoint times. Pairs with Δt <= 0 are
+    skipped.
+    """
+    d1: list[float] = []
+    m1: list[float] = []
+    for k in range(1, len(xs)):
+        dt = ts[k] - ts[k - 1]
+        if dt <= 0:
+            continue
+        d1.append((xs[k] - xs[k - 1]) / max(dt, min_dt))
+        m1.append(0.5 * (ts[k] + ts[k - 1]))
+    d2: list[float] = []
+    for k in range(1, len(d1)):
+        dt = m1[k] - m1[k - 1]
+        if dt <= 0:
+            continue
+        d2.append((d1[k] - d1[k - 1]) / max(dt, min_dt))
+    return d1, d2
+
+
+def point_clearance(
+    x: float, y: float, segments: Sequence[Sequence[float]], circles: Sequence[Sequence[float]]
+) -> float:
+    """Distance (m) from (x, y) to the nearest segment [x1, y1, x2, y2] or circle [cx, cy, r]
+    surface (0 inside a circle); inf if there is no obstacle."""
+    best = math.inf
+    for x1, y1, x2, y2 in segments:
+        ex, ey = x2 - x1, y2 - y1
+        l2 = ex * ex + ey * ey
+        u = 0.0 if l2 <= 0 else ((x - x1) * ex + (y - y1) * ey) / l2
+        u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+        d = math.hypot(x - (x1 + u * ex), y - (y1 + u * ey))
+        if d < best:
+            best = d
+    for cx, cy, r in circles:
+        d = max(math.hypot(x - cx, y - cy) - r, 0.0)
+        if d < best:
+            best = d
+    return best
+
+
+def info_shares(cycle: dict[str, Any], channel: int = 1) -> dict[str, float]:
+    """Each controller's share of the information on ``channel`` (0 = v, 1 = omega) in one
+    cycle record, in [0, 1]; all 0 if nobody has an opinion."""
+    ctrls = cycle.get("controllers") or {}
+    infos = {}
+    for name, c in ctrls.items():
+        inf = (c.get("info") or [0.0, 0.0])[channel]
+        infos[name] = 0.0 if inf is None else float(inf)
+    total = sum(infos.values())
+    if total <= 0:
+        return {n: 0.0 for n in infos}
+    return {n: i / total for n, i in infos.items()}
+
+
+def _path_length(points: Sequence[Sequence[float]]) -> float:
+    total = 0.0
+    for k in range(1, len(points)):
+        total += math.hypot(points[k][0] - points[k - 1][0], points[k][1] - points[k - 1][1])
+    return total
+
+
+def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """The summary figures of a run from its records (header, cycles, events; a summary record
+    in the input is ignored). Units: s, m, m/s, rad/s^2, m/s^2, m/s^3, rad/m."""
+    header: dict[str, Any] = {}
+    cycles: list[dict[str, Any]] = []
+    events: list[dict[str, Any]] = []
+    for r in records:
+        t = r.get("type")
+        if t == "header":
+            header = r
+        elif t == "cycle":
+            cycles.append(r)
+        elif t == "event":
+            events.append(r)
+
+    waypoints = header.get("waypoints") or []
+    reached = [e for e in events if e.get("kind") == "goal_reached"]
+    aborted = [e for e in events if e.get("kind") == "aborted"]
+    final_reached = [e for e in reached if e.get("final")]
+    if final_reached:
+        outcome, reason = "goal_reached", None
+    elif aborted:
+        reason = str(aborted[-1].get("reason", "aborted"))
+        outcome = reason
+    else:
+        outcome, reason = "incomplete", "the log ends without a goal or an abort"
+
+    ts = [float(c["t"]) for c in cycles]
+    t_first = ts[0] if ts else 0.0
+    time_s = (ts[-1] - t_first) if ts else 0.0
+    time_to_goal = (float(final_reached[0]["t"]) - t_first) if final_reached else None
+
+    odo = [c["pose"] for c in cycles if c.get("pose")]
+    true = [c["true_pose"] for c in cycles if c.get("true_pose")]
+    use_true = bool(cycles) and len(true) == len(cycles)
+    pts = true if use_true else odo
+    path_len = _path_length(pts)
+    odo_len = _path_length(odo)
+
+    aol = None
+    if len(pts) > 1 and path_len > 0:
+        turn = sum(abs(wrap_angle(pts[k][2] - pts[k - 1][2])) for k in range(1, len(pts)))
+        aol = turn / path_len
+
+    world = header.get("world_geometry")
+    radius = float((header.get("params") or {}).get("robot_radius_m", 0.0) or 0.0)
+    min_clear: float | None = None
+    clear_src = None
+    if use_true and isinstance(world, dict):
+        segs = world.get("segments") or []
+        circs = world.get("circles") or []
+        if segs or circs:
+            min_clear = min(point_clearance(p[0], p[1], segs, circs) for p in true) - radius
+        clear_src = "world"
+    else:
+        rmin = math.inf
+        for c in cycles:
+            for r in c.get("sonar") or []:
+                if r is not None and r < rmin:
+                    rmin = r
+        min_clear = rmin if math.isfinite(rmin) else None
+        clear_src = "sonar"
+
+    vs = [float(c["cmd"][0]) for c in cycles]
+    ws = [float(c["cmd"][1]) for c in cycles]
+    dv, ddv = derivatives(ts, vs, MIN_DT_S)
+    dw, _ = derivatives(ts, ws, MIN_DT_S)
+
+    mean_speed = path_len / time_s if time_s > 0 else 0.0
+    final_d = None
+    if pts and waypoints:
+        g = waypoints[-1]
+        final_d = math.hypot(g["x"] - pts[-1][0], g["y"] - pts[-1][1])
+    last_counters = (cycles[-1].get("counters") or {}) if cycles else {}
+    n_wp_reached = len({e.get("index") for e in reached})
+
+    return {
+        "outcome": outcome,
+        "reason": reason,
+        "method": (header.get("fusion") or {}).get("method"),
+        "waypoints_reached": n_wp_reached,
+        "waypoints": len(waypoints),
+        "time_s": time_s,
+        "time_to_goal_s": time_to_goal,
+        "path_length_m": path_len,
+        "path_source": "true_pose" if use_true else "odometry",
+        "odometry_path_length_m": odo_len,
+        "min_clearance_m": min_clear,
+        "clearance_source": clear_src,
+        "collisions": sum(1 for e in events if e.get("kind") == "collision"),
+        "rms_angular_accel_rad_s2": _rms(dw),
+        "rms_linear_accel_m_s2": _rms(dv),
+        "rms_linear_jerk_m_s3": _rms(ddv),
+        "aol_rad_m": aol,
+        "mean_speed_m_s": mean_speed,
+        "final_distance_to_goal_m": final_d,
+        "cycles": len(cycles),
+        "missed_sips": int(last_counters.get("missed_sips", 0)),
+        "overruns": int(last_counters.get("overruns", 0)),
+    }
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The summary as short human lines (units in the labels)."""
+
+    def f(v: Any, fmt: str = "{:.3f}") -> str:
+        return "-" if v is None else fmt.format(v)
+
+    out = [f"outcome:          {s['outcome']}"]
+    if s.get("reason") and s["outcome"] != "goal_reached":
+        out[-1] += f" ({s['reason']})" if s["reason"] != s["outcome"] else ""
+    out += [
+        f"fusion method:    {s.get('method') or '-'}",
+        f"waypoints:        {s.get('waypoints_reached', 0)}/{s.get('waypoints', 0)} reached",
+        f"time:             {f(s['time_s'], '{:.1f}')} s"
+        + (f" (goal at {s['time_to_goal_s']:.1f} s)"
+           if s.get("time_to_goal_s") is not None else ""),
+        f"path length:      {f(s['path_length_m'], '{:.2f}')} m ({s['path_source']})",
+        f"min clearance:    {f(s['min_clearance_m'])} m ({s['clearance_source']})",
+        f"collisions:       {s['collisions']}",
+        f"RMS ang. accel.:  {f(s['rms_angular_accel_rad_s2'])} rad/s^2 (commands)",
+        f"RMS lin. jerk:    {f(s['rms_linear_jerk_m_s3'])} m/s^3 (commands)",
+        f"mean speed:       {f(s['mean_speed_m_s'])} m/s",
+        f"final distance:   {f(s['final_distance_to_goal_m'])} m to the goal",
+    ]
+    return "\n".join(out)

@@ -1,0 +1,66 @@
+"""Named configurations: ``default`` (tuned, navigation-fusion.md §7) and ``seed`` (as close to
+the seed paper as its text allows; see docs/fusion.md for what had to be assumed)."""
+
+from __future__ import annotations
+
+import math
+
+from navfusion.config import ControllerSpec, FusionSpec, LawSpec, LimitsSpec
+
+PRESETS: tuple[str, ...] = ("default", "seed")
+
+SEED_GOAL_VARIANCE = 1000.0
+"""Goal controller variance in the seed's units, (mm/s)^2 and (deg/s)^2. NOT stated in the seed
+(navigation-fusion.md §6, §8.11): an assumption that puts the goal on the same scale as an
+obstacle 1 m away under the seed's variance = distance (mm) law."""
+
+
+def _default() -> FusionSpec:
+    return FusionSpec(
+        method="dif",
+        controllers=(
+            ControllerSpec("goal", LawSpec("constant", {"sigma_v": 0.05, "sigma_w": 0.3})),
+            ControllerSpec(
+                "avoid",
+                LawSpec(
+                    "inverse_distance",
+                    {"sigma_v": 0.05, "sigma_w": 0.3, "activation": 1.5, "d_min": 0.15,
+                     "length": 1.0},
+                ),
+                {"tie_break": 1.0, "hysteresis": 0.3},
+            ),
+            ControllerSpec("corridor", LawSpec("estimator", {"sigma_v": 0.2,
+                                                             "sigma_w_floor": 0.05})),
+        ),
+        limits=LimitsSpec(),
+        prior="random_walk",
+    )
+
+
+def _seed() -> FusionSpec:
+    sd_v = math.sqrt(SEED_GOAL_VARIANCE) * 0.001  # mm/s -> m/s
+    sd_w = math.radians(math.sqrt(SEED_GOAL_VARIANCE))  # deg/s -> rad/s
+    return FusionSpec(
+        method="dif",
+        controllers=(
+            ControllerSpec("goal", LawSpec("constant", {"sigma_v": sd_v, "sigma_w": sd_w})),
+            ControllerSpec(
+                "avoid",
+                LawSpec("distance", {"d_unit": 0.001, "v_unit": 0.001,
+                                     "w_unit": math.radians(1.0), "scale": 1.0}),
+                {"tie_break": 0.0},
+            ),
+            ControllerSpec("corridor", LawSpec("estimator", {})),
+        ),
+        limits=LimitsSpec(),
+        prior="none",
+    )
+
+
+def preset(name: str) -> FusionSpec:
+    """The named preset (``default`` or ``seed``); ValueError for any other name."""
+    if name == "default":
+        return _default()
+    if name == "seed":
+        return _seed()
+    raise ValueError(f"unknown fusion preset {name!r}; known: {', '.join(PRESETS)}")

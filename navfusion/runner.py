@@ -1,0 +1,351 @@
+"""Run a mission on a connected robot: the fused loop once per SIP, until the goal or a stop.
+
+The loop body is exactly::
+
+    state = robot.wait_sip()          # one SIP (p2dx.state.RobotState)
+    rec = loop.step(state)            # controllers -> fusion -> hard limits
+    robot.set_velocity(*rec.cmd)      # (v m/s, omega rad/s)
+    log.cycle(rec.to_json())          # design.md "cycle" record, flushed
+
+Stop conditions: the last waypoint reached (``goal_reached``), the mission timeout, a stall
+longer than ``limits.stall_abort_s``, a collision (simulation), the link lost without a
+successful reconnection, Ctrl-C (``interrupted``), or any error. Every path out stops the robot
+and closes the connection (``finally``), logs an ``aborted`` event with the reason when the goal
+was not reached, and writes the summary.
+
+Frames: the robot's odometry starts at (0, 0, 0) when the connection opens; the mission's start
+pose places that origin in the world, so ``pose`` in the log and everything the controllers see
+is odometry expressed in the world frame (start ⊕ odometry). Units: SI throughout.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from navfusion.loop import build_loop
+from navfusion.metrics import info_shares, summarize
+from navfusion.mission import Mission
+from navfusion.telemetry import TelemetryWriter
+from p2dx.conventions import wrap_angle
+from p2dx.errors import LinkLost, P2dxError
+from p2dx.state import RobotState
+
+log = logging.getLogger("navfusion.runner")
+
+ProgressFn = Callable[[dict[str, Any]], None]
+EventFn = Callable[[str, float, str], None]
+TruthFn = Callable[[], dict[str, Any]]
+
+RECONNECT_WAIT_S = 10.0
+"""How long the runner waits for the client to reconnect after a link loss (s)."""
+
+SIP_WAIT_S = 1.0
+"""Longest wait for one SIP before checking the link again (s)."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended: ``outcome`` (``goal_reached``, ``timeout``, ``collision``, ``stall``,
+    ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the summary figures and
+    the log path (None if no file was written)."""
+
+    outcome: str
+    reason: str | None
+    summary: dict[str, Any] | None
+    log_path: str | None
+    cycles: int = 0
+
+
+def to_world(state: RobotState, x0: float, y0: float, th0: float) -> RobotState:
+    """``state`` with its odometry pose expressed in the world frame of a start pose
+    (x0 m, y0 m, th0 rad)."""
+    c, s = math.cos(th0), math.sin(th0)
+    return replace(
+        state,
+        x=x0 + c * state.x - s * state.y,
+        y=y0 + s * state.x + c * state.y,
+        theta=wrap_angle(th0 + state.theta),
+    )
+
+
+def params_record(params: Any) -> dict[str, Any]:
+    """The model parameters the log needs (SI): radius, size, speed caps, sonar poses."""
+    return {
+        "model": params.name,
+        "robot_radius_m": params.robot_radius_m,
+        "robot_width_m": params.robot_width_m,
+        "robot_length_m": params.robot_length_m,
+        "max_velocity_m_s": params.max_velocity_m_s,
+        "max_rot_velocity_rad_s": params.max_rot_velocity_rad_s,
+        "sonar_poses": [[p.x_m, p.y_m, p.heading_rad] for p in params.sonar_poses],
+    }
+
+
+def fusion_record(mission: Mission) -> dict[str, Any]:
+    """The fusion configuration as the header shows it."""
+    f = mission.data.get("fusion") or {}
+    return {
+        "method": mission.fusion.method,
+        "preset": mission.preset,
+        "prior": mission.fusion.prior,
+        "controllers": f.get("controllers", {}),
+    }
+
+
+def header_record(mission: Mission, robot: Any, extra: dict[str, Any] | None = None) -> dict:
+    """The header fields (without ``type``) for a run of ``mission`` on ``robot``."""
+    from p2dx import __version__
+
+    ident = robot.identity
+    rec: dict[str, Any] = {
+        "mission": mission.name,
+        "source": mission.source,
+        "robot": {"name": ident.name, "class": ident.robot_class, "subclass": ident.subclass},
+        "port": robot.description,
+        "params": params_record(robot.params),
+        "fusion": fusion_record(mission),
+        "version": __version__,
+        "frame": "world: mission start pose composed with odometry",
+        "start": {"x": mission.start.x, "y": mission.start.y,
+                  "heading_deg": mission.start.heading_deg},
+        "waypoints": [{"x": w.x, "y": w.y, "tolerance": w.tolerance_m} for w in mission.waypoints],
+        "limits": mission.data.get("limits", {}),
+        "overrides": list(mission.overrides),
+        "mission_data": mission.data,
+        "wall_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    if extra:
+        rec.update(extra)
+    return rec
+
+
+class _Stop(Exception):
+    def __init__(self, outcome: str, reason: str) -> None:
+        super().__init__(reason)
+        self.outcome = outcome
+        self.reason = reason
+
+
+def run_loop(
+    mission: Mission,
+    robot: Any,
+    clock: Any,
+    writer: TelemetryWriter,
+    *,
+    header_extra: dict[str, Any] | None = None,
+    truth: TruthFn | None = None,
+    progress: ProgressFn | None = None,
+    on_event: EventFn | None = None,
+) -> RunResult:
+    """Run ``mission`` on the connected ``robot`` (a :class:`p2dx.robot.Robot`) and log to
+    ``writer``. Always stops and closes the robot and writes the summary before returning.
+
+    Args:
+        mission: the validated mission.
+        robot: connected robot (motors still disabled).
+        clock: the robot's clock (``now()`` in s).
+        writer: the telemetry log.
+        header_extra: more header fields (simulation: the world geometry, the seed).
+        truth: simulation only: returns ``{"true_pose": [x, y, th], "collisions": n,
+            "stalled": bool}`` after each cycle.
+        progress: called once per cycle with t, waypoint, distance, v, w, info shares.
+        on_event: called for every logged event (kind, t, detail), e.g. for printing.
+
+    Returns:
+        The :class:`RunResult`; KeyboardInterrupt is turned into ``interrupted``.
+    """
+    pending: deque[tuple[str, float, str]] = deque()
+    t_origin = [clock.now()]
+
+    def rel(t_clock: float) -> float:
+        return t_clock - t_origin[0]
+
+    def robot_event(e: Any) -> None:  # may run in the reader thread: only queue it
+        pending.append((e.kind, rel(e.t), e.detail))
+
+    def log_event(kind: str, t: float, detail: str = "", **fields: Any) -> None:
+        writer.event(t, kind, detail=detail, **fields)
+        if on_event is not None:
+            on_event(kind, t, detail)
+
+    def drain() -> None:
+        while pending:
+            kind, t, detail = pending.popleft()
+            if kind in ("connected", "closed"):
+                continue
+            log_event(kind, t, detail)
+
+    unsubscribe = robot.on_event(robot_event)
+    outcome, reason = "error", "the run did not start"
+    cycles = 0
+    failure: Exception | None = None
+    wps = mission.waypoints
+    x0, y0, th0 = mission.start.x, mission.start.y, mission.start.theta
+    try:
+        writer.header(**header_record(mission, robot, header_extra))
+        loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m)
+        robot.enable_motors()
+        wp = 0
+        stall_since: float | None = None
+        collisions0: int | None = None
+        first = True
+        t = 0.0
+        while True:
+            drain()
+            try:
+                raw = robot.wait_sip(SIP_WAIT_S)
+            except TimeoutError:
+                continue
+            except LinkLost as exc:
+                drain()
+                if not robot.wait_connected(RECONNECT_WAIT_S):
+                    raise _Stop("link_lost", str(exc)) from None
+                drain()
+                robot.enable_motors()
+                continue
+            if first:
+                t_origin[0] = raw.t
+                first = False
+            state = to_world(raw, x0, y0, th0)
+            # waypoint switching: an intermediate waypoint counts as reached before the step
+            while wp < len(wps) - 1 and loop.goal_reached(state):
+                log_event("goal_reached", rel(raw.t), f"waypoint {wp + 1} of {len(wps)}",
+                          index=wp, final=False, x=wps[wp].x, y=wps[wp].y)
+                wp += 1
+                loop.goal_tolerance_m = wps[wp].tolerance_m
+                loop.set_goal(wps[wp].x, wps[wp].y)
+                for c in getattr(loop, "_ctrls", ()):  # keep the goal controller's tolerance
+                    if hasattr(c, "tolerance"):
+                        c.tolerance = wps[wp].tolerance_m
+            rec = loop.step(state)
+            t = rec.t
+            robot.set_velocity(*rec.cmd)
+            extra: dict[str, Any] = {"waypoint": wp}
+            tr = truth() if truth is not None else None
+            if tr is not None:
+                extra["true_pose"] = tr["true_pose"]
+            writer.cycle(rec.to_json(), **extra)
+            cycles += 1
+            if progress is not None:
+                g = wps[wp]
+                progress({
+                    "t": t, "waypoint": wp, "waypoints": len(wps),
+                    "distance_m": math.hypot(g.x - state.x, g.y - state.y),
+                    "v": rec.cmd[0], "w": rec.cmd[1], "shares": info_shares(rec.to_json()),
+                })
+            if rec.goal_reached:
+                robot.stop()
+                log_event("goal_reached", t, f"goal ({wps[wp].x:g}, {wps[wp].y:g}) reached",
+                          index=wp, final=True, x=wps[wp].x, y=wps[wp].y)
+                outcome, reason = "goal_reached", None
+                break
+            if tr is not None:
+                n = int(tr.get("collisions", 0))
+                if collisions0 is None:
+                    collisions0 = n
+                elif n > collisions0:
+                    log_event("collision", t, "the robot touched an obstacle",
+                              true_pose=tr["true_pose"])
+                    raise _Stop("collision", f"collision at t = {t:.1f} s")
+            if state.stalled:
+                stall_since = t if stall_since is None else stall_since
+                if t - stall_since >= mission.limits.stall_abort_s:
+                    log_event("stall", t, "the wheels report a stall")
+                    raise _Stop("stall", f"wheels stalled for {t - stall_since:.1f} s")
+            else:
+                stall_since = None
+            if t >= mission.limits.timeout_s:
+                raise _Stop("timeout", f"goal not reached within {mission.limits.timeout_s:g} s")
+    except _Stop as stop:
+        outcome, reason = stop.outcome, stop.reason
+    except KeyboardInterrupt:
+        outcome, reason = "interrupted", "Ctrl-C"
+    except LinkLost as exc:
+        outcome, reason = "link_lost", str(exc)
+    except P2dxError as exc:
+        outcome, reason = "error", str(exc)
+    except Exception as exc:  # a bug: stop, log, summarise, then let it propagate
+        outcome, reason, failure = "error", f"{type(exc).__name__}: {exc}", exc
+    finally:
+        _stop_and_close(robot)
+        unsubscribe()
+    try:
+        drain()
+        t_end = rel(clock.now()) if not first else 0.0
+        if outcome != "goal_reached":
+            log_event("aborted", max(t, min(t_end, t + 1.0)), reason or outcome, reason=outcome)
+        summary = summarize(writer.records)
+        writer.summary(summary)
+    finally:
+        writer.close()
+    if failure is not None:
+        raise failure
+    return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles)
+
+
+def _stop_and_close(robot: Any) -> None:
+    """Stop the robot and close the link, whatever state it is in (never raises)."""
+    for step in (robot.stop, robot.close):
+        try:
+            step()
+        except KeyboardInterrupt:  # a second Ctrl-C: still close
+            try:
+                robot.close()
+            except Exception:
+                pass
+            break
+        except Exception as exc:  # link already down, robot closed...
+            log.info("while stopping: %s", exc)
+
+
+def open_writer(mission: Mission) -> TelemetryWriter:
+    """The telemetry writer of a mission (in memory only if it has no log path)."""
+    return TelemetryWriter(Path(mission.log) if mission.log else None)
+
+
+def run_mission(
+    mission: Mission,
+    *,
+    progress: ProgressFn | None = None,
+    on_event: EventFn | None = None,
+    connect_kwargs: dict[str, Any] | None = None,
+) -> RunResult:
+    """Connect to the mission's robot in real time and run the mission.
+
+    ``port: mock`` runs the in-process mock robot (in the mission's world, at its start pose)
+    in real time; any other port (device, ``socket://``, a pty from ``navfusion mock --pty``)
+    is opened with :meth:`p2dx.robot.Robot.connect`.
+
+    Raises:
+        TransportError, SyncError: the robot could not be reached (nothing moved).
+    """
+    from p2dx.clock import MonotonicClock
+    from p2dx.robot import Robot
+
+    clock = MonotonicClock()
+    kw = dict(connect_kwargs or {})
+    truth: TruthFn | None = None
+    extra: dict[str, Any] = {}
+    if mission.robot.is_mock:
+        from navfusion.sim import realtime_mock
+
+        transport, truth, extra = realtime_mock(mission)
+        robot = Robot.connect(transport, mission.robot.baud, model=mission.robot.model,
+                              clock=clock, capture=mission.capture, **kw)
+    else:
+        robot = Robot.connect(mission.robot.port, mission.robot.baud, model=mission.robot.model,
+                              clock=clock, capture=mission.capture, **kw)
+    try:
+        writer = open_writer(mission)
+    except BaseException:
+        _stop_and_close(robot)
+        raise
+    return run_loop(mission, robot, clock, writer, header_extra=extra, truth=truth,
+                    progress=progress, on_event=on_event)

@@ -1,0 +1,137 @@
+"""The fast simulator: the same loop, the same client and the mock robot on one simulated clock.
+
+``simulate(mission)`` builds a :class:`firmware_mock.MockRobot` in the mission's world at its
+start pose, links it to the unmodified :class:`p2dx.robot.Robot` client through
+:class:`firmware_mock.SimLink` on a :class:`p2dx.clock.SimClock` (so the very bytes a real robot
+would exchange flow, at the mission's baud, paced by the emulated UART), and runs
+:func:`navfusion.runner.run_loop`. Time moves only when the client waits for bytes, so a run is
+as fast as the machine allows. The log adds the true pose to each cycle, the world geometry to
+the header, and collision events.
+
+``realtime_mock(mission)`` is the same mock behind a real-time in-process link, for
+``navfusion run`` with ``port: mock``.
+
+This is the only navfusion module that imports :mod:`firmware_mock` (design.md, layers).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from firmware_mock.world import BUILTIN_WORLDS, Pose, World, load_world
+from navfusion.mission import Mission
+from navfusion.runner import EventFn, ProgressFn, RunResult, TruthFn, open_writer, run_loop
+
+SIM_SONAR_NOISE_M = 0.01
+"""Default sonar range noise of the simulator (std, m), seeded by the mission's seed. Odometry
+noise stays off by default: pass ``mock_options={"odometry_noise": OdometryNoise(...)}``."""
+
+SIM_LINK_TIMEOUT_S = 2.0
+"""Link-loss timeout of the client in simulation (s), as on a real robot."""
+
+
+def check_world(name_or_path: str) -> None:
+    """Load a world (built-in name or file) to validate it; raises YamlSourceError."""
+    load_world(name_or_path)
+
+
+def world_geometry(world: World | None) -> dict[str, Any]:
+    """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r]."""
+    if world is None:
+        return {"name": "empty", "segments": [], "circles": []}
+    return {
+        "name": world.name,
+        "segments": world.segments.tolist(),
+        "circles": world.circles.tolist(),
+    }
+
+
+def make_mock(mission: Mission, **kw: Any) -> Any:
+    """A MockRobot in the mission's world, at the mission's start pose (true pose)."""
+    from firmware_mock import MockRobot
+
+    world = load_world(mission.world) if mission.world else None
+    s = mission.start
+    return MockRobot(
+        world, seed=mission.seed, start=Pose(s.x, s.y, s.theta), baud=mission.robot.baud, **kw
+    )
+
+
+def _truth(mock: Any) -> TruthFn:
+    def truth() -> dict[str, Any]:
+        p = mock.true_pose
+        return {
+            "true_pose": [p.x, p.y, p.theta],
+            "collisions": mock.counters.collisions,
+            "stalled": mock.stalled,
+        }
+
+    return truth
+
+
+def _header_extra(mission: Mission, mock: Any, clock: str) -> dict[str, Any]:
+    return {
+        "simulation": {"clock": clock, "seed": mission.seed, "profile": mock.profile.name,
+                       "sonar_noise_m": mock.sonar.noise_sigma_m},
+        "world_geometry": world_geometry(mock.world),
+    }
+
+
+def simulate(
+    mission: Mission,
+    *,
+    progress: ProgressFn | None = None,
+    on_event: EventFn | None = None,
+    mock_options: dict[str, Any] | None = None,
+) -> RunResult:
+    """Run ``mission`` against the mock on a simulated clock (as fast as possible).
+
+    The mission's port is ignored (the mock is always used); its world, start pose, seed, baud
+    and model are used. Sonar readings carry seeded Gaussian noise (:data:`SIM_SONAR_NOISE_M`
+    unless ``mock_options`` says otherwise, e.g. ``{"sonar_noise_m": 0.0}``). Returns the
+    :class:`~navfusion.runner.RunResult`; the log (if the mission has a path) holds true poses,
+    collisions and the summary.
+    """
+    from firmware_mock import SimLink
+    from p2dx.clock import SimClock
+    from p2dx.robot import Robot
+
+    opts = {"sonar_noise_m": SIM_SONAR_NOISE_M, **(mock_options or {})}
+    mock = make_mock(mission, **opts)
+    clock = SimClock(mock.now)
+    link = SimLink(mock, clock, baud=mission.robot.baud)
+    robot = Robot.connect(
+        link, mission.robot.baud, model=mission.robot.model, clock=clock,
+        capture=mission.capture, link_timeout_s=SIM_LINK_TIMEOUT_S,
+    )
+    try:
+        writer = open_writer(mission)
+    except BaseException:
+        robot.close()
+        raise
+    return run_loop(
+        mission, robot, clock, writer, header_extra=_header_extra(mission, mock, "simulated"),
+        truth=_truth(mock), progress=progress, on_event=on_event,
+    )
+
+
+def realtime_mock(mission: Mission) -> tuple[Any, TruthFn, dict[str, Any]]:
+    """The mission's mock behind a real-time in-process link (``port: mock``).
+
+    Returns (transport, truth function, header fields).
+    """
+    from firmware_mock import ThreadLink
+
+    mock = make_mock(mission)
+    link = ThreadLink(mock, baud=mission.robot.baud)
+    return link, _truth(mock), _header_extra(mission, mock, "real time")
+
+
+__all__ = [
+    "BUILTIN_WORLDS",
+    "check_world",
+    "make_mock",
+    "realtime_mock",
+    "simulate",
+    "world_geometry",
+]

@@ -1,0 +1,695 @@
+"""``Robot``: a connection to a Pioneer that keeps the link alive and the robot safe.
+
+One logic path (:class:`p2dx.session.Session`), two pumps:
+
+* real links (real clock): a background reader thread blocks in ``transport.read`` with a
+  short timeout, decodes every packet as it arrives, runs the timers and wakes waiters;
+* a transport on a :class:`~p2dx.clock.SimClock` (firmware_mock ``SimLink``): no thread at all;
+  :meth:`Robot.wait_sip` pumps the transport itself (a read with a timeout advances simulated
+  time) and runs the keep-alive / dead-man checks at each pump.
+
+Safety (docs/driver.md): PULSE after 500 ms of silence and VEL/RVEL re-sent every 500 ms, so
+the firmware watchdog never trips while the host is alive; a host-side dead-man zeroes the
+velocity when the application stops calling :meth:`Robot.set_velocity` for ``deadman_s``;
+no SIP for ``link_timeout_s`` → ``link_lost`` event, :class:`~p2dx.errors.LinkLost` for
+waiters, reconnection with capped exponential backoff, motors left disabled. Every exit path
+sends VEL 0, RVEL 0, ENABLE 0, CLOSE int 1 and closes the port: :meth:`close`, context exit,
+exceptions, interpreter exit (atexit). :meth:`close` is safe from a signal handler or another
+thread.
+"""
+
+from __future__ import annotations
+
+import atexit
+import logging
+import threading
+import weakref
+from collections import deque
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from p2dx.clock import Clock, MonotonicClock, SimClock
+from p2dx.errors import LinkLost, P2dxError, TransportError
+from p2dx.handshake import HandshakeResult, handshake
+from p2dx.linkio import LinkIO
+from p2dx.params import ModelParams
+from p2dx.protocol.sip import Config, Identity
+from p2dx.session import Event, LinkStats, Session
+from p2dx.state import RobotState
+from p2dx.transport_base import Transport
+
+log = logging.getLogger("p2dx.robot")
+
+_LIVE: weakref.WeakSet[Robot] = weakref.WeakSet()
+
+
+def _close_all_at_exit() -> None:
+    for r in list(_LIVE):
+        try:
+            r.close()
+        except Exception:  # pragma: no cover - best effort at interpreter exit
+            pass
+
+
+atexit.register(_close_all_at_exit)
+
+SipCallback = Callable[[RobotState], None]
+EventCallback = Callable[[Event], None]
+
+
+class Robot:
+    """An open connection; use :meth:`Robot.connect` (or :func:`p2dx.connect`) to make one.
+
+    Use it as a context manager; leaving the block (normally or by an exception) stops the
+    robot and closes the connection.
+    """
+
+    def __init__(
+        self,
+        io: LinkIO,
+        result: HandshakeResult,
+        *,
+        opener: Callable[[], Transport] | None = None,
+        threaded: bool | None = None,
+        deadman_s: float | None = 0.5,
+        link_timeout_s: float = 2.0,
+        reconnect: bool = True,
+        reconnect_attempts: int | None = 10,
+        backoff_s: tuple[float, float] = (0.5, 5.0),
+        vel2: bool = False,
+        handshake_options: dict[str, Any] | None = None,
+        read_slice_s: float = 0.05,
+        own_capture: bool = False,
+    ) -> None:
+        self._io = io
+        self._clock = io.clock
+        self._opener = opener
+        self._threaded = (not isinstance(io.clock, SimClock)) if threaded is None else threaded
+        self._opts = dict(deadman_s=deadman_s, link_timeout_s=link_timeout_s, vel2=vel2)
+        self._reconnect = reconnect and opener is not None
+        self._attempts_max = reconnect_attempts
+        self._backoff = backoff_s
+        self._hs_opts = dict(handshake_options or {})
+        self._slice = read_slice_s
+        self._own_capture = own_capture
+        self.stats_total = LinkStats()
+        self._result = result
+        self._session = self._new_session(result)
+        self._lock = threading.RLock()
+        self._cond = threading.Condition(self._lock)
+        self._stop = threading.Event()
+        self._closed = False
+        self._gave_up = False
+        self._sip_count = 0
+        self._returned = 0
+        self._loss_epoch = 0
+        self._attempt = 0
+        self._next_attempt_t: float | None = None
+        self._sip_cbs: list[SipCallback] = []
+        self._event_cbs: list[EventCallback] = []
+        self.events: deque[Event] = deque(maxlen=200)
+        """The last events (oldest first)."""
+        self._thread: threading.Thread | None = None
+        _LIVE.add(self)
+        with self._lock:
+            self._session.note_tx(io.bytes_out, self._clock.now())
+            self._consume(result.early, self._clock.now())
+        self._emit([Event("connected", self._clock.now(), self._describe())])
+        if self._threaded:
+            self._thread = threading.Thread(target=self._run, name="p2dx-reader", daemon=True)
+            self._thread.start()
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def connect(
+        cls,
+        port: str | Transport,
+        baud: int = 9600,
+        model: str | None = None,
+        clock: Clock | None = None,
+        capture: str | Path | Any | None = None,
+        *,
+        deadman_s: float | None = 0.5,
+        link_timeout_s: float = 2.0,
+        reconnect: bool = True,
+        reconnect_attempts: int | None = 10,
+        backoff_s: tuple[float, float] = (0.5, 5.0),
+        vel2: bool = False,
+        preamble: bool | None = None,
+        baud_sweep: bool = False,
+        switch_baud: bool = True,
+        tries: int = 5,
+        sync_timeout_s: float = 1.0,
+        reopen: Callable[[], Transport] | None = None,
+        threaded: bool | None = None,
+        mock_options: dict[str, Any] | None = None,
+    ) -> Robot:
+        """Open ``port``, run the handshake and return a connected Robot (motors disabled).
+
+        Args:
+            port: a port string for :func:`p2dx.transport.open_transport` (``/dev/ttyUSB0``,
+                ``COM3``, ``socket://host:8101``, ``rfc2217://…``, ``mock``) or an open
+                :class:`~p2dx.transport_base.Transport` (e.g. firmware_mock ``SimLink``).
+            baud: starting line speed (bits/s).
+            model: force the parameter set (``p2dx``, ``p2de``, ``p3dx``); default from SYNC2.
+            clock: time source; a :class:`~p2dx.clock.SimClock` selects the single-threaded
+                pump (default: real time with a reader thread).
+            capture: a file path for the raw wire capture (p2dx.capture), or a writer with
+                ``write(direction, data, t)``.
+            deadman_s: host-side dead-man period (s); None disables.
+            link_timeout_s: no SIP for this long → link lost (s).
+            reconnect: reconnect automatically after a link loss (needs a port string or
+                ``reopen``).
+            reconnect_attempts: give up after this many failed attempts (None: never).
+            backoff_s: (first, cap) delay between attempts (s), doubling each time.
+            vel2: drive with VEL2 wheel speeds instead of VEL + RVEL.
+            preamble: send ``WMS2\\r`` for radio modems (None: on serial links).
+            baud_sweep: on serial, try the other Pioneer rates if nobody answers.
+            switch_baud: allow the HOSTBAUD switch CONFIG offers (AUTOBAUD 2).
+            tries, sync_timeout_s: SYNC attempts per stage and the wait for each echo (s).
+            reopen: returns a fresh transport (for a Transport ``port``; also used when a
+                simulator closes the link on CLOSE during recovery).
+            threaded: override the pump choice (True: reader thread).
+            mock_options: options for ``port="mock"``.
+
+        Raises:
+            TransportError: the port cannot be opened (with a hint).
+            SyncError: the handshake failed (``stage`` says where).
+        """
+        clock = clock if clock is not None else MonotonicClock()
+        if isinstance(port, str):
+            port_s = port
+
+            def opener() -> Transport:
+                from p2dx.transport import open_transport
+
+                return open_transport(port_s, baud, mock_options=mock_options)
+
+            transport = opener()
+            reopen_fn: Callable[[], Transport] | None = reopen or opener
+        else:
+            transport = port
+            reopen_fn = reopen
+        own = False
+        if capture is not None and not hasattr(capture, "write"):
+            capture = _open_capture(capture, transport, baud)
+            own = True
+        io = LinkIO(transport, clock, capture=capture)
+        hs_opts = dict(
+            model=model,
+            preamble=preamble,
+            tries=tries,
+            sync_timeout_s=sync_timeout_s,
+            baud_sweep=baud_sweep,
+            switch_baud=switch_baud,
+        )
+        try:
+            result = handshake(io, reopen=reopen_fn, **hs_opts)
+        except BaseException:
+            _safe_close(io.transport)
+            if own:
+                _safe_close(capture)
+            raise
+        return cls(
+            io,
+            result,
+            opener=reopen_fn,
+            threaded=threaded,
+            deadman_s=deadman_s,
+            link_timeout_s=link_timeout_s,
+            reconnect=reconnect,
+            reconnect_attempts=reconnect_attempts,
+            backoff_s=backoff_s,
+            vel2=vel2,
+            handshake_options=hs_opts,
+            own_capture=own,
+        )
+
+    def _new_session(self, result: HandshakeResult) -> Session:
+        return Session(
+            result.identity,
+            result.params,
+            result.config,
+            self._clock.now(),
+            baud=result.baud,
+            stats=self.stats_total,
+            **self._opts,  # type: ignore[arg-type]
+        )
+
+    def _describe(self) -> str:
+        r = self._result
+        return (
+            f"{r.identity.name!r} ({r.identity.robot_class}/{r.identity.subclass}) on "
+            f"{self._io.transport.description}, {r.params.name} parameters"
+            + (f", {r.baud} baud" if r.baud else "")
+        )
+
+    # ------------------------------------------------------------------ context manager
+    def __enter__(self) -> Robot:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def identity(self) -> Identity:
+        """SYNC2 identity (name, class, subclass)."""
+        return self._result.identity
+
+    @property
+    def config(self) -> Config | None:
+        """The CONFIG packet, or None if the robot sent none."""
+        return self._session.config
+
+    @property
+    def params(self) -> ModelParams:
+        """The model parameters in use."""
+        return self._session.params
+
+    @property
+    def state(self) -> RobotState | None:
+        """The latest state (None before the first SIP)."""
+        return self._session.state
+
+    @property
+    def connected(self) -> bool:
+        """True while SIPs arrive (False after a link loss until reconnected, and after close)."""
+        return not self._closed and self._session.link_up
+
+    @property
+    def closed(self) -> bool:
+        """True once :meth:`close` ran."""
+        return self._closed
+
+    @property
+    def motors_enabled(self) -> bool:
+        """True after :meth:`enable_motors` (the client's request; see ``state.motors_enabled``)."""
+        return self._session.motors_requested
+
+    @property
+    def baud(self) -> int:
+        """Line speed in use (bits/s; 0 for TCP)."""
+        return self._session.baud
+
+    @property
+    def description(self) -> str:
+        """The port's description."""
+        return self._io.transport.description
+
+    @property
+    def threaded(self) -> bool:
+        """True if a background reader thread pumps the link."""
+        return self._threaded
+
+    def stats(self) -> LinkStats:
+        """A snapshot of the link counters (cumulative across reconnects)."""
+        with self._lock:
+            s = self._session
+            f = self._io.framer.stats
+            s.update_link_use(self._clock.now())
+            self.stats_total.checksum_errors = self._framer_base[0] + f.checksum_errors
+            self.stats_total.garbage_bytes = self._framer_base[1] + f.garbage_bytes
+            self.stats_total.stale_partials = self._framer_base[2] + f.stale_partials
+            return LinkStats(**self.stats_total.as_dict())  # type: ignore[arg-type]
+
+    _framer_base = (0, 0, 0)
+
+    # ------------------------------------------------------------------ subscriptions
+    def on_sip(self, callback: SipCallback) -> Callable[[], None]:
+        """Call ``callback(state)`` for every SIP, as it arrives; returns an unsubscribe function.
+
+        Runs in the reader thread (real links) or inside :meth:`wait_sip` (simulated time);
+        keep it short. Commands may be sent from it.
+        """
+        self._sip_cbs.append(callback)
+        return lambda: self._sip_cbs.remove(callback) if callback in self._sip_cbs else None
+
+    def on_event(self, callback: EventCallback) -> Callable[[], None]:
+        """Call ``callback(event)`` for every :class:`~p2dx.session.Event`."""
+        self._event_cbs.append(callback)
+        return lambda: self._event_cbs.remove(callback) if callback in self._event_cbs else None
+
+    # ------------------------------------------------------------------ waiting
+    def wait_sip(self, timeout_s: float = 1.0) -> RobotState:
+        """Return the next SIP's state not yet returned (the newest if several arrived).
+
+        Raises:
+            LinkLost: the link is down (lost during the wait, or already down).
+            TimeoutError: no SIP within ``timeout_s`` while the link is up.
+            P2dxError: the robot is closed.
+        """
+        epoch = self._loss_epoch
+        deadline = self._clock.now() + timeout_s
+        while True:
+            with self._lock:
+                self._check_waitable(epoch)
+                if self._sip_count > self._returned and self._session.state is not None:
+                    self._returned = self._sip_count
+                    return self._session.state
+                left = deadline - self._clock.now()
+                if left <= 0:
+                    raise TimeoutError(f"no SIP within {timeout_s:.3f} s from {self.description}")
+                if self._threaded:
+                    self._cond.wait(left)
+                    continue
+            self._pump_once(min(left, self._slice))
+
+    def wait_connected(self, timeout_s: float = 10.0) -> bool:
+        """Wait until the link is up again (after a reconnect); False on timeout or give-up."""
+        deadline = self._clock.now() + timeout_s
+        while True:
+            with self._lock:
+                if self._closed or self._gave_up:
+                    return False
+                if self._session.link_up:
+                    return True
+                left = deadline - self._clock.now()
+                if left <= 0:
+                    return False
+                if self._threaded:
+                    self._cond.wait(left)
+                    continue
+            self._pump_once(min(left, self._slice))
+
+    def spin(self, duration_s: float) -> None:
+        """Let ``duration_s`` seconds pass while the link is serviced (pumps on a SimClock)."""
+        deadline = self._clock.now() + duration_s
+        while not self._closed:
+            left = deadline - self._clock.now()
+            if left <= 0:
+                return
+            if self._threaded:
+                self._stop.wait(left)
+            else:
+                self._pump_once(min(left, self._slice))
+
+    def _check_waitable(self, epoch: int) -> None:
+        if self._closed:
+            raise P2dxError(f"robot on {self.description} is closed")
+        if self._gave_up:
+            raise LinkLost(f"link to {self.description} lost and reconnection gave up")
+        if self._loss_epoch != epoch or not self._session.link_up:
+            raise LinkLost(
+                f"link to {self.description} lost: no SIP for more than "
+                f"{self._session.link_timeout_s:.1f} s"
+                + (" (reconnecting; call wait_connected())" if self._reconnect else "")
+            )
+
+    # ------------------------------------------------------------------ commands (SI)
+    def _command(self, fn: Callable[[Session, float], None]) -> None:
+        with self._lock:
+            if self._closed:
+                raise P2dxError(f"robot on {self.description} is closed")
+            s = self._session
+            if not s.link_up:
+                raise LinkLost(f"link to {self.description} is down; command not sent")
+            fn(s, self._clock.now())
+            self._flush()
+
+    def enable_motors(self) -> None:
+        """ENABLE 1. Never done implicitly; needed again after every reconnect."""
+        self._command(lambda s, t: s.enable(True))
+
+    def disable_motors(self) -> None:
+        """ENABLE 0 (the held velocity is forgotten)."""
+        self._command(lambda s, t: s.enable(False))
+
+    def set_velocity(self, v_m_s: float, omega_rad_s: float) -> None:
+        """Drive at ``v_m_s`` (m/s, + forward) and ``omega_rad_s`` (rad/s, + CCW).
+
+        Sent as VEL (mm/s) + RVEL (deg/s), or VEL2 if the robot was connected with
+        ``vel2=True``. Re-sent every 500 ms while held; call it at least every ``deadman_s``
+        or the dead-man stops the robot. Out-of-range values raise
+        :class:`~p2dx.errors.CommandError` (never clipped).
+        """
+        self._command(lambda s, t: s.velocity(v_m_s, omega_rad_s, t))
+
+    def stop(self) -> None:
+        """VEL 0 + RVEL 0 (decelerate to a stop; motors stay enabled)."""
+        self._command(lambda s, t: s.stop(t))
+
+    def e_stop(self) -> None:
+        """E_STOP: stop at once, overriding the deceleration limits."""
+        self._command(lambda s, t: s.e_stop(t))
+
+    def set_heading(self, theta_rad: float) -> None:
+        """HEAD: turn to the absolute heading ``theta_rad`` (rad, odometry frame, CCW +)."""
+        self._command(lambda s, t: s.heading(theta_rad))
+
+    def turn(self, delta_rad: float) -> None:
+        """DHEAD: turn by ``delta_rad`` (rad, + CCW) relative to the current heading."""
+        self._command(lambda s, t: s.heading(delta_rad, relative=True))
+
+    def move(self, distance_m: float) -> None:
+        """MOVE: translate ``distance_m`` (m, + forward) at the SETV speed."""
+        self._command(lambda s, t: s.move(distance_m))
+
+    def set_accel(
+        self, linear_m_s2: float | None = None, angular_rad_s2: float | None = None
+    ) -> None:
+        """SETA / SETRA (positive): acceleration limits in m/s² and rad/s²."""
+        self._command(lambda s, t: s.accel(linear_m_s2, angular_rad_s2, decel=False))
+
+    def set_decel(
+        self, linear_m_s2: float | None = None, angular_rad_s2: float | None = None
+    ) -> None:
+        """SETA / SETRA (negative): deceleration limits in m/s² and rad/s² (give magnitudes)."""
+        self._command(lambda s, t: s.accel(linear_m_s2, angular_rad_s2, decel=True))
+
+    def set_max_speed(self, v_m_s: float | None = None, omega_rad_s: float | None = None) -> None:
+        """SETV / SETRV: maximum speeds (m/s, rad/s); set_velocity is then checked against them."""
+        self._command(lambda s, t: s.max_speeds(v_m_s, omega_rad_s))
+
+    def reset_odometry(self) -> None:
+        """SETO: odometry back to (0, 0, 0) on the robot and in the client."""
+        self._command(lambda s, t: s.reset_odometry())
+
+    def sonar(self, on: bool) -> None:
+        """SONAR 1 / SONAR 0: all sonar on or off."""
+        self._command(lambda s, t: s.sonar(on))
+
+    # ------------------------------------------------------------------ closing
+    def close(self) -> None:
+        """Stop the robot and close: VEL 0, RVEL 0, ENABLE 0, CLOSE int 1, then the port.
+
+        Idempotent; safe from another thread, an ``atexit`` hook or a signal handler.
+        """
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            self._stop.set()
+            io = self._io
+            for pkt in self._session.shutdown_packets():
+                try:
+                    io.write(pkt)
+                except (TransportError, OSError) as exc:
+                    log.info("close: could not send stop/close (%s)", exc)
+                    break
+            self._cond.notify_all()
+        t = self._thread
+        if t is not None and t is not threading.current_thread():
+            t.join(timeout=2.0)
+        _safe_close(io.transport)
+        if self._own_capture:
+            _safe_close(io.capture)
+        _LIVE.discard(self)
+        self._emit([Event("closed", self._clock.now(), f"closed {self.description}")])
+
+    # ------------------------------------------------------------------ the pump
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self._pump_once(self._slice)
+            except Exception:  # pragma: no cover - never let the reader die silently
+                log.exception("reader thread error")
+                self._stop.wait(self._slice)
+
+    def _pump_once(self, slice_s: float) -> None:
+        """Read once (≤ slice_s), decode, run timers, write; the one loop body of both pumps."""
+        if self._closed:
+            return
+        if not self._session.link_up:
+            self._reconnect_step(slice_s)
+            return
+        io = self._io
+        states: list[RobotState] = []
+        events: list[Event] = []
+        try:
+            b0 = io.bytes_in
+            pkts = io.read(slice_s)
+            lost: str | None = None
+        except TransportError as exc:
+            pkts, lost = [], str(exc)
+        with self._lock:
+            if self._closed:
+                return
+            now = self._clock.now()
+            s = self._session
+            s.note_rx(io.bytes_in - b0, now)
+            states = self._consume(pkts, now)
+            if lost is not None:
+                s.link_up = False
+                events.append(Event("link_lost", now, lost))
+            else:
+                events += s.tick(now, io.last_tx)
+                try:
+                    self._flush()
+                except TransportError as exc:
+                    s.link_up = False
+                    events.append(Event("link_lost", now, str(exc)))
+            if any(e.kind == "link_lost" for e in events):
+                self._on_lost(now)
+            if states or events:
+                self._cond.notify_all()
+        self._emit(events)
+        for st in states:
+            for cb in list(self._sip_cbs):
+                try:
+                    cb(st)
+                except Exception:
+                    log.exception("on_sip callback failed")
+
+    def _consume(self, pkts: list, now: float) -> list[RobotState]:
+        states = self._session.on_packets(pkts, now)
+        self._sip_count += len(states)
+        return states
+
+    def _flush(self) -> None:
+        s = self._session
+        out = s.take_outbox()
+        if not out:
+            return
+        io = self._io
+        n0 = io.bytes_out
+        try:
+            for pkt in out:
+                io.write(pkt)
+                s.stats.commands_sent += 1
+        finally:
+            s.note_tx(io.bytes_out - n0, self._clock.now())
+            s.sent()
+
+    def _on_lost(self, now: float) -> None:
+        self._loss_epoch += 1
+        s = self._session
+        log.warning("link to %s lost", self.description)
+        f = self._io.framer.stats
+        b = self._framer_base
+        self._framer_base = (
+            b[0] + f.checksum_errors,
+            b[1] + f.garbage_bytes,
+            b[2] + f.stale_partials,
+        )
+        _safe_close(self._io.transport)
+        s.motors_requested = False
+        if not self._reconnect:
+            self._gave_up = True
+            return
+        self._attempt = 0
+        self._next_attempt_t = now + self._backoff[0]
+
+    def _reconnect_step(self, slice_s: float) -> None:
+        """While the link is down: wait for the next attempt time, then try once."""
+        if self._gave_up or self._opener is None:
+            if self._threaded:
+                self._stop.wait(slice_s)
+            elif isinstance(self._clock, SimClock):
+                self._clock.advance(slice_s)
+            return
+        now = self._clock.now()
+        due = self._next_attempt_t or now
+        if now < due:
+            wait = min(slice_s, due - now)
+            if self._threaded:
+                self._stop.wait(wait)
+            elif isinstance(self._clock, SimClock):
+                self._clock.advance(wait)
+            return
+        self._attempt += 1
+        self._emit([Event("reconnecting", now, f"attempt {self._attempt} to {self.description}")])
+        try:
+            transport = self._opener()
+            with self._lock:
+                if self._closed:
+                    _safe_close(transport)
+                    return
+                self._io.replace_transport(transport)
+            result = handshake(self._io, reopen=self._opener, **self._hs_opts)
+        except (P2dxError, OSError) as exc:
+            _safe_close(self._io.transport)
+            events = [
+                Event("reconnect_failed", self._clock.now(), f"attempt {self._attempt}: {exc}")
+            ]
+            with self._lock:
+                if self._attempts_max is not None and self._attempt >= self._attempts_max:
+                    self._gave_up = True
+                    events.append(
+                        Event(
+                            "reconnect_failed",
+                            self._clock.now(),
+                            f"giving up after {self._attempt} attempts",
+                        )
+                    )
+                    self._cond.notify_all()
+                else:
+                    delay = min(self._backoff[1], self._backoff[0] * 2**self._attempt)
+                    self._next_attempt_t = self._clock.now() + delay
+            self._emit(events)
+            return
+        with self._lock:
+            if self._closed:
+                return
+            self._result = result
+            self._session = self._new_session(result)
+            self._consume(result.early, self._clock.now())
+            self.stats_total.reconnects += 1
+            self._cond.notify_all()
+        self._emit(
+            [
+                Event(
+                    "reconnected",
+                    self._clock.now(),
+                    f"{self._describe()}; motors disabled until enable_motors()",
+                )
+            ]
+        )
+
+    def _emit(self, events: list[Event]) -> None:
+        for e in events:
+            self.events.append(e)
+            log.info("event %s: %s", e.kind, e.detail)
+            for cb in list(self._event_cbs):
+                try:
+                    cb(e)
+                except Exception:
+                    log.exception("on_event callback failed")
+
+    def __repr__(self) -> str:
+        state = "closed" if self._closed else ("connected" if self.connected else "link down")
+        return f"<Robot {self.identity.name!r} on {self.description} ({state})>"
+
+
+def _safe_close(obj: Any) -> None:
+    if obj is None:
+        return
+    try:
+        obj.close()
+    except Exception:
+        pass
+
+
+def _open_capture(path: str | Path, transport: Transport, baud: int) -> Any:
+    try:
+        from p2dx.capture import CaptureWriter
+    except ImportError as exc:
+        raise TransportError("--capture needs p2dx.capture (not available in this build)") from exc
+    header = {"port": transport.description, "baud": baud, "source": "p2dx.robot"}
+    return CaptureWriter(str(path), header)
+
+
+def connect(port: str | Transport, baud: int = 9600, **kwargs: Any) -> Robot:
+    """Shorthand for :meth:`Robot.connect`."""
+    return Robot.connect(port, baud, **kwargs)

@@ -1,0 +1,241 @@
+"""Open a link from one port string: a device, ``COM3``, ``socket://``, ``rfc2217://``, ``mock``.
+
+Everything pyserial's :func:`serial.serial_for_url` accepts works; errors come back as
+:class:`~p2dx.errors.TransportError` / :class:`~p2dx.errors.LinkClosed` with a hint a user can act
+on (group membership for ``Permission denied``, another program for ``Access is denied``, the list
+of ports for a name that does not exist). Only this module imports pyserial.
+"""
+
+from __future__ import annotations
+
+import errno
+import logging
+import re
+import sys
+from typing import Any
+
+from p2dx.errors import LinkClosed, TransportError
+from p2dx.transport_base import Transport
+
+log = logging.getLogger("p2dx.transport")
+
+PIONEER_BAUDS = (9600, 19200, 38400, 57600, 115200)
+"""Line speeds a Pioneer HOST port supports (HOSTBAUD codes 0..4)."""
+
+
+def _available_ports() -> str:
+    try:
+        from serial.tools import list_ports
+
+        ports = [p.device for p in list_ports.comports()]
+    except Exception:  # pragma: no cover - list_ports itself failed
+        ports = []
+    return ", ".join(ports) if ports else "none found"
+
+
+def _hint(port: str, exc: BaseException) -> str:
+    """Turn a pyserial/OS error while opening ``port`` into one actionable sentence."""
+    text = str(exc)
+    low = text.lower()
+    err = getattr(exc, "errno", None)
+    if err is None and exc.args and isinstance(exc.args[0], int):
+        err = exc.args[0]
+    if err == errno.EACCES or "permission denied" in low:
+        if port.startswith("/dev/"):
+            return (
+                f"cannot open {port}: permission denied; add yourself to the dialout group "
+                "(Debian/Ubuntu: sudo usermod -aG dialout $USER) or uucp (Arch) and log in again"
+            )
+        return f"cannot open {port}: permission denied"
+    if "access is denied" in low:
+        return f"cannot open {port}: access is denied: another program holds the port (close it)"
+    if "could not exclusively lock" in low or err == errno.EWOULDBLOCK:
+        return f"cannot open {port}: another program has it open (exclusive lock held)"
+    if (
+        err == errno.ENOENT
+        or "no such file" in low
+        or "cannot find the file" in low
+        or "filenotfound" in low
+    ):
+        return f"cannot open {port}: no such port; available ports: {_available_ports()}"
+    if "connection refused" in low or err == errno.ECONNREFUSED:
+        return f"cannot open {port}: connection refused (is the simulator or bridge running?)"
+    return f"cannot open {port}: {text}"
+
+
+def _is_disconnect(exc: BaseException) -> bool:
+    low = str(exc).lower()
+    return any(
+        s in low
+        for s in (
+            "socket disconnected",
+            "device disconnected",
+            "returned no data",
+            "broken pipe",
+            "connection reset",
+            "input/output error",
+            "bad file descriptor",
+            "attempting to use a port that is not open",
+        )
+    ) or isinstance(exc, (BrokenPipeError, ConnectionResetError, EOFError))
+
+
+class SerialTransport:
+    """A :class:`~p2dx.transport_base.Transport` over a pyserial port object.
+
+    ``read`` returns as soon as any byte has arrived (then takes whatever else is already
+    buffered), so a SIP is handed on when its last byte lands, not when a timer fires.
+    """
+
+    def __init__(self, ser: Any, description: str, is_serial: bool) -> None:
+        self._ser = ser
+        self.description = description
+        self._is_serial = is_serial
+        self._timeout: float | None = None
+        self._is_socket = type(ser).__module__.endswith("protocol_socket")
+        self._closed = False
+
+    # -- Transport protocol -------------------------------------------------------------------
+    def _set_timeout(self, t: float) -> None:
+        if t != self._timeout:
+            self._ser.timeout = t
+            self._timeout = t
+
+    def read(self, max_bytes: int, timeout_s: float) -> bytes:
+        """Up to ``max_bytes`` bytes, waiting at most ``timeout_s`` s for the first one."""
+        if self._closed:
+            raise LinkClosed(f"{self.description}: port is closed")
+        try:
+            self._set_timeout(max(0.0, timeout_s))
+            first = self._ser.read(1)
+            if not first or max_bytes <= 1:
+                return bytes(first)
+            if self._is_socket:
+                # in_waiting of socket:// is 0/1 (select); read the rest non-blocking instead.
+                self._set_timeout(0.0)
+                return bytes(first) + bytes(self._ser.read(max_bytes - 1))
+            n = min(self._ser.in_waiting, max_bytes - 1)
+            return bytes(first) + (bytes(self._ser.read(n)) if n > 0 else b"")
+        except Exception as exc:  # pyserial raises SerialException / OSError / others
+            raise self._error("read", exc) from exc
+
+    def write(self, data: bytes) -> None:
+        """Send all of ``data``."""
+        if self._closed:
+            raise LinkClosed(f"{self.description}: port is closed")
+        try:
+            self._ser.write(data)
+        except Exception as exc:
+            raise self._error("write", exc) from exc
+
+    def set_baud(self, baud: int) -> None:
+        """Change the local line speed (ignored by socket://)."""
+        try:
+            self._ser.baudrate = baud
+        except Exception as exc:
+            raise self._error("set baud", exc) from exc
+
+    @property
+    def baud(self) -> int:
+        """Current line speed (bits/s); 0 for a raw TCP link."""
+        return int(self._ser.baudrate) if self._is_serial else 0
+
+    @property
+    def is_serial(self) -> bool:
+        """True for a tty/pty/COM port or rfc2217 port server."""
+        return self._is_serial
+
+    def close(self) -> None:
+        """Drain pending output, then close (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self._is_serial:
+                self._ser.flush()
+        except Exception:
+            pass
+        try:
+            self._ser.close()
+        except Exception:
+            pass
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _error(self, op: str, exc: BaseException) -> TransportError:
+        if _is_disconnect(exc) or self._closed:
+            return LinkClosed(f"{self.description}: link closed during {op} ({exc})")
+        return TransportError(f"{self.description}: {op} failed: {exc}")
+
+    def __repr__(self) -> str:
+        return f"SerialTransport({self.description!r})"
+
+
+_COM = re.compile(r"^COM\d+$", re.IGNORECASE)
+
+
+def open_transport(
+    port: str,
+    baud: int = 9600,
+    *,
+    exclusive: bool = True,
+    mock_options: dict[str, Any] | None = None,
+) -> Transport:
+    """Open ``port`` at ``baud`` bits/s and return a :class:`~p2dx.transport_base.Transport`.
+
+    Args:
+        port: ``/dev/ttyUSB0``, ``COM3``, ``socket://host:8101``, ``rfc2217://host:port``, any
+            other pyserial URL, or ``mock`` (an in-process firmware mock running in real time).
+        baud: line speed (9600 default, the Pioneer HOST port's); ignored by ``socket://``.
+        exclusive: lock a real serial device against a second opener (POSIX advisory lock).
+        mock_options: keyword arguments for the mock (``mock`` only), e.g. ``profile``.
+
+    Raises:
+        TransportError: the port cannot be opened; the message says why and what to do.
+    """
+    if port == "mock" or port.startswith("mock:"):
+        return _open_mock(port, baud, mock_options or {})
+    try:
+        import serial
+    except ImportError as exc:  # pragma: no cover - pyserial is a dependency
+        raise TransportError("pyserial is not installed: pip install pyserial") from exc
+    is_url = "://" in port
+    scheme = port.split("://", 1)[0].lower() if is_url else ""
+    is_serial = scheme in ("", "rfc2217", "hwgrep", "spy", "alt")
+    name = port
+    if not is_url and _COM.match(port) and int(port[3:]) >= 10 and sys.platform == "win32":
+        name = "\\\\.\\" + port
+    kwargs: dict[str, Any] = {"baudrate": baud, "timeout": 0.05, "do_not_open": True}
+    if is_url and scheme == "socket":
+        kwargs["baudrate"] = baud
+    try:
+        ser = serial.serial_for_url(name, **kwargs)
+        if not is_url and exclusive and sys.platform != "win32":
+            ser.exclusive = True
+        # No DTR/RTS toggling: leave the modem lines alone (they fail with ENOTTY on ptys).
+        ser.open()
+    except ValueError as exc:
+        raise TransportError(f"cannot open {port}: {exc}") from exc
+    except Exception as exc:  # SerialException, OSError, BrokenPipeError (rfc2217) ...
+        raise TransportError(_hint(port, exc)) from exc
+    log.info("opened %s at %d baud", port, baud)
+    return SerialTransport(ser, port, is_serial)
+
+
+def _open_mock(port: str, baud: int, options: dict[str, Any]) -> Transport:
+    """The in-process mock robot in real time (firmware_mock is imported only here).
+
+    ``mock`` or ``mock:PROFILE`` (``p2os``, ``mobilesim``); ``options`` go to ``MockRobot``
+    (e.g. ``world``, ``profile``).
+    """
+    try:
+        from firmware_mock import MockRobot, ThreadLink
+    except ImportError as exc:
+        raise TransportError("port 'mock' needs the firmware_mock package") from exc
+    opts = dict(options)
+    if ":" in port:
+        opts["profile"] = port.split(":", 1)[1]
+    try:
+        robot = MockRobot(**opts)
+    except (ValueError, TypeError) as exc:
+        raise TransportError(f"cannot start the mock: {exc}") from exc
+    return ThreadLink(robot, baud=baud)

@@ -1,0 +1,139 @@
+"""`navfusion run` in real time: hardware-in-the-loop over a pty, the in-process mock, Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from cli.main import cli
+
+ROOT = Path(__file__).resolve().parents[2]
+NAVFUSION = [sys.executable, "-c", "from cli.main import cli; cli()"]
+
+pytestmark = pytest.mark.pty
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def _wait_for(cond, timeout_s: float, what: str) -> None:
+    """Poll a condition with a deadline (the mock's state lives in another thread/process)."""
+    end = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.01)
+
+
+def test_run_over_a_pty_against_navfusion_mock_reaches_a_near_goal(tmp_path):
+    mock = subprocess.Popen(
+        [*NAVFUSION, "mock", "--pty", "--world", "empty"], cwd=ROOT, env=_env(),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        first = mock.stdout.readline().split()
+        assert first, "no first line from the mock"
+        assert first[0] == "pty", first
+        tty = first[-1]
+        log = tmp_path / "hil.jsonl"
+        run = subprocess.run(
+            [*NAVFUSION, "run", "paper", "--port", tty, "--goal", "0.5,0,0.15", "--log", str(log)],
+            cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=60,
+        )
+        assert run.returncode == 0, run.stdout + run.stderr
+        assert "goal_reached" in run.stdout
+        recs = [json.loads(ln) for ln in log.read_text().splitlines()]
+        assert recs[0]["type"] == "header"
+        assert recs[0]["robot"]["name"] == "navfusion-mock"
+        assert recs[-1]["type"] == "summary"
+        assert recs[-1]["outcome"] == "goal_reached"
+        cycles = [r for r in recs if r["type"] == "cycle"]
+        assert "true_pose" not in cycles[0]  # a real port: odometry only
+        # real time: one cycle per 100 ms SIP
+        dt = (cycles[-1]["clock_t"] - cycles[0]["clock_t"]) / (len(cycles) - 1)
+        assert 0.08 < dt < 0.13
+    finally:
+        mock.send_signal(signal.SIGTERM)
+        try:
+            mock.wait(5)
+        except subprocess.TimeoutExpired:
+            mock.kill()
+
+
+def test_run_with_port_mock_uses_the_in_process_mock_in_real_time(tmp_path):
+    log = tmp_path / "m.jsonl"
+    t0 = time.monotonic()
+    r = CliRunner().invoke(cli, ["run", "paper", "--port", "mock", "--goal", "0.5,0.1,0.15",
+                                 "--log", str(log)])
+    wall = time.monotonic() - t0
+    assert r.exit_code == 0, r.output
+    recs = [json.loads(ln) for ln in log.read_text().splitlines()]
+    assert recs[-1]["outcome"] == "goal_reached"
+    assert all("true_pose" in c for c in recs if c["type"] == "cycle")
+    assert wall >= recs[-1]["time_s"]  # not faster than real time
+    # not a terminal: plain progress lines with distance, speed and information shares
+    prog = [ln for ln in r.output.splitlines() if "dist" in ln and "info(w):" in ln]
+    assert prog
+    assert "goal" in prog[0]
+
+
+def test_run_exits_3_when_the_robot_cannot_be_reached(tmp_path):
+    r = CliRunner().invoke(cli, ["run", "paper", "--port", str(tmp_path / "no-such-tty")])
+    assert r.exit_code == 3
+    assert "cannot open" in r.output
+
+
+def test_ctrl_c_during_run_leaves_the_mock_stopped_and_closed(tmp_path):
+    from firmware_mock import MockRobot, serve_pty
+
+    robot = MockRobot("empty")
+    stop = threading.Event()
+    listening = threading.Event()
+    where: list[str] = []
+
+    def on_event(kind: str, detail: str) -> None:
+        if kind == "listening":
+            where.append(detail.split()[-1])
+            listening.set()
+
+    server = threading.Thread(target=serve_pty, args=(robot, None, stop, on_event), daemon=True)
+    server.start()
+    try:
+        assert listening.wait(5)
+        proc = subprocess.Popen(
+            [*NAVFUSION, "run", "paper", "--port", where[0], "--goal", "20,0",
+             "--log", str(tmp_path / "c.jsonl")],
+            cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )
+        try:
+            _wait_for(lambda: robot.is_open and robot.motors_enabled
+                      and robot.velocity[0] > 0.05, 20, "the robot to drive")
+            proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=20)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == 130, out + err
+        _wait_for(lambda: not robot.is_open, 5, "CLOSE to reach the mock")
+        assert not robot.motors_enabled
+        _wait_for(lambda: abs(robot.velocity[0]) < 1e-3 and abs(robot.velocity[1]) < 1e-3,
+                  5, "the wheels to stop")
+        recs = [json.loads(ln) for ln in (tmp_path / "c.jsonl").read_text().splitlines()]
+        assert recs[-1]["type"] == "summary"
+        assert recs[-1]["outcome"] == "interrupted"
+        assert any(r.get("kind") == "aborted" and r.get("reason") == "interrupted" for r in recs)
+    finally:
+        stop.set()
+        server.join(5)

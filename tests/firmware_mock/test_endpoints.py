@@ -1,0 +1,124 @@
+# ruff: noqa: PT018
+"""The mock over a real pty (opened with pyserial) and over TCP on 127.0.0.1."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import pytest
+import serial
+from fm_wire import H, parse_sip, split_packets
+
+from firmware_mock import MockRobot, PtyEndpoint, TcpEndpoint
+
+
+def _read_packets(read, want_types, timeout=3.0):
+    """Read until a packet of each wanted type arrived (bounded by ``timeout``)."""
+    buf = b""
+    bodies = []
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        buf += read()
+        i = buf.find(b"\xfa\xfb")
+        while i >= 0 and len(buf) >= i + 3 and len(buf) >= i + 3 + buf[i + 2]:
+            n = buf[i + 2]
+            bodies += split_packets(buf[i : i + 3 + n])
+            buf = buf[i + 3 + n :]
+            i = buf.find(b"\xfa\xfb")
+        if want_types <= {b[0] for b in bodies}:
+            return bodies
+    raise AssertionError(f"timed out; got {[hex(b[0]) for b in bodies]}")
+
+
+@pytest.fixture
+def pty_mock():
+    robot = MockRobot("paper")
+    ep = PtyEndpoint(robot)
+    stop = threading.Event()
+    th = threading.Thread(target=ep.serve, args=(stop,), daemon=True)
+    th.start()
+    yield ep, robot
+    stop.set()
+    th.join(5)
+    ep.close()
+
+
+@pytest.mark.pty
+def test_pty_handshake_sips_and_reopen(pty_mock):
+    ep, robot = pty_mock
+    for _ in range(2):  # the client closes and reopens the tty
+        with serial.Serial(ep.path, 9600, timeout=0.05) as s:
+            s.write(H("FA FB 03 00 00 00"))
+            assert _read_packets(lambda s=s: s.read(64), {0x00})[0] == b"\x00"
+            s.write(H("FA FB 03 01 00 01"))
+            _read_packets(lambda s=s: s.read(64), {0x01})
+            s.write(H("FA FB 03 02 00 02"))
+            _read_packets(lambda s=s: s.read(64), {0x02})
+            s.write(H("FA FB 06 01 3B 01 00 02 3B"))  # OPEN int 1
+            sips = _read_packets(lambda s=s: s.read(256), {0x32})
+            assert parse_sip(next(b for b in sips if b[0] == 0x32)).sonar
+            s.write(H("FA FB 06 02 3B 01 00 03 3B"))  # CLOSE int 1
+            s.flush()
+        end = time.monotonic() + 2
+        while robot.is_open and time.monotonic() < end:
+            time.sleep(0.01)
+        assert not robot.is_open
+
+
+@pytest.mark.pty
+def test_pty_baud_mismatch_garbles(pty_mock):
+    ep, robot = pty_mock
+    with serial.Serial(ep.path, 38400, timeout=0.05) as s:
+        assert ep.client_baud() == 38400
+        s.write(H("FA FB 03 00 00 00"))
+        got = b""
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            got += s.read(64)
+        assert H("FA FB 03 00 00 00") not in got
+        assert robot.counters.garbage_bytes > 0
+
+
+@pytest.mark.tcp
+def test_tcp_mobilesim_session_close_and_second_client():
+    robot = MockRobot("paper", profile="mobilesim", paced=False)
+    ep = TcpEndpoint(robot, "127.0.0.1", 0)
+    stop = threading.Event()
+    events = []
+    th = threading.Thread(target=ep.serve, args=(stop, lambda k, d: events.append(k)), daemon=True)
+    th.start()
+    try:
+        for _ in range(2):  # a second client connects after the first leaves
+            with socket.create_connection((ep.host, ep.port), timeout=3) as c:
+                c.settimeout(0.1)
+
+                def rd(c=c):
+                    try:
+                        return c.recv(4096)
+                    except TimeoutError:
+                        return b""
+
+                for sync in ("FA FB 03 00 00 00", "FA FB 03 01 00 01", "FA FB 03 02 00 02"):
+                    c.sendall(H(sync))
+                    _read_packets(rd, {H(sync)[3]})
+                c.sendall(H("FA FB 06 01 3B 01 00 02 3B") + H("FA FB 06 12 3B 01 00 13 3B"))
+                bodies = _read_packets(rd, {0x32, 0x20})
+                assert all(b[0] != 0x33 for b in bodies)
+                c.sendall(H("FA FB 06 02 3B 01 00 03 3B"))  # CLOSE ends the session
+                c.settimeout(3)
+                end = time.monotonic() + 3
+                while time.monotonic() < end:
+                    try:
+                        if c.recv(4096) == b"":
+                            break
+                    except (TimeoutError, ConnectionResetError):
+                        break
+                else:
+                    raise AssertionError("server did not close the socket")
+        assert events.count("connect") == 2
+    finally:
+        stop.set()
+        th.join(5)
+        ep.close()
