@@ -60,6 +60,12 @@ _law_opt = click.option(
     help="Covariance law of a controller, e.g. avoid=distance or goal=constant:sigma_v=0.1 "
     "(SI units; see `navfusion laws`). Repeatable.",
 )
+_preset_opt = click.option(
+    "--preset", type=click.Choice(["default", "seed"]),
+    help="Use a fusion preset's controllers and covariance laws instead of the file's: "
+    "`default` (tuned) or `seed` (the paper's laws: variance = distance, no prior). "
+    "--law still applies on top.",
+)
 _print_opt = click.option(
     "--print-mission", is_flag=True,
     help="Print the merged mission as YAML and exit (nothing runs).",
@@ -265,12 +271,14 @@ def _finish(result, quiet: bool) -> None:
               help="Fusion method (overrides the file).")
 @_goal_opt
 @_law_opt
+@_preset_opt
 @_print_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress line, no summary.")
 @handle_errors
 def run(
     mission: str, port: str | None, log_path: str | None, capture: str | None,
-    fusion: str | None, goals: list, laws: list, print_mission: bool, quiet_run: bool,
+    fusion: str | None, goals: list, laws: list, preset: str | None, print_mission: bool,
+    quiet_run: bool,
 ) -> None:
     """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
 
@@ -281,7 +289,7 @@ def run(
     from navfusion.mission_loader import mission_yaml
 
     m = _load(mission, port=port, goals=goals, laws=laws, fusion_method=fusion, log=log_path,
-              capture=capture)
+              capture=capture, preset=preset)
     if print_mission:
         click.echo(mission_yaml(m), nl=False)
         return
@@ -311,13 +319,14 @@ def run(
               help="Also draw the run into this PNG (needs matplotlib: pip install '.[plot]').")
 @_goal_opt
 @_law_opt
+@_preset_opt
 @_print_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress lines, no summary.")
 @handle_errors
 def sim(
     mission: str, fusion: str | None, seed: int | None, log_path: str | None,
-    sonar_noise: float, plot_path: str | None, goals: list, laws: list, print_mission: bool,
-    quiet_run: bool,
+    sonar_noise: float, plot_path: str | None, goals: list, laws: list, preset: str | None,
+    print_mission: bool, quiet_run: bool,
 ) -> None:
     """Simulate MISSION: the same loop, client and mock robot on a simulated clock, as fast as
     the machine allows. The log has the true pose, collisions and the summary (outcome, time,
@@ -327,7 +336,8 @@ def sim(
     """
     from navfusion.mission_loader import mission_yaml
 
-    m = _load(mission, goals=goals, laws=laws, fusion_method=fusion, seed=seed, log=log_path)
+    m = _load(mission, goals=goals, laws=laws, fusion_method=fusion, seed=seed, log=log_path,
+              preset=preset)
     if print_mission:
         click.echo(mission_yaml(m), nl=False)
         return

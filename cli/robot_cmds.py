@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import signal
 import sys
+from collections.abc import Iterator
 from typing import Any
 
 import click
@@ -48,16 +50,50 @@ def _port_options(f: Any) -> Any:
     return f
 
 
-def _install_sigterm() -> None:
-    """SIGTERM behaves like Ctrl-C: the robot is stopped and closed on the way out."""
+EXIT_SIGTERM = 128 + signal.SIGTERM
+"""Exit status after SIGTERM (143): the robot was stopped and closed first."""
+
+
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread by SIGTERM, so it unwinds exactly like Ctrl-C."""
+
+
+@contextlib.contextmanager
+def _stop_on_signals() -> Iterator[None]:
+    """SIGINT and SIGTERM both unwind the command (the Robot context stops and closes it).
+
+    The first signal raises (KeyboardInterrupt / :class:`Terminated`); later ones are ignored
+    so a second Ctrl-C cannot cut the stop-and-close short (it is bounded: the port's write
+    timeout and a 2 s reader join). SIGINT is installed even if inherited as ignored
+    (a background job): a robot program must stop on it. The old handlers are restored.
+    """
+    fired = False
 
     def handler(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+        nonlocal fired
+        if fired:
+            return
+        fired = True
+        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
+    old: dict[int, Any] = {}
     try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not in the main thread (CliRunner in a thread)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            old[sig] = signal.signal(sig, handler)
+    except ValueError:  # not in the main thread (an embedding application): leave them
         pass
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            with contextlib.suppress(ValueError, TypeError):
+                signal.signal(sig, h)
+
+
+def _interrupted(exc: KeyboardInterrupt) -> None:
+    """Report an interrupt; exit 143 for SIGTERM, 130 for Ctrl-C (robot already stopped)."""
+    click.echo("interrupted: robot stopped", err=True)
+    sys.exit(EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_INTERRUPTED)
 
 
 def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw: Any) -> Any:
@@ -98,7 +134,16 @@ def info(port: str, baud: str, model: str | None, capture: str | None, as_json: 
 
     Example: navfusion info --port /dev/ttyUSB0
     """
-    _install_sigterm()
+    try:
+        with _stop_on_signals():
+            out, ident, cfg = _info(port, baud, model, capture)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc)
+        return
+    _print_info(out, ident, cfg, as_json)
+
+
+def _info(port: str, baud: str, model: str | None, capture: str | None) -> tuple[Any, Any, Any]:
     with _connect(port, baud, model, capture) as robot:
         st = robot.wait_sip(2.0)
         # a second SIP fills in the sonar of a P2OS robot (it fires a few per cycle)
@@ -121,6 +166,10 @@ def info(port: str, baud: str, model: str | None, capture: str | None, as_json: 
             "sip": _si_state(st),
             "stats": robot.stats().as_dict(),
         }
+    return out, ident, cfg
+
+
+def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps(out))
         return
@@ -206,20 +255,27 @@ def drive(
 ) -> None:
     """Enable the motors, drive at --speed and --turn-rate for --for seconds, then stop.
 
-    The command is re-sent every SIP (100 ms). Ctrl-C (or SIGTERM) stops the robot at once
-    and exits 130. Limits are checked before anything moves: a speed the robot model cannot
-    do is refused, never clipped.
+    The command is re-sent every SIP (100 ms). Ctrl-C stops the robot at once (VEL 0,
+    RVEL 0, ENABLE 0, CLOSE) and exits 130; SIGTERM does the same and exits 143. Limits are
+    checked before anything moves: a speed the robot model cannot do is refused, never
+    clipped. A lost link ends the command (exit 5); the firmware watchdog stops the robot.
 
     Example: navfusion drive --port mock --speed 0.2 --turn-rate 10 --for 3
     """
-    _install_sigterm()
     omega = math.radians(turn_rate)
     try:
-        with _connect(port, baud, model, capture, deadman_s=deadman, reconnect=False) as robot:
-            # check the limits before enabling anything
-            robot._session.max_speed()  # noqa: SLF001 - warm the CONFIG-based limits
+        with (
+            _stop_on_signals(),
+            _connect(port, baud, model, capture, deadman_s=deadman, reconnect=False) as robot,
+        ):
+            robot.check_velocity(speed, omega)  # refuse before enabling anything
             robot.enable_motors()
             robot.set_velocity(speed, omega)
+            click.echo(
+                f"driving {speed:+.3f} m/s, {turn_rate:+.1f} deg/s for {duration:.2f} s "
+                "(Ctrl-C stops)",
+                err=True,
+            )
             t_end = robot.wait_sip(2.0).t + duration
             st = None
             while True:
@@ -232,6 +288,5 @@ def drive(
                 f"drove {duration:.2f} s: x={st.x:.3f} m y={st.y:.3f} m "
                 f"heading={math.degrees(st.theta):.1f} deg; robot stopped"
             )
-    except KeyboardInterrupt:
-        click.echo("interrupted: robot stopped", err=True)
-        sys.exit(EXIT_INTERRUPTED)
+    except KeyboardInterrupt as exc:
+        _interrupted(exc)

@@ -15,8 +15,11 @@ from __future__ import annotations
 
 import heapq
 import math
+import struct
 from collections import deque
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from firmware_mock.link import Faults, Uart
 from firmware_mock.physics import Drive, MotionLimits, OdometryNoise
@@ -32,7 +35,6 @@ from p2dx.protocol.sip import (
     encode_config,
     encode_encoder,
     encode_identity,
-    encode_sip,
 )
 
 TICK_S = 0.010
@@ -42,9 +44,10 @@ _THPOS_UNITS = 4096  # firmware heading units per revolution
 BAUD_BY_CODE = {0: 9600, 1: 19200, 2: 38400, 3: 57600, 4: 115200}
 CODE_BY_BAUD = {v: k for k, v in BAUD_BY_CODE.items()}
 PROFILES = ("p2os", "mobilesim")
+_SIP_STRUCTS: dict[tuple[int, bool], struct.Struct] = {}
 
 _ACCEPTED_NOOP = {
-    Cmd.POLLING, Cmd.SAY, Cmd.BATTERYINFO, Cmd.GRIPPER, Cmd.ADSEL, Cmd.GRIPPERVAL,
+    Cmd.SAY, Cmd.BATTERYINFO, Cmd.GRIPPER, Cmd.ADSEL, Cmd.GRIPPERVAL,
     Cmd.GRIPREQUEST, Cmd.PTUPOS, Cmd.TTY2, Cmd.GETAUX, Cmd.TCM2, Cmd.DOCK, Cmd.JOYDRIVE,
     Cmd.JOYINFO, Cmd.GYRO, Cmd.SOUNDTOG, Cmd.ESTALL, Cmd.SETRVDIR,
 }
@@ -183,6 +186,9 @@ class MockRobot:
             seed=None if seed is None else seed + 1,
         )
         self._banks = self.sonar.banks()
+        self._ring_fires = not self.profile.all_sonar_each_cycle and self.sonar.count > 0
+        self._ring = tuple(range(self.sonar.count))
+        self._set_polling(self._banks)
         self.paced = paced
         self.uart = Uart(baud if paced else 0)
         self.baud = baud
@@ -208,8 +214,10 @@ class MockRobot:
         self.watchdog_tripped = False
         self._watch_warned = False
         self._last_cmd_t = self.now
-        self._fired: list[tuple[int, float, float, float]] = []
+        self._fired: list[tuple[tuple[int, ...], float, float, float]] = []
+        """Transducers fired since the last SIP, grouped by firing: (numbers, x, y, th)."""
         self._slot = 0
+        self._set_polling(self._banks)
         self._req = _Requests()
         self.digout = self.profile.digout
         self.bumpstall = 0
@@ -386,6 +394,41 @@ class MockRobot:
 
     def _c_seto(self, cp: CommandPacket) -> None:
         self.drive.reset_odometry()
+        if cp.value is None or len(cp.extra) < 4 or self.profile.name != "mobilesim":
+            return  # P2OS: SETO has no argument (p2os sends a bare 07 3B); origin (0, 0, 0)
+        # MobileSim form: x, y (mm), th (deg) as little-endian int16 (two's complement; with
+        # 0x1B the first value is sent as a magnitude, as every negative int argument)
+        x = cp.value if cp.arg_type == 0x1B else (cp.value ^ 0x8000) - 0x8000
+        y, th = struct.unpack_from("<hh", cp.extra)
+        d = self.drive
+        d.odo_x, d.odo_y = float(x), float(y)
+        d.odo_th = math.remainder(math.radians(th), math.tau)
+
+    def _c_polling(self, cp: CommandPacket) -> None:
+        if self.profile.all_sonar_each_cycle:
+            return  # MobileSim ignores POLLING
+        seq = cp.data
+        if cp.problem is not None or seq is None:
+            return
+        if not seq:
+            self._set_polling(self._banks)  # empty sequence: back to the default order
+        elif any(b >= self.sonar.count for b in seq):
+            self.counters.bad_arguments += 1
+        else:
+            # sonar numbers 0-based, as in the SIP (the base is unverified, see docs/mock.md);
+            # each bank keeps firing at once with the other, in the order the sequence gives
+            self._set_polling(
+                tuple(tuple(n for n in seq if n in bank) for bank in self._banks)
+            )
+        self._slot = 0
+
+    def _set_polling(self, seqs: tuple[tuple[int, ...], ...]) -> None:
+        """Firing order: per bank, the transducers in order; one of each bank per 40 ms slot."""
+        seqs = tuple(q for q in seqs if q)
+        self.polling = seqs
+        """The ring's firing sequence per bank (sonar numbers, 0-based)."""
+        n = math.lcm(*(len(q) for q in seqs)) if seqs else 0
+        self._slots = [tuple(q[k % len(q)] for q in seqs) for k in range(n)]
 
     def _motion_ok(self) -> bool:
         return self.motors_enabled
@@ -525,11 +568,20 @@ class MockRobot:
         return self._build_sip(())
 
     def _build_sip(self, sonar: tuple[tuple[int, int], ...]) -> Sip:
+        head, tail, ext = self._sip_values()
+        if ext is None:
+            return Sip(*head, sonar, *tail)
+        return Sip(*head, sonar, *tail, *ext)
+
+    def _sip_values(self) -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...] | None]:
+        """SIP fields in wire order: (TYPE .. COMPASS), (GRIP_STATE .. DIGOUT), extended tail
+        (BATTERYX10 .. STATE_OF_CHARGE, mobilesim) or None."""
         d, pr, p = self.drive, self.profile, self.params
         xpos = int(round(d.odo_x / p.dist_conv_factor)) & 0xFFFF
         ypos = int(round(d.odo_y / p.dist_conv_factor)) & 0xFFFF
         th = int(round(d.odo_th / (2 * math.pi / _THPOS_UNITS))) % _THPOS_UNITS
-        if pr.name == "mobilesim" and th >= _THPOS_UNITS // 2:
+        p2os = pr.name == "p2os"
+        if not p2os and th >= _THPOS_UNITS // 2:
             th -= _THPOS_UNITS
         left, right = d.wheel_speeds
         stall = (
@@ -539,7 +591,7 @@ class MockRobot:
         flags = (1 if self.motors_enabled else 0) | (0x1E if self.sonar_on else 0)
         if self.estopped:
             flags |= 0x20
-        if pr.name == "p2os":
+        if p2os:
             sip_type = 0x33 if d.moving else 0x32
             if d.rot_mode == "head":
                 control = int(round(math.radians(d.head_target) / (2 * math.pi / 4096))) % 4096
@@ -547,22 +599,31 @@ class MockRobot:
                 control = th
         else:
             sip_type, control = 0x32, 0
-        extra = {}
+        ext = None
         if pr.extended_sip:
-            extra = dict(
-                battery_x10=int(round(self.battery_v * 10)), charge_state=0,
-                rotvel=int(round(d.w * 10)), fault_flags=0, latvel=0, temperature=-127,
-                state_of_charge=0,
-            )
+            # battery_x10, charge_state, rotvel, fault_flags, latvel, temperature, soc
+            ext = (int(round(self.battery_v * 10)), 0, int(round(d.w * 10)), 0, 0, -127, 0)
         vc = p.vel_conv_factor
-        return Sip(
-            type=sip_type, xpos=xpos, ypos=ypos, thpos=th,
-            lvel=int(round(left / vc)), rvel=int(round(right / vc)),
-            battery=min(255, int(round(self.battery_v * 10))), stall_bumpers=stall,
-            control=control, flags=flags, compass=0, sonar=sonar,
-            grip_state=0, anport=5 if pr.name == "p2os" else 0, analog=0, digin=0xFF,
-            digout=self.digout, **extra,
+        head = (
+            sip_type, xpos, ypos, th, int(round(left / vc)), int(round(right / vc)),
+            min(255, int(round(self.battery_v * 10))), stall, control, flags, 0,
         )
+        # grip_state, anport, analog, digin, digout
+        tail = (0, 5 if p2os else 0, 0, 0xFF, self.digout)
+        return head, tail, ext
+
+    def _sip_packet(self, sonar: tuple[tuple[int, int], ...]) -> bytes:
+        """``encode_sip(self._build_sip(sonar))``, byte for byte, without the dataclass."""
+        head, tail, ext = self._sip_values()
+        n = len(sonar)
+        st = _SIP_STRUCTS.get((n, ext is not None))
+        if st is None:
+            fmt = "<BHHhhhBHhHBB" + "BH" * n + "BBBBB" + ("HBhHhbb" if ext is not None else "")
+            st = _SIP_STRUCTS[(n, ext is not None)] = struct.Struct(fmt)
+        flat = [v for pair in sonar for v in pair]
+        if ext is None:
+            return frame(st.pack(*head, n, *flat, *tail))
+        return frame(st.pack(*head, n, *flat, *tail, *ext))
 
     def _emit(self, packet: bytes) -> None:
         data, delay = self.faults.apply("r2c", self.now, packet)
@@ -584,7 +645,8 @@ class MockRobot:
             self._run_tick()
 
     def _run_tick(self) -> None:
-        t = self.now
+        tick = self._tick
+        t = self._t0 + tick * TICK_S  # self.now
         if self._delayed:
             while self._delayed and self._delayed[0][0] <= t:
                 _, _, data = heapq.heappop(self._delayed)
@@ -604,35 +666,33 @@ class MockRobot:
                     self.counters.watchdog_warnings += 1
             c0 = d.collisions
             d.step(TICK_S, self.motors_enabled and not self.estopped, self.watchdog_tripped)
-            self.counters.collisions += d.collisions - c0
-            if self.sonar_on and not self.profile.all_sonar_each_cycle:
-                if self._tick % _TICKS_PER_SONAR == 0:
-                    k = self._slot
-                    self._slot += 1
-                    for bank in self._banks:
-                        self._fired.append((bank[k % len(bank)], d.x, d.y, d.theta))
-            if self._tick % _TICKS_PER_SIP == 0:
+            if d.collisions != c0:
+                self.counters.collisions += d.collisions - c0
+            if self.sonar_on and tick % _TICKS_PER_SONAR == 0 and self._ring_fires and self._slots:
+                k = self._slot
+                self._slot += 1
+                self._fired.append((self._slots[k % len(self._slots)], d.x, d.y, d.theta))
+            if tick % _TICKS_PER_SIP == 0:
                 self._sip_cycle()
-        elif d.moving:
+        elif d.v != 0.0 or d.w != 0.0:  # d.moving
             d.step(TICK_S, False)
 
     def _sip_cycle(self) -> None:
         d = self.drive
         if not self.sonar_on:
-            firings: list[tuple[int, float, float, float]] = []
+            firings: list[tuple[tuple[int, ...], float, float, float]] = []
         elif self.profile.all_sonar_each_cycle:
-            firings = [(i, d.x, d.y, d.theta) for i in range(self.sonar.count)]
+            firings = [(self._ring, d.x, d.y, d.theta)]
         else:
             firings, self._fired = self._fired, []
         readings: tuple[tuple[int, int], ...] = ()
         if firings:
-            ranges = self.sonar.measure(self.world, firings)
-            rc = self.params.range_conv_factor
-            readings = tuple(
-                (f[0], min(0xFFFF, int(round(r * 1000.0 / rc))))
-                for f, r in zip(firings, ranges, strict=True)
-            )
-        self._emit(encode_sip(self._build_sip(readings)))
+            ranges = self.sonar.ranges(self.world, firings)
+            # raw units: round(m * 1000 / RangeConvFactor), half to even as round() does
+            raw = np.minimum(np.rint(ranges * 1000.0 / self.params.range_conv_factor), 0xFFFF)
+            nums = [n for f in firings for n in f[0]]
+            readings = tuple(zip(nums, raw.astype(int).tolist(), strict=True))
+        self._emit(self._sip_packet(readings))
         self.counters.sips_sent += 1
         if self._req.encoder:
             self._emit(self._encoder_packet())
@@ -640,9 +700,14 @@ class MockRobot:
             self._emit(self._io_packet())
 
     # ------------------------------------------------------------------ output
-    def read_output(self) -> bytes:
-        """Bytes the UART has finished transmitting by the current firmware time."""
-        return self.uart.pump(self.now)
+    def read_output(self, t_s: float | None = None) -> bytes:
+        """Bytes the UART has finished transmitting by the current firmware time.
+
+        ``t_s`` (s): read at this time instead, if later (a link whose clock runs between
+        firmware ticks: the UART transmits continuously, the firmware acts on ticks).
+        """
+        now = self.now
+        return self.uart.pump(now if t_s is None or t_s < now else t_s)
 
     @property
     def output_queued(self) -> int:
@@ -676,6 +741,7 @@ _HANDLERS = {
     Cmd.SETA: MockRobot._c_seta,
     Cmd.SETV: MockRobot._c_setv,
     Cmd.SETO: MockRobot._c_seto,
+    Cmd.POLLING: MockRobot._c_polling,
     Cmd.MOVE: MockRobot._c_move,
     Cmd.ROTATE: MockRobot._c_rvel,
     Cmd.SETRV: MockRobot._c_setrv,

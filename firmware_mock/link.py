@@ -98,7 +98,8 @@ class Uart:
             return math.inf
         if not self.baud:
             return 0.0
-        return max(0.0, (nbytes - self._credit) / self.rate)
+        # + 1 ns: at a clock of hours, one rounding of t can lose the last byte's credit
+        return max(0.0, (nbytes - self._credit) / self.rate) + 1e-9
 
     @property
     def last_t(self) -> float:

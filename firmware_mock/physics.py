@@ -133,6 +133,7 @@ class Drive:
         self.bumpers_rear = 0
         self.collisions = 0
         self._free = -1.0  # guaranteed collision-free travel left (m), < 0 = recompute
+        self._last_blocked: tuple[float, float, float, float, float] | None = None
         n = self.noise
         self._scale_l = 1.0 + (self.rng.gauss(0, n.scale_sigma) if n.scale_sigma else 0.0)
         self._scale_r = 1.0 + (self.rng.gauss(0, n.scale_sigma) if n.scale_sigma else 0.0)
@@ -234,72 +235,96 @@ class Drive:
 
     def step(self, dt: float, enabled: bool, halted: bool = False) -> None:
         """Advance ``dt`` seconds. ``enabled``: motors on; ``halted``: watchdog stop."""
-        lim = self.limits
-        if halted:
-            vt, wt = 0.0, 0.0
+        if halted or not enabled:
+            vt = wt = 0.0
+        elif self.mode != "move" and self.rot_mode != "head":
+            # velocity modes (the common case), as _targets computes it
+            lim = self.limits
+            vmax, wmax = float(lim.trans_vel_max), float(lim.rot_vel_max)
+            vt = max(-vmax, min(vmax, self.v_set))
+            wt = max(-wmax, min(wmax, self.w_set))
         else:
             vt, wt = self._targets(enabled)
         if not enabled:
             # Motors off: the wheels are not driven; model it as an immediate stop.
-            self.v = self.w = 0.0
+            self.v = self.w = v = w = 0.0
         else:
-            self.v = _approach(self.v, vt, lim.trans_accel, lim.trans_decel, dt)
-            self.w = _approach(self.w, wt, lim.rot_accel, lim.rot_decel, dt)
-        if self.v == 0.0 and self.w == 0.0:
+            v, w = self.v, self.w
+            if v != vt:
+                lim = self.limits
+                self.v = v = _approach(v, vt, lim.trans_accel, lim.trans_decel, dt)
+            if w != wt:
+                lim = self.limits
+                self.w = w = _approach(w, wt, lim.rot_accel, lim.rot_decel, dt)
+        if v == 0.0 and w == 0.0:
             if vt == 0.0 and wt == 0.0:
                 self.stall_left = self.stall_right = False
             return
-        left, right = self.wheel_speeds
-        self._integrate(left * dt, right * dt)
+        half = math.radians(w) * self.track_mm / 2.0  # as wheel_speeds
+        self._integrate((v - half) * dt, (v + half) * dt)
 
     def _integrate(self, dl_mm: float, dr_mm: float) -> None:
         n = self.noise
-        rng = self.rng
         # true motion (slip: the floor moves the robot a bit differently than the wheels)
         tl, tr = dl_mm, dr_mm
         if n.slip_sigma:
-            tl *= 1.0 + rng.gauss(0, n.slip_sigma)
-            tr *= 1.0 + rng.gauss(0, n.slip_sigma)
+            tl *= 1.0 + self.rng.gauss(0, n.slip_sigma)
+            tr *= 1.0 + self.rng.gauss(0, n.slip_sigma)
+        track = self.track_mm
         ds = (tl + tr) / 2000.0  # m
-        dth = (tr - tl) / self.track_mm
-        mid = self.theta + dth / 2.0
-        nx = self.x + ds * math.cos(mid)
-        ny = self.y + ds * math.sin(mid)
-        if self.world is not None and self._blocked(nx, ny, abs(ds)):
-            self.v = self.w = 0.0
-            self.stall_left = self.stall_right = True
-            self.collisions += 1
-            return
+        dth = (tr - tl) / track
+        theta = self.theta
+        mid = theta + dth / 2.0
+        x, y = self.x, self.y
+        nx = x + ds * math.cos(mid)
+        ny = y + ds * math.sin(mid)
+        if self.world is not None:
+            # free-travel budget first (the common case), then the full test
+            self._free -= abs(ds)
+            if self._free <= 0.0 and self._blocked(nx, ny):
+                self.v = self.w = 0.0
+                self.stall_left = self.stall_right = True
+                self.collisions += 1
+                return
         self.x, self.y = nx, ny
-        self.theta = math.remainder(self.theta + dth, math.tau)
+        self.theta = math.remainder(theta + dth, math.tau)
         self.stall_left = self.stall_right = False
         # odometry: what the encoders saw
         el, er = dl_mm * self._scale_l, dr_mm * self._scale_r
         if n.step_sigma:
-            el *= 1.0 + rng.gauss(0, n.step_sigma)
-            er *= 1.0 + rng.gauss(0, n.step_sigma)
+            el *= 1.0 + self.rng.gauss(0, n.step_sigma)
+            er *= 1.0 + self.rng.gauss(0, n.step_sigma)
         self.enc_left += el
         self.enc_right += er
         ods = (el + er) / 2.0
-        odth = (er - el) / self.track_mm
-        omid = self.odo_th + odth / 2.0
+        odth = (er - el) / track
+        oth = self.odo_th
+        omid = oth + odth / 2.0
         self.odo_x += ods * math.cos(omid)
         self.odo_y += ods * math.sin(omid)
-        self.odo_th = math.remainder(self.odo_th + odth, math.tau)
+        self.odo_th = math.remainder(oth + odth, math.tau)
         if self.mode == "move":
             self.move_left -= ods
 
-    def _blocked(self, nx: float, ny: float, travel: float) -> bool:
-        """Collision test of the footprint at (nx, ny), with a free-travel budget cache."""
-        self._free -= travel
-        if self._free > 0.0:
-            return False
+    def _blocked(self, nx: float, ny: float) -> bool:
+        """Collision test of the footprint at (nx, ny) once the free-travel budget is spent.
+
+        ``_free`` is the travel (m) guaranteed collision-free since the last full test (the
+        clearance then, less the radius); the caller spends it step by step.
+        """
         world = self.world
         assert world is not None
+        key = (nx, ny, self.x, self.y, self.theta)
+        if key == self._last_blocked:
+            # pressed against an obstacle, pushing the same way as the last step: same answer
+            # (and the bumper bits it set are still set)
+            self._free = -1.0
+            return True
         d, px, py = world.clearance(nx, ny)
         if d >= self.radius_m:
             self._free = d - self.radius_m
             self.bumpers_front = self.bumpers_rear = 0
+            self._last_blocked = None
             return False
         self._free = -1.0
         if d >= world.clearance(self.x, self.y)[0] - 1e-9 and (nx, ny) != (self.x, self.y):
@@ -315,4 +340,5 @@ class Drive:
             b = math.remainder(bearing - math.pi, math.tau)  # 0 = straight back
             seg = min(4, max(0, int((b + math.pi / 2) / (math.pi / 5))))
             self.bumpers_rear |= 1 << seg
+        self._last_blocked = key
         return True

@@ -47,8 +47,9 @@ class SimLink:
 
     def _sync(self) -> None:
         r = self.robot
-        r.advance_to(self.clock.now())
-        out = r.read_output()
+        now = self.clock.now()
+        r.advance_to(now)
+        out = r.read_output(now)
         if out:
             self._rx += garble(out) if self._mismatch() else out
         if r.link_down:

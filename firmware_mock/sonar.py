@@ -9,8 +9,11 @@
   nearer than 0.1 m reads 0.1 m (the ringdown blanks closer echoes).
 * Timing (p2os profile): one transducer of each bank (0-7 and 8-15) fires every 40 ms, both
   banks at once, in order 0..7 / 8..15, so the whole ring takes 320 ms and each 100 ms SIP
-  carries the 4-6 readings fired since the previous one. The mobilesim profile fires all 16
-  every SIP cycle, as AMRISim does (see the captures).
+  carries the 4-6 readings fired since the previous one (POLLING changes the order: see
+  docs/mock.md). The mobilesim profile fires all 16 every SIP cycle, as AMRISim does (see
+  the captures).
+* Casting: every ray of every firing in a SIP cycle in one batch (:meth:`SonarRing.ranges`,
+  :meth:`firmware_mock.world.World.cast_rows`).
 * Noise: optional seeded Gaussian range noise (std in m) and a dropout probability (a
   missed, specular echo reads max range). Off by default.
 """
@@ -62,12 +65,44 @@ class SonarRing:
         self._px = np.array([p.x_m for p in self.poses])
         self._py = np.array([p.y_m for p in self.poses])
         self._ph = np.array([p.heading_rad for p in self.poses])
+        # Each ray in the robot frame as a row for World.cast_rows (see _rows_at):
+        # u, v (unit direction), a, b (origin, m), a v - b u, a u + b v, a^2 + b^2, 1.
+        ang = self._ph[:, None] + self._offsets[None, :]
+        u, v = np.cos(ang), np.sin(ang)
+        a = np.broadcast_to(self._px[:, None], u.shape)
+        b = np.broadcast_to(self._py[:, None], u.shape)
+        self._base = np.stack(
+            (u, v, a, b, a * v - b * u, a * u + b * v, a * a + b * b, np.ones_like(u))
+        )  # (8, count, rays)
+        self._ray_cache: dict[tuple[int, ...], np.ndarray] = {}
+        self.reach_m = float(np.hypot(self._px, self._py).max()) if self.count else 0.0
+        """Farthest transducer from the robot centre (m)."""
 
     def banks(self) -> tuple[tuple[int, ...], ...]:
         """The firing banks: (0..7, 8..15) for 16 transducers, one bank otherwise."""
         if self.count == 16:
             return (tuple(range(8)), tuple(range(8, 16)))
         return (tuple(range(self.count)),)
+
+    @staticmethod
+    def _pose_matrix(x: float, y: float, th: float) -> np.ndarray:
+        """(8, 8) G^T: G^T @ robot-frame ray columns = world-frame ray columns at (x, y, th).
+
+        Each world-frame quantity is linear in the robot-frame ones: with c, s = cos, sin th,
+        d = R d_r, o = R o_r + X, o x d = o_r x d_r + X x d, o.d = o_r.d_r + X.d,
+        |o|^2 = |o_r|^2 + 2 X.(R o_r) + |X|^2.
+        """
+        c, s = math.cos(th), math.sin(th)
+        xc_ys, ys_xc = x * c + y * s, y * c - x * s
+        g = np.zeros((8, 8))
+        g[0, 0], g[1, 0], g[0, 1], g[1, 1] = c, -s, s, c  # direction
+        g[2, 2], g[3, 2], g[7, 2] = c, -s, x  # origin x
+        g[2, 3], g[3, 3], g[7, 3] = s, c, y  # origin y
+        g[4, 4], g[0, 4], g[1, 4] = 1.0, -ys_xc, xc_ys  # o x d = o_r x d_r + X x d
+        g[5, 5], g[0, 5], g[1, 5] = 1.0, xc_ys, ys_xc  # o . d = o_r . d_r + X . d
+        g[6, 6], g[2, 6], g[3, 6] = 1.0, 2.0 * xc_ys, 2.0 * ys_xc  # |o|^2
+        g[7, 6], g[7, 7] = x * x + y * y, 1.0
+        return g.T
 
     def measure(
         self,
@@ -76,32 +111,52 @@ class SonarRing:
     ) -> list[float]:
         """Ranges (m) for ``firings`` = [(sonar number, robot x, y, theta)] in world frame.
 
-        Every result is within [min_range, max_range]; max_range means "no echo".
+        Every result is within [min_range, max_range]; max_range means "no echo". All rays of
+        all firings are cast in one batch (firings at one pose share one transform).
         """
-        n = len(firings)
+        groups: list[tuple[list[int], float, float, float]] = []
+        for num, x, y, th in firings:
+            if groups and groups[-1][1:] == (x, y, th):
+                groups[-1][0].append(num)
+            else:
+                groups.append(([num], x, y, th))
+        return self.ranges(world, [(tuple(g[0]), *g[1:]) for g in groups]).tolist()
+
+    def ranges(
+        self, world: World | None, groups: Sequence[tuple[tuple[int, ...], float, float, float]]
+    ) -> np.ndarray:
+        """:meth:`measure` for firings grouped by pose: [(sonar numbers, x, y, theta)].
+
+        Returns the ranges (m) as an array, in the order of the numbers within the groups.
+        """
+        n = sum(len(g[0]) for g in groups)
         if n == 0:
-            return []
-        idx = np.fromiter((f[0] for f in firings), int, n)
-        rx = np.fromiter((f[1] for f in firings), float, n)
-        ry = np.fromiter((f[2] for f in firings), float, n)
-        rt = np.fromiter((f[3] for f in firings), float, n)
+            return np.zeros(0)
         if world is None or (len(world.segments) == 0 and len(world.circles) == 0):
             d = np.full(n, math.inf)
         else:
-            c, s = np.cos(rt), np.sin(rt)
-            px, py = self._px[idx], self._py[idx]
-            ox = rx + c * px - s * py
-            oy = ry + s * px + c * py
-            ang = (rt + self._ph[idx])[:, None] + self._offsets[None, :]
-            k = self._offsets.size
-            hits = world.raycast(
-                np.repeat(ox, k), np.repeat(oy, k), ang.reshape(-1), self.max_range_m
-            )
-            d = hits.reshape(n, k).min(axis=1)
+            parts = [self._pose_matrix(x, y, th) @ self._rays(idx) for idx, x, y, th in groups]
+            rows = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
+            x0, y0 = groups[0][1], groups[0][2]
+            cell = world.cell(x0, y0)
+            if all(world.cell(g[1], g[2]) == cell for g in groups[1:]):
+                ks, kc = world.near(x0, y0, self.max_range_m + self.reach_m)
+            else:
+                ks, kc = world._k_seg, world._k_circ
+            hits = world.cast_rows(rows, ks, kc, self.max_range_m)
+            d = hits.reshape(n, self._offsets.size).min(axis=1)
         if self.noise_sigma_m > 0:
             d = d + self.rng.normal(0.0, self.noise_sigma_m, n)
         if self.dropout > 0:
             d = np.where(self.rng.random(n) < self.dropout, math.inf, d)
         d = np.where(d > self.max_range_m, self.max_range_m, d)
-        d = np.maximum(d, self.min_range_m)
-        return d.tolist()
+        return np.maximum(d, self.min_range_m)
+
+    def _rays(self, idx: tuple[int, ...]) -> np.ndarray:
+        """Robot-frame ray columns (8, len(idx) * rays) of these transducers (cached)."""
+        got = self._ray_cache.get(idx)
+        if got is None:
+            got = self._ray_cache[idx] = np.ascontiguousarray(
+                self._base[:, list(idx)].reshape(8, -1)
+            )
+        return got

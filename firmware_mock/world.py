@@ -63,6 +63,9 @@ class World:
         self._elen2 = np.maximum(self._ex * self._ex + self._ey * self._ey, 1e-18)
         self._seg_list = [tuple(map(float, r)) for r in s]
         self._circ_list = [tuple(map(float, r)) for r in self.circles]
+        self._k_seg, self._k_circ = _pack(self.segments, self.circles)
+        self._near: dict[tuple[int, int, float], tuple[np.ndarray, np.ndarray]] = {}
+        self._memo: dict[tuple[float, float], tuple[float, float, float]] = {}
 
     # ------------------------------------------------------------------ ray casting
     def raycast(
@@ -81,51 +84,107 @@ class World:
             np.asarray(ox, dtype=float), np.asarray(oy, dtype=float), np.asarray(angle, float)
         )
         shape = ox.shape
-        ox, oy, angle = ox.reshape(-1, 1), oy.reshape(-1, 1), angle.reshape(-1, 1)
+        ox, oy, angle = ox.reshape(-1), oy.reshape(-1), angle.reshape(-1)
         dx, dy = np.cos(angle), np.sin(angle)
-        best = np.full((ox.shape[0],), math.inf)
-        if len(self._sx):
-            # Ray o + t d, segment s + u e: solve with 2D cross products.
-            wx, wy = self._sx - ox, self._sy - oy  # (R, N)
-            den = dx * self._ey - dy * self._ex
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = (wx * self._ey - wy * self._ex) / den
-                u = (wx * dy - wy * dx) / den
-            ok = (np.abs(den) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
-            t = np.where(ok, t, math.inf)
-            best = np.minimum(best, t.min(axis=1))
-        if len(self.circles):
-            cx, cy, r = self.circles[:, 0], self.circles[:, 1], self.circles[:, 2]
-            fx, fy = ox - cx, oy - cy  # (R, M)
-            b = fx * dx + fy * dy
-            c = fx * fx + fy * fy - r * r
-            disc = b * b - c
-            with np.errstate(invalid="ignore"):
-                sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
-            t1 = -b - sq
-            t2 = -b + sq
-            tc = np.where(c <= 0, 0.0, np.where(t1 >= 0, t1, math.inf))
-            tc = np.where((disc >= 0) & (t2 >= 0), tc, math.inf)
-            best = np.minimum(best, np.nan_to_num(tc, nan=math.inf).min(axis=1))
-        best = np.where(best <= max_range, best, math.inf)
-        return best.reshape(shape)
+        rows = np.stack(
+            (dx, dy, ox, oy, ox * dy - oy * dx, ox * dx + oy * dy, ox * ox + oy * oy,
+             np.ones_like(ox))
+        )
+        return self.cast_rows(rows, self._k_seg, self._k_circ, max_range).reshape(shape)
+
+    def cast_rows(
+        self, rows: np.ndarray, k_seg: np.ndarray, k_circ: np.ndarray, max_range: float
+    ) -> np.ndarray:
+        """Ray casting core: distance (m) along each ray, ``inf`` beyond ``max_range`` (m).
+
+        ``rows`` is (8, R), one column per ray: ``dx, dy, ox, oy, ox*dy - oy*dx,
+        ox*dx + oy*dy, ox^2 + oy^2, 1`` (unit direction, origin in m). ``k_seg`` (3N, 8) and
+        ``k_circ`` (2M, 8) are the packed obstacles (all: ``_k_seg`` / ``_k_circ``; or
+        :meth:`near`). One matrix product per obstacle kind gives every obstacle x ray
+        quantity at once; the rest is a handful of array operations on contiguous blocks.
+        """
+        best = None
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ns = k_seg.shape[0] // 3
+            if ns:
+                # ray o + t d, segment s + u e: den = d x e, t = (s - o) x e / den,
+                # u = (s - o) x d / den; a hit if |den| > 1e-12, t >= 0 and 0 <= u <= 1.
+                p = k_seg @ rows
+                den = p[:ns]
+                tu = p[ns:].reshape(2, ns, -1) / den
+                t, u = tu[0], tu[1]
+                m = np.minimum(t, u)
+                np.minimum(m, 1.0 - u, out=m)
+                ok = m >= 0.0
+                ok &= np.abs(den) > 1e-12
+                best = np.minimum.reduce(t, axis=0, where=ok, initial=math.inf)
+            nc = k_circ.shape[0] // 2
+            if nc:
+                # |o + t d - c| = r: t^2 + 2 b t + c = 0 with b = (o - c).d, c = |o - c|^2 - r^2;
+                # inside (c <= 0) reads 0, else the near root -b - sqrt(b^2 - c) if >= 0
+                # (b^2 < c: no real root, NaN, no hit).
+                p = k_circ @ rows
+                b, c = p[:nc], p[nc:]
+                t1 = b * b
+                t1 -= c
+                np.sqrt(t1, out=t1)
+                t1 += b
+                np.negative(t1, out=t1)
+                t1[c <= 0.0] = 0.0
+                tc = np.minimum.reduce(t1, axis=0, where=t1 >= 0.0, initial=math.inf)
+                best = tc if best is None else np.minimum(best, tc, out=best)
+        if best is None:
+            return np.full(rows.shape[1], math.inf)
+        if max_range != math.inf:
+            best[best > max_range] = math.inf
+        return best
+
+    @staticmethod
+    def cell(x: float, y: float) -> tuple[int, int]:
+        """The :data:`NEAR_CELL_M` grid cell holding (x, y) (m)."""
+        return math.floor(x / NEAR_CELL_M), math.floor(y / NEAR_CELL_M)
+
+    def near(self, x: float, y: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Packed obstacles (``k_seg``, ``k_circ`` for :meth:`cast_rows`) that can lie
+        within ``radius`` (m) of some point of the grid cell (:meth:`cell`) holding (x, y).
+
+        Exact culling: an obstacle left out is farther than ``radius`` from every point of
+        the cell, so no ray starting there can reach it within ``radius``. Cached per cell.
+        """
+        i, j = self.cell(x, y)
+        key = (i, j, radius)
+        got = self._near.get(key)
+        if got is not None:
+            return got
+        cx, cy = (i + 0.5) * NEAR_CELL_M, (j + 0.5) * NEAR_CELL_M
+        reach = radius + NEAR_CELL_M * math.sqrt(0.5) + 1e-6
+        segs = [k for k, sg in enumerate(self._seg_list) if _seg_dist(cx, cy, *sg)[0] <= reach]
+        circs = [
+            k for k, (ccx, ccy, r) in enumerate(self._circ_list)
+            if math.hypot(cx - ccx, cy - ccy) - r <= reach
+        ]
+        got = _pack(self.segments[segs], self.circles[circs])
+        if len(self._near) >= 4096:
+            self._near.clear()
+        self._near[key] = got
+        return got
 
     # ------------------------------------------------------------------ clearance
     def clearance(self, x: float, y: float) -> tuple[float, float, float]:
         """Distance (m) from the point to the nearest obstacle surface, and that surface point.
 
-        Returns (distance, px, py); (inf, nan, nan) in an empty world. Plain Python: called
-        once per physics step at most, cheaper than numpy for a few dozen obstacles.
+        Returns (distance, px, py); (inf, nan, nan) in an empty world. Plain Python (cheaper
+        than numpy for a few dozen obstacles); the last few answers are memoised, since a
+        robot pressed against a wall asks about the same two points every physics step.
         """
+        key = (x, y)
+        got = self._memo.get(key)
+        if got is not None:
+            return got
         best = math.inf
         bx = by = math.nan
         for x1, y1, x2, y2 in self._seg_list:
-            ex, ey = x2 - x1, y2 - y1
-            l2 = ex * ex + ey * ey
-            u = 0.0 if l2 <= 0 else ((x - x1) * ex + (y - y1) * ey) / l2
-            u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
-            px, py = x1 + u * ex, y1 + u * ey
-            d = math.hypot(x - px, y - py)
+            d, px, py = _seg_dist(x, y, x1, y1, x2, y2)
             if d < best:
                 best, bx, by = d, px, py
         for cx, cy, r in self._circ_list:
@@ -137,11 +196,54 @@ class World:
                 else:
                     bx, by = cx + r, cy
                 best = d
-        return best, bx, by
+        got = (best, bx, by)
+        if len(self._memo) >= 8:
+            self._memo.clear()
+        self._memo[key] = got
+        return got
 
     def collides(self, x: float, y: float, radius: float) -> bool:
         """True if a disc of ``radius`` (m) at (x, y) touches an obstacle."""
         return self.clearance(x, y)[0] < radius
+
+
+NEAR_CELL_M = 1.0
+"""Grid cell (m) of :meth:`World.near`'s culling cache."""
+
+
+def _seg_dist(
+    x: float, y: float, x1: float, y1: float, x2: float, y2: float
+) -> tuple[float, float, float]:
+    """Distance (m) from (x, y) to the segment, and the nearest point on it."""
+    ex, ey = x2 - x1, y2 - y1
+    l2 = ex * ex + ey * ey
+    u = 0.0 if l2 <= 0 else ((x - x1) * ex + (y - y1) * ey) / l2
+    u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+    px, py = x1 + u * ex, y1 + u * ey
+    return math.hypot(x - px, y - py), px, py
+
+
+def _pack(segments: np.ndarray, circles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Obstacles as matrices for :meth:`World.cast_rows`: K (., 8) @ rays (8, R).
+
+    Segments (N, 4) -> (3N, 8), rows [den | t numerator | u numerator] (see cast_rows);
+    circles (M, 3) -> (2M, 8), rows [b | c].
+    """
+    sx, sy = segments[:, 0], segments[:, 1]
+    ex, ey = segments[:, 2] - sx, segments[:, 3] - sy
+    n = len(segments)
+    ks = np.zeros((8, 3, n))
+    ks[0, 0], ks[1, 0] = ey, -ex  # den = dx ey - dy ex
+    ks[2, 1], ks[3, 1], ks[7, 1] = -ey, ex, sx * ey - sy * ex  # (s - o) x e
+    ks[0, 2], ks[1, 2], ks[4, 2] = -sy, sx, -1.0  # (s - o) x d = s x d - o x d
+    cx, cy, r = circles[:, 0], circles[:, 1], circles[:, 2]
+    m = len(circles)
+    kc = np.zeros((8, 2, m))
+    kc[0, 0], kc[1, 0], kc[5, 0] = -cx, -cy, 1.0  # b = o.d - c.d
+    kc[2, 1], kc[3, 1], kc[6, 1] = -2.0 * cx, -2.0 * cy, 1.0  # c = |o|^2 - 2 o.c + |c|^2 - r^2
+    kc[7, 1] = cx * cx + cy * cy - r * r
+    return (np.ascontiguousarray(ks.reshape(8, 3 * n).T),
+            np.ascontiguousarray(kc.reshape(8, 2 * m).T))
 
 
 # ---------------------------------------------------------------------- loading

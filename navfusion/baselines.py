@@ -5,9 +5,14 @@ strength. A controller with information 0 on a channel has no opinion there and 
 that channel; when no controller has an opinion the channel's output is 0.
 
 * :func:`switching`: the highest-priority controller with an opinion wins (ties: first listed).
-* :func:`priority_resolve`: ARIA ArPriorityResolver: within one priority level,
-  d = sum(d s)/sum(s), s = min(sum s, 1); levels from high to low, a lower level only adds up to
-  1 - (strength used); once strength 1 is reached lower levels are ignored.
+* :func:`priority_resolve`: ARIA ArPriorityResolver (re-implemented from its documented
+  algorithm, not copied): within one priority level d = sum(d s)/sum(s) and the level's strength
+  is min(sum s, 1); levels from high to low are merged, a lower level adding at most
+  1 - (strength used), d = (used d + add d_level)/(used + add); once strength 1 is reached lower
+  levels are ignored. Strengths below :data:`MIN_STRENGTH` count as none. The result is the
+  weighted desired value (a total strength below 1 does not scale it), as in ARIA. The
+  strengths come from the controllers (see docs/fusion.md §5): with every strength 1 the
+  resolver reduces to :func:`switching` plus same-level averaging.
 * :func:`average`: fixed-weight mean.
 """
 
@@ -26,15 +31,21 @@ def switching(vals: Sequence[tuple[float, float, int]]) -> float:
     return 0.0 if best is None else best
 
 
-def priority_resolve(vals: Sequence[tuple[float, float, int, float]]) -> tuple[float, float]:
-    """``vals``: (u, I, priority, strength) per controller for one channel.
+MIN_STRENGTH = 1e-6
+"""Smallest strength that counts (ARIA ArActionDesired::MIN_STRENGTH); MAX_STRENGTH is 1."""
 
-    Returns (u, total strength in [0, 1]). Controllers with I = 0 or strength 0 are ignored.
+
+def priority_resolve(vals: Sequence[tuple[float, float, int, float]]) -> tuple[float, float]:
+    """``vals``: (u, I, priority, strength) per controller for one channel; strength in [0, 1]
+    (values above 1 are capped at 1, as ARIA's setDesired does).
+
+    Returns (u, total strength in [0, 1]); (0, 0) when nothing has strength. Controllers with
+    I = 0 (no opinion) or strength < :data:`MIN_STRENGTH` are ignored.
     """
     levels: dict[int, list[tuple[float, float]]] = {}
     for u, i, p, s in vals:
-        if i > 0.0 and s > 0.0:
-            levels.setdefault(p, []).append((u, s))
+        if i > 0.0 and s >= MIN_STRENGTH:
+            levels.setdefault(p, []).append((u, s if s < 1.0 else 1.0))
     total = 0.0
     desired = 0.0
     for p in sorted(levels, reverse=True):

@@ -107,7 +107,9 @@ class ControllerSpec:
         enabled: False leaves it out of the loop entirely.
         priority: for ``switching`` and ``priority`` (higher wins); None = registry default.
         weight: fixed weight for ``average`` (dimensionless, >= 0).
-        strength: ARIA-style strength in [0, 1] for ``priority``.
+        strength: ARIA-style strength cap in [0, 1] for ``priority``: the controller enters
+            the resolver with ``strength`` x its own per-cycle strength (avoid: activation ramp,
+            corridor: estimator confidence, goal: 1), see docs/fusion.md §5.
     """
 
     name: str
@@ -155,7 +157,8 @@ FUSION_METHOD_DOCS: Mapping[str, str] = MappingProxyType(
         "switching": "per channel, the highest-priority controller with information > 0 wins "
         "(behaviour-based switching)",
         "priority": "ARIA ArPriorityResolver: strength-weighted mean per priority level, higher "
-        "levels use up strength first",
+        "levels use up strength first; strengths from the avoid ramp, the corridor estimator's "
+        "confidence and the goal's configured strength",
         "average": "fixed-weight mean of the controllers that have an opinion on the channel",
     }
 )

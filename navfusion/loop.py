@@ -59,11 +59,14 @@ def _f(x: float) -> float | None:
 
 @dataclass(frozen=True, slots=True)
 class ControllerRecord:
-    """One controller's proposal: u = (v m/s, w rad/s), info = (Iv, Iw) in (m/s)^-2, (rad/s)^-2."""
+    """One controller's proposal: u = (v m/s, w rad/s), info = (Iv, Iw) in (m/s)^-2, (rad/s)^-2;
+    ``strength`` (method ``priority`` only): the effective ARIA strength (s_v, s_w) in [0, 1] it
+    entered the resolver with (configured strength x the controller's own)."""
 
     u: tuple[float, float]
     info: tuple[float, float]
     detail: dict[str, Any] | None = None
+    strength: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,13 +76,15 @@ class FusedRecord:
     For ``dif``/``kf``: info = posterior information (Yv, Yw); prior_u/prior_info = the random-
     walk prior (zeros with prior "none"). Check: Y = Y^- + sum I_j, u = (Y^- u^- + sum I_j u_j)/Y
     on every channel where sum I_j > 0 (otherwise u = 0). For the baselines info = sum I_j and
-    the prior is zero.
+    the prior is zero; ``strength`` (``priority`` only) is the resolver's total strength used
+    per channel, in [0, 1].
     """
 
     u: tuple[float, float]
     info: tuple[float, float]
     prior_u: tuple[float, float]
     prior_info: tuple[float, float]
+    strength: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,9 +141,19 @@ class CycleRecord:
             e: dict[str, Any] = {"u": [c.u[0], c.u[1]], "info": [_f(c.info[0]), _f(c.info[1])]}
             if c.detail:
                 e["detail"] = c.detail
+            if c.strength is not None:
+                e["strength"] = [c.strength[0], c.strength[1]]
             ctrl[name] = e
         fz = self.fused
         cn = self.counters
+        fused: dict[str, Any] = {
+            "method": self.method,
+            "u": list(fz.u),
+            "info": [_f(fz.info[0]), _f(fz.info[1])],
+            "prior": {"u": list(fz.prior_u), "info": [_f(x) for x in fz.prior_info]},
+        }
+        if fz.strength is not None:
+            fused["strength"] = [fz.strength[0], fz.strength[1]]
         return {
             "type": "cycle",
             "t": self.t,
@@ -148,12 +163,7 @@ class CycleRecord:
             "vel": list(self.vel),
             "sonar": list(self.sonar),
             "controllers": ctrl,
-            "fused": {
-                "method": self.method,
-                "u": list(fz.u),
-                "info": [_f(fz.info[0]), _f(fz.info[1])],
-                "prior": {"u": list(fz.prior_u), "info": [_f(x) for x in fz.prior_info]},
-            },
+            "fused": fused,
             "cmd": list(self.cmd),
             "limits": list(self.limits),
             "goal": list(self.goal),
@@ -213,12 +223,23 @@ class FusedLoop:
         """Current goal (x, y) in the odometry frame (m)."""
         return self._goal
 
-    def set_goal(self, x: float, y: float) -> None:
-        """Change the goal (m, odometry frame). Waypoint sequencing is the caller's job."""
+    def set_goal(self, x: float, y: float, tolerance_m: float | None = None) -> None:
+        """Change the goal (m, odometry frame) and, if given, its tolerance (m, >= 0).
+
+        The tolerance is both the loop's stop radius (:meth:`goal_reached`) and the goal
+        controller's (it proposes (0, 0) inside it); None keeps the current one. Waypoint
+        sequencing is the caller's job.
+        """
+        if tolerance_m is not None:
+            tol = float(tolerance_m)
+            if not tol >= 0.0:
+                raise ValueError(f"goal tolerance must be >= 0 m, got {tolerance_m!r}")
+            self.goal_tolerance_m = tol
         self._goal = (float(x), float(y))
         for c in self._ctrls:
             if isinstance(c, GoalController):
                 c.goal = self._goal
+                c.tolerance = self.goal_tolerance_m
 
     def goal_reached(self, state: RobotState) -> bool:
         """True if the robot centre is within the goal tolerance (m) of the goal."""
@@ -289,11 +310,17 @@ class FusedLoop:
         prior_u = (0.0, 0.0)
         prior_info = (0.0, 0.0)
         method = self._method
+        strengths: list[tuple[float, float]] | None = None
+        s_total: tuple[float, float] | None = None
         if method in ("dif", "kf"):
             if self._joint:
                 fu, finfo, prior_u, prior_info, p_post = self._fuse_joint(props, dt)
             else:
                 fu, finfo, prior_u, prior_info, p_post = self._fuse_channels(props, dt)
+        elif method == "priority":
+            strengths = self._strengths(props)
+            fu, finfo, s_total = self._fuse_priority(props, strengths)
+            p_post = (math.inf, math.inf)
         else:
             fu, finfo = self._fuse_baseline(props)
             p_post = (math.inf, math.inf)
@@ -328,10 +355,13 @@ class FusedLoop:
             vel=(state.v, state.omega),
             sonar=tuple(raw[i] if i < n_raw else None for i in range(SONAR_COUNT)),
             controllers={
-                names[k]: ControllerRecord((p.v, p.w), (p.iv, p.iw), p.detail)
+                names[k]: ControllerRecord(
+                    (p.v, p.w), (p.iv, p.iw), p.detail,
+                    strengths[k] if strengths is not None else None,
+                )
                 for k, p in enumerate(props)
             },
-            fused=FusedRecord(fu, finfo, prior_u, prior_info),
+            fused=FusedRecord(fu, finfo, prior_u, prior_info, s_total),
             method=method,
             cmd=(v, w),
             limits=active,
@@ -431,6 +461,28 @@ class FusedLoop:
             (float(Y_pr[0, 0]), float(Y_pr[1, 1])), p_post,
         )
 
+    def _strengths(self, props: Sequence[Proposal]) -> list[tuple[float, float]]:
+        """Effective strength per controller and channel: configured x the controller's own."""
+        out = []
+        for p, cap in zip(props, self._strength, strict=True):
+            sv, sw = p.strength()
+            out.append((cap * sv, cap * sw))
+        return out
+
+    def _fuse_priority(self, props: Sequence[Proposal], strengths: Sequence[tuple[float, float]]):
+        out = [0.0, 0.0]
+        tot = [0.0, 0.0]
+        for c in (0, 1):
+            vals = [
+                (p.v if c == 0 else p.w, p.iv if c == 0 else p.iw, pr, st[c])
+                for p, pr, st in zip(props, self._prio, strengths, strict=True)
+            ]
+            out[c], tot[c] = baselines.priority_resolve(vals)
+        return (
+            (out[0], out[1]), (sum(p.iv for p in props), sum(p.iw for p in props)),
+            (tot[0], tot[1]),
+        )
+
     def _fuse_baseline(self, props: Sequence[Proposal]):
         m = self._method
         out = [0.0, 0.0]
@@ -439,10 +491,6 @@ class FusedLoop:
             vals_i = [p.iv if c == 0 else p.iw for p in props]
             if m == "switching":
                 out[c] = baselines.switching(list(zip(vals_u, vals_i, self._prio, strict=True)))
-            elif m == "priority":
-                out[c], _ = baselines.priority_resolve(
-                    list(zip(vals_u, vals_i, self._prio, self._strength, strict=True))
-                )
             else:
                 out[c] = baselines.average(list(zip(vals_u, vals_i, self._weight, strict=True)))
         return (out[0], out[1]), (sum(p.iv for p in props), sum(p.iw for p in props))

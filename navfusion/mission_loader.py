@@ -292,6 +292,7 @@ def _apply_overrides(
     seed: int | None,
     log: str | None,
     capture: str | None,
+    preset: str | None = None,
 ) -> list[str]:
     """Merge command-line values into ``data`` (in place); return the option texts applied."""
     applied: list[str] = []
@@ -317,6 +318,16 @@ def _apply_overrides(
             applied.append(f"--goal {go.text}")
         data.pop("goal", None)
         data["waypoints"] = wps
+    if preset is not None:
+        # A preset from the command line brings its own controllers and laws: the file's
+        # controller list is dropped (--law still applies on top of the preset).
+        fusion = data.get("fusion")
+        if not isinstance(fusion, dict):
+            fusion = data["fusion"] = {}
+        fusion["preset"] = preset
+        fusion.pop("controllers", None)
+        src.options[("fusion", "preset")] = f"--preset {preset}"
+        applied.append(f"--preset {preset}")
     if fusion_method is not None:
         fusion = data.setdefault("fusion", {})
         if isinstance(fusion, dict):
@@ -682,13 +693,15 @@ def mission_from_doc(
     seed: int | None = None,
     log: str | None = None,
     capture: str | None = None,
+    preset: str | None = None,
 ) -> Mission:
     """Validate a parsed mission document (plus command-line overrides) into a Mission.
 
     Args:
         doc: the parsed file (:func:`p2dx.yamlsource.load_yaml`).
         base_dir: directory that relative world paths are relative to (default: the file's).
-        port, goals, laws, fusion_method, seed, log, capture: command-line overrides.
+        port, goals, laws, fusion_method, seed, log, capture, preset: command-line overrides
+            (``preset`` replaces the file's controller list by the preset's).
 
     Raises:
         MissionError: every problem found, each ``file:line: message`` (or ``--option: ...``).
@@ -704,7 +717,7 @@ def mission_from_doc(
     data = _deepcopy(data)
     applied = _apply_overrides(
         src, data, port=port, goals=goals, laws=laws, fusion_method=fusion_method, seed=seed,
-        log=log, capture=capture,
+        log=log, capture=capture, preset=preset,
     )
     _unknown_keys(src, (), data, _TOP_KEYS, "the mission")
 

@@ -15,11 +15,17 @@ SEED_GOAL_VARIANCE = 1000.0
 obstacle 1 m away under the seed's variance = distance (mm) law."""
 
 
+GOAL_STRENGTH = 0.5
+"""ARIA strength of the goal controller for the ``priority`` method (both presets): below 1 so
+that a partially active higher level (avoid, corridor) keeps a share (docs/fusion.md §5)."""
+
+
 def _default() -> FusionSpec:
     return FusionSpec(
         method="dif",
         controllers=(
-            ControllerSpec("goal", LawSpec("constant", {"sigma_v": 0.05, "sigma_w": 0.3})),
+            ControllerSpec("goal", LawSpec("constant", {"sigma_v": 0.05, "sigma_w": 0.3}),
+                           strength=GOAL_STRENGTH),
             ControllerSpec(
                 "avoid",
                 LawSpec(
@@ -43,7 +49,8 @@ def _seed() -> FusionSpec:
     return FusionSpec(
         method="dif",
         controllers=(
-            ControllerSpec("goal", LawSpec("constant", {"sigma_v": sd_v, "sigma_w": sd_w})),
+            ControllerSpec("goal", LawSpec("constant", {"sigma_v": sd_v, "sigma_w": sd_w}),
+                           strength=GOAL_STRENGTH),
             ControllerSpec(
                 "avoid",
                 LawSpec("distance", {"d_unit": 0.001, "v_unit": 0.001,

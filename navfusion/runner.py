@@ -53,7 +53,7 @@ SIP_WAIT_S = 1.0
 @dataclass(frozen=True)
 class RunResult:
     """How a run ended: ``outcome`` (``goal_reached``, ``timeout``, ``collision``, ``stall``,
-    ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the summary figures and
+    ``estop``, ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the summary figures and
     the log path (None if no file was written)."""
 
     outcome: str
@@ -219,11 +219,7 @@ def run_loop(
                 log_event("goal_reached", rel(raw.t), f"waypoint {wp + 1} of {len(wps)}",
                           index=wp, final=False, x=wps[wp].x, y=wps[wp].y)
                 wp += 1
-                loop.goal_tolerance_m = wps[wp].tolerance_m
-                loop.set_goal(wps[wp].x, wps[wp].y)
-                for c in getattr(loop, "_ctrls", ()):  # keep the goal controller's tolerance
-                    if hasattr(c, "tolerance"):
-                        c.tolerance = wps[wp].tolerance_m
+                loop.set_goal(wps[wp].x, wps[wp].y, wps[wp].tolerance_m)
             rec = loop.step(state)
             t = rec.t
             robot.set_velocity(*rec.cmd)
@@ -254,6 +250,9 @@ def run_loop(
                     log_event("collision", t, "the robot touched an obstacle",
                               true_pose=tr["true_pose"])
                     raise _Stop("collision", f"collision at t = {t:.1f} s")
+            if state.estop:
+                log_event("estop", t, "the robot reports its emergency stop engaged")
+                raise _Stop("estop", "the robot's emergency stop is engaged")
             if state.stalled:
                 stall_since = t if stall_since is None else stall_since
                 if t - stall_since >= mission.limits.stall_abort_s:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from p2dx.conventions import SONAR_COUNT, wrap_angle
+from p2dx.conventions import SONAR_COUNT
 from p2dx.params import ModelParams
 from p2dx.protocol._fast import frozen_builder
 from p2dx.protocol.sip import Sip
@@ -19,6 +19,11 @@ _WRAP = 0x8000
 _HALF = 0x1000
 _DECIDEG = math.pi / 1800.0
 """rad/s per ROTVEL unit (0.1 deg/s)."""
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_fmod = math.fmod
+_NONE_FIRED: frozenset[int] = frozenset()
 
 _build_state = frozen_builder(RobotState)
 """Positional RobotState constructor (hot path; same object as RobotState(...))."""
@@ -57,6 +62,7 @@ class SipConverter:
         self._y_units = 0
         self._ranges: list[float | None] = [None] * sonar_count
         self._times: list[float | None] = [None] * sonar_count
+        self._fired_sets: dict[tuple[int, ...], frozenset[int]] = {}
         # Factors from raw units to SI, computed once (hot path).
         self._m_per_unit = params.dist_conv_factor / 1000.0
         self._ms_per_unit = params.vel_conv_factor / 1000.0
@@ -103,19 +109,36 @@ class SipConverter:
             omega = (rv - lv) * self._half_diff
         bx10 = sip.battery_x10
         battery = (bx10 if bx10 is not None else sip.battery) / 10.0
-        new: list[int] = []
-        if sip.sonar:
+        # wrap_angle, inlined (hot path): heading in (-pi, pi]
+        theta = _fmod(sip.thpos * self._rad_per_unit + _PI, _TWO_PI)
+        if theta <= 0.0:
+            theta += _TWO_PI
+        theta -= _PI
+        ranges = self._ranges
+        times = self._times
+        sonar = sip.sonar
+        if sonar:
             rng = self._range_m
-            ranges = self._ranges
-            times = self._times
             limit = self.sonar_count
-            for num, raw in sip.sonar:
+            new: list[int] = []
+            fire = new.append
+            for num, raw in sonar:
                 if num >= limit:
                     self.ignored_sonar += 1
                     continue
                 ranges[num] = raw * rng
                 times[num] = t
-                new.append(num)
+                fire(num)
+            # The same transducers tend to fire cycle after cycle: share their (immutable)
+            # set rather than build one per SIP.
+            key = tuple(new)
+            fired = self._fired_sets.get(key)
+            if fired is None:
+                if len(self._fired_sets) >= 1024:
+                    self._fired_sets.clear()
+                fired = self._fired_sets[key] = frozenset(key)
+        else:
+            fired = _NONE_FIRED
         self.seq += 1
         sb = sip.stall_bumpers
         mm = self._m_per_unit
@@ -124,19 +147,20 @@ class SipConverter:
             self.seq,
             self._x_units * mm,
             self._y_units * mm,
-            wrap_angle(sip.thpos * self._rad_per_unit),
+            theta,
             (left + right) / 2.0,
             omega,
             left,
             right,
             battery,
-            bool(sb & 0x0001),
-            bool(sb & 0x0100),
+            (sb & 0x0001) != 0,
+            (sb & 0x0100) != 0,
             (sb >> 9) & 0x7F,
             (sb >> 1) & 0x7F,
-            bool(sip.flags & 0x0001),
+            (sip.flags & 0x0001) != 0,
             sip.type == 0x33,
-            tuple(self._ranges),
-            tuple(self._times),
-            frozenset(new),
+            tuple(ranges),
+            tuple(times),
+            fired,
+            (sip.flags & 0x0020) != 0,
         )

@@ -4,7 +4,9 @@ Stages, each with its own deadline and its own :class:`~p2dx.errors.SyncError` s
 ``PREAMBLE`` (optional ``WMS2\\r`` for old radio modems, then a 200 ms drain), ``SYNC0`` →
 ``SYNC1`` → ``SYNC2`` (each sent only after the previous echo; a SIP in reply means a previous
 client left the robot open: CLOSE int 1, drain 200 ms, start again — over TCP to MobileSim the
-CLOSE ends the session, so the caller's ``reopen`` is used), optional baud sweep on serial,
+CLOSE ends the session, so the caller's ``reopen`` opens a new one and SYNC0 starts again; no
+answer: ARIA's dislodge, CLOSE int 1 at every baud after two silent SYNCs on serial and OPEN
+int 1 after more than three), optional baud sweep on serial,
 ``OPEN`` (int 1), ``CONFIG`` (int 1, re-requested every 200 ms for up to 1 s; a robot without
 CONFIG is tolerated) and the optional ``HOSTBAUD`` switch, verified by a PULSE.
 """
@@ -85,6 +87,7 @@ def handshake(
     open_timeout_s: float = 1.5,
     reopen: Callable[[], Transport] | None = None,
     max_recoveries: int = 3,
+    dislodge: bool = True,
 ) -> HandshakeResult:
     """Synchronise with the robot on ``io`` and open it; return what it reported.
 
@@ -98,34 +101,88 @@ def handshake(
         switch_baud: allow the HOSTBAUD switch when CONFIG's AUTOBAUD == 2.
         config_timeout_s: how long to keep asking for CONFIG (s); none is tolerated.
         open_timeout_s: how long after OPEN to wait for the first SIP (s).
-        reopen: returns a fresh transport when the robot closed the link (MobileSim after CLOSE).
+        reopen: returns a fresh transport when the robot closed the link (MobileSim ends the
+            TCP session on CLOSE); without it such a close is a :class:`SyncError`.
         max_recoveries: give up after closing a robot left open this many times.
+        dislodge: ARIA's no-answer steps (§2.3 step 2): after the first two SYNCs got
+            nothing, on serial send CLOSE int 1 at 9600, 38400, 115200, 19200 and 57600 baud
+            and return to the starting baud; after more than 3 misses in a row send OPEN int 1
+            before each further SYNC (a robot connected but not open).
 
     Raises:
         SyncError: ``stage`` names the step that failed; the message says what was heard.
+        Cancelled: :meth:`LinkIO.cancel` was called (the Robot is closing).
+
+    If the handshake fails or is interrupted (also KeyboardInterrupt) after it may have
+    opened the robot, CLOSE int 1 is sent (best effort) before the exception propagates.
     """
+    try:
+        try:
+            return _handshake(
+                io, model, preamble, tries, sync_timeout_s, baud_sweep, switch_baud,
+                config_timeout_s, open_timeout_s, reopen, max_recoveries, dislodge,
+            )
+        except _PeerClosed as pc:
+            raise _closed_error(io, pc, False) from pc.exc
+    except BaseException:
+        if not io.cancelled:  # when cancelled, Robot.close sends the closing packets
+            try:
+                io.write(CLOSE_1, final=True)
+            except Exception:
+                pass
+        raise
+
+
+@dataclass
+class _SyncState:
+    """Counters across the whole SYNC phase (ARIA's NoPacketCount / TimeoutCount)."""
+
+    attempts: int = 0
+    """SYNC packets sent."""
+    silent: int = 0
+    """Consecutive SYNCs that got no packet at all."""
+    swept: bool = False
+    """The CLOSE-at-every-baud dislodge was done."""
+    close_sent: bool = False
+    """We sent CLOSE on this transport: if it closes now, it is the simulator ending the session."""
+    reopens: int = 0
+    dislodge_opens: int = 0
+    recovered: int = 0
+
+
+def _handshake(
+    io: LinkIO,
+    model: str | None,
+    preamble: bool | None,
+    tries: int,
+    sync_timeout_s: float,
+    baud_sweep: bool,
+    switch_baud: bool,
+    config_timeout_s: float,
+    open_timeout_s: float,
+    reopen: Callable[[], Transport] | None,
+    max_recoveries: int,
+    dislodge: bool,
+) -> HandshakeResult:
     clock = io.clock
     serial = io.transport.is_serial
     if preamble is None:
         preamble = serial
+    st = _SyncState()
     if preamble:
         _write(io, PREAMBLE, "PREAMBLE")
-        _drain(io, 0.2, "PREAMBLE", reopen)
+        _drain(io, 0.2, "PREAMBLE", reopen, st)
 
     bauds = [io.transport.baud] if serial else [0]
     if serial and baud_sweep:
         bauds += [b for b in SWEEP_ORDER if b != bauds[0]]
-    recovered = 0
     identity: Identity | None = None
     for bi, baud in enumerate(bauds):
         if bi > 0:
             log.info("no answer; trying %d baud", baud)
-            io.transport.set_baud(baud)
-            io.framer.feed(b"")
+            io.set_baud(baud)
         try:
-            identity, recovered = _sync(
-                io, tries, sync_timeout_s, reopen, max_recoveries, recovered
-            )
+            identity = _sync(io, tries, sync_timeout_s, reopen, max_recoveries, st, dislodge)
             break
         except _NoAnswer as na:
             if bi + 1 < len(bauds):
@@ -138,11 +195,22 @@ def handshake(
             if not serial:
                 at = f"on {io.transport.description}"
             heard = f"; heard: {na.heard}" if na.heard else "; heard nothing"
+            extra = ""
+            if st.swept:
+                extra += (
+                    "; CLOSE was sent at 9600, 38400, 115200, 19200 and 57600 baud to end an "
+                    "old connection"
+                )
+                if not baud_sweep:
+                    extra += " (if a previous program switched the robot's baud, try baud_sweep)"
+            if st.dislodge_opens:
+                extra += "; OPEN was sent to dislodge a robot connected but not open"
             raise SyncError(
                 na.stage,
-                f"no answer to {na.stage} {at} after {tries} tries: {_HINT}{heard}",
+                f"no answer to {na.stage} {at} after {tries} tries: {_HINT}{heard}{extra}",
             ) from None
     assert identity is not None
+    recovered = st.recovered
     params, warning = choose_params(identity, model)
     log.info(
         "robot %r class %r subclass %r; using %s parameters",
@@ -163,7 +231,7 @@ def handshake(
         if clock.now() >= next_req:
             _write(io, CONFIG_1, "CONFIG")
             next_req = clock.now() + 0.2
-        pkts = _read(io, min(next_req, deadline), "CONFIG", reopen=None)
+        pkts = _read(io, min(next_req, deadline), "CONFIG")
         for p in pkts:
             if p.type == 0x20 and config is None:
                 config = decode_config(p)
@@ -177,7 +245,7 @@ def handshake(
     if not any(p.type in SIP_TYPES for p in early):
         first_deadline = t_open + max(open_timeout_s, config_timeout_s)
         while clock.now() < first_deadline and not early:
-            early.extend(p for p in _read(io, first_deadline, "OPEN", None) if p.type in SIP_TYPES)
+            early.extend(p for p in _read(io, first_deadline, "OPEN") if p.type in SIP_TYPES)
         if not early:
             raise SyncError(
                 "OPEN",
@@ -206,54 +274,119 @@ class _NoAnswer(Exception):
         self.heard = heard
 
 
+class _PeerClosed(Exception):
+    """The other end closed the link during ``stage`` (turned into a reopen or SyncError)."""
+
+    def __init__(self, stage: str, exc: BaseException) -> None:
+        super().__init__(stage)
+        self.stage = stage
+        self.exc = exc
+
+
 def _write(io: LinkIO, data: bytes, stage: str) -> None:
     try:
         io.write(data)
+    except LinkClosed as exc:
+        raise _PeerClosed(stage, exc) from exc
     except TransportError as exc:
         raise SyncError(
             stage, f"{stage}: cannot write to {io.transport.description}: {exc}"
         ) from exc
 
 
-def _read(
-    io: LinkIO, deadline: float, stage: str, reopen: Callable[[], Transport] | None
-) -> list[Packet]:
+def _read(io: LinkIO, deadline: float, stage: str) -> list[Packet]:
     try:
         left = deadline - io.clock.now()
         return io.read(max(0.0, min(left, 0.05))) if left > 0 else []
     except LinkClosed as exc:
-        raise SyncError(stage, f"link closed by the other end during {stage}: {exc}") from exc
+        raise _PeerClosed(stage, exc) from exc
     except TransportError as exc:
         raise SyncError(stage, f"{stage}: {exc}") from exc
 
 
-def _drain(io: LinkIO, seconds: float, stage: str, reopen: Callable[[], Transport] | None) -> int:
-    """Discard input for ``seconds``; answer every SIP with CLOSE. Returns SIPs seen."""
+def _closed_error(io: LinkIO, pc: _PeerClosed, after_close: bool) -> SyncError:
+    if after_close:
+        return SyncError(
+            pc.stage,
+            f"the robot on {io.transport.description} closed the link on CLOSE "
+            f"(MobileSim does this) during {pc.stage}; reconnect needed (no reopen given)",
+        )
+    return SyncError(pc.stage, f"link closed by the other end during {pc.stage}: {pc.exc}")
+
+
+def _reopen(
+    io: LinkIO, reopen: Callable[[], Transport], stage: str, st: _SyncState, limit: int
+) -> None:
+    """MobileSim ended the session on our CLOSE: open a new link (a new session)."""
+    st.reopens += 1
+    if st.reopens > limit:
+        raise SyncError(stage, f"the link to {io.transport.description} closed {st.reopens} times")
+    log.info("link closed after CLOSE (simulator); reopening %s", io.transport.description)
+    try:
+        io.transport.close()
+    except Exception:
+        pass
+    try:
+        fresh = reopen()
+    except TransportError as exc:
+        raise SyncError(
+            stage, f"{stage}: the robot closed the link; reopening failed: {exc}"
+        ) from exc
+    io.replace_transport(fresh)
+    st.close_sent = False
+
+
+def _drain(
+    io: LinkIO,
+    seconds: float,
+    stage: str,
+    reopen: Callable[[], Transport] | None,
+    st: _SyncState,
+    max_reopens: int = 4,
+) -> int:
+    """Discard input for ``seconds``; answer every SIP with CLOSE. Returns SIPs seen.
+
+    A link closed by the other end after we sent CLOSE (MobileSim) is reopened with ``reopen``.
+    """
     deadline = io.clock.now() + seconds
     sips = 0
-    while io.clock.now() < deadline:
-        try:
-            pkts = io.read(min(0.05, deadline - io.clock.now()))
-        except LinkClosed:
-            if reopen is None:
-                raise SyncError(
-                    stage,
-                    f"the robot on {io.transport.description} closed the link on CLOSE "
-                    "(MobileSim does this); reconnect needed",
-                ) from None
-            log.info("link closed after CLOSE (simulator); reopening %s", io.transport.description)
-            try:
-                io.transport.close()
-            except Exception:
-                pass
-            io.replace_transport(reopen())
-            return sips
-        for p in pkts:
-            if p.type in SIP_TYPES:
-                sips += 1
-                if sips <= 5:
-                    _write(io, CLOSE_1, stage)
+    try:
+        while io.clock.now() < deadline:
+            for p in _read(io, deadline, stage):
+                if p.type in SIP_TYPES:
+                    sips += 1
+                    if sips == 1 and stage == "PREAMBLE":
+                        st.recovered += 1  # left open: found while draining, before SYNC0
+                    if sips <= 5:
+                        _write(io, CLOSE_1, stage)
+                        st.close_sent = True
+    except _PeerClosed as pc:
+        if not st.close_sent or reopen is None:
+            raise _closed_error(io, pc, st.close_sent) from None
+        _reopen(io, reopen, stage, st, max_reopens)
     return sips
+
+
+DISLODGE_BAUDS = (9600, 38400, 115200, 19200, 57600)
+"""ARIA's order for the CLOSE-at-every-baud dislodge (§2.3 step 2)."""
+
+
+def _pause(io: LinkIO, seconds: float, stage: str) -> None:
+    """Let ``seconds`` pass while discarding input (works on real and simulated clocks)."""
+    deadline = io.clock.now() + seconds
+    while io.clock.now() < deadline:
+        _read(io, deadline, stage)
+
+
+def _close_sweep(io: LinkIO, stage: str) -> None:
+    """CLOSE int 1 at every Pioneer baud (3 ms + the packet's air time apart), then back."""
+    orig = io.transport.baud
+    log.info("no answer to %s: sending CLOSE at every baud to end a possible old connection", stage)
+    for b in DISLODGE_BAUDS:
+        io.set_baud(b)
+        _write(io, CLOSE_1, stage)
+        _pause(io, len(CLOSE_1) * 10.0 / b + 0.003, stage)
+    io.set_baud(orig)
 
 
 def _sync(
@@ -262,68 +395,91 @@ def _sync(
     timeout_s: float,
     reopen: Callable[[], Transport] | None,
     max_recoveries: int,
-    recovered: int,
-) -> tuple[Identity, int]:
+    st: _SyncState,
+    dislodge: bool,
+) -> Identity:
     clock = io.clock
     k = 0
     misses = 0
     io.heard.clear()
     while True:
         stage = f"SYNC{k}"
-        _write(io, SYNC[k], stage)
-        deadline = clock.now() + timeout_s
-        reply: Packet | None = None
-        while reply is None and clock.now() < deadline:
-            pkts = _read(io, deadline, stage, reopen)
-            # Ignore late duplicate echoes of earlier stages (a retried SYNC answered twice).
-            pkts = [p for p in pkts if not (p.type < k and not p.payload)]
-            if pkts:
-                # A sync echo or identity is what we wait for; otherwise the first packet.
-                want = [p for p in pkts if p.type == k]
-                reply = want[0] if want else pkts[0]
-        if reply is None:
+        try:
+            _write(io, SYNC[k], stage)
+            st.attempts += 1
+            deadline = clock.now() + timeout_s
+            reply: Packet | None = None
+            while reply is None and clock.now() < deadline:
+                pkts = _read(io, deadline, stage)
+                # Ignore late duplicate echoes of earlier stages (a retried SYNC answered twice).
+                pkts = [p for p in pkts if not (p.type < k and not p.payload)]
+                if pkts:
+                    # A sync echo or identity is what we wait for; otherwise the first packet.
+                    want = [p for p in pkts if p.type == k]
+                    reply = want[0] if want else pkts[0]
+            if reply is None:
+                misses += 1
+                st.silent += 1
+                if misses >= tries:
+                    raise _NoAnswer(stage, io.heard_hex())
+                if not dislodge:
+                    continue
+                if io.transport.is_serial and st.silent == 2 and st.attempts == 2 and not st.swept:
+                    st.swept = True
+                    _close_sweep(io, stage)
+                    st.close_sent = True
+                if st.silent > 3:
+                    log.info("no answer to %s: sending OPEN to dislodge the robot", stage)
+                    _write(io, OPEN_1, stage)
+                    st.dislodge_opens += 1
+                continue
+            st.silent = 0
+            if reply.type == k and (k < 2 or reply.payload):
+                if k == 2:
+                    ident = decode_identity(reply)
+                    if ident.problem:
+                        log.warning("SYNC2 reply: %s (%s)", ident.problem, hexdump(reply.payload))
+                    return ident
+                k += 1
+                misses = 0
+                continue
+            if reply.type in SIP_TYPES:
+                st.recovered += 1
+                if st.recovered > max_recoveries:
+                    raise SyncError(
+                        stage,
+                        f"robot keeps streaming SIPs (type 0x{reply.type:02X}) after "
+                        f"{max_recoveries} CLOSE attempts: another program may be connected to it",
+                    )
+                log.warning(
+                    "robot was left open (SIP 0x%02X in reply to %s): closing and resynchronising",
+                    reply.type,
+                    stage,
+                )
+                _write(io, CLOSE_1, stage)
+                st.close_sent = True
+                _drain(io, 0.2, stage, reopen, st)
+                k, misses = 0, 0
+                continue
+            # Unexpected type (0xFF reset notice, stale CONFIG, echo of another stage): start over.
+            log.info("unexpected reply 0x%02X to %s; restarting at SYNC0", reply.type, stage)
+            _drain(io, 0.2, stage, reopen, st)
             misses += 1
             if misses >= tries:
-                raise _NoAnswer(stage, io.heard_hex())
-            continue
-        if reply.type == k and (k < 2 or reply.payload):
-            if k == 2:
-                ident = decode_identity(reply)
-                if ident.problem:
-                    log.warning("SYNC2 reply: %s (%s)", ident.problem, hexdump(reply.payload))
-                return ident, recovered
-            k += 1
-            misses = 0
-            continue
-        if reply.type in SIP_TYPES:
-            recovered += 1
-            if recovered > max_recoveries:
                 raise SyncError(
                     stage,
-                    f"robot keeps streaming SIPs (type 0x{reply.type:02X}) after {max_recoveries} "
-                    "CLOSE attempts: another program may be connected to it",
+                    f"no valid answer to {stage} after {tries} tries "
+                    f"(last reply type 0x{reply.type:02X}"
+                    f"); heard: {io.heard_hex()}",
                 )
-            log.warning(
-                "robot was left open (SIP 0x%02X in reply to %s): closing and resynchronising",
-                reply.type,
-                stage,
-            )
-            _write(io, CLOSE_1, stage)
-            _drain(io, 0.2, stage, reopen)
+            k = 0
+        except _PeerClosed as pc:
+            # After our CLOSE a simulator ends the TCP session: open a new one, start again.
+            if not st.close_sent or reopen is None:
+                raise _closed_error(io, pc, st.close_sent) from None
+            _reopen(io, reopen, pc.stage, st, max_recoveries + 1)
             k, misses = 0, 0
-            continue
-        # Unexpected type (0xFF reset notice, stale CONFIG, echo of another stage): start over.
-        log.info("unexpected reply 0x%02X to %s; restarting at SYNC0", reply.type, stage)
-        _drain(io, 0.2, stage, reopen)
-        misses += 1
-        if misses >= tries:
-            raise SyncError(
-                stage,
-                f"no valid answer to {stage} after {tries} tries "
-                f"(last reply type 0x{reply.type:02X}"
-                f"); heard: {io.heard_hex()}",
-            )
-        k = 0
+            io.heard.clear()
 
 
 def _switch_baud(io: LinkIO, old: int, new: int, early: list[Packet]) -> int:
@@ -332,16 +488,16 @@ def _switch_baud(io: LinkIO, old: int, new: int, early: list[Packet]) -> int:
     early.extend(io.read_until(clock.now() + 0.01))
     _write(io, encode_command(Cmd.HOSTBAUD, BAUD_CODES[new]), "HOSTBAUD")
     io.read_until(clock.now() + 0.01)
-    io.transport.set_baud(new)
+    io.set_baud(new)
     io.read_until(clock.now() + 0.01)
     _write(io, PULSE, "HOSTBAUD")
     deadline = clock.now() + 0.9
     while clock.now() < deadline:
-        pkts = _read(io, deadline, "HOSTBAUD", None)
+        pkts = _read(io, deadline, "HOSTBAUD")
         if pkts:
             early.extend(p for p in pkts if p.type in SIP_TYPES)
             log.info("switched host baud %d -> %d", old, new)
             return new
     log.warning("no packet at %d baud after HOSTBAUD; staying at %d", new, old)
-    io.transport.set_baud(old)
+    io.set_baud(old)
     return old

@@ -3,15 +3,25 @@
 :class:`LinkIO` is shared by the handshake and the session so the framer's partial bytes and
 the counters survive from one to the other. ``read`` on a :class:`~p2dx.clock.SimClock` whose
 transport did not move time moves it by the timeout, so a deadline loop always ends.
+
+Thread safety: every write (and a transport swap) holds one re-entrant write lock, so bytes of
+two packets never interleave on the wire even when :meth:`Robot.close` runs in another thread
+while a reconnect handshake is writing. :meth:`cancel` makes every later non-``final`` read and
+write raise :class:`Cancelled`: a handshake in progress stops at its next step, and only the
+closing packets (``final=True``) still go out.
 """
 
 from __future__ import annotations
 
+import json
 import logging
+import threading
 from collections import deque
+from collections.abc import Iterable
 from typing import Any
 
 from p2dx.clock import Clock, SimClock
+from p2dx.errors import P2dxError
 from p2dx.protocol.framer import Framer
 from p2dx.protocol.packet import Packet
 from p2dx.transport_base import Transport
@@ -20,6 +30,11 @@ wire = logging.getLogger("p2dx.wire")
 
 HOST_TO_ROBOT = 1
 ROBOT_TO_HOST = 2
+EVENT = 3
+
+
+class Cancelled(P2dxError):
+    """The link was cancelled (the Robot is closing); the operation was not performed."""
 
 
 def hexdump(data: bytes | bytearray) -> str:
@@ -28,7 +43,7 @@ def hexdump(data: bytes | bytearray) -> str:
 
 
 class LinkIO:
-    """Byte I/O with counters; not thread-safe by itself (the session serialises writes)."""
+    """Byte I/O with counters, a write lock and a cancel flag (reads are single-reader)."""
 
     def __init__(
         self,
@@ -47,20 +62,72 @@ class LinkIO:
         self.last_rx: float | None = None
         self.heard: deque[int] = deque(maxlen=48)
         """The last bytes received (for error messages)."""
+        self._wlock = threading.RLock()
+        self._cap_lock = threading.Lock()
+        self._cap_t0 = clock.now()
+        self._cancelled = threading.Event()
 
-    def write(self, data: bytes) -> None:
-        """Send ``data`` now (raises TransportError / LinkClosed)."""
+    # ------------------------------------------------------------------ cancel
+    def cancel(self) -> None:
+        """From now on only ``final`` writes go out; other reads/writes raise Cancelled."""
+        self._cancelled.set()
+
+    @property
+    def cancelled(self) -> bool:
+        """True after :meth:`cancel`."""
+        return self._cancelled.is_set()
+
+    def _check(self) -> None:
+        if self._cancelled.is_set():
+            raise Cancelled(f"{self.transport.description}: link is closing")
+
+    # ------------------------------------------------------------------ capture
+    def _capture(self, direction: int, data: bytes, now: float) -> None:
+        cap = self.capture
+        if cap is None:
+            return
+        with self._cap_lock:  # the reader thread and writers share one file
+            try:
+                cap.write(direction, data, max(0.0, now - self._cap_t0))
+            except Exception as exc:  # a full disk must not stop the robot being stopped
+                wire.warning("capture write failed (%s); capture stopped", exc)
+                self.capture = None
+
+    def event(self, kind: str, **info: Any) -> None:
+        """Put a marker in the capture (``baud`` change, ``reopen``, ``reconnect``)."""
+        if self.capture is not None:
+            body = json.dumps({"kind": kind, **info}, sort_keys=True).encode("utf-8")
+            self._capture(EVENT, body, self.clock.now())
+
+    # ------------------------------------------------------------------ write
+    def write(self, data: bytes, *, final: bool = False) -> None:
+        """Send ``data`` now (raises TransportError / LinkClosed; Cancelled unless ``final``)."""
+        with self._wlock:
+            if not final:
+                self._check()
+            self._write_locked(data)
+
+    def write_all(self, packets: Iterable[bytes], *, final: bool = False) -> None:
+        """Send ``packets`` back to back with nothing from another thread in between."""
+        with self._wlock:
+            for p in packets:
+                if not final:
+                    self._check()
+                self._write_locked(p)
+
+    def _write_locked(self, data: bytes) -> None:
         now = self.clock.now()
         if wire.isEnabledFor(logging.DEBUG):
             wire.debug("tx %s", hexdump(data))
         self.transport.write(data)
         self.bytes_out += len(data)
         self.last_tx = now
-        if self.capture is not None:
-            self.capture.write(HOST_TO_ROBOT, data, now)
+        self._capture(HOST_TO_ROBOT, data, now)
 
+    # ------------------------------------------------------------------ read
     def read(self, timeout_s: float, max_bytes: int = 4096) -> list[Packet]:
         """Read once (waiting up to ``timeout_s``) and return the complete packets."""
+        self._check()
         t0 = self.clock.now()
         data = self.transport.read(max_bytes, timeout_s)
         now = self.clock.now()
@@ -74,8 +141,7 @@ class LinkIO:
         self.heard.extend(data)
         if wire.isEnabledFor(logging.DEBUG):
             wire.debug("rx %s", hexdump(data))
-        if self.capture is not None:
-            self.capture.write(ROBOT_TO_HOST, data, now)
+        self._capture(ROBOT_TO_HOST, data, now)
         return self.framer.feed(data, now)
 
     def read_until(self, deadline: float, slice_s: float = 0.05) -> list[Packet]:
@@ -103,8 +169,26 @@ class LinkIO:
         """Hex of the last bytes heard, or '' if none."""
         return hexdump(bytes(self.heard))
 
+    # ------------------------------------------------------------------ link changes
+    def set_baud(self, baud: int) -> None:
+        """Change the local line speed (bits/s) and mark it in the capture."""
+        with self._wlock:
+            self.transport.set_baud(baud)
+        self.event("baud", baud=int(baud))
+
     def replace_transport(self, transport: Transport) -> None:
-        """Swap in a reopened transport (keeps counters; resets the framer's partial bytes)."""
-        self.transport = transport
-        self.framer = Framer(stale_after_s=self.framer.stale_after_s)
-        self.heard.clear()
+        """Swap in a reopened transport (keeps counters; resets the framer's partial bytes).
+
+        Raises Cancelled (after closing ``transport``) if the link is being closed.
+        """
+        with self._wlock:
+            if self._cancelled.is_set():
+                try:
+                    transport.close()
+                except Exception:
+                    pass
+                raise Cancelled(f"{transport.description}: link is closing")
+            self.transport = transport
+            self.framer = Framer(stale_after_s=self.framer.stale_after_s)
+            self.heard.clear()
+        self.event("reopen", port=transport.description)

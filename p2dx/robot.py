@@ -14,8 +14,9 @@ velocity when the application stops calling :meth:`Robot.set_velocity` for ``dea
 no SIP for ``link_timeout_s`` → ``link_lost`` event, :class:`~p2dx.errors.LinkLost` for
 waiters, reconnection with capped exponential backoff, motors left disabled. Every exit path
 sends VEL 0, RVEL 0, ENABLE 0, CLOSE int 1 and closes the port: :meth:`close`, context exit,
-exceptions, interpreter exit (atexit). :meth:`close` is safe from a signal handler or another
-thread.
+exceptions, interpreter exit (atexit), and at a link loss (best effort, before the port is
+closed). :meth:`close` is safe from another thread and wins over a reconnect in progress
+(the handshake is cancelled through :class:`~p2dx.linkio.LinkIO`; packets never interleave).
 """
 
 from __future__ import annotations
@@ -25,15 +26,16 @@ import logging
 import threading
 import weakref
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from p2dx.clock import Clock, MonotonicClock, SimClock
 from p2dx.errors import LinkLost, P2dxError, TransportError
 from p2dx.handshake import HandshakeResult, handshake
-from p2dx.linkio import LinkIO
+from p2dx.linkio import Cancelled, LinkIO
 from p2dx.params import ModelParams
+from p2dx.protocol.commands import Cmd, encode_command
 from p2dx.protocol.sip import Config, Identity
 from p2dx.session import Event, LinkStats, Session
 from p2dx.state import RobotState
@@ -56,6 +58,110 @@ atexit.register(_close_all_at_exit)
 
 SipCallback = Callable[[RobotState], None]
 EventCallback = Callable[[Event], None]
+
+CALLBACK_STALL_S = 1.0
+"""A callback running longer than this (s) is reported once (``callback_stalled`` event)."""
+
+
+class _Dispatcher:
+    """Runs the ``on_sip`` / ``on_event`` callbacks on their own thread (real-time mode).
+
+    The reader only queues: a slow or hung callback never delays decoding, the keep-alive or
+    the dead-man. Items run one at a time in the order they were queued. The queue is bounded:
+    past ``sip_cap`` pending SIPs the oldest pending SIP is dropped (and counted), past
+    ``event_cap`` pending events the oldest pending event; memory never grows without bound.
+    """
+
+    def __init__(
+        self, robot: Robot, stats: LinkStats, sip_cap: int, event_cap: int = 256
+    ) -> None:
+        self._robot = robot
+        self._stats = stats
+        self._cv = threading.Condition(threading.Lock())
+        self._sips: deque[tuple[int, RobotState]] = deque()
+        self._evs: deque[tuple[int, Event]] = deque()
+        self._seq = 0
+        self._sip_cap = max(1, int(sip_cap))
+        self._event_cap = max(1, int(event_cap))
+        self._closing = False
+        self.thread: threading.Thread | None = None
+        self.busy_since: float | None = None
+        """Clock time (s) the running callback item started, None when idle."""
+        self.busy_what = ""
+        self.stall_reported = False
+
+    def start(self) -> None:
+        with self._cv:
+            if self.thread is not None or self._closing:
+                return
+            self.thread = threading.Thread(target=self._run, name="p2dx-callbacks", daemon=True)
+            self.thread.start()
+
+    def put(self, events: Sequence[Event], states: Sequence[RobotState]) -> None:
+        """Queue events, then SIP states (drop-oldest beyond the caps)."""
+        with self._cv:
+            if self._closing and not events:
+                return
+            for e in events:
+                if len(self._evs) >= self._event_cap:
+                    self._evs.popleft()
+                    self._stats.callback_events_dropped += 1
+                self._seq += 1
+                self._evs.append((self._seq, e))
+            if not self._closing:
+                for st in states:
+                    if len(self._sips) >= self._sip_cap:
+                        self._sips.popleft()
+                        self._stats.callback_sips_dropped += 1
+                    self._seq += 1
+                    self._sips.append((self._seq, st))
+            self._cv.notify()
+
+    def close(self, timeout_s: float) -> bool:
+        """Drop pending SIPs, deliver pending events, end the thread; wait up to ``timeout_s``.
+
+        Returns False if a callback is still running (hung) when the wait ends; the thread then
+        finishes the remaining events and exits on its own once the callback returns.
+        """
+        with self._cv:
+            self._closing = True
+            self._stats.callback_sips_dropped += len(self._sips)
+            self._sips.clear()
+            self._cv.notify()
+            t = self.thread
+        if t is None or t is threading.current_thread():
+            return True
+        t.join(timeout_s)
+        return not t.is_alive()
+
+    def _next(self) -> tuple[bool, Any] | None:
+        with self._cv:
+            while not self._sips and not self._evs:
+                if self._closing:
+                    return None
+                self._cv.wait()
+            if self._evs and (not self._sips or self._evs[0][0] < self._sips[0][0]):
+                return False, self._evs.popleft()[1]
+            return True, self._sips.popleft()[1]
+
+    def _run(self) -> None:
+        r = self._robot
+        clock = r._clock
+        while True:
+            item = self._next()
+            if item is None:
+                return
+            is_sip, obj = item
+            self.busy_what = "on_sip" if is_sip else f"on_event({obj.kind})"
+            self.stall_reported = False
+            self.busy_since = clock.now()
+            try:
+                if is_sip:
+                    r._run_sip_callbacks(obj)
+                else:
+                    r._run_event_callbacks(obj)
+            finally:
+                self.busy_since = None
 
 
 class Robot:
@@ -81,6 +187,7 @@ class Robot:
         handshake_options: dict[str, Any] | None = None,
         read_slice_s: float = 0.05,
         own_capture: bool = False,
+        callback_queue: int = 16,
     ) -> None:
         self._io = io
         self._clock = io.clock
@@ -111,6 +218,12 @@ class Robot:
         self.events: deque[Event] = deque(maxlen=200)
         """The last events (oldest first)."""
         self._thread: threading.Thread | None = None
+        self._safety: threading.Thread | None = None
+        self._kick = threading.Event()  # wakes the safety timer (motion started, closing)
+        self._safety_idle = False
+        self._dispatch: _Dispatcher | None = (
+            _Dispatcher(self, self.stats_total, callback_queue) if self._threaded else None
+        )
         _LIVE.add(self)
         with self._lock:
             self._session.note_tx(io.bytes_out, self._clock.now())
@@ -119,6 +232,11 @@ class Robot:
         if self._threaded:
             self._thread = threading.Thread(target=self._run, name="p2dx-reader", daemon=True)
             self._thread.start()
+            if deadman_s is not None and not isinstance(self._clock, SimClock):
+                self._safety = threading.Thread(
+                    target=self._safety_run, name="p2dx-deadman", daemon=True
+                )
+                self._safety.start()
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -144,6 +262,8 @@ class Robot:
         reopen: Callable[[], Transport] | None = None,
         threaded: bool | None = None,
         mock_options: dict[str, Any] | None = None,
+        dislodge: bool = True,
+        callback_queue: int = 16,
     ) -> Robot:
         """Open ``port``, run the handshake and return a connected Robot (motors disabled).
 
@@ -172,6 +292,10 @@ class Robot:
                 simulator closes the link on CLOSE during recovery).
             threaded: override the pump choice (True: reader thread).
             mock_options: options for ``port="mock"``.
+            dislodge: ARIA's no-answer steps: after two silent SYNCs, CLOSE int 1 at every
+                baud (serial only); after more than 3, OPEN int 1 before each further SYNC.
+            callback_queue: real-time mode: SIPs held for ``on_sip`` callbacks that fall
+                behind; beyond it the oldest is dropped (``stats().callback_sips_dropped``).
 
         Raises:
             TransportError: the port cannot be opened (with a hint).
@@ -203,28 +327,41 @@ class Robot:
             sync_timeout_s=sync_timeout_s,
             baud_sweep=baud_sweep,
             switch_baud=switch_baud,
+            dislodge=dislodge,
         )
         try:
+            # On failure (or Ctrl-C) the handshake itself sends CLOSE int 1 if it got that far.
             result = handshake(io, reopen=reopen_fn, **hs_opts)
         except BaseException:
             _safe_close(io.transport)
             if own:
                 _safe_close(capture)
             raise
-        return cls(
-            io,
-            result,
-            opener=reopen_fn,
-            threaded=threaded,
-            deadman_s=deadman_s,
-            link_timeout_s=link_timeout_s,
-            reconnect=reconnect,
-            reconnect_attempts=reconnect_attempts,
-            backoff_s=backoff_s,
-            vel2=vel2,
-            handshake_options=hs_opts,
-            own_capture=own,
-        )
+        try:
+            return cls(
+                io,
+                result,
+                opener=reopen_fn,
+                threaded=threaded,
+                deadman_s=deadman_s,
+                link_timeout_s=link_timeout_s,
+                reconnect=reconnect,
+                reconnect_attempts=reconnect_attempts,
+                backoff_s=backoff_s,
+                vel2=vel2,
+                handshake_options=hs_opts,
+                own_capture=own,
+                callback_queue=callback_queue,
+            )
+        except BaseException:  # the robot is open: never leave it so
+            try:
+                io.write_all(_SHUTDOWN, final=True)
+            except Exception:
+                pass
+            _safe_close(io.transport)
+            if own:
+                _safe_close(capture)
+            raise
 
     def _new_session(self, result: HandshakeResult) -> Session:
         return Session(
@@ -318,18 +455,29 @@ class Robot:
 
     # ------------------------------------------------------------------ subscriptions
     def on_sip(self, callback: SipCallback) -> Callable[[], None]:
-        """Call ``callback(state)`` for every SIP, as it arrives; returns an unsubscribe function.
+        """Call ``callback(state)`` for SIPs as they arrive; returns an unsubscribe function.
 
-        Runs in the reader thread (real links) or inside :meth:`wait_sip` (simulated time);
-        keep it short. Commands may be sent from it.
+        Real links: runs on the ``p2dx-callbacks`` thread, never in the reader, so a slow or
+        hung callback cannot stall the keep-alive, the dead-man or :meth:`wait_sip`; SIPs are
+        delivered in order, and if the callbacks fall more than ``callback_queue`` SIPs behind
+        the oldest pending ones are dropped (``stats().callback_sips_dropped``). Simulated
+        time: runs inside :meth:`wait_sip`. An exception is logged and counted
+        (``stats().callback_errors``). Commands (and :meth:`wait_sip`) may be used from it.
         """
         self._sip_cbs.append(callback)
+        self._start_dispatch()
         return lambda: self._sip_cbs.remove(callback) if callback in self._sip_cbs else None
 
     def on_event(self, callback: EventCallback) -> Callable[[], None]:
-        """Call ``callback(event)`` for every :class:`~p2dx.session.Event`."""
+        """Call ``callback(event)`` for every :class:`~p2dx.session.Event` (same thread and
+        ordering as :meth:`on_sip`; events are never dropped in favour of SIPs)."""
         self._event_cbs.append(callback)
+        self._start_dispatch()
         return lambda: self._event_cbs.remove(callback) if callback in self._event_cbs else None
+
+    def _start_dispatch(self) -> None:
+        if self._dispatch is not None and not self._closed:
+            self._dispatch.start()
 
     # ------------------------------------------------------------------ waiting
     def wait_sip(self, timeout_s: float = 1.0) -> RobotState:
@@ -416,6 +564,16 @@ class Robot:
         """ENABLE 0 (the held velocity is forgotten)."""
         self._command(lambda s, t: s.enable(False))
 
+    def check_velocity(self, v_m_s: float, omega_rad_s: float) -> None:
+        """Raise :class:`~p2dx.errors.CommandError` if ``set_velocity(v, ω)`` would be refused
+        for its limits (m/s, rad/s); sends nothing and ignores whether the motors are enabled."""
+        with self._lock:
+            self._session.check_velocity(v_m_s, omega_rad_s)
+
+    def _kick_safety(self) -> None:
+        if self._safety_idle:
+            self._kick.set()
+
     def set_velocity(self, v_m_s: float, omega_rad_s: float) -> None:
         """Drive at ``v_m_s`` (m/s, + forward) and ``omega_rad_s`` (rad/s, + CCW).
 
@@ -425,6 +583,7 @@ class Robot:
         :class:`~p2dx.errors.CommandError` (never clipped).
         """
         self._command(lambda s, t: s.velocity(v_m_s, omega_rad_s, t))
+        self._kick_safety()
 
     def stop(self) -> None:
         """VEL 0 + RVEL 0 (decelerate to a stop; motors stay enabled)."""
@@ -474,31 +633,71 @@ class Robot:
     def close(self) -> None:
         """Stop the robot and close: VEL 0, RVEL 0, ENABLE 0, CLOSE int 1, then the port.
 
-        Idempotent; safe from another thread, an ``atexit`` hook or a signal handler.
+        Idempotent; safe from another thread, an ``atexit`` hook or a signal handler. Close
+        wins over a reconnect in progress: the handshake is cancelled at its next step (a
+        packet it is writing is finished first, never interleaved), then the four closing
+        packets go out back to back on whatever link is current.
         """
         with self._lock:
             if self._closed:
                 return
             self._closed = True
             self._stop.set()
+            self._kick.set()
             io = self._io
-            for pkt in self._session.shutdown_packets():
-                try:
-                    io.write(pkt)
-                except (TransportError, OSError) as exc:
-                    log.info("close: could not send stop/close (%s)", exc)
-                    break
+            io.cancel()
+            interrupted = _send_final(io, self._session.shutdown_packets())
             self._cond.notify_all()
-        t = self._thread
-        if t is not None and t is not threading.current_thread():
-            t.join(timeout=2.0)
+        for t in (self._thread, self._safety):
+            if t is not None and t is not threading.current_thread():
+                t.join(timeout=2.0)
         _safe_close(io.transport)
         if self._own_capture:
             _safe_close(io.capture)
         _LIVE.discard(self)
         self._emit([Event("closed", self._clock.now(), f"closed {self.description}")])
+        d = self._dispatch
+        if d is not None and not d.close(CLOSE_CALLBACK_WAIT_S):
+            log.warning(
+                "close: the %s callback is still running after %.1f s; it is left to "
+                "finish (the robot is stopped and the port closed)",
+                d.busy_what,
+                CLOSE_CALLBACK_WAIT_S,
+            )
+        if interrupted is not None:
+            raise interrupted
 
     # ------------------------------------------------------------------ the pump
+    def _safety_run(self) -> None:
+        """The dead-man timer (real time): independent of the reader and of the callbacks.
+
+        Sleeps until the dead-man is due (woken early when motion starts or on close) and then
+        runs :meth:`Session.check_deadman` itself, so VEL 0 + RVEL 0 goes out on time even if
+        the reader is stuck in a transport read that ignores its timeout.
+        """
+        while not self._stop.is_set():
+            self._kick.clear()
+            self._safety_idle = True
+            events: list[Event] = []
+            with self._lock:
+                if self._closed:
+                    return
+                due = self._session.deadman_due()
+                now = self._clock.now()
+                if due is not None:
+                    self._safety_idle = False
+                    if now > due:
+                        events = self._session.check_deadman(now)
+                        try:
+                            self._flush()
+                        except (TransportError, Cancelled) as exc:  # the reader handles the loss
+                            log.info("dead-man timer: could not send stop (%s)", exc)
+                        due = None
+            self._emit(events)
+            # idle: only a kick (motion started) or close wakes it; 1 s is a backstop
+            wait = 1.0 if due is None else min(1.0, max(0.0, due - now) + 0.002)
+            self._kick.wait(wait)
+
     def _run(self) -> None:
         while not self._stop.is_set():
             try:
@@ -521,6 +720,8 @@ class Robot:
             b0 = io.bytes_in
             pkts = io.read(slice_s)
             lost: str | None = None
+        except Cancelled:
+            return
         except TransportError as exc:
             pkts, lost = [], str(exc)
         with self._lock:
@@ -544,13 +745,20 @@ class Robot:
                 self._on_lost(now)
             if states or events:
                 self._cond.notify_all()
-        self._emit(events)
-        for st in states:
-            for cb in list(self._sip_cbs):
-                try:
-                    cb(st)
-                except Exception:
-                    log.exception("on_sip callback failed")
+        d = self._dispatch
+        if d is not None and d.busy_since is not None and not d.stall_reported:
+            now = self._clock.now()
+            if now - d.busy_since > CALLBACK_STALL_S:
+                d.stall_reported = True
+                with self._lock:
+                    self.stats_total.callback_stalls += 1
+                msg = (
+                    f"{d.busy_what} callback running for {now - d.busy_since:.1f} s; the link "
+                    "and the dead-man are still serviced, SIPs for callbacks are being dropped"
+                )
+                log.warning("%s", msg)
+                events.append(Event("callback_stalled", now, msg))
+        self._emit(events, states)
 
     def _consume(self, pkts: list, now: float) -> list[RobotState]:
         states = self._session.on_packets(pkts, now)
@@ -583,6 +791,13 @@ class Robot:
             b[1] + f.garbage_bytes,
             b[2] + f.stale_partials,
         )
+        # The SIPs stopped, but commands may still get through (a one-way fault, or MobileSim,
+        # whose watchdog never stops the robot): stop and close it now rather than rely on the
+        # firmware watchdog. Best effort; the port is closed either way.
+        try:
+            self._io.write_all(s.shutdown_packets())
+        except (P2dxError, OSError) as exc:
+            log.info("link lost: could not send stop/close (%s)", exc)
         _safe_close(self._io.transport)
         s.motors_requested = False
         if not self._reconnect:
@@ -610,15 +825,18 @@ class Robot:
             return
         self._attempt += 1
         self._emit([Event("reconnecting", now, f"attempt {self._attempt} to {self.description}")])
+        # Runs without self._lock (a handshake takes seconds); close() cancels it through the
+        # LinkIO: every later handshake read/write raises Cancelled and writes never interleave.
         try:
             transport = self._opener()
-            with self._lock:
-                if self._closed:
-                    _safe_close(transport)
-                    return
-                self._io.replace_transport(transport)
+            self._io.replace_transport(transport)  # closes it and raises Cancelled if closing
+            self._io.event("reconnect", attempt=self._attempt)
             result = handshake(self._io, reopen=self._opener, **self._hs_opts)
+        except Cancelled:
+            return
         except (P2dxError, OSError) as exc:
+            if self._closed:
+                return
             _safe_close(self._io.transport)
             events = [
                 Event("reconnect_failed", self._clock.now(), f"attempt {self._attempt}: {exc}")
@@ -640,7 +858,7 @@ class Robot:
             self._emit(events)
             return
         with self._lock:
-            if self._closed:
+            if self._closed:  # close() already sent the closing packets after our OPEN
                 return
             self._result = result
             self._session = self._new_session(result)
@@ -657,19 +875,76 @@ class Robot:
             ]
         )
 
-    def _emit(self, events: list[Event]) -> None:
+    def _emit(self, events: list[Event], states: Sequence[RobotState] = ()) -> None:
+        """Record events, then run (simulated time) or queue (real time) the callbacks:
+        the events first, then the SIP states, each in order."""
         for e in events:
             self.events.append(e)
             log.info("event %s: %s", e.kind, e.detail)
-            for cb in list(self._event_cbs):
-                try:
-                    cb(e)
-                except Exception:
-                    log.exception("on_event callback failed")
+        d = self._dispatch
+        if d is not None:
+            evs = events if self._event_cbs else []
+            sts = states if self._sip_cbs else []
+            if evs or sts:
+                d.put(evs, sts)
+            return
+        for e in events:
+            self._run_event_callbacks(e)
+        for st in states:
+            self._run_sip_callbacks(st)
+
+    def _run_event_callbacks(self, e: Event) -> None:
+        for cb in list(self._event_cbs):
+            try:
+                cb(e)
+            except Exception:
+                self.stats_total.callback_errors += 1
+                log.exception("on_event callback failed (event %s)", e.kind)
+
+    def _run_sip_callbacks(self, st: RobotState) -> None:
+        for cb in list(self._sip_cbs):
+            try:
+                cb(st)
+            except Exception:
+                self.stats_total.callback_errors += 1
+                log.exception("on_sip callback failed")
 
     def __repr__(self) -> str:
         state = "closed" if self._closed else ("connected" if self.connected else "link down")
         return f"<Robot {self.identity.name!r} on {self.description} ({state})>"
+
+
+CLOSE_CALLBACK_WAIT_S = 1.0
+"""How long :meth:`Robot.close` waits for a running callback before leaving it to finish."""
+
+_SHUTDOWN = (
+    encode_command(Cmd.VEL, 0),
+    encode_command(Cmd.RVEL, 0),
+    encode_command(Cmd.ENABLE, 0),
+    encode_command(Cmd.CLOSE, 1),
+)
+
+
+def _send_final(io: LinkIO, packets: list[bytes]) -> BaseException | None:
+    """Write the closing packets even if a KeyboardInterrupt/SIGTERM lands in the middle.
+
+    Returns the interrupt (to re-raise once the port is closed), or None. A link error ends
+    the attempt quietly: the robot's watchdog is then the last line of defence.
+    """
+    interrupted: BaseException | None = None
+    for pkt in packets:
+        while True:
+            try:
+                io.write(pkt, final=True)
+                break
+            except (TransportError, OSError) as exc:
+                log.info("close: could not send stop/close (%s)", exc)
+                return interrupted
+            except BaseException as exc:  # KeyboardInterrupt / SystemExit mid-close
+                if interrupted is not None:
+                    raise
+                interrupted = exc  # resend this packet (duplicates are harmless)
+    return interrupted
 
 
 def _safe_close(obj: Any) -> None:

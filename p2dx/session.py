@@ -35,7 +35,7 @@ PULSE = encode_command(Cmd.PULSE)
 class Event:
     """Something the session noticed: ``kind`` is one of ``connected``, ``link_lost``,
     ``reconnecting``, ``reconnected``, ``reconnect_failed``, ``deadman``, ``watchdog``,
-    ``closed``; ``t`` the clock time (s); ``detail`` a sentence for logs."""
+    ``callback_stalled``, ``closed``; ``t`` the clock time (s); ``detail`` a sentence for logs."""
 
     kind: str
     t: float
@@ -62,6 +62,15 @@ class LinkStats:
     reconnects: int = 0
     deadman_stops: int = 0
     watchdog_gaps: int = 0
+    callback_errors: int = 0
+    """Exceptions raised by ``on_sip`` / ``on_event`` callbacks (logged, never fatal)."""
+    callback_sips_dropped: int = 0
+    """SIPs decoded but never given to the ``on_sip`` callbacks because they fell behind
+    (the bounded queue drops its oldest SIP; ``wait_sip``, stats and timers still saw it)."""
+    callback_events_dropped: int = 0
+    """Events not given to ``on_event`` callbacks that fell behind (still in ``Robot.events``)."""
+    callback_stalls: int = 0
+    """Callback runs that took longer than the stall threshold (``callback_stalled`` events)."""
 
     def as_dict(self) -> dict[str, float]:
         """The counters as a plain dict (JSON)."""
@@ -236,23 +245,9 @@ class Session:
     # ------------------------------------------------------------------ timers
     def tick(self, now: float, last_tx: float | None) -> list[Event]:
         """Run the timers: dead-man, motion refresh, keep-alive, watchdog gap, link loss."""
-        ev: list[Event] = []
         if not self.link_up:
-            return ev
-        moving = bool(self._trans) or bool(self._rot) or bool(self._wheels and any(self._wheels))
-        if self.deadman_s is not None and moving and now - self._last_app_cmd > self.deadman_s:
-            age = now - self._last_app_cmd
-            self._zero_motion()
-            self.stats.deadman_stops += 1
-            ev.append(
-                Event(
-                    "deadman",
-                    now,
-                    f"no set_velocity() for {age:.2f} s "
-                    f"(dead-man {self.deadman_s:.2f} s): robot stopped",
-                )
-            )
-            log.warning("dead-man: no set_velocity() for %.2f s; commanding zero velocity", age)
+            return []
+        ev = self.check_deadman(now)
         has_motion = self._trans is not None or self._rot is not None or self._wheels is not None
         if has_motion and now - self._last_motion_tx >= self.refresh_s:
             self._queue_motion(now)
@@ -281,6 +276,39 @@ class Session:
             )
         return ev
 
+    @property
+    def moving(self) -> bool:
+        """True while a non-zero velocity (VEL/RVEL or VEL2) is held."""
+        return bool(self._trans) or bool(self._rot) or bool(self._wheels and any(self._wheels))
+
+    def deadman_due(self) -> float | None:
+        """Clock time (s) after which the dead-man stops the robot, or None if it cannot fire
+        (disabled, link down, or no non-zero velocity held)."""
+        if self.deadman_s is None or not self.link_up or not self.moving:
+            return None
+        return self._last_app_cmd + self.deadman_s
+
+    def check_deadman(self, now: float) -> list[Event]:
+        """The dead-man alone: queue VEL 0 + RVEL 0 (or VEL2 0 0) if the application has not
+        called :meth:`velocity` for more than ``deadman_s`` while moving. Fires once per hold;
+        called by :meth:`tick` and by the Robot's safety timer, whichever runs first."""
+        due = self.deadman_due()
+        if due is None or now <= due:
+            return []
+        age = now - self._last_app_cmd
+        self._zero_motion()
+        self._last_motion_tx = now
+        self.stats.deadman_stops += 1
+        log.warning("dead-man: no set_velocity() for %.2f s; commanding zero velocity", age)
+        return [
+            Event(
+                "deadman",
+                now,
+                f"no set_velocity() for {age:.2f} s "
+                f"(dead-man {self.deadman_s:.2f} s): robot stopped",
+            )
+        ]
+
     def sent(self) -> None:
         """The outbox was written (clears the watchdog-gap flag)."""
         self._watchdog_flag = False
@@ -308,8 +336,8 @@ class Session:
             self._outbox.append(encode_command(Cmd.RVEL, self._rot))
         self._last_motion_tx = now
 
-    def velocity(self, v_m_s: float, omega_rad_s: float, now: float) -> None:
-        """Hold translational ``v_m_s`` (m/s) and rotational ``omega_rad_s`` (rad/s, CCW +)."""
+    def check_velocity(self, v_m_s: float, omega_rad_s: float) -> tuple[float, float]:
+        """Check (v m/s, ω rad/s) against the speed limits; return them as floats."""
         v = _finite("speed", v_m_s)
         w = _finite("turn rate", omega_rad_s)
         vmax, vsrc = self.max_speed()
@@ -321,6 +349,11 @@ class Session:
                 f"turn rate {math.degrees(w):+.1f} deg/s exceeds {math.degrees(wmax):.1f} deg/s "
                 f"({wsrc})"
             )
+        return v, w
+
+    def velocity(self, v_m_s: float, omega_rad_s: float, now: float) -> None:
+        """Hold translational ``v_m_s`` (m/s) and rotational ``omega_rad_s`` (rad/s, CCW +)."""
+        v, w = self.check_velocity(v_m_s, omega_rad_s)
         if (v or w) and not self.motors_requested:
             raise CommandError(
                 "motors are disabled (after connect or reconnect they stay off): "

@@ -47,6 +47,8 @@ class RobotState:
     """Clock time (s) of each transducer's last reading; None = no reading yet."""
     sonar_new: frozenset[int] = field(default_factory=frozenset)
     """Transducers whose reading arrived in this SIP."""
+    estop: bool = False
+    """FLAGS bit 5: emergency stop engaged (AROS/ARCOS/MobileSim; unverified on P2OS)."""
 
     @property
     def stalled(self) -> bool:

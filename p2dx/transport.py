@@ -21,6 +21,8 @@ log = logging.getLogger("p2dx.transport")
 
 PIONEER_BAUDS = (9600, 19200, 38400, 57600, 115200)
 """Line speeds a Pioneer HOST port supports (HOSTBAUD codes 0..4)."""
+WRITE_TIMEOUT_S = 1.0
+"""A write that cannot complete within this time (s) raises TransportError."""
 
 
 def _available_ports() -> str:
@@ -204,7 +206,14 @@ def open_transport(
     name = port
     if not is_url and _COM.match(port) and int(port[3:]) >= 10 and sys.platform == "win32":
         name = "\\\\.\\" + port
-    kwargs: dict[str, Any] = {"baudrate": baud, "timeout": 0.05, "do_not_open": True}
+    # write_timeout: a write to a wedged adapter fails (TransportError) instead of hanging
+    # the program, so close() and the link-loss path always finish.
+    kwargs: dict[str, Any] = {
+        "baudrate": baud,
+        "timeout": 0.05,
+        "write_timeout": WRITE_TIMEOUT_S,
+        "do_not_open": True,
+    }
     if is_url and scheme == "socket":
         kwargs["baudrate"] = baud
     try:

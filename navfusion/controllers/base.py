@@ -19,6 +19,10 @@ class Proposal:
         iv: information on v, 1/sigma_v^2 ((m/s)^-2); 0 = no opinion.
         iw: information on w, 1/sigma_w^2 ((rad/s)^-2); 0 = no opinion.
         detail: small JSON-ready dict for telemetry (estimates, tie-break side...), or None.
+        sv, sw: the controller's own ARIA-style strength on v / omega in [0, 1] (used only by
+            the ``priority`` method, which multiplies it by the configured
+            :attr:`~navfusion.config.ControllerSpec.strength`); None = 1 where the channel has
+            information, 0 where it has none.
     """
 
     v: float
@@ -26,6 +30,15 @@ class Proposal:
     iv: float
     iw: float
     detail: dict[str, Any] | None = None
+    sv: float | None = None
+    sw: float | None = None
+
+    def strength(self) -> tuple[float, float]:
+        """(s_v, s_w) in [0, 1]: :attr:`sv`/:attr:`sw`, or 1/0 from the information when unset;
+        always 0 on a channel without information."""
+        sv = (1.0 if self.sv is None else self.sv) if self.iv > 0.0 else 0.0
+        sw = (1.0 if self.sw is None else self.sw) if self.iw > 0.0 else 0.0
+        return sv, sw
 
     @property
     def active(self) -> bool:

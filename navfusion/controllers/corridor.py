@@ -19,6 +19,12 @@ Silent (information 0) when any of the four readings is missing or beyond ``max_
 abs(th_t) > ``max_heading`` or the two sides disagree by more than ``max_disagree``.
 Sonar noise sigma_r = sigma_r0 + sigma_r_rel * r propagates to var(th_t), var(x_t) and then to
 var(w) = k_th^2 var(th_t) + (k_x v)^2 var(x_t) (the ``estimator`` law adds a floor).
+
+Strength (``priority`` method only), the estimator's confidence: s_c = I_c / (I_c + 1/sigma_ref_c^2)
+with I_c the information of the covariance law and sigma_ref = (``strength_sigma_v``,
+``strength_sigma_w``): the share an inverse-variance mean would give the corridor against a
+reference opinion of that standard deviation (default: the goal controller's 0.05 m/s, 0.3 rad/s).
+A clean corridor gives s_w ~ 0.9 and, with the weak v opinion (sigma 0.2 m/s), s_v ~ 0.06.
 """
 
 from __future__ import annotations
@@ -45,6 +51,10 @@ GAINS: tuple[Param, ...] = (
           "silent when left and right heading estimates differ by more"),
     Param("sigma_r0", 0.01, "m", 0.0, 1.0, "sonar range noise, constant part"),
     Param("sigma_r_rel", 0.01, "", 0.0, 1.0, "sonar range noise, proportional part"),
+    Param("strength_sigma_v", 0.05, "m/s", 1e-4, 10.0,
+          "priority method: reference std on v, strength = I/(I + 1/sigma^2)"),
+    Param("strength_sigma_w", 0.3, "rad/s", 1e-4, 10.0,
+          "priority method: reference std on omega, strength = I/(I + 1/sigma^2)"),
 )
 
 
@@ -132,6 +142,13 @@ def corridor_law(x_t: float, th_t: float, v: float, k_theta: float, k_x: float) 
     return -k_theta * math.tanh(th_t) - k_x * v * x_t * sinc
 
 
+def confidence(info: float, info_ref: float) -> float:
+    """info / (info + info_ref) in [0, 1) (0 without information); both in the same units."""
+    if info <= 0.0:
+        return 0.0
+    return info / (info + info_ref)
+
+
 class CorridorController:
     """Corridor centering from the side sonars, with its covariance law."""
 
@@ -142,6 +159,7 @@ class CorridorController:
         self.g = g
         self.geom = CorridorGeometry.from_params(params)
         self.law = make_law(spec.law)
+        self.i_ref = (1.0 / g["strength_sigma_v"] ** 2, 1.0 / g["strength_sigma_w"] ** 2)
 
     def propose(self, state: RobotState, ranges: Sequence[float | None]) -> Proposal:
         g = self.g
@@ -159,7 +177,10 @@ class CorridorController:
         w = corridor_law(est.x_t, est.th_t, v, g["k_theta"], g["k_x"])
         var_w = g["k_theta"] ** 2 * est.var_th + (g["k_x"] * v) ** 2 * est.var_x
         iv, iw = self.law(min(est.d_left, est.d_right), None, var_w)
-        return Proposal(g["v_cruise"], w, iv, iw, {"x_t": est.x_t, "th_t": est.th_t})
+        return Proposal(
+            g["v_cruise"], w, iv, iw, {"x_t": est.x_t, "th_t": est.th_t},
+            confidence(iv, self.i_ref[0]), confidence(iw, self.i_ref[1]),
+        )
 
     def reset(self) -> None:
         """Nothing to forget."""

@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from p2dx.protocol._fast import frozen_builder
-from p2dx.protocol.checksum import checksum
 from p2dx.protocol.packet import Packet
 
 _FA = 0xFA
@@ -54,7 +53,7 @@ class Framer:
     def __init__(self, stale_after_s: float | None = None) -> None:
         self.stale_after_s = stale_after_s
         self.stats = FramerStats()
-        self._buf = bytearray()
+        self._buf = b""  # bytes not yet consumed (immutable: packets are sliced out of it)
         self._buf_offset = 0  # stream offset of self._buf[0]
         self._partial_since: float | None = None
 
@@ -71,7 +70,7 @@ class Framer:
     def _drop_head(self) -> None:
         # Skip this header only: a real header may sit inside the dropped candidate.
         n = 2 if self._buf.startswith(_HEADER) else 1
-        del self._buf[:n]
+        self._buf = self._buf[n:]
         self._buf_offset += n
         self.stats.garbage_bytes += n
         self._partial_since = None
@@ -110,10 +109,19 @@ class Framer:
 
         ``now`` (s, any clock) stamps the packets and drives the stale-partial deadline.
         """
-        out = self.expire(now) if now is not None else []
+        if (
+            now is not None
+            and self._partial_since is not None
+            and self.stale_after_s is not None
+            and now - self._partial_since > self.stale_after_s
+        ):
+            out = self.expire(now)
+        else:
+            out = []
         if data:
             self.stats.bytes_in += len(data)
-            self._buf += data
+            # bytes, not bytearray: slicing a packet out of it is then a single copy.
+            self._buf = self._buf + data if self._buf else bytes(data)
         self._scan(out, now)
         return out
 
@@ -127,6 +135,7 @@ class Framer:
         base = self._buf_offset
         pos = 0
         garbage = 0
+        npkts = 0
         while True:
             i = find(_HEADER, pos)
             if i < 0:
@@ -149,20 +158,28 @@ class Framer:
             end = pos + 3 + n
             if end > size:
                 break
-            body_end = end - 2
-            if checksum(buf, pos + 3, body_end) != (buf[body_end] << 8 | buf[body_end + 1]):
+            # checksum() inlined (§1.2): sum of the body's big-endian words = 256 * sum of
+            # its high bytes + sum of its low bytes; an odd last byte is XORed in. Summing
+            # byte slices avoids creating one int object per 16-bit word.
+            odd = n & 1  # the body (n - 2 bytes) has the parity of n
+            stop = end - 2 - odd
+            c = ((sum(buf[pos + 3 : stop : 2]) << 8) + sum(buf[pos + 4 : stop : 2])) & 0xFFFF
+            if odd:
+                c ^= buf[stop]
+            if c != (buf[end - 2] << 8 | buf[end - 1]):
                 stats.checksum_errors += 1
                 garbage += 2
                 pos += 2
                 continue
-            out.append(_build_packet(buf[pos + 3], bytes(buf[pos + 4 : body_end]), base + pos, now))
-            stats.packets += 1
+            out.append(_build_packet(buf[pos + 3], buf[pos + 4 : end - 2], base + pos, now))
+            npkts += 1
             pos = end
         stats.garbage_bytes += garbage
+        stats.packets += npkts
         if pos:
-            del buf[:pos]
+            self._buf = buf[pos:]
             self._buf_offset = base + pos
             # What remains (if anything) is a new candidate, first seen now.
-            self._partial_since = now if buf else None
+            self._partial_since = now if pos < size else None
         elif self._partial_since is None:
             self._partial_since = now

@@ -111,18 +111,34 @@ def _sonar_struct(n: int) -> struct.Struct:
 
 _SONAR_BLOCKS: dict[int, struct.Struct] = {}
 
-# Fast path for the trailing groups: a SIP whose bytes after DIGOUT end exactly at a field
-# boundary (every real firmware) is read with one precompiled struct.
+# Fast path: a SIP whose bytes after DIGOUT end exactly at a trailing-field boundary (every
+# real firmware) is read with one precompiled struct for the whole payload, head to last
+# field. Its layout depends only on (payload size, sonar count), so it is built once per pair.
 _TAIL5 = struct.Struct("<5B")
-_TRAIL_EXACT: dict[int, tuple[int, struct.Struct]] = {}
+_TRAIL_EXACT: dict[int, tuple[int, str]] = {0: (0, "")}
+"""Bytes after DIGOUT -> (trailing fields present, their struct format without "<")."""
 _acc = 0
 for _i, (_n, _st) in enumerate(_TRAILING):
     _acc += _st.size
-    _TRAIL_EXACT[_acc] = (
-        _i + 1, struct.Struct("<" + "".join(f[1:] for _, f in SIP_TRAILING_FIELDS[: _i + 1]))
-    )
+    _TRAIL_EXACT[_acc] = (_i + 1, "".join(f[1:] for _, f in SIP_TRAILING_FIELDS[: _i + 1]))
 _NONE9 = (None,) * len(_TRAILING)
 del _acc, _i, _n, _st
+
+_Layout = tuple[struct.Struct, int, tuple[Any, ...]]
+_LAYOUTS: dict[int, _Layout] = {}
+"""size << 8 | sonar count -> (whole-payload struct, index after the sonar values, values
+for the absent trailing fields + extra + problem), for the exact layouts seen so far."""
+
+
+def _layout(size: int, count: int) -> _Layout | None:
+    """The fast-path layout of a SIP of ``size`` data bytes and ``count`` sonar readings."""
+    exact = _TRAIL_EXACT.get(size - 24 - 3 * count) if size >= 24 + 3 * count else None
+    if exact is None:
+        return None
+    k, fmt = exact
+    st = struct.Struct(_SIP_HEAD.format + "BH" * count + "5B" + fmt)
+    lay = _LAYOUTS[size << 8 | count] = (st, 11 + 2 * count, _NONE9[k:] + (b"", None))
+    return lay
 
 
 def decode_sip(pkt: Packet) -> Sip | RawPacket:
@@ -136,7 +152,22 @@ def decode_sip(pkt: Packet) -> Sip | RawPacket:
     size = len(p)
     if size < 19:
         return RawPacket(pkt.type, p, f"SIP of {size} data bytes is shorter than 19")
-    head = _SIP_HEAD.unpack_from(p, 0)
+    count = p[18]
+    lay = _LAYOUTS.get(size << 8 | count) or _layout(size, count)
+    if lay is not None:
+        st, sonar_end, absent = lay
+        v = st.unpack_from(p, 0)
+        # v: XPOS..COMPASS, SONAR_COUNT, (number, range) * count, GRIP_STATE.., trailing
+        pairs = iter(v[11:sonar_end])
+        sonar = tuple(zip(pairs, pairs))  # noqa: B905 (pairs has an even length)
+        return _build_sip(pkt.type, *v[:10], sonar, *v[sonar_end:], *absent)
+    return _decode_sip_general(pkt, _SIP_HEAD.unpack_from(p, 0))
+
+
+def _decode_sip_general(pkt: Packet, head: tuple[int, ...]) -> Sip:
+    """decode_sip for SIPs that end early or carry bytes after their last known field."""
+    p = pkt.payload
+    size = len(p)
     count = head[10]
     need = 19 + 3 * count
     if size < need:
@@ -160,14 +191,6 @@ def decode_sip(pkt: Packet) -> Sip | RawPacket:
         return Sip(pkt.type, *head[:10], sonar, *tail, problem=problem)
     tail5 = _TAIL5.unpack_from(p, pos)
     pos += 5
-    rest = size - pos
-    if rest == 0:
-        return _build_sip(pkt.type, *head[:10], sonar, *tail5, *_NONE9, b"", None)
-    exact = _TRAIL_EXACT.get(rest)
-    if exact is not None:
-        k, st = exact
-        opt = st.unpack_from(p, pos)
-        return _build_sip(pkt.type, *head[:10], sonar, *tail5, *opt, *_NONE9[k:], b"", None)
     vals: list[int | None] = []
     problem = None
     for name, st in _TRAILING:

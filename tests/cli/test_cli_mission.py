@@ -177,3 +177,22 @@ def test_demo_without_matplotlib_still_writes_the_log_and_says_how(tmp_path, mon
     assert (tmp_path / "demo.jsonl").is_file()
     assert not (tmp_path / "demo.png").exists()
     assert "pip install '.[plot]'" in r.output
+
+
+def test_preset_option_replaces_the_files_controllers_by_the_seed_laws():
+    r = invoke("sim", "paper", "--preset", "seed", "--print-mission")
+    assert r.exit_code == 0, r.output
+    merged = yaml.safe_load(r.output)
+    fusion = merged["fusion"]
+    assert fusion["preset"] == "seed"
+    assert fusion["prior"] == "none"
+    assert fusion["controllers"]["avoid"]["covariance"]["law"] == "distance"
+    # without --preset the file's own laws stay
+    plain = yaml.safe_load(invoke("sim", "paper", "--print-mission").output)
+    assert plain["fusion"]["controllers"]["avoid"]["covariance"]["law"] == "inverse_distance"
+    # and a --law still applies on top of the preset
+    r2 = invoke("sim", "paper", "--preset", "seed", "--law", "avoid=inverse_distance",
+                "--print-mission")
+    assert yaml.safe_load(r2.output)["fusion"]["controllers"]["avoid"]["covariance"]["law"] == (
+        "inverse_distance"
+    )

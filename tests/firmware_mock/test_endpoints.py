@@ -11,7 +11,7 @@ import pytest
 import serial
 from fm_wire import H, parse_sip, split_packets
 
-from firmware_mock import MockRobot, PtyEndpoint, TcpEndpoint
+from firmware_mock import MockRobot, PtyEndpoint, TcpEndpoint, serve_pty, serve_tcp
 
 
 def _read_packets(read, want_types, timeout=3.0):
@@ -122,3 +122,121 @@ def test_tcp_mobilesim_session_close_and_second_client():
         stop.set()
         th.join(5)
         ep.close()
+
+
+def _tcp_reader(c):
+    def rd():
+        try:
+            return c.recv(4096)
+        except TimeoutError:
+            return b""
+
+    return rd
+
+
+@pytest.mark.tcp
+def test_serve_tcp_second_client_after_first_leaves_robot_open():
+    """p2os over TCP (serial-bridge style): the first client leaves without CLOSE; the second
+    finds the robot still open (SIPs answer its SYNC0), recovers with CLOSE, then syncs."""
+    robot = MockRobot("paper")
+    stop = threading.Event()
+    events: list[tuple[str, str]] = []
+    listening = threading.Event()
+
+    def on_event(kind, detail):
+        events.append((kind, detail))
+        if kind == "listening":
+            listening.set()
+
+    th = threading.Thread(
+        target=serve_tcp, args=(robot, "127.0.0.1", 0, stop, on_event), daemon=True
+    )
+    th.start()
+    try:
+        assert listening.wait(5)
+        port = int(events[0][1].rsplit(":", 1)[1])
+        with socket.create_connection(("127.0.0.1", port), timeout=3) as c:
+            c.settimeout(0.1)
+            rd = _tcp_reader(c)
+            for sync in ("FA FB 03 00 00 00", "FA FB 03 01 00 01", "FA FB 03 02 00 02"):
+                c.sendall(H(sync))
+                _read_packets(rd, {H(sync)[3]})
+            c.sendall(H("FA FB 03 01 00 01"))  # bare OPEN (p2os)
+            _read_packets(rd, {0x32})
+        # the first client is gone; the robot stays open
+        end = time.monotonic() + 3
+        while not any(k == "disconnect" for k, _ in events) and time.monotonic() < end:
+            listening.wait(0.01)
+        assert any(k == "disconnect" and "client closed" in d for k, d in events)
+        assert robot.is_open
+        with socket.create_connection(("127.0.0.1", port), timeout=3) as c:
+            c.settimeout(0.1)
+            rd = _tcp_reader(c)
+            c.sendall(H("FA FB 03 00 00 00"))  # SYNC0 to an open robot is a PULSE: SIPs
+            assert {b[0] for b in _read_packets(rd, {0x32})} <= {0x32}
+            c.sendall(H("FA FB 06 02 3B 01 00 03 3B"))  # CLOSE int 1
+            end = time.monotonic() + 3
+            while robot.is_open and time.monotonic() < end:
+                listening.wait(0.01)
+            assert not robot.is_open
+            c.sendall(H("FA FB 03 00 00 00"))
+            got = _read_packets(rd, {0x00})
+            assert got[-1] == b"\x00"  # syncs again
+        assert [k for k, _ in events].count("connect") == 2
+    finally:
+        stop.set()
+        th.join(5)
+    assert not th.is_alive()
+
+
+@pytest.mark.pty
+def test_pty_survives_client_leaving_without_close_and_reopening_via_symlink(tmp_path):
+    link = tmp_path / "robot"
+    robot = MockRobot("paper", profile="mobilesim")  # 16 readings per SIP: fills up faster
+    stop = threading.Event()
+    events: list[str] = []
+    ready = threading.Event()
+
+    def on_event(kind, detail):
+        events.append(kind)
+        if kind == "listening":
+            ready.set()
+
+    th = threading.Thread(target=serve_pty, args=(robot, link, stop, on_event), daemon=True)
+    th.start()
+    try:
+        assert ready.wait(5) and link.is_symlink()
+        with serial.Serial(str(link), 9600, timeout=0.05) as s:
+            for sync in ("FA FB 03 00 00 00", "FA FB 03 01 00 01", "FA FB 03 02 00 02"):
+                s.write(H(sync))
+                _read_packets(lambda s=s: s.read(64), {H(sync)[3]})
+            s.write(H("FA FB 03 01 00 01"))  # OPEN
+            s.write(H("FA FB 06 13 3B 02 00 15 3B"))  # ENCODER 2 and IOREQUEST 2: more output
+            s.write(H("FA FB 06 28 3B 02 00 2A 3B"))
+            _read_packets(lambda s=s: s.read(256), {0x32, 0x90, 0xF0})
+            sent = robot.uart.bytes_sent
+        # gone without CLOSE; nobody reads, the mock keeps streaming into the pty past the
+        # 2 KiB it keeps unread (then it discards, as a wire with nobody listening would)
+        end = time.monotonic() + 10
+        while robot.uart.bytes_sent < sent + 2300 and time.monotonic() < end:
+            ready.wait(0.05)
+        assert robot.uart.bytes_sent >= sent + 2300 and robot.is_open
+        with serial.Serial(str(link), 9600, timeout=0.05) as s:
+            s.reset_input_buffer()
+            s.write(H("FA FB 03 00 00 00"))
+            sips = _read_packets(lambda s=s: s.read(256), {0x32})
+            assert parse_sip(next(b for b in sips if b[0] == 0x32)).sonar
+            s.write(H("FA FB 06 02 3B 01 00 03 3B"))  # recover: CLOSE
+            end = time.monotonic() + 3
+            while robot.is_open and time.monotonic() < end:
+                ready.wait(0.01)
+            assert not robot.is_open
+            s.reset_input_buffer()
+            s.write(H("FA FB 03 00 00 00"))
+            assert _read_packets(lambda s=s: s.read(64), {0x00})[-1] == b"\x00"
+        assert events.count("open") >= 1 and "close" in events
+    finally:
+        stop.set()
+        th.join(5)
+    assert not th.is_alive()
+    assert not link.exists() and not link.is_symlink()  # serve_pty removed its symlink

@@ -265,3 +265,72 @@ def test_odometry_counters_wrap_16_bits():
     r.drive.odo_x = 70000 * 0.84
     s = parse_sip(d.run(0.1)[-1])
     assert s.xpos == 70000 - 65536
+
+
+def test_polling_sets_the_firing_order_per_bank():
+    d = Driver(MockRobot())
+    d.handshake()
+    d.run(0.2)
+    d.send(pkt("032B0400040C08"))  # POLLING "00 04 0C 08": bank 0 fires 0, 4; bank 1 12, 8
+    flat = []
+    for _ in range(6):
+        d.send(H("FA FB 03 00 00 00"))
+        flat += [n for b in d.run(0.1) for n, _ in parse_sip(b).sonar]
+    start = next(i for i, n in enumerate(flat) if n == 0 and flat[i + 1] == 12)
+    assert flat[start : start + 8] == [0, 12, 4, 8, 0, 12, 4, 8]
+    assert set(flat[start:]) == {0, 4, 8, 12}
+    assert d.robot.polling == ((0, 4), (12, 8))
+    d.send(pkt("032B0111"))  # sonar 17 does not exist: refused, order unchanged
+    d.run(0.1)
+    assert d.robot.counters.bad_arguments == 1 and d.robot.polling == ((0, 4), (12, 8))
+    d.send(pkt("032B00"))  # empty sequence: back to the default ring order
+    d.run(0.1)  # the SIP in flight still carries firings of the old order
+    got = []
+    for _ in range(4):
+        d.send(H("FA FB 03 00 00 00"))
+        got += [n for b in d.run(0.1) for n, _ in parse_sip(b).sonar]
+    assert len(got) >= 12
+    for i in range(0, len(got) - 2, 2):  # the default ring: (k, k + 8), then (k + 1, k + 9)
+        assert got[i + 1] == got[i] + 8 and got[i + 2] == (got[i] + 1) % 8, got
+    d.send(H("FA FB 06 02 3B 01 00 03 3B"))  # CLOSE: a new connection starts with the default
+    d.run(0.05)
+    assert d.robot.polling == (tuple(range(8)), tuple(range(8, 16)))
+
+
+def test_polling_is_ignored_by_mobilesim():
+    d = Driver(MockRobot(profile="mobilesim"))
+    d.handshake()
+    d.send(pkt("032B020003"))
+    d.run(0.15)
+    s = parse_sip(d.run(0.1)[-1])
+    assert [n for n, _ in s.sonar] == list(range(16))
+    assert d.robot.counters.unknown_commands == 0
+
+
+def test_seto_with_x_y_th_sets_the_odometry_in_mobilesim():
+    d = Driver(MockRobot(profile="mobilesim", subclass="p2dx"))
+    _enable_vel(d)
+    d.run(1.0)
+    # SETO 3B, x = 1000 mm, y = -500 mm (two's complement), th = 90 deg
+    d.send(pkt("073BE8030CFE5A00"))
+    d.run(0.01)
+    o = d.robot.odometry
+    assert (o.x, o.y) == pytest.approx((1.0, -0.5), abs=0.0031)  # + one 10 ms tick at 0.3 m/s
+    assert o.theta == pytest.approx(math.pi / 2)
+    d.send(H("FA FB 03 00 00 00"))
+    s = parse_sip(d.run(0.2)[-1])
+    assert s.thpos == 1024 and s.xpos == round(1000 / 0.84)
+    assert s.ypos > (-500 / 0.84) % 65536  # heading +y in the new frame: YPOS grows
+    d.send(pkt("073B"))  # the bare p2os form: back to (0, 0, 0)
+    d.run(0.01)
+    assert abs(d.robot.odometry.x) < 0.01 and d.robot.odometry.theta == pytest.approx(0, abs=1e-3)
+
+
+def test_seto_arguments_ignored_by_p2os():
+    d = Driver(MockRobot())
+    _enable_vel(d)
+    d.run(1.0)
+    d.send(pkt("073BE8030CFE5A00"))
+    d.run(0.01)
+    o = d.robot.odometry
+    assert abs(o.x) < 0.005 and o.y == 0.0 and o.theta == 0.0

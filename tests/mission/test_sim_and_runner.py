@@ -219,13 +219,30 @@ def test_link_loss_then_reconnect_re_enables_the_motors(tmp_path):
 def test_simulation_is_reproducible_per_seed_and_the_seed_matters():
     goal = [parse_goal("5,0")]
 
+    # Overruns are measured on the wall clock (how busy the machine is), not simulated.
+    def simulated(summary):
+        return {k: v for k, v in summary.items() if k != "overruns"}
+
     def run(seed):
-        return simulate(load_mission("paper", goals=goal, seed=seed)).summary
+        return simulated(simulate(load_mission("paper", goals=goal, seed=seed)).summary)
 
     a, b, c = run(1), run(1), run(2)
     assert a == b
     assert a["path_length_m"] != c["path_length_m"]
     ideal = simulate(load_mission("paper", goals=goal, seed=1),
                      mock_options={"sonar_noise_m": 0.0}).summary
-    assert ideal == simulate(load_mission("paper", goals=goal, seed=2),
-                             mock_options={"sonar_noise_m": 0.0}).summary
+    assert simulated(ideal) == simulated(simulate(load_mission("paper", goals=goal, seed=2),
+                                                  mock_options={"sonar_noise_m": 0.0}).summary)
+
+
+def test_an_engaged_emergency_stop_aborts_the_run_and_stops_the_robot(tmp_path):
+    def script(r):
+        st = _state(r)
+        return replace(st, estop=True) if r.n >= 4 else st
+
+    r, robot, log = _run_fake(tmp_path, script)
+    assert r.outcome == "estop"
+    kinds = [e["kind"] for e in log.events]
+    assert "estop" in kinds
+    assert kinds[-1] == "aborted"
+    assert robot.calls[-2:] == ["stop", "close"]

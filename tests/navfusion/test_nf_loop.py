@@ -224,3 +224,20 @@ def test_closed_loop_head_on_obstacle_no_collision_with_tie_break():
     poses, recs = run_closed_loop(loop, world, steps=600)
     assert recs[-1].goal_reached
     assert min(world.clearance(x, y) for x, y, _ in poses) > 0.05
+
+
+def test_set_goal_with_tolerance_sets_loop_and_goal_controller():
+    loop = build_loop(preset("default"), P, (1.0, 0.0), 0.2)
+    st = make_state(x=2.6, y=0.0)
+    loop.set_goal(3.0, 0.0, tolerance_m=0.5)
+    assert loop.goal_tolerance_m == 0.5
+    assert loop.goal_reached(st)
+    rec = loop.step(st)
+    assert rec.controllers["goal"].u == (0.0, 0.0)  # the controller's own radius follows
+    loop.set_goal(5.0, 0.0)  # None keeps the tolerance
+    assert loop.goal_tolerance_m == 0.5
+    far = loop.step(make_state(x=4.6, t=0.1, seq=2))
+    assert far.goal_reached
+    assert far.controllers["goal"].u == (0.0, 0.0)
+    with pytest.raises(ValueError, match="tolerance"):
+        loop.set_goal(1.0, 1.0, tolerance_m=-0.1)

@@ -274,3 +274,15 @@ def test_every_exit_path_stops_and_closes(how):
     bot.advance_to(clock.now() + 2.0)
     assert bot.state == "wait" and not bot.motors_enabled and bot.wheel_speeds == (0.0, 0.0)
     assert r.closed
+
+
+@pytest.mark.parametrize("profile", ["p2os", "mobilesim"])
+def test_e_stop_is_seen_in_the_state_flags(profile):
+    clock, bot, link = make_sim(profile)
+    with Robot.connect(link, clock=clock) as r:
+        assert not r.wait_sip(1.0).estop
+        r.enable_motors()
+        r.e_stop()
+        assert bot.estopped
+        # the next SIPs carry FLAGS bit 5 and the client reports it
+        assert any(r.wait_sip(1.0).estop for _ in range(3))

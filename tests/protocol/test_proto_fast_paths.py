@@ -1,0 +1,143 @@
+"""The hot-path shortcuts (bench/codec.py) give exactly what the plain code gives."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from proto_helpers import SIP_A, SIP_B
+from test_proto_properties import sips
+
+from p2dx.convert import SipConverter
+from p2dx.params import model_params
+from p2dx.protocol import Framer, checksum
+from p2dx.protocol._fast import frozen_builder
+from p2dx.protocol.packet import Packet
+from p2dx.protocol.sip import _SIP_HEAD, Sip, _decode_sip_general, decode_sip, encode_sip
+from p2dx.state import RobotState
+
+FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def test_frozen_builder_builds_a_genuine_frozen_instance():
+    build = frozen_builder(Packet)
+    p = build(0x32, b"\x01", 7, 1.5)
+    assert type(p) is Packet
+    assert p == Packet(0x32, b"\x01", 7, 1.5)
+    assert hash(p) == hash(Packet(0x32, b"\x01", 7, 1.5))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.offset = 3  # type: ignore[misc]
+    assert dataclasses.replace(p, offset=3).offset == 3
+
+
+def test_frozen_builder_refuses_classes_it_cannot_build():
+    @dataclasses.dataclass(frozen=True)
+    class NoSlots:
+        a: int
+
+    @dataclasses.dataclass(frozen=True, slots=True)
+    class Post:
+        a: int
+
+        def __post_init__(self) -> None:
+            pass
+
+    for cls in (NoSlots, Post):
+        with pytest.raises(TypeError):
+            frozen_builder(cls)
+
+
+@FAST
+@given(sips(), st.binary(max_size=6))
+def test_whole_payload_struct_path_equals_the_general_decoder(sip, extra):
+    """decode_sip's one-struct path and the field-by-field path agree on every SIP
+    (with ``extra`` bytes the fast path does not apply and the general one must run)."""
+    pkt = Framer().feed(encode_sip(dataclasses.replace(sip, extra=extra)))[0]
+    general = _decode_sip_general(pkt, _SIP_HEAD.unpack_from(pkt.payload, 0))
+    assert decode_sip(pkt) == general
+    if not extra:
+        assert general == sip
+
+
+@FAST
+@given(st.binary(min_size=1, max_size=253))
+def test_framer_inline_checksum_equals_checksum(body):
+    c = checksum(body)
+    wire = b"\xfa\xfb" + bytes((len(body) + 2,)) + body + bytes((c >> 8, c & 0xFF))
+    bad = wire[:-1] + bytes((wire[-1] ^ 0x01,))
+    f = Framer()
+    assert [p.to_bytes() for p in f.feed(wire + bad)] == [wire]
+    assert f.stats.checksum_errors == 1
+
+
+def reference_states(params, sips_and_times):
+    """SipConverter written the plain way (no inlining, no caches): the oracle."""
+    ranges: list[float | None] = [None] * 16
+    times: list[float | None] = [None] * 16
+    x0 = None
+    xu = yu = 0
+    out = []
+    for seq, (sip, t) in enumerate(sips_and_times, start=1):
+        x15, y15 = sip.xpos & 0x7FFF, sip.ypos & 0x7FFF
+        if x0 is None:
+            xu, yu = x15, y15
+        else:
+            for prev, now, acc in ((x0[0], x15, "x"), (x0[1], y15, "y")):
+                d = now - prev
+                d = d - 0x8000 if d > 0x1000 else d + 0x8000 if d < -0x1000 else d
+                if acc == "x":
+                    xu += d
+                else:
+                    yu += d
+        x0 = (x15, y15)
+        new = set()
+        for num, raw in sip.sonar:
+            if num < 16:
+                ranges[num] = raw * params.range_conv_factor / 1000
+                times[num] = t
+                new.add(num)
+        left = sip.lvel * params.vel_conv_factor / 1000
+        right = sip.rvel * params.vel_conv_factor / 1000
+        omega = (math.radians(sip.rotvel / 10) if sip.rotvel is not None
+                 else (sip.rvel - sip.lvel) * params.diff_conv_factor / 2)
+        th = math.atan2(math.sin(sip.thpos * params.angle_conv_factor),
+                        math.cos(sip.thpos * params.angle_conv_factor))
+        out.append((seq, xu * params.dist_conv_factor / 1000, yu * params.dist_conv_factor / 1000,
+                    th, (left + right) / 2, omega, tuple(ranges), tuple(times), frozenset(new)))
+    return out
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(sips(), min_size=1, max_size=12))
+def test_converter_equals_a_plain_reference(seq):
+    params = model_params("p3dx")
+    conv = SipConverter(params)
+    timed = [(s, 0.1 * i) for i, s in enumerate(seq)]
+    for (sip, t), ref in zip(timed, reference_states(params, timed), strict=True):
+        s = conv.update(sip, t)
+        assert type(s) is RobotState
+        assert s.seq == ref[0]
+        assert (s.x, s.y, s.v, s.omega) == pytest.approx(ref[1:3] + ref[4:6], abs=1e-9)
+        assert math.cos(s.theta - ref[3]) == pytest.approx(1.0)
+        assert -math.pi < s.theta <= math.pi
+        assert s.sonar_range == pytest.approx(ref[6])
+        assert (s.sonar_time, s.sonar_new) == (ref[7], ref[8])
+
+
+def test_fired_set_is_right_when_the_fired_transducers_change_every_sip():
+    conv = SipConverter(model_params("p2dx"))
+    base = Framer().feed(SIP_B + SIP_A)
+    b, a = (decode_sip(p) for p in base)
+    assert isinstance(a, Sip)
+    assert isinstance(b, Sip)
+    seen = []
+    for i in range(2100):  # more distinct sets than the converter keeps
+        nums = (i % 16, (i * 7 + 3) % 16, (i // 16) % 16)
+        s = conv.update(dataclasses.replace(a, sonar=tuple((n, 100 + n) for n in nums)), i)
+        assert s.sonar_new == frozenset(nums)
+        seen.append(s)
+    assert conv.update(b, 9999.0).sonar_new == frozenset()  # SIP_B has no sonar
+    assert seen[5].sonar_new == frozenset((5, 38 % 16, 0))  # earlier states untouched
