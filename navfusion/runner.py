@@ -53,8 +53,8 @@ SIP_WAIT_S = 1.0
 @dataclass(frozen=True)
 class RunResult:
     """How a run ended: ``outcome`` (``goal_reached``, ``timeout``, ``collision``, ``stall``,
-    ``estop``, ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the summary figures and
-    the log path (None if no file was written)."""
+    ``estop``, ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the summary
+    figures and the log path (None if no file was written)."""
 
     outcome: str
     reason: str | None
