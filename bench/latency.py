@@ -3,7 +3,10 @@
 The bench owns the pty master and plays the robot itself: it answers the handshake, then
 writes SIPs (faster than the 10 Hz firmware cycle, to collect many cycles quickly) and times
 from the write of each SIP's last byte to the arrival of the first byte of the VEL that a
-trivial ``on_sip`` callback sends in reply. Run: ``python bench/latency.py [cycles]``.
+trivial ``on_sip`` callback sends in reply. The callback runs on the Robot's callback thread
+(not the reader), so the figure includes that hand-off. Measured twice: without the dead-man,
+and with it (``deadman_s=0.5``: the safety-timer thread is running too).
+Run: ``python bench/latency.py [cycles]``.
 """
 
 from __future__ import annotations
@@ -48,7 +51,8 @@ def fake_robot(master: int, stop: threading.Event, sip: bytes) -> None:
                 is_open = True
 
 
-def main(cycles: int = 5000) -> None:
+def run(cycles: int, deadman_s: float | None) -> list[float]:
+    """One connection; returns the latencies (s) of the cycles that got a VEL back."""
     master, slave = pty.openpty()
     tty.setraw(slave)
     path = os.ttyname(slave)
@@ -57,7 +61,7 @@ def main(cycles: int = 5000) -> None:
     th = threading.Thread(target=fake_robot, args=(master, stop, sip_bytes), daemon=True)
     th.start()
     # CONFIG is not answered: the handshake asks for ~1 s and carries on without it.
-    robot = Robot.connect(path, deadman_s=None, preamble=False, sync_timeout_s=0.5)
+    robot = Robot.connect(path, deadman_s=deadman_s, preamble=False, sync_timeout_s=0.5)
     stop.set()
     th.join()
     robot.enable_motors()
@@ -92,13 +96,22 @@ def main(cycles: int = 5000) -> None:
     robot.close()
     os.close(master)
     os.close(slave)
-    lat_ms = sorted(x * 1000.0 for x in lat)
-    n = len(lat_ms)
-    p50 = statistics.median(lat_ms)
-    p99 = lat_ms[min(n - 1, int(0.99 * n))]
+    return lat
+
+
+def main(cycles: int = 5000) -> None:
     print(f"machine: {machine_info()}")
-    print(f"SIP last byte -> VEL first byte over a pty, on_sip callback, {n}/{cycles} cycles")
-    print(f"p50 {p50:.3f} ms  p99 {p99:.3f} ms  max {lat_ms[-1]:.3f} ms  (goal p99 < 2 ms)")
+    print(f"SIP last byte -> VEL first byte over a pty, on_sip callback, {cycles} cycles each")
+    for deadman_s in (None, 0.5):
+        lat = run(cycles, deadman_s)
+        lat_ms = sorted(x * 1000.0 for x in lat)
+        n = len(lat_ms)
+        p50 = statistics.median(lat_ms)
+        p99 = lat_ms[min(n - 1, int(0.99 * n))]
+        print(
+            f"deadman_s={deadman_s}: {n}/{cycles} answered  p50 {p50:.3f} ms  "
+            f"p99 {p99:.3f} ms  max {lat_ms[-1]:.3f} ms  (goal p99 < 2 ms)"
+        )
 
 
 if __name__ == "__main__":

@@ -264,6 +264,7 @@ class MockRobot:
 
     def new_session(self) -> None:
         """Start over as for a new connection (mobilesim: each TCP client is one session)."""
+        self.uart.discard(self.now)  # bytes meant for the old socket never reach the new one
         self._reset_connection()
         self.session_ended = False
         self.framer = Framer(stale_after_s=0.5)

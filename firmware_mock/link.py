@@ -61,6 +61,15 @@ class Uart:
         self._pending += data
         return True
 
+    def discard(self, t: float) -> int:
+        """Drop every byte not yet collected (the connection they were for is gone)."""
+        self._advance(t)
+        n = len(self._pending) + len(self._done)
+        self._pending.clear()
+        self._done.clear()
+        self._credit = 0.0
+        return n
+
     def pump(self, t: float) -> bytes:
         """Bytes fully transmitted by time ``t`` and not yet collected."""
         self._advance(t)

@@ -41,6 +41,9 @@ class SimLink:
         self.clock = clock if clock is not None else SimClock(robot.now)
         wname = robot.world.name if robot.world else "empty"
         self.description = f"mock:sim ({robot.profile.name}, world {wname})"
+        if robot.session_ended:
+            # MobileSim: a CLOSE ended the previous connection; a new link is a new session.
+            robot.new_session()
         self._baud = baud
         self._rx = bytearray()
         self._closed = False
@@ -52,8 +55,13 @@ class SimLink:
         out = r.read_output(now)
         if out:
             self._rx += garble(out) if self._mismatch() else out
-        if r.link_down:
+        if r.link_down or r.session_ended:
             self._closed = True
+
+    def _closed_reason(self) -> str:
+        if self.robot.session_ended:
+            return f"{self.description}: session ended by CLOSE (MobileSim closes the socket)"
+        return f"{self.description}: disconnected (fault injection)"
 
     def _mismatch(self) -> bool:
         return self._baud != self.robot.baud
@@ -65,7 +73,7 @@ class SimLink:
         self._sync()
         while len(self._rx) < 1:
             if self._closed:
-                raise LinkClosed(f"{self.description}: disconnected (fault injection)")
+                raise LinkClosed(self._closed_reason())
             if self.clock.now() >= deadline:
                 return b""
             want = max(1, max_bytes - len(self._rx))
@@ -86,7 +94,7 @@ class SimLink:
         self._check()
         self._sync()
         if self._closed:
-            raise LinkClosed(f"{self.description}: disconnected (fault injection)")
+            raise LinkClosed(self._closed_reason())
         self.robot.receive(garble(data) if self._mismatch() else bytes(data))
 
     def _check(self) -> None:
@@ -142,7 +150,7 @@ class ThreadLink:
                 if out:
                     self._rx += garble(out) if self._baud != r.baud else out
                     self._cv.notify_all()
-                if r.link_down:
+                if r.link_down or r.session_ended:
                     self._closed = True
                     self._cv.notify_all()
                     return

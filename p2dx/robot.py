@@ -3,7 +3,10 @@
 One logic path (:class:`p2dx.session.Session`), two pumps:
 
 * real links (real clock): a background reader thread blocks in ``transport.read`` with a
-  short timeout, decodes every packet as it arrives, runs the timers and wakes waiters;
+  short timeout, decodes every packet as it arrives, runs the timers and wakes waiters. It
+  never runs user code: ``on_sip`` / ``on_event`` callbacks run on a callback thread fed by a
+  bounded drop-oldest queue (:class:`_Dispatcher`), and a safety-timer thread enforces the
+  dead-man on its own, so a hung callback (or a stuck read) never leaves the robot driving;
 * a transport on a :class:`~p2dx.clock.SimClock` (firmware_mock ``SimLink``): no thread at all;
   :meth:`Robot.wait_sip` pumps the transport itself (a read with a timeout advances simulated
   time) and runs the keep-alive / dead-man checks at each pump.
@@ -85,10 +88,9 @@ class _Dispatcher:
         self._event_cap = max(1, int(event_cap))
         self._closing = False
         self.thread: threading.Thread | None = None
-        self.busy_since: float | None = None
-        """Clock time (s) the running callback item started, None when idle."""
-        self.busy_what = ""
-        self.stall_reported = False
+        self.busy: tuple[float, str] | None = None
+        """(clock time (s) it started, what) of the callback item running; None when idle."""
+        self.stall_reported: tuple[float, str] | None = None
 
     def start(self) -> None:
         with self._cv:
@@ -152,16 +154,14 @@ class _Dispatcher:
             if item is None:
                 return
             is_sip, obj = item
-            self.busy_what = "on_sip" if is_sip else f"on_event({obj.kind})"
-            self.stall_reported = False
-            self.busy_since = clock.now()
+            self.busy = (clock.now(), "on_sip" if is_sip else f"on_event({obj.kind})")
             try:
                 if is_sip:
                     r._run_sip_callbacks(obj)
                 else:
                     r._run_event_callbacks(obj)
             finally:
-                self.busy_since = None
+                self.busy = None
 
 
 class Robot:
@@ -658,10 +658,11 @@ class Robot:
         self._emit([Event("closed", self._clock.now(), f"closed {self.description}")])
         d = self._dispatch
         if d is not None and not d.close(CLOSE_CALLBACK_WAIT_S):
+            busy = d.busy
             log.warning(
                 "close: the %s callback is still running after %.1f s; it is left to "
                 "finish (the robot is stopped and the port closed)",
-                d.busy_what,
+                busy[1] if busy else "last",
                 CLOSE_CALLBACK_WAIT_S,
             )
         if interrupted is not None:
@@ -746,15 +747,17 @@ class Robot:
             if states or events:
                 self._cond.notify_all()
         d = self._dispatch
-        if d is not None and d.busy_since is not None and not d.stall_reported:
+        busy = d.busy if d is not None else None  # read once: the other thread replaces it
+        if d is not None and busy is not None and d.stall_reported is not busy:
+            since, what = busy
             now = self._clock.now()
-            if now - d.busy_since > CALLBACK_STALL_S:
-                d.stall_reported = True
+            if now - since > CALLBACK_STALL_S:
+                d.stall_reported = busy
                 with self._lock:
                     self.stats_total.callback_stalls += 1
                 msg = (
-                    f"{d.busy_what} callback running for {now - d.busy_since:.1f} s; the link "
-                    "and the dead-man are still serviced, SIPs for callbacks are being dropped"
+                    f"{what} callback running for {now - since:.1f} s; the link and "
+                    "the dead-man are still serviced, SIPs for callbacks may be dropped"
                 )
                 log.warning("%s", msg)
                 events.append(Event("callback_stalled", now, msg))

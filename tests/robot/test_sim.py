@@ -10,7 +10,7 @@ import pytest
 from firmware_mock import Faults, MockRobot, SimLink
 from p2dx.errors import CommandError, LinkLost, SyncError
 from p2dx.robot import Robot
-from tests.robot.conftest import make_sim
+from tests.robot.conftest import RecordingLink, make_sim
 
 H = bytes.fromhex
 SYNC0, SYNC1, SYNC2 = H("FAFB03000000"), H("FAFB03010001"), H("FAFB03020002")
@@ -88,11 +88,19 @@ def test_already_open_robot_is_recovered(profile):
     bot.advance_to(0.5)
     bot.read_output()
     assert bot.is_open
-    with Robot.connect(link, clock=clock) as r:
+    links = [link]
+
+    def reopen():
+        # MobileSim: our CLOSE ended the session (and the socket); a new link is a new session
+        links.append(RecordingLink(SimLink(bot, clock)))
+        return links[-1]
+
+    with Robot.connect(link, clock=clock, reopen=reopen) as r:
         assert r._result.recovered == 1
         r.wait_sip(1.0)
-    sent = bytes(link.sent)
+    sent = b"".join(bytes(lk.sent) for lk in links)
     assert pos(sent, CLOSE1) < pos(sent, SYNC1)
+    assert len(links) == (2 if profile == "mobilesim" else 1)
 
 
 def test_wrong_baud_names_the_stage():
