@@ -636,7 +636,9 @@ class Robot:
         Idempotent; safe from another thread, an ``atexit`` hook or a signal handler. Close
         wins over a reconnect in progress: the handshake is cancelled at its next step (a
         packet it is writing is finished first, never interleaved), then the four closing
-        packets go out back to back on whatever link is current.
+        packets go out back to back on whatever link is current. A hung callback delays it by
+        at most :data:`CLOSE_CALLBACK_WAIT_S`; pending SIPs for callbacks are dropped, pending
+        events (ending with ``closed``) are delivered once the callback returns.
         """
         with self._lock:
             if self._closed:
@@ -677,27 +679,35 @@ class Robot:
         the reader is stuck in a transport read that ignores its timeout.
         """
         while not self._stop.is_set():
-            self._kick.clear()
-            self._safety_idle = True
-            events: list[Event] = []
-            with self._lock:
-                if self._closed:
-                    return
-                due = self._session.deadman_due()
-                now = self._clock.now()
-                if due is not None:
-                    self._safety_idle = False
-                    if now > due:
-                        events = self._session.check_deadman(now)
-                        try:
-                            self._flush()
-                        except (TransportError, Cancelled) as exc:  # the reader handles the loss
-                            log.info("dead-man timer: could not send stop (%s)", exc)
-                        due = None
-            self._emit(events)
-            # idle: only a kick (motion started) or close wakes it; 1 s is a backstop
-            wait = 1.0 if due is None else min(1.0, max(0.0, due - now) + 0.002)
-            self._kick.wait(wait)
+            try:
+                wait = self._safety_step()
+            except Exception:  # pragma: no cover - never let the safety timer die silently
+                log.exception("dead-man timer error")
+                wait = 0.05
+            if wait is not None:
+                self._kick.wait(wait)
+
+    def _safety_step(self) -> float | None:
+        """One check; returns how long to sleep (s), or None to check again at once."""
+        self._kick.clear()
+        self._safety_idle = True  # before reading the session: a later set_velocity kicks
+        with self._lock:
+            if self._closed:
+                return None
+            due = self._session.deadman_due()
+            now = self._clock.now()
+            if due is None:
+                return 1.0  # idle: a kick (motion started) or close wakes it; 1 s backstop
+            self._safety_idle = False
+            if now <= due:
+                return min(1.0, due - now + 0.002)
+            events = self._session.check_deadman(now)
+            try:
+                self._flush()
+            except (P2dxError, OSError) as exc:  # link loss: the reader handles it
+                log.info("dead-man timer: could not send stop (%s)", exc)
+        self._emit(events)
+        return None  # recompute at once: idle again, so the next motion start kicks it
 
     def _run(self) -> None:
         while not self._stop.is_set():
