@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
+import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 import click
@@ -21,12 +23,73 @@ EXIT_CONNECT = 3
 EXIT_ABORTED = 5
 """A mission ended without reaching its goal (timeout, collision, link loss, e-stop)."""
 EXIT_INTERRUPTED = 130
+"""Ctrl-C / SIGINT (128 + 2): the robot was stopped and closed first."""
+EXIT_SIGTERM = 128 + signal.SIGTERM
+"""SIGTERM (143): the robot was stopped and closed first."""
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 
-class UsageError(click.UsageError):
-    """Bad input named by the user (exit 2, one line)."""
+class Terminated(KeyboardInterrupt):
+    """Raised in the main thread by SIGTERM, so it unwinds exactly like Ctrl-C."""
+
+
+class Signals:
+    """What :func:`stop_on_signals` saw: ``signum`` of the first signal, or None."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    @property
+    def exit_code(self) -> int:
+        """143 after SIGTERM, else 130."""
+        return EXIT_SIGTERM if self.signum == signal.SIGTERM else EXIT_INTERRUPTED
+
+
+@contextlib.contextmanager
+def stop_on_signals() -> Iterator[Signals]:
+    """SIGINT and SIGTERM both unwind the command, so the code holding the robot stops and
+    closes it (a ``with Robot`` block, or the mission runner's ``finally``).
+
+    The first signal raises in the main thread: ``KeyboardInterrupt("SIGINT")`` or
+    :class:`Terminated` ``("SIGTERM")``. Later ones are ignored while stopping, so a second
+    Ctrl-C cannot cut the stop-and-close short (it is bounded: the port's write timeout and a
+    2 s reader join). SIGINT is installed even if inherited as ignored (a background job): a
+    robot program must stop on it. The old handlers are restored on exit. Yields a
+    :class:`Signals` naming the signal that fired (for the exit code).
+    """
+    seen = Signals()
+
+    def handler(signum: int, frame: Any) -> None:
+        if seen.signum is not None:
+            return
+        seen.signum = signum
+        if signum == signal.SIGTERM:
+            raise Terminated("SIGTERM")
+        raise KeyboardInterrupt("SIGINT")
+
+    old: dict[int, Any] = {}
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            old[sig] = signal.signal(sig, handler)
+    except ValueError:  # not in the main thread (an embedding application): leave them
+        pass
+    try:
+        yield seen
+    finally:
+        for sig, h in old.items():
+            with contextlib.suppress(ValueError, TypeError):
+                signal.signal(sig, h)
+
+
+def exit_interrupted(exc: BaseException | None = None, signals: Signals | None = None) -> None:
+    """Report an interrupt and exit 143 for SIGTERM, 130 for SIGINT / Ctrl-C (the robot has
+    already been stopped and closed by the code that unwound)."""
+    click.echo("interrupted: robot stopped", err=True)
+    term = isinstance(exc, Terminated) or (
+        signals is not None and signals.signum == signal.SIGTERM
+    )
+    sys.exit(EXIT_SIGTERM if term else EXIT_INTERRUPTED)
 
 
 def fail(message: str, code: int = EXIT_RUNTIME) -> None:
@@ -46,9 +109,8 @@ def handle_errors(f: F) -> F:
             return f(*args, **kwargs)
         except (click.exceptions.Exit, click.ClickException, click.Abort):
             raise
-        except KeyboardInterrupt:
-            click.echo("interrupted: robot stopped", err=True)
-            sys.exit(EXIT_INTERRUPTED)
+        except KeyboardInterrupt as exc:
+            exit_interrupted(exc)
         except (SyncError, TransportError) as exc:
             if debug:
                 raise

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import importlib
-
 import click
 
+from cli import decode_cmd, mission_cmds, mock_cmd, robot_cmds
 from cli.common import setup_logging
 from p2dx import __version__
 
@@ -25,21 +24,17 @@ def cli(verbose: int, quiet: bool, debug: bool) -> None:
     setup_logging(verbose, quiet)
 
 
-# module name -> command attribute names (one module per job)
-_COMMANDS = {
-    "cli.decode_cmd": ["decode"],
-    "cli.mock_cmd": ["mock"],
-    "cli.robot_cmds": ["info", "drive"],
-    "cli.mission_cmds": ["validate", "run", "sim", "demo", "laws", "plot"],
-}
-
-for _mod, _names in _COMMANDS.items():
-    try:
-        _m = importlib.import_module(_mod)
-    except ModuleNotFoundError as _exc:  # TEMPORARY while the parts are being written
-        if _exc.name != _mod:
-            raise
-        continue
-    for _n in _names:
-        if hasattr(_m, _n):
-            cli.add_command(getattr(_m, _n))
+# one module per job; a missing or broken module is an import error, never a missing command
+for _cmd in (
+    decode_cmd.decode,
+    mock_cmd.mock,
+    robot_cmds.info,
+    robot_cmds.drive,
+    mission_cmds.validate,
+    mission_cmds.run,
+    mission_cmds.sim,
+    mission_cmds.demo,
+    mission_cmds.laws,
+    mission_cmds.plot,
+):
+    cli.add_command(_cmd)

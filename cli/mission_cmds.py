@@ -7,6 +7,7 @@ Only option parsing and printing live here; the work is in :mod:`navfusion.missi
 from __future__ import annotations
 
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -15,48 +16,46 @@ import click
 
 from cli.common import (
     EXIT_ABORTED,
-    EXIT_CONNECT,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_USAGE,
+    Signals,
+    fail,
     handle_errors,
+    stop_on_signals,
 )
 from navfusion.config import FUSION_METHODS
 
 MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
 
 
-def _parse_goals(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> list:
-    from navfusion.mission_loader import parse_goal
+def _parse_each(parser_name: str) -> Any:
+    """A click callback parsing every value of a repeatable option with
+    ``navfusion.mission_loader.<parser_name>`` (a ValueError is a usage error naming it)."""
 
-    out = []
-    for v in values:
-        try:
-            out.append(parse_goal(v))
-        except ValueError as exc:
-            raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
-    return out
+    def callback(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> list:
+        from navfusion import mission_loader
 
+        parse = getattr(mission_loader, parser_name)
+        out = []
+        for v in values:
+            try:
+                out.append(parse(v))
+            except ValueError as exc:
+                raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
+        return out
 
-def _parse_laws(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> list:
-    from navfusion.mission_loader import parse_law
-
-    out = []
-    for v in values:
-        try:
-            out.append(parse_law(v))
-        except ValueError as exc:
-            raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
-    return out
+    return callback
 
 
 _goal_opt = click.option(
-    "--goal", "goals", multiple=True, callback=_parse_goals, metavar="X,Y[,TOL]",
+    "--goal", "goals", multiple=True, callback=_parse_each("parse_goal"), metavar="X,Y[,TOL]",
     help="Goal position in metres (world frame), optional tolerance in m; repeat for waypoints. "
     "Replaces the file's goal/waypoints.",
 )
 _law_opt = click.option(
-    "--law", "laws", multiple=True, callback=_parse_laws, metavar="CONTROLLER=LAW[:P=V,...]",
+    "--law", "laws", multiple=True, callback=_parse_each("parse_law"),
+    metavar="CONTROLLER=LAW[:P=V,...]",
     help="Covariance law of a controller, e.g. avoid=distance or goal=constant:sigma_v=0.1 "
     "(SI units; see `navfusion laws`). Repeatable.",
 )
@@ -140,7 +139,7 @@ def laws(as_json: bool) -> None:
     """List every covariance law: parameters, units, defaults, valid ranges, and which
     controllers may use it (from the fusion registry)."""
     from navfusion.controllers import CONTROLLERS
-    from navfusion.laws import LAWS
+    from navfusion.laws import LAWS, describe_laws
 
     def users(name: str) -> list[str]:
         return [
@@ -166,28 +165,21 @@ def laws(as_json: bool) -> None:
         }
         click.echo(json.dumps(out, indent=2))
         return
-    for law in LAWS.values():
-        click.echo(f"{law.name}  (controllers: {', '.join(users(law.name)) or '-'})")
-        click.echo(_wrap(law.doc, "    "))
-        for p in law.params:
-            unit = f" {p.unit}" if p.unit else ""
-            click.echo(
-                f"    {p.name:<14} default {p.default:<10.6g}{unit:<8} "
-                f"range [{p.min:g}, {p.max:g}]  {p.doc}"
-            )
-        click.echo("")
+    click.echo(describe_laws())
+    click.echo("")
+    click.echo("Controllers and the laws they may use:")
+    for c in CONTROLLERS.values():
+        allowed = ", ".join(
+            f"{n}{' (default)' if n == c.default_law else ''}" for n in c.allowed_laws
+        )
+        click.echo(f"    {c.name:<10} {allowed}")
+    click.echo("")
     click.echo("Use in a mission:  fusion.controllers.<name>.covariance: {law: NAME, PARAM: VALUE}")
     click.echo("or on the command line:  --law avoid=inverse_distance:activation=1.2")
 
 
 def _jnum(v: float) -> float | str:
     return v if math.isfinite(v) else ("inf" if v > 0 else "-inf")
-
-
-def _wrap(text: str, indent: str) -> str:
-    import textwrap
-
-    return textwrap.fill(text, width=96, initial_indent=indent, subsequent_indent=indent)
 
 
 # --------------------------------------------------------------------------- run / sim
@@ -233,24 +225,23 @@ class _Progress:
             self._width = 0
 
 
-def _exit_for(result) -> int:
+def _exit_for(result, signals: Signals | None = None) -> int:
+    """0 at the goal; 130 (143 after SIGTERM) when interrupted; 5 for every other outcome."""
     if result.outcome == "goal_reached":
         return EXIT_OK
     if result.outcome == "interrupted":
-        return EXIT_INTERRUPTED
-    if result.outcome == "connect_failed":
-        return EXIT_CONNECT
+        return signals.exit_code if signals is not None else EXIT_INTERRUPTED
     return EXIT_ABORTED
 
 
-def _finish(result, quiet: bool) -> None:
+def _finish(result, quiet: bool, signals: Signals | None = None) -> None:
     from navfusion.metrics import format_summary
 
     if result.summary is not None and not quiet:
         click.echo(format_summary(result.summary))
     if result.log_path:
         click.echo(f"log: {result.log_path}")
-    code = _exit_for(result)
+    code = _exit_for(result, signals)
     if code != EXIT_OK:
         click.echo(f"Error: mission not completed: {result.outcome}"
                    + (f" ({result.reason})" if result.reason and result.reason != result.outcome
@@ -258,11 +249,44 @@ def _finish(result, quiet: bool) -> None:
     sys.exit(code)
 
 
+def _file_port(mission: str) -> str | None:
+    """The ``robot.port`` written in the mission file (or built-in mission), or None if it has
+    none (or cannot be read: loading it again reports that)."""
+    from navfusion.mission_loader import BUILTIN_MISSIONS, builtin_mission_doc
+    from p2dx.yamlsource import load_yaml
+
+    try:
+        if mission in BUILTIN_MISSIONS and not Path(mission).exists():
+            data = builtin_mission_doc(mission).data
+        else:
+            data = load_yaml(mission).data
+    except Exception:
+        return None
+    robot = data.get("robot") if isinstance(data, dict) else None
+    port = robot.get("port") if isinstance(robot, dict) else None
+    return port if isinstance(port, str) else None
+
+
+def _port_source(mission: str, port: str | None) -> str:
+    """Where the port of `run` comes from: --port, else the file's robot.port, else the
+    default (mock). P2DX_PORT is never used by `run`: a mission file that says `port: mock`
+    must not drive the robot an environment variable points at."""
+    if port is not None:
+        return "--port"
+    src = "robot.port in the mission file" if _file_port(mission) is not None else (
+        "default (the mission file has no robot.port)")
+    env = os.environ.get("P2DX_PORT")
+    if env:
+        click.echo(f"note: P2DX_PORT={env} is not used by `run` (port from {src}; "
+                   "give --port to choose another)", err=True)
+    return src
+
+
 @click.command()
 @click.argument("mission", metavar="MISSION")
 @click.option("--port", help="Robot port: /dev/ttyUSB0, COM3, socket://HOST:PORT, rfc2217://..., "
               "a pty from `navfusion mock --pty`, or `mock` (in-process mock, real time). "
-              "Overrides robot.port.", envvar="P2DX_PORT", show_envvar=True)
+              "Overrides robot.port. (P2DX_PORT is not used here: the file's port counts.)")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False),
               help="Telemetry log (JSON lines), flushed every cycle. Overrides the file's log.")
 @click.option("--capture", type=click.Path(dir_okay=False),
@@ -282,27 +306,39 @@ def run(
 ) -> None:
     """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
 
-    The robot is always stopped and the connection closed at the end. Exit 0 when the (last)
-    goal is reached; 5 on timeout / collision / stall / link loss / e-stop; 3 if the robot
-    cannot be reached; 130 on Ctrl-C; 2 for an invalid mission or option.
+    The port is --port, else the file's robot.port, else the mock (P2DX_PORT is ignored); the
+    log header (port_source) and --print-mission say which. The log and capture files are
+    checked before connecting. The robot is always stopped and the connection closed at the
+    end. Exit 0 when the (last) goal is reached; 5 on timeout / collision / stall / blind /
+    link loss / e-stop; 3 if the robot cannot be reached; 130 on Ctrl-C (SIGINT), 143 on
+    SIGTERM (the robot stopped first); 2 for an invalid mission or option or an unwritable
+    --log / --capture path.
     """
     from navfusion.mission_loader import mission_yaml
 
+    port_source = _port_source(mission, port)
     m = _load(mission, port=port, goals=goals, laws=laws, fusion_method=fusion, log=log_path,
               capture=capture, preset=preset)
     if print_mission:
+        click.echo(f"# robot.port {m.robot.port}: from {port_source}")
         click.echo(mission_yaml(m), nl=False)
         return
-    from navfusion.runner import run_mission
+    from navfusion.runner import OutputError, run_mission
 
     prog = _Progress(quiet_run)
     if not quiet_run:
-        click.echo(f"run: {_describe(m)}")
-    try:
-        result = run_mission(m, progress=prog, on_event=prog.event)
-    finally:
-        prog.finish()
-    _finish(result, quiet_run)
+        click.echo(f"run: {_describe(m)} (port from {port_source})")
+    with stop_on_signals() as signals:
+        try:
+            result = run_mission(m, progress=prog, on_event=prog.event,
+                                 header_extra={"port_source": port_source})
+        except OutputError as exc:
+            given = log_path if exc.what == "log" else capture
+            opt = f"--{exc.what}" if given else f"{exc.what} (in the mission file)"
+            fail(f"{opt} {exc.path}: cannot write: {exc.reason}", EXIT_USAGE)
+        finally:
+            prog.finish()
+    _finish(result, quiet_run, signals)
 
 
 @click.command()
@@ -347,11 +383,12 @@ def sim(
     prog.tty = False  # simulated time runs faster than a terminal line is worth redrawing
     if not quiet_run:
         click.echo(f"sim: {_describe(m, sim=True)}")
-    result = simulate(m, progress=None, on_event=prog.event,
-                      mock_options={"sonar_noise_m": sonar_noise})
+    with stop_on_signals() as signals:
+        result = simulate(m, progress=None, on_event=prog.event,
+                          mock_options={"sonar_noise_m": sonar_noise})
     if plot_path and result.log_path:
         _plot_or_hint(result.log_path, plot_path)
-    _finish(result, quiet_run)
+    _finish(result, quiet_run, signals)
 
 
 def _plot_or_hint(log_file: str | Path, png: str | Path) -> bool:

@@ -2,16 +2,51 @@
 
 from __future__ import annotations
 
+import ipaddress
 import signal
+import socket
 import sys
 import threading
 
 import click
 
+from cli.common import EXIT_USAGE, fail
+
+DEFAULT_HOST = "127.0.0.1"
+
+
+def parse_tcp(spec: str) -> tuple[str, int]:
+    """``HOST:PORT``, ``:PORT`` or ``PORT`` -> (host, port); no host means 127.0.0.1.
+
+    Raises ValueError with a one-line reason for anything else (port outside 0-65535).
+    """
+    host, sep, port = spec.strip().rpartition(":")
+    if not sep:
+        host, port = "", spec.strip()
+    if not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise ValueError(f"--tcp wants [HOST:]PORT with PORT 0-65535, got {spec!r}")
+    return host or DEFAULT_HOST, int(port)
+
+
+def is_loopback(host: str) -> bool:
+    """True if every IPv4 address ``host`` resolves to is a loopback address.
+
+    Raises ValueError if ``host`` does not resolve to an IPv4 address.
+    """
+    try:
+        infos = socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError) as exc:
+        raise ValueError(f"--tcp: cannot resolve host {host!r} to an IPv4 address: {exc}") from None
+    return all(ipaddress.ip_address(info[4][0]).is_loopback for info in infos)
+
 
 @click.command("mock")
 @click.option("--pty", "use_pty", is_flag=True, help="Serve on a new pseudo-terminal.")
-@click.option("--tcp", "tcp", metavar="HOST:PORT", help="Serve on TCP (e.g. 127.0.0.1:8101).")
+@click.option("--tcp", "tcp", metavar="[HOST:]PORT",
+              help="Serve on TCP: 8101, :8101 (both 127.0.0.1) or HOST:8101.")
+@click.option("--allow-remote", is_flag=True,
+              help="Allow --tcp on a non-loopback address (the robot is then reachable from "
+                   "the network, without authentication).")
 @click.option("--world", "world", default="paper", show_default=True,
               help="Built-in world (empty, paper, corridor, obstacles) or a world YAML file (m).")
 @click.option("--profile", type=click.Choice(["p2os", "mobilesim"]), default="p2os",
@@ -19,36 +54,54 @@ import click
 @click.option("--seed", type=int, default=None, help="Seed for odometry/sonar noise.")
 @click.option("--link", "link", default=None, metavar="PATH",
               help="With --pty: also create this stable symlink to the tty.")
-def mock(use_pty: bool, tcp: str | None, world: str, profile: str, seed: int | None,
-         link: str | None) -> None:
-    """Run the mock Pioneer 2 DX. First line: where to connect; then one line per event."""
+def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile: str,
+         seed: int | None, link: str | None) -> None:
+    """Run the mock Pioneer 2 DX. First line: where to connect; then one line per event.
+
+    TCP listens on 127.0.0.1 unless a HOST is given; a non-loopback HOST needs
+    --allow-remote. Bad input (world, --tcp) exits 2 with one line.
+    """
     from firmware_mock import MockRobot, load_world, serve_pty, serve_tcp
     from p2dx.yamlsource import YamlSourceError
 
-    if use_pty == bool(tcp):
-        raise click.UsageError("give exactly one of --pty or --tcp HOST:PORT")
+    if use_pty == (tcp is not None):
+        raise click.UsageError("give exactly one of --pty or --tcp [HOST:]PORT")
+    host, port = DEFAULT_HOST, 0
+    if tcp is not None:
+        try:
+            host, port = parse_tcp(tcp)
+            remote = not is_loopback(host)
+        except ValueError as exc:
+            fail(str(exc), EXIT_USAGE)
+        if remote and not allow_remote:
+            fail(f"--tcp {tcp}: {host} is not a loopback address; the robot would be "
+                 f"reachable from the network (add --allow-remote to mean it)", EXIT_USAGE)
+        if remote:
+            click.echo(f"warning: the mock robot on {host}:{port} is reachable from the "
+                       f"network, without authentication", err=True)
     try:
         w = load_world(world)
     except YamlSourceError as exc:
-        raise click.ClickException(str(exc)) from None
+        fail(f"--world: {exc}", EXIT_USAGE)
+    except OSError as exc:
+        fail(f"--world: {world}: {exc.strerror or exc}", EXIT_USAGE)
     stop = threading.Event()
 
     def on_event(kind: str, detail: str) -> None:
         click.echo(detail if kind == "listening" else f"{kind} {detail}".rstrip())
         sys.stdout.flush()
 
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    old_term = signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:
         if use_pty:
             serve_pty(MockRobot(w, profile, seed=seed), link, stop, on_event)
         else:
-            host, _, port = tcp.rpartition(":")
-            if not host or not port.isdigit():
-                raise click.UsageError(f"--tcp wants HOST:PORT, got {tcp!r}")
             robot = MockRobot(w, profile, seed=seed, paced=profile == "p2os")
             try:
-                serve_tcp(robot, host, int(port), stop, on_event)
+                serve_tcp(robot, host, port, stop, on_event)
             except OSError as exc:
-                raise click.ClickException(f"cannot listen on {tcp}: {exc}") from None
+                raise click.ClickException(f"cannot listen on {host}:{port}: {exc}") from None
     except KeyboardInterrupt:
         stop.set()
+    finally:
+        signal.signal(signal.SIGTERM, old_term)

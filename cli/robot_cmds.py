@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
-import signal
-import sys
-from collections.abc import Iterator
 from typing import Any
 
 import click
 
-from cli.common import EXIT_INTERRUPTED, handle_errors
+from cli.common import exit_interrupted, handle_errors, stop_on_signals
 from p2dx.protocol.sip import packet_fields
 
 _PORT_HELP = (
@@ -48,52 +44,6 @@ def _port_options(f: Any) -> Any:
         "--port", required=True, envvar="P2DX_PORT", show_envvar=True, help=_PORT_HELP
     )(f)
     return f
-
-
-EXIT_SIGTERM = 128 + signal.SIGTERM
-"""Exit status after SIGTERM (143): the robot was stopped and closed first."""
-
-
-class Terminated(KeyboardInterrupt):
-    """Raised in the main thread by SIGTERM, so it unwinds exactly like Ctrl-C."""
-
-
-@contextlib.contextmanager
-def _stop_on_signals() -> Iterator[None]:
-    """SIGINT and SIGTERM both unwind the command (the Robot context stops and closes it).
-
-    The first signal raises (KeyboardInterrupt / :class:`Terminated`); later ones are ignored
-    so a second Ctrl-C cannot cut the stop-and-close short (it is bounded: the port's write
-    timeout and a 2 s reader join). SIGINT is installed even if inherited as ignored
-    (a background job): a robot program must stop on it. The old handlers are restored.
-    """
-    fired = False
-
-    def handler(signum: int, frame: Any) -> None:
-        nonlocal fired
-        if fired:
-            return
-        fired = True
-        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
-
-    old: dict[int, Any] = {}
-    try:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            old[sig] = signal.signal(sig, handler)
-    except ValueError:  # not in the main thread (an embedding application): leave them
-        pass
-    try:
-        yield
-    finally:
-        for sig, h in old.items():
-            with contextlib.suppress(ValueError, TypeError):
-                signal.signal(sig, h)
-
-
-def _interrupted(exc: KeyboardInterrupt) -> None:
-    """Report an interrupt; exit 143 for SIGTERM, 130 for Ctrl-C (robot already stopped)."""
-    click.echo("interrupted: robot stopped", err=True)
-    sys.exit(EXIT_SIGTERM if isinstance(exc, Terminated) else EXIT_INTERRUPTED)
 
 
 def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw: Any) -> Any:
@@ -135,10 +85,10 @@ def info(port: str, baud: str, model: str | None, capture: str | None, as_json: 
     Example: navfusion info --port /dev/ttyUSB0
     """
     try:
-        with _stop_on_signals():
+        with stop_on_signals():
             out, ident, cfg = _info(port, baud, model, capture)
     except KeyboardInterrupt as exc:
-        _interrupted(exc)
+        exit_interrupted(exc)
         return
     _print_info(out, ident, cfg, as_json)
 
@@ -265,7 +215,7 @@ def drive(
     omega = math.radians(turn_rate)
     try:
         with (
-            _stop_on_signals(),
+            stop_on_signals(),
             _connect(port, baud, model, capture, deadman_s=deadman, reconnect=False) as robot,
         ):
             robot.check_velocity(speed, omega)  # refuse before enabling anything
@@ -289,4 +239,4 @@ def drive(
                 f"heading={math.degrees(st.theta):.1f} deg; robot stopped"
             )
     except KeyboardInterrupt as exc:
-        _interrupted(exc)
+        exit_interrupted(exc)

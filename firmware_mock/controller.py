@@ -65,6 +65,8 @@ class Counters:
     bad_arguments: int = 0
     ignored_not_open: int = 0
     """Valid packets that mean nothing before the connection is open."""
+    sync_out_of_order: int = 0
+    """SYNC1 / SYNC2 not preceded by SYNC0 / SYNC1 (p2os profile: ignored, sequence reset)."""
     commands: int = 0
     sips_sent: int = 0
     tx_dropped: int = 0
@@ -96,6 +98,8 @@ class _Profile:
     watchdog_stops: bool
     close_ends_session: bool
     extended_config: bool
+    strict_sync: bool
+    """SYNC0 -> SYNC1 -> SYNC2 enforced (p2os); mobilesim answers any sync with its number."""
     serial: str
     version: str
     digout: int
@@ -104,10 +108,10 @@ class _Profile:
 def _profile(name: str) -> _Profile:
     if name == "p2os":
         return _Profile("p2os", "navfusion-mock", "p2dx", False, False, False, True, False,
-                        False, "NFM-0001", "1.M", 0x00)
+                        False, True, "NFM-0001", "1.M", 0x00)
     if name == "mobilesim":
         return _Profile("mobilesim", "MobileSim", "p3dx", True, True, True, False, True,
-                        True, "SIM", "S.0", 0xFF)
+                        True, False, "SIM", "S.0", 0xFF)
     raise ValueError(f"unknown profile {name!r}; known: {', '.join(PROFILES)}")
 
 
@@ -209,6 +213,7 @@ class MockRobot:
     # ------------------------------------------------------------------ state
     def _reset_connection(self) -> None:
         self.state = "wait"  # wait | ready (after SYNC2) | open
+        self._sync_step = 0  # syncs answered in order so far (see _sync_in_order)
         self.motors_enabled = False
         self.sonar_on = True
         self.watchdog_tripped = False
@@ -293,15 +298,24 @@ class MockRobot:
         bare = cp.arg_type is None
         if self.state != "open":
             if c in (0, 1, 2) and bare:
-                self._log(cp)
-                if c == 2:
-                    self._emit(encode_identity(self.name, self.robot_class, self.subclass))
-                    self.state = "ready"
-                elif c == 1 and self.state == "ready":
+                if c == 1 and self.state == "ready":
+                    self._log(cp)
                     self._open()
-                else:
-                    self._emit(frame(bytes((c,))))  # echo SYNC0 / SYNC1
+                elif self.profile.strict_sync and not self._sync_in_order(c):
+                    # P2OS profile: SYNC0 -> SYNC1 -> SYNC2 (a repeat of the last one is
+                    # answered again); anything else is ignored and the sequence starts over
+                    self.counters.sync_out_of_order += 1
                     self.state = "wait"
+                    self._sync_step = 0
+                else:
+                    self._log(cp)
+                    if c == 2:
+                        self._emit(encode_identity(self.name, self.robot_class, self.subclass))
+                        self.state = "ready"
+                    else:
+                        self._emit(frame(bytes((c,))))  # echo SYNC0 / SYNC1
+                        self.state = "wait"
+                    self._sync_step = c + 1
             elif c == Cmd.OPEN:  # OPEN with an argument (ARIA's "dislodge", or after SYNC2)
                 self._log(cp)
                 self._open()
@@ -326,6 +340,14 @@ class MockRobot:
             self.counters.bad_arguments += 1
         self._log(cp)
         handler(self, cp)
+
+    def _sync_in_order(self, c: int) -> bool:
+        """True if bare command ``c`` (0, 1, 2) is the next sync or a repeat of the last one.
+
+        ``_sync_step``: 0 nothing yet, 1 after SYNC0, 2 after SYNC1, 3 after SYNC2. SYNC0
+        always (re)starts the sequence; SYNC1 needs SYNC0 before; SYNC2 needs SYNC1.
+        """
+        return c == 0 or self._sync_step in (c, c + 1)
 
     def _open(self) -> None:
         self.state = "open"

@@ -162,21 +162,126 @@ class PtyEndpoint:
             self.symlink.unlink()
 
 
+class _TxQueue:
+    """Robot -> client bytes a slow TCP client has not taken yet, dropped whole packets at a time.
+
+    Bytes are appended as the robot's UART delivers them (packets may arrive in pieces);
+    :meth:`push` follows the ``FA FB count`` framing, so when more than ``limit`` bytes are
+    waiting a new packet is dropped whole (its remaining pieces too) and counted, as a UART
+    overrun would: the client never sees part of a packet. Bytes outside packets pass through.
+    """
+
+    def __init__(self, limit: int) -> None:
+        self.buf = bytearray()
+        self.limit = limit
+        self.packets_dropped = 0
+        self.bytes_dropped = 0
+        self._need = 0  # bytes left of the current packet after its count byte
+        self._hdr = 0  # header bytes of the current packet seen (0: between packets)
+        self._keep = True  # the current packet is being kept
+
+    def push(self, data: bytes) -> None:
+        """Queue the robot's next bytes (any chunking)."""
+        n = len(data)
+        i = 0
+        buf = self.buf
+        while i < n:
+            if self._need:
+                k = min(self._need, n - i)
+                if self._keep:
+                    buf += data[i : i + k]
+                else:
+                    self.bytes_dropped += k
+                self._need -= k
+                i += k
+                continue
+            b = data[i]
+            if self._hdr == 1 and b != 0xFB:
+                self._hdr = 0  # the FA was not a header: look at this byte afresh
+            elif self._hdr == 2:
+                self._hdr = 0
+                self._need = b
+                if not self._keep:
+                    self.packets_dropped += 1
+                self._put(b)
+                i += 1
+                continue
+            elif self._hdr == 1:
+                self._hdr = 2
+                self._put(b)
+                i += 1
+                continue
+            if b == 0xFA:
+                self._hdr = 1
+                self._keep = len(buf) < self.limit  # decided once per packet
+            elif len(buf) >= self.limit:
+                self._keep = False
+            else:
+                self._keep = True
+            self._put(b)
+            i += 1
+
+    def _put(self, b: int) -> None:
+        if self._keep:
+            self.buf.append(b)
+        else:
+            self.bytes_dropped += 1
+
+    def sent(self, n: int) -> None:
+        """The first ``n`` queued bytes went out."""
+        del self.buf[:n]
+
+    def clear(self) -> None:
+        """Forget the queue (the client is gone); the framing restarts."""
+        self.buf.clear()
+        self._need = self._hdr = 0
+        self._keep = True
+
+
 class TcpEndpoint:
     """The mock on a TCP port, one client at a time (MobileSim / serial-bridge style).
 
     A second client waits in the listen backlog and is served when the first leaves. With
     the mobilesim profile every connection is a new session (CLOSE ends it); with p2os the
     robot keeps its state across connections, like a robot behind a serial-to-TCP bridge.
+    While no client is connected the robot's output is discarded (counted in
+    ``bytes_discarded``), as a bridge with nobody connected loses the serial bytes: a new
+    client gets only what the robot sends after it connected (the tail of a packet on the
+    wire at that moment included).
+
+    The socket is non-blocking; bytes the client's TCP window cannot take yet wait in a
+    queue of at most ``tx_limit_bytes`` and are sent when the socket is writable. Beyond
+    that whole packets are dropped and counted (``packets_dropped``), never part of one.
+    ``send_buffer_bytes`` sets SO_SNDBUF of accepted connections (None: the OS default).
     """
 
-    def __init__(self, robot: MockRobot, host: str = "127.0.0.1", port: int = 8101) -> None:
+    def __init__(
+        self,
+        robot: MockRobot,
+        host: str = "127.0.0.1",
+        port: int = 8101,
+        *,
+        tx_limit_bytes: int = 65536,
+        send_buffer_bytes: int | None = None,
+    ) -> None:
         self.robot = robot
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind((host, port))
         self.sock.listen(4)
         self.host, self.port = self.sock.getsockname()[:2]
+        self.send_buffer_bytes = send_buffer_bytes
+        self._tx = _TxQueue(tx_limit_bytes)
+        self.bytes_discarded = 0
+        """Robot output thrown away because no client was connected (bytes)."""
+
+    @property
+    def packets_dropped(self) -> int:
+        """Packets dropped whole because a client did not read for too long."""
+        return self._tx.packets_dropped
+
+    def _discard_output(self) -> None:
+        self.bytes_discarded += len(self.robot.read_output())
 
     def serve(self, stop: threading.Event, on_event: EventFn = _noop) -> None:
         """Accept and serve clients until ``stop`` is set."""
@@ -185,6 +290,7 @@ class TcpEndpoint:
         while not stop.is_set():
             r, _, _ = select.select([self.sock], [], [], 0.05)
             clk.advance()
+            self._discard_output()  # nobody connected: the bytes are lost, not stored
             if not r:
                 continue
             try:
@@ -195,6 +301,8 @@ class TcpEndpoint:
             on_event("connect", peer)
             if self.robot.profile.close_ends_session:
                 self.robot.new_session()
+            clk.advance()
+            self._discard_output()
             reason = self._session(conn, stop, clk, on_event)
             with contextlib.suppress(OSError):
                 conn.close()
@@ -204,11 +312,23 @@ class TcpEndpoint:
     def _session(
         self, conn: socket.socket, stop: threading.Event, clk: _Clocked, on_event: EventFn
     ) -> str:
+        try:
+            return self._session_loop(conn, stop, clk, on_event)
+        finally:
+            self._tx.clear()
+
+    def _session_loop(
+        self, conn: socket.socket, stop: threading.Event, clk: _Clocked, on_event: EventFn
+    ) -> str:
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        if self.send_buffer_bytes:
+            conn.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, self.send_buffer_bytes)
         conn.setblocking(False)
         robot = self.robot
+        tx = self._tx
+        tx.clear()
         while not stop.is_set():
-            r, _, _ = select.select([conn], [], [], clk.wait_s())
+            r, w, _ = select.select([conn], [conn] if tx.buf else [], [], clk.wait_s())
             clk.advance()
             if r:
                 try:
@@ -224,20 +344,38 @@ class TcpEndpoint:
             clk.advance()
             out = robot.read_output()
             if out:
+                tx.push(out)
+            if tx.buf and (w or out):
                 try:
-                    conn.sendall(out)
-                except BlockingIOError:
-                    pass
+                    tx.sent(conn.send(tx.buf))
+                except (BlockingIOError, InterruptedError):
+                    pass  # the client's window is full: keep the bytes for later
                 except OSError:
                     return "reset"
             clk.session_events(on_event)
             if robot.session_ended:
                 robot.new_session()
+                self._flush(conn)
                 return "CLOSE ends the session"
             if robot.link_down:
                 robot.link_down = False
                 return "disconnect fault"
         return "stopped"
+
+    def _flush(self, conn: socket.socket, timeout_s: float = 0.5) -> None:
+        """Send what is still queued before closing (bounded by ``timeout_s``)."""
+        end = time.monotonic() + timeout_s
+        tx = self._tx
+        while tx.buf and time.monotonic() < end:
+            _, w, _ = select.select([], [conn], [], max(0.0, end - time.monotonic()))
+            if not w:
+                break
+            try:
+                tx.sent(conn.send(tx.buf))
+            except (BlockingIOError, InterruptedError):
+                continue
+            except OSError:
+                break
 
     def close(self) -> None:
         """Stop listening."""

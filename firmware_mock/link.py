@@ -43,6 +43,11 @@ class Uart:
         """Bytes waiting to be transmitted."""
         return len(self._pending)
 
+    @property
+    def unread(self) -> int:
+        """Bytes transmitted but not yet collected with :meth:`pump`."""
+        return len(self._done)
+
     def set_baud(self, baud: int | None, t: float) -> None:
         """Change speed at time ``t`` (bytes already sent stay sent)."""
         self._advance(t)

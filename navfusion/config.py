@@ -3,18 +3,75 @@ and the frozen specs that a mission (or a preset) turns into a :class:`~navfusio
 
 Everything is SI: m, s, rad, m/s, rad/s. A spec is plain data; :func:`validate_spec` checks it
 against the registries (:data:`navfusion.laws.LAWS`, :data:`navfusion.controllers.CONTROLLERS`,
-:data:`FUSION_METHODS`) and returns human messages that name the controller, law and parameter,
-so the mission loader can re-locate each one to ``file:line``.
+:data:`FUSION_METHODS`) and the field tables :data:`LIMIT_FIELDS` / :data:`FUSION_FIELDS`, and
+returns :class:`Problem` s: the path of the value in the mission-file format (docs/missions.md)
+and a message that states values and ranges in that key's own unit (deg/s for ``*_deg`` keys),
+so a loader maps each one straight to ``file:line``.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any, NamedTuple
 
 _EMPTY: Mapping[str, float] = MappingProxyType({})
+
+
+def describe(value: Any) -> str:
+    """``value`` as a message shows it: ``the text 'x'``, ``the boolean True``, ``int 5``..."""
+    if isinstance(value, bool):
+        return f"the boolean {value}"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, str):
+        return f"the text {value!r}"
+    return f"{type(value).__name__} {value!r}"
+
+
+def closest(word: Any, options: Sequence[str]) -> str:
+    """``"; did you mean 'x'?"`` for the option closest to ``word``, or ``""``."""
+    w = str(word)
+    m = difflib.get_close_matches(w, list(options), n=1, cutoff=0.6)
+    if not m and len(w) >= 2:
+        m = [o for o in options if o.startswith(w) or w.startswith(o)][:1]
+    return f"; did you mean {m[0]!r}?" if m else ""
+
+
+def problem_text(path: Sequence[Any], message: str) -> str:
+    """``a.b.c must be ...`` or ``a.b.c: 5 m is outside ...``: a message about the value at
+    ``path``, prefixed by its dotted path (nothing for the empty path)."""
+    if not path:
+        return message
+    dotted = ".".join(str(p) for p in path)
+    return f"{dotted} {message}" if message.startswith("must ") else f"{dotted}: {message}"
+
+
+def _check_number(
+    value: object, unit: str, lo: float, hi: float, *, lo_open: bool = False,
+    finite: bool = False, integer: bool = False,
+) -> str | None:
+    """None if ``value`` is a number in [lo, hi] (``(lo, hi]`` with lo_open), else what is
+    wrong, stated in ``unit``."""
+    u = f" {unit}" if unit else ""
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
+        return f"must be {kind}{f' ({unit})' if unit else ''}, got {describe(value)}"
+    v = float(value)
+    if math.isnan(v) or (finite and math.isinf(v)):
+        return f"must be a finite number, got {value!r}"
+    if v < lo or v > hi or (lo_open and v <= lo):
+        if hi == math.inf:
+            return f"{v:g}{u} must be {'>' if lo_open else '>='} {lo:g}{u}"
+        return (
+            f"{v:g}{u} is outside the valid range {'(' if lo_open else '['}{lo:g}, {hi:g}]{u}"
+        )
+    return None
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,17 +90,73 @@ class Param:
 
     def check(self, value: object) -> str | None:
         """Return None if ``value`` is valid for this parameter, else what is wrong (no prefix)."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return f"must be a number ({self.unit}), got {value!r}"
-        v = float(value)
-        if math.isnan(v):
-            return "must be a number, got NaN"
-        if v < self.min or v > self.max:
-            return (
-                f"{v:g} {self.unit} is outside the valid range "
-                f"[{self.min:g}, {self.max:g}] {self.unit}"
+        return _check_number(value, self.unit, self.min, self.max)
+
+
+@dataclass(frozen=True, slots=True)
+class Field:
+    """A key of the mission file and the dataclass attribute it fills (one row of a field table).
+
+    Attributes:
+        key: the key in the file (``max_turn_rate_deg``).
+        attr: the attribute it sets (``max_turn_rate_rad_s``); the default is the dataclass's.
+        unit: the key's unit in the file ("" if none); ranges and messages use it.
+        lo, hi: valid range in ``unit`` (inclusive; ``lo`` excluded when ``lo_open``).
+        doc: one line for the reference table of docs/missions.md.
+        kind: ``number`` (finite), ``int``, ``bool`` or ``text`` (non-empty).
+        scale: attribute = file value x scale (``math.pi / 180`` for a ``_deg`` key kept in rad).
+        choices: the only values accepted (empty = any in range).
+        nullable: None (``null`` in the file) is accepted.
+    """
+
+    key: str
+    attr: str
+    unit: str = ""
+    lo: float = -math.inf
+    hi: float = math.inf
+    doc: str = ""
+    kind: str = "number"
+    scale: float = 1.0
+    lo_open: bool = False
+    choices: tuple[Any, ...] = ()
+    nullable: bool = False
+
+    def check(self, value: Any) -> str | None:
+        """None if ``value`` (in the file's unit) is valid, else what is wrong (no prefix)."""
+        if value is None and self.nullable:
+            return None
+        if self.kind == "bool":
+            return None if isinstance(value, bool) else (
+                f"must be true or false, got {describe(value)}"
             )
-        return None
+        if self.kind == "text":
+            return None if isinstance(value, str) and value.strip() else (
+                f"must be text, got {describe(value)}"
+            )
+        if self.choices:
+            if isinstance(value, bool) or value not in self.choices:
+                return (
+                    f"must be one of {', '.join(map(str, self.choices))}"
+                    f"{f' ({self.unit})' if self.unit else ''}, got {describe(value)}"
+                )
+            return None
+        return _check_number(
+            value, self.unit, self.lo, self.hi, lo_open=self.lo_open, finite=True,
+            integer=self.kind == "int",
+        )
+
+    def to_attr(self, value: Any) -> Any:
+        """File value -> attribute value (scaled; anything but a number is kept as is, for
+        :meth:`check` to report)."""
+        if self.scale == 1.0 or isinstance(value, bool) or not isinstance(value, (int, float)):
+            return value
+        return value * self.scale
+
+    def from_attr(self, value: Any) -> Any:
+        """Attribute value -> file value (rounded to 1e-9 when scaled, so 100 deg stays 100)."""
+        if self.scale == 1.0 or isinstance(value, bool) or not isinstance(value, (int, float)):
+            return value
+        return round(value / self.scale, 9)
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,6 +259,26 @@ class LimitsSpec:
     bumper_stop: bool = True
 
 
+_DEG = math.pi / 180.0
+
+LIMIT_FIELDS: tuple[Field, ...] = (
+    Field("max_speed", "max_speed_m_s", "m/s", 0.0, 2.2, "cap on abs(v); also the model's max"),
+    Field("max_turn_rate_deg", "max_turn_rate_rad_s", "deg/s", 0.0, math.degrees(8.8),
+          "cap on abs(omega)", scale=_DEG),
+    Field("stop_distance", "stop_distance_m", "m", 0.0, 5.0,
+          "no forward motion with a front sonar range at or below this"),
+    Field("slow_distance", "slow_distance_m", "m", 0.0, 5.0,
+          "forward speed ramps down from here to `stop_distance`"),
+    Field("blind_speed", "blind_speed_m_s", "m/s", 0.0, 2.2,
+          "speed cap while no fresh front sonar reading exists"),
+    Field("allow_reverse", "allow_reverse", doc="permit reversing (needs rear sensing)",
+          kind="bool"),
+    Field("bumper_stop", "bumper_stop", doc="a pressed front bumper forbids forward motion",
+          kind="bool"),
+)
+"""The ``limits:`` keys of a mission file that fill :class:`LimitsSpec` (file units)."""
+
+
 FUSION_METHODS: tuple[str, ...] = ("dif", "kf", "switching", "priority", "average")
 """Names accepted by :attr:`FusionSpec.method`; see :data:`FUSION_METHOD_DOCS`."""
 
@@ -200,131 +333,132 @@ class FusionSpec:
     overrun_budget_s: float = 0.02
 
 
-def _check_num(msgs: list[str], where: str, value: object, lo: float, hi: float, unit: str):
-    p = Param(where, 0.0, unit, lo, hi, "")
-    err = p.check(value)
-    if err:
-        msgs.append(f"{where}: {err}")
+FUSION_FIELDS: tuple[Field, ...] = (
+    Field("accel_v", "accel_v_m_s2", "m/s^2", 1e-3, 10.0,
+          "process noise of the random-walk prior on v"),
+    Field("accel_w_deg", "accel_w_rad_s2", "deg/s^2", math.degrees(1e-3), math.degrees(50.0),
+          "process noise of the random-walk prior on omega", scale=_DEG),
+    Field("stale_sonar_s", "stale_sonar_s", "s", 0.05, 10.0, "older sonar readings are not used"),
+)
+"""The numeric ``fusion:`` keys of a mission file that fill :class:`FusionSpec` (file units)."""
+
+_SPEC_ONLY_FIELDS: tuple[Field, ...] = (  # not in the file format; located at ``fusion:``
+    Field("cycle_s", "cycle_s", "s", 0.01, 1.0),
+    Field("overrun_budget_s", "overrun_budget_s", "s", 1e-4, 10.0),
+)
 
 
-def validate_spec(spec: FusionSpec) -> list[str]:
-    """Check ``spec`` against the registries; return a list of human messages (empty = valid).
+class Problem(NamedTuple):
+    """What :func:`validate_spec` finds wrong: ``path`` of the value in the mission-file format
+    (e.g. ``("fusion", "controllers", "avoid", "covariance", "activation")``) and ``message``
+    (no location prefix; ``str()`` adds the dotted path)."""
 
-    Each message starts with a dotted location such as
-    ``fusion.controllers.avoid.covariance.activation`` so a loader can map it to file:line.
-    """
+    path: tuple[Any, ...]
+    message: str
+
+    def __str__(self) -> str:
+        return problem_text(self.path, self.message)
+
+
+def _unknown(what: str, name: Any, known: Sequence[str], label: str = "known", of: str = "") -> str:
+    listed = ", ".join(known) or "(none)"
+    return f"unknown {what} {name!r}{of}{closest(name, known)} ({label}: {listed})"
+
+
+def validate_spec(spec: FusionSpec) -> list[Problem]:
+    """Check ``spec`` against the registries and field tables; return every :class:`Problem`
+    (empty = valid). Disabled controllers are checked too, except for availability."""
     from navfusion.controllers import CONTROLLERS
     from navfusion.laws import LAWS
 
-    msgs: list[str] = []
-    if spec.method not in FUSION_METHODS:
-        msgs.append(
-            f"fusion.method: unknown method {spec.method!r}; known: {', '.join(FUSION_METHODS)}"
-        )
-    if spec.prior not in PRIOR_KINDS:
-        msgs.append(f"fusion.prior: unknown prior {spec.prior!r}; known: {', '.join(PRIOR_KINDS)}")
-    if spec.channels not in CHANNEL_MODES:
-        msgs.append(
-            f"fusion.channels: unknown mode {spec.channels!r}; known: {', '.join(CHANNEL_MODES)}"
-        )
-    _check_num(msgs, "fusion.accel_v_m_s2", spec.accel_v_m_s2, 1e-3, 10.0, "m/s^2")
-    _check_num(msgs, "fusion.accel_w_rad_s2", spec.accel_w_rad_s2, 1e-3, 50.0, "rad/s^2")
-    _check_num(msgs, "fusion.cycle_s", spec.cycle_s, 0.01, 1.0, "s")
-    _check_num(msgs, "fusion.stale_sonar_s", spec.stale_sonar_s, 0.05, 10.0, "s")
-    _check_num(msgs, "fusion.overrun_budget_s", spec.overrun_budget_s, 1e-4, 10.0, "s")
+    out: list[Problem] = []
 
-    seen: set[str] = set()
+    def bad(path: tuple[Any, ...], message: str | None) -> None:
+        if message:
+            out.append(Problem(path, message))
+
+    def fields(obj: Any, table: tuple[Field, ...], section: str) -> None:
+        for f in table:
+            bad((section, f.key), f.check(f.from_attr(getattr(obj, f.attr))))
+
+    for key, value, known, what in (
+        ("method", spec.method, FUSION_METHODS, "fusion method"),
+        ("prior", spec.prior, PRIOR_KINDS, "prior"),
+        ("channels", spec.channels, CHANNEL_MODES, "channel mode"),
+    ):
+        if value not in known:
+            bad(("fusion", key), _unknown(what, value, known))
+    fields(spec, FUSION_FIELDS + _SPEC_ONLY_FIELDS, "fusion")
+
+    seen: set[Any] = set()
     n_enabled = 0
     for c in spec.controllers:
-        where = f"fusion.controllers.{c.name}"
+        where = ("fusion", "controllers", c.name)
         info = CONTROLLERS.get(c.name)
         if info is None:
-            msgs.append(f"{where}: unknown controller; known: {', '.join(CONTROLLERS)}")
+            bad(where, _unknown("controller", c.name, list(CONTROLLERS)))
             continue
         if c.name in seen:
-            msgs.append(f"{where}: controller listed twice")
+            bad(where, "controller listed twice")
         seen.add(c.name)
-        if not c.enabled:
-            continue
-        n_enabled += 1
-        if not info.available:
-            msgs.append(f"{where}: {info.unavailable_reason}")
-            continue
-        known_gains = {g.name: g for g in info.gains}
-        for k, v in c.gains.items():
-            g = known_gains.get(k)
-            if g is None:
-                msgs.append(
-                    f"{where}.{k}: unknown gain; known: {', '.join(known_gains) or '(none)'}"
-                )
+        if not isinstance(c.enabled, bool):
+            bad((*where, "enabled"), f"must be true or false, got {describe(c.enabled)}")
+        elif c.enabled:
+            n_enabled += 1
+            if not info.available:
+                bad(where, info.unavailable_reason)
                 continue
-            err = g.check(v)
-            if err:
-                msgs.append(f"{where}.{k}: {err}")
-        law = LAWS.get(c.law.name)
-        lwhere = f"{where}.covariance"
+        gains = {g.name: g for g in info.gains}
+        for k, v in c.gains.items():
+            g = gains.get(k)
+            bad((*where, k), g.check(v) if g else _unknown(
+                "gain", k, list(gains), "gains", f" of controller {c.name!r}"
+            ))
+        cov = (*where, "covariance")
+        law = LAWS.get(c.law.name) if isinstance(c.law.name, str) else None
         if law is None:
-            msgs.append(f"{lwhere}.law: unknown law {c.law.name!r}; known: {', '.join(LAWS)}")
-        elif c.law.name not in info.allowed_laws:
-            msgs.append(
-                f"{lwhere}.law: law {c.law.name!r} does not apply to controller {c.name!r}; "
-                f"allowed: {', '.join(info.allowed_laws)}"
-            )
+            bad((*cov, "law"), _unknown("covariance law", c.law.name, list(LAWS)))
+        elif law.name not in info.allowed_laws:
+            bad((*cov, "law"), f"law {law.name!r} does not apply to controller {c.name!r}; "
+                f"allowed: {', '.join(info.allowed_laws)}")
         else:
             known = {p.name: p for p in law.params}
-            n_before = len(msgs)
+            n_before = len(out)
             for k, v in c.law.params.items():
                 p = known.get(k)
-                if p is None:
-                    msgs.append(
-                        f"{lwhere}.{k}: unknown parameter of law {law.name!r}; "
-                        f"known: {', '.join(known) or '(none)'}"
-                    )
-                    continue
-                err = p.check(v)
-                if err:
-                    msgs.append(f"{lwhere}.{k}: {err}")
-            if law.name == "inverse_distance" and len(msgs) == n_before:
+                bad((*cov, k), p.check(v) if p else _unknown(
+                    "parameter", k, list(known), "parameters", f" of law {law.name!r}"
+                ))
+            if law.name == "inverse_distance" and len(out) == n_before:
                 act = float(c.law.params.get("activation", law.param("activation").default))
                 dmin = float(c.law.params.get("d_min", law.param("d_min").default))
                 if dmin >= act:
-                    msgs.append(
-                        f"{lwhere}.d_min: {dmin:g} m must be below activation {act:g} m"
-                    )
-        _check_num(msgs, f"{where}.weight", c.weight, 0.0, 1e6, "")
-        _check_num(msgs, f"{where}.strength", c.strength, 0.0, 1.0, "")
-        if c.priority is not None and (isinstance(c.priority, bool) or not isinstance(
-            c.priority, int
-        )):
-            msgs.append(f"{where}.priority: must be an integer, got {c.priority!r}")
-    if spec.controllers and n_enabled == 0:
-        msgs.append("fusion.controllers: no controller is enabled")
+                    bad((*cov, "d_min"), f"{dmin:g} m must be below activation {act:g} m")
+        bad((*where, "weight"), _check_number(c.weight, "", 0.0, 1e6))
+        bad((*where, "strength"), _check_number(c.strength, "", 0.0, 1.0))
+        if c.priority is not None:
+            bad((*where, "priority"), _check_number(c.priority, "", -math.inf, math.inf,
+                                                    integer=True))
     if not spec.controllers:
-        msgs.append("fusion.controllers: no controller given")
+        bad(("fusion", "controllers"), "no controller given")
+    elif n_enabled == 0:
+        bad(("fusion", "controllers"), "no controller is enabled")
 
     lim = spec.limits
-    _check_num(msgs, "limits.max_speed", lim.max_speed_m_s, 0.0, 2.2, "m/s")
-    _check_num(msgs, "limits.max_turn_rate", lim.max_turn_rate_rad_s, 0.0, 8.8, "rad/s")
-    _check_num(msgs, "limits.stop_distance", lim.stop_distance_m, 0.0, 5.0, "m")
-    _check_num(msgs, "limits.slow_distance", lim.slow_distance_m, 0.0, 5.0, "m")
-    _check_num(msgs, "limits.blind_speed", lim.blind_speed_m_s, 0.0, 2.2, "m/s")
-    if (
-        isinstance(lim.stop_distance_m, (int, float))
-        and isinstance(lim.slow_distance_m, (int, float))
-        and lim.slow_distance_m <= lim.stop_distance_m
-    ):
-        msgs.append(
-            f"limits.slow_distance: {lim.slow_distance_m:g} m must be above stop_distance "
-            f"{lim.stop_distance_m:g} m"
-        )
-    return msgs
+    n_before = len(out)
+    fields(lim, LIMIT_FIELDS, "limits")
+    distances_ok = not any(p.path[1].endswith("_distance") for p in out[n_before:])
+    if distances_ok and lim.slow_distance_m <= lim.stop_distance_m:
+        bad(("limits", "slow_distance"), f"{lim.slow_distance_m:g} m must be above "
+            f"stop_distance {lim.stop_distance_m:g} m")
+    return out
 
 
 def check_spec(spec: FusionSpec) -> FusionSpec:
     """Return ``spec`` if valid, else raise ValueError listing every problem (one per line)."""
-    msgs = validate_spec(spec)
-    if msgs:
-        raise ValueError("invalid fusion spec:\n" + "\n".join(msgs))
+    problems = validate_spec(spec)
+    if problems:
+        raise ValueError("invalid fusion spec:\n" + "\n".join(map(str, problems)))
     return spec
 
 

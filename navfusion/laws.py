@@ -55,7 +55,12 @@ LAWS: dict[str, LawInfo] = {
                 "unit of omega of the law (seed: deg/s)",
             ),
             Param("scale", 1.0, "", 1e-9, 1e9, "dimensionless multiplier on both variances"),
-            Param("d_min", 0.05, "m", 1e-3, 5.0, "distances are clamped to >= d_min"),
+            Param(
+                "d_min", 0.05, "m", 1e-3, 5.0,
+                "distances are clamped to >= d_min; only a guard against d -> 0, below the "
+                "sonar's 0.1 m minimum range, so the seed's variance = distance holds for every "
+                "reading (unlike inverse_distance's 0.15 m, which caps the information)",
+            ),
         ),
     ),
     "inverse_distance": LawInfo(
@@ -67,7 +72,12 @@ LAWS: dict[str, LawInfo] = {
             _SIGMA_V,
             _SIGMA_W,
             Param("activation", 1.5, "m", 0.2, 10.0, "distance at which the information is 0"),
-            Param("d_min", 0.15, "m", 0.01, 5.0, "distances are clamped to >= d_min"),
+            Param(
+                "d_min", 0.15, "m", 0.01, 5.0,
+                "distances are clamped to >= d_min: caps the information at g(d_min) "
+                "(6x 1/sigma^2 with the defaults, navigation-fusion.md §7), so readings of "
+                "0.1-0.15 m (the hard limiter's stop zone) add no more",
+            ),
             Param("length", 1.0, "m", 1e-3, 100.0, "length scale l of g(d)"),
         ),
     ),
@@ -80,7 +90,8 @@ LAWS: dict[str, LawInfo] = {
             Param("sigma_v", 0.2, "m/s", 1e-4, math.inf, "standard deviation of the v proposal"),
             Param(
                 "sigma_w_floor", 0.05, "rad/s", 0.0, 10.0,
-                "added to the estimator's omega standard deviation (model error)",
+                "standard deviation of the model error, independent of the estimator's and "
+                "added in quadrature: var_w = scale * var_est_w + sigma_w_floor^2",
             ),
             Param("scale", 1.0, "", 1e-6, 1e6, "multiplier on the estimator's variance"),
         ),
@@ -162,11 +173,6 @@ _FACTORIES: dict[str, Callable[[Mapping[str, float]], LawFn]] = {
     "inverse_distance": _inverse_distance,
     "estimator": _estimator,
 }
-
-
-def ramp(d: float, activation: float, d_min: float = 0.15, length: float = 1.0) -> float:
-    """The dimensionless information ramp g(d) of §7 (d, activation, d_min, length in m)."""
-    return max(0.0, length / max(d, d_min) - length / activation)
 
 
 def describe_laws() -> str:

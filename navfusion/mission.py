@@ -15,13 +15,16 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from navfusion.config import FusionSpec
+from navfusion.config import Field, FusionSpec, LimitsSpec
 
 BAUD_RATES: tuple[int, ...] = (9600, 19200, 38400, 57600, 115200)
 """Line speeds a Pioneer 2 accepts (bits/s)."""
 
 MOCK_PORT = "mock"
 """The ``robot.port`` (or ``--port``) value meaning: the in-process mock robot."""
+
+DEFAULT_TOLERANCE_M = 0.2
+"""Goal tolerance (m) when the file (or ``--goal X,Y``) gives none."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,39 +67,38 @@ class Waypoint:
 
     x: float
     y: float
-    tolerance_m: float = 0.2
+    tolerance_m: float = DEFAULT_TOLERANCE_M
 
 
 @dataclass(frozen=True, slots=True)
 class MissionLimits:
-    """Limits of the whole mission (the fused loop's hard limits plus the mission's own).
+    """Limits of the whole mission: the fused loop's hard limits plus the mission's own.
 
     Attributes:
-        max_speed_m_s: cap on abs(v) (m/s).
-        max_turn_rate_deg_s: cap on abs(omega) (deg/s).
+        hard: the post-fusion hard limits (speed, turn rate, sonar distances, reverse,
+            bumper); the same object as ``Mission.fusion.limits``. Its fields can also be
+            read directly (``limits.max_speed_m_s``).
         timeout_s: the mission fails if the last goal is not reached within this time (s).
-        stop_distance_m: no forward motion with a front obstacle this close (m, sonar range).
-        slow_distance_m: forward speed ramps down from here to ``stop_distance_m`` (m).
-        blind_speed_m_s: speed cap while no fresh front sonar reading exists (m/s).
-        allow_reverse: permit v < 0 (only with rear sensing).
-        bumper_stop: a pressed front bumper forbids forward motion.
         stall_abort_s: abort after the wheels report a stall for this long (s).
+        blind_abort_s: abort after no fresh front sonar reading for this long (s).
     """
 
-    max_speed_m_s: float = 0.5
-    max_turn_rate_deg_s: float = 100.0
+    hard: LimitsSpec = field(default_factory=LimitsSpec)
     timeout_s: float = 240.0
-    stop_distance_m: float = 0.3
-    slow_distance_m: float = 1.0
-    blind_speed_m_s: float = 0.1
-    allow_reverse: bool = False
-    bumper_stop: bool = True
     stall_abort_s: float = 1.0
+    blind_abort_s: float = 3.0
+
+    def __getattr__(self, name: str) -> Any:
+        """The hard limits' fields read through: ``limits.max_speed_m_s`` is
+        ``limits.hard.max_speed_m_s`` (SI)."""
+        if name in LimitsSpec.__dataclass_fields__:
+            return getattr(self.hard, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
-    def max_turn_rate_rad_s(self) -> float:
-        """Turn-rate cap in rad/s."""
-        return math.radians(self.max_turn_rate_deg_s)
+    def max_turn_rate_deg_s(self) -> float:
+        """Cap on abs(omega) (deg/s)."""
+        return math.degrees(self.hard.max_turn_rate_rad_s)
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,3 +143,42 @@ class Mission:
     def goal(self) -> Waypoint:
         """The final waypoint."""
         return self.waypoints[-1]
+
+
+# Field tables of the file format (docs/missions.md): key, attribute, unit, range, doc. Defaults
+# are the dataclasses' above; ``limits:`` also takes :data:`navfusion.config.LIMIT_FIELDS`.
+
+TOP_FIELDS: tuple[Field, ...] = (
+    Field("mission", "name", doc="name, written in the log header", kind="text"),
+    Field("log", "log", doc="telemetry log (JSON lines; `--log`)", kind="text", nullable=True),
+    Field("capture", "capture", doc="raw wire capture (`--capture`)", kind="text", nullable=True),
+    Field("seed", "seed", "", 0, math.inf, "simulator noise seed (`--seed`)", kind="int"),
+)
+ROBOT_FIELDS: tuple[Field, ...] = (
+    Field("port", "port", doc="device (`/dev/ttyUSB0`, `COM3`), pyserial URL "
+          "(`socket://host:8101`, `rfc2217://`), a pty, or `mock` (`--port`)", kind="text"),
+    Field("baud", "baud", "bits/s", doc="line speed", kind="int", choices=BAUD_RATES),
+    Field("model", "model", doc="parameter set (`p2dx`, `p2de`, `p3dx`...: conversion factors, "
+          "sonar poses)", kind="text"),
+)
+START_FIELDS: tuple[Field, ...] = (
+    Field("x", "x", "m", doc="start position in the world frame"),
+    Field("y", "y", "m", doc="start position in the world frame"),
+    Field("heading_deg", "heading_deg", "deg", -360.0, 360.0,
+          "start heading; the robot's odometry (0 at connection) is placed at this pose"),
+)
+GOAL_FIELDS: tuple[Field, ...] = (
+    Field("x", "x", "m", doc="goal position in the world frame"),
+    Field("y", "y", "m", doc="goal position in the world frame"),
+    Field("tolerance", "tolerance_m", "m", 0.0, 10.0,
+          "reached when the robot centre is within this distance", lo_open=True),
+)
+MISSION_LIMIT_FIELDS: tuple[Field, ...] = (
+    Field("timeout_s", "timeout_s", "s", 0.0, 86400.0,
+          "the mission fails if the last goal is not reached in time", lo_open=True),
+    Field("stall_abort_s", "stall_abort_s", "s", 0.0, 60.0,
+          "abort when the wheels report a stall for this long"),
+    Field("blind_abort_s", "blind_abort_s", "s", 0.0, 60.0,
+          "abort (outcome `blind`, exit 5) when no front sonar (2..5) has had a fresh reading "
+          "for this long; a `blind` event is logged when it starts"),
+)

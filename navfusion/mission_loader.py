@@ -5,20 +5,22 @@ Nothing here moves a robot: :func:`load_mission` either returns a complete
 (unknown keys with the closest known key, wrong types, out-of-range values, unknown controller /
 law / method names, missing or invalid world files, YAML 1.1 traps).
 
-Ranges of gains, law parameters and hard limits are not defined here: they come from the fusion
-registry (:class:`~navfusion.config.Param` descriptors through
-:func:`~navfusion.config.validate_spec`), and its messages are re-located to the line of the key.
+Each value is checked once. The mission's own sections (top level, ``robot``, ``start``, goal,
+the mission-only ``limits``) by their field tables (:mod:`navfusion.mission`); everything that
+ends up in the :class:`~navfusion.config.FusionSpec` (hard limits, method, controllers, gains,
+laws and their parameters, priorities...) only by :func:`~navfusion.config.validate_spec`,
+whose problems carry the path of the key in the file, mapped here to its line.
 
-Command-line overrides (``--port``, ``--goal``, ``--law``, ``--fusion``, ``--seed``, ``--log``,
-``--capture``) are merged into the document before validation; an error in a value that came
-from an option names the option instead of a line.
+Command-line overrides (``--port``, ``--goal``, ``--law``, ``--fusion``, ``--preset``, ``--seed``,
+``--log``, ``--capture``) are merged into the document before validation; an error in a value
+that came from an option names the option instead of a line.
 
 File format: ``docs/missions.md``.
 """
 
 from __future__ import annotations
 
-import difflib
+import copy
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -28,16 +30,25 @@ from pathlib import Path
 from typing import Any
 
 from navfusion.config import (
-    FUSION_METHODS,
+    FUSION_FIELDS,
+    LIMIT_FIELDS,
     ControllerSpec,
+    Field,
     FusionSpec,
     LawSpec,
     LimitsSpec,
+    closest,
+    describe,
+    problem_text,
     validate_spec,
 )
 from navfusion.mission import (
-    BAUD_RATES,
-    MOCK_PORT,
+    DEFAULT_TOLERANCE_M,
+    GOAL_FIELDS,
+    MISSION_LIMIT_FIELDS,
+    ROBOT_FIELDS,
+    START_FIELDS,
+    TOP_FIELDS,
     Mission,
     MissionLimits,
     RobotSettings,
@@ -49,41 +60,14 @@ from p2dx.yamlsource import PathKey, YamlDoc, YamlSourceError, load_yaml, load_y
 BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles")
 """Missions shipped as package data (``navfusion/data/missions/<name>.yaml``)."""
 
-DEFAULT_TOLERANCE_M = 0.2
-
 _TOP_KEYS = (
     "mission", "robot", "world", "start", "goal", "waypoints", "limits", "fusion", "log",
     "capture", "seed",
 )
-_ROBOT_KEYS = ("port", "baud", "model")
-_START_KEYS = ("x", "y", "heading_deg")
-_GOAL_KEYS = ("x", "y", "tolerance")
-_LIMIT_KEYS = (
-    "max_speed", "max_turn_rate_deg", "timeout_s", "stop_distance", "slow_distance",
-    "blind_speed", "allow_reverse", "bumper_stop", "stall_abort_s",
-)
-_FUSION_KEYS = (
-    "method", "preset", "prior", "channels", "accel_v", "accel_w_deg", "stale_sonar_s",
-    "controllers",
-)
+_ALL_LIMIT_FIELDS = LIMIT_FIELDS + MISSION_LIMIT_FIELDS
+_FUSION_KEYS = ("method", "preset", "prior", "channels", *(f.key for f in FUSION_FIELDS),
+                "controllers")
 _CONTROLLER_KEYS = ("covariance", "enabled", "priority", "weight", "strength")
-
-# validate_spec location -> (path in the file, unit conversion note for degree keys)
-_SPEC_LOCATIONS: dict[str, tuple[PathKey, str | None]] = {
-    "limits.max_speed": (("limits", "max_speed"), None),
-    "limits.max_turn_rate": (("limits", "max_turn_rate_deg"), "deg/s"),
-    "limits.stop_distance": (("limits", "stop_distance"), None),
-    "limits.slow_distance": (("limits", "slow_distance"), None),
-    "limits.blind_speed": (("limits", "blind_speed"), None),
-    "fusion.method": (("fusion", "method"), None),
-    "fusion.prior": (("fusion", "prior"), None),
-    "fusion.channels": (("fusion", "channels"), None),
-    "fusion.accel_v_m_s2": (("fusion", "accel_v"), None),
-    "fusion.accel_w_rad_s2": (("fusion", "accel_w_deg"), "deg/s^2"),
-    "fusion.stale_sonar_s": (("fusion", "stale_sonar_s"), None),
-    "fusion.cycle_s": (("fusion",), None),
-    "fusion.overrun_budget_s": (("fusion",), None),
-}
 
 
 class MissionError(ValueError):
@@ -175,107 +159,63 @@ def parse_law(text: str) -> LawOption:
 
 
 class _Source:
-    """Maps a path in the (merged) document to ``file:line`` or the option it came from."""
+    """Collects problems, each at ``file:line`` of its path (or the option it came from)."""
 
     def __init__(self, doc: YamlDoc) -> None:
         self.doc = doc
         self.options: dict[PathKey, str] = {}
-        self.errors: list[str] = []
+        self._found: list[tuple[int, str]] = []  # (sort key: -1 option, else line), text
 
-    def where(self, path: PathKey) -> str:
+    def where(self, path: PathKey) -> tuple[int, str]:
         for n in range(len(path), 0, -1):
             opt = self.options.get(tuple(path[:n]))
             if opt is not None:
-                return opt
+                return -1, opt
         line = self.doc.line_of(path)
-        return f"{self.doc.file}:{line}" if line is not None else self.doc.file
+        return (line, f"{self.doc.file}:{line}") if line is not None else (0, self.doc.file)
 
-    def err(self, path: PathKey, message: str) -> None:
-        self.errors.append(f"{self.where(path)}: {message}")
+    def err(self, path: PathKey, message: str, *, named: bool = True) -> None:
+        """A problem at ``path``; ``named`` prefixes the message with the dotted path."""
+        key, where = self.where(path)
+        self._found.append((key, f"{where}: {problem_text(path, message) if named else message}"))
 
-
-def _dotted(path: PathKey) -> str:
-    return ".".join(str(p) for p in path)
-
-
-def _closest(word: str, options: Sequence[str]) -> str:
-    w = str(word)
-    m = difflib.get_close_matches(w, list(options), n=1, cutoff=0.6)
-    if not m and len(w) >= 2:
-        m = [o for o in options if o.startswith(w) or w.startswith(o)][:1]
-    return f"; did you mean {m[0]!r}?" if m else ""
+    @property
+    def errors(self) -> list[str]:
+        """Every problem, options first, then by line (stable)."""
+        return [text for _, text in sorted(self._found, key=lambda f: f[0])]
 
 
-def _unknown_keys(src: _Source, path: PathKey, d: Mapping, known: Sequence[str], what: str) -> None:
-    for k in d:
-        if k not in known:
-            src.err(
-                (*path, k),
-                f"unknown key {k!r} in {what}{_closest(k, known)} (known: {', '.join(known)})",
-            )
-
-
-def _mapping(src: _Source, path: PathKey, v: Any, what: str) -> dict | None:
+def _mapping(
+    src: _Source, path: PathKey, v: Any, what: str, known: Sequence[str] | None = None
+) -> dict | None:
+    """``v`` as a mapping ({} for null), its unknown keys reported; None if not a mapping."""
     if v is None:
         return {}
     if not isinstance(v, dict):
-        src.err(path, f"{what} must be a mapping (key: value), got {_kind(v)}")
+        src.err(path, f"{what} must be a mapping (key: value), got {describe(v)}", named=False)
         return None
+    for k in v if known is not None else ():
+        if k not in known:
+            src.err((*path, k), f"unknown key {k!r} in {what}{closest(k, known)} "
+                    f"(known: {', '.join(known)})", named=False)
     return v
 
 
-def _kind(v: Any) -> str:
-    if isinstance(v, bool):
-        return f"the boolean {v}"
-    if isinstance(v, (list, tuple)):
-        return "a list"
-    if isinstance(v, dict):
-        return "a mapping"
-    if isinstance(v, str):
-        return f"the text {v!r}"
-    return f"{type(v).__name__} {v!r}"
-
-
-def _number(
-    src: _Source,
-    path: PathKey,
-    v: Any,
-    unit: str,
-    lo: float = -math.inf,
-    hi: float = math.inf,
-    lo_open: bool = False,
-) -> float | None:
-    """A finite number in [lo, hi] (or (lo, hi] when lo_open) for mission-level values."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        src.err(path, f"{_dotted(path)} must be a number ({unit}), got {_kind(v)}")
-        return None
-    f = float(v)
-    if not math.isfinite(f):
-        src.err(path, f"{_dotted(path)} must be finite, got {v!r}")
-        return None
-    if f < lo or f > hi or (lo_open and f <= lo):
-        lb = "(" if lo_open else "["
-        src.err(
-            path, f"{_dotted(path)}: {f:g} {unit} is outside the valid range {lb}{lo:g}, {hi:g}]"
-        )
-        return None
-    return f
-
-
-def _bool(src: _Source, path: PathKey, v: Any) -> bool | None:
-    if not isinstance(v, bool):
-        src.err(path, f"{_dotted(path)} must be true or false, got {_kind(v)}")
-        return None
-    return v
-
-
-def _text(src: _Source, path: PathKey, v: Any, allow_none: bool = False) -> str | None:
-    if v is None and allow_none:
-        return None
-    if not isinstance(v, str) or not v.strip():
-        src.err(path, f"{_dotted(path)} must be text, got {_kind(v)}")
-        return None
-    return v
+def _fill(
+    src: _Source, path: PathKey, m: Mapping, fields: Sequence[Field], check: bool = True
+) -> dict[str, Any]:
+    """Keyword arguments of a dataclass from the keys of ``m`` that ``fields`` name, converted
+    to their attributes' units. With ``check``, a bad value is reported and left out (its
+    default stays); without, it goes through as is, for :func:`validate_spec` to report."""
+    kw: dict[str, Any] = {}
+    for f in fields:
+        if f.key in m:
+            problem = f.check(m[f.key]) if check else None
+            if problem:
+                src.err((*path, f.key), problem)
+            else:
+                kw[f.attr] = f.to_attr(m[f.key])
+    return kw
 
 
 # --------------------------------------------------------------------------- merging overrides
@@ -294,84 +234,56 @@ def _apply_overrides(
     capture: str | None,
     preset: str | None = None,
 ) -> list[str]:
-    """Merge command-line values into ``data`` (in place); return the option texts applied."""
+    """Merge command-line values into ``data`` (in place); return the option texts applied.
+    A section that is not a mapping is left alone, for the validator to report."""
     applied: list[str] = []
+
+    def section(key: str) -> dict | None:
+        if data.get(key) is None:
+            data[key] = {}
+        return data[key] if isinstance(data[key], dict) else None
+
+    def put(d: dict | list | None, path: PathKey, value: Any, opt: str, listed: bool = True):
+        if d is not None:
+            d[path[-1]] = value
+            src.options[path] = opt
+            if listed:
+                applied.append(opt)
+
     if port is not None:
-        robot = data.get("robot")
-        if not isinstance(robot, dict):
-            robot = {} if robot is None else robot
-            data["robot"] = robot
-        if isinstance(robot, dict):
-            robot["port"] = port
-            src.options[("robot", "port")] = f"--port {port}"
-            applied.append(f"--port {port}")
+        put(section("robot"), ("robot", "port"), port, f"--port {port}")
     if goals:
-        file_tol: Any = DEFAULT_TOLERANCE_M
-        g = data.get("goal")
-        if isinstance(g, dict) and "tolerance" in g:
-            file_tol = g["tolerance"]
-        wps = []
-        for i, go in enumerate(goals):
-            tol = go.tolerance_m if go.tolerance_m is not None else file_tol
-            wps.append({"x": go.x, "y": go.y, "tolerance": tol})
-            src.options[("waypoints", i)] = f"--goal {go.text}"
-            applied.append(f"--goal {go.text}")
-        data.pop("goal", None)
-        data["waypoints"] = wps
-    if preset is not None:
-        # A preset from the command line brings its own controllers and laws: the file's
-        # controller list is dropped (--law still applies on top of the preset).
-        fusion = data.get("fusion")
-        if not isinstance(fusion, dict):
-            fusion = data["fusion"] = {}
-        fusion["preset"] = preset
+        g = data.pop("goal", None)
+        tol = g.get("tolerance", DEFAULT_TOLERANCE_M) if isinstance(g, dict) else None
+        tol = DEFAULT_TOLERANCE_M if tol is None else tol
+        data["waypoints"] = [None] * len(goals)
+        for i, o in enumerate(goals):
+            wp = {"x": o.x, "y": o.y, "tolerance": tol if o.tolerance_m is None else o.tolerance_m}
+            put(data["waypoints"], ("waypoints", i), wp, f"--goal {o.text}")
+    fusion = section("fusion") if (preset or fusion_method or laws) else None
+    if preset is not None and fusion is not None:
+        # a preset from the command line brings its own controllers and laws: the file's
+        # controller list is dropped (--law still applies on top of the preset)
         fusion.pop("controllers", None)
-        src.options[("fusion", "preset")] = f"--preset {preset}"
-        applied.append(f"--preset {preset}")
+        put(fusion, ("fusion", "preset"), preset, f"--preset {preset}")
     if fusion_method is not None:
-        fusion = data.setdefault("fusion", {})
-        if isinstance(fusion, dict):
-            fusion["method"] = fusion_method
-            src.options[("fusion", "method")] = f"--fusion {fusion_method}"
-            applied.append(f"--fusion {fusion_method}")
-    if laws:
-        fusion = data.get("fusion")
-        if fusion is None:
-            fusion = data["fusion"] = {}
-        if isinstance(fusion, dict):
-            ctrls = fusion.get("controllers")
-            if ctrls is None:
-                # no list in the file: start from the preset's controllers, then override
-                base = _preset_or_none(fusion.get("preset", "default"))
-                ctrls = {c.name: {} for c in base.controllers} if base else {}
-                fusion["controllers"] = ctrls
-            if isinstance(ctrls, dict):
-                for lo in laws:
-                    opt = f"--law {lo.text}"
-                    entry = ctrls.get(lo.controller)
-                    if not isinstance(entry, dict):
-                        entry = {}
-                        ctrls[lo.controller] = entry
-                        src.options[("fusion", "controllers", lo.controller)] = opt
-                    cov = entry.get("covariance")
-                    if isinstance(cov, dict) and cov.get("law") == lo.law:
-                        entry["covariance"] = {**cov, **lo.params}  # same law: merge
-                    else:
-                        entry["covariance"] = {"law": lo.law, **lo.params}
-                    src.options[("fusion", "controllers", lo.controller, "covariance")] = opt
-                    applied.append(opt)
-    if seed is not None:
-        data["seed"] = seed
-        src.options[("seed",)] = f"--seed {seed}"
-        applied.append(f"--seed {seed}")
-    if log is not None:
-        data["log"] = log
-        src.options[("log",)] = f"--log {log}"
-        applied.append(f"--log {log}")
-    if capture is not None:
-        data["capture"] = capture
-        src.options[("capture",)] = f"--capture {capture}"
-        applied.append(f"--capture {capture}")
+        put(fusion, ("fusion", "method"), fusion_method, f"--fusion {fusion_method}")
+    if laws and fusion is not None and fusion.get("controllers") is None:
+        # no list in the file: start from the preset's controllers, then override
+        base = _preset_or_none(fusion.get("preset", "default"))
+        fusion["controllers"] = {c.name: {} for c in base.controllers} if base else {}
+    ctrls = fusion.get("controllers") if laws and fusion is not None else None
+    for lo in laws if isinstance(ctrls, dict) else ():
+        path, opt = ("fusion", "controllers", lo.controller), f"--law {lo.text}"
+        if not isinstance(ctrls.get(lo.controller), dict):
+            put(ctrls, path, {}, opt, listed=False)  # a controller the file does not list
+        cov = ctrls[lo.controller].get("covariance")
+        same = isinstance(cov, dict) and cov.get("law") == lo.law  # same law: merge
+        cov = {**cov, **lo.params} if same else {"law": lo.law, **lo.params}
+        put(ctrls[lo.controller], (*path, "covariance"), cov, opt)
+    for key, value in (("seed", seed), ("log", log), ("capture", capture)):
+        if value is not None:
+            put(data, (key,), value, f"--{key} {value}")
     return applied
 
 
@@ -387,77 +299,47 @@ def _preset_or_none(name: Any) -> FusionSpec | None:
 # --------------------------------------------------------------------------- sections
 
 
+def _keys(fields: Sequence[Field]) -> list[str]:
+    return [f.key for f in fields]
+
+
 def _robot(src: _Source, d: Any) -> RobotSettings:
     from p2dx.params import known_models
 
-    m = _mapping(src, ("robot",), d, "robot")
-    if not m:
-        return RobotSettings()
-    _unknown_keys(src, ("robot",), m, _ROBOT_KEYS, "robot")
-    port = _text(src, ("robot", "port"), m.get("port", MOCK_PORT)) or MOCK_PORT
-    baud = m.get("baud", 9600)
-    if isinstance(baud, bool) or not isinstance(baud, int) or baud not in BAUD_RATES:
-        src.err(
-            ("robot", "baud"),
-            f"robot.baud must be one of {', '.join(map(str, BAUD_RATES))} (bits/s), got "
-            f"{_kind(baud)}",
-        )
-        baud = 9600
-    model = m.get("model", "p2dx")
-    models = known_models()
-    if not isinstance(model, str) or model.strip().lower() not in models:
-        hint = _closest(model, models) if isinstance(model, str) else ""
-        src.err(
-            ("robot", "model"),
-            f"unknown robot model {model!r}{hint} (known: {', '.join(models)})",
-        )
-        model = "p2dx"
-    return RobotSettings(port, baud, model.strip().lower())
-
-
-def _start(src: _Source, d: Any) -> StartPose:
-    m = _mapping(src, ("start",), d, "start")
-    if not m:
-        return StartPose()
-    _unknown_keys(src, ("start",), m, _START_KEYS, "start")
-    x = _number(src, ("start", "x"), m.get("x", 0.0), "m")
-    y = _number(src, ("start", "y"), m.get("y", 0.0), "m")
-    h = _number(src, ("start", "heading_deg"), m.get("heading_deg", 0.0), "deg", -360.0, 360.0)
-    return StartPose(x or 0.0, y or 0.0, h or 0.0)
+    m = _mapping(src, ("robot",), d, "robot", _keys(ROBOT_FIELDS)) or {}
+    kw = _fill(src, ("robot",), m, ROBOT_FIELDS)
+    if "model" in kw:
+        model, models = kw["model"].strip().lower(), known_models()
+        if model in models:
+            kw["model"] = model
+        else:
+            src.err(("robot", "model"), f"unknown robot model {kw.pop('model')!r}"
+                    f"{closest(model, models)} (known: {', '.join(models)})", named=False)
+    return RobotSettings(**kw)
 
 
 def _waypoint(src: _Source, path: PathKey, d: Any) -> Waypoint | None:
     if isinstance(d, list):
         if len(d) not in (2, 3):
-            src.err(path, f"{_dotted(path)} must be [x, y] or [x, y, tolerance] (m), got {d!r}")
+            src.err(path, f"must be [x, y] or [x, y, tolerance] (m), got {d!r}")
             return None
-        d = dict(zip(_GOAL_KEYS, d, strict=False))
-    elif not isinstance(d, dict):
-        src.err(path, f"{_dotted(path)} must be a mapping {{x, y, tolerance}} (m), got {_kind(d)}")
+        d = dict(zip(_keys(GOAL_FIELDS), d, strict=False))
+    what = ".".join(map(str, path))
+    m = _mapping(src, path, d, what, _keys(GOAL_FIELDS))
+    if m is None:
         return None
-    _unknown_keys(src, path, d, _GOAL_KEYS, _dotted(path))
-    ok = True
-    for k in ("x", "y"):
-        if k not in d:
-            src.err(path, f"{_dotted(path)} needs {k!r} (m)")
-            ok = False
-    if not ok:
-        return None
-    x = _number(src, (*path, "x"), d["x"], "m")
-    y = _number(src, (*path, "y"), d["y"], "m")
-    tol = _number(
-        src, (*path, "tolerance"), d.get("tolerance", DEFAULT_TOLERANCE_M), "m", 0.0, 10.0,
-        lo_open=True,
-    )
-    if x is None or y is None or tol is None:
-        return None
-    return Waypoint(x, y, tol)
+    missing = [k for k in ("x", "y") if k not in m]
+    for k in missing:
+        src.err(path, f"{what} needs {k!r} (m)", named=False)
+    n = len(src.errors)
+    kw = _fill(src, path, m, GOAL_FIELDS)
+    return Waypoint(**kw) if not missing and len(src.errors) == n else None
 
 
 def _waypoints(src: _Source, data: dict) -> tuple[Waypoint, ...]:
     has_goal, has_wps = "goal" in data, "waypoints" in data
     if has_goal and has_wps:
-        src.err(("waypoints",), "give either goal or waypoints, not both")
+        src.err(("waypoints",), "give either goal or waypoints, not both", named=False)
         return ()
     if not has_goal and not has_wps:
         src.err((), "the mission needs a goal {x, y, tolerance} or a list of waypoints")
@@ -467,216 +349,69 @@ def _waypoints(src: _Source, data: dict) -> tuple[Waypoint, ...]:
         return (wp,) if wp else ()
     wps = data["waypoints"]
     if not isinstance(wps, list) or not wps:
-        src.err(("waypoints",), f"waypoints must be a non-empty list, got {_kind(wps)}")
+        src.err(("waypoints",), f"must be a non-empty list, got {describe(wps)}")
         return ()
-    out = []
-    for i, w in enumerate(wps):
-        wp = _waypoint(src, ("waypoints", i), w)
-        if wp:
-            out.append(wp)
-    return tuple(out)
+    return tuple(w for i, x in enumerate(wps) if (w := _waypoint(src, ("waypoints", i), x)))
 
 
-def _limits(src: _Source, d: Any) -> tuple[MissionLimits, dict[str, Any]]:
-    """Mission limits; also the raw values for LimitsSpec (range-checked by validate_spec)."""
-    m = _mapping(src, ("limits",), d, "limits")
-    base = MissionLimits()
-    if not m:
-        return base, {}
-    _unknown_keys(src, ("limits",), m, _LIMIT_KEYS, "limits")
-    raw: dict[str, Any] = {}
-    kw: dict[str, Any] = {}
-    # ranges of these five come from the fusion registry (validate_spec); only types here
-    for key, field_ in (
-        ("max_speed", "max_speed_m_s"),
-        ("max_turn_rate_deg", "max_turn_rate_deg_s"),
-        ("stop_distance", "stop_distance_m"),
-        ("slow_distance", "slow_distance_m"),
-        ("blind_speed", "blind_speed_m_s"),
-    ):
-        if key in m:
-            v = _number(src, ("limits", key), m[key], "deg/s" if "deg" in key else "m or m/s")
-            if v is not None:
-                kw[field_] = v
-                raw[key] = v
-    for key in ("allow_reverse", "bumper_stop"):
-        if key in m:
-            b = _bool(src, ("limits", key), m[key])
-            if b is not None:
-                kw[key] = b
-    if "timeout_s" in m:
-        v = _number(src, ("limits", "timeout_s"), m["timeout_s"], "s", 0.0, 86400.0, lo_open=True)
-        if v is not None:
-            kw["timeout_s"] = v
-    if "stall_abort_s" in m:
-        v = _number(src, ("limits", "stall_abort_s"), m["stall_abort_s"], "s", 0.0, 60.0)
-        if v is not None:
-            kw["stall_abort_s"] = v
-    return replace(base, **kw), raw
+def _limits(src: _Source, d: Any) -> MissionLimits:
+    m = _mapping(src, ("limits",), d, "limits", _keys(_ALL_LIMIT_FIELDS)) or {}
+    hard = LimitsSpec(**_fill(src, ("limits",), m, LIMIT_FIELDS, check=False))
+    return MissionLimits(hard, **_fill(src, ("limits",), m, MISSION_LIMIT_FIELDS))
 
 
 def _controller(
-    src: _Source, name: str, d: Any, base: ControllerSpec | None
+    src: _Source, name: Any, d: Any, base: ControllerSpec | None
 ) -> ControllerSpec | None:
-    """One controller entry, merged over the preset's spec ``base`` (names checked here,
-    ranges by validate_spec)."""
+    """One controller entry merged over the preset's spec ``base``: law parameters are merged
+    only if the law stays the preset's; keys other than :data:`_CONTROLLER_KEYS` are gains."""
     from navfusion.controllers import CONTROLLERS
-    from navfusion.laws import LAWS
 
     path = ("fusion", "controllers", name)
-    info = CONTROLLERS.get(name)
-    if info is None:
-        src.err(
-            path,
-            f"unknown controller {name!r}{_closest(name, list(CONTROLLERS))} "
-            f"(known: {', '.join(CONTROLLERS)})",
-        )
-        return None
     m = _mapping(src, path, d, f"controller {name!r}")
     if m is None:
         return None
-    gain_names = [g.name for g in info.gains]
-    known = [*gain_names, *_CONTROLLER_KEYS]
-    ok = True
-    for k in m:
-        if k not in known:
-            src.err(
-                (*path, k),
-                f"unknown key {k!r} in controller {name!r}{_closest(k, known)} (gains: "
-                f"{', '.join(gain_names) or '(none)'}; also {', '.join(_CONTROLLER_KEYS)})",
-            )
-            ok = False
     if base is None:
-        base = ControllerSpec(name, LawSpec(info.default_law, {}))
-    gains = dict(base.gains)
-    gains.update({k: v for k, v in m.items() if k in gain_names})
+        info = CONTROLLERS.get(name)
+        base = ControllerSpec(name, LawSpec(info.default_law if info else ""))
     law = base.law
     if "covariance" in m:
         cov = _mapping(src, (*path, "covariance"), m["covariance"], f"{name}.covariance")
         if cov is None:
-            ok = False
-        else:
-            lname = cov.get("law", base.law.name)
-            params = {k: v for k, v in cov.items() if k != "law"}
-            if not isinstance(lname, str):
-                src.err((*path, "covariance", "law"), f"law must be a name, got {_kind(lname)}")
-                ok = False
-            elif lname not in LAWS:
-                src.err(
-                    (*path, "covariance", "law"),
-                    f"unknown covariance law {lname!r}{_closest(lname, list(LAWS))} "
-                    f"(known: {', '.join(LAWS)})",
-                )
-                ok = False
-            else:
-                pnames = [p.name for p in LAWS[lname].params]
-                for k in params:
-                    if k not in pnames:
-                        src.err(
-                            (*path, "covariance", k),
-                            f"unknown parameter {k!r} of law {lname!r}{_closest(k, pnames)} "
-                            f"(parameters: {', '.join(pnames) or '(none)'})",
-                        )
-                        ok = False
-                merged = dict(base.law.params) if lname == base.law.name else {}
-                merged.update(params)
-                law = LawSpec(lname, merged)
-    enabled = base.enabled
-    if "enabled" in m:
-        b = _bool(src, (*path, "enabled"), m["enabled"])
-        enabled = b if b is not None else enabled
-        ok = ok and b is not None
-    priority = m.get("priority", base.priority)
-    if priority is not None and (isinstance(priority, bool) or not isinstance(priority, int)):
-        src.err((*path, "priority"), f"priority must be an integer, got {_kind(priority)}")
-        ok = False
-    weight = m.get("weight", base.weight)
-    strength = m.get("strength", base.strength)
-    if not ok:
-        return None
-    return ControllerSpec(name, law, gains, enabled, priority, weight, strength)
+            return None
+        lname = cov.get("law", law.name)
+        params = {k: v for k, v in cov.items() if k != "law"}
+        law = LawSpec(lname, {**law.params, **params} if lname == law.name else params)
+    gains = {**base.gains, **{k: v for k, v in m.items() if k not in _CONTROLLER_KEYS}}
+    other = {k: m[k] for k in _CONTROLLER_KEYS[1:] if k in m}
+    return replace(base, law=law, gains=gains, **other)
 
 
-def _fusion(src: _Source, d: Any, limits_spec: LimitsSpec) -> tuple[FusionSpec | None, str]:
+def _fusion(src: _Source, d: Any, limits: LimitsSpec) -> tuple[FusionSpec | None, str]:
+    """The fusion spec (values unchecked: :func:`validate_spec` does that) and preset name."""
     from navfusion.presets import PRESETS, preset
 
-    m = _mapping(src, ("fusion",), d, "fusion")
+    m = _mapping(src, ("fusion",), d, "fusion", _FUSION_KEYS)
     if m is None:
         return None, "default"
-    _unknown_keys(src, ("fusion",), m, _FUSION_KEYS, "fusion")
     pname = m.get("preset", "default")
     if not isinstance(pname, str) or pname not in PRESETS:
-        src.err(
-            ("fusion", "preset"),
-            f"unknown fusion preset {pname!r}{_closest(str(pname), PRESETS)} "
-            f"(known: {', '.join(PRESETS)})",
-        )
+        src.err(("fusion", "preset"), f"unknown fusion preset {pname!r}{closest(pname, PRESETS)}"
+                f" (known: {', '.join(PRESETS)})", named=False)
         return None, "default"
     base = preset(pname)
-    method = m.get("method", base.method)
-    if not isinstance(method, str) or method not in FUSION_METHODS:
-        src.err(
-            ("fusion", "method"),
-            f"unknown fusion method {method!r}{_closest(str(method), FUSION_METHODS)} "
-            f"(known: {', '.join(FUSION_METHODS)})",
-        )
-        method = base.method
-    kw: dict[str, Any] = {"method": method, "limits": limits_spec}
-    for key, field_ in (("prior", "prior"), ("channels", "channels")):
-        if key in m:
-            kw[field_] = m[key]
-    if "accel_v" in m:
-        v = _number(src, ("fusion", "accel_v"), m["accel_v"], "m/s^2")
-        if v is not None:
-            kw["accel_v_m_s2"] = v
-    if "accel_w_deg" in m:
-        v = _number(src, ("fusion", "accel_w_deg"), m["accel_w_deg"], "deg/s^2")
-        if v is not None:
-            kw["accel_w_rad_s2"] = math.radians(v)
-    if "stale_sonar_s" in m:
-        v = _number(src, ("fusion", "stale_sonar_s"), m["stale_sonar_s"], "s")
-        if v is not None:
-            kw["stale_sonar_s"] = v
-    by_name = {c.name: c for c in base.controllers}
-    if "controllers" in m and m["controllers"] is not None:
+    kw = {k: m[k] for k in ("method", "prior", "channels") if k in m}
+    kw.update(_fill(src, ("fusion",), m, FUSION_FIELDS, check=False))
+    if m.get("controllers") is not None:
         cm = _mapping(src, ("fusion", "controllers"), m["controllers"], "fusion.controllers")
         if cm is None:
             return None, pname
-        if not cm:
-            src.err(("fusion", "controllers"), "fusion.controllers is empty: name at least one")
-            return None, pname
-        ctrls = []
-        failed = False
-        for name, entry in cm.items():
-            c = _controller(src, str(name), entry, by_name.get(name))
-            if c is None:
-                failed = True
-            else:
-                ctrls.append(c)
-        if failed:
+        by_name = {c.name: c for c in base.controllers}
+        ctrls = [_controller(src, k, v, by_name.get(k)) for k, v in cm.items()]
+        if None in ctrls:
             return None, pname
         kw["controllers"] = tuple(ctrls)
-    return replace(base, **kw), pname
-
-
-def _relocate(src: _Source, msg: str, raw_limits: Mapping[str, Any]) -> None:
-    """Put a validate_spec message ``dotted.location: text`` at the line of that key."""
-    loc, _, text = msg.partition(": ")
-    if loc in _SPEC_LOCATIONS:
-        path, unit = _SPEC_LOCATIONS[loc]
-        if unit == "deg/s" and "max_turn_rate_deg" in raw_limits:
-            text = f"{raw_limits['max_turn_rate_deg']:g} deg/s = {text}"
-        elif unit is not None:
-            text = f"(converted to rad) {text}"
-        src.err(path, f"{_dotted(path)}: {text}")
-        return
-    parts = tuple(loc.split("."))
-    if parts[:2] == ("fusion", "controllers"):
-        # .weight/.strength/.priority and gains sit in the controller mapping; law params
-        # under covariance: the path is the dotted location itself
-        src.err(parts, f"{loc}: {text}")
-        return
-    src.err((), msg)
+    return replace(base, limits=limits, **kw), pname
 
 
 # --------------------------------------------------------------------------- entry points
@@ -706,79 +441,51 @@ def mission_from_doc(
     Raises:
         MissionError: every problem found, each ``file:line: message`` (or ``--option: ...``).
     """
+    from navfusion.presets import preset as preset_spec
+
     src = _Source(doc)
-    data = doc.data
-    if data is None:
+    if doc.data is None:
         raise MissionError([f"{doc.file}: the mission file is empty"])
-    if not isinstance(data, dict):
-        raise MissionError(
-            [f"{src.where(())}: a mission must be a mapping of keys, got {_kind(data)}"]
-        )
-    data = _deepcopy(data)
+    if not isinstance(doc.data, dict):
+        raise MissionError([f"{src.where(())[1]}: a mission must be a mapping of keys, got "
+                            f"{describe(doc.data)}"])
+    data = copy.deepcopy(doc.data)
     applied = _apply_overrides(
         src, data, port=port, goals=goals, laws=laws, fusion_method=fusion_method, seed=seed,
         log=log, capture=capture, preset=preset,
     )
-    _unknown_keys(src, (), data, _TOP_KEYS, "the mission")
-
-    name = data.get("mission", Path(doc.file).stem)
-    if not isinstance(name, str) or not name.strip():
-        src.err(("mission",), f"mission name must be text, got {_kind(name)}")
-        name = Path(doc.file).stem
+    _mapping(src, (), data, "the mission", _TOP_KEYS)
+    top = _fill(src, (), data, TOP_FIELDS)
     robot = _robot(src, data.get("robot"))
-    start = _start(src, data.get("start"))
+    start_m = _mapping(src, ("start",), data.get("start"), "start", _keys(START_FIELDS)) or {}
+    start = StartPose(**_fill(src, ("start",), start_m, START_FIELDS))
     waypoints = _waypoints(src, data)
-    limits, raw_limits = _limits(src, data.get("limits"))
-    limits_spec = LimitsSpec(
-        max_speed_m_s=limits.max_speed_m_s,
-        max_turn_rate_rad_s=limits.max_turn_rate_rad_s,
-        stop_distance_m=limits.stop_distance_m,
-        slow_distance_m=limits.slow_distance_m,
-        allow_reverse=limits.allow_reverse,
-        blind_speed_m_s=limits.blind_speed_m_s,
-        bumper_stop=limits.bumper_stop,
-    )
-    fusion, pname = _fusion(src, data.get("fusion"), limits_spec)
-    if fusion is not None:
-        for msg in validate_spec(fusion):
-            _relocate(src, msg, raw_limits)
+    limits = _limits(src, data.get("limits"))
+    fusion, pname = _fusion(src, data.get("fusion"), limits.hard)
+    # a broken fusion section still gets its hard limits checked
+    checked = fusion or replace(preset_spec("default"), limits=limits.hard)
+    for path, message in validate_spec(checked):
+        if fusion is not None or path[0] == "limits":
+            src.err(path, message)
 
-    world: str | None = None
-    if "world" in data and data["world"] is not None:
+    world: str | None = "empty" if robot.is_mock else None
+    if data.get("world") is not None:
         w = data["world"]
         if not isinstance(w, str) or not w.strip():
-            src.err(
-                ("world",), f"world must be a built-in world name or a file path, got {_kind(w)}"
-            )
+            src.err(("world",), f"must be a built-in world name or a file path, got "
+                    f"{describe(w)}")
         else:
             world = _check_world(src, w, base_dir or Path(doc.file).parent)
-    elif robot.is_mock:
-        world = "empty"
-
-    seed_v = data.get("seed", 0)
-    if isinstance(seed_v, bool) or not isinstance(seed_v, int) or seed_v < 0:
-        src.err(("seed",), f"seed must be an integer >= 0, got {_kind(seed_v)}")
-        seed_v = 0
-    log_v = _text(src, ("log",), data.get("log"), allow_none=True)
-    cap_v = _text(src, ("capture",), data.get("capture"), allow_none=True)
 
     if src.errors:
-        raise MissionError(sorted(src.errors, key=_line_key))
+        raise MissionError(src.errors)
     assert fusion is not None
     m = Mission(
-        name=name, robot=robot, world=world, start=start, waypoints=waypoints, limits=limits,
-        fusion=fusion, preset=pname, log=log_v, capture=cap_v, seed=seed_v, source=doc.file,
+        **{"name": Path(doc.file).stem, **top}, robot=robot, world=world, start=start,
+        waypoints=waypoints, limits=limits, fusion=fusion, preset=pname, source=doc.file,
         overrides=tuple(applied),
     )
     return replace(m, data=mission_to_data(m))
-
-
-def _line_key(msg: str) -> int:
-    """Sort key: option errors first, then by line number."""
-    m = re.match(r"^[^:]*:(\d+): ", msg)
-    if msg.startswith("--"):
-        return -1
-    return int(m.group(1)) if m else 0
 
 
 def _check_world(src: _Source, w: str, base_dir: Path) -> str | None:
@@ -795,22 +502,16 @@ def _check_world(src: _Source, w: str, base_dir: Path) -> str | None:
             ("world",),
             f"no such world file {w!r} (looked for {p}; built-in worlds: "
             f"{', '.join(BUILTIN_WORLDS)})",
+            named=False,
         )
         return None
     try:
         check_world(str(p))
     except YamlSourceError as exc:
-        src.err(("world",), f"world file is invalid: {exc}")
+        for e in exc.errors:
+            src.err(("world",), f"world file is invalid: {e}", named=False)
         return None
     return str(p)
-
-
-def _deepcopy(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _deepcopy(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_deepcopy(x) for x in v]
-    return v
 
 
 def load_mission(path: str | Path, **overrides: Any) -> Mission:
@@ -819,8 +520,9 @@ def load_mission(path: str | Path, **overrides: Any) -> Mission:
     Keyword arguments are the overrides of :func:`mission_from_doc`.
 
     Raises:
-        MissionError: every problem found (``file:line: message`` each). A YAML syntax error,
-            YAML 1.1 trap or missing file is reported the same way.
+        MissionError: every problem found (``file:line: message`` each). A missing file, a
+            YAML syntax error or every YAML 1.1 trap / duplicate key is reported the same way
+            (the file's values are then not checked).
     """
     s = str(path)
     try:
@@ -829,7 +531,7 @@ def load_mission(path: str | Path, **overrides: Any) -> Mission:
             return mission_from_doc(doc, **overrides)
         doc = load_yaml(path)
     except YamlSourceError as exc:
-        raise MissionError([str(exc)]) from None
+        raise MissionError([str(e) for e in exc.errors]) from None
     return mission_from_doc(doc, base_dir=Path(path).resolve().parent, **overrides)
 
 
@@ -846,9 +548,15 @@ def builtin_mission_doc(name: str) -> YamlDoc:
 # --------------------------------------------------------------------------- back to plain data
 
 
-def _num_out(v: float) -> float | int:
+def _out(v: Any) -> Any:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return v
     f = float(v)
     return int(f) if f.is_integer() and abs(f) < 1e15 else f
+
+
+def _section_data(obj: Any, fields: Sequence[Field]) -> dict[str, Any]:
+    return {f.key: _out(f.from_attr(getattr(obj, f.attr))) for f in fields}
 
 
 def mission_to_data(m: Mission) -> dict[str, Any]:
@@ -860,65 +568,69 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
     fs = m.fusion
     ctrls: dict[str, Any] = {}
     for c in fs.controllers:
-        info = CONTROLLERS[c.name]
-        entry: dict[str, Any] = {}
-        for g in info.gains:
-            entry[g.name] = _num_out(c.gains.get(g.name, g.default))
+        entry: dict[str, Any] = {
+            g.name: _out(c.gains.get(g.name, g.default)) for g in CONTROLLERS[c.name].gains
+        }
         entry["enabled"] = c.enabled
         if c.priority is not None:
             entry["priority"] = c.priority
-        entry["weight"] = _num_out(c.weight)
-        entry["strength"] = _num_out(c.strength)
-        law = LAWS[c.law.name]
-        cov: dict[str, Any] = {"law": c.law.name}
-        for p in law.params:
-            cov[p.name] = _num_out(c.law.params.get(p.name, p.default))
-        entry["covariance"] = cov
+        entry["weight"] = _out(c.weight)
+        entry["strength"] = _out(c.strength)
+        entry["covariance"] = {"law": c.law.name} | {
+            p.name: _out(c.law.params.get(p.name, p.default)) for p in LAWS[c.law.name].params
+        }
         ctrls[c.name] = entry
-    lim = m.limits
-    out: dict[str, Any] = {
-        "mission": m.name,
-        "robot": {"port": m.robot.port, "baud": m.robot.baud, "model": m.robot.model},
-    }
+    out: dict[str, Any] = {"mission": m.name, "robot": _section_data(m.robot, ROBOT_FIELDS)}
     if m.world is not None:
         out["world"] = m.world
-    out["start"] = {
-        "x": _num_out(m.start.x), "y": _num_out(m.start.y),
-        "heading_deg": _num_out(m.start.heading_deg),
-    }
-    wps = [
-        {"x": _num_out(w.x), "y": _num_out(w.y), "tolerance": _num_out(w.tolerance_m)}
-        for w in m.waypoints
-    ]
+    out["start"] = _section_data(m.start, START_FIELDS)
+    wps = [_section_data(w, GOAL_FIELDS) for w in m.waypoints]
     if len(wps) == 1:
         out["goal"] = wps[0]
     else:
         out["waypoints"] = wps
-    out["limits"] = {
-        "max_speed": _num_out(lim.max_speed_m_s),
-        "max_turn_rate_deg": _num_out(lim.max_turn_rate_deg_s),
-        "timeout_s": _num_out(lim.timeout_s),
-        "stop_distance": _num_out(lim.stop_distance_m),
-        "slow_distance": _num_out(lim.slow_distance_m),
-        "blind_speed": _num_out(lim.blind_speed_m_s),
-        "allow_reverse": lim.allow_reverse,
-        "bumper_stop": lim.bumper_stop,
-        "stall_abort_s": _num_out(lim.stall_abort_s),
-    }
+    out["limits"] = _section_data(m.limits.hard, LIMIT_FIELDS) | _section_data(
+        m.limits, MISSION_LIMIT_FIELDS
+    )
     out["fusion"] = {
-        "method": fs.method,
-        "preset": m.preset,
-        "prior": fs.prior,
-        "channels": fs.channels,
-        "accel_v": _num_out(fs.accel_v_m_s2),
-        "accel_w_deg": _num_out(round(math.degrees(fs.accel_w_rad_s2), 9)),
-        "stale_sonar_s": _num_out(fs.stale_sonar_s),
-        "controllers": ctrls,
+        "method": fs.method, "preset": m.preset, "prior": fs.prior, "channels": fs.channels,
+        **_section_data(fs, FUSION_FIELDS), "controllers": ctrls,
     }
-    out["log"] = m.log
-    out["capture"] = m.capture
-    out["seed"] = m.seed
+    out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
     return out
+
+
+def _type_text(f: Field) -> str:
+    if f.choices:
+        kind = ", ".join(map(str, f.choices))
+    else:
+        kind = {"number": "number", "int": "integer", "bool": "true/false"}.get(f.kind, f.kind)
+    if f.nullable:
+        kind += " or null"
+    parts = [kind, f.unit] if f.unit else [kind]
+    if f.kind in ("number", "int") and not f.choices and (f.lo, f.hi) != (-math.inf, math.inf):
+        lb = "(" if f.lo_open else "["
+        parts.append(f"{lb}{f.lo:g}, {f.hi:g}]" if f.hi != math.inf else f">= {f.lo:g}")
+    return ", ".join(parts)
+
+
+def reference_rows() -> list[str]:
+    """The reference table rows of docs/missions.md for the field-table keys (key, type, unit
+    and range, default, meaning), generated from the tables and the dataclasses' defaults."""
+    rows = []
+    for prefix, fields, default in (
+        ("robot", ROBOT_FIELDS, RobotSettings()), ("start", START_FIELDS, StartPose()),
+        ("goal", GOAL_FIELDS, Waypoint(0.0, 0.0)), ("limits", LIMIT_FIELDS, LimitsSpec()),
+        ("limits", MISSION_LIMIT_FIELDS, MissionLimits()), ("fusion", FUSION_FIELDS, FusionSpec()),
+    ):
+        for f in fields:
+            d = _out(f.from_attr(getattr(default, f.attr)))
+            if prefix == "goal" and f.key in ("x", "y"):
+                d = "required"
+            elif isinstance(d, (bool, str)):
+                d = str(d).lower() if isinstance(d, bool) else f"`{d}`"
+            rows.append(f"| `{prefix}.{f.key}` | {_type_text(f)} | {d} | {f.doc} |")
+    return rows
 
 
 def mission_yaml(m: Mission) -> str:

@@ -2,8 +2,18 @@
 
 Top: the world (simulation), the path (odometry dashed, true pose solid in simulation), start,
 goals with their tolerance circles, and the sonar hits. Below: the commanded v and omega over
-time, and each controller's share of the information on each channel, the picture a reader of
-the seed's Figure 6 wants.
+time, and, per channel, how the command was formed (:func:`command_shares`), the picture a
+reader of the seed's Figure 6 wants:
+
+* ``dif`` / ``kf``: each controller's share of the fused information, **with the prior** (the
+  random-walk prediction from the last command, ``fused.prior.info``), which in steady state
+  holds about half of it;
+* ``switching``: the winner, the one controller whose proposal was sent (share 1);
+* ``priority``: each controller's weight in the ARIA resolver, from the strengths of the log
+  (``controllers.<name>.strength``), with the resolver's total strength as a line;
+* ``average``: the configured weights of the controllers that had an opinion.
+
+Waypoint and goal events (and collisions, aborts) are marked on the time axes.
 
 matplotlib is optional (the ``plot`` extra) and imported only when a plot is drawn, with the Agg
 backend (no display needed).
@@ -15,13 +25,21 @@ import math
 from pathlib import Path
 from typing import Any
 
-from navfusion.metrics import info_shares
+from navfusion.baselines import MIN_STRENGTH
 from navfusion.telemetry import Log, read_log
 
+PRIOR = "prior"
+"""Name of the prior's band in :func:`command_shares` (dif / kf)."""
 INSTALL_HINT = "pip install '.[plot]'  (or: pip install matplotlib)"
 DEFAULT_SIZE_PX = (1000, 1100)
 DPI = 100
-_COLORS = {"goal": "tab:green", "avoid": "tab:red", "corridor": "tab:blue", "flow": "tab:purple"}
+_COLORS = {"goal": "tab:green", "avoid": "tab:red", "corridor": "tab:blue", "flow": "tab:purple",
+           PRIOR: "0.75"}
+_EVENT_STYLE = {"goal_reached": ("tab:green", "--"), "waypoint": ("tab:green", "--"),
+                "collision": ("magenta", "-"), "aborted": ("tab:red", "-")}
+_SHARE_LABEL = {"dif": "share of\ninformation", "kf": "share of\ninformation",
+                "switching": "winner", "priority": "resolver\nweight",
+                "average": "weight"}
 
 
 class PlotUnavailable(ImportError):
@@ -65,6 +83,122 @@ def sonar_hits(log: Log, max_range_m: float = 4.9) -> list[tuple[float, float]]:
             oy = y + st * sx + ct * sy
             hits.append((ox + r * math.cos(th + sh), oy + r * math.sin(th + sh)))
     return hits
+
+
+def log_priorities(header: dict[str, Any]) -> dict[str, int]:
+    """Each controller's priority for ``switching`` / ``priority``: the header's
+    ``fusion.controllers.<name>.priority``, else the registry default."""
+    from navfusion.controllers import CONTROLLERS
+
+    out: dict[str, int] = {}
+    for name, c in ((header.get("fusion") or {}).get("controllers") or {}).items():
+        p = (c or {}).get("priority")
+        if p is None:
+            info = CONTROLLERS.get(name)
+            p = info.default_priority if info is not None else 0
+        out[name] = int(p)
+    return out
+
+
+def _info(c: dict[str, Any], ch: int) -> float:
+    i = (c.get("info") or [0.0, 0.0])[ch]
+    return 0.0 if i is None else float(i)
+
+
+def command_shares(
+    cycle: dict[str, Any],
+    channel: int,
+    method: str | None = None,
+    priorities: dict[str, int] | None = None,
+    weights: dict[str, float] | None = None,
+) -> dict[str, float]:
+    """How much each controller (and, for dif/kf, the prior, key :data:`PRIOR`) made the command
+    on ``channel`` (0 = v, 1 = omega) in one cycle record; the values sum to 1, or are all 0
+    when no controller had an opinion (the command is then 0 by rule).
+
+    ``method`` defaults to the record's ``fused.method``. dif/kf: information shares,
+    Y_j / (Y_prior + sum Y); switching: 1 for the winner (the highest-priority controller with
+    information, ties to the first listed, as :func:`navfusion.baselines.switching`);
+    priority: the weight of each controller in :func:`navfusion.baselines.priority_resolve`
+    from its logged strength; average: the fixed ``weights`` over those with information.
+    With these, sum(share * u) (u_prior for the prior) is the fused command.
+    """
+    ctrls = cycle.get("controllers") or {}
+    fused = cycle.get("fused") or {}
+    m = method or fused.get("method") or "dif"
+    names = list(ctrls)
+    infos = {n: _info(ctrls[n], channel) for n in names}
+    out = {n: 0.0 for n in names}
+    if m in ("dif", "kf"):
+        out[PRIOR] = 0.0
+    active = [n for n in names if infos[n] > 0.0]
+    if not active:
+        return out
+    prio = priorities or {}
+    if m in ("dif", "kf"):
+        pi = ((fused.get("prior") or {}).get("info") or [0.0, 0.0])[channel]
+        pi = 0.0 if pi is None else float(pi)
+        total = pi + sum(infos[n] for n in active)
+        for n in active:
+            out[n] = infos[n] / total
+        out[PRIOR] = pi / total
+    elif m == "switching":
+        best = None
+        for n in active:
+            if best is None or prio.get(n, 0) > prio.get(best, 0):
+                best = n
+        out[best] = 1.0  # type: ignore[index]
+    elif m == "priority":
+        levels: dict[int, list[tuple[str, float]]] = {}
+        for n in active:
+            st = ctrls[n].get("strength")
+            s = 1.0 if st is None else float(st[channel])
+            if s >= MIN_STRENGTH:
+                levels.setdefault(prio.get(n, 0), []).append((n, min(s, 1.0)))
+        used = 0.0
+        for p in sorted(levels, reverse=True):
+            if used >= 1.0:
+                break
+            ssum = sum(s for _, s in levels[p])
+            add = min(min(ssum, 1.0), 1.0 - used)
+            for n, s in levels[p]:
+                out[n] = add * s / ssum
+            used += add
+        if used > 0.0:
+            for n in out:
+                out[n] /= used
+    else:
+        wts = weights or {}
+        ws = {n: float(wts.get(n, 1.0)) for n in active}
+        tot = sum(w for w in ws.values() if w > 0.0)
+        if tot > 0.0:
+            for n, w in ws.items():
+                out[n] = w / tot if w > 0.0 else 0.0
+    return out
+
+
+def _event_label(e: dict[str, Any]) -> str:
+    kind = e.get("kind", "")
+    if kind in ("goal_reached", "waypoint"):
+        if e.get("final", True) is False and e.get("index") is not None:
+            return f"wp {int(e['index']) + 1}"
+        return "goal"
+    return "abort" if kind == "aborted" else kind
+
+
+def _mark_events(axes: list[Any], events: list[dict[str, Any]]) -> None:
+    """Vertical lines at the goal / waypoint / collision / abort events (t in s), labelled
+    above the first axis."""
+    for e in events:
+        style = _EVENT_STYLE.get(e.get("kind", ""))
+        if style is None or e.get("t") is None:
+            continue
+        t = float(e["t"])
+        for a in axes:
+            a.axvline(t, color=style[0], ls=style[1], lw=1.0, alpha=0.8, zorder=5)
+        axes[0].annotate(_event_label(e), (t, 1.0), xycoords=("data", "axes fraction"),
+                         xytext=(0, 2), textcoords="offset points", ha="center", va="bottom",
+                         fontsize=7, color=style[0])
 
 
 def plot_log(
@@ -142,6 +276,10 @@ def plot_log(
         for n in c.get("controllers") or {}:
             if n not in names:
                 names.append(n)
+    prios = log_priorities(header)
+    weights = {n: float((c or {}).get("weight", 1.0)) for n, c in
+               ((header.get("fusion") or {}).get("controllers") or {}).items()}
+    bands = [*names, PRIOR] if method in ("dif", "kf") else names
     ax_v = fig.add_subplot(gs[1])
     ax_w = fig.add_subplot(gs[2], sharex=ax_v)
     ax_sv = fig.add_subplot(gs[3], sharex=ax_v)
@@ -154,22 +292,30 @@ def plot_log(
         ax_w.plot(ts, [(c.get("fused") or {}).get("u", [0, 0])[1] for c in cycles],
                   color="tab:gray", lw=0.8, ls=":", label="omega fused")
         for axs, ch in ((ax_sv, 0), (ax_sw, 1)):
-            shares = [info_shares(c, ch) for c in cycles]
-            ys = [[s.get(n, 0.0) for s in shares] for n in names]
-            axs.stackplot(ts, ys, labels=names,
-                          colors=[_COLORS.get(n, f"C{i}") for i, n in enumerate(names)],
-                          alpha=0.8)
-            axs.set_ylim(0, 1)
+            shares = [command_shares(c, ch, method or None, prios, weights) for c in cycles]
+            ys = [[s.get(n, 0.0) for s in shares] for n in bands]
+            labels = ["prior (last command)" if n == PRIOR else n for n in bands]
+            axs.stackplot(ts, ys, labels=labels,
+                          colors=[_COLORS.get(n, f"C{i}") for i, n in enumerate(bands)],
+                          alpha=0.8, step="post" if method == "switching" else None)
+            if method == "priority":
+                axs.plot(ts, [((c.get("fused") or {}).get("strength") or [0, 0])[ch]
+                              for c in cycles], color="k", lw=0.8, label="total strength")
+            axs.set_ylim(0, 1.05 if method == "priority" else 1)
+        _mark_events([ax_v, ax_w, ax_sv, ax_sw], log.events)
+    ch_label = _SHARE_LABEL.get(method, "share")
     ax_v.set_ylabel("v (m/s)")
     ax_w.set_ylabel("omega (rad/s)")
-    ax_sv.set_ylabel("share of\ninfo on v")
-    ax_sw.set_ylabel("share of\ninfo on omega")
+    ax_sv.set_ylabel(f"{ch_label}\non v")
+    ax_sw.set_ylabel(f"{ch_label}\non omega")
     ax_sw.set_xlabel("t (s)")
     for a in (ax_v, ax_w):
         a.grid(True, alpha=0.3)
         a.legend(loc="upper right", fontsize=7)
     if names:
-        ax_sv.legend(loc="upper right", fontsize=7, ncol=len(names))
+        n_leg = len(bands) + (1 if method == "priority" else 0)
+        ax_sv.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=7, ncol=n_leg,
+                     frameon=False, borderaxespad=0.1)
     out = Path(out_path)
     fig.savefig(out, dpi=DPI)
     plt.close(fig)

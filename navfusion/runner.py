@@ -8,8 +8,10 @@ The loop body is exactly::
     log.cycle(rec.to_json())          # design.md "cycle" record, flushed
 
 Stop conditions: the last waypoint reached (``goal_reached``), the mission timeout, a stall
-longer than ``limits.stall_abort_s``, a collision (simulation), the link lost without a
-successful reconnection, Ctrl-C (``interrupted``), or any error. Every path out stops the robot
+longer than ``limits.stall_abort_s``, no fresh front sonar reading for ``limits.blind_abort_s``
+(``blind``; a ``blind`` event is logged when it starts), a collision (simulation), the link lost
+without a successful reconnection, Ctrl-C or SIGTERM (``interrupted``; the CLI turns SIGTERM
+into a KeyboardInterrupt), or any error. Every path out stops the robot
 and closes the connection (``finally``), logs an ``aborted`` event with the reason when the goal
 was not reached, and writes the summary.
 
@@ -29,6 +31,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from navfusion.limits import FRONT_LIMIT_SONARS
 from navfusion.loop import build_loop
 from navfusion.metrics import info_shares, summarize
 from navfusion.mission import Mission
@@ -49,12 +52,17 @@ RECONNECT_WAIT_S = 10.0
 SIP_WAIT_S = 1.0
 """Longest wait for one SIP before checking the link again (s)."""
 
+BLIND_EVENT_CYCLES = 2
+"""The ``blind`` event is logged when a blind spell (no fresh front sonar reading) reaches this
+many cycles: the first SIP of a run normally comes before any sonar has fired. The abort time
+``limits.blind_abort_s`` counts from the spell's first cycle (the event's ``since``)."""
+
 
 @dataclass(frozen=True)
 class RunResult:
     """How a run ended: ``outcome`` (``goal_reached``, ``timeout``, ``collision``, ``stall``,
-    ``estop``, ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the summary
-    figures and the log path (None if no file was written)."""
+    ``estop``, ``blind``, ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the
+    summary figures and the log path (None if no file was written)."""
 
     outcome: str
     reason: str | None
@@ -126,6 +134,34 @@ def header_record(mission: Mission, robot: Any, extra: dict[str, Any] | None = N
     return rec
 
 
+class OutputError(Exception):
+    """The log or capture file cannot be written; raised before anything is connected.
+
+    Attributes:
+        what: ``"log"`` or ``"capture"``.
+        path: the file.
+        reason: why (the OS error text).
+    """
+
+    def __init__(self, what: str, path: str, reason: str) -> None:
+        super().__init__(f"cannot write the {what} file {path}: {reason}")
+        self.what = what
+        self.path = path
+        self.reason = reason
+
+
+def blind_sonars(rec: dict[str, Any]) -> list[int] | None:
+    """The front sonars (2..5) without a fresh reading in a cycle record (``rec.to_json()``),
+    or None if at least one of them has one (the robot is not blind)."""
+    sonar = rec.get("sonar") or []
+    stale = set(rec.get("stale_sonars") or ())
+    fresh = [
+        i for i in FRONT_LIMIT_SONARS
+        if i < len(sonar) and sonar[i] is not None and i not in stale
+    ]
+    return None if fresh else list(FRONT_LIMIT_SONARS)
+
+
 class _Stop(Exception):
     def __init__(self, outcome: str, reason: str) -> None:
         super().__init__(reason)
@@ -182,18 +218,21 @@ def run_loop(
                 continue
             log_event(kind, t, detail)
 
-    unsubscribe = robot.on_event(robot_event)
+    unsubscribe: Callable[[], None] = lambda: None  # noqa: E731
     outcome, reason = "error", "the run did not start"
     cycles = 0
     failure: Exception | None = None
     wps = mission.waypoints
     x0, y0, th0 = mission.start.x, mission.start.y, mission.start.theta
     try:
+        unsubscribe = robot.on_event(robot_event)
         writer.header(**header_record(mission, robot, header_extra))
         loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m)
         robot.enable_motors()
         wp = 0
         stall_since: float | None = None
+        blind_since: float | None = None
+        blind_cycles = 0
         collisions0: int | None = None
         first = True
         t = 0.0
@@ -227,14 +266,15 @@ def run_loop(
             tr = truth() if truth is not None else None
             if tr is not None:
                 extra["true_pose"] = tr["true_pose"]
-            writer.cycle(rec.to_json(), **extra)
+            rec_json = rec.to_json()
+            writer.cycle(rec_json, **extra)
             cycles += 1
             if progress is not None:
                 g = wps[wp]
                 progress({
                     "t": t, "waypoint": wp, "waypoints": len(wps),
                     "distance_m": math.hypot(g.x - state.x, g.y - state.y),
-                    "v": rec.cmd[0], "w": rec.cmd[1], "shares": info_shares(rec.to_json()),
+                    "v": rec.cmd[0], "w": rec.cmd[1], "shares": info_shares(rec_json),
                 })
             if rec.goal_reached:
                 robot.stop()
@@ -260,12 +300,28 @@ def run_loop(
                     raise _Stop("stall", f"wheels stalled for {t - stall_since:.1f} s")
             else:
                 stall_since = None
+            blind = blind_sonars(rec_json)
+            if blind is None:
+                blind_since, blind_cycles = None, 0
+            else:
+                blind_since = t if blind_since is None else blind_since
+                blind_cycles += 1
+                if blind_cycles == BLIND_EVENT_CYCLES:
+                    log_event("blind", t, f"no fresh front sonar reading since t = "
+                              f"{blind_since:.1f} s: speed capped at "
+                              f"{mission.limits.blind_speed_m_s:g} m/s",
+                              stale_sonars=blind, since=blind_since)
+                if t - blind_since >= mission.limits.blind_abort_s:
+                    raise _Stop("blind", f"no fresh front sonar reading (sonars "
+                                f"{', '.join(map(str, blind))}) for {t - blind_since:.1f} s")
             if t >= mission.limits.timeout_s:
                 raise _Stop("timeout", f"goal not reached within {mission.limits.timeout_s:g} s")
     except _Stop as stop:
         outcome, reason = stop.outcome, stop.reason
-    except KeyboardInterrupt:
-        outcome, reason = "interrupted", "Ctrl-C"
+    except KeyboardInterrupt as exc:
+        # the CLI's signal handler says which signal it was ("SIGINT", "SIGTERM")
+        sig = exc.args[0] if exc.args and isinstance(exc.args[0], str) else None
+        outcome, reason = "interrupted", sig or "Ctrl-C"
     except LinkLost as exc:
         outcome, reason = "link_lost", str(exc)
     except P2dxError as exc:
@@ -305,8 +361,35 @@ def _stop_and_close(robot: Any) -> None:
 
 
 def open_writer(mission: Mission) -> TelemetryWriter:
-    """The telemetry writer of a mission (in memory only if it has no log path)."""
-    return TelemetryWriter(Path(mission.log) if mission.log else None)
+    """The telemetry writer of a mission (in memory only if it has no log path).
+
+    Raises:
+        OutputError: the log file cannot be created.
+    """
+    try:
+        return TelemetryWriter(Path(mission.log) if mission.log else None)
+    except OSError as exc:
+        raise OutputError("log", str(mission.log), exc.strerror or str(exc)) from None
+
+
+def check_capture(path: str | None) -> None:
+    """Fail before connecting if the capture file cannot be written (it is created by
+    :meth:`p2dx.robot.Robot.connect`; a file this check creates is removed again).
+
+    Raises:
+        OutputError: the capture file cannot be created.
+    """
+    if not path:
+        return
+    p = Path(path)
+    existed = p.exists()
+    try:
+        with open(p, "ab"):
+            pass
+    except OSError as exc:
+        raise OutputError("capture", str(path), exc.strerror or str(exc)) from None
+    if not existed:
+        p.unlink(missing_ok=True)
 
 
 def run_mission(
@@ -315,14 +398,18 @@ def run_mission(
     progress: ProgressFn | None = None,
     on_event: EventFn | None = None,
     connect_kwargs: dict[str, Any] | None = None,
+    header_extra: dict[str, Any] | None = None,
 ) -> RunResult:
     """Connect to the mission's robot in real time and run the mission.
 
     ``port: mock`` runs the in-process mock robot (in the mission's world, at its start pose)
     in real time; any other port (device, ``socket://``, a pty from ``navfusion mock --pty``)
-    is opened with :meth:`p2dx.robot.Robot.connect`.
+    is opened with :meth:`p2dx.robot.Robot.connect`. The log and capture files are opened
+    (checked) first, so an unwritable path fails before a byte is sent to the robot.
+    ``header_extra`` adds fields to the log header (the CLI: where the port came from).
 
     Raises:
+        OutputError: the log or capture file cannot be written (nothing was connected).
         TransportError, SyncError: the robot could not be reached (nothing moved).
     """
     from p2dx.clock import MonotonicClock
@@ -332,19 +419,30 @@ def run_mission(
     kw = dict(connect_kwargs or {})
     truth: TruthFn | None = None
     extra: dict[str, Any] = {}
-    if mission.robot.is_mock:
-        from navfusion.sim import realtime_mock
-
-        transport, truth, extra = realtime_mock(mission)
-        robot = Robot.connect(transport, mission.robot.baud, model=mission.robot.model,
-                              clock=clock, capture=mission.capture, **kw)
-    else:
-        robot = Robot.connect(mission.robot.port, mission.robot.baud, model=mission.robot.model,
-                              clock=clock, capture=mission.capture, **kw)
+    check_capture(mission.capture)
+    log_existed = bool(mission.log) and Path(str(mission.log)).exists()
+    writer = open_writer(mission)
     try:
-        writer = open_writer(mission)
+        if mission.robot.is_mock:
+            from navfusion.sim import realtime_mock
+
+            transport, truth, extra = realtime_mock(mission)
+            robot = Robot.connect(transport, mission.robot.baud, model=mission.robot.model,
+                                  clock=clock, capture=mission.capture, **kw)
+        else:
+            robot = Robot.connect(mission.robot.port, mission.robot.baud,
+                                  model=mission.robot.model, clock=clock,
+                                  capture=mission.capture, **kw)
     except BaseException:
-        _stop_and_close(robot)
+        writer.close()
+        if writer.path is not None and not log_existed:  # leave no empty log behind
+            writer.path.unlink(missing_ok=True)
         raise
-    return run_loop(mission, robot, clock, writer, header_extra=extra, truth=truth,
-                    progress=progress, on_event=on_event)
+    extra.update(header_extra or {})
+    try:
+        return run_loop(mission, robot, clock, writer, header_extra=extra, truth=truth,
+                        progress=progress, on_event=on_event)
+    except BaseException:  # run_loop stops and closes on every path; this covers its first line
+        _stop_and_close(robot)
+        writer.close()
+        raise

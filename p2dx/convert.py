@@ -7,6 +7,7 @@ sonar is kept with its time, since a SIP carries only the readings fired that cy
 
 from __future__ import annotations
 
+import logging
 import math
 
 from p2dx.conventions import SONAR_COUNT
@@ -15,8 +16,11 @@ from p2dx.protocol._fast import frozen_builder
 from p2dx.protocol.sip import Sip
 from p2dx.state import RobotState
 
+log = logging.getLogger("p2dx.convert")
+
 _WRAP = 0x8000
 _HALF = 0x1000
+_SIGN15 = 0x4000
 _DECIDEG = math.pi / 1800.0
 """rad/s per ROTVEL unit (0.1 deg/s)."""
 
@@ -27,6 +31,22 @@ _NONE_FIRED: frozenset[int] = frozenset()
 
 _build_state = frozen_builder(RobotState)
 """Positional RobotState constructor (hot path; same object as RobotState(...))."""
+
+
+def signed15(v15: int) -> int:
+    """A 15-bit position counter read as a signed value (raw units): ``0x4000..0x7FFF`` are
+    negative, as ARIA reads the first SIP (pioneer-protocol.md §5.1: YPOS 64504 → −1032)."""
+    v15 &= 0x7FFF
+    return v15 - _WRAP if v15 >= _SIGN15 else v15
+
+
+RESET_TIMEOUT_SIPS = 5
+"""SIPs to wait, after SETO, for one whose counters show the reset (then re-origin anyway)."""
+
+NEAR_ORIGIN_M = 0.5
+"""After SETO, a SIP that does not jump towards the origin is still taken as the new origin
+when the pose before it was within this distance (m, L1) of the origin: old and new counters
+cannot be told apart there, and both are the robot's own counters."""
 
 
 def unwrap_delta(prev15: int, now15: int) -> int:
@@ -45,9 +65,19 @@ def unwrap_delta(prev15: int, now15: int) -> int:
 class SipConverter:
     """Turns successive raw SIPs into :class:`RobotState` values in SI units.
 
-    Position: the first SIP sets the origin at its raw counters (like ARIA, which starts from
-    the robot's reported position); later SIPs add the 15-bit wrapped deltas of
-    :func:`unwrap_delta`, so the pose keeps counting past the 27.5 m (p2dx) counter range.
+    Position: the first SIP's counters are read as signed 15-bit values (:func:`signed15`,
+    like ARIA, which starts from the robot's reported position: 0x7BF8 is −1032 units, not
+    +31736); later SIPs add the 15-bit wrapped deltas of :func:`unwrap_delta`, so the pose
+    keeps counting past the 27.5 m (p2dx) counter range.
+
+    After SETO (:meth:`reset_odometry`) the SIPs already on the wire still carry the old
+    counters, and the robot's counters then drop to about 0, a jump that the wrap rule would
+    read as −27.5 m + x (for good). So a reset is *pending*: the pose keeps following the old
+    counters until a SIP whose signed counters are both within ±0x1000 of 0 arrives; that
+    SIP re-origins the pose at its signed counters (the robot's new odometry), if they jumped
+    towards the origin or the robot was already within :data:`NEAR_ORIGIN_M`. If none
+    arrives within :data:`RESET_TIMEOUT_SIPS` SIPs (the SETO was lost, or the robot does not
+    reset its counters), the pose is re-originated at 0 at the SIP that arrives (logged).
     """
 
     def __init__(self, params: ModelParams, sonar_count: int = SONAR_COUNT) -> None:
@@ -58,6 +88,12 @@ class SipConverter:
         """Sonar readings with a transducer number >= sonar_count (counted, not used)."""
         self._x15: int | None = None
         self._y15 = 0
+        self._reset_left = 0
+        """SIPs still to wait for the counters to show a SETO (0: no reset pending)."""
+        self._reset_timeout = RESET_TIMEOUT_SIPS
+        self._near_units = NEAR_ORIGIN_M * 1000.0 / params.dist_conv_factor
+        self.resets_timed_out = 0
+        """Resets that re-originated at the timeout (no SIP near the origin arrived)."""
         self._x_units = 0
         self._y_units = 0
         self._ranges: list[float | None] = [None] * sonar_count
@@ -70,9 +106,52 @@ class SipConverter:
         self._rad_per_unit = params.angle_conv_factor
         self._half_diff = params.diff_conv_factor / 2.0
 
-    def reset_odometry(self) -> None:
-        """Forget the accumulated position (after SETO or a reconnect)."""
-        self._x15 = None
+    def reset_odometry(self, timeout_sips: int = RESET_TIMEOUT_SIPS) -> None:
+        """A SETO was sent: re-origin at the first SIP whose counters show it (class doc).
+
+        Until then (at most ``timeout_sips`` SIPs, >= 1) the pose follows the old counters.
+        """
+        if self._x15 is None:
+            return  # no SIP yet: the first one is read as signed counters anyway
+        self._reset_timeout = self._reset_left = max(1, int(timeout_sips))
+
+    @property
+    def reset_pending(self) -> bool:
+        """True between :meth:`reset_odometry` and the SIP that re-origins the pose."""
+        return self._reset_left > 0
+
+    def _shows_reset(self, sx: int, sy: int, dx: int, dy: int) -> bool:
+        """Whether signed counters (sx, sy), a change (dx, dy) from the previous SIP, are the
+        robot's counters after the SETO rather than an old SIP still on the wire."""
+        if not (-_HALF <= sx <= _HALF and -_HALF <= sy <= _HALF):
+            return False
+        to_origin = abs(sx) + abs(sy)
+        if to_origin < abs(dx) + abs(dy):
+            return True  # a jump towards the origin: the counters were reset
+        # No jump: either an old SIP, or the robot was already near the origin, when old and
+        # new counters cannot be told apart (accepting is then right: they are its counters).
+        px, py = sx - dx, sy - dy
+        return abs(px) + abs(py) <= self._near_units
+
+    def _reorigin(self, x15: int, y15: int) -> None:
+        dx = unwrap_delta(self._x15, x15)  # type: ignore[arg-type]
+        dy = unwrap_delta(self._y15, y15)
+        sx, sy = signed15(x15), signed15(y15)
+        if self._shows_reset(sx, sy, dx, dy):
+            self._x_units, self._y_units = sx, sy
+            self._reset_left = 0
+            return
+        self._reset_left -= 1
+        if self._reset_left:
+            self._x_units += dx  # still the old counters
+            self._y_units += dy
+            return
+        self.resets_timed_out += 1
+        log.warning(
+            "odometry reset: no SIP near the origin within %d SIPs after SETO (counters "
+            "x=%d y=%d units); re-origin at this SIP",
+            self._reset_timeout, sx, sy,
+        )
         self._x_units = self._y_units = 0
 
     def update(self, sip: Sip, t: float) -> RobotState:
@@ -80,7 +159,10 @@ class SipConverter:
         x15 = sip.xpos & 0x7FFF
         y15 = sip.ypos & 0x7FFF
         if self._x15 is None:
-            self._x_units, self._y_units = x15, y15
+            self._x_units = x15 - _WRAP if x15 >= _SIGN15 else x15
+            self._y_units = y15 - _WRAP if y15 >= _SIGN15 else y15
+        elif self._reset_left:
+            self._reorigin(x15, y15)
         else:
             # unwrap_delta, inlined (hot path)
             dx = x15 - self._x15

@@ -29,3 +29,7 @@ class LinkLost(P2dxError):
 
 class CommandError(P2dxError, ValueError):
     """A command argument is outside what the robot model accepts."""
+
+
+class UnknownModel(P2dxError, ValueError):
+    """A robot model name that is not in the packaged table; the message lists the known ones."""

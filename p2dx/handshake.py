@@ -17,7 +17,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from p2dx.errors import LinkClosed, SyncError, TransportError
+from p2dx.errors import LinkClosed, SyncError, TransportError, UnknownModel
 from p2dx.linkio import LinkIO, hexdump
 from p2dx.params import ModelParams, known_models, model_params
 from p2dx.protocol.commands import BAUD_CODES, Cmd, encode_command
@@ -58,18 +58,29 @@ class HandshakeResult:
 
 
 def choose_params(identity: Identity, model: str | None) -> tuple[ModelParams, str | None]:
-    """Model parameters: ``model`` if given, else the SYNC2 subclass, else p2dx with a warning."""
+    """Model parameters: ``model`` if given, else the SYNC2 subclass, else p2dx with a warning.
+
+    The warning (also :attr:`HandshakeResult.model_warning`, ``Robot.model_warning`` and a
+    ``model_fallback`` event) names the subclass. A ``-sh`` subclass (ARCOS "SH" firmware)
+    is deliberately not mapped to its base model: ARIA's ``p3dx-sh.p`` reads positions and
+    velocities in mm (DistConvFactor 1.0, not p3dx's 0.485), and no SH unit is verified here.
+    """
     if model:
         return model_params(model), None
     sub = (identity.subclass or "").strip().lower()
     try:
         return model_params(sub), None
-    except KeyError:
+    except UnknownModel:
         msg = (
             f"robot subclass {identity.subclass!r} is unknown "
             f"(known: {', '.join(known_models())}); "
             "using p2dx conversion factors (pass model=... to choose)"
         )
+        if sub.endswith("-sh"):
+            msg += (
+                "; SH (ARCOS) firmware reports other units than its base model "
+                "(ARIA's p3dx-sh.p: 1 mm per position unit) and is unverified with this driver"
+            )
         log.warning(msg)
         return model_params("p2dx"), msg
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 
+from p2dx.errors import UnknownModel
+
 
 @dataclass(frozen=True, slots=True)
 class SonarPose:
@@ -66,12 +68,13 @@ def model_params(name: str) -> ModelParams:
     """Return the parameters of model ``name`` (case-insensitive, e.g. ``p2dx``, ``P3DX``).
 
     Raises:
-        KeyError: the model is unknown; the message lists the known ones.
+        UnknownModel: (a :class:`~p2dx.errors.P2dxError` and a ValueError) the model is
+            unknown or not a string; the message lists the known ones.
     """
-    key = name.strip().lower()
+    key = name.strip().lower() if isinstance(name, str) else None
     table = _table()
     if key not in table:
-        raise KeyError(f"unknown robot model {name!r}; known: {', '.join(known_models())}")
+        raise UnknownModel(f"unknown robot model {name!r}; known: {', '.join(known_models())}")
     d = table[key]
     poses = tuple(
         SonarPose(x / 1000.0, y / 1000.0, math.radians(h)) for x, y, h in d["sonar_poses_mm_deg"]
@@ -97,10 +100,11 @@ def model_params(name: str) -> ModelParams:
 
 
 def params_for_subclass(subclass: str | None, default: str = "p2dx") -> ModelParams:
-    """Parameters for a SYNC2 subclass string, falling back to ``default`` when unknown."""
+    """Parameters for a SYNC2 subclass string, falling back to ``default`` when unknown
+    (silently: the Robot's handshake reports a fallback, see ``Robot.model_warning``)."""
     if subclass:
         try:
             return model_params(subclass)
-        except KeyError:
+        except UnknownModel:
             pass
     return model_params(default)

@@ -13,19 +13,25 @@ One logic path (:class:`p2dx.session.Session`), two pumps:
 
 Safety (docs/driver.md): PULSE after 500 ms of silence and VEL/RVEL re-sent every 500 ms, so
 the firmware watchdog never trips while the host is alive; a host-side dead-man zeroes the
-velocity when the application stops calling :meth:`Robot.set_velocity` for ``deadman_s``;
-no SIP for ``link_timeout_s`` → ``link_lost`` event, :class:`~p2dx.errors.LinkLost` for
-waiters, reconnection with capped exponential backoff, motors left disabled. Every exit path
-sends VEL 0, RVEL 0, ENABLE 0, CLOSE int 1 and closes the port: :meth:`close`, context exit,
-exceptions, interpreter exit (atexit), and at a link loss (best effort, before the port is
-closed). :meth:`close` is safe from another thread and wins over a reconnect in progress
-(the handshake is cancelled through :class:`~p2dx.linkio.LinkIO`; packets never interleave).
+velocity when the application stops calling :meth:`Robot.set_velocity` for ``deadman_s``,
+and stops a MOVE/HEAD/DHEAD (or any motion the SIPs show) when the application makes no call
+at all for ``deadman_s``; no SIP for ``link_timeout_s`` → ``link_lost`` event,
+:class:`~p2dx.errors.LinkLost` for waiters, reconnection with capped exponential backoff,
+motors left disabled. These exit paths send VEL 0, RVEL 0, ENABLE 0, CLOSE int 1 and close
+the port: :meth:`close`, context exit, exceptions, interpreter exit (atexit), SIGTERM (with
+``handle_sigterm=True``, the default: SIGTERM then raises ``SystemExit(143)`` in the main
+thread, so the paths above run), and a link loss (best effort, before the port is closed).
+SIGKILL, a power cut or a crash of the interpreter itself cannot be caught: the firmware
+watchdog (2 s) is then the last line of defence. :meth:`close` is safe from another thread
+and wins over a reconnect in progress (the handshake is cancelled through
+:class:`~p2dx.linkio.LinkIO`; packets never interleave).
 """
 
 from __future__ import annotations
 
 import atexit
 import logging
+import signal
 import threading
 import weakref
 from collections import deque
@@ -37,10 +43,9 @@ from p2dx.clock import Clock, MonotonicClock, SimClock
 from p2dx.errors import LinkLost, P2dxError, TransportError
 from p2dx.handshake import HandshakeResult, handshake
 from p2dx.linkio import Cancelled, LinkIO
-from p2dx.params import ModelParams
-from p2dx.protocol.commands import Cmd, encode_command
+from p2dx.params import ModelParams, model_params
 from p2dx.protocol.sip import Config, Identity
-from p2dx.session import Event, LinkStats, Session
+from p2dx.session import Event, LinkStats, Session, shutdown_packets
 from p2dx.state import RobotState
 from p2dx.transport_base import Transport
 
@@ -58,6 +63,69 @@ def _close_all_at_exit() -> None:
 
 
 atexit.register(_close_all_at_exit)
+
+SIGTERM_EXIT = 143
+"""The ``SystemExit`` code raised by the SIGTERM handler (128 + 15, as shells report it)."""
+
+
+class _SigtermGuard:
+    """The library's SIGTERM handler, shared by every open Robot (reference counted).
+
+    Installed only from the main thread and only over SIG_DFL (an application's or the CLI's
+    own handler always wins); restored to what was there when the last holder releases it.
+    The handler raises ``SystemExit(143)`` once; further SIGTERMs while the process unwinds are
+    ignored, so they cannot cut the closing packets short.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self.holders = 0
+        self.installed = False
+        self.fired = False
+        self._previous: Any = None
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.fired:
+            return
+        self.fired = True
+        log.warning("SIGTERM: stopping and closing the robot before exit")
+        raise SystemExit(SIGTERM_EXIT)
+
+    def acquire(self) -> bool:
+        """Hold the handler (install it if possible); True if this call holds it."""
+        if threading.current_thread() is not threading.main_thread():
+            return False
+        with self._lock:
+            if not self.installed:
+                try:
+                    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+                        return False
+                    self._previous = signal.signal(signal.SIGTERM, self._handler)
+                except (ValueError, OSError):  # pragma: no cover - no signals here
+                    return False
+                self.installed = True
+                self.fired = False
+            self.holders += 1
+            return True
+
+    def release(self) -> None:
+        """Drop one hold; the last one restores the previous handler (main thread only; from
+        another thread the handler stays until a later release in the main thread)."""
+        with self._lock:
+            self.holders = max(0, self.holders - 1)
+            if self.holders or not self.installed:
+                return
+            if threading.current_thread() is not threading.main_thread():
+                return
+            try:
+                if signal.getsignal(signal.SIGTERM) == self._handler:
+                    signal.signal(signal.SIGTERM, self._previous)
+            except (ValueError, OSError, TypeError):  # pragma: no cover
+                pass
+            self.installed = False
+
+
+_SIGTERM = _SigtermGuard()
 
 SipCallback = Callable[[RobotState], None]
 EventCallback = Callable[[Event], None]
@@ -188,7 +256,9 @@ class Robot:
         read_slice_s: float = 0.05,
         own_capture: bool = False,
         callback_queue: int = 16,
+        sigterm_held: bool = False,
     ) -> None:
+        self._sigterm_held = False  # taken over at the end (connect releases it on failure)
         self._io = io
         self._clock = io.clock
         self._opener = opener
@@ -228,7 +298,7 @@ class Robot:
         with self._lock:
             self._session.note_tx(io.bytes_out, self._clock.now())
             self._consume(result.early, self._clock.now())
-        self._emit([Event("connected", self._clock.now(), self._describe())])
+        self._emit([Event("connected", self._clock.now(), self._describe()), *self._fallback()])
         if self._threaded:
             self._thread = threading.Thread(target=self._run, name="p2dx-reader", daemon=True)
             self._thread.start()
@@ -237,6 +307,7 @@ class Robot:
                     target=self._safety_run, name="p2dx-deadman", daemon=True
                 )
                 self._safety.start()
+        self._sigterm_held = sigterm_held
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -264,6 +335,7 @@ class Robot:
         mock_options: dict[str, Any] | None = None,
         dislodge: bool = True,
         callback_queue: int = 16,
+        handle_sigterm: bool = True,
     ) -> Robot:
         """Open ``port``, run the handshake and return a connected Robot (motors disabled).
 
@@ -296,12 +368,62 @@ class Robot:
                 baud (serial only); after more than 3, OPEN int 1 before each further SYNC.
             callback_queue: real-time mode: SIPs held for ``on_sip`` callbacks that fall
                 behind; beyond it the oldest is dropped (``stats().callback_sips_dropped``).
+            handle_sigterm: called from the main thread while SIGTERM has its default action
+                (kill without cleanup), install a handler that raises ``SystemExit(143)``, so
+                context managers, ``finally`` blocks and atexit stop and close the robot. An
+                existing handler (the CLI's, the application's, SIG_IGN) is left alone. The
+                previous handler is restored when the last open Robot closes.
 
         Raises:
+            UnknownModel: ``model`` is not a known model (nothing is opened or sent).
             TransportError: the port cannot be opened (with a hint).
             SyncError: the handshake failed (``stage`` says where).
         """
+        if model is not None:
+            model_params(model)  # UnknownModel before the port is opened: no byte is sent
         clock = clock if clock is not None else MonotonicClock()
+        held = _SIGTERM.acquire() if handle_sigterm else False
+        try:
+            return cls._connect(
+                port, baud, model, clock, capture, held,
+                deadman_s=deadman_s, link_timeout_s=link_timeout_s, reconnect=reconnect,
+                reconnect_attempts=reconnect_attempts, backoff_s=backoff_s, vel2=vel2,
+                preamble=preamble, baud_sweep=baud_sweep, switch_baud=switch_baud, tries=tries,
+                sync_timeout_s=sync_timeout_s, reopen=reopen, threaded=threaded,
+                mock_options=mock_options, dislodge=dislodge, callback_queue=callback_queue,
+            )
+        except BaseException:
+            if held:
+                _SIGTERM.release()
+            raise
+
+    @classmethod
+    def _connect(
+        cls,
+        port: str | Transport,
+        baud: int,
+        model: str | None,
+        clock: Clock,
+        capture: str | Path | Any | None,
+        sigterm_held: bool,
+        *,
+        deadman_s: float | None,
+        link_timeout_s: float,
+        reconnect: bool,
+        reconnect_attempts: int | None,
+        backoff_s: tuple[float, float],
+        vel2: bool,
+        preamble: bool | None,
+        baud_sweep: bool,
+        switch_baud: bool,
+        tries: int,
+        sync_timeout_s: float,
+        reopen: Callable[[], Transport] | None,
+        threaded: bool | None,
+        mock_options: dict[str, Any] | None,
+        dislodge: bool,
+        callback_queue: int,
+    ) -> Robot:
         if isinstance(port, str):
             port_s = port
 
@@ -352,10 +474,11 @@ class Robot:
                 handshake_options=hs_opts,
                 own_capture=own,
                 callback_queue=callback_queue,
+                sigterm_held=sigterm_held,
             )
         except BaseException:  # the robot is open: never leave it so
             try:
-                io.write_all(_SHUTDOWN, final=True)
+                io.write_all(shutdown_packets(), final=True)
             except Exception:
                 pass
             _safe_close(io.transport)
@@ -373,6 +496,10 @@ class Robot:
             stats=self.stats_total,
             **self._opts,  # type: ignore[arg-type]
         )
+
+    def _fallback(self) -> list[Event]:
+        w = self._result.model_warning
+        return [Event("model_fallback", self._clock.now(), w)] if w else []
 
     def _describe(self) -> str:
         r = self._result
@@ -394,6 +521,20 @@ class Robot:
     def identity(self) -> Identity:
         """SYNC2 identity (name, class, subclass)."""
         return self._result.identity
+
+    @property
+    def model_warning(self) -> str | None:
+        """Why the parameters in use are a fallback (the SYNC2 subclass is unknown, so p2dx
+        factors are used), or None when they match the robot (or ``model=`` chose them).
+
+        Also logged and recorded as a ``model_fallback`` event at connect and reconnect."""
+        return self._result.model_warning
+
+    @property
+    def odometry_reset_pending(self) -> bool:
+        """True after :meth:`reset_odometry` until a SIP shows the robot's reset counters
+        (meanwhile ``state.x`` / ``state.y`` still follow the old origin)."""
+        return self._session.converter.reset_pending
 
     @property
     def config(self) -> Config | None:
@@ -422,7 +563,11 @@ class Robot:
 
     @property
     def motors_enabled(self) -> bool:
-        """True after :meth:`enable_motors` (the client's request; see ``state.motors_enabled``)."""
+        """True after :meth:`enable_motors`: the client's request, not the robot's report.
+
+        ``state.motors_enabled`` is SIP FLAGS bit 0 as the robot sends it (AROS/ARCOS and
+        MobileSim; unverified on P2OS, whose manuals call that word PTU: pioneer-protocol.md
+        §4.2, §7)."""
         return self._session.motors_requested
 
     @property
@@ -490,11 +635,13 @@ class Robot:
         """
         epoch = self._loss_epoch
         deadline = self._clock.now() + timeout_s
+        self._touch()
         while True:
             with self._lock:
                 self._check_waitable(epoch)
                 if self._sip_count > self._returned and self._session.state is not None:
                     self._returned = self._sip_count
+                    self._session.touch(self._clock.now())
                     return self._session.state
                 left = deadline - self._clock.now()
                 if left <= 0:
@@ -533,6 +680,22 @@ class Robot:
             else:
                 self._pump_once(min(left, self._slice))
 
+    def _touch(self) -> None:
+        with self._lock:
+            if not self._closed:
+                self._session.touch(self._clock.now())
+
+    def keepalive(self) -> None:
+        """Tell the dead-man the application is alive: renews a held velocity and lets a
+        MOVE / HEAD / DHEAD go on for another ``deadman_s`` (sends nothing; the link's own
+        keep-alive is automatic). Any command or :meth:`wait_sip` also counts for position
+        commands; only :meth:`set_velocity` and this renew a held velocity.
+
+        Raises:
+            LinkLost: the link is down.  P2dxError: the robot is closed.
+        """
+        self._command(lambda s, t: s.keepalive(t))
+
     def _check_waitable(self, epoch: int) -> None:
         if self._closed:
             raise P2dxError(f"robot on {self.description} is closed")
@@ -553,8 +716,11 @@ class Robot:
             s = self._session
             if not s.link_up:
                 raise LinkLost(f"link to {self.description} is down; command not sent")
-            fn(s, self._clock.now())
+            now = self._clock.now()
+            s.touch(now)
+            fn(s, now)
             self._flush()
+        self._kick_safety()  # motion may have started: the dead-man timer recomputes
 
     def enable_motors(self) -> None:
         """ENABLE 1. Never done implicitly; needed again after every reconnect."""
@@ -583,7 +749,6 @@ class Robot:
         :class:`~p2dx.errors.CommandError` (never clipped).
         """
         self._command(lambda s, t: s.velocity(v_m_s, omega_rad_s, t))
-        self._kick_safety()
 
     def stop(self) -> None:
         """VEL 0 + RVEL 0 (decelerate to a stop; motors stay enabled)."""
@@ -594,15 +759,23 @@ class Robot:
         self._command(lambda s, t: s.e_stop(t))
 
     def set_heading(self, theta_rad: float) -> None:
-        """HEAD: turn to the absolute heading ``theta_rad`` (rad, odometry frame, CCW +)."""
+        """HEAD: turn to the absolute heading ``theta_rad`` (rad, odometry frame, CCW +).
+
+        Dead-man: while it runs, keep calling (``wait_sip``, any command or ``keepalive``) at
+        least every ``deadman_s``, or the robot is stopped (VEL 0 + RVEL 0)."""
         self._command(lambda s, t: s.heading(theta_rad))
 
     def turn(self, delta_rad: float) -> None:
-        """DHEAD: turn by ``delta_rad`` (rad, + CCW) relative to the current heading."""
+        """DHEAD: turn by ``delta_rad`` (rad, + CCW) relative to the current heading (dead-man
+        as for :meth:`set_heading`)."""
         self._command(lambda s, t: s.heading(delta_rad, relative=True))
 
     def move(self, distance_m: float) -> None:
-        """MOVE: translate ``distance_m`` (m, + forward) at the SETV speed."""
+        """MOVE: translate ``distance_m`` (m, + forward) at the SETV speed.
+
+        Dead-man: the firmware completes the move on its own, so the application must keep
+        calling (``wait_sip`` each cycle, any command or ``keepalive``) at least every
+        ``deadman_s`` until it ends, or the robot is stopped (VEL 0 + RVEL 0)."""
         self._command(lambda s, t: s.move(distance_m))
 
     def set_accel(
@@ -622,7 +795,11 @@ class Robot:
         self._command(lambda s, t: s.max_speeds(v_m_s, omega_rad_s))
 
     def reset_odometry(self) -> None:
-        """SETO: odometry back to (0, 0, 0) on the robot and in the client."""
+        """SETO: odometry back to (0, 0, 0) on the robot and in the client.
+
+        SIPs already on the wire still carry the old counters: the pose changes to the new
+        origin at the first SIP that shows the reset (usually the next one or two;
+        :attr:`odometry_reset_pending` until then), never by a spurious counter wrap."""
         self._command(lambda s, t: s.reset_odometry())
 
     def sonar(self, on: bool) -> None:
@@ -657,6 +834,9 @@ class Robot:
         if self._own_capture:
             _safe_close(io.capture)
         _LIVE.discard(self)
+        if self._sigterm_held:
+            self._sigterm_held = False
+            _SIGTERM.release()
         self._emit([Event("closed", self._clock.now(), f"closed {self.description}")])
         d = self._dispatch
         if d is not None and not d.close(CLOSE_CALLBACK_WAIT_S):
@@ -884,7 +1064,8 @@ class Robot:
                     "reconnected",
                     self._clock.now(),
                     f"{self._describe()}; motors disabled until enable_motors()",
-                )
+                ),
+                *self._fallback(),
             ]
         )
 
@@ -929,13 +1110,6 @@ class Robot:
 
 CLOSE_CALLBACK_WAIT_S = 1.0
 """How long :meth:`Robot.close` waits for a running callback before leaving it to finish."""
-
-_SHUTDOWN = (
-    encode_command(Cmd.VEL, 0),
-    encode_command(Cmd.RVEL, 0),
-    encode_command(Cmd.ENABLE, 0),
-    encode_command(Cmd.CLOSE, 1),
-)
 
 
 def _send_final(io: LinkIO, packets: list[bytes]) -> BaseException | None:

@@ -33,9 +33,10 @@ PULSE = encode_command(Cmd.PULSE)
 
 @dataclass(frozen=True, slots=True)
 class Event:
-    """Something the session noticed: ``kind`` is one of ``connected``, ``link_lost``,
-    ``reconnecting``, ``reconnected``, ``reconnect_failed``, ``deadman``, ``watchdog``,
-    ``callback_stalled``, ``closed``; ``t`` the clock time (s); ``detail`` a sentence for logs."""
+    """Something the session noticed: ``kind`` is one of ``connected``, ``model_fallback``,
+    ``link_lost``, ``reconnecting``, ``reconnected``, ``reconnect_failed``, ``deadman``,
+    ``watchdog``, ``callback_stalled``, ``closed``; ``t`` the clock time (s); ``detail`` a
+    sentence for logs."""
 
     kind: str
     t: float
@@ -99,6 +100,16 @@ class _Rate:
         return self._sum / self.window_s
 
 
+MOTION_V_M_S = 0.01
+"""|v| above this (m/s) in a SIP counts as the robot moving (dead-man, position commands)."""
+MOTION_OMEGA_RAD_S = 0.02
+"""|ω| above this (rad/s) in a SIP counts as the robot moving."""
+
+
+def _shows_motion(st: RobotState) -> bool:
+    return abs(st.v) > MOTION_V_M_S or abs(st.omega) > MOTION_OMEGA_RAD_S
+
+
 def _finite(name: str, v: float) -> float:
     try:
         f = float(v)
@@ -116,8 +127,10 @@ class Session:
         identity, params, config: from the handshake.
         now: the time (s) the connection opened.
         baud: line speed (bits/s; 0 for TCP), for the link-use figure.
-        deadman_s: zero the velocity if the application has not called
-            :meth:`velocity` for this long while moving (None disables).
+        deadman_s: the dead-man period (s; None disables): VEL 0 + RVEL 0 when a held
+            velocity was not renewed (:meth:`velocity` / :meth:`keepalive`) for this long, or
+            when the application made no call at all (:meth:`touch`) for this long while a
+            position command (MOVE, HEAD, DHEAD) runs or the SIPs show the robot moving.
         link_timeout_s: declare the link lost after this long without a SIP.
         keepalive_s: send PULSE when nothing was sent for this long.
         refresh_s: re-send the current VEL/RVEL (or VEL2) this often, as ARIA does.
@@ -160,6 +173,14 @@ class Session:
         self._rot: int | None = None  # RVEL deg/s being held
         self._wheels: tuple[int, int] | None = None  # VEL2 units being held
         self._last_app_cmd = now
+        """Last velocity()/stop()/keepalive(): renews a held velocity."""
+        self._last_app_call = now
+        """Last application call of any kind (touch())."""
+        self._position_active = False
+        """A MOVE/HEAD/DHEAD was sent and has not visibly finished."""
+        self._position_seen_motion = False
+        self._deadman_latched = False
+        """The dead-man fired; it stays quiet until the application calls again."""
         self._last_motion_tx = now
         self._watchdog_flag = False
         self._rx = _Rate()
@@ -216,7 +237,12 @@ class Session:
                 if self.state is not None and gap > 1.5 * cyc:
                     self.stats.sips_missed += max(0, round(gap / cyc) - 1)
                 self.last_sip_t = t
-                self.state = self.converter.update(sip, t)  # type: ignore[arg-type]
+                st = self.state = self.converter.update(sip, t)  # type: ignore[arg-type]
+                if self._position_active:
+                    if _shows_motion(st):
+                        self._position_seen_motion = True
+                    elif self._position_seen_motion:
+                        self._position_active = False  # moved, now stopped: it finished
                 self.stats.sips += 1
                 out.append(self.state)
             elif p.type == 0x20:
@@ -281,31 +307,66 @@ class Session:
         """True while a non-zero velocity (VEL/RVEL or VEL2) is held."""
         return bool(self._trans) or bool(self._rot) or bool(self._wheels and any(self._wheels))
 
+    @property
+    def position_active(self) -> bool:
+        """True from a MOVE/HEAD/DHEAD until the SIPs show it finished (moved, then stopped),
+        a velocity command replaces it, or the dead-man stops it."""
+        return self._position_active
+
+    def touch(self, now: float) -> None:
+        """The application made a call (a command, ``wait_sip``, ``keepalive``) at ``now``."""
+        if now > self._last_app_call:
+            self._last_app_call = now
+        self._deadman_latched = False
+
+    def keepalive(self, now: float) -> None:
+        """The application is alive and wants the current motion to go on: renews a held
+        velocity and a running position command for another ``deadman_s``."""
+        self.touch(now)
+        self._last_app_cmd = now
+
+    def _deadman_reason(self) -> tuple[float, str] | None:
+        """(due time (s), what it waits for) of the dead-man, or None if it cannot fire."""
+        if self.deadman_s is None or not self.link_up or self._deadman_latched:
+            return None
+        if self.moving:
+            return self._last_app_cmd + self.deadman_s, "set_velocity() or keepalive()"
+        st = self.state
+        # Motion the SIPs show counts unless a stop is what the client holds (then the robot
+        # is braking on our own VEL 0 + RVEL 0 and re-sending it would change nothing).
+        stopping = (self._trans == 0 and self._rot == 0) or self._wheels == (0, 0)
+        if self._position_active or (not stopping and st is not None and _shows_motion(st)):
+            what = "MOVE/HEAD running" if self._position_active else "the robot moving"
+            return self._last_app_call + self.deadman_s, f"application call ({what})"
+        return None
+
     def deadman_due(self) -> float | None:
         """Clock time (s) after which the dead-man stops the robot, or None if it cannot fire
-        (disabled, link down, or no non-zero velocity held)."""
-        if self.deadman_s is None or not self.link_up or not self.moving:
-            return None
-        return self._last_app_cmd + self.deadman_s
+        (disabled, link down, already fired since the last call, or nothing moving: no
+        non-zero velocity held, no position command running, SIPs showing no motion)."""
+        r = self._deadman_reason()
+        return None if r is None else r[0]
 
     def check_deadman(self, now: float) -> list[Event]:
-        """The dead-man alone: queue VEL 0 + RVEL 0 (or VEL2 0 0) if the application has not
-        called :meth:`velocity` for more than ``deadman_s`` while moving. Fires once per hold;
-        called by :meth:`tick` and by the Robot's safety timer, whichever runs first."""
-        due = self.deadman_due()
-        if due is None or now <= due:
+        """The dead-man alone: queue VEL 0 + RVEL 0 (or VEL2 0 0) when it is due (see
+        ``deadman_s``). Fires once, then waits for the next application call; called by
+        :meth:`tick` and by the Robot's safety timer, whichever runs first."""
+        r = self._deadman_reason()
+        if r is None or now <= r[0]:
             return []
-        age = now - self._last_app_cmd
+        assert self.deadman_s is not None
+        age = now - (r[0] - self.deadman_s)
         self._zero_motion()
+        self._position_active = False
+        self._deadman_latched = True
         self._last_motion_tx = now
         self.stats.deadman_stops += 1
-        log.warning("dead-man: no set_velocity() for %.2f s; commanding zero velocity", age)
+        log.warning("dead-man: no %s for %.2f s; commanding zero velocity", r[1], age)
         return [
             Event(
                 "deadman",
                 now,
-                f"no set_velocity() for {age:.2f} s "
-                f"(dead-man {self.deadman_s:.2f} s): robot stopped",
+                f"no {r[1]} for {age:.2f} s (dead-man {self.deadman_s:.2f} s): robot stopped",
             )
         ]
 
@@ -376,6 +437,7 @@ class Session:
             self._trans = round(v * 1000.0)
             self._rot = round(math.degrees(w))
             self._wheels = None
+        self._position_active = False
         self._last_app_cmd = now
         self._queue_motion(now)
 
@@ -383,6 +445,7 @@ class Session:
         """VEL 0 + RVEL 0 (ARIA's stop); the motors stay enabled."""
         self._wheels = None
         self._trans, self._rot = 0, 0
+        self._position_active = False
         self._last_app_cmd = now
         self._queue_motion(now)
 
@@ -391,6 +454,7 @@ class Session:
         self._outbox.append(encode_command(Cmd.ESTOP))
         self._wheels = None
         self._trans, self._rot = 0, 0
+        self._position_active = False
         self._last_motion_tx = now
 
     def enable(self, on: bool) -> None:
@@ -400,6 +464,7 @@ class Session:
         if not on:
             self._trans = self._rot = None
             self._wheels = None
+            self._position_active = False
 
     def heading(self, theta_rad: float, *, relative: bool = False) -> None:
         """HEAD (absolute, odometry frame) or DHEAD (relative), in rad (sent in whole deg)."""
@@ -415,6 +480,7 @@ class Session:
             self._outbox.append(encode_command(Cmd.HEAD, deg))
         self._rot = None
         self._wheels = None
+        self._start_position()
 
     def move(self, distance_m: float) -> None:
         """MOVE: translate ``distance_m`` (m, + forward) at the SETV speed."""
@@ -426,6 +492,11 @@ class Session:
         self._outbox.append(encode_command(Cmd.MOVE, mm))
         self._trans = None
         self._wheels = None
+        self._start_position()
+
+    def _start_position(self) -> None:
+        self._position_active = True
+        self._position_seen_motion = False
 
     def _need_motors(self, what: str) -> None:
         if not self.motors_requested:
@@ -484,7 +555,10 @@ class Session:
             self.user_max_w = w
 
     def reset_odometry(self) -> None:
-        """SETO (bare): the robot's odometry origin and the client's accumulators to zero."""
+        """SETO (bare): the robot's odometry origin and the client's accumulators to zero.
+
+        The client re-origins at the first SIP that shows the reset (SIPs already on the wire
+        still carry the old counters): see :class:`~p2dx.convert.SipConverter`."""
         self._outbox.append(encode_command(Cmd.SETO))
         self.converter.reset_odometry()
 
@@ -494,9 +568,17 @@ class Session:
 
     def shutdown_packets(self) -> list[bytes]:
         """What to send on close: VEL 0, RVEL 0, ENABLE 0, CLOSE int 1."""
-        return [
-            encode_command(Cmd.VEL, 0),
-            encode_command(Cmd.RVEL, 0),
-            encode_command(Cmd.ENABLE, 0),
-            encode_command(Cmd.CLOSE, 1),
-        ]
+        return shutdown_packets()
+
+
+_SHUTDOWN = (
+    encode_command(Cmd.VEL, 0),
+    encode_command(Cmd.RVEL, 0),
+    encode_command(Cmd.ENABLE, 0),
+    encode_command(Cmd.CLOSE, 1),
+)
+
+
+def shutdown_packets() -> list[bytes]:
+    """The closing sequence, the one definition: VEL 0, RVEL 0, ENABLE 0, CLOSE int 1."""
+    return list(_SHUTDOWN)

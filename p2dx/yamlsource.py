@@ -4,12 +4,14 @@ Used by world files (firmware_mock) and mission files (navfusion) so that every 
 error can say ``file:line: message``. Only :class:`yaml.SafeLoader` is used: nothing in a file
 is ever executed. YAML 1.1 traps that PyYAML silently converts (``on``/``off``/``yes``/``no``
 as booleans, ``1:30`` as the sexagesimal integer 90, ``0755`` as octal) are refused with a
-message that says how to write the value.
+message that says how to write the value. Every trap and duplicate key of a file is reported at
+once (:class:`YamlSourceErrors`); a syntax error stops the parse.
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +35,19 @@ class YamlSourceError(ValueError):
         self.message = message
         where = f"{file}:{line}" if line is not None else file
         super().__init__(f"{where}: {message}")
+        self.errors: list[YamlSourceError] = [self]
+        """Every problem found (this one alone, or several for :class:`YamlSourceErrors`)."""
+
+
+class YamlSourceErrors(YamlSourceError):
+    """Several problems in one file, in document order: ``errors`` lists them; ``str()`` is
+    one ``file:line: message`` per line; ``file``/``line``/``message`` are the first one's."""
+
+    def __init__(self, errors: Sequence[YamlSourceError]) -> None:
+        first = errors[0]
+        super().__init__(first.file, first.line, first.message)
+        self.errors = list(errors)
+        self.args = ("\n".join(str(e) for e in self.errors),)
 
 
 @dataclass
@@ -57,56 +72,63 @@ class YamlDoc:
         return YamlSourceError(self.file, self.line_of(path), message)
 
 
-def _check_scalar(node: yaml.ScalarNode, file: str) -> None:
+def _check_scalar(node: yaml.ScalarNode) -> str | None:
+    """What is wrong with a plain scalar that YAML 1.1 reads unexpectedly (None if nothing)."""
     if node.style is not None and node.style != "":
-        return  # quoted or block scalar: a string, whatever it looks like
+        return None  # quoted or block scalar: a string, whatever it looks like
     value = node.value
-    line = node.start_mark.line + 1
     if node.tag == "tag:yaml.org,2002:bool" and value.lower() not in _PLAIN_BOOLS:
-        raise YamlSourceError(
-            file,
-            line,
+        return (
             f"{value!r} is read by YAML 1.1 as a boolean; write true/false, or quote it "
-            f'("{value}") if you mean text',
+            f'("{value}") if you mean text'
         )
     if node.tag in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float"):
         if _SEXAGESIMAL.match(value):
-            raise YamlSourceError(
-                file,
-                line,
+            return (
                 f"{value!r} is read by YAML 1.1 as a base-60 number; write durations in "
-                f"seconds, or quote it if you mean text",
+                f"seconds, or quote it if you mean text"
             )
         if node.tag == "tag:yaml.org,2002:int" and _OCTAL.match(value) and value.strip("+-") != "0":
-            raise YamlSourceError(
-                file, line, f"{value!r} is read by YAML 1.1 as an octal number; drop the leading 0"
-            )
+            return f"{value!r} is read by YAML 1.1 as an octal number; drop the leading 0"
+    return None
 
 
-def _walk(node: yaml.Node, path: PathKey, doc: YamlDoc, loader: yaml.SafeLoader) -> Any:
-    doc.lines[path] = node.start_mark.line + 1
-    if isinstance(node, yaml.ScalarNode):
-        _check_scalar(node, doc.file)
-        return loader.construct_object(node, deep=True)
-    if isinstance(node, yaml.SequenceNode):
-        return [_walk(item, (*path, i), doc, loader) for i, item in enumerate(node.value)]
-    if isinstance(node, yaml.MappingNode):
+class _Walker:
+    """Builds the plain data and the line table, collecting every trap and duplicate key."""
+
+    def __init__(self, doc: YamlDoc, loader: yaml.SafeLoader) -> None:
+        self.doc, self.loader = doc, loader
+        self.problems: list[YamlSourceError] = []
+
+    def problem(self, node: yaml.Node, message: str) -> None:
+        self.problems.append(YamlSourceError(self.doc.file, node.start_mark.line + 1, message))
+
+    def scalar(self, node: yaml.ScalarNode) -> Any:
+        trap = _check_scalar(node)
+        if trap:
+            self.problem(node, trap)
+        return self.loader.construct_object(node, deep=True)
+
+    def walk(self, node: yaml.Node, path: PathKey) -> Any:
+        self.doc.lines[path] = node.start_mark.line + 1
+        if isinstance(node, yaml.ScalarNode):
+            return self.scalar(node)
+        if isinstance(node, yaml.SequenceNode):
+            return [self.walk(item, (*path, i)) for i, item in enumerate(node.value)]
+        if not isinstance(node, yaml.MappingNode):
+            raise YamlSourceError(self.doc.file, node.start_mark.line + 1, "unsupported YAML node")
         out: dict[Any, Any] = {}
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                raise YamlSourceError(
-                    doc.file, key_node.start_mark.line + 1, "keys must be plain text"
-                )
-            _check_scalar(key_node, doc.file)
-            key = loader.construct_object(key_node, deep=True)
+                self.problem(key_node, "keys must be plain text")
+                continue
+            key = self.scalar(key_node)
             if key in out:
-                raise YamlSourceError(
-                    doc.file, key_node.start_mark.line + 1, f"duplicate key {key!r}"
-                )
-            out[key] = _walk(value_node, (*path, key), doc, loader)
-            doc.lines[(*path, key)] = key_node.start_mark.line + 1
+                self.problem(key_node, f"duplicate key {key!r}")
+                continue  # the first one stays
+            out[key] = self.walk(value_node, (*path, key))
+            self.doc.lines[(*path, key)] = key_node.start_mark.line + 1
         return out
-    raise YamlSourceError(doc.file, node.start_mark.line + 1, "unsupported YAML node")
 
 
 def load_yaml_text(text: str, file: str = "<string>") -> YamlDoc:
@@ -114,7 +136,7 @@ def load_yaml_text(text: str, file: str = "<string>") -> YamlDoc:
 
     Raises:
         YamlSourceError: syntax error, YAML 1.1 trap, duplicate key, anchors/tags that are not
-            plain data.
+            plain data; :class:`YamlSourceErrors` (a subclass) when there are several.
     """
     doc = YamlDoc(data=None, file=file)
     loader = yaml.SafeLoader(text)
@@ -123,7 +145,8 @@ def load_yaml_text(text: str, file: str = "<string>") -> YamlDoc:
         if root is None:
             doc.data = None
             return doc
-        doc.data = _walk(root, (), doc, loader)
+        walker = _Walker(doc, loader)
+        doc.data = walker.walk(root, ())
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
@@ -132,6 +155,10 @@ def load_yaml_text(text: str, file: str = "<string>") -> YamlDoc:
         raise YamlSourceError(file, None, f"YAML: {exc}") from None
     finally:
         loader.dispose()
+    if len(walker.problems) == 1:
+        raise walker.problems[0]
+    if walker.problems:
+        raise YamlSourceErrors(walker.problems)
     return doc
 
 

@@ -13,11 +13,41 @@ taken to travel along the transducer axis, "diffuse" wall model, so range = perp
 
     tan th_L = (r15 - r0) / L,   tan th_R = (r7 - r8) / L,   L = x_front - x_rear (0.226 m)
     D_side = cos(th) (r_f + r_r)/2 + |y_s| cos(th) -/+ x_mid sin(th)
-    x_t = (D_R - D_L)/2,  th_t = (th_L + th_R)/2
+    x_t = (D_R - D_L)/2,  th_t = (th_L/var_L + th_R/var_R) / (1/var_L + 1/var_R)
 
-Silent (information 0) when any of the four readings is missing or beyond ``max_side_range``,
-abs(th_t) > ``max_heading`` or the two sides disagree by more than ``max_disagree``.
-Sonar noise sigma_r = sigma_r0 + sigma_r_rel * r propagates to var(th_t), var(x_t) and then to
+(th_t is the inverse-variance mean of the two sides: the plain mean when they are equally
+good, var_side = (s_f^2 + s_r^2) / B_side^2 with B_side the separation of the side's two echo
+points, L for simultaneous readings.)
+
+Time skew (motion compensation). The ring fires one transducer of each bank (0-7, 8-15) every
+40 ms, in order (firmware_mock/sonar.py; P2OS does the same), so the two readings of a pair are
+not simultaneous: 0 fires with 8, 7 with 15, and within the 320 ms ring the pairs (0, 15) and
+(7, 8) are 40 ms or 280 ms apart. A reading of age a_i = state.t - state.sonar_time[i] s is
+brought to the state's time before the wall lines are fitted: its echo point
+P_i = (x_i, +-(|y_s| + r_i)) in the robot frame of its firing is moved by the odometry change
+over a_i, extrapolated from the current (v, w) along the arc (dpsi = w a, displacement
+(v sin(dpsi)/w, v (1 - cos dpsi)/w) in the old frame): P_i' = R(-dpsi) (P_i - disp). Each side's
+wall is then the line through its two compensated points (theta_side from its direction, the
+mid point gives D_side as above); to first order this is the correction
+dr_i ~ -+ (v sin(th) + w x_i) a_i of the perpendicular range. Uncompensated, a 280 ms skew at
+0.5 m/s and 8 deg reads th_L = 3.1 deg, th_R = 12.8 deg, and at 10 deg the 10 deg disagreement
+gate silences the controller (in effect a ~9 deg heading gate at cruise speed).
+The residual: sonar_time is the time of the SIP that carried the reading, up to one SIP cycle
+after the firing (``sigma_t`` = 0.03 s ~ 0.1 s/sqrt(12) per reading); its effect on the echo
+point, (n . dP_i/dt) sigma_t with n the wall normal, is added to each reading's variance.
+The compensation moves a side's echo points closer along the wall when its front reading is
+the older one (B = L - v a: 0.086 m instead of 0.226 m at 0.5 m/s and 280 ms) and apart when
+the rear one is: the side's var_th follows 1/B^2, and the disagreement gate widens by
+sqrt((var_L + var_R) / (var_L + var_R at B = L)) when that is > 1 (the same gate in cross-wall
+metres), so noise on a shortened side does not silence the controller. A side whose points
+swap order (the robot moved more than L between them) makes the estimator silent. Readings
+older than ``max_age`` are not used (the extrapolation would be too long). Readings without a
+time (sonar_time None or missing) count as taken at state.t.
+
+Silent (information 0) when any of the four readings is missing, older than ``max_age`` or beyond
+``max_side_range``, abs(th_t) > ``max_heading`` or the two sides disagree by more than
+``max_disagree``. Sonar noise sigma_r = sigma_r0 + sigma_r_rel * r (plus the timing term)
+propagates to var(th_t), var(x_t) and then to
 var(w) = k_th^2 var(th_t) + (k_x v)^2 var(x_t) (the ``estimator`` law adds a floor).
 
 Strength (``priority`` method only), the estimator's confidence: s_c = I_c / (I_c + 1/sigma_ref_c^2)
@@ -51,6 +81,10 @@ GAINS: tuple[Param, ...] = (
           "silent when left and right heading estimates differ by more"),
     Param("sigma_r0", 0.01, "m", 0.0, 1.0, "sonar range noise, constant part"),
     Param("sigma_r_rel", 0.01, "", 0.0, 1.0, "sonar range noise, proportional part"),
+    Param("sigma_t", 0.03, "s", 0.0, 1.0,
+          "std of a reading's time-stamp error (a SIP stamps what fired in its 100 ms cycle)"),
+    Param("max_age", 0.5, "s", 0.05, 5.0,
+          "silent when a side reading is older than this (motion compensation horizon)"),
     Param("strength_sigma_v", 0.05, "m/s", 1e-4, 10.0,
           "priority method: reference std on v, strength = I/(I + 1/sigma^2)"),
     Param("strength_sigma_w", 0.3, "rad/s", 1e-4, 10.0,
@@ -98,6 +132,25 @@ class CorridorEstimate:
     th_right: float
 
 
+_MIN_BASE2 = 1e-6
+"""Smallest squared separation (m^2) of a side's two compensated echo points in the variance."""
+
+
+def _to_now(px: float, py: float, age: float, v: float, w: float) -> tuple[float, float]:
+    """Robot-frame point (m) seen ``age`` s ago, in the robot frame now, for a robot that moved
+    at constant v (m/s), w (rad/s) since (exact arc)."""
+    if age <= 0.0:
+        return px, py
+    dpsi = w * age
+    if abs(dpsi) < 1e-9:
+        dx, dy = v * age, 0.5 * v * age * dpsi
+    else:
+        dx, dy = v * math.sin(dpsi) / w, v * (1.0 - math.cos(dpsi)) / w
+    qx, qy = px - dx, py - dy
+    c, s = math.cos(dpsi), math.sin(dpsi)
+    return c * qx + s * qy, -s * qx + c * qy
+
+
 def estimate_corridor(
     r_lf: float | None,
     r_lr: float | None,
@@ -109,29 +162,65 @@ def estimate_corridor(
     max_disagree: float = math.radians(10.0),
     sigma_r0: float = 0.01,
     sigma_r_rel: float = 0.01,
+    *,
+    ages: Sequence[float] | None = None,
+    v: float = 0.0,
+    w: float = 0.0,
+    sigma_t: float = 0.0,
 ) -> CorridorEstimate | None:
     """Offset and heading in a straight corridor from the four side ranges (m), or None when no
-    corridor is seen (missing/far reading, heading too large, sides disagree)."""
+    corridor is seen (missing/far reading, heading too large, sides disagree).
+
+    ``ages``: how long before the estimate time each reading (same order: left front, left rear,
+    right front, right rear) was taken (s, >= 0); None = all simultaneous. The readings are
+    brought to the estimate time with the robot's current ``v`` (m/s) and ``w`` (rad/s) (see
+    the module doc); ``sigma_t`` (s) is the std of each age, added to the variances.
+    """
     if r_lf is None or r_lr is None or r_rf is None or r_rr is None:
         return None
     rs = (r_lf, r_lr, r_rf, r_rr)
     if max(rs) > max_side_range:
         return None
+    xs = (geom.x_front, geom.x_rear, geom.x_front, geom.x_rear)
+    ys = (geom.y_left + r_lf, geom.y_left + r_lr, -(geom.y_right + r_rf), -(geom.y_right + r_rr))
+    if ages is None:
+        pts = list(zip(xs, ys, strict=True))
+    else:
+        pts = [_to_now(xs[k], ys[k], ages[k], v, w) for k in range(4)]
+    (lfx, lfy), (lrx, lry), (rfx, rfy), (rrx, rry) = pts
+    if lfx <= lrx or rfx <= rrx:
+        return None  # the robot moved more than the baseline between a pair's readings
+    # heading of each wall line relative to the robot: th = -atan2(dy, dx), front minus rear
+    th_l = -math.atan2(lfy - lry, lfx - lrx)
+    th_r = -math.atan2(rfy - rry, rfx - rrx)
+    s2 = [(sigma_r0 + sigma_r_rel * r) ** 2 for r in rs]
+    if sigma_t > 0.0 and (v != 0.0 or w != 0.0):
+        # cross-wall rate of each echo point (m/s): n . dP/dt with dP/dt = (-v + w y, -w x)
+        # in the robot frame and the wall normal n = (sin th, cos th) (sign irrelevant)
+        s0, c0 = math.sin(0.5 * (th_l + th_r)), math.cos(0.5 * (th_l + th_r))
+        for k, (px, py) in enumerate(pts):
+            rate = s0 * (-v + w * py) - c0 * w * px
+            s2[k] += (rate * sigma_t) ** 2
+    # a side's heading error is its points' cross-wall errors over their separation, which the
+    # compensation shortens (front reading older) or lengthens (rear reading older)
+    var_l = (s2[0] + s2[1]) / max((lfx - lrx) ** 2 + (lfy - lry) ** 2, _MIN_BASE2)
+    var_r = (s2[2] + s2[3]) / max((rfx - rrx) ** 2 + (rfy - rry) ** 2, _MIN_BASE2)
+    # the disagreement gate widens as much as the noise of th_L - th_R grows through shortened
+    # separations (never narrows): it stays the same gate in cross-wall metres
     base = geom.x_front - geom.x_rear
-    th_l = math.atan2(r_lr - r_lf, base)
-    th_r = math.atan2(r_rf - r_rr, base)
-    if abs(th_l - th_r) > max_disagree:
+    widen = math.sqrt((var_l + var_r) * base * base / (s2[0] + s2[1] + s2[2] + s2[3]))
+    if abs(th_l - th_r) > max_disagree * (widen if widen > 1.0 else 1.0):
         return None
-    th = 0.5 * (th_l + th_r)
+    # inverse-variance mean of the two sides (the plain mean for equal variances)
+    th = (th_l * var_r + th_r * var_l) / (var_l + var_r)
+    var_th = var_l * var_r / (var_l + var_r)
     if abs(th) > max_heading:
         return None
     c, s = math.cos(th), math.sin(th)
-    x_mid = 0.5 * (geom.x_front + geom.x_rear)
-    d_l = c * 0.5 * (r_lf + r_lr) + geom.y_left * c + x_mid * s
-    d_r = c * 0.5 * (r_rf + r_rr) + geom.y_right * c - x_mid * s
+    # distance from the robot centre to the line of heading -th through each side's mid point
+    d_l = c * 0.5 * (lfy + lry) + s * 0.5 * (lfx + lrx)
+    d_r = -(c * 0.5 * (rfy + rry) + s * 0.5 * (rfx + rrx))
     x_t = 0.5 * (d_r - d_l)
-    s2 = [(sigma_r0 + sigma_r_rel * r) ** 2 for r in rs]
-    var_th = ((s2[0] + s2[1]) + (s2[2] + s2[3])) / (base * base) / 4.0
     var_x = c * c * ((s2[0] + s2[1]) / 4.0 + (s2[2] + s2[3]) / 4.0) / 4.0
     return CorridorEstimate(x_t, th, var_x, var_th, d_l, d_r, th_l, th_r)
 
@@ -165,11 +254,21 @@ class CorridorController:
         g = self.g
         if len(ranges) <= LEFT_REAR_SONAR:
             return SILENT
+        idx = (LEFT_SIDE_SONAR, LEFT_REAR_SONAR, RIGHT_SIDE_SONAR, RIGHT_REAR_SONAR)
+        times = state.sonar_time
+        ages = []
+        for i in idx:
+            ts = times[i] if i < len(times) else None
+            a = 0.0 if ts is None else state.t - ts
+            if a > g["max_age"]:
+                return SILENT
+            ages.append(a if a > 0.0 else 0.0)
         est = estimate_corridor(
             ranges[LEFT_SIDE_SONAR], ranges[LEFT_REAR_SONAR],
             ranges[RIGHT_SIDE_SONAR], ranges[RIGHT_REAR_SONAR],
             self.geom, g["max_side_range"], g["max_heading"], g["max_disagree"],
             g["sigma_r0"], g["sigma_r_rel"],
+            ages=ages, v=state.v, w=state.omega, sigma_t=g["sigma_t"],
         )
         if est is None:
             return SILENT

@@ -186,6 +186,10 @@ BAUD_CODES = {9600: 0, 19200: 1, 38400: 2, 57600: 3, 115200: 4}
 """HOSTBAUD argument for each line speed (§2.3 step 5)."""
 
 
+_OWN_ENCODER: dict[int, str] = {Cmd.SIM_SET_POSE: "encode_sim_set_pose"}
+"""Commands whose argument no generic form fits (SIM_SET_POSE: three 4-byte ints)."""
+
+
 def arg_kind(cmd: int) -> ArgKind:
     """The argument kind of command ``cmd``; unknown numbers take an optional int."""
     return _KIND.get(cmd, ArgKind.OPT_INT)
@@ -219,7 +223,8 @@ def encode_command(cmd: int, arg: int | bytes | str | None = None) -> bytes:
         arg: None for no argument; an int (raw units) for int commands; bytes (sent as
             ``2B len bytes``, ARIA ``comStrN``) or str (``2B len chars 00``, ARIA ``comStr``)
             for string commands. Two-byte commands (VEL2, DIGOUT, PTUPOS) have their own
-            encoders: :func:`encode_vel2`, :func:`encode_digout`, :func:`encode_ptupos`.
+            encoders: :func:`encode_vel2`, :func:`encode_digout`, :func:`encode_ptupos`;
+            so has SIM_SET_POSE (:func:`encode_sim_set_pose`).
 
     Raises:
         ValueError: the argument is missing, of the wrong kind, or out of range; the message
@@ -227,6 +232,9 @@ def encode_command(cmd: int, arg: int | bytes | str | None = None) -> bytes:
     """
     _check_cmd(cmd)
     name = command_name(cmd)
+    own = _OWN_ENCODER.get(cmd)
+    if own is not None:
+        raise ValueError(f"{name} cannot be built by encode_command(): use {own}()")
     kind = arg_kind(cmd)
     if kind is ArgKind.TWO_BYTES and isinstance(arg, int) and not isinstance(arg, bool):
         raise ValueError(f"{name} takes two bytes: use encode_{name.lower()}()")

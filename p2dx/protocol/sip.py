@@ -9,7 +9,7 @@ firmware mock and the round-trip tests) raise :class:`ValueError` for values tha
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields
 from typing import Any
 
 from p2dx.protocol._fast import frozen_builder
@@ -127,7 +127,10 @@ del _acc, _i, _n, _st
 _Layout = tuple[struct.Struct, int, tuple[Any, ...]]
 _LAYOUTS: dict[int, _Layout] = {}
 """size << 8 | sonar count -> (whole-payload struct, index after the sonar values, values
-for the absent trailing fields + extra + problem), for the exact layouts seen so far."""
+for the absent trailing fields + extra + problem), for the exact layouts seen recently."""
+LAYOUT_CACHE_MAX = 256
+"""At most this many layouts are kept (the oldest built is evicted first). A real firmware
+uses a few dozen (one per sonar count); a fuzzed or corrupt stream cannot grow it further."""
 
 
 def _layout(size: int, count: int) -> _Layout | None:
@@ -137,6 +140,8 @@ def _layout(size: int, count: int) -> _Layout | None:
         return None
     k, fmt = exact
     st = struct.Struct(_SIP_HEAD.format + "BH" * count + "5B" + fmt)
+    if len(_LAYOUTS) >= LAYOUT_CACHE_MAX:
+        del _LAYOUTS[next(iter(_LAYOUTS))]  # insertion order: the oldest built
     lay = _LAYOUTS[size << 8 | count] = (st, 11 + 2 * count, _NONE9[k:] + (b"", None))
     return lay
 
@@ -565,6 +570,4 @@ __all__ = [
     "packet_fields",
     "packet_type_name",
     "PACKET_TYPE_NAMES",
-    "replace",
-    "field",
 ]

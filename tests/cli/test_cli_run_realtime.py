@@ -61,9 +61,15 @@ def test_run_over_a_pty_against_navfusion_mock_reaches_a_near_goal(tmp_path):
         assert recs[-1]["outcome"] == "goal_reached"
         cycles = [r for r in recs if r["type"] == "cycle"]
         assert "true_pose" not in cycles[0]  # a real port: odometry only
-        # real time: one cycle per 100 ms SIP
-        dt = (cycles[-1]["clock_t"] - cycles[0]["clock_t"]) / (len(cycles) - 1)
-        assert 0.08 < dt < 0.13
+        # real time, one cycle per SIP: consecutive SIP numbers (seq wraps at 2**16 in the
+        # worst case, so compare modulo), and the mean period over all cycles near the
+        # mock's 100 ms. The band is wide on purpose: a loaded CI machine delays the mock's
+        # timer and the client, but never makes the mean period fall far below 100 ms.
+        assert len(cycles) >= 5
+        steps = {(b["seq"] - a["seq"]) % 65536 for a, b in zip(cycles, cycles[1:], strict=False)}
+        assert steps <= {1, 2}, steps  # at most an occasional SIP dropped, never a burst
+        mean_dt = (cycles[-1]["clock_t"] - cycles[0]["clock_t"]) / (len(cycles) - 1)
+        assert 0.07 < mean_dt < 0.3, mean_dt
     finally:
         mock.send_signal(signal.SIGTERM)
         try:
@@ -95,7 +101,22 @@ def test_run_exits_3_when_the_robot_cannot_be_reached(tmp_path):
     assert "cannot open" in r.output
 
 
-def test_ctrl_c_during_run_leaves_the_mock_stopped_and_closed(tmp_path):
+def _ignore_sigint() -> None:  # runs in the child before exec: a background job's SIGINT
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize(
+    ("sig", "preexec", "code", "detail"),
+    [
+        (signal.SIGINT, None, 130, "SIGINT"),
+        (signal.SIGTERM, None, 143, "SIGTERM"),
+        # started with SIGINT ignored (`navfusion run ... &` in a non-interactive shell)
+        (signal.SIGINT, _ignore_sigint, 130, "SIGINT"),
+    ],
+    ids=["sigint", "sigterm", "sigint-inherited-ignored"],
+)
+def test_a_signal_during_run_leaves_the_mock_stopped_and_closed(tmp_path, sig, preexec, code,
+                                                                detail):
     from firmware_mock import MockRobot, serve_pty
 
     robot = MockRobot("empty")
@@ -116,16 +137,17 @@ def test_ctrl_c_during_run_leaves_the_mock_stopped_and_closed(tmp_path):
             [*NAVFUSION, "run", "paper", "--port", where[0], "--goal", "20,0",
              "--log", str(tmp_path / "c.jsonl")],
             cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            preexec_fn=preexec,
         )
         try:
             _wait_for(lambda: robot.is_open and robot.motors_enabled
                       and robot.velocity[0] > 0.05, 20, "the robot to drive")
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(sig)
             out, err = proc.communicate(timeout=20)
         finally:
             if proc.poll() is None:
                 proc.kill()
-        assert proc.returncode == 130, out + err
+        assert proc.returncode == code, out + err
         _wait_for(lambda: not robot.is_open, 5, "CLOSE to reach the mock")
         assert not robot.motors_enabled
         _wait_for(lambda: abs(robot.velocity[0]) < 1e-3 and abs(robot.velocity[1]) < 1e-3,
@@ -133,7 +155,11 @@ def test_ctrl_c_during_run_leaves_the_mock_stopped_and_closed(tmp_path):
         recs = [json.loads(ln) for ln in (tmp_path / "c.jsonl").read_text().splitlines()]
         assert recs[-1]["type"] == "summary"
         assert recs[-1]["outcome"] == "interrupted"
-        assert any(r.get("kind") == "aborted" and r.get("reason") == "interrupted" for r in recs)
+        aborted = [r for r in recs if r.get("kind") == "aborted"]
+        assert len(aborted) == 1
+        assert aborted[0]["reason"] == "interrupted"
+        assert aborted[0]["detail"] == detail
+        assert "outcome:          interrupted" in out  # the summary was printed too
     finally:
         stop.set()
         server.join(5)

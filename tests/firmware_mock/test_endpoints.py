@@ -7,9 +7,11 @@ import socket
 import threading
 import time
 
+import hypothesis.strategies as st
 import pytest
 import serial
 from fm_wire import H, parse_sip, split_packets
+from hypothesis import given, settings
 
 from firmware_mock import MockRobot, PtyEndpoint, TcpEndpoint, serve_pty, serve_tcp
 
@@ -240,3 +242,164 @@ def test_pty_survives_client_leaving_without_close_and_reopening_via_symlink(tmp
         th.join(5)
     assert not th.is_alive()
     assert not link.exists() and not link.is_symlink()  # serve_pty removed its symlink
+
+
+def _serve_in_thread(ep):
+    stop = threading.Event()
+    events: list[tuple[str, str]] = []
+    th = threading.Thread(
+        target=ep.serve, args=(stop, lambda k, d: events.append((k, d))), daemon=True
+    )
+    th.start()
+    return stop, th, events
+
+
+def _wait(cond, timeout_s, what):
+    end = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.01)
+
+
+@pytest.mark.tcp
+def test_tcp_p2os_next_client_gets_no_stale_bytes_from_the_time_nobody_was_connected():
+    """A serial bridge with nobody connected loses the robot's bytes: a client that connects
+    after the previous one left the robot open gets only what is sent after it connected."""
+    robot = MockRobot("paper")  # p2os, paced at 9600 baud (960 bytes/s at most)
+    ep = TcpEndpoint(robot, "127.0.0.1", 0)
+    stop, th, events = _serve_in_thread(ep)
+    try:
+        with socket.create_connection((ep.host, ep.port), timeout=3) as c:
+            c.settimeout(0.1)
+            rd = _tcp_reader(c)
+            for sync in ("FA FB 03 00 00 00", "FA FB 03 01 00 01", "FA FB 03 02 00 02"):
+                c.sendall(H(sync))
+                _read_packets(rd, {H(sync)[3]})
+            c.sendall(H("FA FB 03 01 00 01"))  # OPEN
+            c.sendall(H("FA FB 06 13 3B 02 00 15 3B"))  # ENCODER 2 and IOREQUEST 2: more output
+            c.sendall(H("FA FB 06 28 3B 02 00 2A 3B"))
+            _read_packets(rd, {0x32, 0x90, 0xF0})
+        _wait(lambda: any(k == "disconnect" for k, _ in events), 3, "the disconnect")
+        sent = robot.uart.bytes_sent
+        # ~80 bytes per SIP cycle keep leaving the UART with nobody connected (~1.5 s)
+        _wait(lambda: robot.uart.bytes_sent > sent + 1200, 10, "robot output")
+        assert robot.is_open and ep.bytes_discarded > 1000
+        assert robot.uart.unread < 200  # not piling up in memory either
+        t0 = time.monotonic()
+        with socket.create_connection((ep.host, ep.port), timeout=3) as c:
+            c.settimeout(0.05)
+            got = b""
+            while time.monotonic() - t0 < 0.2:
+                got += _tcp_reader(c)()
+            elapsed = time.monotonic() - t0
+            # only what the UART sent since the connect (at most 960 bytes/s, plus the SIP
+            # cycle under way): before the fix ~1200 stale bytes arrived at once
+            assert len(got) <= 960 * elapsed + 100, (len(got), elapsed)
+            c.settimeout(0.1)
+            rd = _tcp_reader(c)
+            c.sendall(H("FA FB 03 00 00 00"))  # SYNC0 to the open robot: a PULSE; SIPs
+            assert 0x32 in {b[0] for b in _read_packets(rd, {0x32})}
+            c.sendall(H("FA FB 06 02 3B 01 00 03 3B"))  # recover: CLOSE int 1
+            _wait(lambda: not robot.is_open, 3, "CLOSE")
+            c.sendall(H("FA FB 03 00 00 00"))
+            assert _read_packets(rd, {0x00})[-1] == b"\x00"  # syncs again
+    finally:
+        stop.set()
+        th.join(5)
+        ep.close()
+    assert not th.is_alive()
+
+
+@pytest.mark.tcp
+def test_tcp_client_that_stops_reading_then_resumes_gets_only_whole_packets():
+    """A client whose TCP window stays full: unsent bytes wait (bounded), then whole packets
+    are dropped and counted; once it reads again every byte frames cleanly."""
+    from p2dx.protocol.framer import Framer
+
+    robot = MockRobot("paper", profile="mobilesim", paced=False)
+    ep = TcpEndpoint(robot, "127.0.0.1", 0, tx_limit_bytes=4096, send_buffer_bytes=4096)
+    stop, th, events = _serve_in_thread(ep)
+    fr = Framer()
+    bodies: list[bytes] = []
+    try:
+        c = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        c.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # a small window
+        c.settimeout(3)
+        c.connect((ep.host, ep.port))
+        with c:
+            c.settimeout(0.1)
+
+            def rd():
+                try:
+                    data = c.recv(65536)
+                except TimeoutError:
+                    return b""
+                bodies.extend(bytes(p.body) for p in fr.feed(data))
+                return data
+
+            for sync in ("FA FB 03 00 00 00", "FA FB 03 01 00 01", "FA FB 03 02 00 02"):
+                c.sendall(H(sync))
+                _read_packets(rd, {H(sync)[3]})
+            c.sendall(H("FA FB 06 01 3B 01 00 02 3B"))  # OPEN int 1
+            _wait(lambda: robot.is_open, 3, "OPEN")
+            # CONFIG requests (~150 bytes each reply) in batches of 20, nothing read: the
+            # socket buffers fill, then the 4 KiB queue, then whole packets are dropped
+            n_req = 0
+            for _ in range(30):
+                c.sendall(H("FA FB 06 12 3B 01 00 13 3B") * 20)
+                n_req += 20
+                _wait(lambda n=n_req: robot.counters.commands >= n, 5, "the requests")
+                if ep.packets_dropped > 5:
+                    break
+            n_before = len(bodies)
+            end = time.monotonic() + 0.6  # resume reading: the backlog, then the SIP stream
+            while time.monotonic() < end:
+                rd()
+        st = fr.stats
+        assert st.checksum_errors == 0 and st.bad_counts == 0 and st.garbage_bytes == 0, st
+        assert fr.pending < 256  # at most the start of one packet still on its way
+        assert ep.packets_dropped > 5
+        later = bodies[n_before:]
+        n_cfg = sum(1 for b in later if b[0] == 0x20)
+        assert 0 < n_cfg < n_req  # some CONFIG replies arrived whole, the rest were dropped whole
+        assert sum(1 for b in later[-3:] if b[0] == 0x32) >= 1  # SIPs flow again
+    finally:
+        stop.set()
+        th.join(5)
+        ep.close()
+    assert not th.is_alive()
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    payloads=st.lists(st.binary(max_size=60), min_size=1, max_size=40),
+    cuts=st.lists(st.integers(1, 50), min_size=1, max_size=40),
+    drains=st.lists(st.integers(0, 200), min_size=1, max_size=40),
+    limit=st.integers(1, 300),
+)
+def test_tx_queue_only_ever_drops_whole_packets(payloads, cuts, drains, limit):
+    """Packets arriving in arbitrary pieces, a client taking arbitrary amounts: what it gets
+    is always whole packets, in order (a subsequence of what the robot sent)."""
+    from fm_wire import pkt
+
+    from firmware_mock.endpoints import _TxQueue
+
+    packets = [pkt((bytes((0x90 + k % 16,)) + b).hex()) for k, b in enumerate(payloads)]
+    stream = b"".join(packets)
+    q = _TxQueue(limit)
+    got = b""
+    i = k = 0
+    while i < len(stream):
+        q.push(stream[i : i + cuts[k % len(cuts)]])
+        i += cuts[k % len(cuts)]
+        n = min(drains[k % len(drains)], len(q.buf))
+        got += bytes(q.buf[:n])
+        q.sent(n)
+        k += 1
+    got += bytes(q.buf)
+    bodies = split_packets(got)  # asserts: only whole, checksum-valid packets
+    kept = iter(packets)
+    assert all(any(pkt(b.hex()) == p for p in kept) for b in bodies)  # in order, none twice
+    assert len(bodies) + q.packets_dropped == len(packets)
+    assert len(got) + q.bytes_dropped == len(stream)

@@ -334,3 +334,65 @@ def test_seto_arguments_ignored_by_p2os():
     d.run(0.01)
     o = d.robot.odometry
     assert abs(o.x) < 0.005 and o.y == 0.0 and o.theta == 0.0
+
+
+SYNC0, SYNC1, SYNC2 = H("FA FB 03 00 00 00"), H("FA FB 03 01 00 01"), H("FA FB 03 02 00 02")
+
+
+@pytest.mark.parametrize(
+    ("skipped", "out_of_order"),
+    [
+        ([SYNC2], 1),  # straight to SYNC2
+        ([SYNC1, SYNC2], 2),  # no SYNC0: both refused (a refusal restarts the sequence)
+        ([SYNC0, SYNC2], 1),  # no SYNC1
+        ([SYNC1], 1),  # SYNC1 first
+    ],
+)
+def test_p2os_ignores_out_of_order_syncs_and_restarts_the_sequence(skipped, out_of_order):
+    d = Driver(MockRobot())
+    got = []
+    for s in skipped:
+        d.send(s)
+        got += d.run(0.05)
+    assert not any(b[0] == 0x02 for b in got)  # never an identity reply
+    assert b"\x01" not in got  # SYNC1 is not echoed without SYNC0 before it
+    assert d.robot.counters.sync_out_of_order == out_of_order
+    assert d.robot.state == "wait"
+    if skipped == [SYNC0, SYNC2]:
+        # the out-of-order SYNC2 reset the sequence: SYNC1 now is out of order too
+        d.send(SYNC1)
+        assert d.run(0.05) == [] and d.robot.counters.sync_out_of_order == 2
+    d.handshake()  # the full sequence from SYNC0 still works
+    assert d.robot.is_open
+
+
+def test_p2os_answers_a_repeated_sync_as_a_client_retrying_after_a_lost_echo_does():
+    d = Driver(MockRobot())
+    d.send(SYNC0)
+    d.send(SYNC0)
+    assert d.run(0.05) == [b"\x00", b"\x00"]
+    d.send(SYNC1)
+    d.send(SYNC1)
+    assert d.run(0.05) == [b"\x01", b"\x01"]
+    d.send(SYNC2)
+    d.send(SYNC2)
+    assert [b[0] for b in d.run(0.1)] == [0x02, 0x02]
+    d.send(SYNC1)  # after SYNC2 a bare 01 is OPEN
+    d.run(0.01)
+    assert d.robot.is_open and d.robot.counters.sync_out_of_order == 0
+
+
+def test_mobilesim_answers_out_of_order_syncs_with_the_number_sent():
+    d = Driver(MockRobot(profile="mobilesim"))
+    d.send(SYNC2)
+    assert d.run(0.05)[0].startswith(b"\x02MobileSim\x00")
+    d.send(SYNC1)  # after SYNC2 a bare 01 is OPEN
+    d.run(0.01)
+    assert d.robot.is_open
+    d2 = Driver(MockRobot(profile="mobilesim"))
+    d2.send(SYNC1)
+    assert d2.run(0.05) == [b"\x01"]
+    d2.send(SYNC0)
+    d2.send(SYNC2)
+    assert [b[0] for b in d2.run(0.1)] == [0x00, 0x02]
+    assert d2.robot.counters.sync_out_of_order == 0

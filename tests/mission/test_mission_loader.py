@@ -1,4 +1,5 @@
-"""Mission files: every malformed case is refused with its message and its line."""
+"""Mission files: every malformed case is refused with its message (in the key's own unit) and
+its line; every problem once; every YAML 1.1 trap of a file at once."""
 
 from __future__ import annotations
 
@@ -8,13 +9,23 @@ from pathlib import Path
 
 import pytest
 
+from navfusion.config import LIMIT_FIELDS
+from navfusion.mission import (
+    GOAL_FIELDS,
+    MISSION_LIMIT_FIELDS,
+    ROBOT_FIELDS,
+    START_FIELDS,
+    TOP_FIELDS,
+)
 from navfusion.mission_loader import (
     MissionError,
     load_mission,
     mission_yaml,
     parse_goal,
     parse_law,
+    reference_rows,
 )
+from p2dx.yamlsource import YamlSourceError, YamlSourceErrors, load_yaml_text
 
 GOOD = """\
 mission: test
@@ -85,10 +96,22 @@ CASES = [
     (6, "limits: {max_speed: 5, max_turn_rate_deg: 100, timeout_s: 240}",
      "limits.max_speed: 5 m/s is outside the valid range [0, 2.2]"),
     (6, "limits: {max_speed: 0.5, max_turn_rate_deg: 1000, timeout_s: 240}",
-     "limits.max_turn_rate_deg: 1000 deg/s"),
+     "limits.max_turn_rate_deg: 1000 deg/s is outside the valid range [0, 504.203] deg/s"),
+    (6, "limits: {stall_abort_s: 61}", "limits.stall_abort_s: 61 s is outside the valid range"),
+    (6, "limits: {allow_reverse: 1}", "limits.allow_reverse must be true or false, got int 1"),
+    (8, "  accel_w_deg: 5000",
+     "fusion.accel_w_deg: 5000 deg/s^2 is outside the valid range [0.0572958, 2864.79] deg/s^2"),
+    (8, "  accel_v: slow", "fusion.accel_v must be a number (m/s^2), got the text 'slow'"),
+    (8, "  prior: none_", "unknown prior 'none_'; did you mean 'none'"),
+    (10, "    goal:     {weight: x}",
+     "fusion.controllers.goal.weight must be a number, got the text 'x'"),
+    (10, "    goal:     {priority: high}",
+     "fusion.controllers.goal.priority must be an integer, got the text 'high'"),
+    (10, "    goal:     {strength: 2}",
+     "fusion.controllers.goal.strength: 2 is outside the valid range [0, 1]"),
     (6, "limits: {max_speed: 0.5, max_turn_rate_deg: 100, timeout_s: 0}", "limits.timeout_s: 0 s"),
     (6, "limits: {max_speed: fast, max_turn_rate_deg: 100, timeout_s: 240}",
-     "limits.max_speed must be a number"),
+     "limits.max_speed must be a number (m/s), got the text 'fast'"),
     (6, "limits: {max_speed: 0.5, max_turn_rate_deg: 100, timeout: 240}",
      "unknown key 'timeout' in limits; did you mean 'timeout_s'"),
     (6, "limits: {max_speed: 0.5, stop_distance: 1.5, slow_distance: 1.0}",
@@ -100,15 +123,15 @@ CASES = [
     (10, "    goal:     {covariance: {law: constant, sigma_vv: 0.05}}",
      "unknown parameter 'sigma_vv' of law 'constant'; did you mean 'sigma_v'"),
     (10, "    goal:     {covariance: {law: constant, sigma_v: 0}}",
-     "fusion.controllers.goal.covariance.sigma_v: 0 m/s is outside the valid range"),
+     "fusion.controllers.goal.covariance.sigma_v: 0 m/s must be >= 0.0001 m/s"),
     (10, "    goal:     {covariance: {law: constant, sigma_v: small}}",
-     "fusion.controllers.goal.covariance.sigma_v: must be a number"),
+     "fusion.controllers.goal.covariance.sigma_v must be a number (m/s), got the text 'small'"),
     (10, "    goal:     {covariance: {law: inverse_distance}}",
      "law 'inverse_distance' does not apply to controller 'goal'"),
     (10, "    goal:     {v_max: 9, covariance: {law: constant}}",
      "fusion.controllers.goal.v_max: 9 m/s is outside the valid range"),
     (10, "    goal:     {k_omega: 1, covariance: {law: constant}}",
-     "unknown key 'k_omega' in controller 'goal'"),
+     "fusion.controllers.goal.k_omega: unknown gain 'k_omega' of controller 'goal' (gains: "),
     (11, "    avoid:    {covariance: {law: inverse_distance, activation: 50}}",
      "fusion.controllers.avoid.covariance.activation: 50 m is outside the valid range [0.2, 10] m"),
     (11, "    avoid:    {enabled: yes}", "'yes' is read by YAML 1.1 as a boolean"),
@@ -315,3 +338,75 @@ def test_paper_mission_is_the_seed_experiment():
     m = load_mission("paper")
     assert (m.start.x, m.start.y) == (0, 0)
     assert (m.goal.x, m.goal.y) == (15, 5)
+
+
+def test_each_problem_is_reported_once_in_the_keys_own_unit(tmp_path):
+    # names, law parameters and priorities are checked once (by the registry), not twice
+    text = replace_line(GOOD, 10, "    goal:     {priority: 1.5, covariance: {law: constantt}}")
+    text = replace_line(text, 6, "limits: {max_turn_rate_deg: 1000, max_speed: 3}")
+    errs = errors_of(write(tmp_path, text))
+    assert [e.split(": ", 1)[1] for e in errs] == [
+        "limits.max_speed: 3 m/s is outside the valid range [0, 2.2] m/s",
+        "limits.max_turn_rate_deg: 1000 deg/s is outside the valid range [0, 504.203] deg/s",
+        "fusion.controllers.goal.covariance.law: unknown covariance law 'constantt'; "
+        "did you mean 'constant'? (known: constant, distance, inverse_distance, estimator)",
+        "fusion.controllers.goal.priority must be an integer, got float 1.5",
+    ]
+    for e in errs:
+        assert "rad" not in e
+        assert "()" not in e
+
+
+def test_hard_limits_are_checked_even_when_the_fusion_section_is_broken(tmp_path):
+    text = replace_line(GOOD, 6, "limits: {max_speed: 9}")
+    text = replace_line(text, 8, "  preset: nope")
+    errs = errors_of(write(tmp_path, text))
+    assert [int(e.split(":")[1]) for e in errs] == [6, 8]
+    assert "limits.max_speed: 9 m/s" in errs[0]
+    assert "unknown fusion preset 'nope'" in errs[1]
+
+
+def test_every_yaml_trap_of_a_file_is_reported_at_once(tmp_path):
+    text = replace_line(GOOD, 6, "limits: {timeout_s: 1:30, allow_reverse: no}")
+    text = replace_line(text, 11, "    avoid:    {enabled: yes}")
+    text = replace_line(text, 3, "world: paper\nseed: 0755\nworld: again")
+    p = write(tmp_path, text)
+    errs = errors_of(p)
+    assert [e.split(": ", 1)[0] for e in errs] == [f"{p}:{n}" for n in (4, 5, 8, 8, 13)]
+    assert "'0755' is read by YAML 1.1 as an octal number" in errs[0]
+    assert "duplicate key 'world'" in errs[1]
+    assert "'1:30' is read by YAML 1.1 as a base-60 number" in errs[2]
+    assert "'no' is read by YAML 1.1 as a boolean" in errs[3]
+    assert "'yes' is read by YAML 1.1 as a boolean" in errs[4]
+
+
+def test_yamlsource_collects_traps_and_keeps_its_single_error_form():
+    with pytest.raises(YamlSourceErrors) as ei:
+        load_yaml_text("a: on\nb: 010\nc: ok\n", "f.yaml")
+    assert [(e.line, e.message[:4]) for e in ei.value.errors] == [(1, "'on'"), (2, "'010")]
+    assert str(ei.value).splitlines() == [str(e) for e in ei.value.errors]
+    assert (ei.value.file, ei.value.line) == ("f.yaml", 1)
+    with pytest.raises(YamlSourceError) as one:
+        load_yaml_text("a: 1\nb: off\n", "g.yaml")
+    assert type(one.value) is YamlSourceError
+    assert one.value.errors == [one.value]
+    assert str(one.value).startswith("g.yaml:2: 'off' is read by YAML 1.1 as a boolean")
+
+
+def test_printed_mission_lists_every_field_of_the_tables(tmp_path):
+    m = load_mission(write(tmp_path, GOOD))
+    for section, fields in (("robot", ROBOT_FIELDS), ("start", START_FIELDS),
+                            ("goal", GOAL_FIELDS), ("limits", LIMIT_FIELDS + MISSION_LIMIT_FIELDS)):
+        assert list(m.data[section]) == [f.key for f in fields]
+    assert m.data["limits"]["max_turn_rate_deg"] == 100
+    assert m.data["fusion"]["accel_w_deg"] == 100
+    assert m.limits.hard is m.fusion.limits
+    assert m.limits.max_turn_rate_deg_s == pytest.approx(100)
+
+
+def test_reference_table_in_the_docs_is_the_generated_one():
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "missions.md").read_text()
+    block = doc.split("<!-- begin generated: reference_rows() -->\n")[1].split("<!-- end")[0]
+    assert block.splitlines()[2:] == reference_rows(), "regenerate: reference_rows()"
+    for f in TOP_FIELDS:
+        assert f"`{f.key}`" in doc.split("## File format")[1].split("## What")[0], f.key

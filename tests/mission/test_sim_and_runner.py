@@ -11,7 +11,7 @@ import pytest
 
 from navfusion.config import FUSION_METHODS
 from navfusion.metrics import summarize
-from navfusion.mission_loader import load_mission, parse_goal
+from navfusion.mission_loader import MissionError, load_mission, parse_goal
 from navfusion.runner import run_loop, to_world
 from navfusion.sim import simulate
 from navfusion.telemetry import TelemetryWriter, read_log
@@ -144,19 +144,23 @@ class FakeRobot:
         self.calls.append("close")
 
 
-def _state(r):
-    return RobotState(t=r.clock.now(), seq=r.n, x=0.0, y=0.0, theta=0.0, v=0, omega=0,
-                      left_vel=0, right_vel=0, battery_v=12, sonar_range=(None,) * 16,
-                      sonar_time=(None,) * 16)
+def _state(r, sonar_t=None):
+    """A state at the clock's time; every sonar reads 4 m, last updated at ``sonar_t``
+    (default: now, i.e. fresh)."""
+    t = r.clock.now()
+    ts = t if sonar_t is None else sonar_t
+    return RobotState(t=t, seq=r.n, x=0.0, y=0.0, theta=0.0, v=0, omega=0,
+                      left_vel=0, right_vel=0, battery_v=12, sonar_range=(4.0,) * 16,
+                      sonar_time=(ts,) * 16)
 
 
-def _run_fake(tmp_path, script, **kw):
+def _run_fake(tmp_path, script, limits=None, **kw):
     clock = SimClock()
     robot = FakeRobot(clock, script)
     for k, v in kw.items():
         setattr(robot, k, v)
     m = load_mission("paper")
-    m = replace(m, limits=replace(m.limits, timeout_s=5.0))
+    m = replace(m, limits=replace(m.limits, timeout_s=5.0, **(limits or {})))
     w = TelemetryWriter(tmp_path / "f.jsonl")
     r = run_loop(m, robot, clock, w)
     return r, robot, read_log(tmp_path / "f.jsonl")
@@ -246,3 +250,62 @@ def test_an_engaged_emergency_stop_aborts_the_run_and_stops_the_robot(tmp_path):
     assert "estop" in kinds
     assert kinds[-1] == "aborted"
     assert robot.calls[-2:] == ["stop", "close"]
+
+
+# ---------------------------------------------------------------- blind: no fresh front sonar
+
+
+def _sonars_freeze_at(n_freeze):
+    """Sonars update until SIP ``n_freeze``, then keep their last time stamp (a dead ring)."""
+    frozen: list[float] = []
+
+    def script(r):
+        if r.n <= n_freeze:
+            return _state(r)
+        if not frozen:
+            frozen.append(r.clock.now() - 0.1)
+        return _state(r, sonar_t=frozen[0])
+
+    return script
+
+
+def test_sonars_that_stop_updating_log_blind_then_abort_the_run(tmp_path):
+    # sonars freeze after SIP 5 (t = 0.5 s); stale after fusion.stale_sonar_s = 1 s, so blind
+    # from t ~ 1.5 s; limits.blind_abort_s = 1 s later the run aborts (timeout is 5 s)
+    r, robot, log = _run_fake(tmp_path, _sonars_freeze_at(5), limits={"blind_abort_s": 1.0})
+    assert r.outcome == "blind", r
+    assert robot.calls[-2:] == ["stop", "close"]
+    blind = [e for e in log.events if e["kind"] == "blind"]
+    assert len(blind) == 1
+    assert blind[0]["stale_sonars"] == [2, 3, 4, 5]
+    assert 1.2 <= blind[0]["since"] <= 1.6
+    assert log.events[-1]["kind"] == "aborted"
+    assert log.events[-1]["reason"] == "blind"
+    assert log.summary["outcome"] == "blind"
+    assert blind[0]["since"] + 1.0 <= log.cycles[-1]["t"] <= blind[0]["since"] + 1.2
+    # while blind the speed cap acted (the goal controller wants more than 0.1 m/s)
+    assert any("blind" in c["limits"] for c in log.cycles if c["t"] > blind[0]["since"])
+
+
+def test_blind_abort_time_comes_from_the_mission_and_defaults_to_3_s(tmp_path):
+    assert load_mission("paper").limits.blind_abort_s == 3.0
+    p = tmp_path / "m.yaml"
+    p.write_text("mission: b\ngoal: {x: 1, y: 0}\nlimits: {blind_abort_s: 0.5}\n")
+    m = load_mission(p)
+    assert m.limits.blind_abort_s == 0.5
+    assert m.data["limits"]["blind_abort_s"] == 0.5
+    p.write_text("mission: b\ngoal: {x: 1, y: 0}\nlimits: {blind_abort_s: -1}\n")
+    with pytest.raises(MissionError, match="blind_abort_s"):
+        load_mission(p)
+    # default 3 s: sonars dead from the start, the run ends blind at ~3 s, not at the timeout
+    r, robot, log = _run_fake(tmp_path, lambda r: _state(r, sonar_t=-10.0))
+    assert r.outcome == "blind"
+    assert 3.0 <= log.summary["time_s"] < 3.3
+
+
+def test_a_single_blind_first_cycle_is_not_an_event(tmp_path):
+    # no sonar has fired before the first SIP: that alone is not worth an event
+    r, robot, log = _run_fake(
+        tmp_path, lambda r: _state(r, sonar_t=None if r.n > 1 else -10.0))
+    assert r.outcome == "timeout"
+    assert "blind" not in [e["kind"] for e in log.events]

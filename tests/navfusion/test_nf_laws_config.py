@@ -17,6 +17,7 @@ from navfusion import (
     LawSpec,
     LimitsSpec,
     build_loop,
+    check_spec,
     describe_laws,
     make_law,
     preset,
@@ -114,42 +115,73 @@ def _with(spec: FusionSpec, name: str, **changes) -> FusionSpec:
 def test_validation_names_controller_law_and_param():
     spec = preset("default")
     bad = _with(spec, "avoid", law=LawSpec("inverse_distance", {"activation": 0.05}))
-    msgs = validate_spec(bad)
-    assert len(msgs) == 1
-    assert msgs[0].startswith("fusion.controllers.avoid.covariance.activation:")
-    assert "outside the valid range" in msgs[0]
+    assert validate_spec(bad) == [
+        (("fusion", "controllers", "avoid", "covariance", "activation"),
+         "0.05 m is outside the valid range [0.2, 10] m")
+    ]
+    assert str(validate_spec(bad)[0]).startswith(
+        "fusion.controllers.avoid.covariance.activation: 0.05 m"
+    )
 
-    msgs = validate_spec(_with(spec, "goal", law=LawSpec("distance", {})))
-    assert "does not apply to controller 'goal'" in msgs[0]
+    (path, msg), = validate_spec(_with(spec, "goal", law=LawSpec("distance", {})))
+    assert path == ("fusion", "controllers", "goal", "covariance", "law")
+    assert "does not apply to controller 'goal'" in msg
 
-    msgs = validate_spec(_with(spec, "goal", law=LawSpec("constant", {"sigma": 1.0})))
-    assert msgs[0].startswith("fusion.controllers.goal.covariance.sigma: unknown parameter")
+    (path, msg), = validate_spec(_with(spec, "goal", law=LawSpec("constant", {"sigma": 1.0})))
+    assert path == ("fusion", "controllers", "goal", "covariance", "sigma")
+    assert msg.startswith("unknown parameter 'sigma' of law 'constant'")
 
-    msgs = validate_spec(_with(spec, "goal", gains={"v_max": 9.0}))
-    assert msgs[0].startswith("fusion.controllers.goal.v_max:")
+    (path, msg), = validate_spec(_with(spec, "goal", gains={"v_max": 9.0}))
+    assert (path, msg) == (("fusion", "controllers", "goal", "v_max"),
+                           "9 m/s is outside the valid range [0.01, 2.2] m/s")
 
-    msgs = validate_spec(_with(spec, "goal", gains={"kw": 1.0}))
-    assert "unknown gain" in msgs[0]
+    (path, msg), = validate_spec(_with(spec, "goal", gains={"kw": 1.0}))
+    assert path == ("fusion", "controllers", "goal", "kw")
+    assert msg.startswith("unknown gain 'kw' of controller 'goal'; did you mean 'k_w'?")
 
     msgs = validate_spec(_with(spec, "avoid", law=LawSpec("inverse_distance",
                                                           {"d_min": 1.0, "activation": 0.5})))
-    assert any("must be below activation" in m for m in msgs)
+    assert any("must be below activation" in m for _, m in msgs)
 
-    msgs = validate_spec(_with(spec, "goal", law=LawSpec("constant", {"sigma_v": "x"})))
-    assert "must be a number" in msgs[0]
+    (path, msg), = validate_spec(_with(spec, "goal", law=LawSpec("constant", {"sigma_v": "x"})))
+    assert msg == "must be a number (m/s), got the text 'x'"
+    assert str(validate_spec(_with(spec, "goal", weight="x"))[0]) == (
+        "fusion.controllers.goal.weight must be a number, got the text 'x'"
+    )
+    (path, msg), = validate_spec(_with(spec, "goal", priority=1.5))
+    assert path[-1] == "priority"
+    assert msg.startswith("must be an integer")
+
+
+def test_validation_states_ranges_in_the_file_keys_unit():
+    spec = preset("default")
+    fast = dataclasses.replace(spec.limits, max_turn_rate_rad_s=math.radians(1000.0))
+    assert validate_spec(dataclasses.replace(spec, limits=fast)) == [
+        (("limits", "max_turn_rate_deg"),
+         "1000 deg/s is outside the valid range [0, 504.203] deg/s")
+    ]
+    (path, msg), = validate_spec(dataclasses.replace(spec, accel_w_rad_s2=math.radians(5000.0)))
+    assert path == ("fusion", "accel_w_deg")
+    assert msg == "5000 deg/s^2 is outside the valid range [0.0572958, 2864.79] deg/s^2"
+    with pytest.raises(ValueError, match=r"limits.max_turn_rate_deg: 1000 deg/s is outside"):
+        check_spec(dataclasses.replace(spec, limits=fast))
 
 
 def test_validation_of_method_limits_and_flow():
     spec = preset("default")
-    assert "unknown method" in validate_spec(dataclasses.replace(spec, method="vote"))[0]
+    (path, msg), = validate_spec(dataclasses.replace(spec, method="vote"))
+    assert path == ("fusion", "method")
+    assert msg.startswith("unknown fusion method 'vote'")
     bad = dataclasses.replace(spec, limits=LimitsSpec(stop_distance_m=1.0, slow_distance_m=0.5))
-    assert any("slow_distance" in m for m in validate_spec(bad))
+    assert validate_spec(bad) == [
+        (("limits", "slow_distance"), "0.5 m must be above stop_distance 1 m")
+    ]
     flow = dataclasses.replace(
         spec, controllers=(*spec.controllers, ControllerSpec("flow", LawSpec("estimator")))
     )
     msgs = validate_spec(flow)
-    assert msgs == [f"fusion.controllers.flow: {CONTROLLERS['flow'].unavailable_reason}"]
-    assert "future work" in msgs[0]
+    assert msgs == [(("fusion", "controllers", "flow"), CONTROLLERS["flow"].unavailable_reason)]
+    assert "future work" in msgs[0].message
     disabled = dataclasses.replace(
         spec,
         controllers=(*spec.controllers,
@@ -159,4 +191,4 @@ def test_validation_of_method_limits_and_flow():
     with pytest.raises(ValueError, match="fusion.controllers.flow"):
         build_loop(flow, None, (0, 0), 0.1)  # type: ignore[arg-type]
     none = dataclasses.replace(spec, controllers=())
-    assert validate_spec(none) == ["fusion.controllers: no controller given"]
+    assert validate_spec(none) == [(("fusion", "controllers"), "no controller given")]

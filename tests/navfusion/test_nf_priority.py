@@ -15,11 +15,16 @@ from navfusion import ControllerSpec, LawSpec, build_loop, preset
 from navfusion.baselines import MIN_STRENGTH, priority_resolve, switching
 from navfusion.controllers.avoid import AvoidController
 from navfusion.controllers.corridor import CorridorController
-from navfusion.laws import make_law, ramp
+from navfusion.laws import make_law
 from navfusion.presets import GOAL_STRENGTH
 from p2dx.params import model_params
 
 P = model_params("p2dx")
+
+
+def _g(d: float, activation: float) -> float:
+    """The inverse_distance ramp g(d) = max(0, 1/max(d, 0.15) - 1/activation) (length 1 m)."""
+    return max(0.0, 1.0 / max(d, 0.15) - 1.0 / activation)
 
 
 def _spec(method: str = "priority", **kw):
@@ -74,12 +79,12 @@ def test_all_strengths_one_with_distinct_priorities_is_switching(entries):
 # --------------------------------------------------------------------------- the strengths
 
 
-def test_avoid_strength_is_its_activation_ramp():
+def test_avoid_strength_is_its_activation__g():
     ctl = AvoidController(ControllerSpec("avoid", LawSpec("inverse_distance", {})))
-    g_full = ramp(0.5, 1.5)
+    g_full = _g(0.5, 1.5)
     for d in (0.2, 0.5, 0.8, 1.0, 1.4, 1.6, 4.0):
         p = ctl.propose(make_state(), ranges_with(s2=d))
-        expect = min(1.0, ramp(d, 1.5) / g_full)
+        expect = min(1.0, _g(d, 1.5) / g_full)
         assert p.sv == pytest.approx(expect)
         assert p.sw == pytest.approx(expect)
     assert ctl.propose(make_state(), ranges_with(s2=1.6)).strength() == (0.0, 0.0)
@@ -133,7 +138,7 @@ def test_priority_differs_from_switching_and_follows_the_strengths():
     pr = build_loop(_spec("priority"), P, (5.0, 1.0), 0.1).step(st_)
     sw = build_loop(_spec("switching"), P, (5.0, 1.0), 0.1).step(st_)
     a, g = pr.controllers["avoid"], pr.controllers["goal"]
-    s_a = ramp(1.0, 1.5) / ramp(0.5, 1.5)
+    s_a = _g(1.0, 1.5) / _g(0.5, 1.5)
     assert a.strength[1] == pytest.approx(s_a) == pytest.approx(0.25)
     assert sw.fused.u[1] == pytest.approx(a.u[1])  # switching: avoid wins omega
     expect = (s_a * a.u[1] + GOAL_STRENGTH * g.u[1]) / (s_a + GOAL_STRENGTH)

@@ -26,6 +26,8 @@ from p2dx.protocol.commands import encode_digout, encode_ptupos, encode_vel2
         (lambda: encode_digout(256, 0), ["DIGOUT", "mask", "0..255"]),
         (lambda: encode_ptupos(5, 0), ["PTUPOS", "1..4"]),
         (lambda: encode_command(256), ["0..255"]),
+        (lambda: encode_command(Cmd.SIM_SET_POSE, 3), ["SIM_SET_POSE", "encode_sim_set_pose"]),
+        (lambda: encode_command(Cmd.SIM_SET_POSE), ["SIM_SET_POSE", "encode_sim_set_pose"]),
     ],
 )
 def test_encode_error_names_command_and_range(call, words):
@@ -41,3 +43,11 @@ def test_limits_themselves_encode():
     assert len(encode_command(Cmd.SAY, bytes(199))) == 3 + 1 + 2 + 199 + 2
     assert encode_vel2(-127, 127, aria_form=True)[4] == 0x1B
     assert encode_command(110, -5)[4] == 0x1B  # numbers not in the table: any short
+
+
+def test_sim_set_pose_has_its_own_encoder():
+    from p2dx.protocol.commands import encode_sim_set_pose
+
+    pkt = encode_sim_set_pose(1000, -2000, 90)
+    assert pkt[3:5] == bytes([Cmd.SIM_SET_POSE, 0x3B])
+    assert len(pkt) == 3 + 2 + 12 + 2

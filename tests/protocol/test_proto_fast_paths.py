@@ -82,8 +82,9 @@ def reference_states(params, sips_and_times):
     out = []
     for seq, (sip, t) in enumerate(sips_and_times, start=1):
         x15, y15 = sip.xpos & 0x7FFF, sip.ypos & 0x7FFF
-        if x0 is None:
-            xu, yu = x15, y15
+        if x0 is None:  # the first reading is a signed 15-bit value (ARIA)
+            xu = x15 - 0x8000 if x15 >= 0x4000 else x15
+            yu = y15 - 0x8000 if y15 >= 0x4000 else y15
         else:
             for prev, now, acc in ((x0[0], x15, "x"), (x0[1], y15, "y")):
                 d = now - prev
@@ -141,3 +142,34 @@ def test_fired_set_is_right_when_the_fired_transducers_change_every_sip():
         seen.append(s)
     assert conv.update(b, 9999.0).sonar_new == frozenset()  # SIP_B has no sonar
     assert seen[5].sonar_new == frozenset((5, 38 % 16, 0))  # earlier states untouched
+
+
+def test_layout_cache_is_bounded_on_a_stream_of_every_layout():
+    """Every exact (size, sonar count) layout a 249-byte payload allows, twice: the cache
+    never holds more than LAYOUT_CACHE_MAX and every SIP still decodes like the plain path."""
+    from p2dx.protocol import sip as sipmod
+
+    sipmod._LAYOUTS.clear()
+    seen = 0
+    for _ in range(2):
+        for count in range(76):
+            for trail in sorted(sipmod._TRAIL_EXACT):
+                size = 24 + 3 * count + trail
+                if size > 249:
+                    continue
+                payload = bytes(18) + bytes([count]) + bytes(size - 19)
+                p = Packet(0x32, payload)
+                assert decode_sip(p) == _decode_sip_general(p, _SIP_HEAD.unpack_from(payload))
+                assert len(sipmod._LAYOUTS) <= sipmod.LAYOUT_CACHE_MAX
+                seen += 1
+    assert seen > 2 * sipmod.LAYOUT_CACHE_MAX
+
+
+def test_sip_module_exports_only_its_own_names():
+    from p2dx.protocol import sip as sipmod
+
+    assert "replace" not in sipmod.__all__
+    assert "field" not in sipmod.__all__
+    for name in sipmod.__all__:  # classes and functions defined here (plus the type alias)
+        obj = getattr(sipmod, name)
+        assert getattr(obj, "__module__", sipmod.__name__) in (sipmod.__name__, "types"), name

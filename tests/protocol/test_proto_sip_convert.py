@@ -8,7 +8,7 @@ import math
 import pytest
 from proto_helpers import SIP_A, SIP_B
 
-from p2dx.convert import SipConverter, _build_state, unwrap_delta
+from p2dx.convert import SipConverter, _build_state, signed15, unwrap_delta
 from p2dx.params import model_params
 from p2dx.protocol import Framer
 from p2dx.protocol.packet import Packet, frame
@@ -204,3 +204,83 @@ def test_io_gripper_and_unknown_types():
         msg = decode_packet(packet(frame(bytes([t, 9, 8, 7]))))
         assert msg == RawPacket(t, bytes([9, 8, 7]))
     assert isinstance(decode_packet(packet(frame(bytes([0x90, 1, 2])))), RawPacket)
+
+
+# --- the first reading is signed; SETO re-origins at the SIP that shows it -----------------
+
+@pytest.mark.parametrize(
+    ("model", "xpos", "ypos", "x_mm", "y_mm"),
+    [
+        # pioneer-protocol.md §5.1, ARIA against AMRISim: YPOS 64504 → −1032 units → −500.5 mm
+        ("p3dx", 1907, 64504, 924.895, -500.52),
+        ("p2dx", 5000, 5000, 4200.0, 4200.0),  # +5000 units stays +5000
+        ("p2dx", 0x3FFF, 0x4000, 0x3FFF * 0.84, -0x4000 * 0.84),  # the sign boundary
+    ],
+)
+def test_first_sip_position_is_a_signed_15_bit_value(model, xpos, ypos, x_mm, y_mm):
+    conv = SipConverter(model_params(model))
+    s = conv.update(dataclasses.replace(sip_of(SIP_A), xpos=xpos, ypos=ypos), 0.0)
+    assert s.x * 1000 == pytest.approx(x_mm, abs=0.01)
+    assert s.y * 1000 == pytest.approx(y_mm, abs=0.01)
+    assert signed15(ypos & 0x7FFF) == round(y_mm / model_params(model).dist_conv_factor)
+    # later SIPs add deltas as before (here 10 units back across the sign boundary)
+    s = conv.update(dataclasses.replace(sip_of(SIP_A), xpos=xpos, ypos=(ypos + 10) & 0xFFFF), 0.1)
+    assert s.y * 1000 == pytest.approx(y_mm + 10 * model_params(model).dist_conv_factor, abs=0.01)
+
+
+def _feed(conv, base, counters):
+    return [conv.update(dataclasses.replace(base, xpos=x & 0xFFFF, ypos=y & 0xFFFF), 0.1 * i)
+            for i, (x, y) in enumerate(counters)]
+
+
+def test_seto_ignores_the_old_sips_on_the_wire_then_reorigins():
+    conv = SipConverter(model_params("p2dx"))
+    base = sip_of(SIP_A)
+    _feed(conv, base, [(7100, 0), (7160, 0)])  # 6 m out
+    conv.reset_odometry()
+    assert conv.reset_pending
+    # one SIP still with the old counters, then the reset ones (the robot moved 40 units)
+    a, b, c = _feed(conv, base, [(7220, 0), (40, -3), (100, -3)])
+    assert a.x == pytest.approx(7220 * 0.00084)  # still the old origin: never a wrap
+    assert conv.reset_pending is False
+    assert (b.x, b.y) == pytest.approx((40 * 0.00084, -3 * 0.00084))
+    assert c.x == pytest.approx(100 * 0.00084)
+    assert conv.resets_timed_out == 0
+
+
+def test_seto_after_counter_wraps_and_near_the_origin():
+    conv = SipConverter(model_params("p2dx"))
+    base = sip_of(SIP_A)
+    # 30 m driven: the counter wrapped once and reads about 2.5 m
+    _feed(conv, base, [(u, 0) for u in range(0, 35800, 300)])
+    assert conv.update(dataclasses.replace(base, xpos=35800 & 0x7FFF), 1.0).x == pytest.approx(
+        35800 * 0.00084
+    )
+    conv.reset_odometry()
+    # the stale SIP continues the old counters (no jump towards 0): ignored
+    (s1, s2) = _feed(conv, base, [(35850 & 0x7FFF, 0), (20, 0)])
+    assert s1.x == pytest.approx(35850 * 0.00084)
+    assert s2.x == pytest.approx(20 * 0.00084)
+    # already at the origin: old and new counters coincide and both are right
+    conv.reset_odometry()
+    assert _feed(conv, base, [(30, 0)])[0].x == pytest.approx(30 * 0.00084)
+    assert not conv.reset_pending
+
+
+def test_seto_that_never_shows_reorigins_at_the_timeout():
+    conv = SipConverter(model_params("p2dx"))
+    base = sip_of(SIP_A)
+    _feed(conv, base, [(7100, 0)])
+    conv.reset_odometry(timeout_sips=3)
+    states = _feed(conv, base, [(7100, 0), (7110, 0), (7120, 0), (7130, 0)])
+    assert [round(s.x / 0.00084) for s in states] == [7100, 7110, 0, 10]
+    assert conv.resets_timed_out == 1
+    assert not conv.reset_pending
+
+
+def test_reset_before_the_first_sip_changes_nothing():
+    conv = SipConverter(model_params("p2dx"))
+    conv.reset_odometry()
+    assert not conv.reset_pending
+    s = conv.update(dataclasses.replace(sip_of(SIP_A), xpos=64504, ypos=0), 0.0)
+    assert s.x == pytest.approx(-1032 * 0.00084)
