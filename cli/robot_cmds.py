@@ -9,6 +9,9 @@ from typing import Any
 import click
 
 from cli.common import exit_interrupted, handle_errors, stop_on_signals
+from p2dx.decode_stream import config_si_fields, state_si_fields
+from p2dx.errors import CommandError
+from p2dx.params import known_models
 from p2dx.protocol.sip import packet_fields
 
 _PORT_HELP = (
@@ -27,9 +30,9 @@ def _port_options(f: Any) -> Any:
     f = click.option(
         "--model",
         default=None,
-        metavar="MODEL",
-        help="Conversion factors to use (p2dx, p2de, p3dx ...). "
-        "Default: the subclass the robot reports.",
+        type=click.Choice(known_models(), case_sensitive=False),
+        help="Conversion factors to use. Default: the subclass the robot reports "
+        "(unknown subclasses fall back to p2dx with a warning).",
     )(f)
     f = click.option(
         "--baud",
@@ -50,26 +53,6 @@ def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw:
     from p2dx.robot import Robot
 
     return Robot.connect(port, int(baud), model=model, capture=capture, **kw)
-
-
-def _si_state(st: Any) -> dict[str, Any]:
-    return {
-        "t_s": st.t,
-        "x_m": round(st.x, 4),
-        "y_m": round(st.y, 4),
-        "heading_deg": round(math.degrees(st.theta), 2),
-        "v_m_s": round(st.v, 4),
-        "omega_deg_s": round(math.degrees(st.omega), 2),
-        "left_m_s": round(st.left_vel, 4),
-        "right_m_s": round(st.right_vel, 4),
-        "battery_v": round(st.battery_v, 2),
-        "motors_enabled": st.motors_enabled,
-        "stall_left": st.stall_left,
-        "stall_right": st.stall_right,
-        "bumpers_front": st.bumpers_front,
-        "bumpers_rear": st.bumpers_rear,
-        "sonar_m": [None if r is None else round(r, 3) for r in st.sonar_range],
-    }
 
 
 @click.command()
@@ -99,8 +82,8 @@ def _info(port: str, baud: str, model: str | None, capture: str | None) -> tuple
         # a second SIP fills in the sonar of a P2OS robot (it fires a few per cycle)
         try:
             st = robot.wait_sip(0.5)
-        except (TimeoutError, Exception):
-            pass
+        except TimeoutError:
+            pass  # keep the first SIP
         ident = robot.identity
         cfg = robot.config
         out = {
@@ -112,8 +95,10 @@ def _info(port: str, baud: str, model: str | None, capture: str | None) -> tuple
                 "subclass": ident.subclass,
             },
             "model": robot.params.name,
+            "model_warning": robot.model_warning,
             "config": packet_fields(cfg) if cfg is not None else None,
-            "sip": _si_state(st),
+            "config_si": config_si_fields(cfg) if cfg is not None else None,
+            "sip": state_si_fields(st),
             "stats": robot.stats().as_dict(),
         }
     return out, ident, cfg
@@ -127,6 +112,8 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
         f"robot:    {ident.name} ({ident.robot_class} / {ident.subclass}), "
         f"{out['model']} parameters"
     )
+    if out.get("model_warning"):
+        click.echo(f"warning:  {out['model_warning']}")
     click.echo(f"port:     {out['port']}" + (f" at {out['baud']} baud" if out["baud"] else ""))
     if cfg is None:
         click.echo("config:   (the robot sent no CONFIG packet)")
@@ -146,15 +133,13 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
         shown = ", ".join(f"{k}={getattr(cfg, k)}" for k in keys if getattr(cfg, k) is not None)
         click.echo(f"config:   {shown}")
     s = out["sip"]
+    click.echo(f"pose:     x={s['x']:.3f} m  y={s['y']:.3f} m  heading={s['theta_deg']:.1f} deg")
+    click.echo(f"velocity: v={s['v']:.3f} m/s  omega={s['omega_deg']:.1f} deg/s")
     click.echo(
-        f"pose:     x={s['x_m']:.3f} m  y={s['y_m']:.3f} m  heading={s['heading_deg']:.1f} deg"
+        f"battery:  {s['battery']:.1f} V   motors {'on' if s['motors_enabled'] else 'off'}"
+        f" (SIP flag)   stall L/R {int(s['stall_left'])}/{int(s['stall_right'])}"
     )
-    click.echo(f"velocity: v={s['v_m_s']:.3f} m/s  omega={s['omega_deg_s']:.1f} deg/s")
-    click.echo(
-        f"battery:  {s['battery_v']:.1f} V   motors {'on' if s['motors_enabled'] else 'off'}"
-        f"   stall L/R {int(s['stall_left'])}/{int(s['stall_right'])}"
-    )
-    sonar = " ".join("-" if r is None else f"{r:.2f}" for r in s["sonar_m"])
+    sonar = " ".join("-" if r is None else f"{r:.2f}" for r in s["sonar"])
     click.echo(f"sonar m:  {sonar}")
 
 
@@ -218,7 +203,10 @@ def drive(
             stop_on_signals(),
             _connect(port, baud, model, capture, deadman_s=deadman, reconnect=False) as robot,
         ):
-            robot.check_velocity(speed, omega)  # refuse before enabling anything
+            try:
+                robot.check_velocity(speed, omega)  # refuse before enabling anything
+            except CommandError as exc:
+                raise click.BadParameter(str(exc), param_hint="'--speed' / '--turn-rate'") from None
             robot.enable_motors()
             robot.set_velocity(speed, omega)
             click.echo(

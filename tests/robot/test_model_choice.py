@@ -43,8 +43,9 @@ def test_cli_unknown_model_is_one_error_line_not_a_traceback():
     from cli.main import cli
 
     res = CliRunner().invoke(cli, ["info", "--port", "mock", "--model", "p9dx"])
-    assert res.exit_code == 1
-    assert res.output.startswith("Error: unknown robot model 'p9dx'; known: ")
+    assert res.exit_code == 2  # a usage error, refused before the port is opened
+    assert "Invalid value for '--model': 'p9dx' is not one of" in res.output
+    assert "p2dx" in res.output
     assert "Traceback" not in res.output
 
 

@@ -184,7 +184,7 @@ def test_cli_info_and_drive_on_mock():
 def test_cli_errors():
     runner = CliRunner()
     res = runner.invoke(cli, ["drive", "--port", "mock", "--speed", "9", "--for", "1"])
-    assert res.exit_code == 1 and "exceeds" in res.output
+    assert res.exit_code == 2 and "exceeds" in res.output  # bad input: usage error
     res = runner.invoke(cli, ["info", "--port", "/dev/ttyNOPE9"])
     assert res.exit_code == 3 and "no such port" in res.output
     assert "m/s" in runner.invoke(cli, ["drive", "--help"]).output
