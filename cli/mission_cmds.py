@@ -453,7 +453,9 @@ def _size(ctx: click.Context, param: click.Parameter, value: str) -> tuple[int, 
 @handle_errors
 def plot(log_file: str, output: str, size: tuple[int, int]) -> None:
     """Draw a run log: world, path (odometry and true pose), start, goals, sonar echoes; commanded
-    v and omega over time and each controller's share of the information (needs matplotlib)."""
+    v and omega over time, and how each command was formed: each controller's share of the
+    information and the prior's (dif/kf), the winner (switching), the resolver weights
+    (priority). Needs matplotlib: pip install '.[plot]'."""
     from navfusion.plot import PlotUnavailable, plot_log
     from navfusion.telemetry import TelemetryError
 

@@ -360,9 +360,17 @@ class Problem(NamedTuple):
         return problem_text(self.path, self.message)
 
 
-def _unknown(what: str, name: Any, known: Sequence[str], label: str = "known", of: str = "") -> str:
+_CONTROLLER_KEYS = ("enabled", "priority", "weight", "strength", "covariance")
+"""Keys of a controller entry that are not gains (for "did you mean" hints on typos)."""
+
+
+def _unknown(
+    what: str, name: Any, known: Sequence[str], label: str = "known", of: str = "",
+    hint_from: Sequence[str] = (),
+) -> str:
     listed = ", ".join(known) or "(none)"
-    return f"unknown {what} {name!r}{of}{closest(name, known)} ({label}: {listed})"
+    hint = closest(name, [*known, *hint_from])
+    return f"unknown {what} {name!r}{of}{hint} ({label}: {listed})"
 
 
 def validate_spec(spec: FusionSpec) -> list[Problem]:
@@ -412,7 +420,7 @@ def validate_spec(spec: FusionSpec) -> list[Problem]:
         for k, v in c.gains.items():
             g = gains.get(k)
             bad((*where, k), g.check(v) if g else _unknown(
-                "gain", k, list(gains), "gains", f" of controller {c.name!r}"
+                "gain", k, list(gains), "gains", f" of controller {c.name!r}", _CONTROLLER_KEYS
             ))
         cov = (*where, "covariance")
         law = LAWS.get(c.law.name) if isinstance(c.law.name, str) else None

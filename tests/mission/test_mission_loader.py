@@ -410,3 +410,15 @@ def test_reference_table_in_the_docs_is_the_generated_one():
     assert block.splitlines()[2:] == reference_rows(), "regenerate: reference_rows()"
     for f in TOP_FIELDS:
         assert f"`{f.key}`" in doc.split("## File format")[1].split("## What")[0], f.key
+
+
+def test_a_misspelt_controller_key_is_suggested_not_taken_for_a_gain(tmp_path):
+    p = tmp_path / "m.yaml"
+    p.write_text(
+        "mission: t\nworld: paper\ngoal: {x: 1, y: 0}\n"
+        "fusion:\n  controllers:\n    goal: {enable: false}\n"
+    )
+    (err,) = errors_of(p)
+    assert err.startswith(f"{p}:6: ")
+    assert "unknown gain 'enable'" in err
+    assert "did you mean 'enabled'?" in err
