@@ -84,10 +84,9 @@ def decode(file: str | None, hex_text: str | None, model: str | None, direction:
     if (file is None) == (hex_text is None):
         raise click.UsageError("give either FILE (or -) or --hex BYTES")
     where = "--hex" if hex_text is not None else file
-    out = click.get_text_stream("stdout")
     try:
         for line in decode_records(_records_for(file, hex_text, direction), model):
-            out.write(json.dumps(line, separators=(", ", ": ")) + "\n")
+            click.echo(json.dumps(line, separators=(", ", ": ")))
     except BrokenPipeError:  # e.g. piped into head: not an error
         sys.stderr.close()
     except CaptureError as exc:
