@@ -8,36 +8,19 @@ import pytest
 
 from firmware_mock import MockRobot, PtyEndpoint, SimLink, TcpEndpoint
 from p2dx.clock import SimClock
+from tests.robot.helpers import LinkWrapper
 
 
-class RecordingLink:
+class RecordingLink(LinkWrapper):
     """Wraps a Transport and keeps every byte the client wrote."""
 
     def __init__(self, inner) -> None:
-        self.inner = inner
+        super().__init__(inner)
         self.sent = bytearray()
-        self.description = inner.description
-
-    def read(self, max_bytes, timeout_s):
-        return self.inner.read(max_bytes, timeout_s)
 
     def write(self, data):
         self.sent += data
         self.inner.write(data)
-
-    def set_baud(self, baud):
-        self.inner.set_baud(baud)
-
-    @property
-    def baud(self):
-        return self.inner.baud
-
-    @property
-    def is_serial(self):
-        return self.inner.is_serial
-
-    def close(self):
-        self.inner.close()
 
 
 def make_sim(profile="p2os", **kw):

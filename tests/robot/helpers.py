@@ -22,6 +22,34 @@ SHUTDOWN = VEL0 + RVEL0 + ENABLE0 + CLOSE1
 PREAMBLE = b"WMS2\r"
 
 
+class LinkWrapper:
+    """A Transport that delegates to ``inner``; subclasses override what they watch or bend."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.description = inner.description
+
+    def read(self, max_bytes, timeout_s):
+        return self.inner.read(max_bytes, timeout_s)
+
+    def write(self, data):
+        self.inner.write(data)
+
+    def set_baud(self, baud):
+        self.inner.set_baud(baud)
+
+    @property
+    def baud(self):
+        return self.inner.baud
+
+    @property
+    def is_serial(self):
+        return self.inner.is_serial
+
+    def close(self):
+        self.inner.close()
+
+
 def packets(data: bytes) -> list[bytes]:
     """Split a client byte stream into whole packets (the preamble is skipped as garbage)."""
     return [p.to_bytes() for p in Framer().feed(bytes(data), 0.0)]
@@ -90,7 +118,7 @@ class SessionLink:
         self.inner.close()
 
 
-class GateLink:
+class GateLink(LinkWrapper):
     """Wraps a Transport; can block inside one write (half the packet sent) or one read.
 
     ``block_write``: the packet whose write stops half-way until ``release`` is set.
@@ -101,8 +129,7 @@ class GateLink:
 
     def __init__(self, inner, block_write: bytes | None = None,
                  block_read_after: bytes | None = None) -> None:
-        self.inner = inner
-        self.description = inner.description
+        super().__init__(inner)
         self.sent = bytearray()
         self.block_write = block_write
         self.block_read_after = block_read_after
@@ -145,17 +172,3 @@ class GateLink:
         finally:
             with self._lk:
                 self._writers -= 1
-
-    def set_baud(self, baud):
-        self.inner.set_baud(baud)
-
-    @property
-    def baud(self):
-        return self.inner.baud
-
-    @property
-    def is_serial(self):
-        return self.inner.is_serial
-
-    def close(self):
-        self.inner.close()

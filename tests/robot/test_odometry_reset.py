@@ -12,6 +12,7 @@ import pytest
 
 from p2dx.robot import Robot
 from tests.robot.conftest import make_sim
+from tests.robot.helpers import LinkWrapper
 
 SETO = bytes.fromhex("FAFB03070007")
 V = 0.5  # m/s
@@ -87,32 +88,11 @@ def test_reset_near_the_origin_and_after_a_counter_wrap(profile):
         _settle_and_compare(r, bot)
 
 
-class DropSetoLink:
+class DropSetoLink(LinkWrapper):
     """Wraps a Transport and loses every SETO (a garbled packet the robot discards)."""
-
-    def __init__(self, inner) -> None:
-        self.inner = inner
-        self.description = inner.description
-
-    def read(self, max_bytes, timeout_s):
-        return self.inner.read(max_bytes, timeout_s)
 
     def write(self, data):
         self.inner.write(bytes(data).replace(SETO, b""))
-
-    def set_baud(self, baud):
-        self.inner.set_baud(baud)
-
-    @property
-    def baud(self):
-        return self.inner.baud
-
-    @property
-    def is_serial(self):
-        return self.inner.is_serial
-
-    def close(self):
-        self.inner.close()
 
 
 def test_lost_seto_reorigins_at_the_timeout_and_keeps_counting(caplog):
