@@ -6,7 +6,10 @@ transport did not move time moves it by the timeout, so a deadline loop always e
 
 Thread safety: every write (and a transport swap) holds one re-entrant write lock, so bytes of
 two packets never interleave on the wire even when :meth:`Robot.close` runs in another thread
-while a reconnect handshake is writing. :meth:`cancel` makes every later non-``final`` read and
+while a reconnect handshake is writing. Both locks are re-entrant so that a signal handler
+that closes the Robot on a thread already inside a write does not deadlock (the capture
+record it interrupted is then the one left out, never corrupted: ``capture_skipped``).
+:meth:`cancel` makes every later non-``final`` read and
 write raise :class:`Cancelled`: a handshake in progress stops at its next step, and only the
 closing packets (``final=True``) still go out.
 """
@@ -63,7 +66,11 @@ class LinkIO:
         self.heard: deque[int] = deque(maxlen=48)
         """The last bytes received (for error messages)."""
         self._wlock = threading.RLock()
-        self._cap_lock = threading.Lock()
+        self._cap_lock = threading.RLock()
+        self._cap_owner: int | None = None  # thread writing a capture record right now
+        self.capture_skipped = 0
+        """Capture records dropped because a signal handler on the writing thread re-entered
+        (the packet itself was sent; only its record in the capture is missing)."""
         self._cap_t0 = clock.now()
         self._cancelled = threading.Event()
 
@@ -86,12 +93,22 @@ class LinkIO:
         cap = self.capture
         if cap is None:
             return
+        me = threading.get_ident()
+        # Re-entrant: a signal handler that closes the Robot may run on a thread that is in
+        # the middle of a capture record; it must not deadlock (the stop must go out), and it
+        # must not write into the half-written record either, so that record is skipped.
         with self._cap_lock:  # the reader thread and writers share one file
+            if self._cap_owner == me:
+                self.capture_skipped += 1
+                return
+            self._cap_owner = me
             try:
                 cap.write(direction, data, max(0.0, now - self._cap_t0))
             except Exception as exc:  # a full disk must not stop the robot being stopped
                 wire.warning("capture write failed (%s); capture stopped", exc)
                 self.capture = None
+            finally:
+                self._cap_owner = None
 
     def event(self, kind: str, **info: Any) -> None:
         """Put a marker in the capture (``baud`` change, ``reopen``, ``reconnect``)."""
@@ -114,6 +131,18 @@ class LinkIO:
                 if not final:
                     self._check()
                 self._write_locked(p)
+
+    def try_write_all(self, packets: Iterable[bytes], timeout_s: float) -> bool:
+        """``write_all(packets, final=True)`` if the write lock is free within ``timeout_s``
+        (re-entrant on this thread); False if another thread holds it that long."""
+        if not self._wlock.acquire(timeout=timeout_s):
+            return False
+        try:
+            for p in packets:
+                self._write_locked(p)
+            return True
+        finally:
+            self._wlock.release()
 
     def _write_locked(self, data: bytes) -> None:
         now = self.clock.now()

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import atexit
 import logging
+import os
 import signal
 import threading
 import weakref
@@ -63,6 +64,66 @@ def _close_all_at_exit() -> None:
 
 
 atexit.register(_close_all_at_exit)
+# threading._shutdown runs these hooks *before* it joins non-daemon threads (atexit runs only
+# after): a control loop on a non-daemon thread must not keep the robot driving while the
+# main thread has already exited (SIGTERM → SystemExit in the main thread).
+if hasattr(threading, "_register_atexit"):
+    try:
+        threading._register_atexit(_close_all_at_exit)  # type: ignore[attr-defined]
+    except Exception:  # pragma: no cover - other Pythons / already shutting down
+        pass
+
+
+def _stop_all_now() -> None:
+    """Best effort, never blocking for long: the closing packets to every open robot."""
+    for r in list(_LIVE):
+        try:
+            r._io.try_write_all(shutdown_packets(), timeout_s=0.5)
+        except Exception:  # pragma: no cover - best effort before the process dies
+            pass
+
+
+class _DeferSignals:
+    """Main thread only: SIGINT / SIGTERM arriving while held run their handler at release.
+
+    Used around the closing packets, so a Ctrl-C or SIGTERM cannot cut them short: the
+    handler (KeyboardInterrupt, the SIGTERM SystemExit, an application's handler) runs once
+    the packets are out. Elsewhere it does nothing (Python runs handlers in the main thread).
+    """
+
+    def __init__(self) -> None:
+        self.saved: list[tuple[int, Any]] = []
+        self.pending: list[int] = []
+
+    def _record(self, signum: int, frame: Any) -> None:
+        self.pending.append(signum)
+
+    def hold(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                h = signal.getsignal(sig)
+                if callable(h):
+                    self.saved.append((sig, h))  # before the swap: release always restores
+                    signal.signal(sig, self._record)
+            except (ValueError, OSError, TypeError):  # pragma: no cover
+                pass
+
+    def release(self) -> None:
+        saved, self.saved = self.saved, []
+        handlers = dict(saved)
+        for sig, h in reversed(saved):
+            try:
+                if signal.getsignal(sig) == self._record:
+                    signal.signal(sig, h)
+            except (ValueError, OSError, TypeError):  # pragma: no cover
+                pass
+        pending, self.pending = self.pending, []
+        for signum in pending:
+            h = handlers.get(signum)
+            if callable(h):
+                h(signum, None)  # may raise (KeyboardInterrupt, SystemExit): re-delivered
 
 SIGTERM_EXIT = 143
 """The ``SystemExit`` code raised by the SIGTERM handler (128 + 15, as shells report it)."""
@@ -73,12 +134,15 @@ class _SigtermGuard:
 
     Installed only from the main thread and only over SIG_DFL (an application's or the CLI's
     own handler always wins); restored to what was there when the last holder releases it.
-    The handler raises ``SystemExit(143)`` once; further SIGTERMs while the process unwinds are
-    ignored, so they cannot cut the closing packets short.
+    The first SIGTERM raises ``SystemExit(143)`` (the closing packets themselves are never
+    cut short: :meth:`Robot.close` holds signals while it sends them). A second SIGTERM is
+    the "really stop" request: the closing packets are sent once more to every open robot
+    (best effort, bounded wait), SIGTERM is reset to SIG_DFL and re-raised, so the process
+    dies with the usual SIGTERM status even if a non-daemon thread is still running.
     """
 
     def __init__(self) -> None:
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # re-entrant: a signal handler may close a Robot
         self.holders = 0
         self.installed = False
         self.fired = False
@@ -86,6 +150,13 @@ class _SigtermGuard:
 
     def _handler(self, signum: int, frame: Any) -> None:
         if self.fired:
+            log.warning("second SIGTERM: sending stop/close and exiting now")
+            _stop_all_now()
+            try:
+                signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            except (ValueError, OSError):  # pragma: no cover
+                pass
+            os.kill(os.getpid(), signal.SIGTERM)
             return
         self.fired = True
         log.warning("SIGTERM: stopping and closing the robot before exit")
@@ -148,7 +219,7 @@ class _Dispatcher:
     ) -> None:
         self._robot = robot
         self._stats = stats
-        self._cv = threading.Condition(threading.Lock())
+        self._cv = threading.Condition(threading.RLock())  # a signal handler may re-enter
         self._sips: deque[tuple[int, RobotState]] = deque()
         self._evs: deque[tuple[int, Event]] = deque()
         self._seq = 0
@@ -277,6 +348,12 @@ class Robot:
         self._cond = threading.Condition(self._lock)
         self._stop = threading.Event()
         self._closed = False
+        """Set once close() starts (after the pumps were told to stop): commands refused."""
+        self._final_next = 0  # index of the next closing packet close() has to send
+        self._close_done = False  # every close step ran; a second close() returns at once
+        self._closed_emitted = False
+        self._read_error_logged = False
+        self._reconnect_error_logged = False
         self._gave_up = False
         self._sip_count = 0
         self._returned = 0
@@ -295,18 +372,31 @@ class Robot:
             _Dispatcher(self, self.stats_total, callback_queue) if self._threaded else None
         )
         _LIVE.add(self)
-        with self._lock:
-            self._session.note_tx(io.bytes_out, self._clock.now())
-            self._consume(result.early, self._clock.now())
-        self._emit([Event("connected", self._clock.now(), self._describe()), *self._fallback()])
-        if self._threaded:
-            self._thread = threading.Thread(target=self._run, name="p2dx-reader", daemon=True)
-            self._thread.start()
-            if deadman_s is not None and not isinstance(self._clock, SimClock):
-                self._safety = threading.Thread(
-                    target=self._safety_run, name="p2dx-deadman", daemon=True
+        try:
+            with self._lock:
+                self._session.note_tx(io.bytes_out, self._clock.now())
+                self._consume(result.early, self._clock.now())
+            self._emit(
+                [Event("connected", self._clock.now(), self._describe()), *self._fallback()]
+            )
+            if self._threaded:
+                self._thread = threading.Thread(
+                    target=self._run, name="p2dx-reader", daemon=True
                 )
-                self._safety.start()
+                self._thread.start()
+                if deadman_s is not None and not isinstance(self._clock, SimClock):
+                    self._safety = threading.Thread(
+                        target=self._safety_run, name="p2dx-deadman", daemon=True
+                    )
+                    self._safety.start()
+        except BaseException:
+            # Never leave a half-built Robot behind (reader running, reconnecting): stop the
+            # threads, send the closing packets and close the port; the caller re-raises.
+            try:
+                self.close()
+            except BaseException:  # pragma: no cover - the original error matters more
+                log.exception("cleanup after a failed Robot construction")
+            raise
         self._sigterm_held = sigterm_held
 
     # ------------------------------------------------------------------ construction
@@ -810,34 +900,53 @@ class Robot:
     def close(self) -> None:
         """Stop the robot and close: VEL 0, RVEL 0, ENABLE 0, CLOSE int 1, then the port.
 
-        Idempotent; safe from another thread, an ``atexit`` hook or a signal handler. Close
+        Idempotent and resumable (an interrupted close is finished by the next call or the
+        exit hooks); safe from another thread, an ``atexit`` hook or a signal handler. Close
         wins over a reconnect in progress: the handshake is cancelled at its next step (a
         packet it is writing is finished first, never interleaved), then the four closing
         packets go out back to back on whatever link is current. A hung callback delays it by
         at most :data:`CLOSE_CALLBACK_WAIT_S`; pending SIPs for callbacks are dropped, pending
         events (ending with ``closed``) are delivered once the callback returns.
         """
-        with self._lock:
-            if self._closed:
+        defer = _DeferSignals()
+        try:
+            defer.hold()  # main thread: a SIGINT/SIGTERM now waits until the packets are out
+            self._close_steps()
+        finally:
+            try:
+                defer.release()  # ... and is delivered here (KeyboardInterrupt, SystemExit)
+            finally:
+                if self._close_done and self._sigterm_held:  # after the handler is back
+                    self._sigterm_held = False
+                    _SIGTERM.release()
+
+    def _close_steps(self) -> None:
+        # Every step is idempotent and the order is chosen so that an exception at any point
+        # leaves the pumps stopped and a later close() (or atexit) able to finish the job:
+        # stop and cancel first, the closing packets resume at the first one not yet sent,
+        # and ``_close_done`` is set only at the very end.
+        with self._lock:  # re-entrant: close() from a signal handler on this thread
+            if self._close_done:
+                _LIVE.discard(self)
                 return
-            self._closed = True
             self._stop.set()
             self._kick.set()
             io = self._io
             io.cancel()
-            interrupted = _send_final(io, self._session.shutdown_packets())
+            self._closed = True
+            interrupted = self._send_final(io)
             self._cond.notify_all()
         for t in (self._thread, self._safety):
-            if t is not None and t is not threading.current_thread():
-                t.join(timeout=2.0)
+            if t is not None and t.ident is not None and t is not threading.current_thread():
+                t.join(timeout=2.0)  # (ident None: never started, a failed construction)
         _safe_close(io.transport)
         if self._own_capture:
             _safe_close(io.capture)
-        _LIVE.discard(self)
-        if self._sigterm_held:
-            self._sigterm_held = False
-            _SIGTERM.release()
-        self._emit([Event("closed", self._clock.now(), f"closed {self.description}")])
+        with self._lock:
+            emit = not self._closed_emitted
+            self._closed_emitted = True
+        if emit:
+            self._emit([Event("closed", self._clock.now(), f"closed {self.description}")])
         d = self._dispatch
         if d is not None and not d.close(CLOSE_CALLBACK_WAIT_S):
             busy = d.busy
@@ -847,8 +956,14 @@ class Robot:
                 busy[1] if busy else "last",
                 CLOSE_CALLBACK_WAIT_S,
             )
+        self._close_done = True
+        _LIVE.discard(self)  # last: until here atexit / a second close() finishes the job
         if interrupted is not None:
             raise interrupted
+
+    def _send_final(self, io: LinkIO) -> BaseException | None:
+        """Send the closing packets from the first one not yet sent (see :func:`_send_final`)."""
+        return _send_final(io, shutdown_packets(), self)
 
     # ------------------------------------------------------------------ the pump
     def _safety_run(self) -> None:
@@ -858,7 +973,7 @@ class Robot:
         runs :meth:`Session.check_deadman` itself, so VEL 0 + RVEL 0 goes out on time even if
         the reader is stuck in a transport read that ignores its timeout.
         """
-        while not self._stop.is_set():
+        while not (self._stop.is_set() or self._closed):
             try:
                 wait = self._safety_step()
             except Exception:  # pragma: no cover - never let the safety timer die silently
@@ -883,14 +998,16 @@ class Robot:
                 return min(1.0, due - now + 0.002)
             events = self._session.check_deadman(now)
             try:
-                self._flush()
+                self._flush(requeue=True)
             except (P2dxError, OSError) as exc:  # link loss: the reader handles it
                 log.info("dead-man timer: could not send stop (%s)", exc)
+            except Exception:  # the unsent stop stays queued: retried at the next step
+                log.exception("dead-man timer: sending the stop failed; retrying")
         self._emit(events)
         return None  # recompute at once: idle again, so the next motion start kicks it
 
     def _run(self) -> None:
-        while not self._stop.is_set():
+        while not (self._stop.is_set() or self._closed):
             try:
                 self._pump_once(self._slice)
             except Exception:  # pragma: no cover - never let the reader die silently
@@ -915,6 +1032,11 @@ class Robot:
             return
         except TransportError as exc:
             pkts, lost = [], str(exc)
+        except Exception as exc:  # a transport bug is a dead link too: never ignore it
+            if not self._read_error_logged:
+                self._read_error_logged = True
+                log.exception("read from %s failed unexpectedly", self.description)
+            pkts, lost = [], f"read failed: {exc!r}"
         with self._lock:
             if self._closed:
                 return
@@ -958,17 +1080,25 @@ class Robot:
         self._sip_count += len(states)
         return states
 
-    def _flush(self) -> None:
+    def _flush(self, requeue: bool = False) -> None:
         s = self._session
         out = s.take_outbox()
         if not out:
             return
         io = self._io
         n0 = io.bytes_out
+        i = 0
         try:
             for pkt in out:
                 io.write(pkt)
+                i += 1
                 s.stats.commands_sent += 1
+        except (P2dxError, OSError):
+            raise
+        except Exception:
+            if requeue:  # an unexpected failure: keep what was not sent (a stop) for a retry
+                s.requeue(out[i:])
+            raise
         finally:
             s.note_tx(io.bytes_out - n0, self._clock.now())
             s.sent()
@@ -1027,9 +1157,12 @@ class Robot:
             result = handshake(self._io, reopen=self._opener, **self._hs_opts)
         except Cancelled:
             return
-        except (P2dxError, OSError) as exc:
+        except Exception as exc:  # any failure is one failed attempt (cap and backoff hold)
             if self._closed:
                 return
+            if not isinstance(exc, (P2dxError, OSError)) and not self._reconnect_error_logged:
+                self._reconnect_error_logged = True
+                log.exception("reconnect attempt %d failed unexpectedly", self._attempt)
             _safe_close(self._io.transport)
             events = [
                 Event("reconnect_failed", self._clock.now(), f"attempt {self._attempt}: {exc}")
@@ -1112,26 +1245,40 @@ CLOSE_CALLBACK_WAIT_S = 1.0
 """How long :meth:`Robot.close` waits for a running callback before leaving it to finish."""
 
 
-def _send_final(io: LinkIO, packets: list[bytes]) -> BaseException | None:
+def _send_final(
+    io: LinkIO,
+    packets: list[bytes],
+    progress: Any = None,
+    interrupted: BaseException | None = None,
+) -> BaseException | None:
     """Write the closing packets even if a KeyboardInterrupt/SIGTERM lands in the middle.
 
-    Returns the interrupt (to re-raise once the port is closed), or None. A link error ends
-    the attempt quietly: the robot's watchdog is then the last line of defence.
+    ``progress._final_next`` (when given) is the index of the next packet to send: it moves
+    only after a packet is fully written, so a close() that was interrupted anyway resumes
+    where it stopped. An interrupt caught here is returned (to re-raise once the port is
+    closed). A link error ends the attempt quietly: the firmware watchdog is then the last line
+    of defence. (Everything is inside the ``try``: an interrupt at any line is caught.)
     """
-    interrupted: BaseException | None = None
-    for pkt in packets:
-        while True:
-            try:
-                io.write(pkt, final=True)
-                break
-            except (TransportError, OSError) as exc:
-                log.info("close: could not send stop/close (%s)", exc)
-                return interrupted
-            except BaseException as exc:  # KeyboardInterrupt / SystemExit mid-close
-                if interrupted is not None:
-                    raise
-                interrupted = exc  # resend this packet (duplicates are harmless)
-    return interrupted
+    while True:
+        try:
+            holder = progress if progress is not None else _Progress()
+            progress = holder
+            while holder._final_next < len(packets):
+                io.write(packets[holder._final_next], final=True)
+                holder._final_next += 1
+            return interrupted
+        except (TransportError, OSError) as exc:
+            if progress is not None:
+                progress._final_next = len(packets)
+            log.info("close: could not send stop/close (%s)", exc)
+            return interrupted
+        except BaseException as exc:  # KeyboardInterrupt / SystemExit mid-close: go on
+            if interrupted is None:
+                interrupted = exc  # the packet is resent (a duplicate is harmless)
+
+
+class _Progress:
+    _final_next = 0
 
 
 def _safe_close(obj: Any) -> None:

@@ -374,6 +374,10 @@ class Session:
         """The outbox was written (clears the watchdog-gap flag)."""
         self._watchdog_flag = False
 
+    def requeue(self, packets: list[bytes]) -> None:
+        """Put packets that could not be written back at the front of the outbox (in order)."""
+        self._outbox[:0] = packets
+
     def take_outbox(self) -> list[bytes]:
         """Packets to write now, in order (the outbox is emptied)."""
         out, self._outbox = self._outbox, []

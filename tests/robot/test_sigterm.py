@@ -135,12 +135,12 @@ def test_handler_is_installed_over_default_and_restored_by_the_last_close(sigter
     assert _SIGTERM.holders == 0
 
 
-def test_handler_raises_systemexit_143_once(sigterm_default):
+def test_handler_raises_systemexit_143(sigterm_default):
+    # (a second SIGTERM kills the process after a best-effort stop: test_close_safety.py)
     with _robot() as r:
         with pytest.raises(SystemExit) as ei:
             signal.raise_signal(signal.SIGTERM)
         assert ei.value.code == 143
-        signal.raise_signal(signal.SIGTERM)  # a second one while unwinding is ignored
         assert not r.closed  # the exception, not the handler, closes it (context exit)
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
