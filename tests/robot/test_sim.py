@@ -11,19 +11,21 @@ from firmware_mock import Faults, MockRobot, SimLink
 from p2dx.errors import CommandError, LinkLost, SyncError
 from p2dx.robot import Robot
 from tests.robot.conftest import RecordingLink, make_sim
+from tests.robot.helpers import (
+    CLOSE1,
+    CONFIG1,
+    ENABLE1,
+    HOSTBAUD2,
+    OPEN1,
+    SHUTDOWN,
+    SYNC0,
+    SYNC1,
+    SYNC2,
+    H,
+)
 
-H = bytes.fromhex
-SYNC0, SYNC1, SYNC2 = H("FAFB03000000"), H("FAFB03010001"), H("FAFB03020002")
-OPEN1 = H("FAFB06013B0100023B")
-CONFIG1 = H("FAFB06123B0100133B")
-CLOSE1 = H("FAFB06023B0100033B")
-ENABLE1, ENABLE0 = H("FAFB06043B0100053B"), H("FAFB06043B0000043B")
-VEL300 = H("FAFB060B3B2C01373C")
-HOSTBAUD2 = H("FAFB06323B0200343B")
+VEL300 = H("FAFB060B3B2C01373C")  # pioneer-protocol.md §6.2
 PULSE = SYNC0
-VEL0 = H("FAFB060B3B00000B3B")
-RVEL0 = H("FAFB06153B0000153B")
-SHUTDOWN = VEL0 + RVEL0 + ENABLE0 + CLOSE1
 
 
 def pos(buf: bytes, pat: bytes, start: int = 0) -> int:
