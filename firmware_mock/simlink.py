@@ -27,7 +27,23 @@ def garble(data: bytes) -> bytes:
     return bytes(((b * 37) ^ 0x5A) & 0xFF for b in data)
 
 
-class SimLink:
+class _HostPort:
+    """What both links share: the client's side of the robot's HOST serial port."""
+
+    _baud: int
+
+    @property
+    def baud(self) -> int:
+        """The client's line speed (bits/s)."""
+        return self._baud
+
+    @property
+    def is_serial(self) -> bool:
+        """Always True: the mock emulates the robot's HOST serial port."""
+        return True
+
+
+class SimLink(_HostPort):
     """A Transport to ``robot`` on simulated time ``clock`` (shared with the client).
 
     Args:
@@ -106,22 +122,12 @@ class SimLink:
         self._sync()
         self._baud = int(baud)
 
-    @property
-    def baud(self) -> int:
-        """The client's line speed (bits/s)."""
-        return self._baud
-
-    @property
-    def is_serial(self) -> bool:
-        """Always True: the mock emulates the robot's HOST serial port."""
-        return True
-
     def close(self) -> None:
         """Close the link (idempotent); the robot stays as it is, like a pulled cable."""
         self._closed = True
 
 
-class ThreadLink:
+class ThreadLink(_HostPort):
     """A Transport to ``robot`` running in real time on a background thread."""
 
     def __init__(self, robot: MockRobot, baud: int = 9600) -> None:
@@ -187,16 +193,6 @@ class ThreadLink:
         """Change the client's line speed (bits/s)."""
         with self._cv:
             self._baud = int(baud)
-
-    @property
-    def baud(self) -> int:
-        """The client's line speed (bits/s)."""
-        return self._baud
-
-    @property
-    def is_serial(self) -> bool:
-        """Always True: the mock emulates the robot's HOST serial port."""
-        return True
 
     def close(self) -> None:
         """Stop the robot thread (idempotent)."""
