@@ -16,8 +16,10 @@ from __future__ import annotations
 import math
 import threading
 import time
+from typing import Any
 
 from firmware_mock.controller import MockRobot
+from firmware_mock.world import world_geometry
 from p2dx.clock import SimClock
 from p2dx.errors import LinkClosed
 
@@ -28,9 +30,25 @@ def garble(data: bytes) -> bytes:
 
 
 class _HostPort:
-    """What both links share: the client's side of the robot's HOST serial port."""
+    """What both links share: the client's side of the robot's HOST serial port, and the
+    truth about the robot behind it (:class:`p2dx.transport_base.SimulatedTransport`)."""
 
     _baud: int
+    robot: MockRobot
+    _clock_kind = "simulated"
+
+    def ground_truth(self) -> dict[str, Any]:
+        """True pose [x m, y m, theta rad] (world frame), collision count, stalled flag."""
+        r = self.robot
+        p = r.true_pose
+        return {"true_pose": [p.x, p.y, p.theta], "collisions": r.counters.collisions,
+                "stalled": r.stalled}
+
+    def simulation_info(self) -> dict[str, Any]:
+        """Clock kind, seed, profile, sonar noise (std, m) and the world's obstacles (m)."""
+        r = self.robot
+        return {"clock": self._clock_kind, "seed": r.seed, "profile": r.profile.name,
+                "sonar_noise_m": r.sonar.noise_sigma_m, "world_geometry": world_geometry(r.world)}
 
     @property
     def baud(self) -> int:
@@ -129,6 +147,8 @@ class SimLink(_HostPort):
 
 class ThreadLink(_HostPort):
     """A Transport to ``robot`` running in real time on a background thread."""
+
+    _clock_kind = "real time"
 
     def __init__(self, robot: MockRobot, baud: int = 9600) -> None:
         self.robot = robot

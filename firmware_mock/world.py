@@ -377,3 +377,14 @@ def load_world(name_or_path: str | Path | None = None) -> World:
             s, None, f"no such world file (built-in worlds: {', '.join(BUILTIN_WORLDS)})"
         )
     return world_from_doc(load_yaml(p))
+
+
+def world_geometry(world: World | None) -> dict[str, Any]:
+    """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r]."""
+    if world is None:
+        return {"name": "empty", "segments": [], "circles": []}
+    return {
+        "name": world.name,
+        "segments": world.segments.tolist(),
+        "circles": world.circles.tolist(),
+    }

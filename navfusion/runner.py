@@ -402,11 +402,13 @@ def run_mission(
 ) -> RunResult:
     """Connect to the mission's robot in real time and run the mission.
 
-    ``port: mock`` runs the in-process mock robot (in the mission's world, at its start pose)
-    in real time; any other port (device, ``socket://``, a pty from ``navfusion mock --pty``)
-    is opened with :meth:`p2dx.robot.Robot.connect`. The log and capture files are opened
-    (checked) first, so an unwritable path fails before a byte is sent to the robot.
-    ``header_extra`` adds fields to the log header (the CLI: where the port came from).
+    Every port goes through :meth:`p2dx.robot.Robot.connect`: a device, ``socket://``, a pty
+    from ``navfusion mock --pty``, or a registered transport such as the mock (``mock``,
+    ``mock://?profile=mobilesim``), which gets the mission's world, seed and start pose as
+    :func:`transport_options`. A transport that can tell the truth
+    (:class:`p2dx.transport_base.SimulatedTransport`) adds it to the log. The log and capture
+    files are opened (checked) first, so an unwritable path fails before a byte is sent to the
+    robot. ``header_extra`` adds fields to the log header (the CLI: where the port came from).
 
     Raises:
         OutputError: the log or capture file cannot be written (nothing was connected).
@@ -417,27 +419,19 @@ def run_mission(
 
     clock = MonotonicClock()
     kw = dict(connect_kwargs or {})
-    truth: TruthFn | None = None
-    extra: dict[str, Any] = {}
     check_capture(mission.capture)
     log_existed = bool(mission.log) and Path(str(mission.log)).exists()
     writer = open_writer(mission)
     try:
-        if mission.robot.is_mock:
-            from navfusion.sim import realtime_mock
-
-            transport, truth, extra = realtime_mock(mission)
-            robot = Robot.connect(transport, mission.robot.baud, model=mission.robot.model,
-                                  clock=clock, capture=mission.capture, **kw)
-        else:
-            robot = Robot.connect(mission.robot.port, mission.robot.baud,
-                                  model=mission.robot.model, clock=clock,
-                                  capture=mission.capture, **kw)
+        robot = Robot.connect(mission.robot.port, mission.robot.baud, model=mission.robot.model,
+                              clock=clock, capture=mission.capture,
+                              transport_options=transport_options(mission), **kw)
     except BaseException:
         writer.close()
         if writer.path is not None and not log_existed:  # leave no empty log behind
             writer.path.unlink(missing_ok=True)
         raise
+    truth, extra = simulation_fields(robot)
     extra.update(header_extra or {})
     try:
         return run_loop(mission, robot, clock, writer, header_extra=extra, truth=truth,
@@ -446,3 +440,31 @@ def run_mission(
         _stop_and_close(robot)
         writer.close()
         raise
+
+
+def transport_options(mission: Mission) -> dict[str, Any]:
+    """What a simulated transport needs from the mission: world (name or path), seed, start
+    pose (x m, y m, theta rad, world frame) and the firmware's baud; real ports ignore them."""
+    s = mission.start
+    return {"world": mission.world, "seed": mission.seed, "start": (s.x, s.y, s.theta),
+            "baud": mission.robot.baud}
+
+
+def simulation_fields(robot: Any) -> tuple[TruthFn | None, dict[str, Any]]:
+    """(truth function, log header fields) if the robot's link is a simulated one, else
+    (None, {}). The truth is read from the link in use at each call (a reconnect may swap it)."""
+    from p2dx.transport_base import SimulatedTransport
+
+    link = robot.transport
+    if not isinstance(link, SimulatedTransport):
+        return None, {}
+    info = link.simulation_info()
+
+    def truth() -> dict[str, Any]:
+        now = robot.transport
+        return now.ground_truth() if isinstance(now, SimulatedTransport) else {}
+
+    return truth, {
+        "simulation": {k: info[k] for k in ("clock", "seed", "profile", "sonar_noise_m")},
+        "world_geometry": info["world_geometry"],
+    }

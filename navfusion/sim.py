@@ -8,8 +8,8 @@ would exchange flow, at the mission's baud, paced by the emulated UART), and run
 as fast as the machine allows. The log adds the true pose to each cycle, the world geometry to
 the header, and collision events.
 
-``realtime_mock(mission)`` is the same mock behind a real-time in-process link, for
-``navfusion run`` with ``port: mock``.
+``navfusion run`` with ``port: mock`` needs nothing here: the runner opens the port like any
+other, through the ``mock://`` transport firmware_mock registers with p2dx.
 
 This is the only navfusion module that imports :mod:`firmware_mock` (design.md, layers).
 """
@@ -18,9 +18,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from firmware_mock.world import BUILTIN_WORLDS, Pose, World, load_world
+from firmware_mock.transport import SCHEME, mock_robot
+from firmware_mock.world import BUILTIN_WORLDS, load_world, world_geometry
 from navfusion.mission import Mission
-from navfusion.runner import EventFn, ProgressFn, RunResult, TruthFn, open_writer, run_loop
+from navfusion.runner import (
+    EventFn,
+    ProgressFn,
+    RunResult,
+    open_writer,
+    run_loop,
+    simulation_fields,
+    transport_options,
+)
 
 SIM_SONAR_NOISE_M = 0.01
 """Default sonar range noise of the simulator (std, m), seeded by the mission's seed. Odometry
@@ -35,46 +44,9 @@ def check_world(name_or_path: str) -> None:
     load_world(name_or_path)
 
 
-def world_geometry(world: World | None) -> dict[str, Any]:
-    """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r]."""
-    if world is None:
-        return {"name": "empty", "segments": [], "circles": []}
-    return {
-        "name": world.name,
-        "segments": world.segments.tolist(),
-        "circles": world.circles.tolist(),
-    }
-
-
 def make_mock(mission: Mission, **kw: Any) -> Any:
     """A MockRobot in the mission's world, at the mission's start pose (true pose)."""
-    from firmware_mock import MockRobot
-
-    world = load_world(mission.world) if mission.world else None
-    s = mission.start
-    return MockRobot(
-        world, seed=mission.seed, start=Pose(s.x, s.y, s.theta), baud=mission.robot.baud, **kw
-    )
-
-
-def _truth(mock: Any) -> TruthFn:
-    def truth() -> dict[str, Any]:
-        p = mock.true_pose
-        return {
-            "true_pose": [p.x, p.y, p.theta],
-            "collisions": mock.counters.collisions,
-            "stalled": mock.stalled,
-        }
-
-    return truth
-
-
-def _header_extra(mission: Mission, mock: Any, clock: str) -> dict[str, Any]:
-    return {
-        "simulation": {"clock": clock, "seed": mission.seed, "profile": mock.profile.name,
-                       "sonar_noise_m": mock.sonar.noise_sigma_m},
-        "world_geometry": world_geometry(mock.world),
-    }
+    return mock_robot(SCHEME, mission.robot.baud, {**transport_options(mission), **kw})
 
 
 def simulate(
@@ -109,29 +81,17 @@ def simulate(
     except BaseException:
         robot.close()
         raise
+    truth, extra = simulation_fields(robot)
     return run_loop(
-        mission, robot, clock, writer, header_extra=_header_extra(mission, mock, "simulated"),
-        truth=_truth(mock), progress=progress, on_event=on_event,
+        mission, robot, clock, writer, header_extra=extra, truth=truth, progress=progress,
+        on_event=on_event,
     )
-
-
-def realtime_mock(mission: Mission) -> tuple[Any, TruthFn, dict[str, Any]]:
-    """The mission's mock behind a real-time in-process link (``port: mock``).
-
-    Returns (transport, truth function, header fields).
-    """
-    from firmware_mock import ThreadLink
-
-    mock = make_mock(mission)
-    link = ThreadLink(mock, baud=mission.robot.baud)
-    return link, _truth(mock), _header_extra(mission, mock, "real time")
 
 
 __all__ = [
     "BUILTIN_WORLDS",
     "check_world",
     "make_mock",
-    "realtime_mock",
     "simulate",
     "world_geometry",
 ]

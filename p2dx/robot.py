@@ -36,7 +36,7 @@ import signal
 import threading
 import weakref
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -422,7 +422,7 @@ class Robot:
         sync_timeout_s: float = 1.0,
         reopen: Callable[[], Transport] | None = None,
         threaded: bool | None = None,
-        mock_options: dict[str, Any] | None = None,
+        transport_options: Mapping[str, Any] | None = None,
         dislodge: bool = True,
         callback_queue: int = 16,
         handle_sigterm: bool = True,
@@ -431,7 +431,7 @@ class Robot:
 
         Args:
             port: a port string for :func:`p2dx.transport.open_transport` (``/dev/ttyUSB0``,
-                ``COM3``, ``socket://host:8101``, ``rfc2217://…``, ``mock``) or an open
+                ``COM3``, ``socket://host:8101``, ``rfc2217://…``, ``mock://?profile=…``) or an open
                 :class:`~p2dx.transport_base.Transport` (e.g. firmware_mock ``SimLink``).
             baud: starting line speed (bits/s).
             model: force the parameter set (``p2dx``, ``p2de``, ``p3dx``); default from SYNC2.
@@ -453,7 +453,8 @@ class Robot:
             reopen: returns a fresh transport (for a Transport ``port``; also used when a
                 simulator closes the link on CLOSE during recovery).
             threaded: override the pump choice (True: reader thread).
-            mock_options: options for ``port="mock"``.
+            transport_options: keyword options for a registered transport (e.g. the mock's
+                ``world``, ``seed``, ``start``; p2dx.transport_registry); pyserial ignores them.
             dislodge: ARIA's no-answer steps: after two silent SYNCs, CLOSE int 1 at every
                 baud (serial only); after more than 3, OPEN int 1 before each further SYNC.
             callback_queue: real-time mode: SIPs held for ``on_sip`` callbacks that fall
@@ -480,7 +481,8 @@ class Robot:
                 reconnect_attempts=reconnect_attempts, backoff_s=backoff_s, vel2=vel2,
                 preamble=preamble, baud_sweep=baud_sweep, switch_baud=switch_baud, tries=tries,
                 sync_timeout_s=sync_timeout_s, reopen=reopen, threaded=threaded,
-                mock_options=mock_options, dislodge=dislodge, callback_queue=callback_queue,
+                transport_options=transport_options, dislodge=dislodge,
+                callback_queue=callback_queue,
             )
         except BaseException:
             if held:
@@ -510,7 +512,7 @@ class Robot:
         sync_timeout_s: float,
         reopen: Callable[[], Transport] | None,
         threaded: bool | None,
-        mock_options: dict[str, Any] | None,
+        transport_options: Mapping[str, Any] | None,
         dislodge: bool,
         callback_queue: int,
     ) -> Robot:
@@ -520,7 +522,7 @@ class Robot:
             def opener() -> Transport:
                 from p2dx.transport import open_transport
 
-                return open_transport(port_s, baud, mock_options=mock_options)
+                return open_transport(port_s, baud, options=transport_options)
 
             transport = opener()
             reopen_fn: Callable[[], Transport] | None = reopen or opener
@@ -669,6 +671,12 @@ class Robot:
     def description(self) -> str:
         """The port's description."""
         return self._io.transport.description
+
+    @property
+    def transport(self) -> Transport:
+        """The link in use now (a reconnect may replace it): for capabilities such as
+        :class:`p2dx.transport_base.SimulatedTransport`; send nothing through it directly."""
+        return self._io.transport
 
     @property
     def threaded(self) -> bool:

@@ -1,4 +1,4 @@
-"""Open a link from one port string: a device, ``COM3``, ``socket://``, ``rfc2217://``, ``mock``.
+"""Open a link from one port string: a registered scheme (``mock://``), else pyserial's URL.
 
 Everything pyserial's :func:`serial.serial_for_url` accepts works; errors come back as
 :class:`~p2dx.errors.TransportError` / :class:`~p2dx.errors.LinkClosed` with a hint a user can act
@@ -12,10 +12,12 @@ import errno
 import logging
 import re
 import sys
+from collections.abc import Mapping
 from typing import Any
 
 from p2dx.errors import LinkClosed, TransportError
 from p2dx.transport_base import Transport
+from p2dx.transport_registry import open_registered
 
 log = logging.getLogger("p2dx.transport")
 
@@ -180,22 +182,26 @@ def open_transport(
     baud: int = 9600,
     *,
     exclusive: bool = True,
-    mock_options: dict[str, Any] | None = None,
+    options: Mapping[str, Any] | None = None,
 ) -> Transport:
     """Open ``port`` at ``baud`` bits/s and return a :class:`~p2dx.transport_base.Transport`.
 
     Args:
-        port: ``/dev/ttyUSB0``, ``COM3``, ``socket://host:8101``, ``rfc2217://host:port``, any
-            other pyserial URL, or ``mock`` (an in-process firmware mock running in real time).
+        port: a URL whose scheme is registered (:mod:`p2dx.transport_registry`, e.g.
+            ``mock://?profile=mobilesim`` from firmware_mock) or its short form (``mock``,
+            ``mock:mobilesim``); otherwise ``/dev/ttyUSB0``, ``COM3``, ``socket://host:8101``,
+            ``rfc2217://host:port`` or any other pyserial URL.
         baud: line speed (9600 default, the Pioneer HOST port's); ignored by ``socket://``.
         exclusive: lock a real serial device against a second opener (POSIX advisory lock).
-        mock_options: keyword arguments for the mock (``mock`` only), e.g. ``profile``.
+        options: keyword options for a registered transport (e.g. the mock's ``world``,
+            ``seed``, ``start``); pyserial ports take none and ignore them.
 
     Raises:
         TransportError: the port cannot be opened; the message says why and what to do.
     """
-    if port == "mock" or port.startswith("mock:"):
-        return _open_mock(port, baud, mock_options or {})
+    registered = open_registered(port, baud, options)
+    if registered is not None:
+        return registered
     try:
         import serial
     except ImportError as exc:  # pragma: no cover - pyserial is a dependency
@@ -214,8 +220,6 @@ def open_transport(
         "write_timeout": WRITE_TIMEOUT_S,
         "do_not_open": True,
     }
-    if is_url and scheme == "socket":
-        kwargs["baudrate"] = baud
     try:
         ser = serial.serial_for_url(name, **kwargs)
         if not is_url and exclusive and sys.platform != "win32":
@@ -228,23 +232,3 @@ def open_transport(
         raise TransportError(_hint(port, exc)) from exc
     log.info("opened %s at %d baud", port, baud)
     return SerialTransport(ser, port, is_serial)
-
-
-def _open_mock(port: str, baud: int, options: dict[str, Any]) -> Transport:
-    """The in-process mock robot in real time (firmware_mock is imported only here).
-
-    ``mock`` or ``mock:PROFILE`` (``p2os``, ``mobilesim``); ``options`` go to ``MockRobot``
-    (e.g. ``world``, ``profile``).
-    """
-    try:
-        from firmware_mock import MockRobot, ThreadLink
-    except ImportError as exc:
-        raise TransportError("port 'mock' needs the firmware_mock package") from exc
-    opts = dict(options)
-    if ":" in port:
-        opts["profile"] = port.split(":", 1)[1]
-    try:
-        robot = MockRobot(**opts)
-    except (ValueError, TypeError) as exc:
-        raise TransportError(f"cannot start the mock: {exc}") from exc
-    return ThreadLink(robot, baud=baud)

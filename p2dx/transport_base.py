@@ -1,12 +1,13 @@
 """The byte-stream interface every link implements (serial, TCP bridge, pty, in-process mock).
 
 A transport only moves bytes; framing and protocol live above it. Implementations:
-``p2dx.transport`` (pyserial ``serial_for_url``) and the in-process links of ``firmware_mock``.
+``p2dx.transport`` (pyserial ``serial_for_url``) and whatever registers a URL scheme in
+:mod:`p2dx.transport_registry` (firmware_mock's ``mock://``).
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol, runtime_checkable
 
 
 class Transport(Protocol):
@@ -43,4 +44,25 @@ class Transport(Protocol):
 
     def close(self) -> None:
         """Close the link (idempotent)."""
+        ...
+
+
+@runtime_checkable
+class SimulatedTransport(Transport, Protocol):
+    """A transport to a simulated robot that can also tell the truth about it.
+
+    A simulator's transport (firmware_mock's ``mock://`` links) offers these so that an
+    application can log what really happened next to what the robot reported, without
+    knowing which simulator it talks to.
+    """
+
+    def ground_truth(self) -> dict[str, Any]:
+        """Now: ``true_pose`` [x m, y m, theta rad] (world frame), ``collisions`` (count),
+        ``stalled`` (bool)."""
+        ...
+
+    def simulation_info(self) -> dict[str, Any]:
+        """Fixed facts: ``clock`` ("simulated" / "real time"), ``seed``, ``profile``,
+        ``sonar_noise_m`` (std, m), ``world_geometry`` (``name``, ``segments`` [[x1, y1, x2,
+        y2]] m, ``circles`` [[cx, cy, r]] m)."""
         ...
