@@ -1,5 +1,12 @@
 """``Robot``: a connection to a Pioneer that keeps the link alive and the robot safe.
 
+This module is the facade: construction, the public properties, waits, SI commands and
+``close``. The rooms behind it, one job each: :mod:`p2dx.connect_options` (every connection
+option, once), :mod:`p2dx.pump` (threaded and stepped pumps, dead-man timer, reconnection),
+:mod:`p2dx.dispatch` (callbacks off the reader thread), :mod:`p2dx.exit_guard` (atexit, SIGTERM,
+signals held while the closing packets go out). It stays over 400 lines because every public
+method is here with its units and its safety contract, so the API reads in one place.
+
 One logic path (:class:`p2dx.session.Session`), two pumps:
 
 * real links (real clock): a background reader thread blocks in ``transport.read`` with a
@@ -29,281 +36,35 @@ and wins over a reconnect in progress (the handshake is cancelled through
 
 from __future__ import annotations
 
-import atexit
 import logging
-import os
-import signal
 import threading
-import weakref
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from p2dx.clock import Clock, MonotonicClock, SimClock
+from p2dx.connect_options import ConnectOptions
+from p2dx.dispatch import CALLBACK_STALL_S, Callbacks, Dispatcher, EventCallback, SipCallback
 from p2dx.errors import LinkLost, P2dxError, TransportError
+from p2dx.exit_guard import LIVE, SIGTERM_EXIT, SIGTERM_GUARD, DeferSignals, safe_close, send_final
 from p2dx.handshake import HandshakeResult, handshake
-from p2dx.linkio import Cancelled, LinkIO
+from p2dx.linkio import LinkIO
 from p2dx.params import ModelParams, model_params
 from p2dx.protocol.sip import Config, Identity
+from p2dx.pump import LinkPump
 from p2dx.session import Event, LinkStats, Session, shutdown_packets
 from p2dx.state import RobotState
 from p2dx.transport_base import Transport
 
 log = logging.getLogger("p2dx.robot")
 
-_LIVE: weakref.WeakSet[Robot] = weakref.WeakSet()
+CLOSE_CALLBACK_WAIT_S = 1.0
+"""How long :meth:`Robot.close` waits for a running callback before leaving it to finish."""
 
 
-def _close_all_at_exit() -> None:
-    for r in list(_LIVE):
-        try:
-            r.close()
-        except Exception:  # pragma: no cover - best effort at interpreter exit
-            pass
-
-
-atexit.register(_close_all_at_exit)
-# threading._shutdown runs these hooks *before* it joins non-daemon threads (atexit runs only
-# after): a control loop on a non-daemon thread must not keep the robot driving while the
-# main thread has already exited (SIGTERM → SystemExit in the main thread).
-if hasattr(threading, "_register_atexit"):
-    try:
-        threading._register_atexit(_close_all_at_exit)  # type: ignore[attr-defined]
-    except Exception:  # pragma: no cover - other Pythons / already shutting down
-        pass
-
-
-def _stop_all_now() -> None:
-    """Best effort, never blocking for long: the closing packets to every open robot."""
-    for r in list(_LIVE):
-        try:
-            r._io.try_write_all(shutdown_packets(), timeout_s=0.5)
-        except Exception:  # pragma: no cover - best effort before the process dies
-            pass
-
-
-class _DeferSignals:
-    """Main thread only: SIGINT / SIGTERM arriving while held run their handler at release.
-
-    Used around the closing packets, so a Ctrl-C or SIGTERM cannot cut them short: the
-    handler (KeyboardInterrupt, the SIGTERM SystemExit, an application's handler) runs once
-    the packets are out. Elsewhere it does nothing (Python runs handlers in the main thread).
-    """
-
-    def __init__(self) -> None:
-        self.saved: list[tuple[int, Any]] = []
-        self.pending: list[int] = []
-
-    def _record(self, signum: int, frame: Any) -> None:
-        self.pending.append(signum)
-
-    def hold(self) -> None:
-        if threading.current_thread() is not threading.main_thread():
-            return
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
-                h = signal.getsignal(sig)
-                if callable(h):
-                    self.saved.append((sig, h))  # before the swap: release always restores
-                    signal.signal(sig, self._record)
-            except (ValueError, OSError, TypeError):  # pragma: no cover
-                pass
-
-    def release(self) -> None:
-        saved, self.saved = self.saved, []
-        handlers = dict(saved)
-        for sig, h in reversed(saved):
-            try:
-                if signal.getsignal(sig) == self._record:
-                    signal.signal(sig, h)
-            except (ValueError, OSError, TypeError):  # pragma: no cover
-                pass
-        pending, self.pending = self.pending, []
-        for signum in pending:
-            h = handlers.get(signum)
-            if callable(h):
-                h(signum, None)  # may raise (KeyboardInterrupt, SystemExit): re-delivered
-
-SIGTERM_EXIT = 143
-"""The ``SystemExit`` code raised by the SIGTERM handler (128 + 15, as shells report it)."""
-
-
-class _SigtermGuard:
-    """The library's SIGTERM handler, shared by every open Robot (reference counted).
-
-    Installed only from the main thread and only over SIG_DFL (an application's or the CLI's
-    own handler always wins); restored to what was there when the last holder releases it.
-    The first SIGTERM raises ``SystemExit(143)`` (the closing packets themselves are never
-    cut short: :meth:`Robot.close` holds signals while it sends them). A second SIGTERM is
-    the "really stop" request: the closing packets are sent once more to every open robot
-    (best effort, bounded wait), SIGTERM is reset to SIG_DFL and re-raised, so the process
-    dies with the usual SIGTERM status even if a non-daemon thread is still running.
-    """
-
-    def __init__(self) -> None:
-        self._lock = threading.RLock()  # re-entrant: a signal handler may close a Robot
-        self.holders = 0
-        self.installed = False
-        self.fired = False
-        self._previous: Any = None
-
-    def _handler(self, signum: int, frame: Any) -> None:
-        if self.fired:
-            log.warning("second SIGTERM: sending stop/close and exiting now")
-            _stop_all_now()
-            try:
-                signal.signal(signal.SIGTERM, signal.SIG_DFL)
-            except (ValueError, OSError):  # pragma: no cover
-                pass
-            os.kill(os.getpid(), signal.SIGTERM)
-            return
-        self.fired = True
-        log.warning("SIGTERM: stopping and closing the robot before exit")
-        raise SystemExit(SIGTERM_EXIT)
-
-    def acquire(self) -> bool:
-        """Hold the handler (install it if possible); True if this call holds it."""
-        if threading.current_thread() is not threading.main_thread():
-            return False
-        with self._lock:
-            if not self.installed:
-                try:
-                    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
-                        return False
-                    self._previous = signal.signal(signal.SIGTERM, self._handler)
-                except (ValueError, OSError):  # pragma: no cover - no signals here
-                    return False
-                self.installed = True
-                self.fired = False
-            self.holders += 1
-            return True
-
-    def release(self) -> None:
-        """Drop one hold; the last one restores the previous handler (main thread only; from
-        another thread the handler stays until a later release in the main thread)."""
-        with self._lock:
-            self.holders = max(0, self.holders - 1)
-            if self.holders or not self.installed:
-                return
-            if threading.current_thread() is not threading.main_thread():
-                return
-            try:
-                if signal.getsignal(signal.SIGTERM) == self._handler:
-                    signal.signal(signal.SIGTERM, self._previous)
-            except (ValueError, OSError, TypeError):  # pragma: no cover
-                pass
-            self.installed = False
-
-
-_SIGTERM = _SigtermGuard()
-
-SipCallback = Callable[[RobotState], None]
-EventCallback = Callable[[Event], None]
-
-CALLBACK_STALL_S = 1.0
-"""A callback running longer than this (s) is reported once (``callback_stalled`` event)."""
-
-
-class _Dispatcher:
-    """Runs the ``on_sip`` / ``on_event`` callbacks on their own thread (real-time mode).
-
-    The reader only queues: a slow or hung callback never delays decoding, the keep-alive or
-    the dead-man. Items run one at a time in the order they were queued. The queue is bounded:
-    past ``sip_cap`` pending SIPs the oldest pending SIP is dropped (and counted), past
-    ``event_cap`` pending events the oldest pending event; memory never grows without bound.
-    """
-
-    def __init__(
-        self, robot: Robot, stats: LinkStats, sip_cap: int, event_cap: int = 256
-    ) -> None:
-        self._robot = robot
-        self._stats = stats
-        self._cv = threading.Condition(threading.RLock())  # a signal handler may re-enter
-        self._sips: deque[tuple[int, RobotState]] = deque()
-        self._evs: deque[tuple[int, Event]] = deque()
-        self._seq = 0
-        self._sip_cap = max(1, int(sip_cap))
-        self._event_cap = max(1, int(event_cap))
-        self._closing = False
-        self.thread: threading.Thread | None = None
-        self.busy: tuple[float, str] | None = None
-        """(clock time (s) it started, what) of the callback item running; None when idle."""
-        self.stall_reported: tuple[float, str] | None = None
-
-    def start(self) -> None:
-        with self._cv:
-            if self.thread is not None or self._closing:
-                return
-            self.thread = threading.Thread(target=self._run, name="p2dx-callbacks", daemon=True)
-            self.thread.start()
-
-    def put(self, events: Sequence[Event], states: Sequence[RobotState]) -> None:
-        """Queue events, then SIP states (drop-oldest beyond the caps)."""
-        with self._cv:
-            if self._closing and not events:
-                return
-            for e in events:
-                if len(self._evs) >= self._event_cap:
-                    self._evs.popleft()
-                    self._stats.callback_events_dropped += 1
-                self._seq += 1
-                self._evs.append((self._seq, e))
-            if not self._closing:
-                for st in states:
-                    if len(self._sips) >= self._sip_cap:
-                        self._sips.popleft()
-                        self._stats.callback_sips_dropped += 1
-                    self._seq += 1
-                    self._sips.append((self._seq, st))
-            self._cv.notify()
-
-    def close(self, timeout_s: float) -> bool:
-        """Drop pending SIPs, deliver pending events, end the thread; wait up to ``timeout_s``.
-
-        Returns False if a callback is still running (hung) when the wait ends; the thread then
-        finishes the remaining events and exits on its own once the callback returns.
-        """
-        with self._cv:
-            self._closing = True
-            self._stats.callback_sips_dropped += len(self._sips)
-            self._sips.clear()
-            self._cv.notify()
-            t = self.thread
-        if t is None or t is threading.current_thread():
-            return True
-        t.join(timeout_s)
-        return not t.is_alive()
-
-    def _next(self) -> tuple[bool, Any] | None:
-        with self._cv:
-            while not self._sips and not self._evs:
-                if self._closing:
-                    return None
-                self._cv.wait()
-            if self._evs and (not self._sips or self._evs[0][0] < self._sips[0][0]):
-                return False, self._evs.popleft()[1]
-            return True, self._sips.popleft()[1]
-
-    def _run(self) -> None:
-        r = self._robot
-        clock = r._clock
-        while True:
-            item = self._next()
-            if item is None:
-                return
-            is_sip, obj = item
-            self.busy = (clock.now(), "on_sip" if is_sip else f"on_event({obj.kind})")
-            try:
-                if is_sip:
-                    r._run_sip_callbacks(obj)
-                else:
-                    r._run_event_callbacks(obj)
-            finally:
-                self.busy = None
-
-
-class Robot:
+class Robot(LinkPump):
     """An open connection; use :meth:`Robot.connect` (or :func:`p2dx.connect`) to make one.
 
     Use it as a context manager; leaving the block (normally or by an exception) stops the
@@ -316,30 +77,23 @@ class Robot:
         result: HandshakeResult,
         *,
         opener: Callable[[], Transport] | None = None,
-        threaded: bool | None = None,
-        deadman_s: float | None = 0.5,
-        link_timeout_s: float = 2.0,
-        reconnect: bool = True,
-        reconnect_attempts: int | None = 10,
-        backoff_s: tuple[float, float] = (0.5, 5.0),
-        vel2: bool = False,
-        handshake_options: dict[str, Any] | None = None,
-        read_slice_s: float = 0.05,
+        options: ConnectOptions | None = None,
+        model: str | None = None,
         own_capture: bool = False,
-        callback_queue: int = 16,
         sigterm_held: bool = False,
     ) -> None:
+        o = options if options is not None else ConnectOptions()
         self._sigterm_held = False  # taken over at the end (connect releases it on failure)
         self._io = io
         self._clock = io.clock
         self._opener = opener
-        self._threaded = (not isinstance(io.clock, SimClock)) if threaded is None else threaded
-        self._opts = dict(deadman_s=deadman_s, link_timeout_s=link_timeout_s, vel2=vel2)
-        self._reconnect = reconnect and opener is not None
-        self._attempts_max = reconnect_attempts
-        self._backoff = backoff_s
-        self._hs_opts = dict(handshake_options or {})
-        self._slice = read_slice_s
+        self._threaded = (not isinstance(io.clock, SimClock)) if o.threaded is None else o.threaded
+        self._opts = dict(deadman_s=o.deadman_s, link_timeout_s=o.link_timeout_s, vel2=o.vel2)
+        self._reconnect = o.reconnect and opener is not None
+        self._attempts_max = o.reconnect_attempts
+        self._backoff = o.backoff_s
+        self._hs_opts = o.handshake_kwargs(model)  # a reconnect repeats the same handshake
+        self._slice = o.read_slice_s
         self._own_capture = own_capture
         self.stats_total = LinkStats()
         self._result = result
@@ -360,18 +114,18 @@ class Robot:
         self._loss_epoch = 0
         self._attempt = 0
         self._next_attempt_t: float | None = None
-        self._sip_cbs: list[SipCallback] = []
-        self._event_cbs: list[EventCallback] = []
+        self._callbacks = Callbacks(self.stats_total)
         self.events: deque[Event] = deque(maxlen=200)
         """The last events (oldest first)."""
         self._thread: threading.Thread | None = None
         self._safety: threading.Thread | None = None
         self._kick = threading.Event()  # wakes the safety timer (motion started, closing)
         self._safety_idle = False
-        self._dispatch: _Dispatcher | None = (
-            _Dispatcher(self, self.stats_total, callback_queue) if self._threaded else None
+        self._dispatch: Dispatcher | None = (
+            Dispatcher(self._callbacks, self._clock, self.stats_total, o.callback_queue)
+            if self._threaded else None
         )
-        _LIVE.add(self)
+        LIVE.add(self)
         try:
             with self._lock:
                 self._session.note_tx(io.bytes_out, self._clock.now())
@@ -384,7 +138,7 @@ class Robot:
                     target=self._run, name="p2dx-reader", daemon=True
                 )
                 self._thread.start()
-                if deadman_s is not None and not isinstance(self._clock, SimClock):
+                if o.deadman_s is not None and not isinstance(self._clock, SimClock):
                     self._safety = threading.Thread(
                         target=self._safety_run, name="p2dx-deadman", daemon=True
                     )
@@ -409,84 +163,45 @@ class Robot:
         clock: Clock | None = None,
         capture: str | Path | Any | None = None,
         *,
-        deadman_s: float | None = 0.5,
-        link_timeout_s: float = 2.0,
-        reconnect: bool = True,
-        reconnect_attempts: int | None = 10,
-        backoff_s: tuple[float, float] = (0.5, 5.0),
-        vel2: bool = False,
-        preamble: bool | None = None,
-        baud_sweep: bool = False,
-        switch_baud: bool = True,
-        tries: int = 5,
-        sync_timeout_s: float = 1.0,
-        reopen: Callable[[], Transport] | None = None,
-        threaded: bool | None = None,
-        transport_options: Mapping[str, Any] | None = None,
-        dislodge: bool = True,
-        callback_queue: int = 16,
-        handle_sigterm: bool = True,
+        options: ConnectOptions | None = None,
+        **overrides: Any,
     ) -> Robot:
         """Open ``port``, run the handshake and return a connected Robot (motors disabled).
 
         Args:
             port: a port string for :func:`p2dx.transport.open_transport` (``/dev/ttyUSB0``,
-                ``COM3``, ``socket://host:8101``, ``rfc2217://…``, ``mock://?profile=…``) or an open
-                :class:`~p2dx.transport_base.Transport` (e.g. firmware_mock ``SimLink``).
+                ``COM3``, ``socket://host:8101``, ``rfc2217://…``, ``mock://?profile=…``)
+                or an open :class:`~p2dx.transport_base.Transport` (e.g. firmware_mock
+                ``SimLink``).
             baud: starting line speed (bits/s).
             model: force the parameter set (``p2dx``, ``p2de``, ``p3dx``); default from SYNC2.
             clock: time source; a :class:`~p2dx.clock.SimClock` selects the single-threaded
                 pump (default: real time with a reader thread).
             capture: a file path for the raw wire capture (p2dx.capture), or a writer with
                 ``write(direction, data, t)``.
-            deadman_s: host-side dead-man period (s); None disables.
-            link_timeout_s: no SIP for this long → link lost (s).
-            reconnect: reconnect automatically after a link loss (needs a port string or
-                ``reopen``).
-            reconnect_attempts: give up after this many failed attempts (None: never).
-            backoff_s: (first, cap) delay between attempts (s), doubling each time.
-            vel2: drive with VEL2 wheel speeds instead of VEL + RVEL.
-            preamble: send ``WMS2\\r`` for radio modems (None: on serial links).
-            baud_sweep: on serial, try the other Pioneer rates if nobody answers.
-            switch_baud: allow the HOSTBAUD switch CONFIG offers (AUTOBAUD 2).
-            tries, sync_timeout_s: SYNC attempts per stage and the wait for each echo (s).
-            reopen: returns a fresh transport (for a Transport ``port``; also used when a
-                simulator closes the link on CLOSE during recovery).
-            threaded: override the pump choice (True: reader thread).
-            transport_options: keyword options for a registered transport (e.g. the mock's
-                ``world``, ``seed``, ``start``; p2dx.transport_registry); pyserial ignores them.
-            dislodge: ARIA's no-answer steps: after two silent SYNCs, CLOSE int 1 at every
-                baud (serial only); after more than 3, OPEN int 1 before each further SYNC.
-            callback_queue: real-time mode: SIPs held for ``on_sip`` callbacks that fall
-                behind; beyond it the oldest is dropped (``stats().callback_sips_dropped``).
-            handle_sigterm: called from the main thread while SIGTERM has its default action
-                (kill without cleanup), install a handler that raises ``SystemExit(143)``, so
-                context managers, ``finally`` blocks and atexit stop and close the robot. An
-                existing handler (the CLI's, the application's, SIG_IGN) is left alone. The
-                previous handler is restored when the last open Robot closes.
+            options: the connection options (:class:`~p2dx.connect_options.ConnectOptions`:
+                dead-man, link timeout, reconnection, handshake, callbacks, SIGTERM).
+            **overrides: any :class:`~p2dx.connect_options.ConnectOptions` field by name,
+                over ``options`` (``Robot.connect(port, deadman_s=None)``).
 
         Raises:
+            TypeError: an unknown option name (nothing is opened or sent).
             UnknownModel: ``model`` is not a known model (nothing is opened or sent).
             TransportError: the port cannot be opened (with a hint).
             SyncError: the handshake failed (``stage`` says where).
         """
+        o = options if options is not None else ConnectOptions()
+        if overrides:
+            o = replace(o, **overrides)
         if model is not None:
             model_params(model)  # UnknownModel before the port is opened: no byte is sent
         clock = clock if clock is not None else MonotonicClock()
-        held = _SIGTERM.acquire() if handle_sigterm else False
+        held = SIGTERM_GUARD.acquire() if o.handle_sigterm else False
         try:
-            return cls._connect(
-                port, baud, model, clock, capture, held,
-                deadman_s=deadman_s, link_timeout_s=link_timeout_s, reconnect=reconnect,
-                reconnect_attempts=reconnect_attempts, backoff_s=backoff_s, vel2=vel2,
-                preamble=preamble, baud_sweep=baud_sweep, switch_baud=switch_baud, tries=tries,
-                sync_timeout_s=sync_timeout_s, reopen=reopen, threaded=threaded,
-                transport_options=transport_options, dislodge=dislodge,
-                callback_queue=callback_queue,
-            )
+            return cls._connect(port, baud, model, clock, capture, held, o)
         except BaseException:
             if held:
-                _SIGTERM.release()
+                SIGTERM_GUARD.release()
             raise
 
     @classmethod
@@ -498,23 +213,7 @@ class Robot:
         clock: Clock,
         capture: str | Path | Any | None,
         sigterm_held: bool,
-        *,
-        deadman_s: float | None,
-        link_timeout_s: float,
-        reconnect: bool,
-        reconnect_attempts: int | None,
-        backoff_s: tuple[float, float],
-        vel2: bool,
-        preamble: bool | None,
-        baud_sweep: bool,
-        switch_baud: bool,
-        tries: int,
-        sync_timeout_s: float,
-        reopen: Callable[[], Transport] | None,
-        threaded: bool | None,
-        transport_options: Mapping[str, Any] | None,
-        dislodge: bool,
-        callback_queue: int,
+        o: ConnectOptions,
     ) -> Robot:
         if isinstance(port, str):
             port_s = port
@@ -522,60 +221,37 @@ class Robot:
             def opener() -> Transport:
                 from p2dx.transport import open_transport
 
-                return open_transport(port_s, baud, options=transport_options)
+                return open_transport(port_s, baud, options=o.transport_options)
 
             transport = opener()
-            reopen_fn: Callable[[], Transport] | None = reopen or opener
+            reopen_fn: Callable[[], Transport] | None = o.reopen or opener
         else:
             transport = port
-            reopen_fn = reopen
+            reopen_fn = o.reopen
         own = False
         if capture is not None and not hasattr(capture, "write"):
             capture = _open_capture(capture, transport, baud)
             own = True
         io = LinkIO(transport, clock, capture=capture)
-        hs_opts = dict(
-            model=model,
-            preamble=preamble,
-            tries=tries,
-            sync_timeout_s=sync_timeout_s,
-            baud_sweep=baud_sweep,
-            switch_baud=switch_baud,
-            dislodge=dislodge,
-        )
         try:
             # On failure (or Ctrl-C) the handshake itself sends CLOSE int 1 if it got that far.
-            result = handshake(io, reopen=reopen_fn, **hs_opts)
+            result = handshake(io, reopen=reopen_fn, **o.handshake_kwargs(model))
         except BaseException:
-            _safe_close(io.transport)
+            safe_close(io.transport)
             if own:
-                _safe_close(capture)
+                safe_close(capture)
             raise
         try:
-            return cls(
-                io,
-                result,
-                opener=reopen_fn,
-                threaded=threaded,
-                deadman_s=deadman_s,
-                link_timeout_s=link_timeout_s,
-                reconnect=reconnect,
-                reconnect_attempts=reconnect_attempts,
-                backoff_s=backoff_s,
-                vel2=vel2,
-                handshake_options=hs_opts,
-                own_capture=own,
-                callback_queue=callback_queue,
-                sigterm_held=sigterm_held,
-            )
+            return cls(io, result, opener=reopen_fn, options=o, model=model, own_capture=own,
+                       sigterm_held=sigterm_held)
         except BaseException:  # the robot is open: never leave it so
             try:
                 io.write_all(shutdown_packets(), final=True)
             except Exception:
                 pass
-            _safe_close(io.transport)
+            safe_close(io.transport)
             if own:
-                _safe_close(capture)
+                safe_close(capture)
             raise
 
     def _new_session(self, result: HandshakeResult) -> Session:
@@ -679,6 +355,20 @@ class Robot:
         return self._io.transport
 
     @property
+    def handshake_result(self) -> HandshakeResult:
+        """What the last handshake learned (identity, CONFIG, baud, ``recovered``)."""
+        return self._result
+
+    @property
+    def threads(self) -> tuple[threading.Thread, ...]:
+        """The background threads this robot started (reader, dead-man timer, callbacks);
+        empty on a :class:`~p2dx.clock.SimClock`. After :meth:`close` none is alive, except a
+        callback thread still inside a hung callback."""
+        d = self._dispatch
+        ts = (self._thread, self._safety, d.thread if d is not None else None)
+        return tuple(t for t in ts if t is not None)
+
+    @property
     def threaded(self) -> bool:
         """True if a background reader thread pumps the link."""
         return self._threaded
@@ -694,8 +384,6 @@ class Robot:
             self.stats_total.stale_partials = self._framer_base[2] + f.stale_partials
             return LinkStats(**self.stats_total.as_dict())  # type: ignore[arg-type]
 
-    _framer_base = (0, 0, 0)
-
     # ------------------------------------------------------------------ subscriptions
     def on_sip(self, callback: SipCallback) -> Callable[[], None]:
         """Call ``callback(state)`` for SIPs as they arrive; returns an unsubscribe function.
@@ -707,16 +395,16 @@ class Robot:
         time: runs inside :meth:`wait_sip`. An exception is logged and counted
         (``stats().callback_errors``). Commands (and :meth:`wait_sip`) may be used from it.
         """
-        self._sip_cbs.append(callback)
+        unsubscribe = self._callbacks.add(self._callbacks.sip, callback)
         self._start_dispatch()
-        return lambda: self._sip_cbs.remove(callback) if callback in self._sip_cbs else None
+        return unsubscribe
 
     def on_event(self, callback: EventCallback) -> Callable[[], None]:
         """Call ``callback(event)`` for every :class:`~p2dx.session.Event` (same thread and
         ordering as :meth:`on_sip`; events are never dropped in favour of SIPs)."""
-        self._event_cbs.append(callback)
+        unsubscribe = self._callbacks.add(self._callbacks.event, callback)
         self._start_dispatch()
-        return lambda: self._event_cbs.remove(callback) if callback in self._event_cbs else None
+        return unsubscribe
 
     def _start_dispatch(self) -> None:
         if self._dispatch is not None and not self._closed:
@@ -916,7 +604,7 @@ class Robot:
         at most :data:`CLOSE_CALLBACK_WAIT_S`; pending SIPs for callbacks are dropped, pending
         events (ending with ``closed``) are delivered once the callback returns.
         """
-        defer = _DeferSignals()
+        defer = DeferSignals()
         try:
             defer.hold()  # main thread: a SIGINT/SIGTERM now waits until the packets are out
             self._close_steps()
@@ -926,7 +614,7 @@ class Robot:
             finally:
                 if self._close_done and self._sigterm_held:  # after the handler is back
                     self._sigterm_held = False
-                    _SIGTERM.release()
+                    SIGTERM_GUARD.release()
 
     def _close_steps(self) -> None:
         # Every step is idempotent and the order is chosen so that an exception at any point
@@ -935,7 +623,7 @@ class Robot:
         # and ``_close_done`` is set only at the very end.
         with self._lock:  # re-entrant: close() from a signal handler on this thread
             if self._close_done:
-                _LIVE.discard(self)
+                LIVE.discard(self)
                 return
             self._stop.set()
             self._kick.set()
@@ -947,9 +635,9 @@ class Robot:
         for t in (self._thread, self._safety):
             if t is not None and t.ident is not None and t is not threading.current_thread():
                 t.join(timeout=2.0)  # (ident None: never started, a failed construction)
-        _safe_close(io.transport)
+        safe_close(io.transport)
         if self._own_capture:
-            _safe_close(io.capture)
+            safe_close(io.capture)
         with self._lock:
             emit = not self._closed_emitted
             self._closed_emitted = True
@@ -965,337 +653,23 @@ class Robot:
                 CLOSE_CALLBACK_WAIT_S,
             )
         self._close_done = True
-        _LIVE.discard(self)  # last: until here atexit / a second close() finishes the job
+        LIVE.discard(self)  # last: until here atexit / a second close() finishes the job
         if interrupted is not None:
             raise interrupted
 
     def _send_final(self, io: LinkIO) -> BaseException | None:
-        """Send the closing packets from the first one not yet sent (see :func:`_send_final`)."""
-        return _send_final(io, shutdown_packets(), self)
+        """Send the closing packets from the first one not yet sent (see
+        :func:`p2dx.exit_guard.send_final`)."""
+        return send_final(io, shutdown_packets(), self)
 
-    # ------------------------------------------------------------------ the pump
-    def _safety_run(self) -> None:
-        """The dead-man timer (real time): independent of the reader and of the callbacks.
-
-        Sleeps until the dead-man is due (woken early when motion starts or on close) and then
-        runs :meth:`Session.check_deadman` itself, so VEL 0 + RVEL 0 goes out on time even if
-        the reader is stuck in a transport read that ignores its timeout.
-        """
-        while not (self._stop.is_set() or self._closed):
-            try:
-                wait = self._safety_step()
-            except Exception:  # pragma: no cover - never let the safety timer die silently
-                log.exception("dead-man timer error")
-                wait = 0.05
-            if wait is not None:
-                self._kick.wait(wait)
-
-    def _safety_step(self) -> float | None:
-        """One check; returns how long to sleep (s), or None to check again at once."""
-        self._kick.clear()
-        self._safety_idle = True  # before reading the session: a later set_velocity kicks
-        with self._lock:
-            if self._closed:
-                return None
-            due = self._session.deadman_due()
-            now = self._clock.now()
-            if due is None:
-                return 1.0  # idle: a kick (motion started) or close wakes it; 1 s backstop
-            self._safety_idle = False
-            if now <= due:
-                return min(1.0, due - now + 0.002)
-            events = self._session.check_deadman(now)
-            try:
-                self._flush(requeue=True)
-            except (P2dxError, OSError) as exc:  # link loss: the reader handles it
-                log.info("dead-man timer: could not send stop (%s)", exc)
-            except Exception:  # the unsent stop stays queued: retried at the next step
-                log.exception("dead-man timer: sending the stop failed; retrying")
-        self._emit(events)
-        return None  # recompute at once: idle again, so the next motion start kicks it
-
-    def _run(self) -> None:
-        while not (self._stop.is_set() or self._closed):
-            try:
-                self._pump_once(self._slice)
-            except Exception:  # pragma: no cover - never let the reader die silently
-                log.exception("reader thread error")
-                self._stop.wait(self._slice)
-
-    def _pump_once(self, slice_s: float) -> None:
-        """Read once (≤ slice_s), decode, run timers, write; the one loop body of both pumps."""
-        if self._closed:
-            return
-        if not self._session.link_up:
-            self._reconnect_step(slice_s)
-            return
-        io = self._io
-        states: list[RobotState] = []
-        events: list[Event] = []
-        try:
-            b0 = io.bytes_in
-            pkts = io.read(slice_s)
-            lost: str | None = None
-        except Cancelled:
-            return
-        except TransportError as exc:
-            pkts, lost = [], str(exc)
-        except Exception as exc:  # a transport bug is a dead link too: never ignore it
-            if not self._read_error_logged:
-                self._read_error_logged = True
-                log.exception("read from %s failed unexpectedly", self.description)
-            pkts, lost = [], f"read failed: {exc!r}"
-        with self._lock:
-            if self._closed:
-                return
-            now = self._clock.now()
-            s = self._session
-            s.note_rx(io.bytes_in - b0, now)
-            states = self._consume(pkts, now)
-            if lost is not None:
-                s.link_up = False
-                events.append(Event("link_lost", now, lost))
-            else:
-                events += s.tick(now, io.last_tx)
-                try:
-                    self._flush()
-                except TransportError as exc:
-                    s.link_up = False
-                    events.append(Event("link_lost", now, str(exc)))
-            if any(e.kind == "link_lost" for e in events):
-                self._on_lost(now)
-            if states or events:
-                self._cond.notify_all()
-        d = self._dispatch
-        busy = d.busy if d is not None else None  # read once: the other thread replaces it
-        if d is not None and busy is not None and d.stall_reported is not busy:
-            since, what = busy
-            now = self._clock.now()
-            if now - since > CALLBACK_STALL_S:
-                d.stall_reported = busy
-                with self._lock:
-                    self.stats_total.callback_stalls += 1
-                msg = (
-                    f"{what} callback running for {now - since:.1f} s; the link and "
-                    "the dead-man are still serviced, SIPs for callbacks may be dropped"
-                )
-                log.warning("%s", msg)
-                events.append(Event("callback_stalled", now, msg))
-        self._emit(events, states)
-
-    def _consume(self, pkts: list, now: float) -> list[RobotState]:
-        states = self._session.on_packets(pkts, now)
-        self._sip_count += len(states)
-        return states
-
-    def _flush(self, requeue: bool = False) -> None:
-        s = self._session
-        out = s.take_outbox()
-        if not out:
-            return
-        io = self._io
-        n0 = io.bytes_out
-        i = 0
-        try:
-            for pkt in out:
-                io.write(pkt)
-                i += 1
-                s.stats.commands_sent += 1
-        except (P2dxError, OSError):
-            raise
-        except Exception:
-            if requeue:  # an unexpected failure: keep what was not sent (a stop) for a retry
-                s.requeue(out[i:])
-            raise
-        finally:
-            s.note_tx(io.bytes_out - n0, self._clock.now())
-            s.sent()
-
-    def _on_lost(self, now: float) -> None:
-        self._loss_epoch += 1
-        s = self._session
-        log.warning("link to %s lost", self.description)
-        f = self._io.framer.stats
-        b = self._framer_base
-        self._framer_base = (
-            b[0] + f.checksum_errors,
-            b[1] + f.garbage_bytes,
-            b[2] + f.stale_partials,
-        )
-        # The SIPs stopped, but commands may still get through (a one-way fault, or MobileSim,
-        # whose watchdog never stops the robot): stop and close it now rather than rely on the
-        # firmware watchdog. Best effort; the port is closed either way.
-        try:
-            self._io.write_all(s.shutdown_packets())
-        except (P2dxError, OSError) as exc:
-            log.info("link lost: could not send stop/close (%s)", exc)
-        _safe_close(self._io.transport)
-        s.motors_requested = False
-        if not self._reconnect:
-            self._gave_up = True
-            return
-        self._attempt = 0
-        self._next_attempt_t = now + self._backoff[0]
-
-    def _reconnect_step(self, slice_s: float) -> None:
-        """While the link is down: wait for the next attempt time, then try once."""
-        if self._gave_up or self._opener is None:
-            if self._threaded:
-                self._stop.wait(slice_s)
-            elif isinstance(self._clock, SimClock):
-                self._clock.advance(slice_s)
-            return
-        now = self._clock.now()
-        due = self._next_attempt_t or now
-        if now < due:
-            wait = min(slice_s, due - now)
-            if self._threaded:
-                self._stop.wait(wait)
-            elif isinstance(self._clock, SimClock):
-                self._clock.advance(wait)
-            return
-        self._attempt += 1
-        self._emit([Event("reconnecting", now, f"attempt {self._attempt} to {self.description}")])
-        # Runs without self._lock (a handshake takes seconds); close() cancels it through the
-        # LinkIO: every later handshake read/write raises Cancelled and writes never interleave.
-        try:
-            transport = self._opener()
-            self._io.replace_transport(transport)  # closes it and raises Cancelled if closing
-            self._io.event("reconnect", attempt=self._attempt)
-            result = handshake(self._io, reopen=self._opener, **self._hs_opts)
-        except Cancelled:
-            return
-        except Exception as exc:  # any failure is one failed attempt (cap and backoff hold)
-            if self._closed:
-                return
-            if not isinstance(exc, (P2dxError, OSError)) and not self._reconnect_error_logged:
-                self._reconnect_error_logged = True
-                log.exception("reconnect attempt %d failed unexpectedly", self._attempt)
-            _safe_close(self._io.transport)
-            events = [
-                Event("reconnect_failed", self._clock.now(), f"attempt {self._attempt}: {exc}")
-            ]
-            with self._lock:
-                if self._attempts_max is not None and self._attempt >= self._attempts_max:
-                    self._gave_up = True
-                    events.append(
-                        Event(
-                            "reconnect_failed",
-                            self._clock.now(),
-                            f"giving up after {self._attempt} attempts",
-                        )
-                    )
-                    self._cond.notify_all()
-                else:
-                    delay = min(self._backoff[1], self._backoff[0] * 2**self._attempt)
-                    self._next_attempt_t = self._clock.now() + delay
-            self._emit(events)
-            return
-        with self._lock:
-            if self._closed:  # close() already sent the closing packets after our OPEN
-                return
-            self._result = result
-            self._session = self._new_session(result)
-            self._consume(result.early, self._clock.now())
-            self.stats_total.reconnects += 1
-            self._cond.notify_all()
-        self._emit(
-            [
-                Event(
-                    "reconnected",
-                    self._clock.now(),
-                    f"{self._describe()}; motors disabled until enable_motors()",
-                ),
-                *self._fallback(),
-            ]
-        )
-
-    def _emit(self, events: list[Event], states: Sequence[RobotState] = ()) -> None:
-        """Record events, then run (simulated time) or queue (real time) the callbacks:
-        the events first, then the SIP states, each in order."""
-        for e in events:
-            self.events.append(e)
-            log.info("event %s: %s", e.kind, e.detail)
-        d = self._dispatch
-        if d is not None:
-            evs = events if self._event_cbs else []
-            sts = states if self._sip_cbs else []
-            if evs or sts:
-                d.put(evs, sts)
-            return
-        for e in events:
-            self._run_event_callbacks(e)
-        for st in states:
-            self._run_sip_callbacks(st)
-
-    def _run_event_callbacks(self, e: Event) -> None:
-        for cb in list(self._event_cbs):
-            try:
-                cb(e)
-            except Exception:
-                self.stats_total.callback_errors += 1
-                log.exception("on_event callback failed (event %s)", e.kind)
-
-    def _run_sip_callbacks(self, st: RobotState) -> None:
-        for cb in list(self._sip_cbs):
-            try:
-                cb(st)
-            except Exception:
-                self.stats_total.callback_errors += 1
-                log.exception("on_sip callback failed")
+    def stop_now(self) -> None:
+        """Best effort, bounded (0.5 s): the closing packets, now, from any thread, without
+        closing (the exit guard's last resort on a second SIGTERM; :meth:`close` is the way)."""
+        self._io.try_write_all(shutdown_packets(), timeout_s=0.5)
 
     def __repr__(self) -> str:
         state = "closed" if self._closed else ("connected" if self.connected else "link down")
         return f"<Robot {self.identity.name!r} on {self.description} ({state})>"
-
-
-CLOSE_CALLBACK_WAIT_S = 1.0
-"""How long :meth:`Robot.close` waits for a running callback before leaving it to finish."""
-
-
-def _send_final(
-    io: LinkIO,
-    packets: list[bytes],
-    progress: Any = None,
-    interrupted: BaseException | None = None,
-) -> BaseException | None:
-    """Write the closing packets even if a KeyboardInterrupt/SIGTERM lands in the middle.
-
-    ``progress._final_next`` (when given) is the index of the next packet to send: it moves
-    only after a packet is fully written, so a close() that was interrupted anyway resumes
-    where it stopped. An interrupt caught here is returned (to re-raise once the port is
-    closed). A link error ends the attempt quietly: the firmware watchdog is then the last line
-    of defence. (Everything is inside the ``try``: an interrupt at any line is caught.)
-    """
-    while True:
-        try:
-            holder = progress if progress is not None else _Progress()
-            progress = holder
-            while holder._final_next < len(packets):
-                io.write(packets[holder._final_next], final=True)
-                holder._final_next += 1
-            return interrupted
-        except (TransportError, OSError) as exc:
-            if progress is not None:
-                progress._final_next = len(packets)
-            log.info("close: could not send stop/close (%s)", exc)
-            return interrupted
-        except BaseException as exc:  # KeyboardInterrupt / SystemExit mid-close: go on
-            if interrupted is None:
-                interrupted = exc  # the packet is resent (a duplicate is harmless)
-
-
-class _Progress:
-    _final_next = 0
-
-
-def _safe_close(obj: Any) -> None:
-    if obj is None:
-        return
-    try:
-        obj.close()
-    except Exception:
-        pass
 
 
 def _open_capture(path: str | Path, transport: Transport, baud: int) -> Any:
@@ -1310,3 +684,15 @@ def _open_capture(path: str | Path, transport: Transport, baud: int) -> Any:
 def connect(port: str | Transport, baud: int = 9600, **kwargs: Any) -> Robot:
     """Shorthand for :meth:`Robot.connect`."""
     return Robot.connect(port, baud, **kwargs)
+
+
+__all__ = [
+    "CALLBACK_STALL_S",
+    "CLOSE_CALLBACK_WAIT_S",
+    "SIGTERM_EXIT",
+    "ConnectOptions",
+    "EventCallback",
+    "Robot",
+    "SipCallback",
+    "connect",
+]

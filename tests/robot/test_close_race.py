@@ -85,6 +85,7 @@ def test_reader_thread_ends_after_close_during_reconnect(where):
     wait_for(lambda: r.closed, 5.0, "close() to start")
     link.release.set()
     closer.join(5.0)
-    assert r._thread is not None
-    r._thread.join(2.0)
-    assert not r._thread.is_alive()
+    assert r.threads
+    for t in r.threads:
+        t.join(2.0)
+    assert not any(t.is_alive() for t in r.threads)

@@ -4,7 +4,6 @@ e3, e5, e7, e8, e9, e11). Loopback only: ThreadLink / the mock served on 127.0.0
 
 from __future__ import annotations
 
-import linecache
 import os
 import signal
 import subprocess
@@ -14,15 +13,14 @@ from pathlib import Path
 
 import pytest
 
-import p2dx.robot as R
 from firmware_mock import MockRobot, ThreadLink
 from p2dx.errors import LinkClosed, LinkLost, P2dxError
+from p2dx.exit_guard import LIVE, close_all_at_exit
 from p2dx.robot import SIGTERM_EXIT, Robot
 from tests.robot.helpers import LinkWrapper, wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 CLOSING = [("VEL", 0), ("RVEL", 0), ("ENABLE", 0), ("CLOSE", 1)]
-_CODES = (R.Robot.close.__code__, R.Robot._close_steps.__code__, R._send_final.__code__)
 
 
 def _tail(bot, n=4):
@@ -44,69 +42,73 @@ def _driving():
 
 
 def _no_robot_threads(r):
-    return all(t is None or not t.is_alive() for t in (r._thread, r._safety))
+    return not any(t.is_alive() for t in r.threads)
 
 
-def _close_with_interrupt_at(r, nth: int) -> tuple[bool, str | None]:
-    """close() with KeyboardInterrupt raised at the nth line event of the close code."""
-    seen = [0]
-    where: list[str] = []
+class _Interrupting(LinkWrapper):
+    """Raises KeyboardInterrupt at the nth call close() makes into the link (a write or the
+    port's close), before or after the call goes through: an interrupt at every point where
+    close() touches the outside world, whatever its code looks like inside."""
 
-    def local(frame, event, arg):
-        if event == "line" and not where:
-            seen[0] += 1
-            if seen[0] == nth:
-                text = linecache.getline(frame.f_code.co_filename, frame.f_lineno).strip()
-                if text.startswith("with ") and seen[0] > 3:
-                    # the exit of a ``with`` block: an exception injected by a trace there skips
-                    # __exit__ and leaks the lock (a CPython artefact of tracing; real signals
-                    # are held by _DeferSignals): not an interruption point we can test
-                    seen[0] -= 1
-                    return local
-                # the function's entry line is before its try: only the later close completes
-                entry = text in ("while True:", "try:")
-                where.append(frame.f_code.co_name + (":entry" if entry else ""))
-                raise KeyboardInterrupt
-        return local
+    def __init__(self, inner) -> None:
+        super().__init__(inner)
+        self.at: int | None = None
+        self.after = False
+        self.calls = 0
+        self.fired = False
 
-    def glob(frame, event, arg):
-        return local if frame.f_code in _CODES else None
+    def _maybe(self, when_after: bool) -> None:
+        if self.at is None or threading.current_thread() is not threading.main_thread():
+            return
+        if when_after == self.after and self.calls == self.at and not self.fired:
+            self.fired = True
+            raise KeyboardInterrupt
 
-    escaped = False
-    sys.settrace(glob)
+    def _call(self, fn, *args):
+        if self.at is not None and threading.current_thread() is threading.main_thread():
+            self.calls += 1
+        self._maybe(False)
+        fn(*args)
+        self._maybe(True)
+
+    def write(self, data):
+        self._call(self.inner.write, data)
+
+    def close(self):
+        self._call(self.inner.close)
+
+
+def _check_interrupt_at(nth: int, after: bool) -> bool:
+    """One run; False once nth is past the last call close() makes."""
+    bot = MockRobot(profile="p2os")
+    link = _Interrupting(ThreadLink(bot))
+    r = Robot.connect(link, handle_sigterm=False)
+    r.enable_motors()
+    r.set_velocity(0.2, 0.0)
+    r.wait_sip()
+    link.at, link.after = nth, after
     try:
         r.close()
     except KeyboardInterrupt:
-        escaped = True
-    finally:
-        sys.settrace(None)
-    return escaped, (where[0] if where else None)
-
-
-def _check_interrupt_at(nth: int) -> bool:
-    """One run; False once nth is past the last line of the close code."""
-    bot, r = _driving()
-    escaped, where = _close_with_interrupt_at(r, nth)
-    if where is None:  # past the last line: a plain close
-        assert not escaped
+        assert link.fired
+    if not link.fired:  # past the last call: a plain close
         wait_for(lambda: _tail(bot) == CLOSING, 3.0, "closing packets")
         return False
-    if where == "_send_final":  # inside the send: this close() itself sends them all
-        wait_for(lambda: _tail(bot) == CLOSING, 3.0, f"closing packets (line {nth})")
-        assert escaped  # ... and then re-raises the interrupt
-    R._close_all_at_exit()  # what atexit (or a second close()) does
-    wait_for(lambda: _tail(bot) == CLOSING, 3.0, f"closing packets ({nth}, {where})")
-    assert r.closed and r._close_done and r not in R._LIVE, (nth, where)
-    wait_for(lambda: _no_robot_threads(r), 3.0, f"threads to end (line {nth} {where})")
+    # the interrupted close() itself got every closing packet out before it let go
+    wait_for(lambda: _tail(bot) == CLOSING, 3.0, f"closing packets (call {nth}, {after=})")
+    close_all_at_exit()  # what atexit (or a second close()) does after an escaped interrupt
+    assert r.closed and r not in LIVE, (nth, after)
+    wait_for(lambda: _no_robot_threads(r), 3.0, f"threads to end (call {nth}, {after=})")
     wait_for(lambda: not bot.motors_enabled and not bot.is_open, 3.0, "the mock closed")
     return True
 
 
-def test_an_interrupt_at_any_line_of_close_still_stops_and_closes():
+@pytest.mark.parametrize("after", [False, True], ids=["before", "after"])
+def test_an_interrupt_at_any_call_of_close_still_stops_and_closes(after):
     nth = 1
-    while _check_interrupt_at(nth):
+    while _check_interrupt_at(nth, after):
         nth += 1
-    assert nth > 10  # the trace really walked through close
+    assert nth > 4  # four closing packets and the port's close were each interrupted
 
 
 _SIGTERM_CHILD = """
@@ -229,7 +231,8 @@ def test_unexpected_reopen_errors_count_as_failed_attempts():
     )
     try:
         link.read_exc = LinkClosed("cut")
-        wait_for(lambda: r._gave_up, 10.0, "reconnection to give up")
+        wait_for(lambda: any("giving up" in e.detail for e in r.events), 10.0,
+                 "reconnection to give up")
         assert len(calls) == 3
         assert [e.kind for e in r.events].count("reconnecting") == 3
     finally:
@@ -291,7 +294,7 @@ def test_a_failed_construction_leaves_no_robot_behind(monkeypatch):
     with pytest.raises(RuntimeError):
         Robot.connect(ThreadLink(bot), handle_sigterm=False)
     monkeypatch.undo()
-    assert not [x for x in R._LIVE if not x.closed]
+    assert not [x for x in LIVE if not x.closed]
     assert not any(t.name == "p2dx-reader" and t.is_alive() for t in threading.enumerate())
     assert ("CLOSE", 1) in _tail(bot) and not bot.is_open
 

@@ -87,7 +87,7 @@ def test_move_completes_while_the_application_calls_wait_sip(profile):
         assert bot.odometry.x == pytest.approx(1.0, abs=0.01)
         assert r.state.x == pytest.approx(1.0, abs=0.01)
         assert "deadman" not in [e.kind for e in r.events]
-        assert not r._session.position_active  # it moved, then stopped: finished
+        assert not r.state.moving and r.state.v == 0.0  # it moved, then stopped: finished
         r.spin(3.0)  # idle after the move finished: nothing to stop, nothing reported
         assert "deadman" not in [e.kind for e in r.events]
 

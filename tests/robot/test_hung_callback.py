@@ -45,7 +45,12 @@ def _assert_stopped_and_closed(bot):
 
 
 def _threads(r):
-    return [t for t in (r._thread, r._safety, r._dispatch.thread) if t is not None]
+    return list(r.threads)
+
+
+def _by_name(r, name):
+    """The robot's background thread called ``name`` (p2dx-reader, -deadman, -callbacks)."""
+    return next(t for t in r.threads if t.name == name)
 
 
 class HungDriver:
@@ -146,14 +151,16 @@ def test_close_while_callback_hung_is_bounded_and_stops_robot():
         t0 = time.monotonic()
         r.close()  # from another thread than the hung one
         assert time.monotonic() - t0 <= CLOSE_CALLBACK_WAIT_S + 1.0
-        assert r.closed and not r._thread.is_alive() and not r._safety.is_alive()
+        assert r.closed
+        assert not _by_name(r, "p2dx-reader").is_alive()
+        assert not _by_name(r, "p2dx-deadman").is_alive()
         _assert_stopped_and_closed(bot)
-        assert r._dispatch.thread.is_alive()  # still inside the hung callback
+        assert _by_name(r, "p2dx-callbacks").is_alive()  # still inside the hung callback
         assert "closed" not in kinds
     finally:
         hung.release.set()
-    r._dispatch.thread.join(5.0)
-    assert not r._dispatch.thread.is_alive()
+    _by_name(r, "p2dx-callbacks").join(5.0)
+    assert not any(t.is_alive() for t in r.threads)
     assert kinds[-1] == "closed"  # pending events still delivered once it returned
     assert not hung.after  # pending SIPs were dropped at close, not delivered late
     assert r.stats().callback_sips_dropped >= 2  # the ones pending at close
@@ -189,14 +196,15 @@ def test_raising_callbacks_are_logged_counted_and_never_kill_the_reader(mode, ca
             r.wait_sip(1.0)
         if mode == "threaded":
             wait_for(lambda: raised["event"] >= 1 and len(good) >= 10, 5.0, "callbacks")
-            assert r._thread.is_alive() and r._dispatch.thread.is_alive()
+            alive = {t.name for t in r.threads if t.is_alive()}
+            assert {"p2dx-reader", "p2dx-callbacks"} <= alive
         else:
-            assert r._dispatch is None and r._safety is None  # single-threaded, as before
+            assert r.threads == ()  # single-threaded, as before
         assert r.stats().deadman_stops == 1
         assert r.connected and r.wait_sip(1.0) is not None
         assert raised["sip"] >= len(good) - 1 >= 9
     if mode == "threaded":
-        assert not r._thread.is_alive() and not r._dispatch.thread.is_alive()
+        assert not any(t.is_alive() for t in r.threads)
     # after close (callbacks drained): every exception counted once, including "closed"
     assert raised["event"] >= 2
     assert r.stats().callback_errors == raised["sip"] + raised["event"]

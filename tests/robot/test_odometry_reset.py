@@ -8,6 +8,8 @@ lands."""
 
 from __future__ import annotations
 
+import logging
+
 import pytest
 
 from p2dx.robot import Robot
@@ -38,7 +40,8 @@ def _settle_and_compare(r, bot) -> None:
 
 @pytest.mark.parametrize("profile", ["p2os", "mobilesim"])
 @pytest.mark.parametrize("offset_s", [0.0, 0.02, 0.05, 0.07, 0.09])
-def test_reset_during_a_sip_cycle_reorigins_without_a_wrap(profile, offset_s):
+def test_reset_during_a_sip_cycle_reorigins_without_a_wrap(profile, offset_s, caplog):
+    caplog.set_level(logging.WARNING, logger="p2dx.convert")
     clock, bot, link = make_sim(profile)
     with Robot.connect(link, clock=clock) as r:
         _drive_to(r, 6.0)
@@ -60,7 +63,7 @@ def test_reset_during_a_sip_cycle_reorigins_without_a_wrap(profile, offset_s):
         assert all(-0.01 <= x <= 1.0 for x in fresh), xs
         assert fresh == sorted(fresh)
         assert pending[len(stale) :] == [False] * len(fresh)
-        assert r._session.converter.resets_timed_out == 0
+        assert "no SIP near the origin" not in caplog.text  # the reset was seen, not timed out
         _settle_and_compare(r, bot)
 
 
@@ -104,8 +107,7 @@ def test_lost_seto_reorigins_at_the_timeout_and_keeps_counting(caplog):
         r.reset_odometry()
         states = [r.wait_sip(1.0) for _ in range(6)]
         assert not r.odometry_reset_pending
-        assert r._session.converter.resets_timed_out == 1
-        assert "no SIP near the origin" in caplog.text
+        assert caplog.text.count("no SIP near the origin") == 1
         # the robot kept its origin: the client re-origined at 0 where it stood
         assert states[-1].x == pytest.approx(0.0, abs=0.002)
         x0 = bot.odometry.x

@@ -137,7 +137,7 @@ def test_tcp_already_open_bridge_robot_recovered(tcp_mock):
     t.close()
     assert bot.is_open
     with Robot.connect(url) as r:
-        assert r._result.recovered >= 1
+        assert r.handshake_result.recovered >= 1
         r.wait_sip(1.0)
 
 

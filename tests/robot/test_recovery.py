@@ -52,7 +52,7 @@ def test_mobilesim_close_ends_session_client_reopens_and_resyncs(preamble):
         return lk
 
     with Robot.connect(first, clock=clock, reopen=reopen, preamble=preamble) as r:
-        assert r._result.recovered == 1
+        assert r.handshake_result.recovered == 1
         assert len(links) == 1, "exactly one new session after the CLOSE"
         assert first.ended and first.closed  # the old session died on our CLOSE
         assert bytes(first.sent).endswith(CLOSE1)
@@ -109,7 +109,7 @@ def test_tcp_mobilesim_left_open_socket_is_reopened(tcp_mock):
         return t
 
     with Robot.connect(stale, reopen=reopen) as r:
-        assert r._result.recovered == 1 and len(reopened) == 1
+        assert r.handshake_result.recovered == 1 and len(reopened) == 1
         r.wait_sip(1.0)
         assert bot.is_open
     names = [c.name for c in bot.commands]
@@ -153,7 +153,7 @@ def test_dislodge_closes_a_robot_left_open_at_another_baud_then_sweep_connects()
         closes = [c for c in bot.commands if c.name == "CLOSE" and c.value == 1]
         assert len(closes) == 1  # (a bare SYNC2 is logged as CLOSE too: same number)
         # so the sweep's SYNC0 at 38400 got an echo, not a SIP: no "left open" recovery needed
-        assert r._result.recovered == 0 and r.baud == 38400
+        assert r.handshake_result.recovered == 0 and r.baud == 38400
         r.wait_sip(1.0)
     sent = packets(link.sent)
     i = sent.index(CLOSE1)
@@ -214,7 +214,7 @@ def test_open_dislodges_a_robot_connected_but_not_open():
     link = RecordingLink(SimLink(bot, clock))
     with Robot.connect(link, clock=clock, sync_timeout_s=0.3) as r:
         assert seen["dislodged"]
-        assert r._result.recovered == 1  # OPEN made it stream SIPs; CLOSE; resync
+        assert r.handshake_result.recovered == 1  # OPEN made it stream SIPs; CLOSE; resync
         r.wait_sip(1.0)
         assert bot.is_open
     sent = bytes(link.sent)

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from p2dx.robot import _SIGTERM, SIGTERM_EXIT, Robot
+from p2dx.exit_guard import SIGTERM_GUARD
+from p2dx.robot import SIGTERM_EXIT, Robot
 from tests.robot.conftest import make_sim
 from tests.robot.helpers import wait_for
 
@@ -125,14 +126,14 @@ def _robot(**kw):
 
 def test_handler_is_installed_over_default_and_restored_by_the_last_close(sigterm_default):
     a = _robot()
-    assert signal.getsignal(signal.SIGTERM) == _SIGTERM._handler
+    assert signal.getsignal(signal.SIGTERM) == SIGTERM_GUARD.handler
     b = _robot()
     a.close()
-    assert signal.getsignal(signal.SIGTERM) == _SIGTERM._handler  # b still open
+    assert signal.getsignal(signal.SIGTERM) == SIGTERM_GUARD.handler  # b still open
     b.close()
     b.close()  # idempotent: released once
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
-    assert _SIGTERM.holders == 0
+    assert SIGTERM_GUARD.holders == 0
 
 
 def test_handler_raises_systemexit_143(sigterm_default):
@@ -175,4 +176,4 @@ def test_failed_connect_releases_the_handler(sigterm_default):
     clock, bot, link = make_sim("p2os", baud=38400)  # nobody answers at 9600
     with pytest.raises(Exception, match="SYNC0"):
         Robot.connect(link, clock=clock, tries=2, sync_timeout_s=0.2)
-    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL and _SIGTERM.holders == 0
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL and SIGTERM_GUARD.holders == 0

@@ -80,7 +80,7 @@ def test_unknown_subclass_falls_back_to_p2dx():
     bot = MockRobot(subclass="zz9")
     with Robot.connect(SimLink(bot, clock), clock=clock) as r:
         assert r.params.name == "p2dx"
-        assert "zz9" in r._result.model_warning
+        assert "zz9" in r.handshake_result.model_warning
 
 
 @pytest.mark.parametrize("profile", ["p2os", "mobilesim"])
@@ -98,7 +98,7 @@ def test_already_open_robot_is_recovered(profile):
         return links[-1]
 
     with Robot.connect(link, clock=clock, reopen=reopen) as r:
-        assert r._result.recovered == 1
+        assert r.handshake_result.recovered == 1
         r.wait_sip(1.0)
     sent = b"".join(bytes(lk.sent) for lk in links)
     assert pos(sent, CLOSE1) < pos(sent, SYNC1)
