@@ -7,8 +7,13 @@ Feed it the client's bytes with :meth:`MockRobot.receive`, move its clock with
 
 Firmware time runs in 10 ms ticks: each tick steps the physics; every 4th tick (40 ms) one
 transducer of each sonar bank fires; every 10th tick (100 ms) the SIP cycle sends a SIP
-while the connection is open. Profiles: ``p2os`` (a Pioneer 2 DX running P2OS) and
-``mobilesim`` (what MobileSim / AMRISim send). See docs/mock.md.
+while the connection is open. Profiles (:mod:`firmware_mock.profiles`): ``p2os`` (a Pioneer
+2 DX running P2OS) and ``mobilesim`` (what MobileSim / AMRISim send); the packets it sends are
+built in :mod:`firmware_mock.replies`. See docs/mock.md.
+
+Over 400 lines on purpose: this is one state machine (connection, command handlers, the tick
+loop and the watchdog share the same firmware state); splitting the handlers from the loop
+would scatter it without making any part simpler.
 """
 
 from __future__ import annotations
@@ -21,30 +26,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from firmware_mock import replies
 from firmware_mock.link import Faults, Uart
 from firmware_mock.physics import Drive, MotionLimits, OdometryNoise
+from firmware_mock.profiles import PROFILES, Profile, get_profile
 from firmware_mock.sonar import SONAR_PERIOD_S, SonarRing
 from firmware_mock.world import Pose, World, load_world
+from p2dx.conventions import FIRMWARE_WATCHDOG_S
 from p2dx.params import ModelParams, params_for_subclass
-from p2dx.protocol.commands import Cmd, CommandPacket, parse_command
+from p2dx.protocol.commands import BAUD_BY_CODE, Cmd, CommandPacket, parse_command
 from p2dx.protocol.framer import Framer
 from p2dx.protocol.packet import frame
 from p2dx.protocol.sip import (
-    Config,
     Sip,
-    encode_config,
-    encode_encoder,
     encode_identity,
 )
 
 TICK_S = 0.010
 _TICKS_PER_SIP = 10
 _TICKS_PER_SONAR = round(SONAR_PERIOD_S / TICK_S)
-_THPOS_UNITS = 4096  # firmware heading units per revolution
-BAUD_BY_CODE = {0: 9600, 1: 19200, 2: 38400, 3: 57600, 4: 115200}
-CODE_BY_BAUD = {v: k for k, v in BAUD_BY_CODE.items()}
-PROFILES = ("p2os", "mobilesim")
-_SIP_STRUCTS: dict[tuple[int, bool], struct.Struct] = {}
 
 _ACCEPTED_NOOP = {
     Cmd.SAY, Cmd.BATTERYINFO, Cmd.GRIPPER, Cmd.ADSEL, Cmd.GRIPPERVAL,
@@ -88,34 +88,6 @@ class LoggedCommand:
 
 
 @dataclass
-class _Profile:
-    name: str
-    robot_name: str
-    subclass: str
-    sip_type_fixed: bool
-    extended_sip: bool
-    all_sonar_each_cycle: bool
-    watchdog_stops: bool
-    close_ends_session: bool
-    extended_config: bool
-    strict_sync: bool
-    """SYNC0 -> SYNC1 -> SYNC2 enforced (p2os); mobilesim answers any sync with its number."""
-    serial: str
-    version: str
-    digout: int
-
-
-def _profile(name: str) -> _Profile:
-    if name == "p2os":
-        return _Profile("p2os", "navfusion-mock", "p2dx", False, False, False, True, False,
-                        False, True, "NFM-0001", "1.M", 0x00)
-    if name == "mobilesim":
-        return _Profile("mobilesim", "MobileSim", "p3dx", True, True, True, False, True,
-                        True, False, "SIM", "S.0", 0xFF)
-    raise ValueError(f"unknown profile {name!r}; known: {', '.join(PROFILES)}")
-
-
-@dataclass
 class _Requests:
     encoder: int = 0
     io: int = 0
@@ -147,7 +119,7 @@ class MockRobot:
     def __init__(
         self,
         world: World | str | None = None,
-        profile: str = "p2os",
+        profile: str | Profile = "p2os",
         *,
         seed: int | None = None,
         name: str | None = None,
@@ -161,11 +133,11 @@ class MockRobot:
         sonar_noise_m: float = 0.0,
         sonar_dropout: float = 0.0,
         faults: Faults | None = None,
-        watchdog_s: float = 2.0,
+        watchdog_s: float = FIRMWARE_WATCHDOG_S,
         battery_v: float = 13.0,
         t0: float = 0.0,
     ) -> None:
-        self.profile = _profile(profile)
+        self.profile = get_profile(profile)
         self.world = world if isinstance(world, World) or world is None else load_world(world)
         self.name = name if name is not None else self.profile.robot_name
         self.robot_class = robot_class
@@ -417,7 +389,7 @@ class MockRobot:
 
     def _c_seto(self, cp: CommandPacket) -> None:
         self.drive.reset_odometry()
-        if cp.value is None or len(cp.extra) < 4 or self.profile.name != "mobilesim":
+        if cp.value is None or len(cp.extra) < 4 or not self.profile.seto_with_pose:
             return  # P2OS: SETO has no argument (p2os sends a bare 07 3B); origin (0, 0, 0)
         # MobileSim form: x, y (mm), th (deg) as little-endian int16 (two's complement; with
         # 0x1B the first value is sent as a magnitude, as every negative int argument)
@@ -524,13 +496,13 @@ class MockRobot:
         v = self._arg(cp, 1)
         self._req.encoder = v if v >= 2 else 0
         if v == 1:
-            self._emit(self._encoder_packet())
+            self._emit(replies.encoder_packet(self))
 
     def _c_ioreq(self, cp: CommandPacket) -> None:
         v = self._arg(cp, 1)
         self._req.io = v if v >= 2 else 0
         if v == 1:
-            self._emit(self._io_packet())
+            self._emit(replies.io_packet(self))
 
     def _c_bumpstall(self, cp: CommandPacket) -> None:
         v = self._arg(cp)
@@ -549,104 +521,16 @@ class MockRobot:
     # ------------------------------------------------------------------ packets out
     def config_packet(self) -> bytes:
         """The CONFIG (0x20) reply as a wire packet."""
-        lim, pr = self.limits, self.profile
-        cfg = dict(
-            robot_type=self.robot_class, subtype=self.subclass, serial_number=pr.serial,
-            four_mots=0, rot_vel_top=lim.rot_vel_top, trans_vel_top=lim.trans_vel_top,
-            rot_acc_top=lim.rot_acc_top, trans_acc_top=lim.trans_acc_top, pwm_max=500,
-            name=self.name, sip_cycle=100, host_baud=CODE_BY_BAUD.get(self.baud, 0),
-            aux1_baud=0, gripper=0, front_sonar=1, rear_sonar=1, low_battery=110,
-            rev_count=16570, watchdog=round(self.watchdog_s * 1000), p2mpacs=0,
-            stall_val=400, stall_count=200, joy_vel=300, joy_rvel=40,
-            rot_vel_max=lim.rot_vel_max, trans_vel_max=lim.trans_vel_max,
-            rot_accel=lim.rot_accel, rot_decel=lim.rot_decel, rot_kp=40, rot_kv=20, rot_ki=0,
-            trans_accel=lim.trans_accel, trans_decel=lim.trans_decel, trans_kp=40,
-            trans_kv=30, trans_ki=0,
-        )
-        if pr.extended_config:
-            cfg.update(
-                front_bumps=0, rear_bumps=0, charger=0, sonar_cycle=40, autobaud=2,
-                has_gyro=0, drift_factor=0, aux2_baud=0, aux3_baud=0, ticks_mm=0,
-                shutdown_volts=0, version=pr.version, gyro_cw=0, gyro_ccw=0,
-                kinematics_delay=0, lat_vel_top=0, lat_acc_top=0, lat_vel_max=0, lat_accel=0,
-                lat_decel=0, charge_threshold=0,
-            )
-        return encode_config(Config(**cfg))
+        return replies.config_packet(self)
 
-    def _encoder_packet(self) -> bytes:
-        ticks_per_mm = 76.0  # P2DX: 500-line encoders x4, 19.7:1 gearing, 165 mm wheels
-        d = self.drive
+    def sip(self, sonar: tuple[tuple[int, int], ...] = ()) -> Sip:
+        """The SIP the firmware would send now with these (number, raw range) sonar readings
+        (without consuming any)."""
+        return replies.build_sip(self, sonar)
 
-        def i32(v: float) -> int:
-            return (int(round(v)) + 2**31) % 2**32 - 2**31
-
-        return encode_encoder(i32(d.enc_left * ticks_per_mm), i32(d.enc_right * ticks_per_mm))
-
-    def _io_packet(self) -> bytes:
-        body = bytes((0xF0, 1, 0xFF, 1, self.digout, 5)) + b"\x00\x00" * 5
-        return frame(body)
-
-    def sip(self) -> Sip:
-        """The SIP the firmware would send now (without consuming sonar readings)."""
-        return self._build_sip(())
-
-    def _build_sip(self, sonar: tuple[tuple[int, int], ...]) -> Sip:
-        head, tail, ext = self._sip_values()
-        if ext is None:
-            return Sip(*head, sonar, *tail)
-        return Sip(*head, sonar, *tail, *ext)
-
-    def _sip_values(self) -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...] | None]:
-        """SIP fields in wire order: (TYPE .. COMPASS), (GRIP_STATE .. DIGOUT), extended tail
-        (BATTERYX10 .. STATE_OF_CHARGE, mobilesim) or None."""
-        d, pr, p = self.drive, self.profile, self.params
-        xpos = int(round(d.odo_x / p.dist_conv_factor)) & 0xFFFF
-        ypos = int(round(d.odo_y / p.dist_conv_factor)) & 0xFFFF
-        th = int(round(d.odo_th / (2 * math.pi / _THPOS_UNITS))) % _THPOS_UNITS
-        p2os = pr.name == "p2os"
-        if not p2os and th >= _THPOS_UNITS // 2:
-            th -= _THPOS_UNITS
-        left, right = d.wheel_speeds
-        stall = (
-            (1 if d.stall_left else 0) | ((d.bumpers_rear & 0x1F) << 1)
-            | (0x100 if d.stall_right else 0) | ((d.bumpers_front & 0x1F) << 9)
-        )
-        flags = (1 if self.motors_enabled else 0) | (0x1E if self.sonar_on else 0)
-        if self.estopped:
-            flags |= 0x20
-        if p2os:
-            sip_type = 0x33 if d.moving else 0x32
-            if d.rot_mode == "head":
-                control = int(round(math.radians(d.head_target) / (2 * math.pi / 4096))) % 4096
-            else:
-                control = th
-        else:
-            sip_type, control = 0x32, 0
-        ext = None
-        if pr.extended_sip:
-            # battery_x10, charge_state, rotvel, fault_flags, latvel, temperature, soc
-            ext = (int(round(self.battery_v * 10)), 0, int(round(d.w * 10)), 0, 0, -127, 0)
-        vc = p.vel_conv_factor
-        head = (
-            sip_type, xpos, ypos, th, int(round(left / vc)), int(round(right / vc)),
-            min(255, int(round(self.battery_v * 10))), stall, control, flags, 0,
-        )
-        # grip_state, anport, analog, digin, digout
-        tail = (0, 5 if p2os else 0, 0, 0xFF, self.digout)
-        return head, tail, ext
-
-    def _sip_packet(self, sonar: tuple[tuple[int, int], ...]) -> bytes:
-        """``encode_sip(self._build_sip(sonar))``, byte for byte, without the dataclass."""
-        head, tail, ext = self._sip_values()
-        n = len(sonar)
-        st = _SIP_STRUCTS.get((n, ext is not None))
-        if st is None:
-            fmt = "<BHHhhhBHhHBB" + "BH" * n + "BBBBB" + ("HBhHhbb" if ext is not None else "")
-            st = _SIP_STRUCTS[(n, ext is not None)] = struct.Struct(fmt)
-        flat = [v for pair in sonar for v in pair]
-        if ext is None:
-            return frame(st.pack(*head, n, *flat, *tail))
-        return frame(st.pack(*head, n, *flat, *tail, *ext))
+    def sip_packet(self, sonar: tuple[tuple[int, int], ...] = ()) -> bytes:
+        """``encode_sip(self.sip(sonar))``, byte for byte, without the dataclass (fast path)."""
+        return replies.sip_packet(self, sonar)
 
     def _emit(self, packet: bytes) -> None:
         data, delay = self.faults.apply("r2c", self.now, packet)
@@ -715,12 +599,12 @@ class MockRobot:
             raw = np.minimum(np.rint(ranges * 1000.0 / self.params.range_conv_factor), 0xFFFF)
             nums = [n for f in firings for n in f[0]]
             readings = tuple(zip(nums, raw.astype(int).tolist(), strict=True))
-        self._emit(self._sip_packet(readings))
+        self._emit(replies.sip_packet(self, readings))
         self.counters.sips_sent += 1
         if self._req.encoder:
-            self._emit(self._encoder_packet())
+            self._emit(replies.encoder_packet(self))
         if self._req.io:
-            self._emit(self._io_packet())
+            self._emit(replies.io_packet(self))
 
     # ------------------------------------------------------------------ output
     def read_output(self, t_s: float | None = None) -> bytes:
@@ -785,3 +669,6 @@ _HANDLERS = {
     Cmd.BUMPSTALL: MockRobot._c_bumpstall,
     Cmd.HOSTBAUD: MockRobot._c_hostbaud,
 }
+
+
+__all__ = ["PROFILES", "TICK_S", "Counters", "LoggedCommand", "MockRobot", "Profile"]

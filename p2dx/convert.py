@@ -1,5 +1,9 @@
 """Raw robot units -> SI: the one place where conversion happens (per-model factors).
 
+SIPs go through :class:`SipConverter`; CONFIG fields through :func:`config_value_si` /
+:func:`config_si`, command arguments through :func:`command_si` (the decoder of
+``navfusion decode``, the session's limits and the CLI all use these).
+
 :class:`SipConverter` keeps what must persist between SIPs: the 15-bit X/Y counters are
 accumulated across their wrap exactly as ARIA does (§4.2), and the last range of every
 sonar is kept with its time, since a SIP carries only the readings fired that cycle.
@@ -9,11 +13,13 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 
-from p2dx.conventions import SONAR_COUNT
+from p2dx.conventions import FIRMWARE_WATCHDOG_S, SONAR_COUNT
 from p2dx.params import ModelParams
 from p2dx.protocol._fast import frozen_builder
-from p2dx.protocol.sip import Sip
+from p2dx.protocol.commands import BAUD_BY_CODE, Cmd
+from p2dx.protocol.sip import Config, Sip
 from p2dx.state import RobotState
 
 log = logging.getLogger("p2dx.convert")
@@ -246,3 +252,94 @@ class SipConverter:
             fired,
             (sip.flags & 0x0020) != 0,
         )
+
+
+# -- CONFIG and command arguments -------------------------------------------------------------
+def mm_to_m(v: float) -> float:
+    """mm (or mm/s, mm/s²) -> m (m/s, m/s²)."""
+    return v / 1000.0
+
+
+def ms_to_s(v: float) -> float:
+    """ms -> s."""
+    return v / 1000.0
+
+
+def decivolt_to_v(v: float) -> float:
+    """0.1 V units -> V."""
+    return v / 10.0
+
+
+deg_to_rad: Callable[[float], float] = math.radians
+"""deg (deg/s, deg/s²) -> rad (rad/s, rad/s²)."""
+
+CONFIG_SI: dict[str, Callable[[float], float]] = {
+    "trans_vel_top": mm_to_m, "trans_acc_top": mm_to_m, "trans_vel_max": mm_to_m,
+    "trans_accel": mm_to_m, "trans_decel": mm_to_m, "rot_vel_top": deg_to_rad,
+    "rot_acc_top": deg_to_rad, "rot_vel_max": deg_to_rad, "rot_accel": deg_to_rad,
+    "rot_decel": deg_to_rad, "watchdog": ms_to_s, "sip_cycle": ms_to_s,
+    "low_battery": decivolt_to_v,
+}
+"""CONFIG field -> conversion from its raw unit (mm/s, mm/s², deg/s, deg/s², ms, dV) to SI."""
+
+SIP_CYCLE_S = 0.1
+"""SIP period (s) when CONFIG does not say (or says 0)."""
+
+
+def config_value_si(c: Config | None, name: str) -> float | None:
+    """CONFIG field ``name`` in SI (see :data:`CONFIG_SI`); None if absent or 0 (unset)."""
+    v = getattr(c, name) if c is not None else None
+    return CONFIG_SI[name](v) if v else None
+
+
+def config_si(c: Config) -> dict[str, float]:
+    """Every SI field of a CONFIG packet (m/s, m/s², rad/s, rad/s², s, V; ``host_baud`` in
+    bits/s). Fields the packet does not carry are left out."""
+    out: dict[str, float] = {}
+    for name, conv in CONFIG_SI.items():
+        v = getattr(c, name)
+        if v is not None:
+            out[name] = conv(v)
+    if c.host_baud in BAUD_BY_CODE:
+        out["host_baud"] = BAUD_BY_CODE[c.host_baud]
+    return out
+
+
+def sip_cycle_s(c: Config | None) -> float:
+    """SIP period (s): CONFIG's, else :data:`SIP_CYCLE_S`."""
+    return config_value_si(c, "sip_cycle") or SIP_CYCLE_S
+
+
+def watchdog_s(c: Config | None) -> float:
+    """Firmware watchdog (s): CONFIG's, else :data:`p2dx.conventions.FIRMWARE_WATCHDOG_S`."""
+    return config_value_si(c, "watchdog") or FIRMWARE_WATCHDOG_S
+
+
+COMMAND_SI: dict[int, tuple[str, Callable[[float], float]]] = {
+    Cmd.VEL: ("v", mm_to_m), Cmd.SETV: ("v_max", mm_to_m), Cmd.SETA: ("accel", mm_to_m),
+    Cmd.MOVE: ("distance", mm_to_m), Cmd.RVEL: ("omega", deg_to_rad),
+    Cmd.ROTATE: ("omega", deg_to_rad), Cmd.SETRV: ("omega_max", deg_to_rad),
+    Cmd.SETRA: ("rot_accel", deg_to_rad), Cmd.HEAD: ("heading", deg_to_rad),
+    Cmd.DHEAD: ("delta_heading", deg_to_rad), Cmd.DCHEAD: ("delta_heading", deg_to_rad),
+}
+"""Command -> (SI name, conversion from its raw argument: mm, mm/s, mm/s², deg, deg/s)."""
+
+
+def command_si(
+    cmd: int, value: int | None, high_low: tuple[int, int] | None, params: ModelParams
+) -> dict[str, float]:
+    """The SI form of a command's argument (m, m/s, m/s², rad, rad/s), or {} if it has none.
+
+    VEL2's two wheel speeds (``high_low`` = left, right) are scaled by the model's
+    ``vel2_divisor`` (mm/s per unit).
+    """
+    if value is None:
+        return {}
+    if cmd in COMMAND_SI:
+        key, conv = COMMAND_SI[cmd]
+        return {key: conv(value)}
+    if cmd == Cmd.VEL2:
+        left, right = high_low or (0, 0)
+        return {"left_vel": mm_to_m(left * params.vel2_divisor),
+                "right_vel": mm_to_m(right * params.vel2_divisor)}
+    return {}

@@ -29,7 +29,7 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from p2dx.capture import EVENT, HOST_TO_ROBOT, ROBOT_TO_HOST, CaptureRecord
-from p2dx.convert import SipConverter
+from p2dx.convert import SipConverter, command_si, config_si
 from p2dx.params import ModelParams, model_params, params_for_subclass
 from p2dx.protocol.commands import Cmd, CommandPacket, parse_command
 from p2dx.protocol.framer import Framer
@@ -72,56 +72,17 @@ def state_si_fields(s: RobotState) -> JsonDict:
     }
 
 
-_DEG = math.pi / 180
-_CONFIG_SI: tuple[tuple[str, float], ...] = (
-    ("trans_vel_top", 1e-3), ("trans_acc_top", 1e-3), ("trans_vel_max", 1e-3),
-    ("trans_accel", 1e-3), ("trans_decel", 1e-3), ("rot_vel_top", _DEG),
-    ("rot_acc_top", _DEG), ("rot_vel_max", _DEG), ("rot_accel", _DEG), ("rot_decel", _DEG),
-    ("watchdog", 1e-3), ("sip_cycle", 1e-3), ("low_battery", 0.1),
-)
-"""CONFIG field -> factor from its raw unit (mm/s, mm/s², deg/s, deg/s², ms, dV) to SI."""
-_HOST_BAUDS = (9600, 19200, 38400, 57600, 115200)
-
-
 def config_si_fields(c: Config) -> JsonDict:
-    """The SI fields of a CONFIG packet (m/s, m/s², rad/s, rad/s², s, V; host_baud in bit/s).
-
-    Fields the packet does not carry are left out.
-    """
-    out: JsonDict = {}
-    for name, scale in _CONFIG_SI:
-        v = getattr(c, name)
-        if v is not None:
-            out[name] = _r(v * scale)
-    if c.host_baud is not None and c.host_baud < len(_HOST_BAUDS):
-        out["host_baud"] = _HOST_BAUDS[c.host_baud]
-    return out
-
-
-_CMD_SI: dict[int, tuple[str, float]] = {
-    Cmd.VEL: ("v", 1e-3), Cmd.SETV: ("v_max", 1e-3), Cmd.SETA: ("accel", 1e-3),
-    Cmd.MOVE: ("distance", 1e-3), Cmd.RVEL: ("omega", _DEG), Cmd.ROTATE: ("omega", _DEG),
-    Cmd.SETRV: ("omega_max", _DEG), Cmd.SETRA: ("rot_accel", _DEG), Cmd.HEAD: ("heading", _DEG),
-    Cmd.DHEAD: ("delta_heading", _DEG), Cmd.DCHEAD: ("delta_heading", _DEG),
-}
-"""Command -> (SI key, factor from its raw argument: mm, mm/s, mm/s², deg, deg/s)."""
+    """The SI fields of a CONFIG packet (m/s, m/s², rad/s, rad/s², s, V; host_baud in bit/s),
+    rounded for output (:func:`p2dx.convert.config_si`). Fields the packet does not carry are
+    left out."""
+    return {k: (v if k == "host_baud" else _r(v)) for k, v in config_si(c).items()}
 
 
 def command_si_fields(c: CommandPacket, params: ModelParams) -> JsonDict:
-    """The SI form of a command's argument (m, m/s, m/s², rad, rad/s), or {} if it has none.
-
-    VEL2's two wheel speeds are scaled by the model's ``vel2_divisor`` (``params``).
-    """
-    if c.value is None:
-        return {}
-    if c.cmd in _CMD_SI:
-        key, f = _CMD_SI[c.cmd]
-        return {key: _r(c.value * f)}
-    if c.cmd == Cmd.VEL2:
-        left, right = c.high_low or (0, 0)
-        d = params.vel2_divisor / 1000.0
-        return {"left_vel": _r(left * d), "right_vel": _r(right * d)}
-    return {}
+    """The SI form of a command's argument (m, m/s, m/s², rad, rad/s), rounded for output, or
+    {} if it has none (:func:`p2dx.convert.command_si`)."""
+    return {k: _r(v) for k, v in command_si(c.cmd, c.value, c.high_low, params).items()}
 
 
 class CommandNamer:

@@ -22,7 +22,7 @@ from p2dx.linkio import LinkIO, hexdump
 from p2dx.params import ModelParams, known_models, model_params
 from p2dx.protocol.commands import BAUD_CODES, Cmd, encode_command
 from p2dx.protocol.packet import Packet
-from p2dx.protocol.sip import Config, Identity, decode_config, decode_identity
+from p2dx.protocol.sip import SIP_TYPES, Config, Identity, decode_config, decode_identity
 from p2dx.transport_base import Transport
 
 log = logging.getLogger("p2dx.handshake")
@@ -36,7 +36,6 @@ OPEN_1 = encode_command(Cmd.OPEN, 1)
 CLOSE_1 = encode_command(Cmd.CLOSE, 1)
 CONFIG_1 = encode_command(Cmd.CONFIG, 1)
 PULSE = encode_command(Cmd.PULSE)
-SIP_TYPES = (0x32, 0x33)
 
 _HINT = "is the robot on, and the cable in the HOST port?"
 

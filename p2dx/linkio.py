@@ -23,6 +23,7 @@ from collections import deque
 from collections.abc import Iterable
 from typing import Any
 
+from p2dx.capture import EVENT, HOST_TO_ROBOT, ROBOT_TO_HOST  # the capture record codes
 from p2dx.clock import Clock, SimClock
 from p2dx.errors import P2dxError
 from p2dx.protocol.framer import Framer
@@ -31,9 +32,6 @@ from p2dx.transport_base import Transport
 
 wire = logging.getLogger("p2dx.wire")
 
-HOST_TO_ROBOT = 1
-ROBOT_TO_HOST = 2
-EVENT = 3
 
 
 class Cancelled(P2dxError):

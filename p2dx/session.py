@@ -17,17 +17,16 @@ from collections import deque
 from dataclasses import asdict, dataclass
 
 from p2dx.conventions import wrap_angle
-from p2dx.convert import SipConverter
+from p2dx.convert import SipConverter, config_value_si, sip_cycle_s, watchdog_s
 from p2dx.errors import CommandError
 from p2dx.params import ModelParams
 from p2dx.protocol.commands import INT_MAX, Cmd, encode_command, encode_vel2
 from p2dx.protocol.packet import Packet
-from p2dx.protocol.sip import Config, Identity, decode_config, decode_sip
+from p2dx.protocol.sip import SIP_TYPES, Config, Identity, decode_config, decode_sip
 from p2dx.state import RobotState
 
 log = logging.getLogger("p2dx.session")
 
-SIP_TYPES = (0x32, 0x33)
 PULSE = encode_command(Cmd.PULSE)
 
 
@@ -192,21 +191,19 @@ class Session:
     @property
     def sip_cycle_s(self) -> float:
         """SIP period (s), from CONFIG when known."""
-        c = self.config
-        return (c.sip_cycle / 1000.0) if c and c.sip_cycle else 0.1
+        return sip_cycle_s(self.config)
 
     @property
     def watchdog_s(self) -> float:
         """Firmware watchdog (s), from CONFIG when known (2 s default)."""
-        c = self.config
-        return (c.watchdog / 1000.0) if c and c.watchdog else 2.0
+        return watchdog_s(self.config)
 
     def max_speed(self) -> tuple[float, str]:
         """Translational limit (m/s) and where it comes from."""
         lim, src = self.params.max_velocity_m_s, f"{self.params.name} MaxVelocity"
-        c = self.config
-        if c and c.trans_vel_top and c.trans_vel_top / 1000.0 < lim:
-            lim, src = c.trans_vel_top / 1000.0, "the robot's CONFIG TRANSVELTOP"
+        top = config_value_si(self.config, "trans_vel_top")
+        if top is not None and top < lim:
+            lim, src = top, "the robot's CONFIG TRANSVELTOP"
         if self.user_max_v is not None and self.user_max_v < lim:
             lim, src = self.user_max_v, "set_max_speed()"
         return lim, src
@@ -214,9 +211,9 @@ class Session:
     def max_turn_rate(self) -> tuple[float, str]:
         """Rotational limit (rad/s) and where it comes from."""
         lim, src = self.params.max_rot_velocity_rad_s, f"{self.params.name} MaxRVelocity"
-        c = self.config
-        if c and c.rot_vel_top and math.radians(c.rot_vel_top) < lim:
-            lim, src = math.radians(c.rot_vel_top), "the robot's CONFIG ROTVELTOP"
+        top = config_value_si(self.config, "rot_vel_top")
+        if top is not None and top < lim:
+            lim, src = top, "the robot's CONFIG ROTVELTOP"
         if self.user_max_w is not None and self.user_max_w < lim:
             lim, src = self.user_max_w, "set_max_speed()"
         return lim, src

@@ -16,13 +16,12 @@ from collections.abc import Mapping
 from typing import Any
 
 from p2dx.errors import LinkClosed, TransportError
+from p2dx.protocol.commands import PIONEER_BAUDS  # noqa: F401 (importable from here)
 from p2dx.transport_base import Transport
 from p2dx.transport_registry import open_registered
 
 log = logging.getLogger("p2dx.transport")
 
-PIONEER_BAUDS = (9600, 19200, 38400, 57600, 115200)
-"""Line speeds a Pioneer HOST port supports (HOSTBAUD codes 0..4)."""
 WRITE_TIMEOUT_S = 1.0
 """A write that cannot complete within this time (s) raises TransportError."""
 

@@ -183,7 +183,11 @@ _RANGE: dict[int, tuple[int, int]] = {
 """Commands whose argument is a code with a documented range (§3)."""
 
 BAUD_CODES = {9600: 0, 19200: 1, 38400: 2, 57600: 3, 115200: 4}
-"""HOSTBAUD argument for each line speed (§2.3 step 5)."""
+"""HOSTBAUD argument for each line speed (§2.3 step 5); also CONFIG's HOSTBAUD field."""
+BAUD_BY_CODE = {code: baud for baud, code in BAUD_CODES.items()}
+"""Line speed (bits/s) for each HOSTBAUD code 0..4."""
+PIONEER_BAUDS = tuple(BAUD_CODES)
+"""Line speeds a Pioneer HOST port supports, in code order (bits/s)."""
 
 
 _OWN_ENCODER: dict[int, str] = {Cmd.SIM_SET_POSE: "encode_sim_set_pose"}

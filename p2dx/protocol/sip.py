@@ -17,6 +17,10 @@ from p2dx.protocol.packet import Packet, frame
 
 SIP_STOPPED = 0x32
 SIP_MOVING = 0x33
+SIP_TYPES = (SIP_STOPPED, SIP_MOVING)
+"""The standard SIP's packet types (P2OS sends 0x33 while moving; MobileSim always 0x32)."""
+THPOS_UNITS = 4096
+"""Firmware heading units per revolution (THPOS, CONTROL of a HEAD): 2*pi/4096 rad each."""
 CONFIG_TYPE = 0x20
 ENCODER_TYPE = 0x90
 IO_TYPE = 0xF0
@@ -115,14 +119,21 @@ _SONAR_BLOCKS: dict[int, struct.Struct] = {}
 # real firmware) is read with one precompiled struct for the whole payload, head to last
 # field. Its layout depends only on (payload size, sonar count), so it is built once per pair.
 _TAIL5 = struct.Struct("<5B")
-_TRAIL_EXACT: dict[int, tuple[int, str]] = {0: (0, "")}
+_TRAIL_FORMATS = tuple("".join(f[1:] for _, f in SIP_TRAILING_FIELDS[:k])
+                       for k in range(len(SIP_TRAILING_FIELDS) + 1))
+"""Number of trailing fields present -> their struct format (without "<")."""
+_TRAIL_EXACT: dict[int, tuple[int, str]] = {
+    struct.calcsize("<" + f): (k, f) for k, f in enumerate(_TRAIL_FORMATS)
+}
 """Bytes after DIGOUT -> (trailing fields present, their struct format without "<")."""
-_acc = 0
-for _i, (_n, _st) in enumerate(_TRAILING):
-    _acc += _st.size
-    _TRAIL_EXACT[_acc] = (_i + 1, "".join(f[1:] for _, f in SIP_TRAILING_FIELDS[: _i + 1]))
 _NONE9 = (None,) * len(_TRAILING)
-del _acc, _i, _n, _st
+
+
+def _payload_format(count: int, trailing: int) -> str:
+    """The one SIP layout (without "<" and the type byte): XPOS .. SONAR_COUNT, ``count``
+    (number, range) pairs, GRIP_STATE .. DIGOUT, the first ``trailing`` trailing fields.
+    Decoding and encoding both build their structs from it."""
+    return _SIP_HEAD.format[1:] + "BH" * count + "5B" + _TRAIL_FORMATS[trailing]
 
 _Layout = tuple[struct.Struct, int, tuple[Any, ...]]
 _LAYOUTS: dict[int, _Layout] = {}
@@ -138,8 +149,8 @@ def _layout(size: int, count: int) -> _Layout | None:
     exact = _TRAIL_EXACT.get(size - 24 - 3 * count) if size >= 24 + 3 * count else None
     if exact is None:
         return None
-    k, fmt = exact
-    st = struct.Struct(_SIP_HEAD.format + "BH" * count + "5B" + fmt)
+    k, _fmt = exact
+    st = struct.Struct("<" + _payload_format(count, k))
     if len(_LAYOUTS) >= LAYOUT_CACHE_MAX:
         del _LAYOUTS[next(iter(_LAYOUTS))]  # insertion order: the oldest built
     lay = _LAYOUTS[size << 8 | count] = (st, 11 + 2 * count, _NONE9[k:] + (b"", None))
@@ -246,6 +257,40 @@ def encode_sip(sip: Sip) -> bytes:
             parts.append(_u(name, values[i], st.format))
     parts.append(sip.extra)
     return frame(b"".join(parts))
+
+
+_PACKERS: dict[int, struct.Struct] = {}
+
+
+def pack_sip(
+    head: tuple[int, ...],
+    sonar: tuple[tuple[int, int], ...],
+    tail: tuple[int, ...],
+    trailing: tuple[int, ...] = (),
+) -> bytes:
+    """A SIP wire packet straight from raw values in wire order (the firmware mock's fast path;
+    byte for byte what :func:`encode_sip` makes of the same :class:`Sip`).
+
+    Args:
+        head: TYPE, XPOS, YPOS, THPOS, L VEL, R VEL, BATTERY, STALL_BUMPERS, CONTROL, FLAGS,
+            COMPASS (11 raw values; SONAR_COUNT is ``len(sonar)``).
+        sonar: (number, range) pairs (raw range units).
+        tail: GRIP_STATE, ANPORT, ANALOG, DIGIN, DIGOUT.
+        trailing: the first k trailing fields of :data:`SIP_TRAILING_FIELDS`.
+
+    Raises:
+        ValueError: a value does not fit its field.
+    """
+    n = len(sonar)
+    key = n << 4 | len(trailing)
+    st = _PACKERS.get(key)
+    if st is None:
+        st = _PACKERS[key] = struct.Struct("<B" + _payload_format(n, len(trailing)))
+    flat = [v for pair in sonar for v in pair]
+    try:
+        return frame(st.pack(*head, n, *flat, *tail, *trailing))
+    except struct.error as exc:
+        raise ValueError(f"SIP field out of range: {exc}") from None
 
 
 # CONFIG packet fields in wire order (§4.3): name, kind ("str" or a struct format).
@@ -567,7 +612,12 @@ __all__ = [
     "encode_encoder",
     "encode_identity",
     "encode_sip",
+    "pack_sip",
     "packet_fields",
     "packet_type_name",
     "PACKET_TYPE_NAMES",
+    "SIP_MOVING",
+    "SIP_STOPPED",
+    "SIP_TYPES",
+    "THPOS_UNITS",
 ]

@@ -102,9 +102,9 @@ def test_sip_packer_equals_encode_sip_in_every_state():
             r.estopped, r.sonar_on = step % 5 == 0, step % 7 != 0
             r.digout = rng.randrange(256)
             sonar = tuple((i, rng.randrange(0x10000)) for i in range(rng.randrange(17)))
-            assert r._sip_packet(sonar) == encode_sip(r._build_sip(sonar))
+            assert r.sip_packet(sonar) == encode_sip(r.sip(sonar))
         dr.v = dr.w = 0.0
-        assert r._sip_packet(()) == encode_sip(r.sip())
+        assert r.sip_packet() == encode_sip(r.sip())
 
 
 def test_clearance_memo_returns_what_a_fresh_world_computes():
