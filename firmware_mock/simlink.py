@@ -162,6 +162,11 @@ class ThreadLink(_HostPort):
         self._thread = threading.Thread(target=self._run, name="mock-robot", daemon=True)
         self._thread.start()
 
+    @property
+    def running(self) -> bool:
+        """True while the robot's thread runs (until close() or the link goes down)."""
+        return self._thread.is_alive()
+
     def _now(self) -> float:
         return time.monotonic() - self._t0
 

@@ -199,6 +199,13 @@ def arg_kind(cmd: int) -> ArgKind:
     return _KIND.get(cmd, ArgKind.OPT_INT)
 
 
+def arg_range(cmd: int) -> tuple[int, int]:
+    """The (lowest, highest) int argument ``encode_command(cmd, n)`` accepts (raw units)."""
+    signed = _KIND.get(cmd) is ArgKind.SINT or cmd not in _KIND  # unknown numbers: any short
+    lo, hi = (-INT_MAX, INT_MAX) if signed else (0, INT_MAX)
+    return _RANGE.get(cmd, (lo, hi))
+
+
 def command_name(cmd: int) -> str:
     """``Cmd`` name of ``cmd`` (e.g. ``VEL``), or ``CMD_<n>`` for numbers not in the table."""
     try:
@@ -251,9 +258,7 @@ def encode_command(cmd: int, arg: int | bytes | str | None = None) -> bytes:
     if isinstance(arg, int):
         if kind in (ArgKind.STR, ArgKind.NONE):
             raise ValueError(f"{name} takes {kind.value}, not an int")
-        signed = kind is ArgKind.SINT or cmd not in _KIND  # unknown numbers: any short
-        lo, hi = (-INT_MAX, INT_MAX) if signed else (0, INT_MAX)
-        lo, hi = _RANGE.get(cmd, (lo, hi))
+        lo, hi = arg_range(cmd)
         if not lo <= arg <= hi:
             raise ValueError(f"{name} argument {arg} is out of range {lo}..{hi}")
         return frame(bytes((cmd,)) + _int_arg(cmd, arg))

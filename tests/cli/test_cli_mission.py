@@ -124,6 +124,7 @@ def test_laws_lists_every_law_and_parameter_from_the_registry():
         assert users == {c.name for c in CONTROLLERS.values() if name in c.allowed_laws}
 
 
+@pytest.mark.slow
 def test_sim_exit_codes_and_log(tmp_path):
     log = tmp_path / "s.jsonl"
     r = invoke("sim", "paper", "--goal", "4,0", "--log", str(log), "--seed", "3")
@@ -138,6 +139,7 @@ def test_sim_exit_codes_and_log(tmp_path):
     assert "timeout" in r.output
 
 
+@pytest.mark.slow
 def test_plot_writes_a_png_of_the_expected_size(tmp_path):
     pytest.importorskip("matplotlib")
     log = tmp_path / "s.jsonl"
@@ -159,6 +161,7 @@ def test_plot_of_a_malformed_log_names_the_line(tmp_path):
     assert f"{p}:2:" in r.output
 
 
+@pytest.mark.slow
 def test_demo_runs_in_an_empty_directory(tmp_path, monkeypatch):
     pytest.importorskip("matplotlib")
     monkeypatch.chdir(tmp_path)

@@ -52,6 +52,7 @@ def _mission(tmp_path: Path, robot: str) -> Path:
 # ------------------------------------------------------------------ port precedence
 
 
+@pytest.mark.slow
 def test_p2dx_port_does_not_override_the_files_port_mock(tmp_path, listener):
     srv, url = listener
     p = _mission(tmp_path, "robot: {port: mock}\n")

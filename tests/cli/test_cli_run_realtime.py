@@ -15,6 +15,7 @@ import pytest
 from click.testing import CliRunner
 
 from cli.main import cli
+from tests.helpers import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 NAVFUSION = [sys.executable, "-c", "from cli.main import cli; cli()"]
@@ -28,15 +29,7 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _wait_for(cond, timeout_s: float, what: str) -> None:
-    """Poll a condition with a deadline (the mock's state lives in another thread/process)."""
-    end = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.01)
-
-
+@pytest.mark.slow
 def test_run_over_a_pty_against_navfusion_mock_reaches_a_near_goal(tmp_path):
     mock = subprocess.Popen(
         [*NAVFUSION, "mock", "--pty", "--world", "empty"], cwd=ROOT, env=_env(),
@@ -78,6 +71,7 @@ def test_run_over_a_pty_against_navfusion_mock_reaches_a_near_goal(tmp_path):
             mock.kill()
 
 
+@pytest.mark.slow
 def test_run_with_port_mock_uses_the_in_process_mock_in_real_time(tmp_path):
     log = tmp_path / "m.jsonl"
     t0 = time.monotonic()
@@ -115,6 +109,7 @@ def _ignore_sigint() -> None:  # runs in the child before exec: a background job
     ],
     ids=["sigint", "sigterm", "sigint-inherited-ignored"],
 )
+@pytest.mark.slow
 def test_a_signal_during_run_leaves_the_mock_stopped_and_closed(tmp_path, sig, preexec, code,
                                                                 detail):
     from firmware_mock import MockRobot, serve_pty
@@ -140,18 +135,18 @@ def test_a_signal_during_run_leaves_the_mock_stopped_and_closed(tmp_path, sig, p
             preexec_fn=preexec,
         )
         try:
-            _wait_for(lambda: robot.is_open and robot.motors_enabled
-                      and robot.velocity[0] > 0.05, 20, "the robot to drive")
+            wait_for(lambda: robot.is_open and robot.motors_enabled
+                     and robot.velocity[0] > 0.05, 20, "the robot to drive")
             proc.send_signal(sig)
             out, err = proc.communicate(timeout=20)
         finally:
             if proc.poll() is None:
                 proc.kill()
         assert proc.returncode == code, out + err
-        _wait_for(lambda: not robot.is_open, 5, "CLOSE to reach the mock")
+        wait_for(lambda: not robot.is_open, 5, "CLOSE to reach the mock")
         assert not robot.motors_enabled
-        _wait_for(lambda: abs(robot.velocity[0]) < 1e-3 and abs(robot.velocity[1]) < 1e-3,
-                  5, "the wheels to stop")
+        wait_for(lambda: abs(robot.velocity[0]) < 1e-3 and abs(robot.velocity[1]) < 1e-3,
+                 5, "the wheels to stop")
         recs = [json.loads(ln) for ln in (tmp_path / "c.jsonl").read_text().splitlines()]
         assert recs[-1]["type"] == "summary"
         assert recs[-1]["outcome"] == "interrupted"

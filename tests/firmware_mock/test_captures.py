@@ -7,9 +7,9 @@ import json
 from pathlib import Path
 
 import pytest
-from fm_wire import parse_config, parse_sip, split_packets
 
 from firmware_mock import MockRobot
+from tests.firmware_mock.fm_wire import parse_config, parse_sip, split_packets
 
 CAPS = Path(__file__).resolve().parents[1] / "data" / "captures"
 

@@ -10,10 +10,11 @@ import time
 import hypothesis.strategies as st
 import pytest
 import serial
-from fm_wire import H, parse_sip, split_packets
 from hypothesis import given, settings
 
 from firmware_mock import MockRobot, PtyEndpoint, TcpEndpoint, serve_pty, serve_tcp
+from tests.firmware_mock.fm_wire import H, parse_sip, split_packets
+from tests.helpers import wait_for
 
 
 def _read_packets(read, want_types, timeout=3.0):
@@ -191,6 +192,7 @@ def test_serve_tcp_second_client_after_first_leaves_robot_open():
     assert not th.is_alive()
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 def test_pty_survives_client_leaving_without_close_and_reopening_via_symlink(tmp_path):
     link = tmp_path / "robot"
@@ -254,14 +256,7 @@ def _serve_in_thread(ep):
     return stop, th, events
 
 
-def _wait(cond, timeout_s, what):
-    end = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.01)
-
-
+@pytest.mark.slow
 @pytest.mark.tcp
 def test_tcp_p2os_next_client_gets_no_stale_bytes_from_the_time_nobody_was_connected():
     """A serial bridge with nobody connected loses the robot's bytes: a client that connects
@@ -280,10 +275,10 @@ def test_tcp_p2os_next_client_gets_no_stale_bytes_from_the_time_nobody_was_conne
             c.sendall(H("FA FB 06 13 3B 02 00 15 3B"))  # ENCODER 2 and IOREQUEST 2: more output
             c.sendall(H("FA FB 06 28 3B 02 00 2A 3B"))
             _read_packets(rd, {0x32, 0x90, 0xF0})
-        _wait(lambda: any(k == "disconnect" for k, _ in events), 3, "the disconnect")
+        wait_for(lambda: any(k == "disconnect" for k, _ in events), 3, "the disconnect")
         sent = robot.uart.bytes_sent
         # ~80 bytes per SIP cycle keep leaving the UART with nobody connected (~1.5 s)
-        _wait(lambda: robot.uart.bytes_sent > sent + 1200, 10, "robot output")
+        wait_for(lambda: robot.uart.bytes_sent > sent + 1200, 10, "robot output")
         assert robot.is_open and ep.bytes_discarded > 1000
         assert robot.uart.unread < 200  # not piling up in memory either
         t0 = time.monotonic()
@@ -301,7 +296,7 @@ def test_tcp_p2os_next_client_gets_no_stale_bytes_from_the_time_nobody_was_conne
             c.sendall(H("FA FB 03 00 00 00"))  # SYNC0 to the open robot: a PULSE; SIPs
             assert 0x32 in {b[0] for b in _read_packets(rd, {0x32})}
             c.sendall(H("FA FB 06 02 3B 01 00 03 3B"))  # recover: CLOSE int 1
-            _wait(lambda: not robot.is_open, 3, "CLOSE")
+            wait_for(lambda: not robot.is_open, 3, "CLOSE")
             c.sendall(H("FA FB 03 00 00 00"))
             assert _read_packets(rd, {0x00})[-1] == b"\x00"  # syncs again
     finally:
@@ -342,14 +337,14 @@ def test_tcp_client_that_stops_reading_then_resumes_gets_only_whole_packets():
                 c.sendall(H(sync))
                 _read_packets(rd, {H(sync)[3]})
             c.sendall(H("FA FB 06 01 3B 01 00 02 3B"))  # OPEN int 1
-            _wait(lambda: robot.is_open, 3, "OPEN")
+            wait_for(lambda: robot.is_open, 3, "OPEN")
             # CONFIG requests (~150 bytes each reply) in batches of 20, nothing read: the
             # socket buffers fill, then the 4 KiB queue, then whole packets are dropped
             n_req = 0
             for _ in range(30):
                 c.sendall(H("FA FB 06 12 3B 01 00 13 3B") * 20)
                 n_req += 20
-                _wait(lambda n=n_req: robot.counters.commands >= n, 5, "the requests")
+                wait_for(lambda n=n_req: robot.counters.commands >= n, 5, "the requests")
                 if ep.packets_dropped > 5:
                     break
             n_before = len(bodies)
@@ -378,12 +373,12 @@ def test_tcp_client_that_stops_reading_then_resumes_gets_only_whole_packets():
     drains=st.lists(st.integers(0, 200), min_size=1, max_size=40),
     limit=st.integers(1, 300),
 )
+@pytest.mark.slow
 def test_tx_queue_only_ever_drops_whole_packets(payloads, cuts, drains, limit):
     """Packets arriving in arbitrary pieces, a client taking arbitrary amounts: what it gets
     is always whole packets, in order (a subsequence of what the robot sent)."""
-    from fm_wire import pkt
-
     from firmware_mock.endpoints import _TxQueue
+    from tests.firmware_mock.fm_wire import pkt
 
     packets = [pkt((bytes((0x90 + k % 16,)) + b).hex()) for k, b in enumerate(payloads)]
     stream = b"".join(packets)

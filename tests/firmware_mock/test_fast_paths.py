@@ -13,11 +13,11 @@ import random
 
 import numpy as np
 import pytest
-from fm_wire import Driver, H
 
 from firmware_mock import MockRobot, Pose, World, load_world
 from firmware_mock.sonar import BEAM_RAYS, BEAM_WIDTH_RAD
 from p2dx.protocol.sip import encode_sip
+from tests.firmware_mock.fm_wire import Driver, H
 
 
 def ref_ray(world, ox: float, oy: float, ang: float) -> float:

@@ -11,11 +11,12 @@ import math
 import time
 
 import pytest
-from fm_wire import Driver, H, parse_sip, ref_checksum, split_packets
 
 from firmware_mock import Faults, MockRobot, SimLink, ThreadLink
 from p2dx.clock import SimClock
 from p2dx.errors import LinkClosed
+from tests.firmware_mock.fm_wire import Driver, H, parse_sip, ref_checksum, split_packets
+from tests.helpers import wait_for
 
 OPEN_INT1 = H("FA FB 06 01 3B 01 00 02 3B")
 ENABLE_1 = H("FA FB 06 04 3B 01 00 05 3B")
@@ -64,6 +65,7 @@ class _Reader:
 # ---------------------------------------------------------------------- ThreadLink
 def test_threadlink_handshake_sips_at_10hz_and_close_stops_thread():
     robot = MockRobot("paper")
+    now0, t_made = robot.now, time.monotonic()
     link = ThreadLink(robot)
     try:
         rd = _Reader(link)
@@ -84,10 +86,11 @@ def test_threadlink_handshake_sips_at_10hz_and_close_stops_thread():
         assert arrivals[-1] - t_open >= 0.5 - 0.005
         assert arrivals[-1] - t_open < 0.6 + 2.5  # and not much more (generous for a busy CI)
         assert robot.counters.sips_sent >= 6
-        assert robot.now == pytest.approx(time.monotonic() - link._t0, abs=0.25)
+        # firmware time follows the monotonic clock from the link's creation
+        assert robot.now - now0 == pytest.approx(time.monotonic() - t_made, abs=0.25)
     finally:
         link.close()
-    assert not link._thread.is_alive()  # close() joined the robot thread
+    assert not link.running  # close() joined the robot thread
     frozen = robot.now
     with pytest.raises(LinkClosed):
         link.read(10, 0.05)
@@ -108,8 +111,8 @@ def test_threadlink_disconnect_fault_ends_thread_and_reads_raise():
         assert rd.packet()[0] == b"\x00"
         with pytest.raises(LinkClosed):
             rd.packet(timeout_s=3.0)
-        link._thread.join(3.0)
-        assert not link._thread.is_alive() and robot.link_down
+        wait_for(lambda: not link.running, 3.0, "the robot thread to end")
+        assert robot.link_down
     finally:
         link.close()
 

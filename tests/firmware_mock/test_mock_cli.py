@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-from fm_wire import H
 
 import firmware_mock
 from cli.main import cli
 from cli.mock_cmd import parse_tcp
+from tests.firmware_mock.fm_wire import H
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -100,6 +100,7 @@ def test_world_that_is_a_directory_exits_2(served, tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 @pytest.mark.tcp
 def test_mock_tcp_port_only_serves_on_127_0_0_1():
     env = dict(os.environ)

@@ -6,9 +6,9 @@ from __future__ import annotations
 import math
 
 import pytest
-from fm_wire import Driver, H, parse_config, parse_sip, pkt, ref_checksum
 
 from firmware_mock import MockRobot
+from tests.firmware_mock.fm_wire import Driver, H, parse_config, parse_sip, pkt, ref_checksum
 
 
 def test_reference_checksum_matches_doc_vectors():

@@ -6,11 +6,11 @@ from __future__ import annotations
 import math
 
 import pytest
-from fm_wire import Driver, H, parse_sip
 
 from firmware_mock import Faults, MockRobot, SimLink, load_world, load_world_text
 from p2dx.clock import SimClock
 from p2dx.yamlsource import YamlSourceError
+from tests.firmware_mock.fm_wire import Driver, H, parse_sip
 
 WALL = """
 world: wall

@@ -40,6 +40,7 @@ def _log(method: str, with_prior: bool = True, with_strength: bool = True) -> li
     return recs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", FUSION_METHODS)
 def test_plot_draws_every_method(tmp_path, method):
     pytest.importorskip("matplotlib")
@@ -49,6 +50,7 @@ def test_plot_draws_every_method(tmp_path, method):
     assert png_size(png) == (600, 700)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["dif", "priority"])
 def test_plot_of_records_without_prior_or_strength(tmp_path, method):
     pytest.importorskip("matplotlib")

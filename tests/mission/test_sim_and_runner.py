@@ -22,6 +22,7 @@ from p2dx.protocol.sip import Identity
 from p2dx.state import RobotState
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", FUSION_METHODS)
 def test_paper_mission_reaches_the_goal_without_collision(tmp_path, method):
     m = load_mission("paper", fusion_method=method, log=str(tmp_path / "p.jsonl"))
@@ -49,6 +50,7 @@ def test_the_log_of_a_run_recomputes_the_same_summary(tmp_path):
     assert written["outcome"] == "goal_reached"
 
 
+@pytest.mark.slow
 def test_waypoints_are_visited_in_order(tmp_path):
     p = tmp_path / "o.jsonl"
     r = simulate(load_mission("obstacles", log=str(p)))
@@ -58,6 +60,7 @@ def test_waypoints_are_visited_in_order(tmp_path):
     assert r.summary["waypoints_reached"] == 2
 
 
+@pytest.mark.slow
 def test_goal_and_law_from_the_command_line_are_in_the_log_header(tmp_path):
     from navfusion.mission_loader import parse_law
 
@@ -220,6 +223,7 @@ def test_link_loss_then_reconnect_re_enables_the_motors(tmp_path):
     assert robot.calls[-2:] == ["stop", "close"]
 
 
+@pytest.mark.slow
 def test_simulation_is_reproducible_per_seed_and_the_seed_matters():
     goal = [parse_goal("5,0")]
 

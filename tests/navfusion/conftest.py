@@ -4,9 +4,9 @@ so it cannot clash with other areas' conftest modules)."""
 from __future__ import annotations
 
 import pytest
-from nf_helpers import World, make_state, ranges_with
 
 from p2dx.params import ModelParams, model_params
+from tests.navfusion.nf_helpers import World, make_state, ranges_with
 
 
 @pytest.fixture

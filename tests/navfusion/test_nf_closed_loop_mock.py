@@ -137,6 +137,7 @@ def _world(tmp_path: Path, name: str, cx: float, cy: float, r: float) -> str:
     return str(p)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["dif", "kf", "switching", "priority", "average"])
 def test_passes_an_obstacle_on_the_straight_line(tmp_path, method):
     world = _world(tmp_path, "on-the-line", 4.0, 0.05, 0.4)
@@ -147,6 +148,7 @@ def test_passes_an_obstacle_on_the_straight_line(tmp_path, method):
     _assert_never_reverses(run)
 
 
+@pytest.mark.slow
 def test_passes_a_large_obstacle_dead_ahead_default_preset(tmp_path):
     """The seed's failure case (navigation-fusion.md §6): a 1 m-radius obstacle head-on; the
     default preset's tie-break turns one way instead of cancelling."""
@@ -158,6 +160,7 @@ def test_passes_a_large_obstacle_dead_ahead_default_preset(tmp_path):
     _assert_never_reverses(run)
 
 
+@pytest.mark.slow
 def test_obstacle_field_waypoints_default_preset():
     """The shipped ``obstacles`` mission (10 obstacles, two waypoints), default preset (dif)."""
     m = load_mission("obstacles")

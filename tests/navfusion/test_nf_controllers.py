@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import pytest
-from nf_helpers import FREE, World, make_state, ranges_with
 
 from navfusion.config import ControllerSpec, LawSpec
 from navfusion.controllers import (
@@ -20,6 +19,7 @@ from navfusion.controllers import (
 from navfusion.controllers.flow import FlowController, flow_law
 from navfusion.laws import make_law
 from p2dx.params import model_params
+from tests.navfusion.nf_helpers import FREE, World, make_state, ranges_with
 
 P = model_params("p2dx")
 ID_LAW = make_law(LawSpec("inverse_distance", {}))

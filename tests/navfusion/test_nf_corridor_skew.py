@@ -13,11 +13,11 @@ from __future__ import annotations
 import math
 
 import pytest
-from nf_helpers import World, make_state
 
 from navfusion.config import ControllerSpec, LawSpec
 from navfusion.controllers.corridor import CorridorController, estimate_corridor
 from p2dx.params import model_params
+from tests.navfusion.nf_helpers import World, make_state
 
 P = model_params("p2dx")
 WALLS = World(segments=[((-50, 1.0), (50, 1.0)), ((-50, -1.0), (50, -1.0))])

@@ -40,6 +40,7 @@ def _close(a: float, b: float, scale: float) -> bool:
     return abs(a - b) <= 1e-9 * max(1.0, scale)
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None)
 @given(obs=obs_lists, prior=priors, q=st.floats(1e-6, 1.0))
 def test_dif_equals_centralized_and_kalman(obs, prior, q):
@@ -67,6 +68,7 @@ def test_dif_equals_centralized_and_kalman(obs, prior, q):
     pu=st.tuples(values, values),
     pv=st.tuples(st.floats(1e-4, 1.0), st.floats(1e-4, 1.0)),
 )
+@pytest.mark.slow
 def test_matrix_dif_equals_centralized_and_kalman(obs, pu, pv):
     """Full 2x2 information (with correlation) : DIF == centralized IF == KF (matrix forms)."""
     Q = np.diag([1e-3, 1e-2])
@@ -85,6 +87,7 @@ def test_matrix_dif_equals_centralized_and_kalman(obs, pu, pv):
     np.testing.assert_allclose(x_k, u_c, rtol=1e-6, atol=1e-6)
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(obs=st.lists(st.tuples(values, values, infos, infos), min_size=0, max_size=6))
 def test_matrix_diagonal_equals_per_channel(obs):

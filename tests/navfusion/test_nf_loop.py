@@ -8,12 +8,12 @@ import math
 import random
 
 import pytest
-from nf_helpers import World, make_state, ranges_with, run_closed_loop
 
 from navfusion import ControllerSpec, FusionSpec, LawSpec, LimitsSpec, build_loop, preset
 from navfusion.baselines import average, priority_resolve, switching
 from navfusion.limits import apply_limits
 from p2dx.params import model_params
+from tests.navfusion.nf_helpers import World, make_state, ranges_with, run_closed_loop
 
 P = model_params("p2dx")
 

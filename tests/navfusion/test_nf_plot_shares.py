@@ -8,13 +8,13 @@ import json
 import math
 
 import pytest
-from nf_helpers import World, run_closed_loop
 
 from navfusion import build_loop, preset
 from navfusion.config import FUSION_METHODS
 from navfusion.controllers import CONTROLLERS
 from navfusion.plot import PRIOR, command_shares, log_priorities
 from p2dx.params import model_params
+from tests.navfusion.nf_helpers import World, run_closed_loop
 
 P = model_params("p2dx")
 # a corridor (the corridor controller speaks) opening into a room with a disc (avoid speaks)

@@ -9,7 +9,6 @@ import json
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from nf_helpers import World, make_state, ranges_with
 
 from navfusion import ControllerSpec, LawSpec, build_loop, preset
 from navfusion.baselines import MIN_STRENGTH, priority_resolve, switching
@@ -18,6 +17,7 @@ from navfusion.controllers.corridor import CorridorController
 from navfusion.laws import make_law
 from navfusion.presets import GOAL_STRENGTH
 from p2dx.params import model_params
+from tests.navfusion.nf_helpers import World, make_state, ranges_with
 
 P = model_params("p2dx")
 

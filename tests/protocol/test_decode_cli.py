@@ -6,10 +6,10 @@ import json
 
 import pytest
 from click.testing import CliRunner
-from proto_helpers import CAPTURES, SIP_A, SIP_B
 
 from cli.decode_cmd import decode
 from p2dx.capture import CaptureWriter
+from tests.protocol.proto_helpers import CAPTURES, SIP_A, SIP_B
 
 
 def run(args, input=None):

@@ -6,7 +6,6 @@ import json
 import math
 
 import pytest
-from proto_helpers import CAPTURES, SIP_A, SIP_B, SYNC2_MOBILESIM_P2DE, h
 
 from p2dx.capture import EVENT, HOST_TO_ROBOT, ROBOT_TO_HOST, CaptureRecord, read_capture
 from p2dx.decode_stream import (
@@ -18,6 +17,7 @@ from p2dx.decode_stream import (
     decode_records,
     parse_hex,
 )
+from tests.protocol.proto_helpers import CAPTURES, SIP_A, SIP_B, SYNC2_MOBILESIM_P2DE, h
 
 VEL2 = h("FA FB 06 20 1B F6 09 16 24")  # VEL2 -10 / +10 (ARIA form)
 

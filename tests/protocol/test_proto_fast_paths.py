@@ -8,8 +8,6 @@ import math
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from proto_helpers import SIP_A, SIP_B
-from test_proto_properties import sips
 
 from p2dx.convert import SipConverter
 from p2dx.params import model_params
@@ -18,6 +16,8 @@ from p2dx.protocol._fast import frozen_builder
 from p2dx.protocol.packet import Packet
 from p2dx.protocol.sip import _SIP_HEAD, Sip, _decode_sip_general, decode_sip, encode_sip
 from p2dx.state import RobotState
+from tests.protocol.proto_helpers import SIP_A, SIP_B
+from tests.protocol.test_proto_properties import sips
 
 FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

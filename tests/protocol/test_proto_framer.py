@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-from proto_helpers import SIP_A, SIP_B, h
-
 from p2dx.protocol import Framer
 from p2dx.protocol.checksum import checksum
+from tests.protocol.proto_helpers import SIP_A, SIP_B, h
 
 VEL = h("FA FB 06 0B 3B 2C 01 37 3C")
 PULSE = h("FA FB 03 00 00 00")

@@ -8,7 +8,14 @@ from hypothesis import strategies as st
 from p2dx.convert import SipConverter
 from p2dx.params import model_params
 from p2dx.protocol import Framer, encode_command, parse_command
-from p2dx.protocol.commands import _KIND, ArgKind, Cmd, encode_digout, encode_vel2
+from p2dx.protocol.commands import (
+    ArgKind,
+    Cmd,
+    arg_kind,
+    arg_range,
+    encode_digout,
+    encode_vel2,
+)
 from p2dx.protocol.sip import (
     CONFIG_FIELDS,
     SIP_TRAILING_FIELDS,
@@ -31,20 +38,19 @@ def frame_one(wire: bytes, garbage: bytes = b""):
 
 
 def _range(cmd: int, kind: ArgKind) -> tuple[int, int]:
-    from p2dx.protocol.commands import _RANGE
-
-    lo = -32767 if kind is ArgKind.SINT else 0
-    return _RANGE.get(cmd, (lo, 32767))
+    return arg_range(cmd)
 
 
-INT_CMDS = [c for c, k in _KIND.items() if k in (ArgKind.UINT, ArgKind.SINT, ArgKind.OPT_INT)]
-STR_CMDS = [c for c, k in _KIND.items() if k is ArgKind.STR]
+KINDS = {c: arg_kind(c) for c in Cmd if c != Cmd.SIM_SET_POSE}
+"""Every command with a generic argument form (SIM_SET_POSE has its own encoder)."""
+INT_CMDS = [c for c, k in KINDS.items() if k in (ArgKind.UINT, ArgKind.SINT, ArgKind.OPT_INT)]
+STR_CMDS = [c for c, k in KINDS.items() if k is ArgKind.STR]
 
 
 @st.composite
 def int_commands(draw):
     cmd = draw(st.sampled_from(INT_CMDS))
-    lo, hi = _range(cmd, _KIND[cmd])
+    lo, hi = _range(cmd, KINDS[cmd])
     return cmd, draw(st.integers(lo, hi))
 
 
@@ -84,7 +90,7 @@ def test_digout_round_trip(mask, value, aria):
 
 
 def test_bare_commands_round_trip():
-    for cmd, kind in _KIND.items():
+    for cmd, kind in KINDS.items():
         if kind in (ArgKind.NONE, ArgKind.OPT_INT):
             c = parse_command(frame_one(encode_command(cmd)))
             assert (c.cmd, c.arg_type, c.value) == (cmd, None, None)
@@ -184,7 +190,7 @@ def test_single_bit_flip_is_detected(wire, data):
 
 
 def test_every_single_bit_flip_of_the_doc_sips():
-    from proto_helpers import SIP_A, SIP_B
+    from tests.protocol.proto_helpers import SIP_A, SIP_B
 
     for wire in (SIP_A, SIP_B):
         for bit in range(len(wire) * 8):

@@ -13,13 +13,13 @@ import json
 import math
 
 import pytest
-from proto_helpers import CAPTURES
 
 from p2dx.capture import ROBOT_TO_HOST, read_capture
 from p2dx.convert import SipConverter
 from p2dx.params import params_for_subclass
 from p2dx.protocol import Framer, parse_command
 from p2dx.protocol.sip import Config, Identity, Sip, decode_packet
+from tests.protocol.proto_helpers import CAPTURES
 
 NAMES = ["aria-amrisim-p3dx", "aria-serial-amrisim-p3dx"]
 

@@ -6,7 +6,6 @@ import dataclasses
 import math
 
 import pytest
-from proto_helpers import SIP_A, SIP_B
 
 from p2dx.convert import SipConverter, _build_state, signed15, unwrap_delta
 from p2dx.params import model_params
@@ -25,6 +24,7 @@ from p2dx.protocol.sip import (
     encode_sip,
 )
 from p2dx.state import RobotState
+from tests.protocol.proto_helpers import SIP_A, SIP_B
 
 
 def packet(wire: bytes) -> Packet:

@@ -27,6 +27,7 @@ def sips(draw):
     return head, sonar, tail, trailing
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(sips())
 def test_pack_sip_equals_encode_sip_and_decodes_back(parts):

@@ -3,14 +3,6 @@
 from __future__ import annotations
 
 import pytest
-from proto_helpers import (
-    ENCODER_44,
-    SIP_A,
-    SIP_B,
-    SYNC2_MOBILESIM_P2DE,
-    SYNC2_ROBOT_P2DX,
-    h,
-)
 
 from p2dx.protocol import Cmd, Framer, checksum, encode_command, parse_command
 from p2dx.protocol.commands import encode_digout, encode_vel2
@@ -23,6 +15,14 @@ from p2dx.protocol.sip import (
     encode_encoder,
     encode_identity,
     encode_sip,
+)
+from tests.protocol.proto_helpers import (
+    ENCODER_44,
+    SIP_A,
+    SIP_B,
+    SYNC2_MOBILESIM_P2DE,
+    SYNC2_ROBOT_P2DX,
+    h,
 )
 
 

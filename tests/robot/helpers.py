@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import threading
-import time
 
 from firmware_mock import SimLink
 from p2dx.errors import LinkClosed
@@ -53,15 +52,6 @@ class LinkWrapper:
 def packets(data: bytes) -> list[bytes]:
     """Split a client byte stream into whole packets (the preamble is skipped as garbage)."""
     return [p.to_bytes() for p in Framer().feed(bytes(data), 0.0)]
-
-
-def wait_for(cond, timeout_s: float = 5.0, what: str = "condition") -> None:
-    """Wait (bounded) until ``cond()`` is true; fail the test otherwise."""
-    end = time.monotonic() + timeout_s
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
-        time.sleep(0.002)
 
 
 class SessionLink:

@@ -11,7 +11,8 @@ import pytest
 
 from firmware_mock import MockRobot, ThreadLink
 from p2dx.robot import Robot
-from tests.robot.helpers import OPEN1, SHUTDOWN, SYNC1, GateLink, packets, wait_for
+from tests.helpers import wait_for
+from tests.robot.helpers import OPEN1, SHUTDOWN, SYNC1, GateLink, packets
 
 
 def _connected_then_cut(gate_kw):
@@ -40,6 +41,7 @@ def _close_in_thread(r):
     return t
 
 
+@pytest.mark.slow
 def test_close_while_reconnect_blocked_mid_write():
     bot, r, link = _connected_then_cut({"block_write": OPEN1})
     assert any(e.kind == "link_lost" for e in r.events)
@@ -77,6 +79,7 @@ def test_close_while_reconnect_blocked_in_read():
     assert "reconnected" not in [e.kind for e in r.events]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["write", "read"])
 def test_reader_thread_ends_after_close_during_reconnect(where):
     kw = {"block_write": OPEN1} if where == "write" else {"block_read_after": SYNC1}

@@ -17,7 +17,8 @@ from firmware_mock import MockRobot, ThreadLink
 from p2dx.errors import LinkClosed, LinkLost, P2dxError
 from p2dx.exit_guard import LIVE, close_all_at_exit
 from p2dx.robot import SIGTERM_EXIT, Robot
-from tests.robot.helpers import LinkWrapper, wait_for
+from tests.helpers import wait_for
+from tests.robot.helpers import LinkWrapper
 
 ROOT = Path(__file__).resolve().parents[2]
 CLOSING = [("VEL", 0), ("RVEL", 0), ("ENABLE", 0), ("CLOSE", 1)]
@@ -103,6 +104,7 @@ def _check_interrupt_at(nth: int, after: bool) -> bool:
     return True
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("after", [False, True], ids=["before", "after"])
 def test_an_interrupt_at_any_call_of_close_still_stops_and_closes(after):
     nth = 1
@@ -151,6 +153,7 @@ def _child(url, how):
     return proc, lines
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["plain", "stubborn"])
 def test_sigterm_stops_a_robot_driven_from_a_non_daemon_thread(tcp_mock, how):
     url, bot = tcp_mock("p2os")
@@ -197,6 +200,7 @@ print("closed", r.closed, [(c.name, c.value) for c in list(bot.commands)[-4:]], 
 """
 
 
+@pytest.mark.slow
 def test_close_from_a_signal_handler_inside_a_library_call_does_not_deadlock():
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     out = subprocess.run(

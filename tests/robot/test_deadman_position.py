@@ -12,8 +12,8 @@ import pytest
 
 from firmware_mock import MockRobot, ThreadLink
 from p2dx.robot import Robot
+from tests.helpers import wait_for
 from tests.robot.conftest import make_sim
-from tests.robot.helpers import wait_for
 
 DEADMAN_S = 0.5
 ACCEL = DECEL = 0.3  # m/s², the mock's default translational acceleration / deceleration
@@ -137,6 +137,7 @@ def test_stop_then_idle_while_braking_is_not_a_deadman():
         assert "deadman" not in [e.kind for e in r.events]
 
 
+@pytest.mark.slow
 def test_move_real_time_hung_application_is_stopped():
     bot = MockRobot(profile="mobilesim")  # its watchdog only warns: nothing else would stop it
     with Robot.connect(ThreadLink(bot), deadman_s=0.3) as r:

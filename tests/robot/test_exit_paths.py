@@ -17,8 +17,9 @@ import pytest
 from firmware_mock import Faults
 from p2dx.errors import LinkLost
 from p2dx.robot import Robot
+from tests.helpers import wait_for
 from tests.robot.conftest import make_sim
-from tests.robot.helpers import SHUTDOWN, wait_for
+from tests.robot.helpers import SHUTDOWN
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -62,6 +63,7 @@ def _assert_mock_stopped_and_closed(bot):
     assert not bot.is_open and not bot.motors_enabled
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_drive_subprocess_stops_robot_on_signal(pty_mock, sig, code):
@@ -103,6 +105,7 @@ raise RuntimeError("bug in user code")
 """
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 @pytest.mark.parametrize("how", ["exit", "exception"])
 def test_interpreter_exit_stops_and_closes(pty_mock, how):

@@ -18,7 +18,8 @@ from firmware_mock import MockRobot, SimLink, ThreadLink
 from p2dx.clock import SimClock
 from p2dx.protocol.commands import Cmd, encode_command
 from p2dx.robot import CLOSE_CALLBACK_WAIT_S, Robot
-from tests.robot.helpers import RVEL0, VEL0, GateLink, wait_for
+from tests.helpers import wait_for
+from tests.robot.helpers import RVEL0, VEL0, GateLink
 
 DEADMAN_S = 0.3
 V = 0.25  # m/s driven by the callback
@@ -88,6 +89,7 @@ def _start_hung(r, bot):
     return hung, kinds
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 @pytest.mark.parametrize("kind", ["pty-p2os", "pty-mobilesim", "thread-mobilesim"])
 def test_hung_on_sip_callback_deadman_stops_robot_link_stays_up(pty_mock, kind):
@@ -141,6 +143,7 @@ def test_hung_on_sip_callback_deadman_stops_robot_link_stays_up(pty_mock, kind):
     assert kinds[-1] == "closed"
 
 
+@pytest.mark.slow
 def test_close_while_callback_hung_is_bounded_and_stops_robot():
     bot = MockRobot(profile="mobilesim")  # its watchdog only warns: nothing else would stop it
     r = Robot.connect(ThreadLink(bot), deadman_s=DEADMAN_S)
@@ -166,6 +169,7 @@ def test_close_while_callback_hung_is_bounded_and_stops_robot():
     assert r.stats().callback_sips_dropped >= 2  # the ones pending at close
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["threaded", "simclock"])
 def test_raising_callbacks_are_logged_counted_and_never_kill_the_reader(mode, caplog):
     bot = MockRobot(profile="p2os")
@@ -216,6 +220,7 @@ def test_raising_callbacks_are_logged_counted_and_never_kill_the_reader(mode, ca
     assert not bot.is_open
 
 
+@pytest.mark.slow
 def test_deadman_timer_works_with_the_reader_stuck():
     """The safety timer enforces the dead-man on its own: here the reader thread is stuck in
     a transport read that ignores its timeout, and the application has stopped calling."""

@@ -36,6 +36,7 @@ def _assert_stopped_and_closed(bot):
     assert not bot.is_open and not bot.motors_enabled
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 @pytest.mark.parametrize("profile", ["p2os", "mobilesim"])
 def test_pty_session(pty_mock, profile):
@@ -61,6 +62,7 @@ def test_pty_wrong_baud(pty_mock):
     assert ei.value.stage == "SYNC0" and "at 9600 baud after 2 tries" in str(ei.value)
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 def test_pty_deadman_real_time(pty_mock):
     path, bot = pty_mock("p2os")
@@ -78,6 +80,7 @@ def test_pty_deadman_real_time(pty_mock):
         assert bot.is_open and bot.counters.watchdog_trips == 0
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 def test_pty_link_cut_reconnects_with_motors_off(pty_mock):
     path, bot = pty_mock("p2os", faults=Faults())
@@ -102,6 +105,7 @@ def test_pty_link_cut_reconnects_with_motors_off(pty_mock):
     _assert_stopped_and_closed(bot)
 
 
+@pytest.mark.slow
 @pytest.mark.pty
 def test_close_from_another_thread(pty_mock):
     path, bot = pty_mock("p2os")
@@ -114,6 +118,7 @@ def test_close_from_another_thread(pty_mock):
     _assert_stopped_and_closed(bot)
 
 
+@pytest.mark.slow
 @pytest.mark.tcp
 @pytest.mark.parametrize("profile", ["p2os", "mobilesim"])
 def test_tcp_session(tcp_mock, profile):
@@ -154,6 +159,7 @@ def test_open_errors_have_hints(tmp_path):
         open_transport(f"socket://127.0.0.1:{port}")
 
 
+@pytest.mark.slow
 def test_cli_info_and_drive_on_mock():
     runner = CliRunner()
     res = runner.invoke(cli, ["info", "--port", "mock", "--json"])

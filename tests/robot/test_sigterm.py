@@ -17,8 +17,8 @@ import pytest
 
 from p2dx.exit_guard import SIGTERM_GUARD
 from p2dx.robot import SIGTERM_EXIT, Robot
+from tests.helpers import wait_for
 from tests.robot.conftest import make_sim
-from tests.robot.helpers import wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -74,6 +74,7 @@ def _run_until_moving(url: str, how: str) -> subprocess.Popen:
     return proc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["with", "finally", "bare"])
 def test_sigterm_to_a_library_script_stops_and_closes_the_robot(tcp_mock, how):
     url, bot = tcp_mock("p2os")  # p2os over a TCP bridge: the robot outlives the connection
