@@ -16,7 +16,8 @@ from p2dx.protocol.sip import packet_fields
 
 _PORT_HELP = (
     "Robot port: /dev/ttyUSB0, COM3, socket://HOST:8101 (MobileSim or a serial-TCP bridge), "
-    "rfc2217://HOST:PORT, or `mock` / `mock:mobilesim` (built-in mock robot)."
+    "rfc2217://HOST:PORT, or the built-in mock robot: `mock`, `mock:mobilesim`, "
+    "`mock://?profile=mobilesim&world=corridor&seed=1&x=0&y=0&theta=0` (m, rad)."
 )
 _BAUDS = ["9600", "19200", "38400", "57600", "115200"]
 

@@ -37,7 +37,8 @@ def parse_mock_port(port: str) -> dict[str, Any]:
     (a :class:`~firmware_mock.world.Pose`, m / rad) when any of x, y, theta is given.
 
     Raises:
-        ValueError: not a mock port, an unknown query key, a repeated key or a bad number.
+        ValueError: not a mock port, an unknown query key, a repeated key or a bad number (the
+            message does not repeat the port: the caller names it).
     """
     if port == SCHEME:
         return {}
@@ -46,21 +47,21 @@ def parse_mock_port(port: str) -> dict[str, Any]:
     if not port.startswith(SCHEME + "://"):
         profile = port[len(SCHEME) + 1:]
         if not profile:
-            raise ValueError(f"{port!r}: empty profile after 'mock:'")
+            raise ValueError("empty profile after 'mock:'")
         return {"profile": profile}
     parts = urlsplit(port)
     if parts.netloc or parts.path not in ("", "/"):
-        raise ValueError(f"{port!r}: the mock takes only a query (mock://?profile=...&world=...)")
+        raise ValueError("the mock takes only a query (mock://?profile=...&world=...)")
     query = parse_qs(parts.query, keep_blank_values=True, strict_parsing=bool(parts.query))
     unknown = sorted(set(query) - _KEYS)
     if unknown:
-        raise ValueError(f"{port!r}: unknown key(s) {', '.join(unknown)} "
+        raise ValueError(f"unknown key(s) {', '.join(unknown)} "
                          f"(known: {', '.join(sorted(_KEYS))})")
     out: dict[str, Any] = {}
     vals: dict[str, str] = {}
     for k, v in query.items():
         if len(v) != 1:
-            raise ValueError(f"{port!r}: {k} given {len(v)} times")
+            raise ValueError(f"{k} given {len(v)} times")
         vals[k] = v[0]
     if "profile" in vals:
         out["profile"] = vals["profile"]
@@ -73,7 +74,7 @@ def parse_mock_port(port: str) -> dict[str, Any]:
             out["start"] = Pose(float(vals.get("x", 0.0)), float(vals.get("y", 0.0)),
                                 float(vals.get("theta", 0.0)))
     except ValueError as exc:
-        raise ValueError(f"{port!r}: {exc}") from None
+        raise ValueError(f"bad number in the query: {exc}") from None
     return out
 
 

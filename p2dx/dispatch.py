@@ -43,21 +43,19 @@ class Callbacks:
 
     def run_event(self, e: Event) -> None:
         """Call every event callback with ``e``."""
-        for cb in list(self.event):
-            try:
-                cb(e)
-            except Exception:
-                self._stats.callback_errors += 1
-                log.exception("on_event callback failed (event %s)", e.kind)
+        self._run(self.event, e, "on_event callback failed (event %s)", e.kind)
 
     def run_sip(self, st: RobotState) -> None:
         """Call every SIP callback with ``st``."""
-        for cb in list(self.sip):
+        self._run(self.sip, st, "on_sip callback failed")
+
+    def _run(self, cbs: list[Any], arg: Any, msg: str, *msg_args: Any) -> None:
+        for cb in list(cbs):
             try:
-                cb(st)
+                cb(arg)
             except Exception:
                 self._stats.callback_errors += 1
-                log.exception("on_sip callback failed")
+                log.exception(msg, *msg_args)
 
 
 class Dispatcher:

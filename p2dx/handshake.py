@@ -9,6 +9,10 @@ answer: ARIA's dislodge, CLOSE int 1 at every baud after two silent SYNCs on ser
 int 1 after more than three), optional baud sweep on serial,
 ``OPEN`` (int 1), ``CONFIG`` (int 1, re-requested every 200 ms for up to 1 s; a robot without
 CONFIG is tolerated) and the optional ``HOSTBAUD`` switch, verified by a PULSE.
+
+Over 400 lines on purpose: the stages share one deadline/retry/recovery state (a SIP in reply
+at any stage restarts from SYNC0 after a CLOSE), and ARIA's recovery steps are spelled out one
+by one, each with the reason it exists, rather than folded into a generic retry loop.
 """
 
 from __future__ import annotations

@@ -7,6 +7,11 @@ thread and the single-threaded simulated-time pump.
 
 Units: every public argument is SI (m, s, rad, m/s, rad/s, m/s², rad/s²); conversion to the
 robot's mm, deg and VEL2 units happens here and nowhere else on the command path.
+
+Over 400 lines on purpose: the held command, the dead-man, the keep-alive and the limits are
+one state machine whose every command checks and changes the same fields; split, each part
+would need the others' internals (the counters and events it reports, ``Event`` and
+``LinkStats``, are the first ~100 lines).
 """
 
 from __future__ import annotations
