@@ -162,7 +162,7 @@ class PtyEndpoint:
             self.symlink.unlink()
 
 
-class _TxQueue:
+class TxQueue:
     """Robot -> client bytes a slow TCP client has not taken yet, dropped whole packets at a time.
 
     Bytes are appended as the robot's UART delivers them (packets may arrive in pieces);
@@ -271,7 +271,7 @@ class TcpEndpoint:
         self.sock.listen(4)
         self.host, self.port = self.sock.getsockname()[:2]
         self.send_buffer_bytes = send_buffer_bytes
-        self._tx = _TxQueue(tx_limit_bytes)
+        self._tx = TxQueue(tx_limit_bytes)
         self.bytes_discarded = 0
         """Robot output thrown away because no client was connected (bytes)."""
 

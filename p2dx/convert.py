@@ -17,8 +17,8 @@ from collections.abc import Callable
 
 from p2dx.conventions import FIRMWARE_WATCHDOG_S, SONAR_COUNT
 from p2dx.params import ModelParams
-from p2dx.protocol._fast import frozen_builder
 from p2dx.protocol.commands import BAUD_BY_CODE, Cmd
+from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.sip import Config, Sip
 from p2dx.state import RobotState
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from p2dx.protocol._fast import frozen_builder
+from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.packet import Packet
 
 _FA = 0xFA

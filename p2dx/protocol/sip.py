@@ -12,7 +12,7 @@ import struct
 from dataclasses import dataclass, fields
 from typing import Any
 
-from p2dx.protocol._fast import frozen_builder
+from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.packet import Packet, frame
 
 SIP_STOPPED = 0x32

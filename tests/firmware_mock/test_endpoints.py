@@ -377,12 +377,12 @@ def test_tcp_client_that_stops_reading_then_resumes_gets_only_whole_packets():
 def test_tx_queue_only_ever_drops_whole_packets(payloads, cuts, drains, limit):
     """Packets arriving in arbitrary pieces, a client taking arbitrary amounts: what it gets
     is always whole packets, in order (a subsequence of what the robot sent)."""
-    from firmware_mock.endpoints import _TxQueue
+    from firmware_mock.endpoints import TxQueue
     from tests.firmware_mock.fm_wire import pkt
 
     packets = [pkt((bytes((0x90 + k % 16,)) + b).hex()) for k, b in enumerate(payloads)]
     stream = b"".join(packets)
-    q = _TxQueue(limit)
+    q = TxQueue(limit)
     got = b""
     i = k = 0
     while i < len(stream):

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from p2dx.convert import SipConverter
 from p2dx.params import model_params
 from p2dx.protocol import Framer, checksum
-from p2dx.protocol._fast import frozen_builder
+from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.packet import Packet
 from p2dx.protocol.sip import _SIP_HEAD, Sip, _decode_sip_general, decode_sip, encode_sip
 from p2dx.state import RobotState

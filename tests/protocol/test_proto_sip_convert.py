@@ -7,9 +7,10 @@ import math
 
 import pytest
 
-from p2dx.convert import SipConverter, _build_state, signed15, unwrap_delta
+from p2dx.convert import SipConverter, signed15, unwrap_delta
 from p2dx.params import model_params
 from p2dx.protocol import Framer
+from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.packet import Packet, frame
 from p2dx.protocol.sip import (
     Config,
@@ -93,7 +94,7 @@ def test_build_state_matches_the_dataclass_constructor():
     s = SipConverter(model_params("p2dx")).update(sip_of(SIP_A), 2.0)
     kwargs = {f.name: getattr(s, f.name) for f in dataclasses.fields(RobotState)}
     assert RobotState(**kwargs) == s
-    assert _build_state(*kwargs.values()) == s
+    assert frozen_builder(RobotState)(*kwargs.values()) == s
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.x = 1.0  # type: ignore[misc]
 
