@@ -33,6 +33,7 @@ from firmware_mock.profiles import PROFILES, Profile, get_profile
 from firmware_mock.sonar import SONAR_PERIOD_S, SonarRing
 from firmware_mock.world import Pose, World, load_world
 from p2dx.conventions import FIRMWARE_WATCHDOG_S
+from p2dx.convert import deg_to_rad, mm_to_m
 from p2dx.params import ModelParams, params_for_subclass
 from p2dx.protocol.commands import BAUD_BY_CODE, Cmd, CommandPacket, parse_command
 from p2dx.protocol.framer import Framer
@@ -221,18 +222,18 @@ class MockRobot:
     def odometry(self) -> Pose:
         """The firmware's dead-reckoned pose since OPEN / SETO (m, rad)."""
         d = self.drive
-        return Pose(d.odo_x / 1000.0, d.odo_y / 1000.0, d.odo_th)
+        return Pose(mm_to_m(d.odo_x), mm_to_m(d.odo_y), d.odo_th)
 
     @property
     def wheel_speeds(self) -> tuple[float, float]:
         """Current (left, right) wheel speeds (m/s)."""
         left, right = self.drive.wheel_speeds
-        return left / 1000.0, right / 1000.0
+        return mm_to_m(left), mm_to_m(right)
 
     @property
     def velocity(self) -> tuple[float, float]:
         """Current (v m/s, omega rad/s)."""
-        return self.drive.v / 1000.0, math.radians(self.drive.w)
+        return mm_to_m(self.drive.v), deg_to_rad(self.drive.w)
 
     @property
     def stalled(self) -> bool:
