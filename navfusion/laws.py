@@ -16,14 +16,14 @@ Variances are floored at :data:`VAR_MIN` so that information is always finite.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
-from navfusion.config import LawInfo, LawSpec, Param, resolved
+from navfusion.fields import Param
+from navfusion.registry import LawFn, LawInfo, Registry, describe_params
+from navfusion.spec import LawSpec, resolved
 
 VAR_MIN = 1e-12
 """Smallest variance any law returns (its information is then 1e12)."""
-
-LawFn = Callable[[float | None, float | None, float | None], tuple[float, float]]
 
 _SIGMA_V = Param(
     "sigma_v", 0.05, "m/s", 1e-4, math.inf,
@@ -34,69 +34,6 @@ _SIGMA_W = Param(
     "standard deviation of the omega proposal; inf = no opinion on omega",
 )
 
-LAWS: dict[str, LawInfo] = {
-    "constant": LawInfo(
-        "constant",
-        "Fixed standard deviations: Iv = 1/sigma_v^2, Iw = 1/sigma_w^2, whatever the state. "
-        "Default for the goal controller (navigation-fusion.md §7).",
-        (_SIGMA_V, _SIGMA_W),
-    ),
-    "distance": LawInfo(
-        "distance",
-        "The seed's law (§4.2): variance = the measured distance, in the seed's units. "
-        "var_v = scale * (d/d_unit) * v_unit^2 and var_w = scale * (d/d_unit) * w_unit^2, i.e. "
-        "with the defaults, variance = d in mm on (mm/s)^2 and (deg/s)^2, converted to SI. "
-        "Always on (no activation distance): far sonars keep pulling (navigation-fusion.md §8.3).",
-        (
-            Param("d_unit", 0.001, "m", 1e-6, 10.0, "unit of distance of the law (seed: mm)"),
-            Param("v_unit", 0.001, "m/s", 1e-6, 10.0, "unit of v of the law (seed: mm/s)"),
-            Param(
-                "w_unit", math.radians(1.0), "rad/s", 1e-6, 10.0,
-                "unit of omega of the law (seed: deg/s)",
-            ),
-            Param("scale", 1.0, "", 1e-9, 1e9, "dimensionless multiplier on both variances"),
-            Param(
-                "d_min", 0.05, "m", 1e-3, 5.0,
-                "distances are clamped to >= d_min; only a guard against d -> 0, below the "
-                "sonar's 0.1 m minimum range, so the seed's variance = distance holds for every "
-                "reading (unlike inverse_distance's 0.15 m, which caps the information)",
-            ),
-        ),
-    ),
-    "inverse_distance": LawInfo(
-        "inverse_distance",
-        "Information ramp (navigation-fusion.md §7): I = g(d) * (1/sigma_v^2, 1/sigma_w^2) with "
-        "g(d) = max(0, length/max(d, d_min) - length/activation) (dimensionless). Zero at and "
-        "beyond the activation distance, growing as the obstacle gets closer.",
-        (
-            _SIGMA_V,
-            _SIGMA_W,
-            Param("activation", 1.5, "m", 0.2, 10.0, "distance at which the information is 0"),
-            Param(
-                "d_min", 0.15, "m", 0.01, 5.0,
-                "distances are clamped to >= d_min: caps the information at g(d_min) "
-                "(6x 1/sigma^2 with the defaults, navigation-fusion.md §7), so readings of "
-                "0.1-0.15 m (the hard limiter's stop zone) add no more",
-            ),
-            Param("length", 1.0, "m", 1e-3, 100.0, "length scale l of g(d)"),
-        ),
-    ),
-    "estimator": LawInfo(
-        "estimator",
-        "From the controller's own estimator: var_w = scale * var_est_w + sigma_w_floor^2 "
-        "(the corridor estimator propagates sonar noise through its law, §7); "
-        "var_v = sigma_v^2. The controller is silent (I = 0) when it has no estimate.",
-        (
-            Param("sigma_v", 0.2, "m/s", 1e-4, math.inf, "standard deviation of the v proposal"),
-            Param(
-                "sigma_w_floor", 0.05, "rad/s", 0.0, 10.0,
-                "standard deviation of the model error, independent of the estimator's and "
-                "added in quadrature: var_w = scale * var_est_w + sigma_w_floor^2",
-            ),
-            Param("scale", 1.0, "", 1e-6, 1e6, "multiplier on the estimator's variance"),
-        ),
-    ),
-}
 
 
 def _info(sigma: float) -> float:
@@ -111,8 +48,8 @@ def make_law(spec: LawSpec) -> LawFn:
     info = LAWS.get(spec.name)
     if info is None:
         raise ValueError(f"unknown covariance law {spec.name!r}; known: {', '.join(LAWS)}")
-    p = resolved(info.params, spec.params)
-    return _FACTORIES[spec.name](p)
+    assert info.factory is not None, info.name
+    return info.factory(resolved(info.params, spec.params))
 
 
 def _constant(p: Mapping[str, float]) -> LawFn:
@@ -154,6 +91,13 @@ def _inverse_distance(p: Mapping[str, float]) -> LawFn:
     return law
 
 
+def _inverse_distance_check(p: Mapping[str, float]) -> tuple[str, str] | None:
+    """d_min must lie below the activation distance (else the ramp is empty)."""
+    if p["d_min"] >= p["activation"]:
+        return "d_min", f"{p['d_min']:g} m must be below activation {p['activation']:g} m"
+    return None
+
+
 def _estimator(p: Mapping[str, float]) -> LawFn:
     iv = _info(p["sigma_v"])
     floor2 = p["sigma_w_floor"] ** 2
@@ -167,12 +111,84 @@ def _estimator(p: Mapping[str, float]) -> LawFn:
     return law
 
 
-_FACTORIES: dict[str, Callable[[Mapping[str, float]], LawFn]] = {
-    "constant": _constant,
-    "distance": _distance,
-    "inverse_distance": _inverse_distance,
-    "estimator": _estimator,
-}
+
+
+LAWS: Registry[LawInfo] = Registry("covariance law")
+"""Every covariance law by name: one ``LAWS.register(...)`` per law."""
+
+LAWS.register(LawInfo(
+        "constant",
+        "Fixed standard deviations: Iv = 1/sigma_v^2, Iw = 1/sigma_w^2, whatever the state. "
+        "Default for the goal controller (navigation-fusion.md §7).",
+        (_SIGMA_V, _SIGMA_W),
+
+        factory=_constant,
+))
+
+LAWS.register(LawInfo(
+        "distance",
+        "The seed's law (§4.2): variance = the measured distance, in the seed's units. "
+        "var_v = scale * (d/d_unit) * v_unit^2 and var_w = scale * (d/d_unit) * w_unit^2, i.e. "
+        "with the defaults, variance = d in mm on (mm/s)^2 and (deg/s)^2, converted to SI. "
+        "Always on (no activation distance): far sonars keep pulling (navigation-fusion.md §8.3).",
+        (
+            Param("d_unit", 0.001, "m", 1e-6, 10.0, "unit of distance of the law (seed: mm)"),
+            Param("v_unit", 0.001, "m/s", 1e-6, 10.0, "unit of v of the law (seed: mm/s)"),
+            Param(
+                "w_unit", math.radians(1.0), "rad/s", 1e-6, 10.0,
+                "unit of omega of the law (seed: deg/s)",
+            ),
+            Param("scale", 1.0, "", 1e-9, 1e9, "dimensionless multiplier on both variances"),
+            Param(
+                "d_min", 0.05, "m", 1e-3, 5.0,
+                "distances are clamped to >= d_min; only a guard against d -> 0, below the "
+                "sonar's 0.1 m minimum range, so the seed's variance = distance holds for every "
+                "reading (unlike inverse_distance's 0.15 m, which caps the information)",
+            ),
+        ),
+
+        factory=_distance,
+))
+
+LAWS.register(LawInfo(
+        "inverse_distance",
+        "Information ramp (navigation-fusion.md §7): I = g(d) * (1/sigma_v^2, 1/sigma_w^2) with "
+        "g(d) = max(0, length/max(d, d_min) - length/activation) (dimensionless). Zero at and "
+        "beyond the activation distance, growing as the obstacle gets closer.",
+        (
+            _SIGMA_V,
+            _SIGMA_W,
+            Param("activation", 1.5, "m", 0.2, 10.0, "distance at which the information is 0"),
+            Param(
+                "d_min", 0.15, "m", 0.01, 5.0,
+                "distances are clamped to >= d_min: caps the information at g(d_min) "
+                "(6x 1/sigma^2 with the defaults, navigation-fusion.md §7), so readings of "
+                "0.1-0.15 m (the hard limiter's stop zone) add no more",
+            ),
+            Param("length", 1.0, "m", 1e-3, 100.0, "length scale l of g(d)"),
+        ),
+
+        factory=_inverse_distance,
+        check=_inverse_distance_check,
+))
+
+LAWS.register(LawInfo(
+        "estimator",
+        "From the controller's own estimator: var_w = scale * var_est_w + sigma_w_floor^2 "
+        "(the corridor estimator propagates sonar noise through its law, §7); "
+        "var_v = sigma_v^2. The controller is silent (I = 0) when it has no estimate.",
+        (
+            Param("sigma_v", 0.2, "m/s", 1e-4, math.inf, "standard deviation of the v proposal"),
+            Param(
+                "sigma_w_floor", 0.05, "rad/s", 0.0, 10.0,
+                "standard deviation of the model error, independent of the estimator's and "
+                "added in quadrature: var_w = scale * var_est_w + sigma_w_floor^2",
+            ),
+            Param("scale", 1.0, "", 1e-6, 1e6, "multiplier on the estimator's variance"),
+        ),
+
+        factory=_estimator,
+))
 
 
 def describe_laws() -> str:
@@ -180,9 +196,5 @@ def describe_laws() -> str:
     lines: list[str] = []
     for law in LAWS.values():
         lines.append(f"{law.name}: {law.doc}")
-        for prm in law.params:
-            lines.append(
-                f"    {prm.name} = {prm.default:g} {prm.unit}  "
-                f"[{prm.min:g}, {prm.max:g}]  {prm.doc}"
-            )
+        lines.extend(describe_params(law.params))
     return "\n".join(lines)

@@ -1,8 +1,9 @@
 """Hard limits applied after fusion (navigation-fusion.md §7, post-fusion constraints), in order:
 
 1. ``slowdown`` / ``stop``: v <= v_max * clip((d_front - d_stop)/(d_slow - d_stop), 0, 1) with
-   d_front = min of the fresh ranges of sonars 2..5 (m, from the transducer, not the body);
-   ``blind`` when none of them has a fresh reading (v <= blind_speed).
+   d_front = min of the fresh ranges of the ring's ``limit_front`` sonars (2..5 on a Pioneer,
+   :mod:`navfusion.sonar`; m, from the transducer, not the body); ``blind`` when none of them
+   has a fresh reading (v <= blind_speed).
 2. ``bumper``: a pressed front bumper forbids v > 0.
 3. ``reverse``: v >= 0 unless reversing is allowed (no rear sensing is assumed).
 4. ``max_speed`` / ``max_turn_rate``: abs(v) <= max speed, abs(w) <= max turn rate (each also
@@ -15,15 +16,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from navfusion.config import LimitsSpec
+from navfusion.observations import Observations
+from navfusion.spec import LimitsSpec
 
-FRONT_LIMIT_SONARS = (2, 3, 4, 5)
 
-
-def front_distance(ranges: Sequence[float | None]) -> float | None:
-    """Minimum fresh range (m) over sonars 2..5, or None if none has a reading."""
+def front_distance(ranges: Sequence[float | None], front: Sequence[int]) -> float | None:
+    """Minimum range (m) over the sonars ``front`` of ``ranges`` (fresh ones, None = no
+    reading), or None if none has a reading."""
     best: float | None = None
-    for i in FRONT_LIMIT_SONARS:
+    for i in front:
         if i < len(ranges):
             r = ranges[i]
             if r is not None and (best is None or r < best):
@@ -34,17 +35,20 @@ def front_distance(ranges: Sequence[float | None]) -> float | None:
 def apply_limits(
     v: float,
     w: float,
-    ranges: Sequence[float | None],
+    obs: Observations,
     limits: LimitsSpec,
     model_max_v: float = float("inf"),
     model_max_w: float = float("inf"),
     bumpers_front: int = 0,
 ) -> tuple[float, float, tuple[str, ...]]:
-    """Limit a fused command (v m/s, w rad/s). Returns (v, w, names of the limits that acted)."""
+    """Limit a fused command (v m/s, w rad/s) given this cycle's observations (a bundle
+    without a sonar observation counts as blind). Returns (v, w, names of the limits that
+    acted)."""
     active: list[str] = []
     vmax = min(limits.max_speed_m_s, model_max_v)
     wmax = min(limits.max_turn_rate_rad_s, model_max_w)
-    d = front_distance(ranges)
+    sonar = obs.sonar
+    d = front_distance(sonar.fresh, sonar.ring.limit_front) if sonar is not None else None
     if d is None:
         if v > limits.blind_speed_m_s:
             v = limits.blind_speed_m_s

@@ -15,7 +15,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from navfusion.config import Field, FusionSpec, LimitsSpec
+from navfusion.fields import Field
+from navfusion.spec import FusionSpec, LimitsSpec
 
 BAUD_RATES: tuple[int, ...] = (9600, 19200, 38400, 57600, 115200)
 """Line speeds a Pioneer 2 accepts (bits/s)."""

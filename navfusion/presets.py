@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from navfusion.config import ControllerSpec, FusionSpec, LawSpec, LimitsSpec
+from navfusion.spec import ControllerSpec, FusionSpec, LawSpec, LimitsSpec
 
 PRESETS: tuple[str, ...] = ("default", "seed")
 

@@ -26,12 +26,11 @@ import logging
 import math
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from navfusion.limits import FRONT_LIMIT_SONARS
 from navfusion.loop import build_loop
 from navfusion.metrics import info_shares, summarize
 from navfusion.mission import Mission
@@ -150,16 +149,14 @@ class OutputError(Exception):
         self.reason = reason
 
 
-def blind_sonars(rec: dict[str, Any]) -> list[int] | None:
-    """The front sonars (2..5) without a fresh reading in a cycle record (``rec.to_json()``),
-    or None if at least one of them has one (the robot is not blind)."""
+def blind_sonars(rec: dict[str, Any], front: Sequence[int]) -> list[int] | None:
+    """The limiter's front sonars ``front`` (the ring's ``limit_front``, 2..5 on a Pioneer)
+    without a fresh reading in a cycle record (``rec.to_json()``), or None if at least one of
+    them has one (the robot is not blind)."""
     sonar = rec.get("sonar") or []
     stale = set(rec.get("stale_sonars") or ())
-    fresh = [
-        i for i in FRONT_LIMIT_SONARS
-        if i < len(sonar) and sonar[i] is not None and i not in stale
-    ]
-    return None if fresh else list(FRONT_LIMIT_SONARS)
+    fresh = [i for i in front if i < len(sonar) and sonar[i] is not None and i not in stale]
+    return None if fresh else list(front)
 
 
 class _Stop(Exception):
@@ -300,7 +297,7 @@ def run_loop(
                     raise _Stop("stall", f"wheels stalled for {t - stall_since:.1f} s")
             else:
                 stall_since = None
-            blind = blind_sonars(rec_json)
+            blind = blind_sonars(rec_json, loop.ring.limit_front)
             if blind is None:
                 blind_since, blind_cycles = None, 0
             else:

@@ -30,11 +30,18 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from navfusion.config import ControllerSpec, Param, resolved
 from navfusion.controllers.base import Proposal
-from navfusion.laws import LawFn, make_law
-from p2dx.conventions import FRONT_SONARS
+from navfusion.fields import Param
+from navfusion.laws import make_law
+from navfusion.observations import Observations
+from navfusion.registry import BuildContext, ControllerInfo, LawFn
+from navfusion.sonar import SonarRing
+from navfusion.spec import ControllerSpec, resolved
 from p2dx.state import RobotState
+
+SEED_FRONT = (1, 2, 3, 4, 5, 6)
+"""The seed paper's obstacle sonars i = 1..6 on a Pioneer ring (+50 ... -50 deg): the default
+``front`` of :func:`avoid_law`; a controller uses its ring's ``front`` (:mod:`navfusion.sonar`)."""
 
 GAINS: tuple[Param, ...] = (
     Param("v_gain", 0.08, "m/s", 0.0, 2.0, "v_i = v_gain*abs(i-3.5); seed 80 mm/s"),
@@ -50,9 +57,14 @@ GAINS: tuple[Param, ...] = (
 )
 
 
-def sonar_table(v_gain: float, w_gain: float) -> tuple[tuple[float, float], ...]:
-    """The seed's per-sonar (v_i m/s, w_i rad/s) for i = 1..6 (ARIA numbering)."""
-    return tuple((v_gain * abs(i - 3.5), w_gain / (i - 3.5)) for i in FRONT_SONARS)
+def sonar_table(v_gain: float, w_gain: float, n: int = 6) -> tuple[tuple[float, float], ...]:
+    """The seed's per-sonar (v_i m/s, w_i rad/s) for the ``n`` front sonars, left to right:
+    i = 1..n around the centre c = (n + 1)/2, v_i = v_gain abs(i - c), w_i = w_gain/(i - c)
+    (the seed's i - 3.5 for n = 6; ``n`` must be even so no sonar sits at the centre)."""
+    if n < 2 or n % 2:
+        raise ValueError(f"the avoid controller needs an even number of front sonars, got {n}")
+    c = 0.5 * (n + 1)
+    return tuple((v_gain * abs(i - c), w_gain / (i - c)) for i in range(1, n + 1))
 
 
 def avoid_law(
@@ -64,13 +76,14 @@ def avoid_law(
     prev_sign: int = 0,
     full_info: tuple[float, float] | None = None,
     tie_break_range: float = 1.5,
+    front: Sequence[int] = SEED_FRONT,
 ) -> tuple[Proposal, int]:
     """Pure avoidance law.
 
     Args:
         ranges: sonar ranges indexed by sonar number (m; None = no usable reading); only
-            indices 1..6 are read.
-        table: :func:`sonar_table` output.
+            the ``front`` indices are read.
+        table: :func:`sonar_table` output, one row per ``front`` sonar.
         law: bound covariance law (range -> information).
         tie_break, hysteresis, prev_sign: tie-break switch, relative hysteresis and the previous
             forced turn sign (+1 left, -1 right, 0 none).
@@ -79,26 +92,39 @@ def avoid_law(
         tie_break_range: sonars 3 and 4 count as "both lit" only nearer than this (m): with an
             always-on law (the seed's ``distance``) information alone would keep the
             tie-break engaged in free space.
+        front: the obstacle sonars, left to right (the ring's ``front``); the middle two are
+            the dead-ahead pair of the tie-break, the halves its sides.
 
     Returns:
         (proposal, new_sign). The proposal's detail has the per-sonar information ``"iw"``
         and the forced turn sign ``"turn"``.
     """
-    ivs = [0.0] * 6
-    iws = [0.0] * 6
-    for k in range(6):
-        d = ranges[k + 1] if k + 1 < len(ranges) else None
+    n = len(front)
+    nr = len(ranges)
+    ds = [ranges[i] if i < nr else None for i in front]
+    ivs = [0.0] * n
+    iws = [0.0] * n
+    for k in range(n):
+        d = ds[k]
         if d is not None:
             ivs[k], iws[k] = law(d, None, None)
     sign = prev_sign
-    d3 = ranges[3] if len(ranges) > 3 else None
-    d4 = ranges[4] if len(ranges) > 4 else None
-    act3 = (ivs[2] > 0.0 or iws[2] > 0.0) and d3 is not None and d3 < tie_break_range
-    act4 = (ivs[3] > 0.0 or iws[3] > 0.0) and d4 is not None and d4 < tie_break_range
+    h = n // 2
+    d3 = ds[h - 1]
+    d4 = ds[h]
+    act3 = (ivs[h - 1] > 0.0 or iws[h - 1] > 0.0) and d3 is not None and d3 < tie_break_range
+    act4 = (ivs[h] > 0.0 or iws[h] > 0.0) and d4 is not None and d4 < tie_break_range
     forced = 0
     if tie_break and act3 and act4:
-        left = iws[0] + iws[1] + iws[2] + ivs[0] + ivs[1] + ivs[2]
-        right = iws[3] + iws[4] + iws[5] + ivs[3] + ivs[4] + ivs[5]
+        left = right = 0.0  # summed in the seed's order: w then v, left to right
+        for k in range(h):
+            left += iws[k]
+        for k in range(h):
+            left += ivs[k]
+        for k in range(h, n):
+            right += iws[k]
+        for k in range(h, n):
+            right += ivs[k]
         big = left if left > right else right
         if sign == 0 or abs(left - right) >= hysteresis * big:
             sign = 1 if left <= right else -1
@@ -106,7 +132,7 @@ def avoid_law(
     elif not act3 and not act4:
         sign = 0
     sv = sIv = sw = sIw = 0.0
-    for k in range(6):
+    for k in range(n):
         vi, wi = table[k]
         if forced:
             wi = forced * abs(wi)
@@ -135,13 +161,14 @@ def _ramp_strength(i_near: float, i_full: float) -> float:
 
 
 class AvoidController:
-    """Obstacle avoidance over sonars 1..6, with the tie-break memory."""
+    """Obstacle avoidance over the ring's front sonars, with the tie-break memory."""
 
     name = "avoid"
 
-    def __init__(self, spec: ControllerSpec):
+    def __init__(self, spec: ControllerSpec, ring: SonarRing):
         g = resolved(GAINS, spec.gains)
-        self.table = sonar_table(g["v_gain"], g["w_gain"])
+        self.front = ring.front
+        self.table = sonar_table(g["v_gain"], g["w_gain"], len(ring.front))
         self.tie_break = g["tie_break"] >= 0.5
         self.hysteresis = g["hysteresis"]
         self.tie_break_range = g["tie_break_range"]
@@ -149,13 +176,31 @@ class AvoidController:
         self.full_info = self.law(g["strength_full"], None, None)
         self.sign = 0
 
-    def propose(self, state: RobotState, ranges: Sequence[float | None]) -> Proposal:
+    def propose(self, state: RobotState, obs: Observations) -> Proposal:
+        sonar = obs.sonar
+        ranges = sonar.fresh if sonar is not None else ()
         p, self.sign = avoid_law(
             ranges, self.table, self.law, self.tie_break, self.hysteresis, self.sign,
-            self.full_info, self.tie_break_range,
+            self.full_info, self.tie_break_range, self.front,
         )
         return p
 
     def reset(self) -> None:
         """Forget the tie-break side."""
         self.sign = 0
+
+
+def _build(spec: ControllerSpec, ctx: BuildContext) -> AvoidController:
+    return AvoidController(spec, ctx.ring)
+
+
+INFO = ControllerInfo(
+    "avoid",
+    "sonar obstacle avoidance over sonars 1..6 (seed §4.2), own information filter, "
+    "dead-ahead tie-break",
+    GAINS,
+    default_law="inverse_distance",
+    allowed_laws=("inverse_distance", "distance"),
+    default_priority=3,
+    factory=_build,
+)

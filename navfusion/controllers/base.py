@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+from navfusion.observations import Observations
 from p2dx.state import RobotState
 
 
@@ -21,7 +21,7 @@ class Proposal:
         detail: small JSON-ready dict for telemetry (estimates, tie-break side...), or None.
         sv, sw: the controller's own ARIA-style strength on v / omega in [0, 1] (used only by
             the ``priority`` method, which multiplies it by the configured
-            :attr:`~navfusion.config.ControllerSpec.strength`); None = 1 where the channel has
+            :attr:`~navfusion.spec.ControllerSpec.strength`); None = 1 where the channel has
             information, 0 where it has none.
     """
 
@@ -50,13 +50,17 @@ SILENT = Proposal(0.0, 0.0, 0.0, 0.0)
 
 
 class Controller(Protocol):
-    """A controller of the fused loop (pure law + at most a little explicit memory)."""
+    """A controller of the fused loop (pure law + at most a little explicit memory).
+
+    A controller that steers to a goal also has ``set_goal(goal_xy, tolerance_m)`` (m), which
+    :meth:`navfusion.loop.FusedLoop.set_goal` calls on every controller that has it.
+    """
 
     name: str
 
-    def propose(self, state: RobotState, ranges: Sequence[float | None]) -> Proposal:
-        """Proposal for ``state``. ``ranges``: the 16 sonar ranges (m) that are fresh enough to
-        use, None where there is no usable reading."""
+    def propose(self, state: RobotState, obs: Observations) -> Proposal:
+        """Proposal for ``state`` (odometry, velocities) and this cycle's observations ``obs``
+        (``obs.sonar.fresh``: the ranges (m) fresh enough to use, None where there is none)."""
         ...
 
     def reset(self) -> None:

@@ -63,10 +63,13 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from navfusion.config import ControllerSpec, Param, resolved
 from navfusion.controllers.base import SILENT, Proposal
+from navfusion.fields import Param
 from navfusion.laws import make_law
-from p2dx.conventions import LEFT_REAR_SONAR, LEFT_SIDE_SONAR, RIGHT_REAR_SONAR, RIGHT_SIDE_SONAR
+from navfusion.observations import Observations
+from navfusion.registry import BuildContext, ControllerInfo
+from navfusion.sonar import SonarRing
+from navfusion.spec import ControllerSpec, resolved
 from p2dx.params import ModelParams
 from p2dx.state import RobotState
 
@@ -102,11 +105,16 @@ class CorridorGeometry:
     y_right: float
 
     @classmethod
-    def from_params(cls, params: ModelParams) -> CorridorGeometry:
-        """Read sonars 0, 15 (left) and 7, 8 (right) from the model's sonar poses."""
-        p = params.sonar_poses
-        lf, lr = p[LEFT_SIDE_SONAR], p[LEFT_REAR_SONAR]
-        rf, rr = p[RIGHT_SIDE_SONAR], p[RIGHT_REAR_SONAR]
+    def from_ring(cls, ring: SonarRing) -> CorridorGeometry:
+        """Read the ring's side pairs (on a Pioneer: 0, 15 left and 7, 8 right);
+        ValueError if the ring has no two side-looking transducers on each side."""
+        if ring.side_pairs is None:
+            raise ValueError(
+                "the corridor controller needs two side-looking (+-90 deg) sonars on each "
+                "side; this robot model's ring has not"
+            )
+        p = ring.mounts
+        lf, lr, rf, rr = (p[i] for i in ring.side_pairs)
         return cls(
             x_front=0.5 * (lf.x_m + rf.x_m),
             x_rear=0.5 * (lr.x_m + rr.x_m),
@@ -246,26 +254,30 @@ class CorridorController:
     def __init__(self, spec: ControllerSpec, params: ModelParams):
         g = resolved(GAINS, spec.gains)
         self.g = g
-        self.geom = CorridorGeometry.from_params(params)
+        ring = SonarRing.from_params(params)
+        self.geom = CorridorGeometry.from_ring(ring)
+        self.sides = ring.side_pairs
         self.law = make_law(spec.law)
         self.i_ref = (1.0 / g["strength_sigma_v"] ** 2, 1.0 / g["strength_sigma_w"] ** 2)
 
-    def propose(self, state: RobotState, ranges: Sequence[float | None]) -> Proposal:
+    def propose(self, state: RobotState, obs: Observations) -> Proposal:
         g = self.g
-        if len(ranges) <= LEFT_REAR_SONAR:
+        sonar = obs.sonar
+        if sonar is None:
             return SILENT
-        idx = (LEFT_SIDE_SONAR, LEFT_REAR_SONAR, RIGHT_SIDE_SONAR, RIGHT_REAR_SONAR)
-        times = state.sonar_time
+        idx = self.sides
+        times = sonar.times
+        now = sonar.now
         ages = []
         for i in idx:
-            ts = times[i] if i < len(times) else None
-            a = 0.0 if ts is None else state.t - ts
+            ts = times[i]
+            a = 0.0 if ts is None else now - ts
             if a > g["max_age"]:
                 return SILENT
             ages.append(a if a > 0.0 else 0.0)
+        r = sonar.fresh
         est = estimate_corridor(
-            ranges[LEFT_SIDE_SONAR], ranges[LEFT_REAR_SONAR],
-            ranges[RIGHT_SIDE_SONAR], ranges[RIGHT_REAR_SONAR],
+            r[idx[0]], r[idx[1]], r[idx[2]], r[idx[3]],
             self.geom, g["max_side_range"], g["max_heading"], g["max_disagree"],
             g["sigma_r0"], g["sigma_r_rel"],
             ages=ages, v=state.v, w=state.omega, sigma_t=g["sigma_t"],
@@ -283,3 +295,18 @@ class CorridorController:
 
     def reset(self) -> None:
         """Nothing to forget."""
+
+
+def _build(spec: ControllerSpec, ctx: BuildContext) -> CorridorController:
+    return CorridorController(spec, ctx.params)
+
+
+INFO = ControllerInfo(
+    "corridor",
+    "sonar corridor centering (Carelli & Freire), side sonars 0/15 and 7/8, Lyapunov law",
+    GAINS,
+    default_law="estimator",
+    allowed_laws=("estimator", "constant"),
+    default_priority=2,
+    factory=_build,
+)

@@ -2,23 +2,26 @@
 
 The seed itself did not use this controller in its experiment (image processing too slow).
 RobotState carries no camera or flow input, so the controller is registered in
-:data:`navfusion.controllers.CONTROLLERS` with ``available=False``: :func:`validate_spec`
-refuses a spec that enables it, with :data:`UNAVAILABLE`, and :class:`FlowController` raises
+:data:`navfusion.controllers.CONTROLLERS` with ``available=False``:
+:func:`~navfusion.validate.validate_spec` refuses a spec that enables it, with
+:data:`UNAVAILABLE`, and :class:`FlowController` raises
 the same message. The pure law is here so a future flow source only needs to feed it:
 
     w_of = -k_of * (F_L - F_R) / (F_L + F_R)        (rad/s; ω-only, H = [0 1])
 
 with F_L, F_R the de-rotated lateral flow magnitudes (rad/s) at bearings +-beta. Its variance
 (§7): sigma_w = 2 k_of sigma_F sqrt(F_L^2 + F_R^2)/(F_L + F_R)^2 + 0.05 rad/s; silent when
-v < 0.05 m/s or F_L + F_R < F_min. To enable it: add a flow source to the loop's inputs, make
-FlowController.propose read it, and set ``available=True`` in the registry.
+v < 0.05 m/s or F_L + F_R < F_min. To enable it: add a flow observation source
+(:mod:`navfusion.observations`), make FlowController.propose read it from the bundle, and give
+:data:`INFO` a factory with ``available=True``.
 """
 
 from __future__ import annotations
 
 import math
 
-from navfusion.config import Param
+from navfusion.fields import Param
+from navfusion.registry import ControllerInfo
 
 UNAVAILABLE = (
     "the optical-flow corridor controller is future work: RobotState has no camera/flow "
@@ -53,3 +56,15 @@ class FlowController:
 
     def __init__(self, *args: object, **kwargs: object):
         raise NotImplementedError(UNAVAILABLE)
+
+
+INFO = ControllerInfo(
+    "flow",
+    "optical-flow corridor following (seed §4.4): future work, not runnable",
+    GAINS,
+    default_law="estimator",
+    allowed_laws=("estimator", "constant"),
+    default_priority=2,
+    available=False,
+    unavailable_reason=UNAVAILABLE,
+)

@@ -14,11 +14,13 @@ slow-down distance explicit. Inside the goal tolerance the proposal is (0, 0).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
-from navfusion.config import ControllerSpec, Param, resolved
 from navfusion.controllers.base import Proposal
+from navfusion.fields import Param
 from navfusion.laws import make_law
+from navfusion.observations import Observations
+from navfusion.registry import BuildContext, ControllerInfo
+from navfusion.spec import ControllerSpec, resolved
 from p2dx.conventions import wrap_angle
 from p2dx.state import RobotState
 
@@ -71,7 +73,12 @@ class GoalController:
         self.goal = (float(goal_xy[0]), float(goal_xy[1]))
         self.tolerance = float(tolerance_m)
 
-    def propose(self, state: RobotState, ranges: Sequence[float | None]) -> Proposal:
+    def set_goal(self, goal_xy: tuple[float, float], tolerance_m: float) -> None:
+        """Steer to ``goal_xy`` (m) and stop inside ``tolerance_m`` (m)."""
+        self.goal = (float(goal_xy[0]), float(goal_xy[1]))
+        self.tolerance = float(tolerance_m)
+
+    def propose(self, state: RobotState, obs: Observations) -> Proposal:
         v, w, rho, alpha = goal_law(
             state.x, state.y, state.theta, self.goal[0], self.goal[1],
             self.v_max, self.k_w, self.rho0, self.tolerance,
@@ -81,3 +88,18 @@ class GoalController:
 
     def reset(self) -> None:
         """Nothing to forget."""
+
+
+def _build(spec: ControllerSpec, ctx: BuildContext) -> GoalController:
+    return GoalController(spec, ctx.goal_xy, ctx.goal_tolerance_m)
+
+
+INFO = ControllerInfo(
+    "goal",
+    "point-to-point position controller (Secchi/Carelli), tanh saturation, no reversing",
+    GAINS,
+    default_law="constant",
+    allowed_laws=("constant",),
+    default_priority=1,
+    factory=_build,
+)

@@ -3,9 +3,12 @@ values, a ray-cast sonar world and a closed-loop unicycle."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
+from navfusion.observations import Observations, collect
+from navfusion.sonar import SonarRing, SonarSource
 from p2dx.conventions import SONAR_MAX_RANGE_M
 from p2dx.params import ModelParams, model_params
 from p2dx.state import RobotState
@@ -43,6 +46,30 @@ def ranges_with(**kw: float) -> tuple[float | None, ...]:
     for k, v in kw.items():
         r[int(k[1:])] = v
     return tuple(r)
+
+
+P2DX_RING = SonarRing.from_params(model_params("p2dx"))
+
+
+def observe(
+    state: RobotState,
+    ranges: Sequence[float | None] | None = None,
+    ring: SonarRing = P2DX_RING,
+    max_age_s: float = 1.0,
+) -> Observations:
+    """The observation bundle the loop would hand the controllers for ``state`` (through the
+    public sonar source); ``ranges`` replaces the state's sonar ranges, all read at state.t."""
+    if ranges is not None:
+        state = dataclasses.replace(
+            state, sonar_range=tuple(ranges),
+            sonar_time=tuple(None if r is None else state.t for r in ranges),
+        )
+    return collect((SonarSource(ring, max_age_s),), state)
+
+
+def propose(ctrl, state: RobotState, ranges: Sequence[float | None] | None = None):
+    """``ctrl``'s proposal for ``state`` with the sonar ``ranges`` (see :func:`observe`)."""
+    return ctrl.propose(state, observe(state, ranges))
 
 
 def _ray_segment(px, py, dx, dy, ax, ay, bx, by):

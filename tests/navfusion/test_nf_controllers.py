@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from nf_helpers import FREE, World, make_state, ranges_with
+from nf_helpers import FREE, P2DX_RING, World, make_state, propose, ranges_with
 
 from navfusion.config import ControllerSpec, LawSpec
 from navfusion.controllers import (
@@ -104,21 +104,21 @@ def test_dead_ahead_tie_break_does_not_cancel():
 
 
 def test_tie_break_hysteresis_keeps_the_side_then_resets():
-    ctrl = AvoidController(ControllerSpec("avoid", LawSpec("inverse_distance", {})))
-    first = ctrl.propose(make_state(), ranges_with(s3=0.8, s4=0.8))
+    ctrl = AvoidController(ControllerSpec("avoid", LawSpec("inverse_distance", {})), P2DX_RING)
+    first = propose(ctrl, make_state(), ranges_with(s3=0.8, s4=0.8))
     side = 1 if first.w > 0 else -1
     # the other side becomes slightly (< 30 %) more cluttered: keep the choice
     worse = "s4" if side < 0 else "s3"
     r = dict(s3=0.8, s4=0.8)
     r[worse] = 0.75
-    again = ctrl.propose(make_state(), ranges_with(**r))
+    again = propose(ctrl, make_state(), ranges_with(**r))
     assert again.w * side > 0
     # much more cluttered on the chosen side: switch
     r = {"s3": 0.8, "s4": 0.8, ("s1" if side > 0 else "s6"): 0.3,
          ("s2" if side > 0 else "s5"): 0.3}
-    switched = ctrl.propose(make_state(), ranges_with(**r))
+    switched = propose(ctrl, make_state(), ranges_with(**r))
     assert switched.w * side < 0
-    ctrl.propose(make_state(), ranges_with())
+    propose(ctrl, make_state(), ranges_with())
     assert ctrl.sign == 0
 
 
@@ -136,10 +136,10 @@ def test_corridor_inactive_without_corridor():
     assert estimate_corridor(FREE, FREE, 1.0, 1.0) is None
     assert estimate_corridor(None, 1.0, 1.0, 1.0) is None
     ctrl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
-    p = ctrl.propose(make_state(v=0.3), ranges_with())
+    p = propose(ctrl, make_state(v=0.3), ranges_with())
     assert (p.iv, p.iw) == (0.0, 0.0)
     world = World(segments=[((-10, 1.0), (10, 1.0)), ((-10, -1.0), (10, -1.0))])
-    p = ctrl.propose(make_state(v=0.3), world.ranges(0, 0, math.radians(40)))
+    p = propose(ctrl, make_state(v=0.3), world.ranges(0, 0, math.radians(40)))
     assert (p.iv, p.iw) == (0.0, 0.0)  # heading error beyond 30 deg
 
 
@@ -147,11 +147,11 @@ def test_corridor_law_steers_back_to_the_axis():
     world = World(segments=[((-50, 1.0), (50, 1.0)), ((-50, -1.0), (50, -1.0))])
     ctrl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
     x, y, th, v, dt = 0.0, 0.45, 0.0, 0.3, 0.1
-    p = ctrl.propose(make_state(x=x, y=y, theta=th, v=v), world.ranges(x, y, th))
+    p = propose(ctrl, make_state(x=x, y=y, theta=th, v=v), world.ranges(x, y, th))
     assert p.w < 0.0  # left of the axis -> turn right
     assert p.iw > 0.0
     for _ in range(400):
-        p = ctrl.propose(make_state(x=x, y=y, theta=th, v=v), world.ranges(x, y, th))
+        p = propose(ctrl, make_state(x=x, y=y, theta=th, v=v), world.ranges(x, y, th))
         x += v * math.cos(th) * dt
         y += v * math.sin(th) * dt
         th += p.w * dt

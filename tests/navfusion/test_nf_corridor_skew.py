@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from nf_helpers import World, make_state
+from nf_helpers import World, make_state, observe
 
 from navfusion.config import ControllerSpec, LawSpec
 from navfusion.controllers.corridor import CorridorController, estimate_corridor
@@ -116,7 +116,7 @@ def test_the_disagreement_gate_no_longer_silences_the_corridor_at_cruise(v):
     for deg in (-15.0, -8.0, 0.0, 5.0, 10.0, 15.0):
         for t in PHASES:
             st = p2os_state(t, 0.15, math.radians(deg), v, 0.0)
-            p = ctrl.propose(st, st.sonar_range)
+            p = ctrl.propose(st, observe(st))
             assert p.iw > 0.0, (deg, t)
             assert math.degrees(p.detail["th_t"]) == pytest.approx(deg, abs=1.0)
             assert p.detail["x_t"] == pytest.approx(0.15, abs=0.01)
@@ -174,11 +174,11 @@ def test_a_shortened_baseline_costs_information():
 def test_old_readings_silence_the_corridor():
     ctrl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
     st = p2os_state(10.0, 0.1, 0.05, 0.3, 0.0)
-    assert ctrl.propose(st, st.sonar_range).iw > 0.0
+    assert ctrl.propose(st, observe(st)).iw > 0.0
     times = list(st.sonar_time)
     times[8] = st.t - 0.6  # beyond max_age (0.5 s)
     old = make_state(t=st.t, y=0.1, theta=0.05, v=0.3, ranges=st.sonar_range, sonar_time=times)
-    assert ctrl.propose(old, old.sonar_range).iw == 0.0
+    assert ctrl.propose(old, observe(old)).iw == 0.0
 
 
 def test_simultaneous_readings_are_unchanged():

@@ -8,7 +8,7 @@ import math
 import random
 
 import pytest
-from nf_helpers import World, make_state, ranges_with, run_closed_loop
+from nf_helpers import World, make_state, observe, ranges_with, run_closed_loop
 
 from navfusion import ControllerSpec, FusionSpec, LawSpec, LimitsSpec, build_loop, preset
 from navfusion.baselines import average, priority_resolve, switching
@@ -109,18 +109,22 @@ def test_wall_ahead_slows_and_turns():
 
 def test_limits():
     lim = LimitsSpec()
-    v, w, act = apply_limits(0.4, 3.0, ranges_with(s3=0.65), lim)
+
+    def limit(v, w, ranges, **kw):
+        return apply_limits(v, w, observe(make_state(), ranges), lim, **kw)
+
+    v, w, act = limit(0.4, 3.0, ranges_with(s3=0.65))
     assert v == pytest.approx(0.5 * 0.5)
     assert w == pytest.approx(math.radians(100))
     assert act == ("slowdown", "max_turn_rate")
-    assert apply_limits(0.4, 0.0, ranges_with(s4=0.25), lim)[:2] == (0.0, 0.0)
-    assert apply_limits(-0.2, 0.0, ranges_with(), lim)[0] == 0.0
-    assert "reverse" in apply_limits(-0.2, 0.0, ranges_with(), lim)[2]
-    assert apply_limits(0.9, 0.0, ranges_with(), lim)[0] == 0.5
-    assert apply_limits(0.4, 0.0, [None] * 16, lim)[:3] == (0.1, 0.0, ("blind",))
-    assert apply_limits(0.3, 0.0, ranges_with(), lim, bumpers_front=1)[0] == 0.0
+    assert limit(0.4, 0.0, ranges_with(s4=0.25))[:2] == (0.0, 0.0)
+    assert limit(-0.2, 0.0, ranges_with())[0] == 0.0
+    assert "reverse" in limit(-0.2, 0.0, ranges_with())[2]
+    assert limit(0.9, 0.0, ranges_with())[0] == 0.5
+    assert limit(0.4, 0.0, [None] * 16)[:3] == (0.1, 0.0, ("blind",))
+    assert limit(0.3, 0.0, ranges_with(), bumpers_front=1)[0] == 0.0
     # sonars 1 and 6 (+-50 deg) do not slow the robot down
-    assert apply_limits(0.4, 0.0, ranges_with(s1=0.3, s6=0.3), lim)[0] == 0.4
+    assert limit(0.4, 0.0, ranges_with(s1=0.3, s6=0.3))[0] == 0.4
 
 
 def test_stale_sonar_readings_are_counted_and_unused():

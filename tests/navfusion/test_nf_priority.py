@@ -9,7 +9,7 @@ import json
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from nf_helpers import World, make_state, ranges_with
+from nf_helpers import P2DX_RING, World, make_state, propose, ranges_with
 
 from navfusion import ControllerSpec, LawSpec, build_loop, preset
 from navfusion.baselines import MIN_STRENGTH, priority_resolve, switching
@@ -80,30 +80,31 @@ def test_all_strengths_one_with_distinct_priorities_is_switching(entries):
 
 
 def test_avoid_strength_is_its_activation__g():
-    ctl = AvoidController(ControllerSpec("avoid", LawSpec("inverse_distance", {})))
+    ctl = AvoidController(ControllerSpec("avoid", LawSpec("inverse_distance", {})), P2DX_RING)
     g_full = _g(0.5, 1.5)
     for d in (0.2, 0.5, 0.8, 1.0, 1.4, 1.6, 4.0):
-        p = ctl.propose(make_state(), ranges_with(s2=d))
+        p = propose(ctl, make_state(), ranges_with(s2=d))
         expect = min(1.0, _g(d, 1.5) / g_full)
         assert p.sv == pytest.approx(expect)
         assert p.sw == pytest.approx(expect)
-    assert ctl.propose(make_state(), ranges_with(s2=1.6)).strength() == (0.0, 0.0)
+    assert propose(ctl, make_state(), ranges_with(s2=1.6)).strength() == (0.0, 0.0)
     # nearest obstacle counts: a far one on another sonar does not dilute it
-    a = ctl.propose(make_state(), ranges_with(s2=0.8)).sw
-    b = ctl.propose(make_state(), ranges_with(s2=0.8, s6=1.4)).sw
+    a = propose(ctl, make_state(), ranges_with(s2=0.8)).sw
+    b = propose(ctl, make_state(), ranges_with(s2=0.8, s6=1.4)).sw
     assert a == pytest.approx(b)
 
 
 def test_avoid_strength_with_the_seed_distance_law_never_vanishes():
-    ctl = AvoidController(ControllerSpec("avoid", LawSpec("distance", {}), {"tie_break": 0.0}))
-    p = ctl.propose(make_state(), ranges_with())  # free space: 5 m on every sonar
+    spec = ControllerSpec("avoid", LawSpec("distance", {}), {"tie_break": 0.0})
+    ctl = AvoidController(spec, P2DX_RING)
+    p = propose(ctl, make_state(), ranges_with())  # free space: 5 m on every sonar
     assert p.sw == pytest.approx(0.5 / 5.0)  # strength_full / d
 
 
 def test_corridor_strength_is_the_estimator_confidence():
     ctl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
     r = ranges_with(s0=0.86, s15=0.86, s7=0.86, s8=0.86)
-    p = ctl.propose(make_state(v=0.3), r)
+    p = propose(ctl, make_state(v=0.3), r)
     assert p.iw > 0
     assert p.sw == pytest.approx(p.iw / (p.iw + 1 / 0.3**2))
     assert p.sv == pytest.approx(p.iv / (p.iv + 1 / 0.05**2))
@@ -112,8 +113,8 @@ def test_corridor_strength_is_the_estimator_confidence():
     # noisier sonars (larger range noise) -> less confident
     noisy = CorridorController(
         ControllerSpec("corridor", LawSpec("estimator", {}), {"sigma_r0": 0.05}), P)
-    assert noisy.propose(make_state(v=0.3), r).sw < p.sw
-    assert ctl.propose(make_state(), ranges_with()).strength() == (0.0, 0.0)  # no corridor
+    assert propose(noisy, make_state(v=0.3), r).sw < p.sw
+    assert propose(ctl, make_state(), ranges_with()).strength() == (0.0, 0.0)  # no corridor
 
 
 def test_goal_strength_is_configured_and_logged():
@@ -183,11 +184,12 @@ def test_priority_strength_validation_and_default_preset():
 def test_tie_break_only_near_with_an_always_on_law():
     """With the seed's distance law every sonar has information at 5 m: the tie-break must not
     engage in free space (it would force a permanent turn), only for a near obstacle."""
-    ctl = AvoidController(ControllerSpec("avoid", LawSpec("distance", {}), {"tie_break": 1.0}))
-    free = ctl.propose(make_state(), ranges_with())
+    spec = ControllerSpec("avoid", LawSpec("distance", {}), {"tie_break": 1.0})
+    ctl = AvoidController(spec, P2DX_RING)
+    free = propose(ctl, make_state(), ranges_with())
     assert free.detail["turn"] == 0
     assert free.w == pytest.approx(0.0, abs=1e-9)
-    near = ctl.propose(make_state(), ranges_with(s3=0.8, s4=0.8))
+    near = propose(ctl, make_state(), ranges_with(s3=0.8, s4=0.8))
     assert near.detail["turn"] != 0
     assert abs(near.w) > 0.5
     law = make_law(LawSpec("distance", {}))

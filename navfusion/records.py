@@ -1,0 +1,143 @@
+"""What one control cycle decided, as frozen records in SI units; :meth:`CycleRecord.to_json`
+is the design's ``cycle`` line of the telemetry log (docs/missions.md)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from navfusion.observations import Observations
+
+
+def _f(x: float) -> float | None:
+    """JSON-safe float: non-finite -> None."""
+    return x if math.isfinite(x) else None
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerRecord:
+    """One controller's proposal: u = (v m/s, w rad/s), info = (Iv, Iw) in (m/s)^-2, (rad/s)^-2;
+    ``strength`` (method ``priority`` only): the effective ARIA strength (s_v, s_w) in [0, 1] it
+    entered the resolver with (configured strength x the controller's own)."""
+
+    u: tuple[float, float]
+    info: tuple[float, float]
+    detail: dict[str, Any] | None = None
+    strength: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class FusedRecord:
+    """Fusion output before limits and the prior it started from.
+
+    For ``dif``/``kf``: info = posterior information (Yv, Yw); prior_u/prior_info = the random-
+    walk prior (zeros with prior "none"). Check: Y = Y^- + sum I_j, u = (Y^- u^- + sum I_j u_j)/Y
+    on every channel where sum I_j > 0 (otherwise u = 0). For the baselines info = sum I_j and
+    the prior is zero; ``strength`` (``priority`` only) is the resolver's total strength used
+    per channel, in [0, 1].
+    """
+
+    u: tuple[float, float]
+    info: tuple[float, float]
+    prior_u: tuple[float, float]
+    prior_info: tuple[float, float]
+    strength: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class LoopCounters:
+    """Running totals since the loop was built (or reset)."""
+
+    cycles: int
+    stale_readings: int
+    missed_sips: int
+    overruns: int
+
+
+@dataclass(frozen=True, slots=True)
+class CycleRecord:
+    """Everything one control cycle decided, in SI units. :meth:`to_json` = design.md schema.
+
+    Attributes:
+        t: s since the loop's first step; clock_t: the SIP's clock time (s); seq: SIP counter.
+        pose: odometry (x m, y m, theta rad); vel: measured (v m/s, w rad/s).
+        sonar: last range (m) per transducer of the ring, None where no reading yet (stale ones
+            included).
+        controllers: name -> proposal, in run order.
+        fused: fusion output and prior; method: fusion method name.
+        cmd: (v m/s, w rad/s) to send, after limits; limits: names of the limits that acted.
+        goal: (x, y) m; goal_reached: within tolerance (cmd is then (0, 0)).
+        stale_sonars: indices whose reading was older than the stale age (not used).
+        missed_sips: SIPs missing just before this one (seq gap or time gap).
+        overrun: compute time above budget; compute_s: measured compute time (s).
+        counters: running totals.
+        observations: the cycle's observation bundle the stages saw (not in :meth:`to_json`:
+            the log keeps its schema; ``sonar`` and ``stale_sonars`` are its sonar part).
+    """
+
+    t: float
+    clock_t: float
+    seq: int
+    pose: tuple[float, float, float]
+    vel: tuple[float, float]
+    sonar: tuple[float | None, ...]
+    controllers: dict[str, ControllerRecord]
+    fused: FusedRecord
+    method: str
+    cmd: tuple[float, float]
+    limits: tuple[str, ...]
+    goal: tuple[float, float]
+    goal_reached: bool
+    stale_sonars: tuple[int, ...]
+    missed_sips: int
+    overrun: bool
+    compute_s: float
+    counters: LoopCounters
+    observations: Observations | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The design.md ``{"type": "cycle", ...}`` object (a JSON-ready dict, SI units)."""
+        ctrl: dict[str, Any] = {}
+        for name, c in self.controllers.items():
+            e: dict[str, Any] = {"u": [c.u[0], c.u[1]], "info": [_f(c.info[0]), _f(c.info[1])]}
+            if c.detail:
+                e["detail"] = c.detail
+            if c.strength is not None:
+                e["strength"] = [c.strength[0], c.strength[1]]
+            ctrl[name] = e
+        fz = self.fused
+        cn = self.counters
+        fused: dict[str, Any] = {
+            "method": self.method,
+            "u": list(fz.u),
+            "info": [_f(fz.info[0]), _f(fz.info[1])],
+            "prior": {"u": list(fz.prior_u), "info": [_f(x) for x in fz.prior_info]},
+        }
+        if fz.strength is not None:
+            fused["strength"] = [fz.strength[0], fz.strength[1]]
+        return {
+            "type": "cycle",
+            "t": self.t,
+            "clock_t": self.clock_t,
+            "seq": self.seq,
+            "pose": list(self.pose),
+            "vel": list(self.vel),
+            "sonar": list(self.sonar),
+            "controllers": ctrl,
+            "fused": fused,
+            "cmd": list(self.cmd),
+            "limits": list(self.limits),
+            "goal": list(self.goal),
+            "goal_reached": self.goal_reached,
+            "stale_sonars": list(self.stale_sonars),
+            "missed_sips": self.missed_sips,
+            "overrun": self.overrun,
+            "compute_s": self.compute_s,
+            "counters": {
+                "cycles": cn.cycles,
+                "stale_readings": cn.stale_readings,
+                "missed_sips": cn.missed_sips,
+                "overruns": cn.overruns,
+            },
+        }
