@@ -24,37 +24,19 @@ from cli.common import (
     handle_errors,
     stop_on_signals,
 )
-from navfusion.config import FUSION_METHODS
+from cli.params import GOAL, LAW
+from navfusion.fusers import FUSION_METHODS
 
 MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
 
 
-def _parse_each(parser_name: str) -> Any:
-    """A click callback parsing every value of a repeatable option with
-    ``navfusion.mission_loader.<parser_name>`` (a ValueError is a usage error naming it)."""
-
-    def callback(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> list:
-        from navfusion import mission_loader
-
-        parse = getattr(mission_loader, parser_name)
-        out = []
-        for v in values:
-            try:
-                out.append(parse(v))
-            except ValueError as exc:
-                raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
-        return out
-
-    return callback
-
-
 _goal_opt = click.option(
-    "--goal", "goals", multiple=True, callback=_parse_each("parse_goal"), metavar="X,Y[,TOL]",
+    "--goal", "goals", multiple=True, type=GOAL, metavar="X,Y[,TOL]",
     help="Goal position in metres (world frame), optional tolerance in m; repeat for waypoints. "
     "Replaces the file's goal/waypoints.",
 )
 _law_opt = click.option(
-    "--law", "laws", multiple=True, callback=_parse_each("parse_law"),
+    "--law", "laws", multiple=True, type=LAW,
     metavar="CONTROLLER=LAW[:P=V,...]",
     help="Covariance law of a controller, e.g. avoid=distance or goal=constant:sigma_v=0.1 "
     "(SI units; see `navfusion laws`). Repeatable.",
