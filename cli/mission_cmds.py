@@ -182,7 +182,7 @@ class _Progress:
         shares = ", ".join(f"{n} {s * 100:.0f}%" for n, s in p["shares"].items() if s >= 0.05)
         line = (
             f"t {p['t']:6.1f} s  goal {p['waypoint'] + 1}/{p['waypoints']}  "
-            f"dist {p['distance_m']:6.2f} m  v {p['v']:+.2f} m/s  w {p['w']:+.2f} rad/s  "
+            f"dist {p['distance_m']:6.2f} m  v {p['v']:+.2f} m/s  w {p['omega']:+.2f} rad/s  "
             f"info(w): {shares or 'none'}"
         )
         if self.tty:

@@ -60,7 +60,7 @@ class Fuser(Protocol):
     def fuse(self, props: Sequence[Proposal], dt: float) -> tuple[FusedRecord, Strengths | None]:
         """Fuse this cycle's proposals (run order); ``dt`` = SIP interval (s), clipped to
         [cycle/2, 1 s]. Returns the fused record and, for strength-based methods, the
-        effective strength (s_v, s_w) of each controller (else None)."""
+        effective strength (s_v, s_omega) of each controller (else None)."""
         ...
 
     def sent(self, u: tuple[float, float]) -> None:
@@ -107,15 +107,15 @@ class InformationFuser:
         return a * a, b * b
 
     def _channels(self, props: Sequence[Proposal], dt: float) -> _Out:
-        qv, qw = self._q(dt)
-        obs_v = [(p.v, p.iv) for p in props]
-        obs_w = [(p.w, p.iw) for p in props]
+        qv, q_omega = self._q(dt)
+        obs_v = [(p.v, p.info_v) for p in props]
+        obs_omega = [(p.omega, p.info_omega) for p in props]
         out_u = [0.0, 0.0]
         out_Y = [0.0, 0.0]
         pri_u = [0.0, 0.0]
         pri_Y = [0.0, 0.0]
         p_post = [math.inf, math.inf]
-        for c, (obs, q) in enumerate(((obs_v, qv), (obs_w, qw))):
+        for c, (obs, q) in enumerate(((obs_v, qv), (obs_omega, q_omega))):
             if self._use_prior:
                 prior = predict_random_walk(self._u_prev[c], self._p_prev[c], q)
             else:
@@ -147,8 +147,8 @@ class InformationFuser:
         if self.kalman and not self._use_prior:
             # covariance form needs a finite prior: the per-channel KF handles "no prior"
             return self._channels(props, dt)
-        qv, qw = self._q(dt)
-        Q = np.diag([qv, qw])
+        qv, q_omega = self._q(dt)
+        Q = np.diag([qv, q_omega])
         u_prev = np.array(self._u_prev, dtype=float)
         if self._use_prior:
             P_prev = np.diag(self._p_prev) if self._P_mat is None else self._P_mat
@@ -157,7 +157,7 @@ class InformationFuser:
             y_pr, Y_pr = predict_random_walk_matrix(u_prev, P_prev, Q)
         else:
             y_pr, Y_pr = np.zeros(2), np.zeros((2, 2))
-        obs = [(np.array([p.v, p.w]), np.diag([p.iv, p.iw])) for p in props]
+        obs = [(np.array([p.v, p.omega]), np.diag([p.info_v, p.info_omega])) for p in props]
         if not self.kalman:
             u, Y, _ = dif_fuse_matrix(y_pr, Y_pr, obs)
             P = np.linalg.solve(Y, np.eye(2)) if np.all(np.diag(Y) > 0.0) else None
@@ -166,9 +166,9 @@ class InformationFuser:
             x_pr = P_pr @ y_pr
             u, P = kf_fuse_matrix(x_pr, P_pr, obs)
             Y = np.linalg.solve(P, np.eye(2))
-        s_v = sum(p.iv for p in props)
-        s_w = sum(p.iw for p in props)
-        uu = [float(u[0]) if s_v > 0.0 else 0.0, float(u[1]) if s_w > 0.0 else 0.0]
+        s_v = sum(p.info_v for p in props)
+        s_omega = sum(p.info_omega for p in props)
+        uu = [float(u[0]) if s_v > 0.0 else 0.0, float(u[1]) if s_omega > 0.0 else 0.0]
         self._P_mat = P
         diagY = (float(Y[0, 0]), float(Y[1, 1]))
         p_post = tuple(1.0 / d if d > 0.0 else math.inf for d in diagY)
@@ -205,11 +205,11 @@ class PriorityFuser:
         tot = [0.0, 0.0]
         for c in (0, 1):
             vals = [
-                (p.v if c == 0 else p.w, p.iv if c == 0 else p.iw, pr, st[c])
+                (p.v if c == 0 else p.omega, p.info_v if c == 0 else p.info_omega, pr, st[c])
                 for p, pr, st in zip(props, self._prio, strengths, strict=True)
             ]
             out[c], tot[c] = baselines.priority_resolve(vals)
-        info = (sum(p.iv for p in props), sum(p.iw for p in props))
+        info = (sum(p.info_v for p in props), sum(p.info_omega for p in props))
         return FusedRecord((out[0], out[1]), info, (0.0, 0.0), (0.0, 0.0), (tot[0], tot[1])), \
             strengths
 
@@ -217,8 +217,8 @@ class PriorityFuser:
         """Effective strength per controller and channel: configured x the controller's own."""
         out = []
         for p, cap in zip(props, self._strength, strict=True):
-            sv, sw = p.strength()
-            out.append((cap * sv, cap * sw))
+            s_v, s_omega = p.strength()
+            out.append((cap * s_v, cap * s_omega))
         return out
 
 
@@ -238,10 +238,10 @@ class SwitchingFuser:
     def fuse(self, props: Sequence[Proposal], dt: float) -> tuple[FusedRecord, None]:
         out = [0.0, 0.0]
         for c in (0, 1):
-            vals_u = [p.v if c == 0 else p.w for p in props]
-            vals_i = [p.iv if c == 0 else p.iw for p in props]
+            vals_u = [p.v if c == 0 else p.omega for p in props]
+            vals_i = [p.info_v if c == 0 else p.info_omega for p in props]
             out[c] = baselines.switching(list(zip(vals_u, vals_i, self._prio, strict=True)))
-        info = (sum(p.iv for p in props), sum(p.iw for p in props))
+        info = (sum(p.info_v for p in props), sum(p.info_omega for p in props))
         return FusedRecord((out[0], out[1]), info, (0.0, 0.0), (0.0, 0.0), None), None
 
 
@@ -260,10 +260,10 @@ class AverageFuser:
     def fuse(self, props: Sequence[Proposal], dt: float) -> tuple[FusedRecord, None]:
         out = [0.0, 0.0]
         for c in (0, 1):
-            vals_u = [p.v if c == 0 else p.w for p in props]
-            vals_i = [p.iv if c == 0 else p.iw for p in props]
+            vals_u = [p.v if c == 0 else p.omega for p in props]
+            vals_i = [p.info_v if c == 0 else p.info_omega for p in props]
             out[c] = baselines.average(list(zip(vals_u, vals_i, self._weight, strict=True)))
-        info = (sum(p.iv for p in props), sum(p.iw for p in props))
+        info = (sum(p.info_v for p in props), sum(p.info_omega for p in props))
         return FusedRecord((out[0], out[1]), info, (0.0, 0.0), (0.0, 0.0), None), None
 
 

@@ -2,12 +2,12 @@
 information (1/variance) of its proposal on each channel (v in m/s, omega in rad/s).
 
 A law is chosen by name from :data:`LAWS` (never by eval) and bound to its parameter values with
-:func:`make_law`, which returns a plain function ``law(distance_m, var_v, var_w) -> (Iv, Iw)``:
+:func:`make_law`, which returns a plain function ``law(distance_m, var_v, var_omega) -> (Iv, Iw)``:
 
 * ``distance_m``: the distance the controller reacts to (m), e.g. one sonar's range; None if the
   controller has none.
-* ``var_v``, ``var_w``: the controller's own estimate of its output variance ((m/s)^2, (rad/s)^2),
-  e.g. propagated from the corridor estimator; None if it has none.
+* ``var_v``, ``var_omega``: the controller's own estimate of its output variance ((m/s)^2,
+  (rad/s)^2), e.g. propagated from the corridor estimator; None if it has none.
 
 Information is in (m/s)^-2 and (rad/s)^-2. Information 0 means "no opinion" on that channel.
 Variances are floored at :data:`VAR_MIN` so that information is always finite.
@@ -55,7 +55,7 @@ def make_law(spec: LawSpec) -> LawFn:
 def _constant(p: Mapping[str, float]) -> LawFn:
     iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
 
-    def law(d, var_v, var_w):
+    def law(d, var_v, var_omega):
         return iv, iw
 
     return law
@@ -66,7 +66,7 @@ def _distance(p: Mapping[str, float]) -> LawFn:
     kv = scale * p["v_unit"] ** 2 / d_unit
     kw = scale * p["w_unit"] ** 2 / d_unit
 
-    def law(d, var_v, var_w):
+    def law(d, var_v, var_omega):
         if d is None:
             return 0.0, 0.0
         dd = d if d > d_min else d_min
@@ -80,7 +80,7 @@ def _inverse_distance(p: Mapping[str, float]) -> LawFn:
     ell, d_min = p["length"], p["d_min"]
     off = ell / p["activation"]
 
-    def law(d, var_v, var_w):
+    def law(d, var_v, var_omega):
         if d is None:
             return 0.0, 0.0
         g = ell / (d if d > d_min else d_min) - off
@@ -103,10 +103,10 @@ def _estimator(p: Mapping[str, float]) -> LawFn:
     floor2 = p["sigma_w_floor"] ** 2
     scale = p["scale"]
 
-    def law(d, var_v, var_w):
-        if var_w is None:
+    def law(d, var_v, var_omega):
+        if var_omega is None:
             return 0.0, 0.0
-        return iv, 1.0 / max(scale * var_w + floor2, VAR_MIN)
+        return iv, 1.0 / max(scale * var_omega + floor2, VAR_MIN)
 
     return law
 

@@ -6,7 +6,7 @@
    has a fresh reading (v <= blind_speed).
 2. ``bumper``: a pressed front bumper forbids v > 0.
 3. ``reverse``: v >= 0 unless reversing is allowed (no rear sensing is assumed).
-4. ``max_speed`` / ``max_turn_rate``: abs(v) <= max speed, abs(w) <= max turn rate (each also
+4. ``max_speed`` / ``max_turn_rate``: abs(v) <= max speed, abs(omega) <= max turn rate (each also
    capped by the robot model's maximum).
 
 Each name is reported only when the limit actually changed the command.
@@ -34,19 +34,19 @@ def front_distance(ranges: Sequence[float | None], front: Sequence[int]) -> floa
 
 def apply_limits(
     v: float,
-    w: float,
+    omega: float,
     obs: Observations,
     limits: LimitsSpec,
     model_max_v: float = float("inf"),
-    model_max_w: float = float("inf"),
+    model_max_omega: float = float("inf"),
     bumpers_front: int = 0,
 ) -> tuple[float, float, tuple[str, ...]]:
-    """Limit a fused command (v m/s, w rad/s) given this cycle's observations (a bundle
-    without a sonar observation counts as blind). Returns (v, w, names of the limits that
+    """Limit a fused command (v m/s, omega rad/s) given this cycle's observations (a bundle
+    without a sonar observation counts as blind). Returns (v, omega, names of the limits that
     acted)."""
     active: list[str] = []
     vmax = min(limits.max_speed_m_s, model_max_v)
-    wmax = min(limits.max_turn_rate_rad_s, model_max_w)
+    omega_max = min(limits.max_turn_rate_rad_s, model_max_omega)
     sonar = obs.sonar
     d = front_distance(sonar.fresh, sonar.ring.limit_front) if sonar is not None else None
     if d is None:
@@ -76,10 +76,10 @@ def apply_limits(
     elif v < -vmax:
         v = -vmax
         active.append("max_speed")
-    if w > wmax:
-        w = wmax
+    if omega > omega_max:
+        omega = omega_max
         active.append("max_turn_rate")
-    elif w < -wmax:
-        w = -wmax
+    elif omega < -omega_max:
+        omega = -omega_max
         active.append("max_turn_rate")
-    return v, w, tuple(active)
+    return v, omega, tuple(active)

@@ -30,7 +30,7 @@ from navfusion.controllers import CONTROLLERS, Controller, Proposal, build_contr
 from navfusion.fusers import METHODS, Fuser
 from navfusion.limits import apply_limits
 from navfusion.observations import Observations, ObservationSource, collect
-from navfusion.records import ControllerRecord, CycleRecord, FusedRecord, LoopCounters
+from navfusion.records import ControllerRecord, CycleRecord, FusedRecord, LoopCounters, Twist
 from navfusion.registry import BuildContext, Member
 from navfusion.sonar import SonarRing, SonarSource
 from navfusion.spec import FusionSpec
@@ -42,7 +42,7 @@ Timer = Callable[[], float]
 
 __all__ = [  # the records stay importable from here, where they were first defined
     "ControllerRecord", "CycleRecord", "FusedLoop", "FusedRecord", "LoopCounters", "Timer",
-    "build_loop",
+    "Twist", "build_loop",
 ]
 
 
@@ -152,11 +152,11 @@ class FusedLoop:
             clock_t=state.t,
             seq=state.seq,
             pose=(state.x, state.y, state.theta),
-            vel=(state.v, state.omega),
+            vel=Twist(state.v, state.omega),
             sonar=tuple(sonar.ranges) if sonar is not None else (),
             controllers={
                 names[k]: ControllerRecord(
-                    (p.v, p.w), (p.iv, p.iw), p.detail,
+                    Twist(p.v, p.omega), (p.info_v, p.info_omega), p.detail,
                     strengths[k] if strengths is not None else None,
                 )
                 for k, p in enumerate(props)
@@ -203,7 +203,7 @@ class FusedLoop:
 
     def _command(
         self, u: tuple[float, float], obs: Observations, state: RobotState
-    ) -> tuple[tuple[float, float], tuple[str, ...], bool]:
+    ) -> tuple[Twist, tuple[str, ...], bool]:
         """The one place the final command is formed from the fused ``u`` (v m/s, omega
         rad/s): hard limits, then the goal stop. Returns (command, limits that acted, goal
         reached). A later stage (e.g. a safety filter) goes here, after the limits."""
@@ -216,7 +216,7 @@ class FusedLoop:
         if reached:
             v, omega = 0.0, 0.0
             active = (*active, "goal_reached")
-        return (v, omega), active, reached
+        return Twist(v, omega), active, reached
 
 
 def build_loop(

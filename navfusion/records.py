@@ -5,9 +5,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from navfusion.observations import Observations
+
+
+class Twist(NamedTuple):
+    """A velocity command or measurement: v (m/s, forward) and omega (rad/s, CCW positive).
+    A plain tuple too: ``robot.set_velocity(*twist)``; the log writes it as ``[v, omega]``."""
+
+    v: float
+    omega: float
 
 
 def _f(x: float) -> float | None:
@@ -17,11 +25,12 @@ def _f(x: float) -> float | None:
 
 @dataclass(frozen=True, slots=True)
 class ControllerRecord:
-    """One controller's proposal: u = (v m/s, w rad/s), info = (Iv, Iw) in (m/s)^-2, (rad/s)^-2;
+    """One controller's proposal: u = (v m/s, omega rad/s), info = (I_v, I_omega) in (m/s)^-2,
+    (rad/s)^-2;
     ``strength`` (method ``priority`` only): the effective ARIA strength (s_v, s_w) in [0, 1] it
     entered the resolver with (configured strength x the controller's own)."""
 
-    u: tuple[float, float]
+    u: Twist
     info: tuple[float, float]
     detail: dict[str, Any] | None = None
     strength: tuple[float, float] | None = None
@@ -61,12 +70,12 @@ class CycleRecord:
 
     Attributes:
         t: s since the loop's first step; clock_t: the SIP's clock time (s); seq: SIP counter.
-        pose: odometry (x m, y m, theta rad); vel: measured (v m/s, w rad/s).
+        pose: odometry (x m, y m, theta rad); vel: measured (v m/s, omega rad/s).
         sonar: last range (m) per transducer of the ring, None where no reading yet (stale ones
             included).
         controllers: name -> proposal, in run order.
         fused: fusion output and prior; method: fusion method name.
-        cmd: (v m/s, w rad/s) to send, after limits; limits: names of the limits that acted.
+        cmd: (v m/s, omega rad/s) to send, after limits; limits: names of the limits that acted.
         goal: (x, y) m; goal_reached: within tolerance (cmd is then (0, 0)).
         stale_sonars: indices whose reading was older than the stale age (not used).
         missed_sips: SIPs missing just before this one (seq gap or time gap).
@@ -80,12 +89,12 @@ class CycleRecord:
     clock_t: float
     seq: int
     pose: tuple[float, float, float]
-    vel: tuple[float, float]
+    vel: Twist
     sonar: tuple[float | None, ...]
     controllers: dict[str, ControllerRecord]
     fused: FusedRecord
     method: str
-    cmd: tuple[float, float]
+    cmd: Twist
     limits: tuple[str, ...]
     goal: tuple[float, float]
     goal_reached: bool

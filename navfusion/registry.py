@@ -54,7 +54,7 @@ class Registry(dict[str, R], Generic[R]):
 
 
 LawFn = Callable[[float | None, float | None, float | None], tuple[float, float]]
-"""A bound covariance law: ``(distance m | None, var_v (m/s)^2 | None, var_w (rad/s)^2 | None)
+"""A bound covariance law: ``(distance m | None, var_v (m/s)^2 | None, var_omega (rad/s)^2 | None)
 -> (Iv (m/s)^-2, Iw (rad/s)^-2)``; see :mod:`navfusion.laws`."""
 
 

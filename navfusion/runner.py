@@ -188,7 +188,7 @@ def run_loop(
         header_extra: more header fields (simulation: the world geometry, the seed).
         truth: simulation only: returns ``{"true_pose": [x, y, th], "collisions": n,
             "stalled": bool}`` after each cycle.
-        progress: called once per cycle with t, waypoint, distance, v, w, info shares.
+        progress: called once per cycle with t, waypoint, distance, v, omega, info shares.
         on_event: called for every logged event (kind, t, detail), e.g. for printing.
 
     Returns:
@@ -271,7 +271,7 @@ def run_loop(
                 progress({
                     "t": t, "waypoint": wp, "waypoints": len(wps),
                     "distance_m": math.hypot(g.x - state.x, g.y - state.y),
-                    "v": rec.cmd[0], "w": rec.cmd[1], "shares": info_shares(rec_json),
+                    "v": rec.cmd.v, "omega": rec.cmd.omega, "shares": info_shares(rec_json),
                 })
             if rec.goal_reached:
                 robot.stop()

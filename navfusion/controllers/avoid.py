@@ -102,52 +102,55 @@ def avoid_law(
     n = len(front)
     nr = len(ranges)
     ds = [ranges[i] if i < nr else None for i in front]
-    ivs = [0.0] * n
-    iws = [0.0] * n
+    infos_v = [0.0] * n
+    infos_omega = [0.0] * n
     for k in range(n):
         d = ds[k]
         if d is not None:
-            ivs[k], iws[k] = law(d, None, None)
+            infos_v[k], infos_omega[k] = law(d, None, None)
     sign = prev_sign
     h = n // 2
-    d3 = ds[h - 1]
+    d3 = ds[h - 1]  # the dead-ahead pair: sonars 3 and 4 on a Pioneer
     d4 = ds[h]
-    act3 = (ivs[h - 1] > 0.0 or iws[h - 1] > 0.0) and d3 is not None and d3 < tie_break_range
-    act4 = (ivs[h] > 0.0 or iws[h] > 0.0) and d4 is not None and d4 < tie_break_range
+    lit3 = infos_v[h - 1] > 0.0 or infos_omega[h - 1] > 0.0
+    lit4 = infos_v[h] > 0.0 or infos_omega[h] > 0.0
+    act3 = lit3 and d3 is not None and d3 < tie_break_range
+    act4 = lit4 and d4 is not None and d4 < tie_break_range
     forced = 0
     if tie_break and act3 and act4:
         left = right = 0.0  # summed in the seed's order: w then v, left to right
         for k in range(h):
-            left += iws[k]
+            left += infos_omega[k]
         for k in range(h):
-            left += ivs[k]
+            left += infos_v[k]
         for k in range(h, n):
-            right += iws[k]
+            right += infos_omega[k]
         for k in range(h, n):
-            right += ivs[k]
+            right += infos_v[k]
         big = left if left > right else right
         if sign == 0 or abs(left - right) >= hysteresis * big:
             sign = 1 if left <= right else -1
         forced = sign
     elif not act3 and not act4:
         sign = 0
-    sv = sIv = sw = sIw = 0.0
+    sum_v = info_v = sum_omega = info_omega = 0.0
     for k in range(n):
-        vi, wi = table[k]
+        v_k, omega_k = table[k]
         if forced:
-            wi = forced * abs(wi)
-        iv, iw = ivs[k], iws[k]
-        sv += iv * vi
-        sIv += iv
-        sw += iw * wi
-        sIw += iw
-    v = sv / sIv if sIv > 0.0 else 0.0
-    w = sw / sIw if sIw > 0.0 else 0.0
-    st_v = st_w = None
+            omega_k = forced * abs(omega_k)
+        i_v, i_omega = infos_v[k], infos_omega[k]
+        sum_v += i_v * v_k
+        info_v += i_v
+        sum_omega += i_omega * omega_k
+        info_omega += i_omega
+    v = sum_v / info_v if info_v > 0.0 else 0.0
+    omega = sum_omega / info_omega if info_omega > 0.0 else 0.0
+    st_v = st_omega = None
     if full_info is not None:
-        st_v = _ramp_strength(max(ivs), full_info[0])
-        st_w = _ramp_strength(max(iws), full_info[1])
-    return Proposal(v, w, sIv, sIw, {"turn": forced, "iw": iws}, st_v, st_w), sign
+        st_v = _ramp_strength(max(infos_v), full_info[0])
+        st_omega = _ramp_strength(max(infos_omega), full_info[1])
+    detail = {"turn": forced, "iw": infos_omega}  # "iw": the log's key, kept for old logs
+    return Proposal(v, omega, info_v, info_omega, detail, st_v, st_omega), sign
 
 
 def _ramp_strength(i_near: float, i_full: float) -> float:

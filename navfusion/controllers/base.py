@@ -15,35 +15,35 @@ class Proposal:
 
     Attributes:
         v: proposed translational velocity (m/s).
-        w: proposed rotational velocity (rad/s, CCW positive).
-        iv: information on v, 1/sigma_v^2 ((m/s)^-2); 0 = no opinion.
-        iw: information on w, 1/sigma_w^2 ((rad/s)^-2); 0 = no opinion.
+        omega: proposed rotational velocity (rad/s, CCW positive).
+        info_v: information on v, 1/sigma_v^2 ((m/s)^-2); 0 = no opinion.
+        info_omega: information on omega, 1/sigma_omega^2 ((rad/s)^-2); 0 = no opinion.
         detail: small JSON-ready dict for telemetry (estimates, tie-break side...), or None.
-        sv, sw: the controller's own ARIA-style strength on v / omega in [0, 1] (used only by
-            the ``priority`` method, which multiplies it by the configured
+        strength_v, strength_omega: the controller's own ARIA-style strength on v / omega in
+            [0, 1] (used only by the ``priority`` method, which multiplies it by the configured
             :attr:`~navfusion.spec.ControllerSpec.strength`); None = 1 where the channel has
             information, 0 where it has none.
     """
 
     v: float
-    w: float
-    iv: float
-    iw: float
+    omega: float
+    info_v: float
+    info_omega: float
     detail: dict[str, Any] | None = None
-    sv: float | None = None
-    sw: float | None = None
+    strength_v: float | None = None
+    strength_omega: float | None = None
 
     def strength(self) -> tuple[float, float]:
-        """(s_v, s_w) in [0, 1]: :attr:`sv`/:attr:`sw`, or 1/0 from the information when unset;
-        always 0 on a channel without information."""
-        sv = (1.0 if self.sv is None else self.sv) if self.iv > 0.0 else 0.0
-        sw = (1.0 if self.sw is None else self.sw) if self.iw > 0.0 else 0.0
-        return sv, sw
+        """(s_v, s_omega) in [0, 1]: :attr:`strength_v`/:attr:`strength_omega`, or 1/0 from the
+        information when unset; always 0 on a channel without information."""
+        s_v = self.strength_v if self.strength_v is not None else 1.0
+        s_omega = self.strength_omega if self.strength_omega is not None else 1.0
+        return (s_v if self.info_v > 0.0 else 0.0), (s_omega if self.info_omega > 0.0 else 0.0)
 
     @property
     def active(self) -> bool:
         """True if the proposal carries information on either channel."""
-        return self.iv > 0.0 or self.iw > 0.0
+        return self.info_v > 0.0 or self.info_omega > 0.0
 
 
 SILENT = Proposal(0.0, 0.0, 0.0, 0.0)

@@ -144,16 +144,16 @@ _MIN_BASE2 = 1e-6
 """Smallest squared separation (m^2) of a side's two compensated echo points in the variance."""
 
 
-def _to_now(px: float, py: float, age: float, v: float, w: float) -> tuple[float, float]:
+def _to_now(px: float, py: float, age: float, v: float, omega: float) -> tuple[float, float]:
     """Robot-frame point (m) seen ``age`` s ago, in the robot frame now, for a robot that moved
-    at constant v (m/s), w (rad/s) since (exact arc)."""
+    at constant v (m/s), omega (rad/s) since (exact arc)."""
     if age <= 0.0:
         return px, py
-    dpsi = w * age
+    dpsi = omega * age
     if abs(dpsi) < 1e-9:
         dx, dy = v * age, 0.5 * v * age * dpsi
     else:
-        dx, dy = v * math.sin(dpsi) / w, v * (1.0 - math.cos(dpsi)) / w
+        dx, dy = v * math.sin(dpsi) / omega, v * (1.0 - math.cos(dpsi)) / omega
     qx, qy = px - dx, py - dy
     c, s = math.cos(dpsi), math.sin(dpsi)
     return c * qx + s * qy, -s * qx + c * qy
@@ -173,7 +173,7 @@ def estimate_corridor(
     *,
     ages: Sequence[float] | None = None,
     v: float = 0.0,
-    w: float = 0.0,
+    omega: float = 0.0,
     sigma_t: float = 0.0,
 ) -> CorridorEstimate | None:
     """Offset and heading in a straight corridor from the four side ranges (m), or None when no
@@ -181,7 +181,7 @@ def estimate_corridor(
 
     ``ages``: how long before the estimate time each reading (same order: left front, left rear,
     right front, right rear) was taken (s, >= 0); None = all simultaneous. The readings are
-    brought to the estimate time with the robot's current ``v`` (m/s) and ``w`` (rad/s) (see
+    brought to the estimate time with the robot's current ``v`` (m/s) and ``omega`` (rad/s) (see
     the module doc); ``sigma_t`` (s) is the std of each age, added to the variances.
     """
     if r_lf is None or r_lr is None or r_rf is None or r_rr is None:
@@ -194,7 +194,7 @@ def estimate_corridor(
     if ages is None:
         pts = list(zip(xs, ys, strict=True))
     else:
-        pts = [_to_now(xs[k], ys[k], ages[k], v, w) for k in range(4)]
+        pts = [_to_now(xs[k], ys[k], ages[k], v, omega) for k in range(4)]
     (lfx, lfy), (lrx, lry), (rfx, rfy), (rrx, rry) = pts
     if lfx <= lrx or rfx <= rrx:
         return None  # the robot moved more than the baseline between a pair's readings
@@ -202,12 +202,13 @@ def estimate_corridor(
     th_l = -math.atan2(lfy - lry, lfx - lrx)
     th_r = -math.atan2(rfy - rry, rfx - rrx)
     s2 = [(sigma_r0 + sigma_r_rel * r) ** 2 for r in rs]
-    if sigma_t > 0.0 and (v != 0.0 or w != 0.0):
-        # cross-wall rate of each echo point (m/s): n . dP/dt with dP/dt = (-v + w y, -w x)
+    if sigma_t > 0.0 and (v != 0.0 or omega != 0.0):
+        # cross-wall rate of each echo point (m/s): n . dP/dt with dP/dt = (-v + omega y,
+        # -omega x)
         # in the robot frame and the wall normal n = (sin th, cos th) (sign irrelevant)
         s0, c0 = math.sin(0.5 * (th_l + th_r)), math.cos(0.5 * (th_l + th_r))
         for k, (px, py) in enumerate(pts):
-            rate = s0 * (-v + w * py) - c0 * w * px
+            rate = s0 * (-v + omega * py) - c0 * omega * px
             s2[k] += (rate * sigma_t) ** 2
     # a side's heading error is its points' cross-wall errors over their separation, which the
     # compensation shortens (front reading older) or lengthens (rear reading older)
@@ -234,7 +235,7 @@ def estimate_corridor(
 
 
 def corridor_law(x_t: float, th_t: float, v: float, k_theta: float, k_x: float) -> float:
-    """w (rad/s) = -k_theta tanh(th_t) - k_x v x_t sinc(th_t); x_t m, th_t rad, v m/s."""
+    """omega (rad/s) = -k_theta tanh(th_t) - k_x v x_t sinc(th_t); x_t m, th_t rad, v m/s."""
     sinc = math.sin(th_t) / th_t if abs(th_t) > 1e-9 else 1.0
     return -k_theta * math.tanh(th_t) - k_x * v * x_t * sinc
 
@@ -280,17 +281,17 @@ class CorridorController:
             r[idx[0]], r[idx[1]], r[idx[2]], r[idx[3]],
             self.geom, g["max_side_range"], g["max_heading"], g["max_disagree"],
             g["sigma_r0"], g["sigma_r_rel"],
-            ages=ages, v=state.v, w=state.omega, sigma_t=g["sigma_t"],
+            ages=ages, v=state.v, omega=state.omega, sigma_t=g["sigma_t"],
         )
         if est is None:
             return SILENT
         v = state.v if state.v > 0.0 else 0.0
-        w = corridor_law(est.x_t, est.th_t, v, g["k_theta"], g["k_x"])
-        var_w = g["k_theta"] ** 2 * est.var_th + (g["k_x"] * v) ** 2 * est.var_x
-        iv, iw = self.law(min(est.d_left, est.d_right), None, var_w)
+        omega = corridor_law(est.x_t, est.th_t, v, g["k_theta"], g["k_x"])
+        var_omega = g["k_theta"] ** 2 * est.var_th + (g["k_x"] * v) ** 2 * est.var_x
+        info_v, info_omega = self.law(min(est.d_left, est.d_right), None, var_omega)
         return Proposal(
-            g["v_cruise"], w, iv, iw, {"x_t": est.x_t, "th_t": est.th_t},
-            confidence(iv, self.i_ref[0]), confidence(iw, self.i_ref[1]),
+            g["v_cruise"], omega, info_v, info_omega, {"x_t": est.x_t, "th_t": est.th_t},
+            confidence(info_v, self.i_ref[0]), confidence(info_omega, self.i_ref[1]),
         )
 
     def reset(self) -> None:

@@ -44,7 +44,7 @@ def goal_law(
 ) -> tuple[float, float, float, float]:
     """The position law. Pose (m, m, rad), goal (m), gains (m/s, 1/s, m), tolerance (m).
 
-    Returns (v m/s, w rad/s, rho m, alpha rad); (0, 0) once rho <= tolerance.
+    Returns (v m/s, omega rad/s, rho m, alpha rad); (0, 0) once rho <= tolerance.
     """
     dx = gx - x
     dy = gy - y
@@ -57,8 +57,8 @@ def goal_law(
     v = v_max * th * ca
     if v < 0.0:
         v = 0.0
-    w = k_w * alpha + v * math.sin(alpha) / rho
-    return v, w, rho, alpha
+    omega = k_w * alpha + v * math.sin(alpha) / rho
+    return v, omega, rho, alpha
 
 
 class GoalController:
@@ -79,12 +79,12 @@ class GoalController:
         self.tolerance = float(tolerance_m)
 
     def propose(self, state: RobotState, obs: Observations) -> Proposal:
-        v, w, rho, alpha = goal_law(
+        v, omega, rho, alpha = goal_law(
             state.x, state.y, state.theta, self.goal[0], self.goal[1],
             self.v_max, self.k_w, self.rho0, self.tolerance,
         )
-        iv, iw = self.law(rho, None, None)
-        return Proposal(v, w, iv, iw, {"rho": rho, "alpha": alpha})
+        info_v, info_omega = self.law(rho, None, None)
+        return Proposal(v, omega, info_v, info_omega, {"rho": rho, "alpha": alpha})
 
     def reset(self) -> None:
         """Nothing to forget."""

@@ -72,52 +72,52 @@ def test_each_obstacle_sonar_turns_away(i):
     """An echo on sonar i alone makes w turn away from that sonar's heading."""
     p, _ = avoid_law(ranges_with(**{f"s{i}": 0.7}), TABLE, ID_LAW)
     heading = P.sonar_poses[i].heading_rad
-    assert p.iw > 0.0
-    assert p.w * heading < 0.0
+    assert p.info_omega > 0.0
+    assert p.omega * heading < 0.0
     assert p.v == pytest.approx(TABLE[i - 1][0])
 
 
 def test_free_space_avoid_is_silent_with_the_ramp_but_not_with_the_seed_law():
     p, _ = avoid_law(ranges_with(), TABLE, ID_LAW)
-    assert (p.iv, p.iw) == (0.0, 0.0)
+    assert (p.info_v, p.info_omega) == (0.0, 0.0)
     p, _ = avoid_law(ranges_with(), TABLE, make_law(LawSpec("distance", {})))
-    assert p.iv > 0.0
+    assert p.info_v > 0.0
     assert p.v == pytest.approx(0.12)  # the seed's free-space pull (navigation-fusion.md §8.3)
 
 
 def test_avoid_fusion_weights_closer_sonars_more():
     p, _ = avoid_law(ranges_with(s2=0.5, s5=1.2), TABLE, ID_LAW)
-    assert p.w < 0.0  # the closer obstacle on the left wins: turn right
+    assert p.omega < 0.0  # the closer obstacle on the left wins: turn right
 
 
 def test_dead_ahead_tie_break_does_not_cancel():
     r = ranges_with(s3=0.8, s4=0.8)
     off, _ = avoid_law(r, TABLE, ID_LAW, tie_break=False)
-    assert abs(off.w) < 1e-9  # the seed's symmetric cancellation
+    assert abs(off.omega) < 1e-9  # the seed's symmetric cancellation
     on, sign = avoid_law(r, TABLE, ID_LAW, tie_break=True)
-    assert abs(on.w) > 2.0
+    assert abs(on.omega) > 2.0
     assert sign != 0
     # more obstacle on the left (sonar 2 too) -> turn right
     p, sign = avoid_law(ranges_with(s2=0.9, s3=0.8, s4=0.8), TABLE, ID_LAW)
-    assert p.w < -1.0
+    assert p.omega < -1.0
     assert sign == -1
 
 
 def test_tie_break_hysteresis_keeps_the_side_then_resets():
     ctrl = AvoidController(ControllerSpec("avoid", LawSpec("inverse_distance", {})), P2DX_RING)
     first = propose(ctrl, make_state(), ranges_with(s3=0.8, s4=0.8))
-    side = 1 if first.w > 0 else -1
+    side = 1 if first.omega > 0 else -1
     # the other side becomes slightly (< 30 %) more cluttered: keep the choice
     worse = "s4" if side < 0 else "s3"
     r = dict(s3=0.8, s4=0.8)
     r[worse] = 0.75
     again = propose(ctrl, make_state(), ranges_with(**r))
-    assert again.w * side > 0
+    assert again.omega * side > 0
     # much more cluttered on the chosen side: switch
     r = {"s3": 0.8, "s4": 0.8, ("s1" if side > 0 else "s6"): 0.3,
          ("s2" if side > 0 else "s5"): 0.3}
     switched = propose(ctrl, make_state(), ranges_with(**r))
-    assert switched.w * side < 0
+    assert switched.omega * side < 0
     propose(ctrl, make_state(), ranges_with())
     assert ctrl.sign == 0
 
@@ -137,10 +137,10 @@ def test_corridor_inactive_without_corridor():
     assert estimate_corridor(None, 1.0, 1.0, 1.0) is None
     ctrl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
     p = propose(ctrl, make_state(v=0.3), ranges_with())
-    assert (p.iv, p.iw) == (0.0, 0.0)
+    assert (p.info_v, p.info_omega) == (0.0, 0.0)
     world = World(segments=[((-10, 1.0), (10, 1.0)), ((-10, -1.0), (10, -1.0))])
     p = propose(ctrl, make_state(v=0.3), world.ranges(0, 0, math.radians(40)))
-    assert (p.iv, p.iw) == (0.0, 0.0)  # heading error beyond 30 deg
+    assert (p.info_v, p.info_omega) == (0.0, 0.0)  # heading error beyond 30 deg
 
 
 def test_corridor_law_steers_back_to_the_axis():
@@ -148,13 +148,13 @@ def test_corridor_law_steers_back_to_the_axis():
     ctrl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
     x, y, th, v, dt = 0.0, 0.45, 0.0, 0.3, 0.1
     p = propose(ctrl, make_state(x=x, y=y, theta=th, v=v), world.ranges(x, y, th))
-    assert p.w < 0.0  # left of the axis -> turn right
-    assert p.iw > 0.0
+    assert p.omega < 0.0  # left of the axis -> turn right
+    assert p.info_omega > 0.0
     for _ in range(400):
         p = propose(ctrl, make_state(x=x, y=y, theta=th, v=v), world.ranges(x, y, th))
         x += v * math.cos(th) * dt
         y += v * math.sin(th) * dt
-        th += p.w * dt
+        th += p.omega * dt
     assert abs(y) < 0.03
     assert abs(th) < 0.02
 

@@ -58,7 +58,7 @@ def _estimate(st, compensate: bool = True, **kw):
     if not compensate:
         return estimate_corridor(*r, **kw)
     ages = [st.t - st.sonar_time[i] for i in PAIRS]
-    return estimate_corridor(*r, ages=ages, v=st.v, w=st.omega, **kw)
+    return estimate_corridor(*r, ages=ages, v=st.v, omega=st.omega, **kw)
 
 
 # one full period of the SIP x ring phase: lcm(100 ms, 320 ms) = 1.6 s = 16 SIPs
@@ -117,7 +117,7 @@ def test_the_disagreement_gate_no_longer_silences_the_corridor_at_cruise(v):
         for t in PHASES:
             st = p2os_state(t, 0.15, math.radians(deg), v, 0.0)
             p = ctrl.propose(st, observe(st))
-            assert p.iw > 0.0, (deg, t)
+            assert p.info_omega > 0.0, (deg, t)
             assert math.degrees(p.detail["th_t"]) == pytest.approx(deg, abs=1.0)
             assert p.detail["x_t"] == pytest.approx(0.15, abs=0.01)
     silenced = sum(
@@ -174,18 +174,18 @@ def test_a_shortened_baseline_costs_information():
 def test_old_readings_silence_the_corridor():
     ctrl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
     st = p2os_state(10.0, 0.1, 0.05, 0.3, 0.0)
-    assert ctrl.propose(st, observe(st)).iw > 0.0
+    assert ctrl.propose(st, observe(st)).info_omega > 0.0
     times = list(st.sonar_time)
     times[8] = st.t - 0.6  # beyond max_age (0.5 s)
     old = make_state(t=st.t, y=0.1, theta=0.05, v=0.3, ranges=st.sonar_range, sonar_time=times)
-    assert ctrl.propose(old, observe(old)).iw == 0.0
+    assert ctrl.propose(old, observe(old)).info_omega == 0.0
 
 
 def test_simultaneous_readings_are_unchanged():
     """Without ages (or all at the state's time) the estimator is the simultaneous one."""
     r = WALLS.ranges(0.0, 0.2, 0.1)
     a = estimate_corridor(r[0], r[15], r[7], r[8])
-    b = estimate_corridor(r[0], r[15], r[7], r[8], ages=[0.0] * 4, v=0.5, w=0.2)
+    b = estimate_corridor(r[0], r[15], r[7], r[8], ages=[0.0] * 4, v=0.5, omega=0.2)
     assert a == b
     assert a.th_t == pytest.approx(0.1, abs=1e-12)
     assert a.x_t == pytest.approx(0.2, abs=1e-12)

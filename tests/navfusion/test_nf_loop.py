@@ -101,8 +101,8 @@ def test_wall_ahead_slows_and_turns():
     for k in range(10):
         a = loop.step(make_state(theta=0.05, t=0.1 * k, seq=k + 1, v=0.3, ranges=r))
         b = free.step(make_state(theta=0.05, t=0.1 * k, seq=k + 1, v=0.3))
-    assert a.cmd[0] < 0.5 * b.cmd[0]
-    assert abs(a.cmd[1]) > 0.5
+    assert a.cmd.v < 0.5 * b.cmd.v
+    assert abs(a.cmd.omega) > 0.5
     # the avoid controller (v_i = 0.04 m/s for sonars 3, 4) slowed it, not only the limiter
     assert a.fused.u[0] < 0.5 * b.fused.u[0]
 
@@ -173,7 +173,7 @@ def test_goal_reached_stops_and_set_goal_moves_on():
     loop.set_goal(3.0, 0.0)
     assert not loop.goal_reached(st)
     rec = loop.step(make_state(x=0.9, y=0.05, t=0.1, seq=2))
-    assert rec.cmd[0] > 0.0
+    assert rec.cmd.v > 0.0
     assert rec.goal == (3.0, 0.0)
 
 
@@ -183,9 +183,9 @@ def test_prior_smooths_the_command():
     memoryless = build_loop(_spec(prior="none"), P, (10.0, 0.0), 0.1)
     a = rw.step(make_state())
     b = memoryless.step(make_state())
-    assert 0.0 < a.cmd[0] < 0.5 * b.cmd[0]
-    vs = [rw.step(make_state(t=0.1 * k, seq=k + 2)).cmd[0] for k in range(60)]
-    assert vs[-1] == pytest.approx(b.cmd[0], rel=1e-3)
+    assert 0.0 < a.cmd.v < 0.5 * b.cmd.v
+    vs = [rw.step(make_state(t=0.1 * k, seq=k + 2)).cmd.v for k in range(60)]
+    assert vs[-1] == pytest.approx(b.cmd.v, rel=1e-3)
     assert all(y >= x - 1e-12 for x, y in zip(vs, vs[1:], strict=False))
 
 
@@ -203,7 +203,7 @@ def test_baselines():
 def test_switching_method_in_the_loop():
     loop = build_loop(_spec(method="switching"), P, (5.0, 0.0), 0.1)
     rec = loop.step(make_state(ranges=ranges_with(s1=0.8)))
-    assert rec.cmd[1] == pytest.approx(rec.controllers["avoid"].u[1])  # avoid outranks goal
+    assert rec.cmd.omega == pytest.approx(rec.controllers["avoid"].u[1])  # avoid outranks goal
     rec = loop.step(make_state(t=0.1, seq=2))
     assert rec.cmd == pytest.approx(rec.controllers["goal"].u)
 

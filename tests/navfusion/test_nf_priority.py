@@ -85,12 +85,12 @@ def test_avoid_strength_is_its_activation__g():
     for d in (0.2, 0.5, 0.8, 1.0, 1.4, 1.6, 4.0):
         p = propose(ctl, make_state(), ranges_with(s2=d))
         expect = min(1.0, _g(d, 1.5) / g_full)
-        assert p.sv == pytest.approx(expect)
-        assert p.sw == pytest.approx(expect)
+        assert p.strength_v == pytest.approx(expect)
+        assert p.strength_omega == pytest.approx(expect)
     assert propose(ctl, make_state(), ranges_with(s2=1.6)).strength() == (0.0, 0.0)
     # nearest obstacle counts: a far one on another sonar does not dilute it
-    a = propose(ctl, make_state(), ranges_with(s2=0.8)).sw
-    b = propose(ctl, make_state(), ranges_with(s2=0.8, s6=1.4)).sw
+    a = propose(ctl, make_state(), ranges_with(s2=0.8)).strength_omega
+    b = propose(ctl, make_state(), ranges_with(s2=0.8, s6=1.4)).strength_omega
     assert a == pytest.approx(b)
 
 
@@ -98,22 +98,22 @@ def test_avoid_strength_with_the_seed_distance_law_never_vanishes():
     spec = ControllerSpec("avoid", LawSpec("distance", {}), {"tie_break": 0.0})
     ctl = AvoidController(spec, P2DX_RING)
     p = propose(ctl, make_state(), ranges_with())  # free space: 5 m on every sonar
-    assert p.sw == pytest.approx(0.5 / 5.0)  # strength_full / d
+    assert p.strength_omega == pytest.approx(0.5 / 5.0)  # strength_full / d
 
 
 def test_corridor_strength_is_the_estimator_confidence():
     ctl = CorridorController(ControllerSpec("corridor", LawSpec("estimator", {})), P)
     r = ranges_with(s0=0.86, s15=0.86, s7=0.86, s8=0.86)
     p = propose(ctl, make_state(v=0.3), r)
-    assert p.iw > 0
-    assert p.sw == pytest.approx(p.iw / (p.iw + 1 / 0.3**2))
-    assert p.sv == pytest.approx(p.iv / (p.iv + 1 / 0.05**2))
-    assert 0.8 < p.sw < 1.0
-    assert p.sv < 0.1
+    assert p.info_omega > 0
+    assert p.strength_omega == pytest.approx(p.info_omega / (p.info_omega + 1 / 0.3**2))
+    assert p.strength_v == pytest.approx(p.info_v / (p.info_v + 1 / 0.05**2))
+    assert 0.8 < p.strength_omega < 1.0
+    assert p.strength_v < 0.1
     # noisier sonars (larger range noise) -> less confident
     noisy = CorridorController(
         ControllerSpec("corridor", LawSpec("estimator", {}), {"sigma_r0": 0.05}), P)
-    assert propose(noisy, make_state(v=0.3), r).sw < p.sw
+    assert propose(noisy, make_state(v=0.3), r).strength_omega < p.strength_omega
     assert propose(ctl, make_state(), ranges_with()).strength() == (0.0, 0.0)  # no corridor
 
 
@@ -188,9 +188,9 @@ def test_tie_break_only_near_with_an_always_on_law():
     ctl = AvoidController(spec, P2DX_RING)
     free = propose(ctl, make_state(), ranges_with())
     assert free.detail["turn"] == 0
-    assert free.w == pytest.approx(0.0, abs=1e-9)
+    assert free.omega == pytest.approx(0.0, abs=1e-9)
     near = propose(ctl, make_state(), ranges_with(s3=0.8, s4=0.8))
     assert near.detail["turn"] != 0
-    assert abs(near.w) > 0.5
+    assert abs(near.omega) > 0.5
     law = make_law(LawSpec("distance", {}))
     assert law(5.0, None, None)[1] > 0.0
