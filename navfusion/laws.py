@@ -2,12 +2,12 @@
 information (1/variance) of its proposal on each channel (v in m/s, omega in rad/s).
 
 A law is chosen by name from :data:`LAWS` (never by eval) and bound to its parameter values with
-:func:`make_law`, which returns a plain function ``law(distance_m, var_v, var_w) -> (Iv, Iw)``:
+:func:`make_law`, which returns a plain function ``law(distance_m, var_v, var_omega) -> (Iv, Iw)``:
 
 * ``distance_m``: the distance the controller reacts to (m), e.g. one sonar's range; None if the
   controller has none.
-* ``var_v``, ``var_w``: the controller's own estimate of its output variance ((m/s)^2, (rad/s)^2),
-  e.g. propagated from the corridor estimator; None if it has none.
+* ``var_v``, ``var_omega``: the controller's own estimate of its output variance ((m/s)^2,
+  (rad/s)^2), e.g. propagated from the corridor estimator; None if it has none.
 
 Information is in (m/s)^-2 and (rad/s)^-2. Information 0 means "no opinion" on that channel.
 Variances are floored at :data:`VAR_MIN` so that information is always finite.
@@ -16,14 +16,14 @@ Variances are floored at :data:`VAR_MIN` so that information is always finite.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
-from navfusion.config import LawInfo, LawSpec, Param, resolved
+from navfusion.fields import Param
+from navfusion.registry import LawFn, LawInfo, Registry, describe_params
+from navfusion.spec import LawSpec, resolved
 
 VAR_MIN = 1e-12
 """Smallest variance any law returns (its information is then 1e12)."""
-
-LawFn = Callable[[float | None, float | None, float | None], tuple[float, float]]
 
 _SIGMA_V = Param(
     "sigma_v", 0.05, "m/s", 1e-4, math.inf,
@@ -34,14 +34,98 @@ _SIGMA_W = Param(
     "standard deviation of the omega proposal; inf = no opinion on omega",
 )
 
-LAWS: dict[str, LawInfo] = {
-    "constant": LawInfo(
+
+
+def _info(sigma: float) -> float:
+    """1/sigma^2 with sigma = inf -> 0 (no opinion)."""
+    if math.isinf(sigma):
+        return 0.0
+    return 1.0 / max(sigma * sigma, VAR_MIN)
+
+
+def make_law(spec: LawSpec) -> LawFn:
+    """Bind a law to its parameters; raise ValueError naming the law if it is unknown."""
+    info = LAWS.get(spec.name)
+    if info is None:
+        raise ValueError(f"unknown covariance law {spec.name!r}; known: {', '.join(LAWS)}")
+    assert info.factory is not None, info.name
+    return info.factory(resolved(info.params, spec.params))
+
+
+def _constant(p: Mapping[str, float]) -> LawFn:
+    iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
+
+    def law(d, var_v, var_omega):
+        return iv, iw
+
+    return law
+
+
+def _distance(p: Mapping[str, float]) -> LawFn:
+    d_unit, d_min, scale = p["d_unit"], p["d_min"], p["scale"]
+    kv = scale * p["v_unit"] ** 2 / d_unit
+    kw = scale * p["w_unit"] ** 2 / d_unit
+
+    def law(d, var_v, var_omega):
+        if d is None:
+            return 0.0, 0.0
+        dd = d if d > d_min else d_min
+        return 1.0 / max(kv * dd, VAR_MIN), 1.0 / max(kw * dd, VAR_MIN)
+
+    return law
+
+
+def _inverse_distance(p: Mapping[str, float]) -> LawFn:
+    iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
+    ell, d_min = p["length"], p["d_min"]
+    off = ell / p["activation"]
+
+    def law(d, var_v, var_omega):
+        if d is None:
+            return 0.0, 0.0
+        g = ell / (d if d > d_min else d_min) - off
+        if g <= 0.0:
+            return 0.0, 0.0
+        return g * iv, g * iw
+
+    return law
+
+
+def _inverse_distance_check(p: Mapping[str, float]) -> tuple[str, str] | None:
+    """d_min must lie below the activation distance (else the ramp is empty)."""
+    if p["d_min"] >= p["activation"]:
+        return "d_min", f"{p['d_min']:g} m must be below activation {p['activation']:g} m"
+    return None
+
+
+def _estimator(p: Mapping[str, float]) -> LawFn:
+    iv = _info(p["sigma_v"])
+    floor2 = p["sigma_w_floor"] ** 2
+    scale = p["scale"]
+
+    def law(d, var_v, var_omega):
+        if var_omega is None:
+            return 0.0, 0.0
+        return iv, 1.0 / max(scale * var_omega + floor2, VAR_MIN)
+
+    return law
+
+
+
+
+LAWS: Registry[LawInfo] = Registry("covariance law")
+"""Every covariance law by name: one ``LAWS.register(...)`` per law."""
+
+LAWS.register(LawInfo(
         "constant",
         "Fixed standard deviations: Iv = 1/sigma_v^2, Iw = 1/sigma_w^2, whatever the state. "
         "Default for the goal controller (navigation-fusion.md §7).",
         (_SIGMA_V, _SIGMA_W),
-    ),
-    "distance": LawInfo(
+
+        factory=_constant,
+))
+
+LAWS.register(LawInfo(
         "distance",
         "The seed's law (§4.2): variance = the measured distance, in the seed's units. "
         "var_v = scale * (d/d_unit) * v_unit^2 and var_w = scale * (d/d_unit) * w_unit^2, i.e. "
@@ -62,8 +146,11 @@ LAWS: dict[str, LawInfo] = {
                 "reading (unlike inverse_distance's 0.15 m, which caps the information)",
             ),
         ),
-    ),
-    "inverse_distance": LawInfo(
+
+        factory=_distance,
+))
+
+LAWS.register(LawInfo(
         "inverse_distance",
         "Information ramp (navigation-fusion.md §7): I = g(d) * (1/sigma_v^2, 1/sigma_w^2) with "
         "g(d) = max(0, length/max(d, d_min) - length/activation) (dimensionless). Zero at and "
@@ -80,8 +167,12 @@ LAWS: dict[str, LawInfo] = {
             ),
             Param("length", 1.0, "m", 1e-3, 100.0, "length scale l of g(d)"),
         ),
-    ),
-    "estimator": LawInfo(
+
+        factory=_inverse_distance,
+        check=_inverse_distance_check,
+))
+
+LAWS.register(LawInfo(
         "estimator",
         "From the controller's own estimator: var_w = scale * var_est_w + sigma_w_floor^2 "
         "(the corridor estimator propagates sonar noise through its law, §7); "
@@ -95,84 +186,9 @@ LAWS: dict[str, LawInfo] = {
             ),
             Param("scale", 1.0, "", 1e-6, 1e6, "multiplier on the estimator's variance"),
         ),
-    ),
-}
 
-
-def _info(sigma: float) -> float:
-    """1/sigma^2 with sigma = inf -> 0 (no opinion)."""
-    if math.isinf(sigma):
-        return 0.0
-    return 1.0 / max(sigma * sigma, VAR_MIN)
-
-
-def make_law(spec: LawSpec) -> LawFn:
-    """Bind a law to its parameters; raise ValueError naming the law if it is unknown."""
-    info = LAWS.get(spec.name)
-    if info is None:
-        raise ValueError(f"unknown covariance law {spec.name!r}; known: {', '.join(LAWS)}")
-    p = resolved(info.params, spec.params)
-    return _FACTORIES[spec.name](p)
-
-
-def _constant(p: Mapping[str, float]) -> LawFn:
-    iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
-
-    def law(d, var_v, var_w):
-        return iv, iw
-
-    return law
-
-
-def _distance(p: Mapping[str, float]) -> LawFn:
-    d_unit, d_min, scale = p["d_unit"], p["d_min"], p["scale"]
-    kv = scale * p["v_unit"] ** 2 / d_unit
-    kw = scale * p["w_unit"] ** 2 / d_unit
-
-    def law(d, var_v, var_w):
-        if d is None:
-            return 0.0, 0.0
-        dd = d if d > d_min else d_min
-        return 1.0 / max(kv * dd, VAR_MIN), 1.0 / max(kw * dd, VAR_MIN)
-
-    return law
-
-
-def _inverse_distance(p: Mapping[str, float]) -> LawFn:
-    iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
-    ell, d_min = p["length"], p["d_min"]
-    off = ell / p["activation"]
-
-    def law(d, var_v, var_w):
-        if d is None:
-            return 0.0, 0.0
-        g = ell / (d if d > d_min else d_min) - off
-        if g <= 0.0:
-            return 0.0, 0.0
-        return g * iv, g * iw
-
-    return law
-
-
-def _estimator(p: Mapping[str, float]) -> LawFn:
-    iv = _info(p["sigma_v"])
-    floor2 = p["sigma_w_floor"] ** 2
-    scale = p["scale"]
-
-    def law(d, var_v, var_w):
-        if var_w is None:
-            return 0.0, 0.0
-        return iv, 1.0 / max(scale * var_w + floor2, VAR_MIN)
-
-    return law
-
-
-_FACTORIES: dict[str, Callable[[Mapping[str, float]], LawFn]] = {
-    "constant": _constant,
-    "distance": _distance,
-    "inverse_distance": _inverse_distance,
-    "estimator": _estimator,
-}
+        factory=_estimator,
+))
 
 
 def describe_laws() -> str:
@@ -180,9 +196,5 @@ def describe_laws() -> str:
     lines: list[str] = []
     for law in LAWS.values():
         lines.append(f"{law.name}: {law.doc}")
-        for prm in law.params:
-            lines.append(
-                f"    {prm.name} = {prm.default:g} {prm.unit}  "
-                f"[{prm.min:g}, {prm.max:g}]  {prm.doc}"
-            )
+        lines.extend(describe_params(law.params))
     return "\n".join(lines)
