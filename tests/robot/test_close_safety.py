@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -111,6 +112,50 @@ def test_an_interrupt_at_any_call_of_close_still_stops_and_closes(after):
     while _check_interrupt_at(nth, after):
         nth += 1
     assert nth > 4  # four closing packets and the port's close were each interrupted
+
+
+def _ctrl_c_after(delay_s: float) -> threading.Thread:
+    """A real SIGINT to this process ``delay_s`` s from now (what a Ctrl-C delivers)."""
+    main = threading.main_thread()
+
+    def fire():
+        time.sleep(delay_s)  # the timing being swept, not a wait for a result
+        if main.is_alive():
+            os.kill(os.getpid(), signal.SIGINT)
+
+    t = threading.Thread(target=fire, daemon=True)
+    t.start()
+    return t
+
+
+@pytest.mark.slow
+def test_a_ctrl_c_at_any_moment_of_close_still_stops_and_closes():
+    """Real SIGINTs swept across close(): wherever one lands, the mock ends up with the
+    closing packets, motors off and the connection closed (after the exit hooks), and the
+    KeyboardInterrupt reaches the caller."""
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    interrupted = 0
+    sweep = 12
+    for k in range(sweep):
+        bot = MockRobot(profile="p2os")
+        r = Robot.connect(ThreadLink(bot), handle_sigterm=False)
+        r.enable_motors()
+        r.set_velocity(0.2, 0.0)
+        r.wait_sip()
+        fired = _ctrl_c_after(k * 0.004)  # 0..44 ms: close() joins the reader (50 ms slices)
+        try:
+            try:
+                r.close()
+            finally:
+                fired.join(2.0)  # the SIGINT lands now at the latest
+                time.sleep(0)  # ... and is handled at this bytecode boundary
+        except KeyboardInterrupt:
+            interrupted += 1
+        close_all_at_exit()
+        wait_for(lambda bot=bot: _tail(bot) == CLOSING, 3.0, f"closing packets (sweep {k})")
+        wait_for(lambda bot=bot: not bot.motors_enabled and not bot.is_open, 3.0, "mock closed")
+        assert r.closed
+    assert interrupted == sweep  # and a Ctrl-C during close() is delivered, never swallowed
 
 
 _SIGTERM_CHILD = """
