@@ -89,6 +89,26 @@ def test_run_with_port_mock_uses_the_in_process_mock_in_real_time(tmp_path):
     assert "goal" in prog[0]
 
 
+@pytest.mark.slow
+def test_run_on_a_mock_url_goes_the_same_way_as_any_port(tmp_path):
+    """``mock://`` is opened like any other port; the mission's world and start pose reach
+    the mock, and the truth it tells (SimulatedTransport) is in the log."""
+    log = tmp_path / "u.jsonl"
+    r = CliRunner().invoke(cli, ["run", "paper", "--port", "mock://?profile=mobilesim&seed=3",
+                                 "--goal", "0.5,0.1,0.15", "--log", str(log)])
+    assert r.exit_code == 0, r.output
+    recs = [json.loads(ln) for ln in log.read_text().splitlines()]
+    head = recs[0]
+    assert head["simulation"]["profile"] == "mobilesim"
+    assert head["simulation"]["clock"] == "real time"
+    assert head["simulation"]["seed"] == 3  # the URL's seed wins over the mission's
+    assert head["world_geometry"]["name"] == "paper"  # the mission's world
+    cycles = [c for c in recs if c["type"] == "cycle"]
+    assert cycles
+    assert all("true_pose" in c for c in cycles)
+    assert recs[-1]["outcome"] == "goal_reached"
+
+
 def test_run_exits_3_when_the_robot_cannot_be_reached(tmp_path):
     r = CliRunner().invoke(cli, ["run", "paper", "--port", str(tmp_path / "no-such-tty")])
     assert r.exit_code == 3
