@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import struct
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -390,12 +389,10 @@ class MockRobot:
 
     def _c_seto(self, cp: CommandPacket) -> None:
         self.drive.reset_odometry()
-        if cp.value is None or len(cp.extra) < 4 or not self.profile.seto_with_pose:
+        pose = cp.pose_args if self.profile.seto_with_pose else None
+        if pose is None:
             return  # P2OS: SETO has no argument (p2os sends a bare 07 3B); origin (0, 0, 0)
-        # MobileSim form: x, y (mm), th (deg) as little-endian int16 (two's complement; with
-        # 0x1B the first value is sent as a magnitude, as every negative int argument)
-        x = cp.value if cp.arg_type == 0x1B else (cp.value ^ 0x8000) - 0x8000
-        y, th = struct.unpack_from("<hh", cp.extra)
+        x, y, th = pose  # MobileSim form: x, y (mm), th (deg)
         d = self.drive
         d.odo_x, d.odo_y = float(x), float(y)
         d.odo_th = math.remainder(math.radians(th), math.tau)

@@ -381,6 +381,20 @@ class CommandPacket:
         hi, lo = r >> 8, r & 0xFF
         return (hi - 256 if hi > 127 else hi, lo - 256 if lo > 127 else lo)
 
+    @property
+    def pose_args(self) -> tuple[int, int, int] | None:
+        """MobileSim's SETO with a pose: (x mm, y mm, th deg) as three int16, or None.
+
+        The first value is the int argument (with ``0x1B`` ARIA sends a magnitude, already
+        negated in ``value``; with ``0x3B`` a two's-complement pattern); y and th follow as
+        little-endian int16 in ``extra``."""
+        if self.value is None or len(self.extra) < 4:
+            return None
+        x = self.value if self.arg_type == ArgType.NINT else (self.value ^ 0x8000) - 0x8000
+        y = int.from_bytes(self.extra[0:2], "little", signed=True)
+        th = int.from_bytes(self.extra[2:4], "little", signed=True)
+        return x, y, th
+
 
 def parse_command(pkt: Packet) -> CommandPacket:
     """Parse the argument of a command packet (never raises)."""

@@ -51,3 +51,26 @@ def test_sim_set_pose_has_its_own_encoder():
     pkt = encode_sim_set_pose(1000, -2000, 90)
     assert pkt[3:5] == bytes([Cmd.SIM_SET_POSE, 0x3B])
     assert len(pkt) == 3 + 2 + 12 + 2
+
+
+@pytest.mark.parametrize(
+    ("body", "pose"),
+    [
+        ("07 3B E8 03 0C FE 5A 00", (1000, -500, 90)),  # x as int16 two's complement
+        ("07 3B 18 FC 00 00 00 00", (-1000, 0, 0)),  # 0xFC18: -1000 as a 16-bit pattern
+        ("07 1B E8 03 F4 01 A6 FF", (-1000, 500, -90)),  # ARIA's 0x1B: a magnitude
+    ],
+)
+def test_seto_pose_arguments_decode_in_one_place(body, pose):
+    from p2dx.protocol.commands import parse_command
+    from p2dx.protocol.packet import Packet
+
+    raw = bytes.fromhex(body)
+    assert parse_command(Packet(raw[0], raw[1:])).pose_args == pose
+
+
+def test_a_bare_seto_has_no_pose():
+    from p2dx.protocol.commands import parse_command
+    from p2dx.protocol.packet import Packet
+
+    assert parse_command(Packet(0x07, b"")).pose_args is None
