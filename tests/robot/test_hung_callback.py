@@ -64,10 +64,10 @@ class HungDriver:
         self.release = threading.Event()
         self.t_last_cmd = 0.0
         self.after: list = []  # states delivered after the release
-        self.all_t: list[float] = []
+        self.all_seq: list[int] = []  # SIP counters, in delivery order
 
     def __call__(self, st):
-        self.all_t.append(st.t)
+        self.all_seq.append(st.seq)
         if self.blocked.is_set():
             self.after.append(st)
             return
@@ -129,7 +129,8 @@ def test_hung_on_sip_callback_deadman_stops_robot_link_stays_up(pty_mock, kind):
         hung.release.set()
         wait_for(lambda: "callback_stalled" in kinds, 5.0, "the queued events")
         wait_for(lambda: len(hung.after) > QUEUE, 5.0, "the backlog and new SIPs")
-        assert hung.all_t == sorted(hung.all_t) and len(set(hung.all_t)) == len(hung.all_t)
+        # in order, none twice (by SIP counter: two SIPs read in one chunk share a timestamp)
+        assert hung.all_seq == sorted(set(hung.all_seq))
         assert newest - hung.after[0].t <= QUEUE * 0.1 + 0.3  # only the newest were kept
         assert kinds.index("deadman") < kinds.index("callback_stalled")
     finally:
