@@ -98,7 +98,7 @@ class InformationFuser:
         return FusedRecord(fu, finfo, prior_u, prior_info, None), None
 
     def sent(self, u: tuple[float, float]) -> None:
-        self._u_prev = u
+        self._u_prev = (u[0], u[1])  # a plain tuple: the fastest to index in _channels
         self._p_prev = self._p_post
 
     def _q(self, dt: float) -> tuple[float, float]:

@@ -156,7 +156,7 @@ class FusedLoop:
             sonar=tuple(sonar.ranges) if sonar is not None else (),
             controllers={
                 names[k]: ControllerRecord(
-                    Twist(p.v, p.omega), (p.info_v, p.info_omega), p.detail,
+                    (p.v, p.omega), (p.info_v, p.info_omega), p.detail,
                     strengths[k] if strengths is not None else None,
                 )
                 for k, p in enumerate(props)

@@ -20,9 +20,8 @@ Units: s for times and ages; m and rad for poses (odometry frame, robot frame x 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 from p2dx.state import RobotState
 
@@ -75,26 +74,23 @@ class ObservationSource(Protocol):
 _NONE: Mapping[str, Observation] = MappingProxyType({})
 
 
-@dataclass(frozen=True, slots=True)
-class Observations:
-    """One control cycle's observations, by source name.
+class Observations(NamedTuple):
+    """One control cycle's observations, by source name (build it with :func:`collect`).
 
     Attributes:
         t: the cycle's time (s, the SIP's clock time).
         items: source name -> its observation (a source with none yet is absent).
+        sonar: ``items["sonar"]``, the sonar ring's observation, or None (every controller
+            and the limiter read it: kept at hand).
     """
 
     t: float
-    items: Mapping[str, Observation] = field(default_factory=lambda: _NONE)
+    items: Mapping[str, Observation] = _NONE
+    sonar: SonarObservation | None = None
 
     def get(self, source: str) -> Observation | None:
         """The observation of ``source``, or None."""
         return self.items.get(source)
-
-    @property
-    def sonar(self) -> SonarObservation | None:
-        """The sonar ring's observation (source ``sonar``), or None."""
-        return self.items.get("sonar")  # type: ignore[return-value]
 
     @property
     def stale_sources(self) -> tuple[str, ...]:
@@ -109,4 +105,4 @@ def collect(sources: tuple[ObservationSource, ...], state: RobotState) -> Observ
         o = s.observe(state)
         if o is not None:
             items[s.name] = o
-    return Observations(state.t, items)
+    return Observations(state.t, items, items.get("sonar"))  # type: ignore[arg-type]

@@ -1,10 +1,13 @@
-"""What one control cycle decided, as frozen records in SI units; :meth:`CycleRecord.to_json`
-is the design's ``cycle`` line of the telemetry log (docs/missions.md)."""
+"""What one control cycle decided, as immutable records in SI units; :meth:`CycleRecord.to_json`
+is the design's ``cycle`` line of the telemetry log (docs/missions.md).
+
+Every record is a named tuple: immutable like a frozen dataclass, built in a third of the time
+(they are built once or more per SIP, in the control cycle's time budget); change one with
+``rec._replace(...)``."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 from navfusion.observations import Observations
@@ -23,21 +26,19 @@ def _f(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-@dataclass(frozen=True, slots=True)
-class ControllerRecord:
+class ControllerRecord(NamedTuple):
     """One controller's proposal: u = (v m/s, omega rad/s), info = (I_v, I_omega) in (m/s)^-2,
-    (rad/s)^-2;
-    ``strength`` (method ``priority`` only): the effective ARIA strength (s_v, s_w) in [0, 1] it
-    entered the resolver with (configured strength x the controller's own)."""
+    (rad/s)^-2; ``strength`` (method ``priority`` only): the effective ARIA strength
+    (s_v, s_omega) in [0, 1] it entered the resolver with (configured strength x the
+    controller's own)."""
 
-    u: Twist
+    u: tuple[float, float]
     info: tuple[float, float]
     detail: dict[str, Any] | None = None
     strength: tuple[float, float] | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class FusedRecord:
+class FusedRecord(NamedTuple):
     """Fusion output before limits and the prior it started from.
 
     For ``dif``/``kf``: info = posterior information (Yv, Yw); prior_u/prior_info = the random-
@@ -54,8 +55,7 @@ class FusedRecord:
     strength: tuple[float, float] | None = None
 
 
-@dataclass(frozen=True, slots=True)
-class LoopCounters:
+class LoopCounters(NamedTuple):
     """Running totals since the loop was built (or reset)."""
 
     cycles: int
@@ -64,8 +64,7 @@ class LoopCounters:
     overruns: int
 
 
-@dataclass(frozen=True, slots=True)
-class CycleRecord:
+class CycleRecord(NamedTuple):
     """Everything one control cycle decided, in SI units. :meth:`to_json` = design.md schema.
 
     Attributes:

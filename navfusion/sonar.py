@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from navfusion.observations import Pose2
 from p2dx.conventions import SONAR_MAX_RANGE_M
@@ -104,13 +105,14 @@ class SonarReading:
     stale: bool
 
 
-@dataclass(frozen=True, slots=True)
-class SonarObservation:
-    """The sonar ring at one control cycle (an :class:`~navfusion.observations.Observation`).
+class SonarObservation(NamedTuple):
+    """The sonar ring at one control cycle (an :class:`~navfusion.observations.Observation`;
+    a named tuple: immutable and cheap to build once per SIP).
 
     Attributes:
         source, t, pose, age_s, stale: as for every observation; ``t``/``pose`` are those of the
-            newest reading, ``stale`` = no transducer has a fresh reading.
+            newest time-stamped reading (the cycle time if none; pose None if no reading was
+            seen arriving), ``stale`` = no transducer has a fresh reading.
         now: the cycle time (s).
         ring: geometry and roles.
         ranges: last range (m) per transducer, stale ones included; None = no reading yet.
@@ -169,47 +171,50 @@ class SonarSource:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the capture poses."""
+        """Forget the capture poses and the newest reading."""
         self._poses: list[Pose2 | None] = [None] * self._n
+        self._newest: tuple[float, Pose2] | None = None
 
     def observe(self, state: RobotState) -> SonarObservation:
         """The ring at ``state.t`` (a reading whose time is older than the stale age is stale)."""
         n = self._n
         poses = self._poses
+        times = state.sonar_time
+        n_t = len(times)
         if state.sonar_new:
+            # the readings that arrived with this SIP are the newest: remember when and where
             here = (state.x, state.y, state.theta)
             for i in state.sonar_new:
                 if i < n:
                     poses[i] = here
+                    ts = times[i] if i < n_t else None
+                    if ts is not None:
+                        self._newest = (ts, here)
         raw = state.sonar_range
-        times = state.sonar_time
         n_raw = len(raw)
-        n_t = len(times)
         fresh: list[float | None] = [None] * n
         stale: list[int] = []
         max_age = self.max_age_s
         now = state.t
-        newest: float | None = None
-        newest_i = -1
+        n_fresh = 0
         for i in range(min(n_raw, n)):
             r = raw[i]
             if r is None:
                 continue
             ts = times[i] if i < n_t else None
-            if ts is None:
-                ts_eff = now
-            else:
-                ts_eff = ts
-                if now - ts > max_age:
-                    stale.append(i)
-                    continue
+            if ts is not None and now - ts > max_age:
+                stale.append(i)
+                continue
             fresh[i] = r
-            if newest is None or ts_eff > newest:
-                newest, newest_i = ts_eff, i
+            n_fresh += 1
         ranges = raw if n_raw == n else tuple(raw[i] if i < n_raw else None for i in range(n))
         tms = times if n_t == n else tuple(times[i] if i < n_t else None for i in range(n))
-        t = newest if newest is not None else now
+        if self._newest is not None:
+            t, pose = self._newest
+        else:  # no reading seen arriving (sonar_new): the newest time stamp, pose unknown
+            t = max((x for x in tms if x is not None), default=now)
+            pose = None
         return SonarObservation(
-            SONAR, t, poses[newest_i] if newest_i >= 0 else None, now - t, newest is None, now,
+            SONAR, t, pose, now - t, n_fresh == 0, now,
             self.ring, ranges, tms, tuple(fresh), tuple(stale), tuple(poses),
         )

@@ -101,24 +101,24 @@ def avoid_law(
     """
     n = len(front)
     nr = len(ranges)
-    ds = [ranges[i] if i < nr else None for i in front]
     infos_v = [0.0] * n
     infos_omega = [0.0] * n
-    for k in range(n):
-        d = ds[k]
+    for k, i in enumerate(front):
+        d = ranges[i] if i < nr else None
         if d is not None:
             infos_v[k], infos_omega[k] = law(d, None, None)
     sign = prev_sign
     h = n // 2
-    d3 = ds[h - 1]  # the dead-ahead pair: sonars 3 and 4 on a Pioneer
-    d4 = ds[h]
+    i3, i4 = front[h - 1], front[h]  # the dead-ahead pair: sonars 3 and 4 on a Pioneer
+    d3 = ranges[i3] if i3 < nr else None
+    d4 = ranges[i4] if i4 < nr else None
     lit3 = infos_v[h - 1] > 0.0 or infos_omega[h - 1] > 0.0
     lit4 = infos_v[h] > 0.0 or infos_omega[h] > 0.0
     act3 = lit3 and d3 is not None and d3 < tie_break_range
     act4 = lit4 and d4 is not None and d4 < tie_break_range
     forced = 0
     if tie_break and act3 and act4:
-        left = right = 0.0  # summed in the seed's order: w then v, left to right
+        left = right = 0.0  # summed in the seed's order: omega then v, left to right
         for k in range(h):
             left += infos_omega[k]
         for k in range(h):
