@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from cli import decode_cmd, mission_cmds, mock_cmd, robot_cmds
+from cli import decode_cmd, mission_cmds, mock_cmd, report_cmds, robot_cmds
 from cli.common import setup_logging
 from p2dx import __version__
 
@@ -34,7 +34,7 @@ for _cmd in (
     mission_cmds.run,
     mission_cmds.sim,
     mission_cmds.demo,
-    mission_cmds.laws,
-    mission_cmds.plot,
+    report_cmds.laws,
+    report_cmds.plot,
 ):
     cli.add_command(_cmd)

@@ -1,4 +1,5 @@
-"""Mission commands: ``validate``, ``run``, ``sim``, ``demo``, ``laws``, ``plot``.
+"""Mission commands: ``validate``, ``run``, ``sim``, ``demo`` (``laws`` and ``plot`` are in
+:mod:`cli.report_cmds`).
 
 Only option parsing and printing live here; the work is in :mod:`navfusion.mission_loader`,
 :mod:`navfusion.runner`, :mod:`navfusion.sim`, :mod:`navfusion.metrics` and :mod:`navfusion.plot`.
@@ -110,58 +111,6 @@ def validate(mission: str, first: bool) -> None:
         click.echo(f"Error: mission invalid ({n} problem{'s' if n != 1 else ''})", err=True)
         sys.exit(EXIT_USAGE)
     click.echo(f"{mission}: OK - {_describe(m)}")
-
-
-# --------------------------------------------------------------------------- laws
-
-
-@click.command()
-@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
-def laws(as_json: bool) -> None:
-    """List every covariance law: parameters, units, defaults, valid ranges, and which
-    controllers may use it (from the fusion registry)."""
-    from navfusion.controllers import CONTROLLERS
-    from navfusion.laws import LAWS, describe_laws
-
-    def users(name: str) -> list[str]:
-        return [
-            f"{c.name}{' (default)' if c.default_law == name else ''}"
-            for c in CONTROLLERS.values()
-            if name in c.allowed_laws
-        ]
-
-    if as_json:
-        import json
-
-        out = {
-            law.name: {
-                "doc": law.doc,
-                "controllers": users(law.name),
-                "params": [
-                    {"name": p.name, "default": _jnum(p.default), "unit": p.unit,
-                     "min": _jnum(p.min), "max": _jnum(p.max), "doc": p.doc}
-                    for p in law.params
-                ],
-            }
-            for law in LAWS.values()
-        }
-        click.echo(json.dumps(out, indent=2))
-        return
-    click.echo(describe_laws())
-    click.echo("")
-    click.echo("Controllers and the laws they may use:")
-    for c in CONTROLLERS.values():
-        allowed = ", ".join(
-            f"{n}{' (default)' if n == c.default_law else ''}" for n in c.allowed_laws
-        )
-        click.echo(f"    {c.name:<10} {allowed}")
-    click.echo("")
-    click.echo("Use in a mission:  fusion.controllers.<name>.covariance: {law: NAME, PARAM: VALUE}")
-    click.echo("or on the command line:  --law avoid=inverse_distance:activation=1.2")
-
-
-def _jnum(v: float) -> float | str:
-    return v if math.isfinite(v) else ("inf" if v > 0 else "-inf")
 
 
 # --------------------------------------------------------------------------- run / sim
@@ -413,40 +362,3 @@ def demo(fusion: str, seed: int, out_dir: str) -> None:
     click.echo(f"log: {log_file}")
     _plot_or_hint(log_file, png)
     sys.exit(_exit_for(result))
-
-
-def _size(ctx: click.Context, param: click.Parameter, value: str) -> tuple[int, int]:
-    try:
-        w, h = (int(x) for x in value.lower().split("x"))
-        if not (100 <= w <= 10000 and 100 <= h <= 10000):
-            raise ValueError
-    except ValueError:
-        raise click.BadParameter(f"expected WIDTHxHEIGHT in pixels (100..10000), got {value!r}",
-                                 ctx=ctx, param=param) from None
-    return w, h
-
-
-@click.command()
-@click.argument("log_file", metavar="LOG", type=click.Path(exists=True, dir_okay=False))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="PNG file to write.")
-@click.option("--size", default="1000x1100", show_default=True, callback=_size,
-              help="Picture size WIDTHxHEIGHT in pixels.")
-@handle_errors
-def plot(log_file: str, output: str, size: tuple[int, int]) -> None:
-    """Draw a run log: world, path (odometry and true pose), start, goals, sonar echoes; commanded
-    v and omega over time, and how each command was formed: each controller's share of the
-    information and the prior's (dif/kf), the winner (switching), the resolver weights
-    (priority). Needs matplotlib: pip install '.[plot]'."""
-    from navfusion.plot import PlotUnavailable, plot_log
-    from navfusion.telemetry import TelemetryError
-
-    try:
-        plot_log(log_file, output, size_px=size)
-    except PlotUnavailable as exc:
-        click.echo(f"Error: {exc}", err=True)
-        sys.exit(1)
-    except TelemetryError as exc:
-        click.echo(f"Error: {exc}", err=True)
-        sys.exit(EXIT_USAGE)
-    click.echo(f"plot: {output}")

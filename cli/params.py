@@ -1,45 +1,52 @@
-"""click parameter types of the mission commands: ``--goal X,Y[,TOL]`` and ``--law
-CONTROLLER=LAW[:P=V,...]`` read into :mod:`navfusion.overrides` values (a bad value is a
-usage error naming the option)."""
+"""click parameter types: ``--goal X,Y[,TOL]`` and ``--law CONTROLLER=LAW[:P=V,...]`` read
+into :mod:`navfusion.overrides` values, ``--size WIDTHxHEIGHT`` (pixels); a bad value is a
+usage error naming the option."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import click
 
+from navfusion.overrides import parse_goal, parse_law
 
-class GoalType(click.ParamType):
-    """``X,Y`` or ``X,Y,TOL`` in metres -> :class:`navfusion.overrides.GoalOption`."""
 
-    name = "X,Y[,TOL]"
+class OverrideType(click.ParamType):
+    """A mission override read from its text by ``parse`` (a ValueError is a usage error)."""
+
+    def __init__(self, name: str, parse: Callable[[str], Any]) -> None:
+        self.name = name
+        self.parse = parse
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None):
-        from navfusion.overrides import GoalOption, parse_goal
-
-        if isinstance(value, GoalOption):
-            return value
+        if not isinstance(value, str):
+            return value  # already parsed (a default, or a value passed in by a program)
         try:
-            return parse_goal(str(value))
+            return self.parse(value)
         except ValueError as exc:
             self.fail(str(exc), param, ctx)
 
 
-class LawType(click.ParamType):
-    """``CONTROLLER=LAW[:PARAM=VALUE,...]`` -> :class:`navfusion.overrides.LawOption`."""
+class SizeType(click.ParamType):
+    """``WIDTHxHEIGHT`` in pixels, each in 100..10000 -> (width, height)."""
 
-    name = "CONTROLLER=LAW[:P=V,...]"
+    name = "WIDTHxHEIGHT"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None):
-        from navfusion.overrides import LawOption, parse_law
-
-        if isinstance(value, LawOption):
+        if isinstance(value, tuple):
             return value
         try:
-            return parse_law(str(value))
-        except ValueError as exc:
-            self.fail(str(exc), param, ctx)
+            w, h = (int(x) for x in str(value).lower().split("x"))
+            if not (100 <= w <= 10000 and 100 <= h <= 10000):
+                raise ValueError
+        except ValueError:
+            self.fail(f"expected WIDTHxHEIGHT in pixels (100..10000), got {value!r}", param, ctx)
+        return w, h
 
 
-GOAL = GoalType()
-LAW = LawType()
+GOAL = OverrideType("X,Y[,TOL]", parse_goal)
+"""``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres -> :class:`navfusion.overrides.GoalOption`."""
+LAW = OverrideType("CONTROLLER=LAW[:P=V,...]", parse_law)
+"""``--law``: ``CONTROLLER=LAW[:PARAM=VALUE,...]`` -> :class:`navfusion.overrides.LawOption`."""
+SIZE = SizeType()

@@ -23,7 +23,7 @@ Methods (docs/fusion.md):
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from types import MappingProxyType
 from typing import Protocol
 
@@ -223,33 +223,14 @@ class PriorityFuser:
 
 
 
-class SwitchingFuser:
-    """``switching``: per channel, the highest-priority controller with information wins."""
+class BaselineFuser:
+    """``switching`` and ``average``: per channel, a pure combiner of :mod:`navfusion.baselines`
+    over ``(u, information, key)`` per controller, the key being its priority (switching) or its
+    weight (average)."""
 
-    def __init__(self, members: Sequence[Member]) -> None:
-        self._prio = [m.priority for m in members]
-
-    def reset(self) -> None:
-        """Memoryless."""
-
-    def sent(self, u: tuple[float, float]) -> None:
-        """Memoryless."""
-
-    def fuse(self, props: Sequence[Proposal], dt: float) -> tuple[FusedRecord, None]:
-        out = [0.0, 0.0]
-        for c in (0, 1):
-            vals_u = [p.v if c == 0 else p.omega for p in props]
-            vals_i = [p.info_v if c == 0 else p.info_omega for p in props]
-            out[c] = baselines.switching(list(zip(vals_u, vals_i, self._prio, strict=True)))
-        info = (sum(p.info_v for p in props), sum(p.info_omega for p in props))
-        return FusedRecord((out[0], out[1]), info, (0.0, 0.0), (0.0, 0.0), None), None
-
-
-class AverageFuser:
-    """``average``: fixed-weight mean of the controllers with an opinion on the channel."""
-
-    def __init__(self, members: Sequence[Member]) -> None:
-        self._weight = [m.weight for m in members]
+    def __init__(self, combine: Callable[[list], float], keys: Sequence[float]) -> None:
+        self._combine = combine
+        self._keys = list(keys)
 
     def reset(self) -> None:
         """Memoryless."""
@@ -262,7 +243,7 @@ class AverageFuser:
         for c in (0, 1):
             vals_u = [p.v if c == 0 else p.omega for p in props]
             vals_i = [p.info_v if c == 0 else p.info_omega for p in props]
-            out[c] = baselines.average(list(zip(vals_u, vals_i, self._weight, strict=True)))
+            out[c] = self._combine(list(zip(vals_u, vals_i, self._keys, strict=True)))
         info = (sum(p.info_v for p in props), sum(p.info_omega for p in props))
         return FusedRecord((out[0], out[1]), info, (0.0, 0.0), (0.0, 0.0), None), None
 
@@ -284,7 +265,7 @@ METHODS.register(FusionMethodInfo(
     "switching",
     "per channel, the highest-priority controller with information > 0 wins "
     "(behaviour-based switching)",
-    lambda spec, members: SwitchingFuser(members),
+    lambda spec, members: BaselineFuser(baselines.switching, [m.priority for m in members]),
 ))
 METHODS.register(FusionMethodInfo(
     "priority",
@@ -296,7 +277,7 @@ METHODS.register(FusionMethodInfo(
 METHODS.register(FusionMethodInfo(
     "average",
     "fixed-weight mean of the controllers that have an opinion on the channel",
-    lambda spec, members: AverageFuser(members),
+    lambda spec, members: BaselineFuser(baselines.average, [m.weight for m in members]),
 ))
 
 FUSION_METHODS: tuple[str, ...] = tuple(METHODS)

@@ -2,7 +2,7 @@
 
 A :class:`Mission` is built by :mod:`navfusion.mission_loader` (which checks everything and
 reports ``file:line: message``) and consumed by :mod:`navfusion.runner` and :mod:`navfusion.sim`.
-The fusion part is the fusion registry's own :class:`~navfusion.config.FusionSpec`, so there is
+The fusion part is the fusion registry's own :class:`~navfusion.spec.FusionSpec`, so there is
 one definition of controllers, laws and limits.
 
 Units: metres, seconds, m/s; angles in the file are in degrees where the key says ``_deg``,
@@ -147,7 +147,7 @@ class Mission:
 
 
 # Field tables of the file format (docs/missions.md): key, attribute, unit, range, doc. Defaults
-# are the dataclasses' above; ``limits:`` also takes :data:`navfusion.config.LIMIT_FIELDS`.
+# are the dataclasses' above; ``limits:`` also takes :data:`navfusion.spec.LIMIT_FIELDS`.
 
 TOP_FIELDS: tuple[Field, ...] = (
     Field("mission", "name", doc="name, written in the log header", kind="text"),

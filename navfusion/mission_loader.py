@@ -7,8 +7,8 @@ law / method names, missing or invalid world files, YAML 1.1 traps).
 
 Each value is checked once. The mission's own sections (top level, ``robot``, ``start``, goal,
 the mission-only ``limits``) by their field tables (:mod:`navfusion.mission`); everything that
-ends up in the :class:`~navfusion.config.FusionSpec` (hard limits, method, controllers, gains,
-laws and their parameters, priorities...) only by :func:`~navfusion.config.validate_spec`,
+ends up in the :class:`~navfusion.spec.FusionSpec` (hard limits, method, controllers, gains,
+laws and their parameters, priorities...) only by :func:`~navfusion.validate.validate_spec`,
 whose problems carry the path of the key in the file, mapped here to its line.
 
 Command-line overrides (``--port``, ``--goal``, ``--law``, ``--fusion``, ``--preset``, ``--seed``,
