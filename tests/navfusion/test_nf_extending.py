@@ -165,3 +165,29 @@ def test_validating_a_mission_imports_no_simulator():
         "'firmware_mock'))]; assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, timeout=60)
+
+
+def test_sonar_readings_carry_mount_capture_time_and_robot_pose():
+    """What an echo memory consumes: per transducer range, mount, capture time, robot pose at
+    capture; a reading that outlives the stale age is marked, not reused as fresh."""
+    src = SonarSource(SonarRing.from_params(P), max_age_s=0.5)
+    ranges = [None] * 16
+    ranges[3] = 1.2
+    first = dataclasses.replace(
+        make_state(x=1.0, y=2.0, theta=0.5, t=10.0, ranges=ranges), sonar_new=frozenset({3}))
+    obs = src.observe(first)
+    (r,) = obs.readings()
+    assert (r.index, r.range_m, r.t, r.stale) == (3, 1.2, 10.0, False)
+    assert r.robot_pose == (1.0, 2.0, 0.5)
+    assert r.mount == P.sonar_poses[3]
+    assert (obs.t, obs.pose, obs.fresh[3]) == (10.0, (1.0, 2.0, 0.5), 1.2)
+    # 0.6 s later, no new echo and the robot has moved: stale, logged with its old pose
+    later = dataclasses.replace(first, t=10.6, x=1.3, sonar_new=frozenset())
+    obs = src.observe(later)
+    (r,) = obs.readings()
+    assert r.stale
+    assert r.robot_pose == (1.0, 2.0, 0.5)
+    assert r.age_s == pytest.approx(0.6)
+    assert obs.fresh[3] is None
+    assert obs.stale_indices == (3,)
+    assert obs.stale
