@@ -30,6 +30,10 @@ FORBIDDEN: dict[str, frozenset[str]] = {
 EXCEPTIONS: frozenset[tuple[str, str]] = frozenset({("navfusion.sim", "firmware_mock")})
 """(module, package) arrows allowed despite :data:`FORBIDDEN`: the simulator wires the mock in."""
 
+SHARED_FORMATS: frozenset[tuple[str, str]] = frozenset({("navfusion", "firmware_mock.world")})
+"""(package, module) arrows allowed despite :data:`FORBIDDEN`: the world file format belongs to
+the mock, and navfusion reads it (validation, world families, sweeps) without the simulator."""
+
 
 def module_name(path: Path, root: Path) -> str:
     """``root/a/b/c.py`` -> ``a.b.c``; ``root/a/b/__init__.py`` -> ``a.b``."""
@@ -74,7 +78,11 @@ def violations(graph: Mapping[str, Iterable[str]]) -> list[str]:
         top = mod.split(".")[0]
         for t in sorted(targets):
             other = t.split(".")[0]
-            if other in FORBIDDEN.get(top, ()) and (mod, other) not in EXCEPTIONS:
+            if (
+                other in FORBIDDEN.get(top, ())
+                and (mod, other) not in EXCEPTIONS
+                and (top, t) not in SHARED_FORMATS
+            ):
                 bad.append(f"{mod} -> {t}")
     return bad
 
@@ -95,6 +103,8 @@ def test_the_tree_keeps_its_layers() -> None:
         ("firmware_mock.simlink", "cli"),
         ("navfusion.runner", "firmware_mock.simlink"),
         ("navfusion.loop", "cli.common"),
+        ("navfusion.worlds", "firmware_mock.physics"),
+        ("navfusion.worldgen.families", "firmware_mock"),
     ],
 )
 def test_a_wrong_arrow_is_reported(module: str, target: str) -> None:
@@ -107,6 +117,7 @@ def test_a_wrong_arrow_is_reported(module: str, target: str) -> None:
         ("cli.main", "firmware_mock"),
         ("cli.main", "navfusion.sim"),
         ("navfusion.sim", "firmware_mock.transport"),
+        ("navfusion.worlds", "firmware_mock.world"),
         ("navfusion.loop", "p2dx.state"),
         ("firmware_mock.controller", "p2dx.protocol.sip"),
     ],
@@ -144,3 +155,23 @@ def test_import_p2dx_loads_no_upper_layer_and_no_yaml() -> None:
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                          text=True, timeout=60, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_reading_the_world_format_loads_no_simulator() -> None:
+    code = (
+        "import sys, firmware_mock.world\n"
+        "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'firmware_mock'\n"
+        "             and m not in ('firmware_mock', 'firmware_mock.world'))\n"
+        "print(','.join(bad))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, timeout=60, check=True)
+    assert out.stdout.strip() == ""
+
+
+def test_the_mock_package_still_exports_its_names() -> None:
+    import firmware_mock
+
+    assert set(firmware_mock.__all__) <= set(dir(firmware_mock))
+    for name in firmware_mock.__all__:
+        assert getattr(firmware_mock, name) is not None
