@@ -12,8 +12,9 @@ output or caches) and checks:
 * each ``docs/<name>.md, "Heading"`` names a heading of that document;
 * nothing points at the lab's shared folder (``shared/docs``, ``shared/data``);
 * a bare ``§n`` inside docs/protocol.md, docs/fusion.md or docs/paper.md is a section of that
-  page; in the driver and mock code, their tests and their docs it is a section of
-  docs/protocol.md (as docs/protocol.md says); anywhere else it must name its document.
+  page; in navfusion and cli code (and their tests) it must name its document; in any other
+  code (the driver, the mock, their tests) and in the driver and mock docs it is a section of
+  docs/protocol.md, as docs/protocol.md says.
 """
 
 from __future__ import annotations
@@ -29,9 +30,12 @@ SUFFIXES = {".py", ".md", ".yaml", ".yml", ".json"}
 SKIP_DIRS = {".git", ".venv", "venv", "build", "dist", "__pycache__", ".pytest_cache",
              ".ruff_cache", ".mypy_cache", ".hypothesis", "node_modules", ".tox"}
 
-PROTOCOL_CONTEXT = ("p2dx/", "firmware_mock/", "tests/protocol/", "tests/firmware_mock/",
-                    "tests/robot/", "docs/driver.md", "docs/mock.md", "docs/wire-capture.md")
-"""Where a bare § means a section of docs/protocol.md."""
+PROTOCOL_DOCS = ("docs/driver.md", "docs/mock.md", "docs/wire-capture.md")
+"""Documents whose bare § mean sections of docs/protocol.md (as do those of any .py file
+outside NAMED_ONLY: the driver, the mock and their tests)."""
+
+NAMED_ONLY = ("navfusion/", "cli/", "tests/navfusion/", "tests/mission/", "tests/cli/")
+"""Code where a bare § would be ambiguous (protocol, fusion design or paper): name the page."""
 
 SELF_CONTEXT = ("docs/protocol.md", "docs/fusion.md", "docs/paper.md")
 """Documents whose bare § refer to their own sections."""
@@ -135,10 +139,10 @@ def check_text(rel: str, text: str) -> list[str]:
                 problems.append(f'{rel}:{_line(text, m.start())}: {doc} has no heading "{title}"')
     if rel in SELF_CONTEXT:
         target: str | None = rel
-    elif rel.startswith(PROTOCOL_CONTEXT):
+    elif rel.endswith(".py") and rel.startswith(NAMED_ONLY):
+        target = None
+    elif rel.endswith(".py") or rel in PROTOCOL_DOCS:
         target = "docs/protocol.md"
-    elif rel.endswith(".py"):
-        target = None  # a bare § in other code must name its document
     else:
         return problems
     for s in _BARE.finditer(text):
@@ -188,6 +192,8 @@ def test_the_checker_reads_the_documents_it_checks() -> None:
         ("navfusion/x.py", "seed §4.2 and https://example.org/README.md", True),
         ("p2dx/x.py", "checksum (§1.2)", True),
         ("p2dx/x.py", "checksum (§1.9)", False),
+        ("tests/somewhere/x.py", "checksum (§1.2)", True),
+        ("cli/x.py", "checksum (§1.2)", False),
         ("docs/fusion.md", "as in §2.13 and paper §4.2", True),
         ("docs/fusion.md", "as in §2.99", False),
         ("docs/x.md", 'see docs/design.md, "Telemetry"', True),
