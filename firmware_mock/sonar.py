@@ -1,6 +1,6 @@
 """The sonar ring: 16 transducers, a beam cone cast as rays, firing order and timing.
 
-* Poses: the model's sonar table (ARIA p2dx.p, pioneer-protocol.md §5), robot frame.
+* Poses: the model's sonar table (ARIA p2dx.p, docs/protocol.md §5), robot frame.
 * Beam: a 30 deg cone (the Polaroid 6500 ranging module's main lobe is about 30 deg wide at
   -6 dB; ARIA's ArSonarDevice and MobileSim's sonar model use a cone of about this width),
   cast as ``rays`` rays spread evenly over the cone; the reading is the nearest echo over

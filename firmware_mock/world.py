@@ -1,6 +1,6 @@
 """Worlds for the mock robot: walls, boxes and circles in metres, loaded from YAML.
 
-File format (design.md, "Files a user writes")::
+File format (docs/design.md, "Files a user writes")::
 
     world: paper-lab                                   # name (optional, text)
     walls:   [[[-1, -1.5], [16, -1.5]], ...]           # segments [[x1, y1], [x2, y2]] (m)

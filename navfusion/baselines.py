@@ -1,4 +1,4 @@
-"""Baseline ways of combining the same controllers' proposals (navigation-fusion.md §3).
+"""Baseline ways of combining the same controllers' proposals (docs/fusion.md §5).
 
 All work per channel (v, omega), on (u_j, I_j) plus a per-controller priority / weight /
 strength. A controller with information 0 on a channel has no opinion there and is ignored on

@@ -119,7 +119,7 @@ LAWS: Registry[LawInfo] = Registry("covariance law")
 LAWS.register(LawInfo(
         "constant",
         "Fixed standard deviations: Iv = 1/sigma_v^2, Iw = 1/sigma_w^2, whatever the state. "
-        "Default for the goal controller (navigation-fusion.md §7).",
+        "Default for the goal controller (docs/fusion.md §12).",
         (_SIGMA_V, _SIGMA_W),
 
         factory=_constant,
@@ -127,10 +127,10 @@ LAWS.register(LawInfo(
 
 LAWS.register(LawInfo(
         "distance",
-        "The seed's law (§4.2): variance = the measured distance, in the seed's units. "
+        "The seed's law (docs/paper.md §4.2): variance = measured distance, in the seed's units. "
         "var_v = scale * (d/d_unit) * v_unit^2 and var_w = scale * (d/d_unit) * w_unit^2, i.e. "
         "with the defaults, variance = d in mm on (mm/s)^2 and (deg/s)^2, converted to SI. "
-        "Always on (no activation distance): far sonars keep pulling (navigation-fusion.md §8.3).",
+        "Always on (no activation distance): far sonars keep pulling (docs/fusion.md §2.12).",
         (
             Param("d_unit", 0.001, "m", 1e-6, 10.0, "unit of distance of the law (seed: mm)"),
             Param("v_unit", 0.001, "m/s", 1e-6, 10.0, "unit of v of the law (seed: mm/s)"),
@@ -152,7 +152,7 @@ LAWS.register(LawInfo(
 
 LAWS.register(LawInfo(
         "inverse_distance",
-        "Information ramp (navigation-fusion.md §7): I = g(d) * (1/sigma_v^2, 1/sigma_w^2) with "
+        "Information ramp (docs/fusion.md §4): I = g(d) * (1/sigma_v^2, 1/sigma_w^2) with "
         "g(d) = max(0, length/max(d, d_min) - length/activation) (dimensionless). Zero at and "
         "beyond the activation distance, growing as the obstacle gets closer.",
         (
@@ -162,7 +162,7 @@ LAWS.register(LawInfo(
             Param(
                 "d_min", 0.15, "m", 0.01, 5.0,
                 "distances are clamped to >= d_min: caps the information at g(d_min) "
-                "(6x 1/sigma^2 with the defaults, navigation-fusion.md §7), so readings of "
+                "(6x 1/sigma^2 with the defaults, docs/fusion.md §4), so readings of "
                 "0.1-0.15 m (the hard limiter's stop zone) add no more",
             ),
             Param("length", 1.0, "m", 1e-3, 100.0, "length scale l of g(d)"),
@@ -175,7 +175,7 @@ LAWS.register(LawInfo(
 LAWS.register(LawInfo(
         "estimator",
         "From the controller's own estimator: var_w = scale * var_est_w + sigma_w_floor^2 "
-        "(the corridor estimator propagates sonar noise through its law, §7); "
+        "(the corridor estimator propagates sonar noise through its law, docs/fusion.md §3.3); "
         "var_v = sigma_v^2. The controller is silent (I = 0) when it has no estimate.",
         (
             Param("sigma_v", 0.2, "m/s", 1e-4, math.inf, "standard deviation of the v proposal"),

@@ -1,4 +1,4 @@
-"""Hard limits applied after fusion (navigation-fusion.md §7, post-fusion constraints), in order:
+"""Hard limits applied after fusion (docs/fusion.md §6), in order:
 
 1. ``slowdown`` / ``stop``: v <= v_max * clip((d_front - d_stop)/(d_slow - d_stop), 0, 1) with
    d_front = min of the fresh ranges of the ring's ``limit_front`` sonars (2..5 on a Pioneer,

@@ -7,7 +7,7 @@ The driver does only::
         state = robot.wait_for_sip()          # a p2dx.state.RobotState
         rec = loop.step(state)                # observations -> controllers -> fusion -> limits
         robot.set_velocity(*rec.cmd)          # (v m/s, omega rad/s)
-        log.write(rec.to_json())              # design.md "cycle" record
+        log.write(rec.to_json())              # docs/design.md "cycle" record
 
 Each step: ask every observation source (:mod:`navfusion.observations`; the sonar ring marks
 readings older than ``spec.stale_sonar_s`` stale), count missed SIPs (seq gap, or a time gap >

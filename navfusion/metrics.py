@@ -2,7 +2,7 @@
 
 The runner writes the summary with :func:`summarize` over the records it has just written, and
 anyone can recompute it from the log file (``summarize(read_log(f).records)``) and get the same
-numbers. Definitions (navigation-fusion.md §4, with its two pitfalls fixed):
+numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
 
 * ``outcome``: ``goal_reached`` (a final ``goal_reached`` event), else the ``reason`` of the
   ``aborted`` event (``timeout``, ``collision``, ``stall``, ``link_lost``, ``estop``,

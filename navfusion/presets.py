@@ -1,4 +1,4 @@
-"""Named configurations: ``default`` (tuned, navigation-fusion.md §7) and ``seed`` (as close to
+"""Named configurations: ``default`` (tuned, docs/fusion.md §12) and ``seed`` (as close to
 the seed paper as its text allows; see docs/fusion.md for what had to be assumed)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ PRESETS: tuple[str, ...] = ("default", "seed")
 
 SEED_GOAL_VARIANCE = 1000.0
 """Goal controller variance in the seed's units, (mm/s)^2 and (deg/s)^2. NOT stated in the seed
-(navigation-fusion.md §6, §8.11): an assumption that puts the goal on the same scale as an
+(docs/fusion.md §13, §2.11): an assumption that puts the goal on the same scale as an
 obstacle 1 m away under the seed's variance = distance (mm) law."""
 
 

@@ -65,7 +65,7 @@ class LoopCounters(NamedTuple):
 
 
 class CycleRecord(NamedTuple):
-    """Everything one control cycle decided, in SI units. :meth:`to_json` = design.md schema.
+    """Everything one control cycle decided, in SI units. :meth:`to_json` = docs/design.md schema.
 
     Attributes:
         t: s since the loop's first step; clock_t: the SIP's clock time (s); seq: SIP counter.
@@ -105,7 +105,7 @@ class CycleRecord(NamedTuple):
     observations: Observations | None = None
 
     def to_json(self) -> dict[str, Any]:
-        """The design.md ``{"type": "cycle", ...}`` object (a JSON-ready dict, SI units)."""
+        """The docs/design.md ``{"type": "cycle", ...}`` object (a JSON-ready dict, SI units)."""
         ctrl: dict[str, Any] = {}
         for name, c in self.controllers.items():
             e: dict[str, Any] = {"u": [c.u[0], c.u[1]], "info": [_f(c.info[0]), _f(c.info[1])]}

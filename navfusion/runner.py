@@ -5,7 +5,7 @@ The loop body is exactly::
     state = robot.wait_sip()          # one SIP (p2dx.state.RobotState)
     rec = loop.step(state)            # controllers -> fusion -> hard limits
     robot.set_velocity(*rec.cmd)      # (v m/s, omega rad/s)
-    log.cycle(rec.to_json())          # design.md "cycle" record, flushed
+    log.cycle(rec.to_json())          # docs/design.md "cycle" record, flushed
 
 Stop conditions: the last waypoint reached (``goal_reached``), the mission timeout, a stall
 longer than ``limits.stall_abort_s``, no fresh front sonar reading for ``limits.blind_abort_s``

@@ -11,7 +11,7 @@ the header, and collision events.
 ``navfusion run`` with ``port: mock`` needs nothing here: the runner opens the port like any
 other, through the ``mock://`` transport firmware_mock registers with p2dx.
 
-This is the only navfusion module that imports :mod:`firmware_mock` (design.md, layers).
+This is the only navfusion module that imports :mod:`firmware_mock` (docs/design.md, layers).
 """
 
 from __future__ import annotations

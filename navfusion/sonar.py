@@ -5,7 +5,7 @@ Geometry comes from the model (``ModelParams.sonar_poses``, i.e. ``models.json``
 sonar numbers, so a robot with another ring works. The roles the controllers and the limits
 need are derived from the mounting poses (x forward, y left, heading CCW from forward):
 
-* ``front``: the obstacle sonars of the avoid controller (seed §4.2) — forward of the axle
+* ``front``: the obstacle sonars of the avoid controller (docs/paper.md §4.2) — forward of the axle
   (x > 0) and facing strictly between -90 and +90 deg, ordered left to right (heading
   descending). On a Pioneer ring: 1..6.
 * ``limit_front``: the forward transducers within :data:`LIMIT_HALF_ANGLE_RAD` (35 deg) of

@@ -51,7 +51,7 @@ class ControllerSpec:
 
 @dataclass(frozen=True, slots=True)
 class LimitsSpec:
-    """Hard limits applied after fusion (navigation-fusion.md §7, post-fusion constraints).
+    """Hard limits applied after fusion (docs/fusion.md §6).
 
     Attributes:
         max_speed_m_s: cap on abs(v) (m/s); also capped by the robot model's maximum.

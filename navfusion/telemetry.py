@@ -1,4 +1,4 @@
-"""Telemetry: the JSON-lines log of a run (design.md, "Telemetry"), writer and reader.
+"""Telemetry: the JSON-lines log of a run (docs/design.md, "Telemetry"), writer and reader.
 
 One JSON object per line, SI units:
 
@@ -30,7 +30,7 @@ EVENT_KINDS = (
     "goal_reached", "waypoint", "link_lost", "reconnected", "watchdog", "estop", "aborted",
     "collision", "stall",
 )
-"""Event kinds written by the runner (design.md's list plus ``waypoint`` and ``stall``)."""
+"""Event kinds written by the runner (docs/design.md's list plus ``waypoint`` and ``stall``)."""
 
 
 class TelemetryError(ValueError):

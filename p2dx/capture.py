@@ -4,7 +4,7 @@ Two formats are read, told apart by their content (not their file name):
 
 * ``.p2w`` (written by :class:`CaptureWriter`): ASCII line ``P2W 1``, a JSON header line,
   then binary records ``<d B I`` (t in s, direction, length) followed by the bytes.
-* JSON lines as in ``shared/data/captures/``: ``{"t": s, "dir": "c2r"|"r2c", "hex": "..."}``.
+* JSON lines as in ``tests/data/captures/``: ``{"t": s, "dir": "c2r"|"r2c", "hex": "..."}``.
 
 Errors name the file and the byte offset (``.p2w``) or line (JSON lines).
 """

@@ -41,7 +41,7 @@ _build_state = frozen_builder(RobotState)
 
 def signed15(v15: int) -> int:
     """A 15-bit position counter read as a signed value (raw units): ``0x4000..0x7FFF`` are
-    negative, as ARIA reads the first SIP (pioneer-protocol.md §5.1: YPOS 64504 → −1032)."""
+    negative, as ARIA reads the first SIP (docs/protocol.md §5.1: YPOS 64504 → −1032)."""
     v15 &= 0x7FFF
     return v15 - _WRAP if v15 >= _SIGN15 else v15
 

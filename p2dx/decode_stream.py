@@ -89,7 +89,7 @@ class CommandNamer:
     """Names client commands in stream order.
 
     The bare commands 0, 1, 2 are SYNC0/1/2 during a handshake and PULSE/OPEN/CLOSE after it
-    (pioneer-protocol.md §2.2); this tracks which, from the sequence itself.
+    (docs/protocol.md §2.2); this tracks which, from the sequence itself.
     """
 
     def __init__(self) -> None:

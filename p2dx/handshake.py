@@ -1,4 +1,4 @@
-"""The connection handshake (pioneer-protocol.md §2.2, §2.3), written against Transport + Clock.
+"""The connection handshake (docs/protocol.md §2.2, §2.3), written against Transport + Clock.
 
 Stages, each with its own deadline and its own :class:`~p2dx.errors.SyncError` stage name:
 ``PREAMBLE`` (optional ``WMS2\\r`` for old radio modems, then a 200 ms drain), ``SYNC0`` →

@@ -334,7 +334,7 @@ class Robot(LinkPump):
         """True after :meth:`enable_motors`: the client's request, not the robot's report.
 
         ``state.motors_enabled`` is SIP FLAGS bit 0 as the robot sends it (AROS/ARCOS and
-        MobileSim; unverified on P2OS, whose manuals call that word PTU: pioneer-protocol.md
+        MobileSim; unverified on P2OS, whose manuals call that word PTU: docs/protocol.md
         §4.2, §7)."""
         return self._session.motors_requested
 

@@ -1,4 +1,4 @@
-"""Sonar obstacle avoidance (seed §4.2; navigation-fusion.md §1d, §7).
+"""Sonar obstacle avoidance (docs/paper.md §4.2; docs/fusion.md §3.2, §12).
 
 Each front sonar i = 1..6 (ARIA numbering: +50, +30, +10, -10, -30, -50 deg, i.e. sonar 1 is
 front-left) proposes
@@ -12,7 +12,7 @@ prior: an inverse-information weighted mean, seed: "fused through a decentralize
 filter"), with each sonar's information from the covariance law of its measured range (seed:
 variance = distance). The controller's output information is the sum of the sonars'.
 
-Tie-break (navigation-fusion.md §7): an obstacle dead ahead lights sonars 3 and 4 equally and
+Tie-break (docs/fusion.md §3.2): an obstacle dead ahead lights sonars 3 and 4 equally and
 their +-140 deg/s proposals cancel. When both 3 and 4 carry information and read nearer than
 ``tie_break_range`` (1.5 m, the default activation distance), every active sonar is
 forced to the same turn sign: toward the side with less obstacle information (sum over 1..3 vs
@@ -199,7 +199,7 @@ def _build(spec: ControllerSpec, ctx: BuildContext) -> AvoidController:
 
 INFO = ControllerInfo(
     "avoid",
-    "sonar obstacle avoidance over sonars 1..6 (seed §4.2), own information filter, "
+    "sonar obstacle avoidance over sonars 1..6 (docs/paper.md §4.2), own information filter, "
     "dead-ahead tie-break",
     GAINS,
     default_law="inverse_distance",

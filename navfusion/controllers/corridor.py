@@ -1,4 +1,4 @@
-"""Sonar corridor centering (Carelli & Freire, RAS 2003; seed §4.3; navigation-fusion.md §1b).
+"""Sonar corridor centering (Carelli & Freire, RAS 2003; docs/paper.md §4.3; docs/fusion.md §3.3).
 
 Error states of a straight corridor: x_t = lateral offset of the robot centre from the centre
 line (m, + left), th_t = heading relative to the corridor axis (rad, CCW +). Kinematics

@@ -1,4 +1,4 @@
-"""Optical-flow corridor following (seed §4.4; navigation-fusion.md §1c) — FUTURE WORK.
+"""Optical-flow corridor following (docs/paper.md §4.4; docs/fusion.md §3.4) — FUTURE WORK.
 
 The seed itself did not use this controller in its experiment (image processing too slow).
 RobotState carries no camera or flow input, so the controller is registered in
@@ -10,7 +10,8 @@ the same message. The pure law is here so a future flow source only needs to fee
     w_of = -k_of * (F_L - F_R) / (F_L + F_R)        (rad/s; ω-only, H = [0 1])
 
 with F_L, F_R the de-rotated lateral flow magnitudes (rad/s) at bearings +-beta. Its variance
-(§7): sigma_w = 2 k_of sigma_F sqrt(F_L^2 + F_R^2)/(F_L + F_R)^2 + 0.05 rad/s; silent when
+(docs/fusion.md §3.4):
+sigma_w = 2 k_of sigma_F sqrt(F_L^2 + F_R^2)/(F_L + F_R)^2 + 0.05 rad/s; silent when
 v < 0.05 m/s or F_L + F_R < F_min. To enable it: add a flow observation source
 (:mod:`navfusion.observations`), make FlowController.propose read it from the bundle, and give
 :data:`INFO` a factory with ``available=True``.
@@ -25,7 +26,7 @@ from navfusion.registry import ControllerInfo
 
 UNAVAILABLE = (
     "the optical-flow corridor controller is future work: RobotState has no camera/flow "
-    "input (seed §4.4 did not use it either); disable it or remove it from the mission"
+    "input (docs/paper.md §4.4 did not use it either); disable it or remove it from the mission"
 )
 
 GAINS: tuple[Param, ...] = (
@@ -60,7 +61,7 @@ class FlowController:
 
 INFO = ControllerInfo(
     "flow",
-    "optical-flow corridor following (seed §4.4): future work, not runnable",
+    "optical-flow corridor following (docs/paper.md §4.4): future work, not runnable",
     GAINS,
     default_law="estimator",
     allowed_laws=("estimator", "constant"),

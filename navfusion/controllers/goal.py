@@ -1,5 +1,5 @@
-"""Point-to-point (position) controller after Secchi / Carelli et al. (seed §4.1; navigation-
-fusion.md §1a).
+"""Point-to-point (position) controller after Secchi / Carelli et al.
+(docs/paper.md §4.1; docs/fusion.md §3.1).
 
 rho = distance to the goal (m), alpha = wrap(atan2(yd - y, xd - x) - theta) (rad):
 

@@ -1,4 +1,4 @@
-"""The 16-bit packet checksum (pioneer-protocol.md §1.2).
+"""The 16-bit packet checksum (docs/protocol.md §1.2).
 
 Over the bytes from the type/command byte to the last payload byte: sum big-endian byte
 pairs modulo 2**16; an odd trailing byte is XORed into the low 8 bits. Sent high byte first.

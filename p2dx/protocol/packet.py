@@ -1,4 +1,4 @@
-"""Packet framing: ``FA FB``, count, type, payload, checksum (pioneer-protocol.md §1.1)."""
+"""Packet framing: ``FA FB``, count, type, payload, checksum (docs/protocol.md §1.1)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ HEADER = b"\xfa\xfb"
 MAX_BODY = 253
 """Largest body (type + payload) the 1-byte count allows (count = body + 2 <= 255)."""
 RECOMMENDED_MAX_PACKET = 200
-"""Total packet size (header to checksum) every source accepts (pioneer-protocol.md §1.6)."""
+"""Total packet size (header to checksum) every source accepts (docs/protocol.md §1.6)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,4 +1,4 @@
-"""Test-side wire helpers written from pioneer-protocol.md, independent of p2dx.protocol.
+"""Test-side wire helpers written from docs/protocol.md, independent of p2dx.protocol.
 
 A bug shared by the client codec and the mock cannot hide behind these: checksum (§1.2),
 packet building (§1.1, §1.4) and SIP / CONFIG parsing (§4.2, §4.3) are re-implemented here

@@ -1,5 +1,5 @@
 # ruff: noqa: PT018
-"""The mock driven with raw byte vectors from pioneer-protocol.md (§2.2, §6), sans-I/O."""
+"""The mock driven with raw byte vectors from docs/protocol.md (§2.2, §6), sans-I/O."""
 
 from __future__ import annotations
 

@@ -150,7 +150,7 @@ def test_passes_an_obstacle_on_the_straight_line(tmp_path, method):
 
 @pytest.mark.slow
 def test_passes_a_large_obstacle_dead_ahead_default_preset(tmp_path):
-    """The seed's failure case (navigation-fusion.md §6): a 1 m-radius obstacle head-on; the
+    """The seed's failure case (docs/fusion.md §13): a 1 m-radius obstacle head-on; the
     default preset's tie-break turns one way instead of cancelling."""
     world = _world(tmp_path, "head-on", 5.0, 0.0, 1.0)
     run = _simulate(_mission(tmp_path, (10.0, 0.0), world=world))

@@ -82,7 +82,7 @@ def test_free_space_avoid_is_silent_with_the_ramp_but_not_with_the_seed_law():
     assert (p.info_v, p.info_omega) == (0.0, 0.0)
     p, _ = avoid_law(ranges_with(), TABLE, make_law(LawSpec("distance", {})))
     assert p.info_v > 0.0
-    assert p.v == pytest.approx(0.12)  # the seed's free-space pull (navigation-fusion.md §8.3)
+    assert p.v == pytest.approx(0.12)  # the seed's free-space pull (docs/fusion.md §2.12)
 
 
 def test_avoid_fusion_weights_closer_sonars_more():

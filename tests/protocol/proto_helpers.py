@@ -1,4 +1,4 @@
-"""Shared helpers for the protocol tests (hex literals typed from pioneer-protocol.md)."""
+"""Shared helpers for the protocol tests (hex literals typed from docs/protocol.md)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ def h(text: str) -> bytes:
     return bytes.fromhex(text)
 
 
-# §6.4 A and B, exactly as printed in pioneer-protocol.md.
+# §6.4 A and B, exactly as printed in docs/protocol.md.
 SIP_A = h(
     "FA FB 21 32 E8 03 F4 01 00 04 64 00 78 00 7D 00 00 00 00 1F 00 00 02 00 E8 03 07 88 13 00 "
     "05 80 FF 00 69 3D"

@@ -1,4 +1,4 @@
-"""SIP/CONFIG/other decoders and the SI conversion (pioneer-protocol.md §4, §5, §6.4)."""
+"""SIP/CONFIG/other decoders and the SI conversion (docs/protocol.md §4, §5, §6.4)."""
 
 from __future__ import annotations
 
@@ -212,7 +212,7 @@ def test_io_gripper_and_unknown_types():
 @pytest.mark.parametrize(
     ("model", "xpos", "ypos", "x_mm", "y_mm"),
     [
-        # pioneer-protocol.md §5.1, ARIA against AMRISim: YPOS 64504 → −1032 units → −500.5 mm
+        # docs/protocol.md §5.1, ARIA against AMRISim: YPOS 64504 → −1032 units → −500.5 mm
         ("p3dx", 1907, 64504, 924.895, -500.52),
         ("p2dx", 5000, 5000, 4200.0, 4200.0),  # +5000 units stays +5000
         ("p2dx", 0x3FFF, 0x4000, 0x3FFF * 0.84, -0x4000 * 0.84),  # the sign boundary

@@ -1,4 +1,4 @@
-"""Every byte vector of pioneer-protocol.md §6 (and §4.4), encode and decode."""
+"""Every byte vector of docs/protocol.md §6 (and §4.4), encode and decode."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 # ruff: noqa: PT018
 """Recovering a robot a previous client left behind: MobileSim's session end, ARIA's dislodge.
 
-pioneer-protocol.md §2.3 step 2 and §7.15: a SIP in reply to a SYNC → CLOSE int 1; MobileSim
+docs/protocol.md §2.3 step 2 and §7.15: a SIP in reply to a SYNC → CLOSE int 1; MobileSim
 then ends the TCP session, so the client reopens the link and resyncs. No reply twice over
 serial → CLOSE int 1 at every baud; more than 3 misses → OPEN int 1.
 """

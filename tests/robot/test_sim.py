@@ -24,7 +24,7 @@ from tests.robot.helpers import (
     H,
 )
 
-VEL300 = H("FAFB060B3B2C01373C")  # pioneer-protocol.md §6.2
+VEL300 = H("FAFB060B3B2C01373C")  # docs/protocol.md §6.2
 PULSE = SYNC0
 
 
