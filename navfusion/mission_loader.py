@@ -63,6 +63,7 @@ BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles")
 _TOP_KEYS = (
     "mission", "robot", "world", "start", "goal", "waypoints", "limits", "fusion", "log",
     "capture", "seed",
+    "meta",  # free-form provenance, not used to run (`navfusion worlds`: family, shortest_path_m)
 )
 _ALL_LIMIT_FIELDS = LIMIT_FIELDS + MISSION_LIMIT_FIELDS
 _FUSION_KEYS = ("method", "preset", "prior", "channels", *(f.key for f in FUSION_FIELDS),
@@ -455,6 +456,8 @@ def mission_from_doc(
         log=log, capture=capture, preset=preset,
     )
     _mapping(src, (), data, "the mission", _TOP_KEYS)
+    if data.get("meta") is not None and not isinstance(data["meta"], dict):  # provenance only
+        src.err(("meta",), f"must be a mapping (provenance), got {describe(data['meta'])}")
     top = _fill(src, (), data, TOP_FIELDS)
     robot = _robot(src, data.get("robot"))
     start_m = _mapping(src, ("start",), data.get("start"), "start", _keys(START_FIELDS)) or {}

@@ -1,0 +1,146 @@
+"""What a sweep runs: one :class:`RunSpec` per (mission, method, seed, preset, law variant).
+
+:func:`expand` turns the command line's targets (mission files, folders of them, family names
+generated on the fly) into the run list, in a fixed order, each with a stable ``run_id`` (the key
+that makes a sweep resumable). The shortest path (m) comes from the mission's ``meta`` (written
+by ``navfusion worlds``) or, for a hand-written mission, from the same grid search.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from navfusion.worldgen import FAMILIES
+
+DEFAULT_WALL_CAP_S = 120.0
+"""Wall-clock cap of one run (s): past it the run is a row with outcome ``wall_cap``."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: the mission file, the overrides, the caps (s) and where it belongs.
+
+    ``preset`` is ``file`` for the mission file's own fusion section, else a preset name
+    (``default``, ``seed``); ``laws`` are ``--law`` texts; ``sim_cap_s`` caps the simulated time
+    (the mission's timeout if smaller), ``wall_cap_s`` the wall-clock time.
+    """
+
+    run_id: str
+    family: str
+    world: str
+    mission: str
+    method: str
+    seed: int
+    preset: str
+    laws: tuple[str, ...]
+    shortest_path_m: float | None
+    sim_cap_s: float
+    wall_cap_s: float
+
+
+def mission_files(target: str) -> list[Path]:
+    """The mission files of a target: the file itself, or a folder's ``*.yaml`` files that are
+    not worlds (``*.world.yaml``), sorted."""
+    p = Path(target)
+    if p.is_dir():
+        return sorted(f for f in p.glob("*.yaml") if not f.name.endswith(".world.yaml"))
+    return [p]
+
+
+def read_meta(path: Path) -> dict:
+    """The mission's ``meta`` mapping ({} if none or unreadable: loading reports problems)."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        return {}
+    meta = data.get("meta") if isinstance(data, dict) else None
+    return meta if isinstance(meta, dict) else {}
+
+
+def measure_shortest(mission: str) -> float | None:
+    """Shortest footprint path (m) of a mission without ``meta`` (None if none is found):
+    the world's obstacles inside their bounding box grown by 1 m."""
+    import numpy as np
+
+    from firmware_mock.world import load_world
+    from navfusion.mission_loader import load_mission
+    from navfusion.worldgen.generate import radii
+    from navfusion.worldgen.grid import check_passage
+
+    m = load_mission(mission)
+    w = load_world(m.world) if m.world else None
+    pts = [(m.start.x, m.start.y), (m.goal.x, m.goal.y)]
+    if w is not None:
+        pts += [(s[0], s[1]) for s in w.segments] + [(s[2], s[3]) for s in w.segments]
+        pts += [(c[0] - c[2], c[1] - c[2]) for c in w.circles]
+        pts += [(c[0] + c[2], c[1] + c[2]) for c in w.circles]
+    xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+    segs = w.segments if w is not None else np.zeros((0, 4))
+    circs = w.circles if w is not None else np.zeros((0, 3))
+    pass_r, _ = radii(m.robot.model)
+    chk = check_passage(segs, circs, pts[0], pts[1], pass_radius=pass_r, turn_radius=0.0,
+                        bounds=(min(xs) - 1, min(ys) - 1, max(xs) + 1, max(ys) + 1))
+    return chk.length_m
+
+
+def expand(
+    targets: Sequence[str],
+    *,
+    methods: Sequence[str],
+    seeds: int,
+    presets: Sequence[str] = ("file",),
+    law_variants: Sequence[tuple[str, ...]] = ((),),
+    sim_cap_s: float = math.inf,
+    wall_cap_s: float = DEFAULT_WALL_CAP_S,
+    worlds_dir: Path | None = None,
+    count: int = 20,
+    world_seed: int = 0,
+) -> list[RunSpec]:
+    """The run list of a sweep, in a fixed order (targets, missions, presets, variants,
+    methods, seeds). A target that is neither a file nor a folder but a family name is
+    generated (``count`` worlds, ``world_seed``) into ``worlds_dir/FAMILY`` first.
+
+    Raises:
+        ValueError: a target that is none of these.
+    """
+    from navfusion.worldgen import generate
+
+    files: list[tuple[str, Path]] = []
+    for t in targets:
+        p = Path(t)
+        if p.exists():
+            files += [(t, f) for f in mission_files(t)]
+        elif t in FAMILIES:
+            if worlds_dir is None:
+                raise ValueError(f"family {t!r} needs a folder to generate its worlds into")
+            gen = generate(t, count, world_seed, worlds_dir / t)
+            files += [(t, g.mission_file) for g in gen]
+        else:
+            raise ValueError(f"{t}: not a mission file, a folder or a world family "
+                             f"({', '.join(FAMILIES)})")
+    specs: list[RunSpec] = []
+    seen: set[str] = set()
+    for _, f in files:
+        meta = read_meta(f)
+        family = str(meta.get("family") or f.parent.name or "missions")
+        world = f.stem
+        sp = meta.get("shortest_path_m")
+        shortest = float(sp) if isinstance(sp, (int, float)) else measure_shortest(str(f))
+        for preset in presets:
+            for laws in law_variants:
+                for method in methods:
+                    for seed in range(seeds):
+                        rid = "/".join([family, world, method, f"s{seed}", preset,
+                                        ";".join(laws) or "-"])
+                        if rid in seen:
+                            continue
+                        seen.add(rid)
+                        specs.append(RunSpec(rid, family, world, str(f.resolve()), method, seed,
+                                             preset, tuple(laws), shortest, sim_cap_s,
+                                             wall_cap_s))
+    return specs

@@ -1,0 +1,130 @@
+"""One run of a sweep: :func:`execute` (a RunSpec in, a result row out; never raises).
+
+The run is ``navfusion sim``'s: the mission is loaded with the same overrides
+(:func:`navfusion.mission_loader.load_mission`), simulated by :func:`navfusion.sim.simulate`
+with the same defaults, and summarised by :func:`navfusion.metrics.summarize` from the log it
+wrote, plus the sweep's figures from the same log (navfusion.metrics). The log goes to a
+temporary file and is deleted; a failed run returns a small trace (the path, the world, where
+it ended) for the contact sheet.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import time
+import traceback
+from dataclasses import replace
+from typing import Any
+
+from navfusion.sweep.spec import RunSpec
+
+TRACE_POINTS = 400
+"""Most path points kept in a failed run's trace."""
+
+
+class WallCapExceeded(Exception):
+    """The run's wall-clock cap passed (raised from the progress callback, between cycles)."""
+
+
+def init_worker() -> None:
+    """Pool initializer: import the project once per worker and leave SIGINT to the parent
+    (which stops handing out runs; a run in flight finishes and is discarded)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    import navfusion.mission_loader  # noqa: F401
+    import navfusion.sim  # noqa: F401
+    import p2dx.robot  # noqa: F401
+
+
+def _base(spec: RunSpec) -> dict[str, Any]:
+    return {"run_id": spec.run_id, "family": spec.family, "world": spec.world,
+            "method": spec.method, "seed": spec.seed, "preset": spec.preset,
+            "variant": ";".join(spec.laws) or "-", "shortest_path_m": spec.shortest_path_m}
+
+
+def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
+                     max_speed_m_s: float) -> dict[str, Any]:
+    """The result row of a run from its log records (all figures via navfusion.metrics)."""
+    from navfusion import metrics
+
+    s = metrics.summarize(records)
+    reached = outcome == "goal_reached"
+    return {
+        **_base(spec),
+        "outcome": outcome,
+        "collisions": s["collisions"],
+        "time_s": s["time_s"],
+        "time_to_goal_s": s["time_to_goal_s"],
+        "time_ratio": metrics.time_ratio(s["time_to_goal_s"], spec.shortest_path_m,
+                                         max_speed_m_s) if reached else None,
+        "path_length_m": s["path_length_m"],
+        "path_ratio": metrics.path_ratio(s["path_length_m"], spec.shortest_path_m)
+        if reached else None,
+        "min_clearance_m": s["min_clearance_m"],
+        "min_footprint_clearance_m": metrics.min_footprint_clearance(records),
+        "mean_speed_m_s": s["mean_speed_m_s"],
+        "rms_ang_accel_meas_rad_s2": metrics.rms_measured_angular_accel(records),
+        "rms_ang_accel_cmd_rad_s2": s["rms_angular_accel_rad_s2"],
+        "rms_jerk_m_s3": s["rms_linear_jerk_m_s3"],
+        "omega_reversals_per_min": metrics.cmd_sign_reversals_per_min(records),
+        "final_distance_m": s["final_distance_to_goal_m"],
+        "cycles": s["cycles"],
+    }
+
+
+def _trace(records: list[dict[str, Any]]) -> dict[str, Any]:
+    header = next((r for r in records if r.get("type") == "header"), {})
+    pts = [c["true_pose"][:2] for c in records if c.get("type") == "cycle" and c.get("true_pose")]
+    step = max(1, math.ceil(len(pts) / TRACE_POINTS))
+    kept = pts[::step] + (pts[-1:] if pts and (len(pts) - 1) % step else [])
+    return {"world_geometry": header.get("world_geometry") or {},
+            "start": header.get("start"), "waypoints": header.get("waypoints") or [],
+            "path": [[round(x, 3), round(y, 3)] for x, y in kept]}
+
+
+def execute(spec: RunSpec) -> dict[str, Any]:
+    """Run ``spec``; return ``{"row": {...}, "trace": {...} or None}``. Never raises: a run
+    that crashes is a row with outcome ``error`` and the exception in ``error``."""
+    from navfusion.mission_loader import load_mission, parse_law
+    from navfusion.sim import simulate
+    from navfusion.telemetry import read_log
+
+    t0 = time.perf_counter()
+    fd, log = tempfile.mkstemp(prefix="nf-sweep-", suffix=".jsonl")
+    os.close(fd)
+    row: dict[str, Any]
+    trace = None
+    try:
+        m = load_mission(spec.mission, fusion_method=spec.method, seed=spec.seed, log=log,
+                         preset=None if spec.preset == "file" else spec.preset,
+                         laws=[parse_law(t) for t in spec.laws])
+        if spec.sim_cap_s < m.limits.timeout_s:
+            m = replace(m, limits=replace(m.limits, timeout_s=spec.sim_cap_s))
+        deadline = t0 + spec.wall_cap_s
+
+        def progress(_: dict[str, Any]) -> None:
+            if time.perf_counter() > deadline:
+                raise WallCapExceeded
+
+        try:
+            outcome = simulate(m, progress=progress).outcome
+        except WallCapExceeded:
+            outcome = "wall_cap"
+        records = read_log(log).records
+        row = row_from_records(spec, records, outcome, m.limits.max_speed_m_s)
+        if outcome != "goal_reached":
+            trace = _trace(records)
+    except Exception as exc:  # one broken run must never stop a sweep
+        row = {**_base(spec), "outcome": "error",
+               "error": f"{type(exc).__name__}: {exc}".replace("\n", " ")[:300]}
+        trace = {"traceback": traceback.format_exc()}
+    finally:
+        try:
+            os.unlink(log)
+        except OSError:
+            pass
+    row["wall_s"] = time.perf_counter() - t0
+    return {"row": row, "trace": trace}
