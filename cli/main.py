@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from cli import decode_cmd, mission_cmds, mock_cmd, robot_cmds
+from cli import decode_cmd, mission_cmds, mock_cmd, robot_cmds, sweep_cmds
 from cli.common import setup_logging
 from p2dx import __version__
 
@@ -36,5 +36,6 @@ for _cmd in (
     mission_cmds.demo,
     mission_cmds.laws,
     mission_cmds.plot,
+    sweep_cmds.worlds, sweep_cmds.sweep,
 ):
     cli.add_command(_cmd)

@@ -1,0 +1,162 @@
+"""The sweep's summaries: ``results.md`` (family x method tables) and ``failures.png``.
+
+Pure table building (:func:`summary_table`) over the rows of results.csv; the contact sheet
+draws the traces the workers kept for failed runs (matplotlib, the ``plot`` extra).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+MEDIANS: tuple[tuple[str, str], ...] = (
+    ("time_ratio", "time ratio"),
+    ("path_ratio", "path ratio"),
+    ("min_footprint_clearance_m", "clearance m"),
+    ("mean_speed_m_s", "speed m/s"),
+    ("rms_ang_accel_meas_rad_s2", "ang. acc. meas rad/s²"),
+    ("rms_ang_accel_cmd_rad_s2", "ang. acc. cmd rad/s²"),
+    ("rms_jerk_m_s3", "jerk m/s³"),
+    ("omega_reversals_per_min", "ω rev./min"),
+)
+"""Columns whose median the tables show (time and path ratio over reached goals only)."""
+
+
+def median(xs: Iterable[float | None]) -> float | None:
+    """Median of the values that are not None / NaN (None if there are none)."""
+    v = [x for x in xs if x is not None and not (isinstance(x, float) and math.isnan(x))]
+    return statistics.median(v) if v else None
+
+
+def _f(v: float | None) -> str:
+    return "–" if v is None else f"{v:.3g}" if abs(v) < 100 else f"{v:.0f}"
+
+
+def summary_table(rows: Sequence[dict[str, Any]], methods: Sequence[str]) -> list[str]:
+    """Markdown lines: one table per (preset, variant), a line per family x method and an
+    ``all`` line per method: runs, successes, collisions, errors, then :data:`MEDIANS`."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        groups[(r["preset"], r["variant"])].append(r)
+    out: list[str] = []
+    head = ["family", "method", "runs", "success", "collision", "error",
+            *(label for _, label in MEDIANS)]
+    for (preset, variant), rs in sorted(groups.items()):
+        title = f"preset `{preset}`" + (f", laws `{variant}`" if variant != "-" else "")
+        out += [f"### {title}", "", "| " + " | ".join(head) + " |",
+                "|" + "|".join("---" for _ in head) + "|"]
+        fams = sorted({r["family"] for r in rs})
+        for fam in [*fams, "all"]:
+            for m in methods:
+                sel = [r for r in rs if r["method"] == m and (fam == "all" or r["family"] == fam)]
+                if not sel:
+                    continue
+                n = len(sel)
+                ok = sum(r["outcome"] == "goal_reached" for r in sel)
+                coll = sum((r["collisions"] or 0) > 0 or r["outcome"] == "collision" for r in sel)
+                err = sum(r["outcome"] in ("error", "wall_cap") for r in sel)
+                cells = [f"**{fam}**" if fam == "all" else fam, m, str(n),
+                         f"{ok} ({100 * ok / n:.0f}%)", str(coll), str(err),
+                         *(_f(median(r[k] for r in sel)) for k, _ in MEDIANS)]
+                out.append("| " + " | ".join(cells) + " |")
+        out.append("")
+    return out
+
+
+def outcome_counts(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """Markdown lines: how the runs ended, per outcome, per (preset, method)."""
+    keys = sorted({(r["preset"], r["method"]) for r in rows})
+    outcomes = sorted({r["outcome"] for r in rows})
+    out = ["| preset | method | " + " | ".join(outcomes) + " |",
+           "|---|---|" + "|".join("---" for _ in outcomes) + "|"]
+    for p, m in keys:
+        sel = [r for r in rows if r["preset"] == p and r["method"] == m]
+        out.append(f"| {p} | {m} | "
+                   + " | ".join(str(sum(r["outcome"] == o for r in sel)) for o in outcomes) + " |")
+    return out
+
+
+def write_results_md(rows: Sequence[dict[str, Any]], path: str | Path, methods: Sequence[str],
+                     command: str = "") -> None:
+    """Write ``results.md`` for ``rows``."""
+    lines = ["# Sweep results", ""]
+    if command:
+        lines += ["Regenerate:", "", "```", command, "```", ""]
+    lines += [f"{len(rows)} runs. Medians over all runs of a cell (time and path ratio: over the "
+              "runs that reached the goal). Columns: docs/results.md.", ""]
+    lines += summary_table(rows, methods)
+    lines += ["### Outcomes", "", *outcome_counts(rows), ""]
+    Path(path).write_text("\n".join(lines), encoding="utf-8")
+
+
+def pick_failures(traces: Sequence[dict[str, Any]], limit: int) -> list[dict[str, Any]]:
+    """At most ``limit`` traces, taken in turn from each (family, outcome) group so that
+    every failure mode shows."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for t in traces:
+        if "path" in t:
+            groups[(t["row"]["family"], t["row"]["outcome"])].append(t)
+    queues = [groups[k] for k in sorted(groups)]
+    out: list[dict[str, Any]] = []
+    k = 0
+    while len(out) < limit and any(queues):
+        q = queues[k % len(queues)]
+        if q:
+            out.append(q.pop(0))
+        k += 1
+    return out
+
+
+def contact_sheet(traces: Sequence[dict[str, Any]], path: str | Path, limit: int = 48,
+                  cols: int = 6) -> int:
+    """Draw the failed runs (world, true path, start, goal, where it ended) into ``path``;
+    returns how many panels were drawn (0: no picture written)."""
+    from navfusion.plot import PlotUnavailable
+
+    chosen = pick_failures(traces, limit)
+    if not chosen:
+        return 0
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:
+        raise PlotUnavailable("the contact sheet needs matplotlib: pip install "
+                              "'navfusion[plot]'") from exc
+    cols = min(cols, len(chosen))
+    rows_n = math.ceil(len(chosen) / cols)
+    fig, axes = plt.subplots(rows_n, cols, figsize=(3.0 * cols, 2.6 * rows_n), squeeze=False)
+    for ax in axes.flat:
+        ax.set_axis_off()
+    for ax, t in zip(axes.flat, chosen, strict=False):
+        w = t.get("world_geometry") or {}
+        for x1, y1, x2, y2 in w.get("segments") or []:
+            ax.plot([x1, x2], [y1, y2], color="0.2", lw=1)
+        for cx, cy, r in w.get("circles") or []:
+            ax.add_patch(plt.Circle((cx, cy), r, color="0.4"))
+        p = t["path"]
+        if p:
+            ax.plot([q[0] for q in p], [q[1] for q in p], color="tab:blue", lw=1)
+            ax.plot(*p[-1], "x", color="red", ms=9, mew=2)
+        s = t.get("start") or {}
+        ax.plot(s.get("x", 0), s.get("y", 0), "o", color="tab:green", ms=5)
+        for g in t.get("waypoints") or []:
+            ax.plot(g["x"], g["y"], "*", color="tab:orange", ms=10)
+        r = t["row"]
+        ax.set_title(f"{r['world']} {r['method']} s{r['seed']} {r['preset']}\n{r['outcome']}",
+                     fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_axis_on()
+        ax.tick_params(labelsize=6)
+    n_all = sum(1 for t in traces if "path" in t)
+    fig.suptitle(f"failed runs: {len(chosen)} of {n_all} shown (red x: where the run ended)",
+                 fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return len(chosen)
