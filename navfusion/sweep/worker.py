@@ -113,6 +113,8 @@ def execute(spec: RunSpec) -> dict[str, Any]:
             outcome = simulate(m, progress=progress).outcome
         except WallCapExceeded:
             outcome = "wall_cap"
+        if outcome == "interrupted":  # Ctrl-C of an in-process sweep: not a result, stop
+            raise KeyboardInterrupt("SIGINT")
         records = read_log(log).records
         row = row_from_records(spec, records, outcome, m.limits.max_speed_m_s)
         if outcome != "goal_reached":
