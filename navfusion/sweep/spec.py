@@ -101,46 +101,51 @@ def expand(
     count: int = 20,
     world_seed: int = 0,
 ) -> list[RunSpec]:
-    """The run list of a sweep, in a fixed order (targets, missions, presets, variants,
-    methods, seeds). A target that is neither a file nor a folder but a family name is
-    generated (``count`` worlds, ``world_seed``) into ``worlds_dir/FAMILY`` first.
+    """The run list of a sweep, in a fixed order that keeps a partial sweep balanced: seed,
+    then the k-th mission of every target in turn, then preset, variant and method (so the
+    first runs already cover every family, preset and method). A target that is neither a
+    file nor a folder but a family name is generated (``count`` worlds, ``world_seed``) into
+    ``worlds_dir/FAMILY`` first.
 
     Raises:
         ValueError: a target that is none of these.
     """
     from navfusion.worldgen import generate
 
-    files: list[tuple[str, Path]] = []
+    per_target: list[list[Path]] = []
     for t in targets:
         p = Path(t)
         if p.exists():
-            files += [(t, f) for f in mission_files(t)]
+            per_target.append(mission_files(t))
         elif t in FAMILIES:
             if worlds_dir is None:
                 raise ValueError(f"family {t!r} needs a folder to generate its worlds into")
-            gen = generate(t, count, world_seed, worlds_dir / t)
-            files += [(t, g.mission_file) for g in gen]
+            per_target.append([g.mission_file
+                               for g in generate(t, count, world_seed, worlds_dir / t)])
         else:
             raise ValueError(f"{t}: not a mission file, a folder or a world family "
                              f"({', '.join(FAMILIES)})")
-    specs: list[RunSpec] = []
-    seen: set[str] = set()
-    for _, f in files:
+    files = [fs[k] for k in range(max(map(len, per_target), default=0))
+             for fs in per_target if k < len(fs)]
+    info = []
+    for f in files:
         meta = read_meta(f)
-        family = str(meta.get("family") or f.parent.name or "missions")
-        world = f.stem
         sp = meta.get("shortest_path_m")
         shortest = float(sp) if isinstance(sp, (int, float)) else measure_shortest(str(f))
-        for preset in presets:
-            for laws in law_variants:
-                for method in methods:
-                    for seed in range(seeds):
-                        rid = "/".join([family, world, method, f"s{seed}", preset,
+        info.append((f, str(meta.get("family") or f.parent.name or "missions"), shortest))
+    specs: list[RunSpec] = []
+    seen: set[str] = set()
+    for seed in range(seeds):
+        for f, family, shortest in info:
+            for preset in presets:
+                for laws in law_variants:
+                    for method in methods:
+                        rid = "/".join([family, f.stem, method, f"s{seed}", preset,
                                         ";".join(laws) or "-"])
                         if rid in seen:
                             continue
                         seen.add(rid)
-                        specs.append(RunSpec(rid, family, world, str(f.resolve()), method, seed,
-                                             preset, tuple(laws), shortest, sim_cap_s,
+                        specs.append(RunSpec(rid, family, f.stem, str(f.resolve()), method,
+                                             seed, preset, tuple(laws), shortest, sim_cap_s,
                                              wall_cap_s))
     return specs

@@ -10,6 +10,7 @@ it ended) for the contact sheet.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import tempfile
@@ -37,6 +38,38 @@ def init_worker() -> None:
     import navfusion.mission_loader  # noqa: F401
     import navfusion.sim  # noqa: F401
     import p2dx.robot  # noqa: F401
+
+
+LOG_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None
+"""Where the temporary run logs go: memory-backed where there is one (the log is flushed per
+cycle; on a disk that is a syscall to a real file for nothing)."""
+
+
+@functools.lru_cache(maxsize=512)
+def _mission_doc(path: str) -> Any:
+    """The parsed mission file, once per worker (a sweep runs each file methods x seeds
+    times; :func:`~navfusion.mission_loader.mission_from_doc` copies what it changes)."""
+    from p2dx.yamlsource import load_yaml
+
+    return load_yaml(path)
+
+
+def load_run_mission(spec: RunSpec, log: str | None) -> Any:
+    """The spec's mission as ``navfusion sim`` would load it (same overrides, same checks:
+    :func:`~navfusion.mission_loader.load_mission` is this with the file parsed anew)."""
+    from pathlib import Path
+
+    from navfusion.mission_loader import MissionError, mission_from_doc, parse_law
+    from p2dx.yamlsource import YamlSourceError
+
+    try:
+        doc = _mission_doc(spec.mission)
+    except YamlSourceError as exc:
+        raise MissionError([str(e) for e in exc.errors]) from None
+    return mission_from_doc(doc, base_dir=Path(spec.mission).resolve().parent,
+                            fusion_method=spec.method, seed=spec.seed, log=log,
+                            preset=None if spec.preset == "file" else spec.preset,
+                            laws=[parse_law(t) for t in spec.laws])
 
 
 def _base(spec: RunSpec) -> dict[str, Any]:
@@ -88,19 +121,16 @@ def _trace(records: list[dict[str, Any]]) -> dict[str, Any]:
 def execute(spec: RunSpec) -> dict[str, Any]:
     """Run ``spec``; return ``{"row": {...}, "trace": {...} or None}``. Never raises: a run
     that crashes is a row with outcome ``error`` and the exception in ``error``."""
-    from navfusion.mission_loader import load_mission, parse_law
     from navfusion.sim import simulate
     from navfusion.telemetry import read_log
 
     t0 = time.perf_counter()
-    fd, log = tempfile.mkstemp(prefix="nf-sweep-", suffix=".jsonl")
+    fd, log = tempfile.mkstemp(prefix="nf-sweep-", suffix=".jsonl", dir=LOG_DIR)
     os.close(fd)
     row: dict[str, Any]
     trace = None
     try:
-        m = load_mission(spec.mission, fusion_method=spec.method, seed=spec.seed, log=log,
-                         preset=None if spec.preset == "file" else spec.preset,
-                         laws=[parse_law(t) for t in spec.laws])
+        m = load_run_mission(spec, log)
         if spec.sim_cap_s < m.limits.timeout_s:
             m = replace(m, limits=replace(m.limits, timeout_s=spec.sim_cap_s))
         deadline = t0 + spec.wall_cap_s
