@@ -28,8 +28,11 @@ FAMILY_NAMES = ("corridor", "offset", "room", "turn", "door", "trap", "paper")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True,
               help="Folder for FAMILY-NNN.world.yaml + FAMILY-NNN.yaml (`all`: one sub-folder "
               "per family).")
+@click.option("--picture", type=click.Path(dir_okay=False),
+              help="Also draw the first world of each family, with its shortest path, into "
+              "this PNG (needs matplotlib).")
 @handle_errors
-def worlds(family: str, count: int, seed: int, out_dir: str) -> None:
+def worlds(family: str, count: int, seed: int, out_dir: str, picture: str | None) -> None:
     """Generate COUNT checked worlds of FAMILY and a mission for each (docs/worlds.md).
 
     Each world is checked before it is written: start and goal clear for turning in place
@@ -39,11 +42,19 @@ def worlds(family: str, count: int, seed: int, out_dir: str) -> None:
     from navfusion.worldgen import generate
 
     fams = FAMILY_NAMES if family == "all" else (family,)
+    firsts = []
     for f in fams:
         out = Path(out_dir) / f if family == "all" else Path(out_dir)
-        for g in generate(f, count, seed, out):
+        made = generate(f, count, seed, out)
+        firsts.append(made[0])
+        for g in made:
             click.echo(f"{g.mission_file}: shortest path {g.check.length_m:.2f} m; "
                        f"{g.layout.notes}")
+    if picture:
+        from navfusion.worldgen.picture import world_sheet
+
+        world_sheet(firsts if family == "all" else made[:8], picture)
+        click.echo(f"picture: {picture}")
 
 
 def _csv(ctx: click.Context, param: click.Parameter, value: str) -> list[str]:

@@ -70,3 +70,15 @@ def test_unknown_family_is_a_usage_error(tmp_path):
     r = CliRunner().invoke(cli, ["worlds", "maze", "--out", str(tmp_path)])
     assert r.exit_code == 2
     assert "maze" in r.output
+
+
+def test_meta_must_be_a_mapping_and_is_reported_with_its_line(tmp_path):
+    from navfusion.mission_loader import MissionError
+
+    src = (tmp_path / "m.yaml")
+    src.write_text("mission: m\nworld: empty\ngoal: {x: 1, y: 0}\nmeta: 3\n")
+    with pytest.raises(MissionError) as ei:
+        load_mission(src)
+    assert any(":4:" in e and "meta" in e for e in ei.value.errors)
+    src.write_text("mission: m\nworld: empty\ngoal: {x: 1, y: 0}\nmeta: {anything: [1, 2]}\n")
+    assert load_mission(src).goal.x == 1
