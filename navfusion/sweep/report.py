@@ -87,7 +87,7 @@ def write_results_md(rows: Sequence[dict[str, Any]], path: str | Path, methods: 
     if command:
         lines += ["Regenerate:", "", "```", command, "```", ""]
     lines += [f"{len(rows)} runs. Medians over all runs of a cell (time and path ratio: over the "
-              "runs that reached the goal). Columns: docs/results.md.", ""]
+              "runs that reached the goal). Columns: docs/sweep.md.", ""]
     lines += summary_table(rows, methods)
     lines += ["### Outcomes", "", *outcome_counts(rows), ""]
     Path(path).write_text("\n".join(lines), encoding="utf-8")

@@ -165,3 +165,22 @@ def test_cli_sweep_writes_the_table_and_rejects_bad_input(tmp_path):
     assert nope.exit_code == 2
     assert "not a mission file" in nope.output
     assert os.path.exists(tmp_path / "results.csv")
+
+
+def test_presets_and_law_variants_are_runs_of_their_own_equal_to_sim(tmp_path):
+    specs = expand([TINY], methods=["dif"], seeds=1, presets=["file", "seed"],
+                   law_variants=[(), ("avoid=distance",)])
+    assert [(s.preset, s.laws) for s in specs] == [
+        ("file", ()), ("file", ("avoid=distance",)), ("seed", ()), ("seed", ("avoid=distance",))]
+    assert len({s.run_id for s in specs}) == 4
+    for spec, extra in ((specs[1], ["--law", "avoid=distance"]), (specs[2], ["--preset", "seed"])):
+        got = execute(spec)["row"]
+        logf = tmp_path / "s.jsonl"
+        r = CliRunner().invoke(cli, ["sim", TINY, "--fusion", "dif", "--seed", "0", "--log",
+                                     str(logf), "-q", *extra])
+        assert r.exit_code in (0, 5), r.output
+        s = read_log(logf).records[-1]
+        assert (got["outcome"], got["cycles"]) == (s["outcome"], s["cycles"])
+        assert got["time_s"] == pytest.approx(s["time_s"], rel=1e-9)
+    base = execute(specs[0])["row"]
+    assert execute(specs[2])["row"]["time_s"] != base["time_s"]  # the preset did change the run
