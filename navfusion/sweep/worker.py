@@ -83,7 +83,11 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
     """The result row of a run from its log records (all figures via navfusion.metrics)."""
     from navfusion import metrics
 
-    s = metrics.summarize(records)
+    # the summary record sim wrote (summarize over these very records); recomputed only for a
+    # log without one
+    s = next((r for r in reversed(records) if r.get("type") == "summary"), None)
+    if s is None:
+        s = metrics.summarize(records)
     reached = outcome == "goal_reached"
     return {
         **_base(spec),
