@@ -23,6 +23,7 @@ from typing import Any, TextIO
 
 from navfusion.sweep.results import ResultsFile
 from navfusion.sweep.spec import RunSpec
+from navfusion.sweep.worker import _base as _base_row
 from navfusion.sweep.worker import execute, init_worker
 
 
@@ -34,22 +35,62 @@ def default_jobs() -> int:
         return os.cpu_count() or 1
 
 
-def _local(specs: Sequence[RunSpec], jobs: int) -> Iterator[dict[str, Any]]:
+def _local(specs: Sequence[RunSpec], jobs: int,
+           fn: Callable[[RunSpec], dict[str, Any]] = execute) -> Iterator[dict[str, Any]]:
+    """``fn`` of each spec on a pool of ``jobs`` processes, in completion order.
+
+    At most 2 x jobs runs are handed out at a time. A worker process that dies (a crash of the
+    interpreter, an out-of-memory kill: not an exception, which ``execute`` turns into a row)
+    breaks the pool: the runs that were in flight become suspects and run again one at a time
+    on a new pool; a suspect that breaks the pool on its own comes back as an ``error`` row.
+    """
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from collections import deque
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
 
     if jobs <= 1:  # in-process: no pool to start (tests, profiling)
         for s in specs:
-            yield execute(s)
+            yield fn(s)
         return
-    # spawn: a clean interpreter per worker (no fork of a threaded parent), the same on every OS
-    ex = ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn"), initializer=init_worker)
-    try:
-        futures = [ex.submit(execute, s) for s in specs]
-        for f in as_completed(futures):
-            yield f.result()
-    finally:
-        ex.shutdown(wait=True, cancel_futures=True)
+    queue: deque[RunSpec] = deque(specs)
+    suspects: deque[RunSpec] = deque()
+    while queue or suspects:
+        # spawn: a clean interpreter per worker (no fork of a threaded parent), as on every OS
+        ex = ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn"),
+                                 initializer=init_worker)
+        inflight: dict[Any, tuple[RunSpec, bool]] = {}
+        broken = False
+        try:
+            while not broken and (queue or suspects or inflight):
+                if suspects and not inflight:
+                    s = suspects.popleft()
+                    inflight[ex.submit(fn, s)] = (s, True)
+                alone = any(a for _, a in inflight.values())
+                while not alone and not suspects and queue and len(inflight) < 2 * jobs:
+                    s = queue.popleft()
+                    inflight[ex.submit(fn, s)] = (s, False)
+                done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+                for f in done:
+                    s, alone = inflight.pop(f)
+                    try:
+                        res = f.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        if alone:
+                            yield {"row": {**_base_row(s), "outcome": "error", "error":
+                                           "the worker process died running it alone"},
+                                   "trace": None}
+                        else:
+                            suspects.append(s)
+                        continue
+                    yield res
+            if broken:
+                for s, _ in inflight.values():
+                    suspects.append(s)
+                inflight.clear()
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
 
 
 def _dask(specs: Sequence[RunSpec], address: str) -> Iterator[dict[str, Any]]:

@@ -184,3 +184,22 @@ def test_presets_and_law_variants_are_runs_of_their_own_equal_to_sim(tmp_path):
         assert got["time_s"] == pytest.approx(s["time_s"], rel=1e-9)
     base = execute(specs[0])["row"]
     assert execute(specs[2])["row"]["time_s"] != base["time_s"]  # the preset did change the run
+
+
+def _dies_on_seed_1(spec):
+    """A run function whose run with seed 1 kills its worker process (as a segfault would)."""
+    if spec.seed == 1:
+        os._exit(3)
+    return {"row": {"run_id": spec.run_id, "outcome": "goal_reached"}, "trace": None}
+
+
+@pytest.mark.slow
+def test_a_worker_that_dies_is_an_error_row_and_the_others_still_run():
+    from navfusion.sweep.run import _local
+
+    specs = expand([TINY], methods=METHODS, seeds=2)  # 5 runs with seed 1 among 10
+    got = {r["row"]["run_id"]: r["row"] for r in _local(specs, 2, _dies_on_seed_1)}
+    assert set(got) == {s.run_id for s in specs}
+    for s in specs:
+        want = "error" if s.seed == 1 else "goal_reached"
+        assert got[s.run_id]["outcome"] == want, s.run_id
