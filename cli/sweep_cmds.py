@@ -109,11 +109,13 @@ def _variants(ctx: click.Context, param: click.Parameter, values: tuple[str, ...
               help="Simulated-time cap per run (s); the mission's timeout if smaller.")
 @click.option("--wall-cap", type=click.FloatRange(min=1.0), default=120.0, show_default=True,
               help="Wall-clock cap per run (s); past it the row's outcome is wall_cap.")
+@click.option("--report", "report_path", type=click.Path(dir_okay=False),
+              help="Also write the results.md page here (e.g. docs/results.md).")
 @handle_errors
 def sweep(
     targets: tuple[str, ...], out_dir: str, methods: list[str], seeds: int,
     presets: tuple[str, ...], laws: list, count: int, world_seed: int, jobs: int | None,
-    scheduler: str | None, sim_cap: float, wall_cap: float,
+    scheduler: str | None, sim_cap: float, wall_cap: float, report_path: str | None,
 ) -> None:
     """Run every mission of MISSION|DIR|FAMILY... x --methods x --seeds (x --preset x --law)
     on the mock in simulated time, through the same code as `navfusion sim`.
@@ -157,6 +159,8 @@ def sweep(
     rows = read_rows(out / "results.csv")
     command = "navfusion sweep " + shlex.join(sys.argv[2:]) if len(sys.argv) > 2 else ""
     write_results_md(rows, out / "results.md", methods, command)
+    if report_path:
+        write_results_md(rows, report_path, methods, command)
     n = contact_sheet(load_traces(out), out / "failures.png")
     if interrupted:
         click.echo(f"interrupted: {len(rows)} of {len(specs)} runs in {out / 'results.csv'}; "

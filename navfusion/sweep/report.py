@@ -80,6 +80,58 @@ def outcome_counts(rows: Sequence[dict[str, Any]]) -> list[str]:
     return out
 
 
+SMOOTHNESS: tuple[tuple[str, str], ...] = (
+    ("rms_ang_accel_meas_rad_s2", "RMS angular acceleration, measured"),
+    ("rms_ang_accel_cmd_rad_s2", "RMS angular acceleration, commanded"),
+    ("rms_jerk_m_s3", "RMS jerk, commanded"),
+    ("omega_reversals_per_min", "ω sign reversals per minute"),
+)
+
+
+def paired_comparison(rows: Sequence[dict[str, Any]], a: str = "dif",
+                      b: str = "switching") -> list[str]:
+    """Markdown lines comparing methods ``a`` and ``b`` run for run: for each preset, the
+    pairs (same world, seed, variant) where both reached the goal, and for each smoothness
+    figure how many pairs ``a`` is lower in and the median ratio a / b; then the success
+    counts over all pairs. Only what the rows show: nothing is said about pairs that are
+    missing or failed."""
+    out: list[str] = []
+    key = ("family", "world", "seed", "variant")
+    for preset in sorted({r["preset"] for r in rows}):
+        ra = {tuple(r[k] for k in key): r for r in rows if r["preset"] == preset
+              and r["method"] == a}
+        rb = {tuple(r[k] for k in key): r for r in rows if r["preset"] == preset
+              and r["method"] == b}
+        both = sorted(set(ra) & set(rb))
+        if not both:
+            continue
+        ok = [k for k in both if ra[k]["outcome"] == rb[k]["outcome"] == "goal_reached"]
+        sa = sum(ra[k]["outcome"] == "goal_reached" for k in both)
+        sb = sum(rb[k]["outcome"] == "goal_reached" for k in both)
+        ca = sum((ra[k]["collisions"] or 0) > 0 for k in both)
+        cb = sum((rb[k]["collisions"] or 0) > 0 for k in both)
+        out += [f"**preset `{preset}`**: {len(both)} paired runs; goal reached {sa} ({a}) vs "
+                f"{sb} ({b}); runs with a collision {ca} vs {cb}. On the {len(ok)} pairs where "
+                "both reached the goal:", ""]
+        out += [f"| figure | {a} lower in | median {a} / {b} |", "|---|---|---|"]
+        for col, label in SMOOTHNESS:
+            vals = [(ra[k][col], rb[k][col]) for k in ok
+                    if ra[k][col] is not None and rb[k][col] is not None]
+            if not vals:
+                continue
+            lower = sum(x < y for x, y in vals)
+            ratios = [x / y for x, y in vals if y > 0]
+            out.append(f"| {label} | {lower} of {len(vals)} ({100 * lower / len(vals):.0f}%) "
+                       f"| {_f(median(ratios))} |")
+        tr = [(ra[k]["time_ratio"], rb[k]["time_ratio"]) for k in ok
+              if ra[k]["time_ratio"] and rb[k]["time_ratio"]]
+        if tr:
+            out.append(f"| time ratio (lower = faster) | {sum(x < y for x, y in tr)} of {len(tr)} "
+                       f"| {_f(median([x / y for x, y in tr]))} |")
+        out.append("")
+    return out
+
+
 def write_results_md(rows: Sequence[dict[str, Any]], path: str | Path, methods: Sequence[str],
                      command: str = "") -> None:
     """Write ``results.md`` for ``rows``."""
@@ -90,6 +142,8 @@ def write_results_md(rows: Sequence[dict[str, Any]], path: str | Path, methods: 
               "runs that reached the goal). Columns: docs/sweep.md.", ""]
     lines += summary_table(rows, methods)
     lines += ["### Outcomes", "", *outcome_counts(rows), ""]
+    if "dif" in methods and "switching" in methods:
+        lines += ["### dif against switching, run for run", "", *paired_comparison(rows)]
     Path(path).write_text("\n".join(lines), encoding="utf-8")
 
 

@@ -44,3 +44,21 @@ def test_pick_failures_takes_each_mode_in_turn(tmp_path):
     assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
     assert contact_sheet([], tmp_path / "none.png") == 0
     assert not (tmp_path / "none.png").exists()
+
+
+def test_paired_comparison_counts_only_pairs_that_both_reached_the_goal():
+    from navfusion.sweep.report import paired_comparison
+
+    def r(method, seed, outcome, acc):
+        x = row("door", method, outcome, tr=1.0)
+        x.update(seed=seed, rms_ang_accel_meas_rad_s2=acc)
+        return x
+
+    rows = [r("dif", 0, "goal_reached", 1.0), r("switching", 0, "goal_reached", 2.0),
+            r("dif", 1, "goal_reached", 3.0), r("switching", 1, "goal_reached", 1.5),
+            r("dif", 2, "goal_reached", 0.1), r("switching", 2, "timeout", 9.0),
+            r("dif", 3, "goal_reached", 0.1)]  # no switching run: not a pair
+    lines = paired_comparison(rows)
+    assert lines[0].startswith("**preset `file`**: 3 paired runs; goal reached 3 (dif) vs 2")
+    meas = next(ln for ln in lines if ln.startswith("| RMS angular acceleration, measured"))
+    assert "| 1 of 2 (50%) | 1.25 |" in meas  # ratios 0.5 and 2.0
