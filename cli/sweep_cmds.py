@@ -157,7 +157,8 @@ def sweep(
         except KeyboardInterrupt:
             interrupted = True
     rows = read_rows(out / "results.csv")
-    command = "navfusion sweep " + shlex.join(sys.argv[2:]) if len(sys.argv) > 2 else ""
+    args = sys.argv[1:]
+    command = ("navfusion " + shlex.join(args[args.index("sweep"):])) if "sweep" in args else ""
     write_results_md(rows, out / "results.md", methods, command)
     if report_path:
         write_results_md(rows, report_path, methods, command)
