@@ -42,11 +42,19 @@ class RunSpec:
 
 
 def mission_files(target: str) -> list[Path]:
-    """The mission files of a target: the file itself, or a folder's ``*.yaml`` files that are
-    not worlds (``*.world.yaml``), sorted."""
+    """The mission files of a target: the file itself, or the ``*.yaml`` files in a folder and
+    its sub-folders (``navfusion worlds all`` writes one per family) that are not worlds
+    (``*.world.yaml``), sorted.
+
+    Raises:
+        ValueError: a folder without missions.
+    """
     p = Path(target)
     if p.is_dir():
-        return sorted(f for f in p.glob("*.yaml") if not f.name.endswith(".world.yaml"))
+        found = sorted(f for f in p.rglob("*.yaml") if not f.name.endswith(".world.yaml"))
+        if not found:
+            raise ValueError(f"{target}: no mission files (*.yaml) in this folder")
+        return found
     return [p]
 
 

@@ -203,3 +203,15 @@ def test_a_worker_that_dies_is_an_error_row_and_the_others_still_run():
     for s in specs:
         want = "error" if s.seed == 1 else "goal_reached"
         assert got[s.run_id]["outcome"] == want, s.run_id
+
+
+def test_folder_targets_take_sub_folders_and_skip_world_files(tmp_path):
+    r = CliRunner().invoke(cli, ["worlds", "all", "--count", "1", "--out", str(tmp_path / "w")])
+    assert r.exit_code == 0, r.output
+    specs = expand([str(tmp_path / "w")], methods=["dif"], seeds=1)
+    assert sorted(s.family for s in specs) == sorted(
+        ["corridor", "offset", "room", "turn", "door", "trap", "paper"])
+    assert all(s.shortest_path_m for s in specs)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="no mission files"):
+        expand([str(tmp_path / "empty")], methods=["dif"], seeds=1)
