@@ -25,6 +25,7 @@ from firmware_mock.link import Faults, Uart
 from firmware_mock.physics import Drive, MotionLimits, OdometryNoise
 from firmware_mock.sonar import SONAR_PERIOD_S, SonarRing
 from firmware_mock.world import Pose, World, load_world
+from p2dx.footprint import footprint
 from p2dx.params import ModelParams, params_for_subclass
 from p2dx.protocol.commands import Cmd, CommandPacket, parse_command
 from p2dx.protocol.framer import Framer
@@ -178,7 +179,7 @@ class MockRobot:
         self.seed = seed
         self.drive = Drive(
             world=self.world,
-            radius_m=self.params.robot_radius_m,
+            footprint=footprint(self.params),
             track_mm=2.0 / self.params.diff_conv_factor,
             start=start if start is not None else (self.world.start if self.world else Pose()),
             limits=self.limits,

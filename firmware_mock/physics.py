@@ -14,8 +14,10 @@ Model (as P2OS / ARCOS describe their motor servers):
   same limits.
 * Wheel speeds: left = v - w * track / 2, right = v + w * track / 2, with the track implied by
   DiffConvFactor (rot. vel = (R - L) / 2 * DiffConvFactor rad/s, i.e. track = 2 / 0.0056 mm).
-* The footprint is a disc of the model's RobotRadius (250 mm for a P2DX); a step that would
-  make it touch an obstacle is not taken: both wheels stall, current speeds drop to zero.
+* The footprint is the model's polygon (:mod:`p2dx.footprint`: ARIA's octagon, 511 x 425 mm
+  for a P2DX, 210 mm ahead of and 301 mm behind the axle); a step (translation and rotation,
+  so a spin in place swings the rear corners) that would make it touch an obstacle is not
+  taken: both wheels stall, current speeds drop to zero.
 * Odometry integrates the wheel speeds the encoders see; with noise off it equals the
   true pose exactly (relative to the start pose).
 """
@@ -27,6 +29,12 @@ import random
 from dataclasses import dataclass, field
 
 from firmware_mock.world import Pose, World
+from p2dx.footprint import Footprint, distance_to_world, footprint, placed, swing_bound
+from p2dx.params import model_params
+
+
+def _default_footprint() -> Footprint:
+    return footprint(model_params("p2dx"))
 
 
 @dataclass
@@ -94,7 +102,7 @@ class Drive:
 
     Args:
         world: obstacles (None: empty world).
-        radius_m: footprint radius (m).
+        footprint: body polygon in the robot frame (default: the P2DX's).
         track_mm: distance between the wheels (mm).
         start: true start pose.
         limits: firmware limits.
@@ -103,7 +111,7 @@ class Drive:
     """
 
     world: World | None = None
-    radius_m: float = 0.25
+    footprint: Footprint = field(default_factory=_default_footprint)
     track_mm: float = 2.0 / 0.0056
     start: Pose = field(default_factory=Pose)
     limits: MotionLimits = field(default_factory=MotionLimits)
@@ -280,8 +288,8 @@ class Drive:
         ny = y + ds * math.sin(mid)
         if self.world is not None:
             # free-travel budget first (the common case), then the full test
-            self._free -= abs(ds)
-            if self._free <= 0.0 and self._blocked(nx, ny):
+            self._free -= swing_bound(self.footprint, ds, dth)
+            if self._free <= 0.0 and self._blocked(nx, ny, theta + dth):
                 self.v = self.w = 0.0
                 self.stall_left = self.stall_right = True
                 self.collisions += 1
@@ -306,32 +314,39 @@ class Drive:
         if self.mode == "move":
             self.move_left -= ods
 
-    def _blocked(self, nx: float, ny: float) -> bool:
-        """Collision test of the footprint at (nx, ny) once the free-travel budget is spent.
+    def clearance_at(self, x: float, y: float, theta: float) -> float:
+        """Distance (m) from the footprint at the pose to the nearest obstacle (inf if none)."""
+        world = self.world
+        if world is None:
+            return math.inf
+        return distance_to_world(self.footprint, x, y, theta, world.segments, world.circles)
 
-        ``_free`` is the travel (m) guaranteed collision-free since the last full test (the
-        clearance then, less the radius); the caller spends it step by step.
+    def _blocked(self, nx: float, ny: float, nth: float) -> bool:
+        """Collision test of the footprint at (nx, ny, nth) once the free-travel budget is spent.
+
+        ``_free`` is the motion (m, :func:`p2dx.footprint.swing_bound`: translation plus r_max
+        times rotation) guaranteed collision-free since the last full test (the footprint's
+        clearance then); the caller spends it step by step.
         """
         world = self.world
         assert world is not None
-        key = (nx, ny, self.x, self.y, self.theta)
+        key = (nx, ny, nth, self.x, self.y, self.theta)
         if key == self._last_blocked:
             # pressed against an obstacle, pushing the same way as the last step: same answer
             # (and the bumper bits it set are still set)
             self._free = -1.0
             return True
-        d, px, py = world.clearance(nx, ny)
-        if d >= self.radius_m:
-            self._free = d - self.radius_m
+        d = self.clearance_at(nx, ny, nth)
+        if d > 0.0:
+            self._free = d
             self.bumpers_front = self.bumpers_rear = 0
             self._last_blocked = None
             return False
         self._free = -1.0
-        if d >= world.clearance(self.x, self.y)[0] - 1e-9 and (nx, ny) != (self.x, self.y):
-            return False  # in contact but moving away (or along): allowed
-        if (nx, ny) == (self.x, self.y):
-            return False  # turning in place never changes a disc's footprint
+        if self.clearance_at(self.x, self.y, self.theta) <= 0.0:
+            return False  # placed in contact (a start pose): any step may leave
         # contact bearing in the robot frame -> bumper segment bits (5 front, 5 rear)
+        px, py = self._contact_point(nx, ny, nth)
         bearing = math.remainder(math.atan2(py - self.y, px - self.x) - self.theta, math.tau)
         if abs(bearing) <= math.pi / 2:
             seg = min(4, int((math.pi / 2 - bearing) / (math.pi / 5)))  # 0 = left .. 4 = right
@@ -342,3 +357,14 @@ class Drive:
             self.bumpers_rear |= 1 << seg
         self._last_blocked = key
         return True
+
+    def _contact_point(self, nx: float, ny: float, nth: float) -> tuple[float, float]:
+        """The obstacle point nearest the footprint's corners at the blocked pose (m)."""
+        world = self.world
+        assert world is not None
+        best = (math.inf, nx, ny)
+        for ax, ay in placed(self.footprint, nx, ny, nth):
+            d, px, py = world.clearance(float(ax), float(ay))
+            if d < best[0]:
+                best = (d, px, py)
+        return best[1], best[2]

@@ -50,6 +50,8 @@ class ModelParams:
     robot_length_rear_m: float
     switch_to_baud: int
     sonar_poses: tuple[SonarPose, ...]
+    robot_diagonal_m: float = 0.12
+    """ARIA's RobotDiagonal: half-width (m) where the octagon's front/rear faces end."""
 
 
 @cache
@@ -96,6 +98,7 @@ def model_params(name: str) -> ModelParams:
         robot_length_rear_m=d["robot_length_rear_mm"] / 1000.0,
         switch_to_baud=int(d["switch_to_baud"]),
         sonar_poses=poses,
+        robot_diagonal_m=d.get("robot_diagonal_mm", 120) / 1000.0,
     )
 
 

@@ -123,9 +123,9 @@ def test_robot_pressed_against_a_wall_is_the_same_with_and_without_the_shortcut(
             dr = r.drive
             orig = dr._blocked
 
-            def fresh(nx, ny):
+            def fresh(nx, ny, nth):
                 dr._last_blocked = None
-                return orig(nx, ny)
+                return orig(nx, ny, nth)
 
             dr._blocked = fresh
         d = Driver(r)

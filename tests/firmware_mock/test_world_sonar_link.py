@@ -10,6 +10,7 @@ from fm_wire import Driver, H, parse_sip
 
 from firmware_mock import Faults, MockRobot, SimLink, load_world, load_world_text
 from p2dx.clock import SimClock
+from p2dx.footprint import placed as footprint_placed
 from p2dx.yamlsource import YamlSourceError
 
 WALL = """
@@ -131,7 +132,7 @@ def test_collision_raises_stall_and_bumper_bits():
         d.send(H("FA FB 03 00 00 00"))
         for b in d.run(0.1):
             last = parse_sip(b)
-    assert r.true_pose.x == pytest.approx(0.75, abs=0.01)  # radius 0.25 m from the wall
+    assert r.true_pose.x == pytest.approx(0.79, abs=0.01)  # front face 0.210 m from the axle
     assert last.stall & 0x0101 == 0x0101  # both wheels stalled
     assert last.stall & 0x3E00  # a front bumper bit (9-13)
     assert last.stall & 0x003E == 0
@@ -141,7 +142,43 @@ def test_collision_raises_stall_and_bumper_bits():
         d.send(H("FA FB 03 00 00 00"))
         for b in d.run(0.1):
             last = parse_sip(b)
-    assert last.stall == 0 and r.true_pose.x < 0.7
+    assert last.stall == 0 and r.true_pose.x < 0.75
+
+
+def _spin_next_to_wall(y_wall: float) -> MockRobot:
+    # robot at the origin facing +x, a wall along x at y = y_wall (left side); spin CCW
+    w = load_world_text(f"walls: [[[-3, {y_wall}], [3, {y_wall}]]]")
+    r = MockRobot(w)
+    d = Driver(r)
+    d.handshake()
+    d.send(H("FA FB 06 04 3B 01 00 05 3B"))  # ENABLE 1
+    d.send(H("FA FB 06 15 3B 2D 00 42 3B"))  # RVEL 45 deg/s
+    for _ in range(60):
+        d.send(H("FA FB 03 00 00 00"))
+        d.run(0.1)
+    return r
+
+
+def test_spin_next_to_a_wall_collides_with_the_swinging_rear_corner():
+    # 0.25 m from the side: clear of the 0.2125 m half-width and of the old 0.25 m disc, but
+    # the rear corners (-0.301, +-0.120) swing out to r_max = 0.324 m from the axle
+    r = _spin_next_to_wall(0.25)
+    assert r.counters.collisions > 0
+    assert r.stalled
+    p = r.true_pose
+    assert abs(p.x) < 1e-9 and abs(p.y) < 1e-9  # it turned in place
+    fp = r.drive.footprint
+    corners = footprint_placed(fp, p.x, p.y, p.theta)
+    k = int(corners[:, 1].argmax())
+    assert corners[k, 1] == pytest.approx(0.25, abs=0.01)  # that corner reached the wall
+    assert fp.vertices[k, 0] < -0.2  # and it is a rear corner
+    assert fp.r_max == pytest.approx(math.hypot(0.301, 0.120))
+
+
+def test_spin_clear_of_the_swing_radius_never_collides():
+    r = _spin_next_to_wall(0.33)  # beyond r_max = 0.324 m
+    assert r.counters.collisions == 0
+    assert abs(r.true_pose.theta) > 0.0
 
 
 def test_baud_budget_never_exceeded():
