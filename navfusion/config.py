@@ -248,6 +248,16 @@ class LimitsSpec:
         allow_reverse: permit v < 0 (only with rear sensing; default False).
         blind_speed_m_s: cap on v while no fresh front sonar reading exists (m/s).
         bumper_stop: if True, a pressed front bumper forbids v > 0.
+        safety: run the admissible-command filter (:mod:`navfusion.safety`, docs/safety.md);
+            False only explicitly (a warning in the output and the log header).
+        safety_margin_m: clearance (m) the filter keeps between the footprint's braking sweep
+            and every remembered echo (beyond the echo's own uncertainty).
+        safety_latency_s: host allowance (s) added to the computed latency (SIP and command
+            wire time at the baud, one firmware cycle): decode-to-send time and jitter.
+        safety_decel_m_s2, safety_rot_decel_rad_s2: the firmware's deceleration limits the
+            filter assumes for braking (m/s^2, rad/s^2); must not exceed the robot's.
+        safety_silent_s: a transducer without a reading for this long (s) leaves its cone
+            unguarded: the filter says so and slows to ``blind_speed_m_s``.
     """
 
     max_speed_m_s: float = 0.5
@@ -257,6 +267,12 @@ class LimitsSpec:
     allow_reverse: bool = False
     blind_speed_m_s: float = 0.1
     bumper_stop: bool = True
+    safety: bool = True
+    safety_margin_m: float = 0.05
+    safety_latency_s: float = 0.05
+    safety_decel_m_s2: float = 0.3
+    safety_rot_decel_rad_s2: float = math.radians(100.0)
+    safety_silent_s: float = 1.0
 
 
 _DEG = math.pi / 180.0
@@ -275,6 +291,18 @@ LIMIT_FIELDS: tuple[Field, ...] = (
           kind="bool"),
     Field("bumper_stop", "bumper_stop", doc="a pressed front bumper forbids forward motion",
           kind="bool"),
+    Field("safety", "safety", kind="bool",
+          doc="admissible-command filter on (docs/safety.md); false only with a warning"),
+    Field("safety_margin", "safety_margin_m", "m", 0.0, 1.0,
+          "clearance the filter keeps between the braking sweep and every remembered echo"),
+    Field("safety_latency", "safety_latency_s", "s", 0.0, 2.0,
+          "host allowance added to the wire and firmware latency the filter computes"),
+    Field("safety_decel", "safety_decel_m_s2", "m/s^2", 0.01, 5.0,
+          "deceleration the filter assumes for braking (not above the robot's)", lo_open=False),
+    Field("safety_rot_decel_deg", "safety_rot_decel_rad_s2", "deg/s^2", 1.0, 2000.0,
+          "rotational deceleration the filter assumes for braking", scale=_DEG),
+    Field("safety_silent", "safety_silent_s", "s", 0.05, 60.0,
+          "a sonar silent this long leaves its cone unguarded: the filter slows down"),
 )
 """The ``limits:`` keys of a mission file that fill :class:`LimitsSpec` (file units)."""
 

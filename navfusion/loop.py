@@ -45,6 +45,7 @@ from navfusion.fusion import (
     predict_random_walk_matrix,
 )
 from navfusion.limits import apply_limits
+from navfusion.safety.guard import DEFAULT_BAUD, SafetyGuard, SafetyRecord
 from p2dx.conventions import SONAR_COUNT
 from p2dx.params import ModelParams
 from p2dx.state import RobotState
@@ -133,6 +134,8 @@ class CycleRecord:
     overrun: bool
     compute_s: float
     counters: LoopCounters
+    safety: SafetyRecord | None = None
+    """The safety filter's record (issue 11); None when it is switched off."""
 
     def to_json(self) -> dict[str, Any]:
         """The design.md ``{"type": "cycle", ...}`` object (a JSON-ready dict, SI units)."""
@@ -154,7 +157,7 @@ class CycleRecord:
         }
         if fz.strength is not None:
             fused["strength"] = [fz.strength[0], fz.strength[1]]
-        return {
+        out = {
             "type": "cycle",
             "t": self.t,
             "clock_t": self.clock_t,
@@ -179,6 +182,9 @@ class CycleRecord:
                 "overruns": cn.overruns,
             },
         }
+        # -- safety filter (issue 11) --
+        out["safety"] = self.safety.to_json() if self.safety is not None else None
+        return out
 
 
 class FusedLoop:
@@ -191,6 +197,7 @@ class FusedLoop:
         goal_xy: tuple[float, float],
         goal_tolerance_m: float,
         timer: Timer | None = None,
+        baud: int = DEFAULT_BAUD,
     ):
         self.spec = spec
         self.params = params
@@ -214,6 +221,10 @@ class FusedLoop:
         self._method = spec.method
         self._joint = spec.channels == "joint"
         self._use_prior = spec.prior == "random_walk" and spec.method in ("dif", "kf")
+        # -- safety filter (issue 11): the last stage before the wire, off only explicitly --
+        self.safety: SafetyGuard | None = (
+            SafetyGuard(spec, params, baud) if spec.limits.safety else None
+        )
         self.reset()
 
     # -- public API ---------------------------------------------------------------------------
@@ -259,6 +270,8 @@ class FusedLoop:
         self._overruns = 0
         for c in self._ctrls:
             c.reset()
+        if self.safety is not None:
+            self.safety.reset()
 
     def step(self, state: RobotState) -> CycleRecord:
         """Run one control cycle on ``state`` (one SIP); return the command and its record."""
@@ -331,6 +344,13 @@ class FusedLoop:
             self.params.max_velocity_m_s, self.params.max_rot_velocity_rad_s,
             state.bumpers_front,
         )
+        # -- safety filter (issue 11): admit (v, w) or replace it by the nearest admissible --
+        safety_rec: SafetyRecord | None = None
+        if self.safety is not None:
+            safety_rec = self.safety.filter(state, (v, w), finfo, self._u_prev)
+            v, w = safety_rec.cmd
+            if safety_rec.changed:
+                active = (*active, "safety")
         reached = self.goal_reached(state)
         if reached:
             v, w = 0.0, 0.0
@@ -374,6 +394,7 @@ class FusedLoop:
             counters=LoopCounters(
                 self._cycles, self._stale_total, self._missed_total, self._overruns
             ),
+            safety=safety_rec,
         )
 
     # -- fusion variants ----------------------------------------------------------------------
@@ -503,6 +524,7 @@ def build_loop(
     goal_tolerance_m: float,
     *,
     timer: Timer | None = None,
+    baud: int = DEFAULT_BAUD,
 ) -> FusedLoop:
     """Validate ``spec`` (ValueError listing every problem) and build the loop.
 
@@ -512,8 +534,9 @@ def build_loop(
         goal_xy: goal (m) in the odometry frame.
         goal_tolerance_m: goal radius (m).
         timer: monotonic seconds for the overrun measurement (default time.perf_counter).
+        baud: the link's baud (bits/s), for the safety filter's latency (default 9600).
     """
     check_spec(spec)
     if not goal_tolerance_m >= 0.0:
         raise ValueError(f"goal tolerance must be >= 0 m, got {goal_tolerance_m!r}")
-    return FusedLoop(spec, params, goal_xy, goal_tolerance_m, timer=timer)
+    return FusedLoop(spec, params, goal_xy, goal_tolerance_m, timer=timer, baud=baud)

@@ -227,7 +227,8 @@ def run_loop(
     try:
         unsubscribe = robot.on_event(robot_event)
         writer.header(**header_record(mission, robot, header_extra))
-        loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m)
+        loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m,
+                          baud=mission.robot.baud)
         robot.enable_motors()
         wp = 0
         stall_since: float | None = None

@@ -32,12 +32,14 @@ class Footprint:
         normals: (K, 2) outward unit normal of edge k (from vertex k to k+1).
         offsets: (K,) so that the polygon is {p : normals @ p <= offsets} (m).
         r_max: largest distance (m) of a corner from the axle centre (the swing radius).
+        symmetric: the polygon is its own mirror image about the x axis.
     """
 
     vertices: np.ndarray
     normals: np.ndarray
     offsets: np.ndarray
     r_max: float
+    symmetric: bool = False
 
     def to_list(self) -> list[list[float]]:
         """Vertices as a JSON-ready [[x, y], ...] list (m)."""
@@ -78,7 +80,9 @@ def polygon(vertices: np.ndarray) -> Footprint:
     off = np.einsum("ij,ij->i", n, v)
     if np.any(np.einsum("ij,kj->ik", n, v) - off[:, None] > 1e-9):
         raise ValueError("footprint must be convex and counter-clockwise")
-    return Footprint(v, n, off, float(np.max(np.hypot(v[:, 0], v[:, 1]))))
+    mirror = v * np.array([1.0, -1.0])
+    sym = all(float(np.min(np.hypot(*(v - m).T))) < 1e-9 for m in mirror)
+    return Footprint(v, n, off, float(np.max(np.hypot(v[:, 0], v[:, 1]))), sym)
 
 
 def footprint(params: ModelParams) -> Footprint:

@@ -1,0 +1,466 @@
+"""The admissible-command filter: the last stage before the wire (pure functions; m, s, rad).
+
+A command (v m/s, w rad/s) is *admissible* when the robot's braking sweep keeps its footprint
+(:mod:`p2dx.footprint`) clear of every remembered echo (:mod:`navfusion.safety.echoes`) by the
+margin. The sweep, from the measured velocity (v0, w0) in the SIP, is the motion model of the
+firmware (each channel ramps toward its setpoint at the acceleration limit when speeding up and
+at the deceleration limit when slowing down, as ``firmware_mock.physics`` and P2OS do):
+
+A. for ``latency_s`` the previous command is still the setpoint (already sent: committed);
+B. for ``hold_s`` (one SIP cycle, until the next command can act) the candidate is;
+C. then (0, 0): both channels brake at their deceleration limits to a stop.
+
+Phases B and C are checked at ``n_hold`` + ``n_brake`` poses (brake poses spaced for equal travel);
+any pose between two checked ones has every body point within half the interval's swing
+(``abs(ds) + r_max abs(dtheta)``) of a checked one, so that half is added to the margin
+(*inflation*), plus ``integration_slack_m`` for the trapezoid integration of the path.
+
+Per echo point j (robot frame, slack s_j, required clearance thr_j = margin + s_j) the test is
+the footprint's *halfspace distance* h = max over edges of (n_i . p - d_i), never larger than the
+true Euclidean distance for a point outside a convex polygon, so h >= thr implies clearance >=
+thr. A candidate is admissible iff for every point either
+
+* min over the sweep of h - inflation >= thr_j (stays clear by the margin), or
+* the point is already within the margin when the candidate takes effect and no checked pose
+  comes closer to it (moving away from a wall the robot is near is allowed; approaching is not).
+
+Among admissible candidates (the fused command first, then a grid over (v, w) and the fused
+command scaled on each channel) the one nearest the fused command in the fused information's
+metric ``Yv dv^2 + Yw dw^2`` wins, so a confident w is bent less than an unsure one. If none is,
+the answer is (0, 0) (brake as hard as the firmware allows) and ``admissible`` is False.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from p2dx.footprint import Footprint
+
+
+@dataclass(frozen=True, slots=True)
+class Dynamics:
+    """Firmware ramp limits: accel (speeding up) and decel (slowing), m/s^2 and rad/s^2."""
+
+    accel_v: float = 0.3
+    decel_v: float = 0.3
+    accel_w: float = math.radians(100.0)
+    decel_w: float = math.radians(100.0)
+
+
+@dataclass(frozen=True, slots=True)
+class FilterParams:
+    """What the filter assumes (m, s, rad).
+
+    Attributes:
+        margin_m: required clearance between the footprint and any echo (beyond its slack).
+        latency_s: time from the SIP's state to the command taking effect (phase A).
+        hold_s: time the command stays in effect before the next one can act (phase B).
+        dyn: the firmware's ramp limits.
+        v_max, w_max: command caps (m/s, rad/s); allow_reverse: candidates with v < 0.
+        n_v, n_w: candidate grid size over v in [v_lo, v_max] and w in [-w_max, w_max].
+        n_latency, n_hold, n_brake: checked intervals in phases A, B, C.
+        integration_slack_m: bound on the path integration error (m).
+        chunk: candidates in the first batch after the fused one (nearest first; each next
+            batch is twice as large).
+    """
+
+    margin_m: float = 0.05
+    latency_s: float = 0.2
+    hold_s: float = 0.1
+    dyn: Dynamics = Dynamics()
+    v_max: float = 0.5
+    w_max: float = math.radians(100.0)
+    allow_reverse: bool = False
+    n_v: int = 9
+    n_w: int = 13
+    n_latency: int = 4
+    n_hold: int = 3
+    n_brake: int = 16
+    integration_slack_m: float = 0.003
+    chunk: int = 8
+
+
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """The filter's answer for one cycle.
+
+    Attributes:
+        v, w: the command to send (m/s, rad/s).
+        admissible: an admissible command was found (False: (0, 0), brake).
+        fused_ok: the fused command itself was admissible (unchanged).
+        clearance_m: guaranteed clearance (m) of the chosen command's sweep to the remembered
+            echoes (halfspace distance less inflation and slack; inf with no echo in reach).
+        binding: index (into the given points) of the echo that rejected the fused command,
+            or None.
+        binding_clearance_m: the fused command's clearance to that echo (m, may be < 0).
+        committed_clearance_m: clearance during phase A (already committed), m.
+        evaluated: candidates evaluated.
+    """
+
+    v: float
+    w: float
+    admissible: bool
+    fused_ok: bool
+    clearance_m: float
+    binding: int | None
+    binding_clearance_m: float | None
+    committed_clearance_m: float
+    evaluated: int
+
+
+def ramp(a: np.ndarray | float, b: np.ndarray | float, t: np.ndarray, up: float,
+         dn: float) -> np.ndarray:
+    """Velocity after ``t`` (s) ramping from ``a`` toward ``b``: ``up`` while its magnitude
+    grows, ``dn`` while it shrinks (through zero: ``dn`` down to 0, then ``up``). Broadcasts."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    t = np.asarray(t, dtype=float)
+    d = b - a
+    sd = np.sign(d)
+    cross = (a * b < 0.0)
+    grow = (~cross) & (np.abs(b) > np.abs(a))
+    rate = np.where(grow, up, dn)
+    same = a + sd * np.minimum(rate * t, np.abs(d))
+    t0 = np.abs(a) / dn
+    first = a - np.sign(a) * dn * np.minimum(t, t0)
+    second = np.sign(b) * np.minimum(up * np.maximum(t - t0, 0.0), np.abs(b))
+    crossed = np.where(t < t0, first, second)
+    return np.where(cross, crossed, same)
+
+
+@dataclass(frozen=True, slots=True)
+class Sweep:
+    """Checked poses of candidate sweeps (phases B and C), robot frame at the SIP (m, rad):
+    ``x, y, th`` (C, K), index 0 = the command takes effect; ``infl`` (C,) inflation (m)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    th: np.ndarray
+    infl: np.ndarray
+
+
+_SUB = 3  # integration sub-steps per checked interval
+
+
+def _integrate(t: np.ndarray, v: np.ndarray, w: np.ndarray, x0: float, y0: float,
+               th0: np.ndarray | float):
+    """Trapezoid integration along the last axis: x, y, th at the nodes; abs(ds), abs(dth)
+    per step (for the swing bound)."""
+    dt = np.diff(t, axis=-1)
+    lead = v.shape[:-1]
+    th0a = np.broadcast_to(np.asarray(th0, dtype=float), lead)
+    th = np.empty(v.shape)
+    th[..., 0] = th0a
+    th[..., 1:] = th0a[..., None] + np.cumsum(0.5 * (w[..., 1:] + w[..., :-1]) * dt, -1)
+    vc, vs = v * np.cos(th), v * np.sin(th)
+    x = np.empty(v.shape)
+    y = np.empty(v.shape)
+    x[..., 0] = x0
+    y[..., 0] = y0
+    x[..., 1:] = x0 + np.cumsum(0.5 * (vc[..., 1:] + vc[..., :-1]) * dt, -1)
+    y[..., 1:] = y0 + np.cumsum(0.5 * (vs[..., 1:] + vs[..., :-1]) * dt, -1)
+    av = np.abs(v)
+    aw = np.abs(w)
+    ads = 0.5 * (av[..., 1:] + av[..., :-1]) * dt
+    adth = 0.5 * (aw[..., 1:] + aw[..., :-1]) * dt
+    return x, y, th, ads, adth
+
+
+def _swing_per_interval(ads: np.ndarray, adth: np.ndarray, r_max: float) -> np.ndarray:
+    sw = ads + r_max * adth
+    n = sw.shape[-1] // _SUB
+    return sw[..., : n * _SUB].reshape(sw.shape[:-1] + (n, _SUB)).sum(-1)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Constant node fractions and grids for one :class:`FilterParams` (built once)."""
+
+    ta: np.ndarray
+    tb: np.ndarray
+    uc: np.ndarray
+    unit_v: np.ndarray
+    unit_w: np.ndarray
+
+
+@cache
+def plan(p: FilterParams) -> Plan:
+    """The :class:`Plan` of ``p`` (cached: the parameters are frozen)."""
+    u = np.linspace(0.0, 1.0, p.n_brake * _SUB + 1)
+    return Plan(
+        ta=np.linspace(0.0, p.latency_s, p.n_latency * _SUB + 1),
+        tb=np.linspace(0.0, p.hold_s, p.n_hold * _SUB + 1)[None, :],
+        uc=(1.0 - np.sqrt(1.0 - u))[None, :],
+        unit_v=np.linspace(0.0, 1.0, p.n_v),
+        unit_w=np.linspace(-1.0, 1.0, p.n_w),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class Committed:
+    """Phase A (the previous command during the latency), robot frame at the SIP.
+
+    ``x, y, th``: checked poses (m, rad); ``infl``: its inflation (m); ``end``: (x, y, th, v, w)
+    when the new command takes effect."""
+
+    x: np.ndarray
+    y: np.ndarray
+    th: np.ndarray
+    infl: float
+    end: tuple[float, float, float, float, float]
+
+
+def ramp1(a: float, b: float, t: float, up: float, dn: float) -> float:
+    """Scalar :func:`ramp` (plain floats: phase A is one profile)."""
+    if a * b < 0.0:
+        t0 = abs(a) / dn
+        if t < t0:
+            return a - math.copysign(dn * t, a)
+        return math.copysign(min(up * (t - t0), abs(b)), b)
+    rate = up if abs(b) > abs(a) else dn
+    d = b - a
+    return a + math.copysign(min(rate * t, abs(d)), d) if d else a
+
+
+def committed(v0: float, w0: float, prev: tuple[float, float], fp: Footprint,
+              p: FilterParams) -> Committed:
+    """Phase A from the measured velocity (v0 m/s, w0 rad/s) under the previous command."""
+    dyn = p.dyn
+    n = p.n_latency * _SUB
+    dt = p.latency_s / n
+    x = y = th = 0.0
+    v = v0
+    w = w0
+    xs, ys, ths = [0.0], [0.0], [0.0]
+    sw = 0.0
+    sw_max = 0.0
+    r_max = fp.r_max
+    for k in range(1, n + 1):
+        t = k * dt
+        v2 = ramp1(v0, prev[0], t, dyn.accel_v, dyn.decel_v)
+        w2 = ramp1(w0, prev[1], t, dyn.accel_w, dyn.decel_w)
+        th2 = th + 0.5 * (w + w2) * dt
+        x += 0.5 * (v * math.cos(th) + v2 * math.cos(th2)) * dt
+        y += 0.5 * (v * math.sin(th) + v2 * math.sin(th2)) * dt
+        sw += 0.5 * (abs(v) + abs(v2)) * dt + r_max * 0.5 * (abs(w) + abs(w2)) * dt
+        th, v, w = th2, v2, w2
+        if k % _SUB == 0:
+            xs.append(x)
+            ys.append(y)
+            ths.append(th)
+            sw_max = max(sw_max, sw)
+            sw = 0.0
+    infl = 0.5 * sw_max + p.integration_slack_m
+    return Committed(np.array(xs), np.array(ys), np.array(ths), infl, (x, y, th, v, w))
+
+
+def _ramp_from(a: float, b: np.ndarray, t: np.ndarray, up: float, dn: float) -> np.ndarray:
+    """:func:`ramp` from one start value ``a`` to targets ``b`` (C, 1) at times ``t`` (1, K)."""
+    if a == 0.0:
+        return np.sign(b) * np.minimum(up * t, np.abs(b))
+    d = b - a
+    ab = np.abs(b)
+    rate = np.where(ab > abs(a), up, dn)
+    out = a + np.sign(d) * np.minimum(rate * t, np.abs(d))
+    cross = (b * a) < 0.0
+    if cross.any():
+        t0 = abs(a) / dn
+        first = a - math.copysign(dn, a) * np.minimum(t, t0)
+        second = np.sign(b) * np.minimum(up * np.maximum(t - t0, 0.0), ab)
+        out = np.where(cross, np.where(t < t0, first, second), out)
+    return out
+
+
+def sweep(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sweep:
+    """The checked poses of phases B and C of every candidate (see the module docstring)."""
+    dyn = p.dyn
+    pl = plan(p)
+    x1, y1, th1, v1, w1 = a.end
+    tb = pl.tb
+    vb = _ramp_from(v1, cands[:, 0:1], tb, dyn.accel_v, dyn.decel_v)
+    wb = _ramp_from(w1, cands[:, 1:2], tb, dyn.accel_w, dyn.decel_w)
+    # phase C: brake; nodes spaced for equal travel of a linear ramp to rest
+    ve, we = vb[:, -1:], wb[:, -1:]
+    t_stop = np.maximum(np.abs(ve) / dyn.decel_v, np.abs(we) / dyn.decel_w)
+    tc = t_stop * pl.uc
+    vc = np.sign(ve) * np.maximum(np.abs(ve) - dyn.decel_v * tc, 0.0)
+    wc = np.sign(we) * np.maximum(np.abs(we) - dyn.decel_w * tc, 0.0)
+    t = np.concatenate([np.broadcast_to(tb, vb.shape), p.hold_s + tc[:, 1:]], axis=1)
+    v = np.concatenate([vb, vc[:, 1:]], axis=1)
+    w = np.concatenate([wb, wc[:, 1:]], axis=1)
+    x, y, th, ds, dth = _integrate(t, v, w, x1, y1, th1)
+    sw = _swing_per_interval(ds, dth, fp.r_max)
+    infl = 0.5 * sw.max(axis=1) + p.integration_slack_m
+    return Sweep(x[:, ::_SUB], y[:, ::_SUB], th[:, ::_SUB], infl)
+
+
+def halfspace(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
+              pts: np.ndarray) -> np.ndarray:
+    """Halfspace distance (m) of points (N, 2) to the footprint at poses (...): shape (..., N).
+
+    max over edges of (n_i . p_local - d_i): <= the Euclidean distance outside, < 0 inside.
+    A footprint symmetric about its x axis needs only its left edges, at abs(y_local)."""
+    c = np.cos(th)[..., None]
+    s = np.sin(th)[..., None]
+    dx = pts[:, 0] - x[..., None]
+    dy = pts[:, 1] - y[..., None]
+    lx = c * dx
+    lx += s * dy
+    ly = c * dy
+    ly -= s * dx
+    n, d = fp.normals, fp.offsets
+    if fp.symmetric:
+        np.abs(ly, out=ly)
+        keep = np.flatnonzero(n[:, 1] >= -1e-12)
+        n, d = n[keep], d[keep]
+    h: np.ndarray | None = None
+    for (nx, ny), di in zip(n.tolist(), d.tolist(), strict=True):
+        if nx == 0.0:
+            e = ny * ly
+        elif ny == 0.0:
+            e = nx * lx
+        else:
+            e = nx * lx
+            e += ny * ly
+        e -= di
+        if h is None:
+            h = e
+        else:
+            np.maximum(h, e, out=h)
+    assert h is not None
+    return h
+
+
+def candidates(v_f: float, w_f: float, p: FilterParams, v_cap: float, w_cap: float) -> np.ndarray:
+    """(C, 2) candidate commands, the (capped) fused one first (m/s, rad/s): then the fused
+    command scaled by 0, 1/4, 1/2, 3/4 on v, on w and on both, then the (v, w) grid."""
+    v_lo = -v_cap if p.allow_reverse else 0.0
+    vf = min(max(v_f, v_lo), v_cap)
+    wf = min(max(w_f, -w_cap), w_cap)
+    pl = plan(p)
+    gv = v_lo + (v_cap - v_lo) * pl.unit_v
+    gw = w_cap * pl.unit_w
+    n_v, n_w = len(gv), len(gw)
+    out = np.empty((13 + n_v * n_w, 2))
+    out[0] = vf, wf
+    k = _SCALES
+    out[1:5, 0], out[1:5, 1] = vf * k, wf
+    out[5:9, 0], out[5:9, 1] = vf, wf * k
+    out[9:13, 0], out[9:13, 1] = vf * k, wf * k
+    out[13:, 0] = np.repeat(gv, n_w)
+    out[13:, 1] = np.tile(gw, n_v)
+    return out
+
+
+_SCALES = np.array([0.0, 0.25, 0.5, 0.75])
+
+
+def _metric(yv: float, yw: float, v_cap: float, w_cap: float) -> tuple[float, float]:
+    """Weights of the metric: the fused information, made finite and positive."""
+    big = 1e12
+    yv = min(yv, big) if not math.isnan(yv) else 0.0
+    yw = min(yw, big) if not math.isnan(yw) else 0.0
+    if yv <= 0.0 and yw <= 0.0:
+        return 1.0 / max(v_cap, 1e-3) ** 2, 1.0 / max(w_cap, 1e-3) ** 2
+    top = max(yv, yw)
+    return max(yv, top * 1e-6), max(yw, top * 1e-6)
+
+
+def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray,
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per candidate: admissible (C,), clearance (C,) beyond the margin (min over points and
+    poses of h - inflation - thr_j; >= 0 = clear) and the worst point's index (C,)."""
+    h = halfspace(fp, sw.x, sw.y, sw.th, pts)  # (C, K, N)
+    h_ref = h[:, 0, :]
+    h_rest = h[:, 1:, :].min(axis=1)
+    hmin = np.minimum(h_ref, h_rest)
+    clear = hmin - sw.infl[:, None] - thr[None, :]
+    bad = clear < 0.0
+    if bad.any():
+        # within the margin when the command takes effect: only moving away is allowed
+        inside = h_ref < thr[None, :] + sw.infl[:, None]
+        bad &= ~(inside & (h_rest >= h_ref))
+    worst = np.argmin(clear, axis=1)
+    return ~bad.any(axis=1), clear[np.arange(len(clear)), worst], worst
+
+
+def reach(vel: tuple[float, float], prev: tuple[float, float], v_cap: float, w_cap: float,
+          fp: Footprint, p: FilterParams) -> float:
+    """Bound (m) on how far from the axle centre any body point gets in any candidate's sweep
+    (the fastest one's travel and turn, plus its largest possible inflation)."""
+    dyn = p.dyn
+    t_c = p.latency_s + p.hold_s
+    v_top = max(abs(vel[0]), abs(prev[0]), v_cap)
+    w_top = max(abs(vel[1]), abs(prev[1]), w_cap)
+    dist = v_top * t_c + v_top * v_top / (2.0 * dyn.decel_v)
+    turn = w_top * t_c + w_top * w_top / (2.0 * dyn.decel_w)
+    return fp.r_max + dist + 0.5 * (dist + fp.r_max * turn) + p.integration_slack_m
+
+
+def admit(
+    fused: tuple[float, float],
+    info: tuple[float, float],
+    vel: tuple[float, float],
+    prev: tuple[float, float],
+    pts: np.ndarray,
+    slack: np.ndarray,
+    fp: Footprint,
+    p: FilterParams,
+    v_cap: float | None = None,
+    w_cap: float | None = None,
+) -> Verdict:
+    """Filter one fused command (pure).
+
+    Args:
+        fused: the command after the hard limits (v m/s, w rad/s).
+        info: the fused information (Yv, Yw) in (m/s)^-2, (rad/s)^-2 (the metric).
+        vel: measured (v0, w0) at the SIP (m/s, rad/s).
+        prev: the command sent last cycle (still the setpoint during the latency).
+        pts: (N, 2) echo points in the robot frame at the SIP (m); slack: (N,) m.
+        fp: footprint; p: parameters; v_cap, w_cap: tighter caps (blind, bumper), m/s, rad/s.
+    """
+    vc = p.v_max if v_cap is None else max(0.0, min(v_cap, p.v_max))
+    wc = p.w_max if w_cap is None else max(0.0, min(w_cap, p.w_max))
+    cands = candidates(fused[0], fused[1], p, vc, wc)
+    f_v, f_w = float(cands[0, 0]), float(cands[0, 1])
+    unchanged = f_v == fused[0] and f_w == fused[1]
+    thr_all = p.margin_m + slack
+    if len(pts):
+        r = reach(vel, prev, vc, wc, fp, p)
+        near = np.hypot(pts[:, 0], pts[:, 1]) <= r + thr_all
+        idx = np.flatnonzero(near)
+        pts, thr = pts[idx], thr_all[idx]
+    if not len(pts):
+        return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
+    a = committed(vel[0], vel[1], prev, fp, p)
+    ha = halfspace(fp, a.x, a.y, a.th, pts)
+    committed_clear = float((ha.min(axis=0) - a.infl - thr).min()) + p.margin_m
+    ok, clear, worst = evaluate(sweep(a, cands[:1], fp, p), fp, pts, thr)
+    if ok[0]:
+        return Verdict(f_v, f_w, True, unchanged, float(clear[0]) + p.margin_m, None, None,
+                       committed_clear, 1)
+    binding = int(idx[worst[0]])
+    b_clear = float(clear[0]) + p.margin_m
+    yv, yw = _metric(info[0], info[1], vc, wc)
+    rest = cands[1:]
+    cost = yv * (rest[:, 0] - f_v) ** 2 + yw * (rest[:, 1] - f_w) ** 2
+    rest = rest[np.argsort(cost, kind="stable")]
+    n_eval = 1
+    k, size = 0, p.chunk
+    while k < len(rest):
+        chunk = rest[k: k + size]
+        ok, clear, _ = evaluate(sweep(a, chunk, fp, p), fp, pts, thr)
+        n_eval += len(chunk)
+        hit = np.flatnonzero(ok)
+        if len(hit):
+            j = int(hit[0])
+            return Verdict(float(chunk[j, 0]), float(chunk[j, 1]), True, False,
+                           float(clear[j]) + p.margin_m, binding, b_clear, committed_clear,
+                           n_eval)
+        k += size
+        size *= 2
+    return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear, n_eval)

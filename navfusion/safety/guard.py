@@ -1,0 +1,196 @@
+"""The safety filter as the fused loop runs it: echo memory + latency + admissible command.
+
+:class:`SafetyGuard` is built once by :class:`navfusion.loop.FusedLoop` and called once per
+cycle, right after the hard limits, with the SIP's state and the limited fused command. The
+latency it assumes (s) is, per cycle (docs/safety.md "Latency"):
+
+* the SIP's time on the wire at the link's baud (its bytes: :data:`SIP_FIXED_BYTES` plus 3 per
+  sonar reading it carries, 10 bits a byte): the state is that old when decoded;
+* the command's time on the wire (VEL + RVEL, :data:`COMMAND_BYTES`);
+* one firmware cycle (:data:`p2dx.conventions.SIP_CYCLE_S`): the firmware acts on a command
+  at its next cycle at the latest;
+* ``limits.safety_latency_s``: the host's allowance (decode to send, scheduling jitter).
+
+Where it cannot guarantee anything it says so in ``flags`` and slows down: a transducer silent
+for ``limits.safety_silent_s`` (``blind``), a pressed bumper (``bumper``; no motion toward it)
+or a stall (``stall``) cap abs(v) at ``limits.blind_speed_m_s`` and abs(w) so that no body
+point moves faster than that.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from navfusion.config import FusionSpec
+from navfusion.safety.admissible import Dynamics, FilterParams, Verdict, admit
+from navfusion.safety.echoes import EchoConfig, EchoMemory
+from p2dx.conventions import SIP_CYCLE_S
+from p2dx.footprint import Footprint, footprint
+from p2dx.params import ModelParams
+from p2dx.state import RobotState
+
+SIP_FIXED_BYTES = 40
+"""A standard SIP without sonar readings, framing and checksum included (bytes, bound)."""
+COMMAND_BYTES = 2 * 9
+"""VEL and RVEL with a 2-byte argument, framing included (bytes)."""
+DEFAULT_BAUD = 9600
+"""The P2OS HOST-port default: the slowest link, so the safe default."""
+
+
+@dataclass(frozen=True, slots=True)
+class SafetyRecord:
+    """What the filter did this cycle (SI units). :meth:`to_json` goes into the cycle record.
+
+    Attributes:
+        fused: the command it was given (after the hard limits), m/s and rad/s.
+        cmd: the command it let through.
+        changed: ``cmd`` differs from ``fused``; delta: cmd - fused.
+        admissible: an admissible command existed (False: it braked, (0, 0)).
+        clearance_m: guaranteed clearance of ``cmd``'s braking sweep to the remembered echoes.
+        binding: the echo that rejected the fused command: odometry x, y (m), sonar, age (s),
+            the fused command's clearance to it (m); None when the fused command was admitted.
+        flags: where it could not guarantee anything (``blind:i,j``, ``bumper``, ``stall``,
+            ``no_admissible``, ``committed``: the command already sent may touch an echo).
+        latency_s: the latency it assumed; echoes: points in memory; evaluated: candidates.
+    """
+
+    fused: tuple[float, float]
+    cmd: tuple[float, float]
+    changed: bool
+    delta: tuple[float, float]
+    admissible: bool
+    clearance_m: float
+    binding: dict[str, Any] | None
+    flags: tuple[str, ...]
+    latency_s: float
+    echoes: int
+    evaluated: int
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready dict (non-finite numbers become None)."""
+        def f(x: float) -> float | None:
+            return x if math.isfinite(x) else None
+
+        return {
+            "fused": list(self.fused), "cmd": list(self.cmd), "changed": self.changed,
+            "delta": list(self.delta), "admissible": self.admissible,
+            "clearance_m": f(self.clearance_m), "binding": self.binding,
+            "flags": list(self.flags), "latency_s": self.latency_s, "echoes": self.echoes,
+            "evaluated": self.evaluated,
+        }
+
+
+def cycle_latency(baud: int, sonar_readings: int, host_s: float) -> float:
+    """The latency (s) the filter assumes: SIP + command wire time at ``baud`` (bits/s, 10
+    bits a byte), one firmware cycle, and the host allowance ``host_s``."""
+    wire = (SIP_FIXED_BYTES + 3 * sonar_readings + COMMAND_BYTES) * 10.0 / max(baud, 1)
+    return wire + SIP_CYCLE_S + host_s
+
+
+class SafetyGuard:
+    """Echo memory and admissible-command filter for one loop.
+
+    Args:
+        spec: the fusion spec (its ``limits``: margin, latency, decelerations, caps; its
+            ``accel_*``: the ramp-up limits; ``cycle_s``: how long a command holds).
+        params: the robot model (sonar poses, footprint).
+        baud: the link's baud (bits/s); default the slowest, 9600.
+        echo_config: sensor limits and memory bounds (default: the P2DX's ring).
+    """
+
+    def __init__(self, spec: FusionSpec, params: ModelParams, baud: int = DEFAULT_BAUD,
+                 echo_config: EchoConfig | None = None) -> None:
+        lim = spec.limits
+        self.baud = int(baud)
+        self.fp: Footprint = footprint(params)
+        self.memory = EchoMemory(params.sonar_poses, echo_config)
+        self.host_s = lim.safety_latency_s
+        self.silent_s = lim.safety_silent_s
+        self.blind_speed = lim.blind_speed_m_s
+        self.params = FilterParams(
+            margin_m=lim.safety_margin_m,
+            latency_s=cycle_latency(self.baud, 6, self.host_s),
+            hold_s=spec.cycle_s,
+            dyn=Dynamics(spec.accel_v_m_s2, lim.safety_decel_m_s2, spec.accel_w_rad_s2,
+                         lim.safety_rot_decel_rad_s2),
+            v_max=min(lim.max_speed_m_s, params.max_velocity_m_s),
+            w_max=min(lim.max_turn_rate_rad_s, params.max_rot_velocity_rad_s),
+            allow_reverse=lim.allow_reverse,
+        )
+        self.interventions = 0
+
+    def reset(self) -> None:
+        """Forget the echoes and the intervention count."""
+        self.memory.reset()
+        self.interventions = 0
+
+    def filter(self, state: RobotState, fused: tuple[float, float],
+               info: tuple[float, float], prev: tuple[float, float]) -> SafetyRecord:
+        """One cycle: remember the new echoes, then admit or replace ``fused`` (m/s, rad/s).
+
+        ``info`` is the fused information (Yv, Yw) (the metric); ``prev`` the command sent
+        last cycle (still the setpoint while this one travels)."""
+        mem = self.memory
+        pose = (state.x, state.y, state.theta)
+        mem.update(state.t, pose, (state.v, state.omega), state.sonar_range, state.sonar_time)
+        p = self.params
+        n_new = len(state.sonar_new) if state.sonar_new else 6
+        lat = cycle_latency(self.baud, n_new, self.host_s)
+        if lat != p.latency_s:
+            # the latency moves only with the SIP's size: a few distinct values, cached plans
+            p = FilterParams(**{**_fields(p), "latency_s": round(lat, 4)})
+            self.params = p
+        flags: list[str] = []
+        v_cap: float | None = None
+        w_cap: float | None = None
+        slow_w = self.blind_speed / self.fp.r_max
+        silent = mem.silent(state.t, self.silent_s)
+        if silent:
+            flags.append("blind:" + ",".join(map(str, silent)))
+        if state.stalled:
+            flags.append("stall")
+        if silent or state.stalled:
+            v_cap, w_cap = self.blind_speed, slow_w
+        f_v, f_w = fused
+        if state.bumpers_front or state.bumpers_rear:
+            flags.append("bumper")
+            v_cap, w_cap = self.blind_speed, slow_w
+            if state.bumpers_front and f_v > 0.0:
+                f_v = 0.0
+            if state.bumpers_rear and f_v < 0.0:
+                f_v = 0.0
+        xy, slack, t_pts, sonar = mem.points()
+        c, s = math.cos(state.theta), math.sin(state.theta)
+        dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
+        local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+        verdict: Verdict = admit((f_v, f_w), info, (state.v, state.omega), prev, local, slack,
+                                 self.fp, p, v_cap, w_cap)
+        if not verdict.admissible:
+            flags.append("no_admissible")
+        if verdict.committed_clearance_m < p.margin_m:
+            flags.append("committed")
+        binding = None
+        if verdict.binding is not None:
+            b = verdict.binding
+            binding = {
+                "x": float(xy[b, 0]), "y": float(xy[b, 1]), "sonar": int(sonar[b]),
+                "age_s": float(state.t - t_pts[b]),
+                "clearance_m": verdict.binding_clearance_m,
+            }
+        cmd = (verdict.v, verdict.w)
+        changed = cmd != (float(fused[0]), float(fused[1]))
+        self.interventions += int(changed)
+        return SafetyRecord(
+            fused=(float(fused[0]), float(fused[1])), cmd=cmd, changed=changed,
+            delta=(cmd[0] - fused[0], cmd[1] - fused[1]), admissible=verdict.admissible,
+            clearance_m=verdict.clearance_m, binding=binding, flags=tuple(flags),
+            latency_s=p.latency_s, echoes=len(xy), evaluated=verdict.evaluated,
+        )
+
+
+def _fields(p: FilterParams) -> dict[str, Any]:
+    return {k: getattr(p, k) for k in FilterParams.__slots__}  # type: ignore[attr-defined]
