@@ -33,6 +33,8 @@ class Footprint:
         offsets: (K,) so that the polygon is {p : normals @ p <= offsets} (m).
         r_max: largest distance (m) of a corner from the axle centre (the swing radius).
         symmetric: the polygon is its own mirror image about the x axis.
+        h_ratio: lower bound on (halfspace distance) / (Euclidean distance) for points outside:
+            cos(largest exterior angle / 2) (0.924 for an octagon of 45 deg chamfers).
     """
 
     vertices: np.ndarray
@@ -40,6 +42,7 @@ class Footprint:
     offsets: np.ndarray
     r_max: float
     symmetric: bool = False
+    h_ratio: float = 1.0
 
     def to_list(self) -> list[list[float]]:
         """Vertices as a JSON-ready [[x, y], ...] list (m)."""
@@ -82,7 +85,9 @@ def polygon(vertices: np.ndarray) -> Footprint:
         raise ValueError("footprint must be convex and counter-clockwise")
     mirror = v * np.array([1.0, -1.0])
     sym = all(float(np.min(np.hypot(*(v - m).T))) < 1e-9 for m in mirror)
-    return Footprint(v, n, off, float(np.max(np.hypot(v[:, 0], v[:, 1]))), sym)
+    turn = np.arccos(np.clip(np.einsum("ij,ij->i", n, np.roll(n, -1, axis=0)), -1.0, 1.0))
+    ratio = float(np.cos(0.5 * np.max(turn)))
+    return Footprint(v, n, off, float(np.max(np.hypot(v[:, 0], v[:, 1]))), sym, ratio)
 
 
 def footprint(params: ModelParams) -> Footprint:

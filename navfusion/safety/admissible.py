@@ -135,11 +135,14 @@ def ramp(a: np.ndarray | float, b: np.ndarray | float, t: np.ndarray, up: float,
 @dataclass(frozen=True, slots=True)
 class Sweep:
     """Checked poses of candidate sweeps (phases B and C), robot frame at the SIP (m, rad):
-    ``x, y, th`` (C, K), index 0 = the command takes effect; ``infl`` (C,) inflation (m)."""
+    ``x, y, th`` (C, K), index 0 = the command takes effect; ``cos``, ``sin`` of ``th``;
+    ``infl`` (C,) inflation (m)."""
 
     x: np.ndarray
     y: np.ndarray
     th: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray
     infl: np.ndarray
 
 
@@ -295,7 +298,8 @@ def sweep(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sw
     x, y, th, ds, dth = _integrate(t, v, w, x1, y1, th1)
     sw = _swing_per_interval(ds, dth, fp.r_max)
     infl = 0.5 * sw.max(axis=1) + p.integration_slack_m
-    return Sweep(x[:, ::_SUB], y[:, ::_SUB], th[:, ::_SUB], infl)
+    th = th[:, ::_SUB]
+    return Sweep(x[:, ::_SUB], y[:, ::_SUB], th, np.cos(th), np.sin(th), infl)
 
 
 def halfspace(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
@@ -312,9 +316,14 @@ def halfspace(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
     lx += s * dy
     ly = c * dy
     ly -= s * dx
+    return _edges(fp, lx, ly)
+
+
+def _edges(fp: Footprint, lx: np.ndarray, ly: np.ndarray) -> np.ndarray:
+    """max over edges of (n_i . (lx, ly) - d_i), robot-frame coordinates (m)."""
     n, d = fp.normals, fp.offsets
     if fp.symmetric:
-        np.abs(ly, out=ly)
+        ly = np.abs(ly)
         keep = np.flatnonzero(n[:, 1] >= -1e-12)
         n, d = n[keep], d[keep]
     h: np.ndarray | None = None
@@ -373,19 +382,60 @@ def _metric(yv: float, yw: float, v_cap: float, w_cap: float) -> tuple[float, fl
 def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray,
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per candidate: admissible (C,), clearance (C,) beyond the margin (min over points and
-    poses of h - inflation - thr_j; >= 0 = clear) and the worst point's index (C,)."""
-    h = halfspace(fp, sw.x, sw.y, sw.th, pts)  # (C, K, N)
-    h_ref = h[:, 0, :]
-    h_rest = h[:, 1:, :].min(axis=1)
-    hmin = np.minimum(h_ref, h_rest)
-    clear = hmin - sw.infl[:, None] - thr[None, :]
-    bad = clear < 0.0
+    poses of h - inflation - thr_j; >= 0 = clear; +inf when no point is near) and the worst
+    point's index (C,; -1 when none is near).
+
+    Culled exactly: every checked pose of candidate c lies within rho_c of the poses' mean m_c,
+    and h >= h_ratio x (Euclidean distance) >= h_ratio x (distance to the pose - r_max), so a
+    point farther than rho_c + r_max + (thr_j + infl_c) / h_ratio from m_c has h >= thr_j +
+    infl_c at every pose of c; only the other (candidate, point) pairs are tested."""
+    n_c = sw.x.shape[0]
+    mx = sw.x.mean(axis=1)
+    my = sw.y.mean(axis=1)
+    rho = np.sqrt(((sw.x - mx[:, None]) ** 2 + (sw.y - my[:, None]) ** 2).max(axis=1))
+    dxc = pts[:, 0][None, :] - mx[:, None]
+    dyc = pts[:, 1][None, :] - my[:, None]
+    lim = (rho + fp.r_max)[:, None] + (thr[None, :] + sw.infl[:, None]) / fp.h_ratio
+    pc, pj = np.nonzero(dxc * dxc + dyc * dyc < lim * lim)
+    clear = np.full(n_c, math.inf)
+    worst = np.full(n_c, -1)
+    ok = np.ones(n_c, dtype=bool)
+    if not len(pc):
+        return ok, clear, worst
+    c = sw.cos[pc]
+    s = sw.sin[pc]
+    dx = pts[pj, 0][:, None] - sw.x[pc]
+    dy = pts[pj, 1][:, None] - sw.y[pc]
+    h = _edges(fp, c * dx + s * dy, c * dy - s * dx)  # (P, K)
+    need = (thr[pj] + sw.infl[pc])
+    m = h.min(axis=1) - need  # (P,)
+    order = np.argsort(m, kind="stable")
+    _, first = np.unique(pc[order], return_index=True)
+    best = order[first]
+    clear[pc[best]] = m[best]
+    worst[pc[best]] = pj[best]
+    bad = m < 0.0
     if bad.any():
-        # within the margin when the command takes effect: only moving away is allowed
-        inside = h_ref < thr[None, :] + sw.infl[:, None]
-        bad &= ~(inside & (h_rest >= h_ref))
-    worst = np.argmin(clear, axis=1)
-    return ~bad.any(axis=1), clear[np.arange(len(clear)), worst], worst
+        # violated: excused only if the point is within the margin when the command takes
+        # effect and no later checked pose comes closer (moving away is allowed)
+        hb = h[bad]
+        h_ref = hb[:, 0]
+        excused = (h_ref < need[bad]) & (hb[:, 1:].min(axis=1) >= h_ref)
+        ok[pc[bad][~excused]] = False
+    return ok, clear, worst
+
+
+def _halfspace_pairs(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
+                     p: np.ndarray) -> np.ndarray:
+    """Halfspace distance (m) of point p[..., :] to the footprint at pose (x, y, th) [...],
+    elementwise (shapes broadcast: (P,) with (P, 2), or (B, K) with (B, 1, 2))."""
+    c = np.cos(th)
+    s = np.sin(th)
+    dx = p[..., 0] - x
+    dy = p[..., 1] - y
+    lx = c * dx + s * dy
+    ly = c * dy - s * dx
+    return _edges(fp, lx, ly)
 
 
 def reach(vel: tuple[float, float], prev: tuple[float, float], v_cap: float, w_cap: float,
