@@ -71,18 +71,45 @@ _print_opt = click.option(
 )
 
 
-def _load(mission: str, **overrides: Any):
-    """Load and validate, or print every problem and exit 2."""
+def _load(mission: str, no_safety: bool = False, **overrides: Any):
+    """Load and validate, or print every problem and exit 2. ``no_safety``: switch the safety
+    filter off (``--no-safety``, recorded as an override)."""
     from navfusion.mission_loader import MissionError, load_mission
 
     try:
-        return load_mission(mission, **overrides)
+        m = load_mission(mission, **overrides)
     except MissionError as exc:
         for line in exc.errors:
             click.echo(line, err=True)
         n = len(exc.errors)
         click.echo(f"Error: mission invalid ({n} problem{'s' if n != 1 else ''})", err=True)
         sys.exit(EXIT_USAGE)
+    if no_safety:
+        m = _safety_off(m)
+    return m
+
+
+def _safety_off(m):
+    """The mission with ``limits.safety`` false (``--no-safety``)."""
+    from dataclasses import replace
+
+    hard = replace(m.fusion.limits, safety=False)
+    data = dict(m.data)
+    data["limits"] = {**(data.get("limits") or {}), "safety": False}
+    return replace(m, fusion=replace(m.fusion, limits=hard), limits=replace(m.limits, hard=hard),
+                   data=data, overrides=(*m.overrides, "--no-safety"))
+
+
+def _warn_if_unsafe(m) -> None:
+    if not m.fusion.limits.safety:
+        from navfusion.runner import SAFETY_OFF_WARNING
+
+        click.echo(SAFETY_OFF_WARNING, err=True)
+
+
+_no_safety_opt = click.option(
+    "--no-safety", is_flag=True,
+    help="Switch the safety filter off (docs/safety.md): no collision guarantee; warns.")
 
 
 def _describe(m, sim: bool = False) -> str:
@@ -297,12 +324,13 @@ def _port_source(mission: str, port: str | None) -> str:
 @_law_opt
 @_preset_opt
 @_print_opt
+@_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress line, no summary.")
 @handle_errors
 def run(
     mission: str, port: str | None, log_path: str | None, capture: str | None,
     fusion: str | None, goals: list, laws: list, preset: str | None, print_mission: bool,
-    quiet_run: bool,
+    no_safety: bool, quiet_run: bool,
 ) -> None:
     """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
 
@@ -317,8 +345,8 @@ def run(
     from navfusion.mission_loader import mission_yaml
 
     port_source = _port_source(mission, port)
-    m = _load(mission, port=port, goals=goals, laws=laws, fusion_method=fusion, log=log_path,
-              capture=capture, preset=preset)
+    m = _load(mission, no_safety, port=port, goals=goals, laws=laws, fusion_method=fusion,
+              log=log_path, capture=capture, preset=preset)
     if print_mission:
         click.echo(f"# robot.port {m.robot.port}: from {port_source}")
         click.echo(mission_yaml(m), nl=False)
@@ -326,6 +354,7 @@ def run(
     from navfusion.runner import OutputError, run_mission
 
     prog = _Progress(quiet_run)
+    _warn_if_unsafe(m)
     if not quiet_run:
         click.echo(f"run: {_describe(m)} (port from {port_source})")
     with stop_on_signals() as signals:
@@ -357,12 +386,13 @@ def run(
 @_law_opt
 @_preset_opt
 @_print_opt
+@_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress lines, no summary.")
 @handle_errors
 def sim(
     mission: str, fusion: str | None, seed: int | None, log_path: str | None,
     sonar_noise: float, plot_path: str | None, goals: list, laws: list, preset: str | None,
-    print_mission: bool, quiet_run: bool,
+    print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Simulate MISSION: the same loop, client and mock robot on a simulated clock, as fast as
     the machine allows. The log has the true pose, collisions and the summary (outcome, time,
@@ -372,8 +402,8 @@ def sim(
     """
     from navfusion.mission_loader import mission_yaml
 
-    m = _load(mission, goals=goals, laws=laws, fusion_method=fusion, seed=seed, log=log_path,
-              preset=preset)
+    m = _load(mission, no_safety, goals=goals, laws=laws, fusion_method=fusion, seed=seed,
+              log=log_path, preset=preset)
     if print_mission:
         click.echo(mission_yaml(m), nl=False)
         return
@@ -381,6 +411,7 @@ def sim(
 
     prog = _Progress(quiet_run)
     prog.tty = False  # simulated time runs faster than a terminal line is worth redrawing
+    _warn_if_unsafe(m)
     if not quiet_run:
         click.echo(f"sim: {_describe(m, sim=True)}")
     with stop_on_signals() as signals:

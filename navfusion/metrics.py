@@ -11,10 +11,14 @@ numbers. Definitions (navigation-fusion.md §4, with its two pitfalls fixed):
   ``goal_reached`` event, None if not reached.
 * ``path_length_m``: sum of the distances between successive positions, true pose in
   simulation (``path_source: true_pose``), odometry otherwise; ``odometry_path_length_m`` always.
-* ``min_clearance_m``: in simulation, the smallest distance from the robot's footprint (disc of
-  the model's radius) to any obstacle of the world in the header, at the true poses
-  (``clearance_source: world``); otherwise the smallest sonar range seen (``sonar``: the
-  transducers sit on the body's edge, so a range is a clearance).
+* ``min_clearance_m``: in simulation, the smallest distance from the robot's footprint polygon
+  (the header's ``params.footprint``, :mod:`p2dx.footprint`; a disc of ``robot_radius_m`` for
+  older logs without it) to any obstacle of the world in the header, at the true poses
+  (``clearance_source: world``; 0 = contact); otherwise the smallest sonar range seen
+  (``sonar``: the transducers sit on the body's edge, so a range is a clearance).
+* ``safety_interventions``: cycles where the safety filter changed the command;
+  ``safety_no_admissible``: cycles where it found no admissible command and braked;
+  ``safety``: ``on``, ``off`` (switched off explicitly) or None (a log without the filter).
 * smoothness on the commands sent: ``rms_angular_accel_rad_s2`` = RMS of Δω/Δt,
   ``rms_linear_accel_m_s2`` = RMS of Δv/Δt and ``rms_linear_jerk_m_s3`` = RMS of the second
   difference of v, each difference divided by its own Δt (midpoint times for the second),
@@ -35,7 +39,7 @@ SUMMARY_KEYS = (
     "path_length_m", "path_source", "odometry_path_length_m", "min_clearance_m",
     "clearance_source", "collisions", "rms_angular_accel_rad_s2", "rms_linear_accel_m_s2",
     "rms_linear_jerk_m_s3", "aol_rad_m", "mean_speed_m_s", "final_distance_to_goal_m", "cycles",
-    "missed_sips", "overruns",
+    "missed_sips", "overruns", "safety", "safety_interventions", "safety_no_admissible",
 )
 
 
@@ -170,7 +174,10 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     if use_true and isinstance(world, dict):
         segs = world.get("segments") or []
         circs = world.get("circles") or []
-        if segs or circs:
+        fp_verts = (header.get("params") or {}).get("footprint")
+        if (segs or circs) and fp_verts:
+            min_clear = footprint_clearance(fp_verts, true, segs, circs)
+        elif segs or circs:
             min_clear = min(point_clearance(p[0], p[1], segs, circs) for p in true) - radius
         clear_src = "world"
     else:
@@ -193,6 +200,10 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         g = waypoints[-1]
         final_d = math.hypot(g["x"] - pts[-1][0], g["y"] - pts[-1][1])
     last_counters = (cycles[-1].get("counters") or {}) if cycles else {}
+    safety_recs = [c.get("safety") for c in cycles]
+    safety_state = (header.get("safety") or {}).get("state")
+    if safety_state is None and any(r is not None for r in safety_recs):
+        safety_state = "on"
     n_wp_reached = len({e.get("index") for e in reached})
 
     return {
@@ -218,7 +229,38 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "cycles": len(cycles),
         "missed_sips": int(last_counters.get("missed_sips", 0)),
         "overruns": int(last_counters.get("overruns", 0)),
+        "safety": safety_state,
+        "safety_interventions": sum(1 for r in safety_recs if r and r.get("changed")),
+        "safety_no_admissible": sum(1 for r in safety_recs if r and not r.get("admissible", True)),
     }
+
+
+def _safety_line(s: dict[str, Any]) -> str:
+    state = s.get("safety")
+    if state is None:
+        return "-"
+    if state == "off":
+        return "OFF (switched off explicitly: no collision guarantee)"
+    return (f"on, {s.get('safety_interventions', 0)} interventions"
+            f" ({s.get('safety_no_admissible', 0)} cycles braking, nothing admissible)")
+
+
+def footprint_clearance(
+    vertices: Sequence[Sequence[float]], poses: Sequence[Sequence[float]],
+    segments: Sequence[Sequence[float]], circles: Sequence[Sequence[float]],
+) -> float:
+    """Smallest distance (m) from the footprint polygon (robot-frame vertices, m) placed at each
+    pose (x, y, theta) to the segments and circles; 0 on contact; inf without obstacles."""
+    import numpy as np
+
+    from p2dx.footprint import distance_to_world, polygon
+
+    fp = polygon(np.asarray(vertices, dtype=float))
+    segs = np.asarray(segments, dtype=float).reshape(-1, 4)
+    circs = np.asarray(circles, dtype=float).reshape(-1, 3)
+    return min(
+        (distance_to_world(fp, p[0], p[1], p[2], segs, circs) for p in poses), default=math.inf
+    )
 
 
 def format_summary(s: dict[str, Any]) -> str:
@@ -239,6 +281,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"path length:      {f(s['path_length_m'], '{:.2f}')} m ({s['path_source']})",
         f"min clearance:    {f(s['min_clearance_m'])} m ({s['clearance_source']})",
         f"collisions:       {s['collisions']}",
+        f"safety filter:    {_safety_line(s)}",
         f"RMS ang. accel.:  {f(s['rms_angular_accel_rad_s2'])} rad/s^2 (commands)",
         f"RMS lin. jerk:    {f(s['rms_linear_jerk_m_s3'])} m/s^3 (commands)",
         f"mean speed:       {f(s['mean_speed_m_s'])} m/s",

@@ -38,6 +38,7 @@ from navfusion.mission import Mission
 from navfusion.telemetry import TelemetryWriter
 from p2dx.conventions import wrap_angle
 from p2dx.errors import LinkLost, P2dxError
+from p2dx.footprint import footprint
 from p2dx.state import RobotState
 
 log = logging.getLogger("navfusion.runner")
@@ -90,6 +91,7 @@ def params_record(params: Any) -> dict[str, Any]:
         "robot_radius_m": params.robot_radius_m,
         "robot_width_m": params.robot_width_m,
         "robot_length_m": params.robot_length_m,
+        "footprint": footprint(params).to_list(),
         "max_velocity_m_s": params.max_velocity_m_s,
         "max_rot_velocity_rad_s": params.max_rot_velocity_rad_s,
         "sonar_poses": [[p.x_m, p.y_m, p.heading_rad] for p in params.sonar_poses],
@@ -104,6 +106,24 @@ def fusion_record(mission: Mission) -> dict[str, Any]:
         "preset": mission.preset,
         "prior": mission.fusion.prior,
         "controllers": f.get("controllers", {}),
+    }
+
+
+SAFETY_OFF_WARNING = (
+    "WARNING: the safety filter is switched off (limits.safety: false / --no-safety): "
+    "nothing vetoes a command that leads to a collision"
+)
+
+
+def safety_header(mission: Mission) -> dict[str, Any]:
+    """The safety filter's state and parameters for the log header (docs/safety.md)."""
+    lim = mission.fusion.limits
+    if not lim.safety:
+        return {"state": "off", "warning": SAFETY_OFF_WARNING}
+    return {
+        "state": "on", "margin_m": lim.safety_margin_m, "host_latency_s": lim.safety_latency_s,
+        "decel_m_s2": lim.safety_decel_m_s2, "rot_decel_rad_s2": lim.safety_rot_decel_rad_s2,
+        "silent_s": lim.safety_silent_s, "baud": mission.robot.baud,
     }
 
 
@@ -128,6 +148,7 @@ def header_record(mission: Mission, robot: Any, extra: dict[str, Any] | None = N
         "overrides": list(mission.overrides),
         "mission_data": mission.data,
         "wall_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "safety": safety_header(mission),
     }
     if extra:
         rec.update(extra)

@@ -1,0 +1,142 @@
+"""navfusion.safety.admissible: the admitted command's braking sweep, checked against the
+mock's own motor server, never comes within the margin of a remembered echo."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from sf_helpers import closed_loop, min_distance, mock_sweep
+
+from navfusion.safety.admissible import FilterParams, admit, ramp
+from p2dx.footprint import distance_to_points, footprint
+from p2dx.params import model_params
+
+FP = footprint(model_params("p2dx"))
+P = FilterParams()
+TOL = 1e-3  # the mock's 10 ms ticks vs the filter's integration (its slack is 3 mm)
+
+
+def _wall(y: float, x0: float = -2.0, x1: float = 2.0, step: float = 0.04) -> np.ndarray:
+    xs = np.arange(x0, x1 + 1e-9, step)
+    return np.stack([xs, np.full(len(xs), y)], axis=1)
+
+
+def test_ramp_speeds_up_slows_down_and_crosses_zero_like_the_firmware():
+    t = np.array([0.0, 0.5, 1.0, 3.0])
+    assert ramp(0.0, 0.5, t, 0.3, 0.6).tolist() == pytest.approx([0.0, 0.15, 0.3, 0.5])
+    assert ramp(0.5, 0.2, t, 0.3, 0.6).tolist() == pytest.approx([0.5, 0.2, 0.2, 0.2])
+    # 0.4 -> -0.2: decelerate to 0 at 0.6 (0.667 s), then accelerate at 0.3
+    got = ramp(0.4, -0.2, np.array([0.5, 0.8, 3.0]), 0.3, 0.6)
+    assert got.tolist() == pytest.approx([0.1, -0.04, -0.2])
+
+
+def test_free_space_admits_the_fused_command_unchanged():
+    v = admit((0.4, 0.5), (10.0, 10.0), (0.3, 0.0), (0.3, 0.0), np.zeros((0, 2)), np.zeros(0),
+              FP, P)
+    assert (v.v, v.w, v.fused_ok, v.admissible) == (0.4, 0.5, True, True)
+    assert v.clearance_m == math.inf
+
+
+def test_a_wall_ahead_slows_the_robot_to_a_stop_that_clears_it():
+    wall = np.stack([np.full(60, 0.86), np.linspace(-1.2, 1.2, 60)], axis=1)
+    slack = np.full(len(wall), 0.05)
+    v = admit((0.5, 0.0), (100.0, 100.0), (0.5, 0.0), (0.5, 0.0), wall, slack, FP, P)
+    assert v.admissible
+    assert not v.fused_ok
+    assert v.v < 0.5
+    assert v.binding is not None
+    assert v.binding_clearance_m < P.margin_m
+    d = min_distance(FP, mock_sweep(0.5, 0.0, (0.5, 0.0), (v.v, v.w), P, FP), wall)
+    assert d.min() >= P.margin_m + 0.05 - TOL
+    raw = min_distance(FP, mock_sweep(0.5, 0.0, (0.5, 0.0), (0.5, 0.0), P, FP), wall)
+    assert raw.min() < P.margin_m + 0.05  # the fused command would not have kept the margin
+
+
+def test_the_metric_bends_the_less_confident_channel():
+    # a post ahead-left: the fused curve at speed comes too near; slowing or turning less
+    # clears it
+    post = np.array([[0.65, 0.3]])
+    slack = np.array([0.05])
+    fused = (0.4, 0.8)
+    sure_w = admit(fused, (1.0, 1e4), fused, (0.4, 0.0), post, slack, FP, P)
+    sure_v = admit(fused, (1e4, 1.0), fused, (0.4, 0.0), post, slack, FP, P)
+    assert sure_w.admissible
+    assert sure_v.admissible
+    assert not sure_w.fused_ok
+    assert not sure_v.fused_ok
+    assert sure_w.w == pytest.approx(0.8)  # confident w: w kept, v changed
+    assert sure_w.v < 0.4
+    assert sure_v.v == pytest.approx(0.4)  # confident v: v kept, w changed
+    assert sure_v.w < 0.8
+
+
+def test_spin_beside_a_wall_is_stopped_before_the_rear_corner_swings_into_it():
+    # axle 0.30 m from a wall on the left: the body's half-width 0.2125 m clears it, the
+    # rear corners' swing radius 0.324 m does not; the fused command keeps spinning clockwise
+    wall = np.array([[-3.0, 0.30, 3.0, 0.30]])
+
+    def spin(pose, vel):
+        return (0.0, -1.5)
+
+    raw, raw_clear = closed_loop(wall, (0.0, 0.0, 0.0), spin, P, FP, use_filter=False)
+    assert raw.collisions > 0  # the mock's own physics: the rear corner hits the wall
+    assert raw_clear < 1e-3
+    safe, clear = closed_loop(wall, (0.0, 0.0, 0.0), spin, P, FP)
+    assert safe.collisions == 0
+    assert clear >= P.margin_m - TOL  # kept the margin (echo slack 0.01 m included)
+    assert safe.theta < -0.05  # it did turn, as far as it safely could
+
+
+def test_moving_away_from_an_echo_already_within_the_margin_is_allowed():
+    wall = _wall(0.24)  # 0.0275 m beside the left side: inside a 0.05 m margin
+    slack = np.full(len(wall), 0.0)
+    v = admit((0.2, -0.3), (1.0, 1.0), (0.0, 0.0), (0.0, 0.0), wall, slack, FP, P)
+    assert v.admissible  # veering right, away from the wall
+    closer = admit((0.2, 0.3), (1.0, 1.0), (0.0, 0.0), (0.0, 0.0), wall, slack, FP, P)
+    assert (closer.v, closer.w) != (0.2, 0.3)  # veering left, into it: refused
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    pts=st.lists(st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)), min_size=1,
+                 max_size=25),
+    v0=st.floats(0.0, 0.5), w0=st.floats(-1.7, 1.7),
+    pv=st.floats(0.0, 0.5), pw=st.floats(-1.7, 1.7),
+    fv=st.floats(0.0, 0.5), fw=st.floats(-1.7, 1.7),
+    yv=st.floats(0.1, 1e3), yw=st.floats(0.1, 1e3),
+    slack=st.floats(0.0, 0.1),
+)
+def test_property_admitted_sweeps_keep_the_margin_from_every_echo(
+    pts, v0, w0, pv, pw, fv, fw, yv, yw, slack
+):
+    xy = np.array(pts, dtype=float)
+    sl = np.full(len(xy), slack)
+    thr = P.margin_m + sl
+    assume(np.all(distance_to_points(FP, 0.0, 0.0, 0.0, xy) >= thr + 0.01))
+    v = admit((fv, fw), (yv, yw), (v0, w0), (pv, pw), xy, sl, FP, P)
+    assume(v.admissible)
+    assume(v.committed_clearance_m >= P.margin_m)
+    poses = mock_sweep(v0, w0, (pv, pw), (v.v, v.w), P, FP)
+    n_a = int(round(P.latency_s / 0.01))
+    d_a = min_distance(FP, poses[: n_a + 1], xy)
+    d_end_a = distance_to_points(FP, *poses[n_a], xy)
+    d_bc = min_distance(FP, poses[n_a:], xy)
+    # clear by the margin, or (already within it when the command acts) never closer
+    need = np.minimum(thr, d_end_a)
+    assert np.all(d_bc >= need - TOL), (v, d_bc - need)
+    assert np.all(d_a >= thr - TOL)
+
+
+@settings(max_examples=25, deadline=None)
+@given(gap=st.floats(0.23, 0.40), w=st.floats(0.3, 1.7), sign=st.sampled_from((-1.0, 1.0)),
+       turn=st.sampled_from((-1.0, 1.0)), v=st.floats(0.0, 0.3))
+def test_property_spins_and_arcs_next_to_a_wall_never_touch_it(gap, w, sign, turn, v):
+    wall = np.array([[-3.0, sign * gap, 3.0, sign * gap]])
+    d, clear = closed_loop(wall, (0.0, 0.0, 0.0), lambda pose, vel: (v, turn * w), P, FP,
+                           cycles=30)
+    assert d.collisions == 0
+    assert clear >= min(P.margin_m, gap - 0.2125) - TOL

@@ -1,0 +1,108 @@
+"""navfusion.safety.echoes: every transducer, its cone, sensor limits, bounded memory."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navfusion.safety.echoes import EchoConfig, EchoMemory
+from p2dx.params import model_params
+
+POSES = model_params("p2dx").sonar_poses
+
+
+def _ranges(**kw: float) -> list[float]:
+    r = [5.0] * 16
+    for k, v in kw.items():
+        r[int(k[1:])] = v
+    return r
+
+
+def test_an_echo_becomes_an_arc_across_the_cone_around_the_transducer():
+    mem = EchoMemory(POSES)
+    n = mem.update(1.0, (0.0, 0.0, 0.0), (0.0, 0.0), _ranges(s0=1.0), [1.0] * 16)
+    xy, slack, t, sonar = mem.points()
+    assert n == len(xy) > 5
+    assert set(sonar.tolist()) == {0}
+    p = POSES[0]  # left side transducer, heading +90 deg
+    r = np.hypot(xy[:, 0] - p.x_m, xy[:, 1] - p.y_m)
+    cfg = mem.config
+    assert np.all(np.abs(r - 1.0) <= cfg.cell_m)  # on the arc (snapped to the grid)
+    bearing = np.arctan2(xy[:, 1] - p.y_m, xy[:, 0] - p.x_m)
+    half = cfg.cone_half_angle_rad
+    assert bearing.min() < math.pi / 2 - 0.8 * half  # spans the cone
+    assert bearing.max() > math.pi / 2 + 0.8 * half
+    assert np.all(slack == pytest.approx(cfg.base_slack_m))
+    assert np.all(t == 1.0)
+
+
+def test_rear_transducers_are_remembered_in_the_odometry_frame():
+    mem = EchoMemory(POSES)
+    # robot at (2, 1) facing +y: sonar 11 (rear, -170 deg) looks toward -y
+    mem.update(0.5, (2.0, 1.0, math.pi / 2), (0.0, 0.0), _ranges(s11=0.5), [0.5] * 16)
+    xy, *_ = mem.points()
+    assert np.all(xy[:, 1] < 1.0 - 0.6)
+    assert abs(float(np.mean(xy[:, 0])) - 2.0) < 0.15
+
+
+def test_no_echo_adds_nothing_and_a_blanked_reading_is_within_min_range():
+    mem = EchoMemory(POSES)
+    assert mem.update(0.0, (0, 0, 0), (0, 0), _ranges(), [0.0] * 16) == 0  # all max range
+    assert len(mem) == 0
+    mem.update(0.1, (0, 0, 0), (0, 0), _ranges(s3=0.1), [0.1] * 16)  # the ringdown minimum
+    xy, slack, _, _ = mem.points()
+    p = POSES[3]
+    d = np.hypot(xy[:, 0] - p.x_m, xy[:, 1] - p.y_m)
+    # every possible obstacle point within 0.1 m of the transducer is within slack of a point
+    assert np.all(d + slack >= 0.0)
+    assert d.max() <= 0.05 + mem.config.cell_m
+    assert slack.min() >= 0.05
+
+
+def test_only_new_readings_are_added_and_old_or_far_ones_forgotten():
+    cfg = EchoConfig(keep_s=2.0, keep_m=2.0)
+    mem = EchoMemory(POSES, cfg)
+    r = _ranges(s4=0.8)
+    times = [0.0] * 16
+    n1 = mem.update(0.0, (0, 0, 0), (0, 0), r, times)
+    assert n1 > 0
+    assert mem.update(0.1, (0, 0, 0), (0, 0), r, times) == 0  # same time stamps: not new
+    mem.update(1.5, (0, 0, 0), (0, 0), _ranges(), [1.5] * 16)
+    assert len(mem) == n1  # younger than keep_s and near: kept
+    mem.update(2.5, (0, 0, 0), (0, 0), _ranges(), [2.5] * 16)
+    assert len(mem) == 0  # older than keep_s
+    mem.update(3.0, (0, 0, 0), (0, 0), r, [3.0] * 16)
+    mem.update(3.1, (3.0, 0, 0), (0, 0), _ranges(), [3.1] * 16)
+    assert len(mem) == 0  # farther than keep_m
+
+
+def test_memory_is_bounded_and_counts_evictions():
+    cfg = EchoConfig(capacity=64)
+    mem = EchoMemory(POSES, cfg)
+    for k in range(40):
+        mem.update(0.1 * k, (0.05 * k, 0.0, 0.0), (0.5, 0.0), _ranges(s0=1.0, s7=1.0, s3=2.0),
+                   [0.1 * k] * 16)
+        assert len(mem) <= 64
+    assert mem.evicted > 0
+
+
+def test_turning_widens_the_cone_and_moving_grows_the_slack():
+    still = EchoMemory(POSES)
+    still.update(0.0, (0, 0, 0), (0.0, 0.0), _ranges(s3=1.5), [0.0] * 16)
+    turning = EchoMemory(POSES)
+    turning.update(0.0, (0, 0, 0), (0.4, 1.5), _ranges(s3=1.5), [0.0] * 16)
+    a, sa, _, _ = still.points()
+    b, sb, _, _ = turning.points()
+    assert np.ptp(b[:, 1]) > np.ptp(a[:, 1]) + 0.2  # 1.5 rad/s x 0.1 s each side at 1.5 m
+    assert sb.min() == pytest.approx(sa.min() + 0.4 * turning.config.lag_s)
+
+
+def test_silent_transducers_are_reported():
+    mem = EchoMemory(POSES)
+    times = [0.0] * 16
+    times[5] = None
+    mem.update(0.0, (0, 0, 0), (0, 0), _ranges(), times)
+    assert mem.silent(0.5, 1.0) == (5,)
+    assert mem.silent(1.5, 1.0) == tuple(range(16))
