@@ -81,19 +81,40 @@ def test_timeout_ends_the_run_and_is_the_outcome(tmp_path):
     assert 3.0 <= r.summary["time_s"] < 3.3
 
 
+CRASH = (
+    "mission: crash\nworld: paper\nstart: {{x: 0, y: 0, heading_deg: 180}}\n"
+    "goal: {{x: -3, y: 0}}\n"
+    "limits: {{stop_distance: 0, slow_distance: 0.01, timeout_s: 30, safety: {safety}}}\n"
+    "fusion: {{controllers: {{goal: {{}}}}}}\n"
+)
+
+
 def test_a_collision_aborts_the_simulation(tmp_path):
-    # no avoidance and no slow-down: the goal controller drives into the corridor's end wall
-    (tmp_path / "m.yaml").write_text(
-        "mission: crash\nworld: paper\nstart: {x: 0, y: 0, heading_deg: 180}\n"
-        "goal: {x: -3, y: 0}\n"
-        "limits: {stop_distance: 0, slow_distance: 0.01, timeout_s: 30}\n"
-        "fusion: {controllers: {goal: {}}}\n"
-    )
+    # no avoidance, no slow-down, no safety filter: the goal controller drives into the
+    # corridor's end wall
+    (tmp_path / "m.yaml").write_text(CRASH.format(safety="false"))
     p = tmp_path / "c.jsonl"
     r = simulate(load_mission(tmp_path / "m.yaml", log=str(p)))
     assert r.outcome in ("collision", "stall"), r.summary
     kinds = [e["kind"] for e in read_log(p).events]
     assert kinds[-1] == "aborted"
+    assert read_log(p).header["safety"]["state"] == "off"
+    assert r.summary["safety"] == "off"
+
+
+def test_the_safety_filter_stops_the_same_crash_short_of_the_wall(tmp_path):
+    (tmp_path / "m.yaml").write_text(CRASH.format(safety="true"))
+    p = tmp_path / "c.jsonl"
+    r = simulate(load_mission(tmp_path / "m.yaml", log=str(p)))
+    assert r.outcome == "timeout", r.summary  # stopped short of the goal behind the wall
+    assert r.summary["collisions"] == 0
+    assert r.summary["min_clearance_m"] > 0.0
+    assert r.summary["safety_interventions"] > 0
+    cyc = read_log(p).cycles
+    changed = [c for c in cyc if c["safety"]["changed"]]
+    assert changed
+    assert all("safety" in c["limits"] for c in changed)
+    assert any(c["safety"]["binding"] is not None for c in changed)
 
 
 def test_start_pose_places_the_odometry_in_the_world():
