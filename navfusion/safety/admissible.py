@@ -6,7 +6,8 @@ margin. The sweep, from the measured velocity (v0, w0) in the SIP, is the motion
 firmware (each channel ramps toward its setpoint at the acceleration limit when speeding up and
 at the deceleration limit when slowing down, as ``firmware_mock.physics`` and P2OS do):
 
-A. for ``latency_s`` the previous command is still the setpoint (already sent: committed);
+A. for ``latency_s`` the commands already sent act (committed): the one sent j cycles ago
+   from ``latency_s - j hold_s`` on (with a latency longer than a cycle, two are in flight);
 B. for ``hold_s`` (one SIP cycle, until the next command can act) the candidate is;
 C. then (0, 0): both channels brake at their deceleration limits to a stop.
 
@@ -33,6 +34,7 @@ the answer is (0, 0) (brake as hard as the firmware allows) and ``admissible`` i
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 
@@ -229,34 +231,60 @@ def ramp1(a: float, b: float, t: float, up: float, dn: float) -> float:
     return a + math.copysign(min(rate * t, abs(d)), d) if d else a
 
 
-def committed(v0: float, w0: float, prev: tuple[float, float], fp: Footprint,
+def schedule(prev: Sequence[tuple[float, float]], p: FilterParams
+             ) -> list[tuple[float, tuple[float, float]]]:
+    """The setpoints during phase A: [(time s from the SIP, (v, w)), ...], the first at 0.
+
+    ``prev`` are the commands already sent, newest first: the one sent j cycles before this one
+    (j = 1 for the newest) acts from ``latency_s - j hold_s`` on; the newest one acting at 0
+    is the starting setpoint. With no history the setpoint is (0, 0)."""
+    lat, hold = p.latency_s, p.hold_s
+    out: list[tuple[float, tuple[float, float]]] = []
+    start: tuple[float, float] = (0.0, 0.0)
+    for j, u in enumerate(prev, start=1):
+        t = lat - j * hold
+        if t <= 0.0:
+            start = (float(u[0]), float(u[1]))
+            break
+        out.append((t, (float(u[0]), float(u[1]))))
+    else:
+        if prev and lat - len(prev) * hold > 0.0:
+            start = (float(prev[-1][0]), float(prev[-1][1]))  # history too short: oldest known
+    out.append((0.0, start))
+    return sorted(out)
+
+
+def committed(v0: float, w0: float, prev: Sequence[tuple[float, float]], fp: Footprint,
               p: FilterParams) -> Committed:
-    """Phase A from the measured velocity (v0 m/s, w0 rad/s) under the previous command."""
+    """Phase A from the measured velocity (v0 m/s, w0 rad/s) under the commands already sent
+    (``prev``, newest first; see :func:`schedule`), integrated exactly at the switch times."""
     dyn = p.dyn
+    sched = schedule(prev, p)
     n = p.n_latency * _SUB
-    dt = p.latency_s / n
+    nodes = sorted({p.latency_s * k / n for k in range(n + 1)} |
+                   {t for t, _ in sched if 0.0 < t < p.latency_s})
     x = y = th = 0.0
     v = v0
     w = w0
     xs, ys, ths = [0.0], [0.0], [0.0]
-    sw = 0.0
     sw_max = 0.0
     r_max = fp.r_max
-    for k in range(1, n + 1):
-        t = k * dt
-        v2 = ramp1(v0, prev[0], t, dyn.accel_v, dyn.decel_v)
-        w2 = ramp1(w0, prev[1], t, dyn.accel_w, dyn.decel_w)
+    k_set = 0
+    for t0, t1 in zip(nodes[:-1], nodes[1:], strict=True):
+        while k_set + 1 < len(sched) and sched[k_set + 1][0] <= t0 + 1e-12:
+            k_set += 1
+        target = sched[k_set][1]
+        dt = t1 - t0
+        v2 = ramp1(v, target[0], dt, dyn.accel_v, dyn.decel_v)
+        w2 = ramp1(w, target[1], dt, dyn.accel_w, dyn.decel_w)
         th2 = th + 0.5 * (w + w2) * dt
         x += 0.5 * (v * math.cos(th) + v2 * math.cos(th2)) * dt
         y += 0.5 * (v * math.sin(th) + v2 * math.sin(th2)) * dt
-        sw += 0.5 * (abs(v) + abs(v2)) * dt + r_max * 0.5 * (abs(w) + abs(w2)) * dt
+        sw_max = max(sw_max, 0.5 * (abs(v) + abs(v2)) * dt + r_max * 0.5 * (abs(w) + abs(w2)) * dt)
         th, v, w = th2, v2, w2
-        if k % _SUB == 0:
-            xs.append(x)
-            ys.append(y)
-            ths.append(th)
-            sw_max = max(sw_max, sw)
-            sw = 0.0
+        xs.append(x)
+        ys.append(y)
+        ths.append(th)
     infl = 0.5 * sw_max + p.integration_slack_m
     return Committed(np.array(xs), np.array(ys), np.array(ths), infl, (x, y, th, v, w))
 
@@ -438,14 +466,15 @@ def _halfspace_pairs(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray
     return _edges(fp, lx, ly)
 
 
-def reach(vel: tuple[float, float], prev: tuple[float, float], v_cap: float, w_cap: float,
+def reach(vel: tuple[float, float], prev: Sequence[tuple[float, float]], v_cap: float,
+          w_cap: float,
           fp: Footprint, p: FilterParams) -> float:
     """Bound (m) on how far from the axle centre any body point gets in any candidate's sweep
     (the fastest one's travel and turn, plus its largest possible inflation)."""
     dyn = p.dyn
     t_c = p.latency_s + p.hold_s
-    v_top = max(abs(vel[0]), abs(prev[0]), v_cap)
-    w_top = max(abs(vel[1]), abs(prev[1]), w_cap)
+    v_top = max([abs(vel[0]), v_cap] + [abs(u[0]) for u in prev])
+    w_top = max([abs(vel[1]), w_cap] + [abs(u[1]) for u in prev])
     dist = v_top * t_c + v_top * v_top / (2.0 * dyn.decel_v)
     turn = w_top * t_c + w_top * w_top / (2.0 * dyn.decel_w)
     return fp.r_max + dist + 0.5 * (dist + fp.r_max * turn) + p.integration_slack_m
@@ -455,7 +484,7 @@ def admit(
     fused: tuple[float, float],
     info: tuple[float, float],
     vel: tuple[float, float],
-    prev: tuple[float, float],
+    prev: Sequence[tuple[float, float]] | tuple[float, float],
     pts: np.ndarray,
     slack: np.ndarray,
     fp: Footprint,
@@ -469,10 +498,14 @@ def admit(
         fused: the command after the hard limits (v m/s, w rad/s).
         info: the fused information (Yv, Yw) in (m/s)^-2, (rad/s)^-2 (the metric).
         vel: measured (v0, w0) at the SIP (m/s, rad/s).
-        prev: the command sent last cycle (still the setpoint during the latency).
+        prev: the commands already sent, newest first (still acting or in flight during the
+            latency: :func:`schedule`); a single (v, w) pair means the last one only.
         pts: (N, 2) echo points in the robot frame at the SIP (m); slack: (N,) m.
         fp: footprint; p: parameters; v_cap, w_cap: tighter caps (blind, bumper), m/s, rad/s.
     """
+    if len(prev) == 2 and not isinstance(prev[0], (tuple, list)):
+        prev = [(float(prev[0]), float(prev[1]))]  # type: ignore[index]
+    prev = list(prev)  # type: ignore[arg-type]
     vc = p.v_max if v_cap is None else max(0.0, min(v_cap, p.v_max))
     wc = p.w_max if w_cap is None else max(0.0, min(w_cap, p.w_max))
     cands = candidates(fused[0], fused[1], p, vc, wc)

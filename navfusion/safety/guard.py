@@ -20,6 +20,7 @@ point moves faster than that.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,6 +38,8 @@ SIP_FIXED_BYTES = 40
 """A standard SIP without sonar readings, framing and checksum included (bytes, bound)."""
 COMMAND_BYTES = 2 * 9
 """VEL and RVEL with a 2-byte argument, framing included (bytes)."""
+HISTORY = 8
+"""Commands remembered (newest first): enough for a latency of 7 cycles."""
 DEFAULT_BAUD = 9600
 """The P2OS HOST-port default: the slowest link, so the safe default."""
 
@@ -122,10 +125,12 @@ class SafetyGuard:
             allow_reverse=lim.allow_reverse,
         )
         self.interventions = 0
+        self._sent: deque[tuple[float, float]] = deque(maxlen=HISTORY)
 
     def reset(self) -> None:
-        """Forget the echoes and the intervention count."""
+        """Forget the echoes, the commands sent and the intervention count."""
         self.memory.reset()
+        self._sent.clear()
         self.interventions = 0
 
     def filter(self, state: RobotState, fused: tuple[float, float],
@@ -133,7 +138,8 @@ class SafetyGuard:
         """One cycle: remember the new echoes, then admit or replace ``fused`` (m/s, rad/s).
 
         ``info`` is the fused information (Yv, Yw) (the metric); ``prev`` the command sent
-        last cycle (still the setpoint while this one travels)."""
+        last cycle. The guard keeps the ones before it: with a latency longer than a cycle,
+        more than one command is still in flight."""
         mem = self.memory
         pose = (state.x, state.y, state.theta)
         mem.update(state.t, pose, (state.v, state.omega), state.sonar_range, state.sonar_time)
@@ -167,8 +173,9 @@ class SafetyGuard:
         c, s = math.cos(state.theta), math.sin(state.theta)
         dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
         local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
-        verdict: Verdict = admit((f_v, f_w), info, (state.v, state.omega), prev, local, slack,
-                                 self.fp, p, v_cap, w_cap)
+        self._sent.appendleft((float(prev[0]), float(prev[1])))
+        verdict: Verdict = admit((f_v, f_w), info, (state.v, state.omega), list(self._sent),
+                                 local, slack, self.fp, p, v_cap, w_cap)
         if not verdict.admissible:
             flags.append("no_admissible")
         if verdict.committed_clearance_m < p.margin_m:

@@ -92,7 +92,7 @@ def closed_loop(segments: np.ndarray, start: tuple[float, float, float], fused, 
     slack = np.full(len(echo), spacing / 2)
     d = Drive(world=world, footprint=fp, start=Pose(*start))
     pending: list[tuple[float, tuple[float, float]]] = []
-    prev = (0.0, 0.0)
+    sent: list[tuple[float, float]] = []
     t = 0.0
     best = math.inf
     ticks = int(round(0.1 / TICK_S))
@@ -103,8 +103,9 @@ def closed_loop(segments: np.ndarray, start: tuple[float, float, float], fused, 
             c, s = math.cos(d.theta), math.sin(d.theta)
             dx, dy = echo[:, 0] - d.x, echo[:, 1] - d.y
             local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
-            u = (lambda r: (r.v, r.w))(admit(u, (1.0, 1.0), (v0, w0), prev, local, slack, fp, p))
-        prev = u
+            r = admit(u, (1.0, 1.0), (v0, w0), sent[::-1] or [(0.0, 0.0)], local, slack, fp, p)
+            u = (r.v, r.w)
+        sent.append(u)
         pending.append((t + p.latency_s, u))
         for _ in range(ticks):
             while pending and pending[0][0] <= t + 1e-9:
