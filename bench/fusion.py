@@ -2,6 +2,12 @@
 
 Run: python bench/fusion.py [cycles]. Uses a realistic 16-sonar state sequence (a robot in a
 corridor with an obstacle ahead, so every controller is active), for each method/channel mode.
+The loop includes the safety filter (on by default); ``fusion only`` rows switch it off.
+
+The safety section times :meth:`navfusion.safety.guard.SafetyGuard.filter` alone (echo memory
+update + admissible-command filter) in a 1.2 m corridor with a box ahead every 4 m, all 16
+sonars reading every cycle and the echo memory full (its capacity), split into cycles where
+the fused command was admitted and cycles where the filter replaced it.
 """
 
 from __future__ import annotations
@@ -72,11 +78,82 @@ def bench_json(states) -> None:
     print(f"{'to_json + json.dumps (not in step)':<34} mean {dt:7.1f} us")
 
 
+def _corridor_states(n: int) -> list[RobotState]:
+    """A robot weaving down a 1.2 m corridor (walls y = +-0.6 m) at 0.4 m/s, a 0.4 m box on
+    the centre line every 4 m; every transducer's axis is cast against them each cycle."""
+    poses = model_params("p2dx").sonar_poses
+    out = []
+    for k in range(n):
+        t = 0.1 * k
+        x = 0.04 * k
+        y = 0.12 * math.sin(0.05 * k)
+        th = 0.25 * math.cos(0.05 * k)
+        rs = []
+        for p in poses:
+            c, s_ = math.cos(th), math.sin(th)
+            ox, oy = x + c * p.x_m - s_ * p.y_m, y + s_ * p.x_m + c * p.y_m
+            a = th + p.heading_rad
+            dx, dy = math.cos(a), math.sin(a)
+            best = 5.0
+            for wy in (-0.6, 0.6):
+                if dy * (wy - oy) > 0:
+                    best = min(best, (wy - oy) / dy)
+            bx = 4.0 * math.floor(ox / 4.0) + 4.0  # next box face ahead
+            for face in (bx - 0.2, bx - 4.0 + 0.2):
+                if dx != 0.0:
+                    d = (face - ox) / dx
+                    if 0.0 < d < best and abs(oy + d * dy) <= 0.2:
+                        best = d
+            rs.append(max(0.1, min(best, 5.0)))
+        out.append(RobotState(
+            t=t, seq=k + 1, x=x, y=y, theta=th, v=0.4, omega=-0.0125 * math.sin(0.05 * k),
+            left_vel=0.4, right_vel=0.4, battery_v=12.4, sonar_range=tuple(rs),
+            sonar_time=(t,) * 16, sonar_new=frozenset(range(16)),
+        ))
+    return out
+
+
+def bench_safety(n: int) -> None:
+    from navfusion.safety.guard import SafetyGuard
+
+    spec = preset("default")
+    g = SafetyGuard(spec, model_params("p2dx"))
+    states = _corridor_states(n)
+    for st in states[:200]:  # fill the memory
+        g.filter(st, (0.4, 0.0), (50.0, 20.0), (0.4, 0.0))
+    full = len(g.memory)
+    times_ok: list[float] = []
+    times_cut: list[float] = []
+    clock = time.perf_counter
+    prev = (0.4, 0.0)
+    for k, st in enumerate(states[200:]):
+        fused = (0.4, 0.6 * math.sin(0.3 * k))  # a goal controller that swings its turn rate
+        t0 = clock()
+        rec = g.filter(st, fused, (50.0, 20.0), prev)
+        dt = clock() - t0
+        (times_cut if rec.changed else times_ok).append(dt)
+    every = sorted(times_ok + times_cut)
+
+    def q(xs: list[float], f: float) -> float:
+        return sorted(xs)[min(len(xs) - 1, int(len(xs) * f))] * 1e6 if xs else math.nan
+
+    cap = g.memory.config.capacity
+    print(f"safety filter alone: memory {full}/{cap} points, 16 sonars/cycle, "
+          f"{len(every)} cycles")
+    print(f"{'  all cycles':<34} p50 {q(every, .5):7.1f} us   p99 {q(every, .99):7.1f} us")
+    print(f"{'  fused admitted':<34} p50 {q(times_ok, .5):7.1f} us   p99 {q(times_ok, .99):7.1f}"
+          f" us   ({len(times_ok)} cycles)")
+    print(f"{'  replaced (grid search)':<34} p50 {q(times_cut, .5):7.1f} us   p99 "
+          f"{q(times_cut, .99):7.1f} us   ({len(times_cut)} cycles)")
+
+
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 20000
     states = _states(n)
     print(machine_info())
     base = preset("default")
+    nosafe = dataclasses.replace(base, limits=dataclasses.replace(base.limits, safety=False))
+    bench("fusion only, dif (safety off)", nosafe, states)
     bench("dif, independent (default)", base, states)
     bench("kf, independent", dataclasses.replace(base, method="kf"), states)
     bench("dif, joint 2x2 (numpy)", dataclasses.replace(base, channels="joint"), states)
@@ -86,6 +163,7 @@ def main() -> None:
     for m in ("switching", "priority", "average"):
         bench(m, dataclasses.replace(base, method=m), states)
     bench_json(states[:5000])
+    bench_safety(min(n, 3000))
 
 
 if __name__ == "__main__":

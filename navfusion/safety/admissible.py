@@ -68,6 +68,9 @@ class FilterParams:
         integration_slack_m: bound on the path integration error (m).
         chunk: candidates in the first batch after the fused one (nearest first; each next
             batch is twice as large).
+        max_eval: at most this many candidates are tried per cycle (the nearest); none of them
+            admissible -> (0, 0) and ``admissible`` False (skipping candidates never admits a
+            bad one: it only costs optimality).
     """
 
     margin_m: float = 0.05
@@ -80,10 +83,11 @@ class FilterParams:
     n_v: int = 9
     n_w: int = 13
     n_latency: int = 4
-    n_hold: int = 3
-    n_brake: int = 16
+    n_hold: int = 2
+    n_brake: int = 10
     integration_slack_m: float = 0.003
     chunk: int = 8
+    max_eval: int = 64
 
 
 @dataclass(frozen=True, slots=True)
@@ -531,7 +535,7 @@ def admit(
     yv, yw = _metric(info[0], info[1], vc, wc)
     rest = cands[1:]
     cost = yv * (rest[:, 0] - f_v) ** 2 + yw * (rest[:, 1] - f_w) ** 2
-    rest = rest[np.argsort(cost, kind="stable")]
+    rest = rest[np.argsort(cost, kind="stable")][: max(p.max_eval - 1, 0)]
     n_eval = 1
     k, size = 0, p.chunk
     while k < len(rest):

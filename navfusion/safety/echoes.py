@@ -25,7 +25,7 @@ points (the oldest is evicted first; :attr:`EchoMemory.evicted` counts it).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,9 +79,9 @@ class EchoMemory:
         self._t = np.full(cap, -math.inf)
         self._sonar = np.full(cap, -1, dtype=int)
         self._used = np.zeros(cap, dtype=bool)
-        self._slot: dict[tuple[int, int], int] = {}
-        self._key: list[tuple[int, int] | None] = [None] * cap
+        self._keys = np.zeros(cap, dtype=np.int64)  # grid cell (ix << 32) + (iy & 0xFFFFFFFF)
         self._last_time: list[float | None] = [None] * len(self.poses)
+        self._pa: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.evicted = 0
         """Points evicted younger than ``keep_s`` because the memory was full."""
 
@@ -115,11 +115,9 @@ class EchoMemory:
         cfg = self.config
         x, y, th = pose
         lag_turn = abs(vel[1]) * cfg.lag_s
-        slack = cfg.base_slack_m + abs(vel[0]) * cfg.lag_s
-        new_pts: list[np.ndarray] = []
-        new_slack: list[float] = []
-        new_sonar: list[int] = []
-        for i, p in enumerate(self.poses):
+        slack0 = cfg.base_slack_m + abs(vel[0]) * cfg.lag_s
+        rows: list[tuple[int, float, float]] = []  # (sonar, radius, extra slack)
+        for i in range(len(self.poses)):
             r = ranges[i] if i < len(ranges) else None
             ts = times[i] if i < len(times) else None
             if r is None or ts is None or ts == self._last_time[i]:
@@ -127,73 +125,89 @@ class EchoMemory:
             self._last_time[i] = ts
             if r >= cfg.max_range_m - cfg.no_echo_tol_m or r > cfg.keep_m:
                 continue  # no echo, or too far to matter before the next reading
-            extra = 0.0
             if r <= cfg.min_range_m:
-                r = 0.5 * cfg.min_range_m
-                extra = 0.5 * cfg.min_range_m
-            pts = arc_points(p, r, cfg.cone_half_angle_rad + lag_turn, cfg.arc_step_m)
-            new_pts.append(pts)
-            new_slack.append(slack + extra)
-            new_sonar.append(i)
+                rows.append((i, 0.5 * cfg.min_range_m, 0.5 * cfg.min_range_m))
+            else:
+                rows.append((i, float(r), 0.0))
         added = 0
-        if new_pts:
+        if rows:
+            sx, sy, sh = self._pose_arrays()
+            idx = np.array([r[0] for r in rows])
+            rad = np.array([r[1] for r in rows])
+            extra = np.array([r[2] for r in rows])
+            half = cfg.cone_half_angle_rad + lag_turn
+            n = np.maximum(2, np.ceil(2.0 * half * rad / cfg.arc_step_m).astype(int) + 1)
+            rep = np.repeat(np.arange(len(rows)), n)
+            pos = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+            a = sh[idx][rep] + half * (2.0 * pos / (n[rep] - 1) - 1.0)
+            lx = sx[idx][rep] + rad[rep] * np.cos(a)
+            ly = sy[idx][rep] + rad[rep] * np.sin(a)
             c, s = math.cos(th), math.sin(th)
-            for pts, sl, i in zip(new_pts, new_slack, new_sonar, strict=True):
-                wx = x + c * pts[:, 0] - s * pts[:, 1]
-                wy = y + s * pts[:, 0] + c * pts[:, 1]
-                added += self._insert(wx, wy, sl, t, i)
+            added = self._insert(x + c * lx - s * ly, y + s * lx + c * ly,
+                                 slack0 + extra[rep], t, idx[rep])
         self._forget(t, x, y)
         return added
 
-    def _insert(self, wx: np.ndarray, wy: np.ndarray, slack: float, t: float, sonar: int) -> int:
+    def _pose_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._pa is None:
+            self._pa = (np.array([p.x_m for p in self.poses]),
+                        np.array([p.y_m for p in self.poses]),
+                        np.array([p.heading_rad for p in self.poses]))
+        return self._pa
+
+    def _insert(self, wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, t: float,
+                sonar: np.ndarray) -> int:
+        """Snap to the grid; refresh known cells (time, larger slack), take free slots (or the
+        oldest) for new ones. Vectorised over every point of the cycle."""
         q = self.config.cell_m
         ix = np.floor(wx / q).astype(np.int64)
         iy = np.floor(wy / q).astype(np.int64)
-        n = 0
-        for key in set(zip(ix.tolist(), iy.tolist(), strict=True)):
-            k = self._slot.get(key)
-            if k is None:
-                k = self._free_slot(t)
-                self._slot[key] = k
-                self._key[k] = key
-                self._xy[k] = ((key[0] + 0.5) * q, (key[1] + 0.5) * q)
-                self._slack[k] = slack
-                self._used[k] = True
-                n += 1
-            else:
-                self._slack[k] = max(self._slack[k], slack)
-            self._t[k] = t
-            self._sonar[k] = sonar
-        return n
-
-    def _free_slot(self, t: float) -> int:
-        free = np.flatnonzero(~self._used)
-        if len(free):
-            return int(free[0])
-        k = int(np.argmin(self._t))
-        if t - self._t[k] <= self.config.keep_s:
-            self.evicted += 1
-        self._drop(np.array([k]))
-        return k
-
-    def _drop(self, idx: Iterable[int]) -> None:
-        for k in idx:
-            key = self._key[int(k)]
-            if key is not None:
-                self._slot.pop(key, None)
-                self._key[int(k)] = None
-            self._used[int(k)] = False
-            self._t[int(k)] = -math.inf
+        key = (ix << 32) + (iy & 0xFFFFFFFF)
+        order = np.lexsort((-slack, key))  # per cell, the largest slack first
+        key, slack, sonar = key[order], slack[order], sonar[order]
+        first = np.r_[True, key[1:] != key[:-1]]
+        key, slack, sonar = key[first], slack[first], sonar[first]
+        used = self._used
+        slots_used = np.flatnonzero(used)
+        known = np.isin(key, self._keys[slots_used]) if len(slots_used) else np.zeros(
+            len(key), dtype=bool)
+        if known.any():
+            kk = self._keys[slots_used]
+            o = np.argsort(kk)
+            pos = np.searchsorted(kk[o], key[known])
+            slots = slots_used[o[pos]]
+            self._t[slots] = t
+            self._sonar[slots] = sonar[known]
+            self._slack[slots] = np.maximum(self._slack[slots], slack[known])
+        new = ~known
+        n = int(new.sum())
+        if n == 0:
+            return 0
+        free = np.flatnonzero(~used)
+        if len(free) < n:
+            need = min(n - len(free), len(used))
+            age = np.where(used, self._t, np.inf)
+            old = np.argpartition(age, need - 1)[:need] if need < len(age) else np.arange(need)
+            self.evicted += int(np.sum(t - self._t[old] <= self.config.keep_s))
+            used[old] = False
+            free = np.flatnonzero(~used)
+        k = free[:n]
+        nk = key[new][: len(k)]
+        self._keys[k] = nk
+        self._xy[k, 0] = ((nk >> 32) + 0.5) * q
+        self._xy[k, 1] = (((nk & 0xFFFFFFFF) ^ 0x80000000) - 0x80000000 + 0.5) * q
+        self._slack[k] = slack[new][: len(k)]
+        self._t[k] = t
+        self._sonar[k] = sonar[new][: len(k)]
+        used[k] = True
+        return len(k)
 
     def _forget(self, t: float, x: float, y: float) -> None:
         cfg = self.config
-        u = self._used
         far = (np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y) > cfg.keep_m) | (
             t - self._t > cfg.keep_s
         )
-        gone = np.flatnonzero(u & far)
-        if len(gone):
-            self._drop(gone)
+        self._used &= ~far
 
     # -- output -----------------------------------------------------------------------------
 
