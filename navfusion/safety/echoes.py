@@ -11,8 +11,12 @@ within ``keep_m`` of the robot:
   transducer's mounting pose from the model. The arc is sampled every ``arc_step_m``.
 * A blanked reading (r <= ``min_range_m``, the ringdown hides nearer echoes): the obstacle is
   within ``min_range_m``: points at half that radius with a slack of half of it.
-* No echo (r >= max range - tolerance): free space up to the maximum range but no obstacle; it
-  adds nothing (and clears nothing: a missed specular echo must not erase a wall).
+* No echo (r >= max range - tolerance): free space up to the maximum range but no obstacle.
+* Free space carves: a new reading of range r (an echo or none) removes the remembered points
+  that lie within ``carve_half_angle_rad`` of its axis (the main lobe, where the transducer
+  reliably returns the first echo) and nearer than ``r - carve_tol_m``: the arc edges of
+  earlier readings that this one sees through (phantoms that would close a door). Points off
+  the lobe's core, or within the tolerance of the new range, stay.
 * Readings beyond ``keep_m`` are not stored (the robot re-senses them on its way).
 
 Every point carries a *slack* (m): how far the real obstacle point may be from the stored one.
@@ -49,6 +53,8 @@ class EchoConfig:
     arc_step_m: float = 0.03
     lag_s: float = SIP_CYCLE_S
     capacity: int = 512
+    carve_half_angle_rad: float = math.radians(7.5)
+    carve_tol_m: float = 0.05
 
     @property
     def base_slack_m(self) -> float:
@@ -84,6 +90,8 @@ class EchoMemory:
         self._pa: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.evicted = 0
         """Points evicted younger than ``keep_s`` because the memory was full."""
+        self.carved = 0
+        """Points removed because a newer reading saw free space through them."""
 
     def reset(self) -> None:
         """Forget every echo."""
@@ -117,18 +125,22 @@ class EchoMemory:
         lag_turn = abs(vel[1]) * cfg.lag_s
         slack0 = cfg.base_slack_m + abs(vel[0]) * cfg.lag_s
         rows: list[tuple[int, float, float]] = []  # (sonar, radius, extra slack)
+        seen: list[tuple[int, float]] = []  # every new reading: (sonar, range) for carving
         for i in range(len(self.poses)):
             r = ranges[i] if i < len(ranges) else None
             ts = times[i] if i < len(times) else None
             if r is None or ts is None or ts == self._last_time[i]:
                 continue
             self._last_time[i] = ts
+            seen.append((i, float(r)))
             if r >= cfg.max_range_m - cfg.no_echo_tol_m or r > cfg.keep_m:
                 continue  # no echo, or too far to matter before the next reading
             if r <= cfg.min_range_m:
                 rows.append((i, 0.5 * cfg.min_range_m, 0.5 * cfg.min_range_m))
             else:
                 rows.append((i, float(r), 0.0))
+        if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
+            self._carve(pose, seen)
         added = 0
         if rows:
             sx, sy, sh = self._pose_arrays()
@@ -147,6 +159,30 @@ class EchoMemory:
                                  slack0 + extra[rep], t, idx[rep])
         self._forget(t, x, y)
         return added
+
+    def _carve(self, pose: tuple[float, float, float], seen: list[tuple[int, float]]) -> None:
+        """Drop remembered points that a new reading sees through (see the module docstring)."""
+        cfg = self.config
+        x, y, th = pose
+        sx, sy, sh = self._pose_arrays()
+        idx = np.array([i for i, _ in seen])
+        rng = np.array([r for _, r in seen])
+        c, s = math.cos(th), math.sin(th)
+        wx = x + c * sx[idx] - s * sy[idx]
+        wy = y + s * sx[idx] + c * sy[idx]
+        wh = th + sh[idx]
+        k = np.flatnonzero(self._used)
+        dx = self._xy[k, 0][None, :] - wx[:, None]
+        dy = self._xy[k, 1][None, :] - wy[:, None]
+        dist = np.hypot(dx, dy)
+        off = np.abs(np.remainder(np.arctan2(dy, dx) - wh[:, None] + math.pi, math.tau) - math.pi)
+        hit = (off <= cfg.carve_half_angle_rad) & (dist >= cfg.min_range_m) & (
+            dist + cfg.carve_tol_m <= rng[:, None]
+        )
+        gone = k[hit.any(axis=0)]
+        if len(gone):
+            self._used[gone] = False
+            self.carved += len(gone)
 
     def _pose_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._pa is None:

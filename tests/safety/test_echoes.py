@@ -69,9 +69,9 @@ def test_only_new_readings_are_added_and_old_or_far_ones_forgotten():
     n1 = mem.update(0.0, (0, 0, 0), (0, 0), r, times)
     assert n1 > 0
     assert mem.update(0.1, (0, 0, 0), (0, 0), r, times) == 0  # same time stamps: not new
-    mem.update(1.5, (0, 0, 0), (0, 0), _ranges(), [1.5] * 16)
+    mem.update(1.5, (0, 0, 0), (0, 0), r, times)
     assert len(mem) == n1  # younger than keep_s and near: kept
-    mem.update(2.5, (0, 0, 0), (0, 0), _ranges(), [2.5] * 16)
+    mem.update(2.5, (0, 0, 0), (0, 0), r, times)
     assert len(mem) == 0  # older than keep_s
     mem.update(3.0, (0, 0, 0), (0, 0), r, [3.0] * 16)
     mem.update(3.1, (3.0, 0, 0), (0, 0), _ranges(), [3.1] * 16)
@@ -106,3 +106,29 @@ def test_silent_transducers_are_reported():
     mem.update(0.0, (0, 0, 0), (0, 0), _ranges(), times)
     assert mem.silent(0.5, 1.0) == (5,)
     assert mem.silent(1.5, 1.0) == tuple(range(16))
+
+
+def test_a_newer_reading_carves_the_phantom_edge_it_sees_through_and_nothing_else():
+    mem = EchoMemory(POSES)
+    # sonar 3 (+10 deg) echoes at 2.0 m: its arc spans -5..+25 deg
+    mem.update(0.0, (0, 0, 0), (0, 0), _ranges(s3=2.0), [0.0] * 16)
+    before, *_ = mem.points()
+    # sonar 4 (-10 deg) then sees free space to 4 m: the part of sonar 3's arc inside sonar 4's
+    # core (-17.5..-2.5 deg) cannot hold the obstacle
+    times: list[float | None] = [0.0] * 16
+    times[4] = 0.1
+    mem.update(0.1, (0, 0, 0), (0, 0), _ranges(s3=2.0, s4=4.0), times)
+    after, *_ = mem.points()
+    assert 0 < len(after) < len(before)
+    p4 = POSES[4]
+    gone = {tuple(q) for q in before.round(6).tolist()} - {tuple(q) for q in after.round(6)
+                                                            .tolist()}
+    for qx, qy in gone:
+        off = math.atan2(qy - p4.y_m, qx - p4.x_m) - p4.heading_rad
+        assert abs(off) <= math.radians(7.5)
+    # a reading at the same range as the echo (the echo itself) carves nothing
+    mem2 = EchoMemory(POSES)
+    mem2.update(0.0, (0, 0, 0), (0, 0), _ranges(s3=1.0), [0.0] * 16)
+    n = len(mem2)
+    mem2.update(0.1, (0, 0, 0), (0, 0), _ranges(s3=1.0), [0.1] * 16)
+    assert len(mem2) >= n
