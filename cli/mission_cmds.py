@@ -201,6 +201,32 @@ def laws(as_json: bool) -> None:
         )
         click.echo(f"    {c.name:<10} {allowed}")
     click.echo("")
+    click.echo(_safety_text())
+
+
+def _safety_text() -> str:
+    """The safety filter's parameters (mission ``limits:``), for ``navfusion laws``."""
+    from navfusion.config import LIMIT_FIELDS, LimitsSpec
+    from navfusion.safety.guard import cycle_latency
+
+    d = LimitsSpec()
+    lines = [
+        "Safety filter (last stage before the wire, every method; docs/safety.md):",
+        "    admits (v, w) only if braking at the deceleration limits after the latency keeps",
+        "    the footprint `safety_margin` clear of every remembered echo (plus its slack);",
+        "    otherwise sends the admissible command nearest in Yv dv^2 + Yw dw^2.",
+        "    latency = SIP + VEL/RVEL wire time at the baud + one firmware cycle (0.1 s)",
+        f"              + `safety_latency` (e.g. {cycle_latency(9600, 6, d.safety_latency_s):.3f}"
+        " s at 9600 baud, 6 readings)",
+    ]
+    for f in LIMIT_FIELDS:
+        if f.key.startswith("safety"):
+            v = f.from_attr(getattr(d, f.attr))
+            v = str(v).lower() if isinstance(v, bool) else f"{v:g}"
+            unit = f" {f.unit}" if f.unit else ""
+            lines.append(f"    limits.{f.key:<22} {v}{unit}: {f.doc}")
+    return "\n".join(lines)
+    click.echo("")
     click.echo("Use in a mission:  fusion.controllers.<name>.covariance: {law: NAME, PARAM: VALUE}")
     click.echo("or on the command line:  --law avoid=inverse_distance:activation=1.2")
 

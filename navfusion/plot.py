@@ -177,6 +177,11 @@ def command_shares(
     return out
 
 
+def safety_interventions(cycles: list[dict[str, Any]]) -> list[int]:
+    """Indices of the cycles where the safety filter changed the command."""
+    return [k for k, c in enumerate(cycles) if (c.get("safety") or {}).get("changed")]
+
+
 def _event_label(e: dict[str, Any]) -> str:
     kind = e.get("kind", "")
     if kind in ("goal_reached", "waypoint"):
@@ -252,6 +257,15 @@ def plot_log(
                             color="tab:red", lw=1.5, zorder=5))
         ax.plot([g["x"]], [g["y"]], marker="*", color="tab:red", ms=13, ls="none",
                 label="goal" if i == 0 else None, zorder=5)
+    # safety filter interventions (issue 11): where it changed the command
+    cut = safety_interventions(cycles)
+    if cut:
+        path = true if true else odo
+        if path:
+            pts = [path[k] for k in cut if k < len(path)]
+            ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=14, marker="s",
+                       facecolors="none", edgecolors="tab:red", lw=0.8,
+                       label="safety filter changed the command", zorder=6)
     for e in log.events:
         if e.get("kind") == "collision" and e.get("true_pose"):
             p = e["true_pose"]
@@ -291,6 +305,11 @@ def plot_log(
         ax_w.plot(ts, [c["cmd"][1] for c in cycles], color="k", lw=1.2, label="omega sent")
         ax_w.plot(ts, [(c.get("fused") or {}).get("u", [0, 0])[1] for c in cycles],
                   color="tab:gray", lw=0.8, ls=":", label="omega fused")
+        if cut:
+            for axc, ch, name in ((ax_v, 0, "v"), (ax_w, 1, "omega")):
+                axc.scatter([ts[k] for k in cut], [cycles[k]["safety"]["fused"][ch] for k in cut],
+                            s=10, marker="s", facecolors="none", edgecolors="tab:red", lw=0.7,
+                            label=f"{name} before the safety filter", zorder=4)
         for axs, ch in ((ax_sv, 0), (ax_sw, 1)):
             shares = [command_shares(c, ch, method or None, prios, weights) for c in cycles]
             ys = [[s.get(n, 0.0) for s in shares] for n in bands]
