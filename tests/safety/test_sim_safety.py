@@ -1,0 +1,54 @@
+"""The filter in closed loop with the mock (navfusion sim): no collision, the seed still works."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from navfusion.mission_loader import load_mission
+from navfusion.sim import simulate
+from navfusion.telemetry import read_log
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "safety"
+
+
+def _mission(tmp_path: Path, method: str, safety: bool) -> Path:
+    text = (
+        "mission: facing-away\nrobot: {port: mock, baud: 9600, model: p2dx}\n"
+        f"world: {DATA / 'facing_away.yaml'}\nstart: {{x: 0, y: 0, heading_deg: 181}}\n"
+        "goal: {x: 2.25, y: -0.4, tolerance: 0.3}\n"
+        f"limits: {{timeout_s: 40, safety: {str(safety).lower()}}}\n"
+        f"fusion: {{method: {method}}}\n"
+    )
+    p = tmp_path / f"m_{method}_{safety}.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_turning_round_beside_a_wall_collides_without_the_filter(tmp_path):
+    r = simulate(load_mission(_mission(tmp_path, "dif", False)))
+    assert r.outcome == "collision", r.summary
+
+
+@pytest.mark.parametrize("method", ["dif", "switching", "average"])
+def test_the_filter_turns_round_beside_a_wall_without_touching_it(tmp_path, method):
+    log = tmp_path / "l.jsonl"
+    r = simulate(load_mission(_mission(tmp_path, method, True), log=str(log)))
+    assert r.summary["collisions"] == 0, r.summary
+    assert r.outcome != "collision"
+    assert r.summary["min_clearance_m"] > 0.0
+    assert r.summary["safety_interventions"] > 0
+    assert read_log(log).header["safety"]["state"] == "on"
+
+
+def test_the_seed_preset_still_reaches_the_paper_goal_under_the_filter(tmp_path):
+    log = tmp_path / "seed.jsonl"
+    m = load_mission("paper", preset="seed", log=str(log))
+    r = simulate(m)
+    assert r.outcome == "goal_reached", r.summary
+    assert r.summary["collisions"] == 0
+    assert r.summary["safety"] == "on"
+    cycles = read_log(log).cycles
+    assert all(c["safety"] is not None for c in cycles)
+    assert all(c["cmd"] == c["safety"]["cmd"] for c in cycles[:-1])
