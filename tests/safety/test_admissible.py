@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 from sf_helpers import closed_loop, min_distance, mock_sweep
 
@@ -100,9 +100,10 @@ def test_moving_away_from_an_echo_already_within_the_margin_is_allowed():
     assert (closer.v, closer.w) != (0.2, 0.3)  # veering left, into it: refused
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(
-    pts=st.lists(st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)), min_size=1,
+    pts=st.lists(st.tuples(st.floats(-1.2, 1.2), st.floats(-1.0, 1.0)), min_size=1,
                  max_size=25),
     v0=st.floats(0.0, 0.5), w0=st.floats(-1.7, 1.7),
     pv=st.floats(0.0, 0.5), pw=st.floats(-1.7, 1.7),
@@ -118,6 +119,7 @@ def test_property_admitted_sweeps_keep_the_margin_from_every_echo(
     thr = P.margin_m + sl
     assume(np.all(distance_to_points(FP, 0.0, 0.0, 0.0, xy) >= thr + 0.01))
     v = admit((fv, fw), (yv, yw), (v0, w0), (pv, pw), xy, sl, FP, P)
+    event("fused admitted" if v.fused_ok else "replaced" if v.admissible else "none admissible")
     assume(v.admissible)
     assume(v.committed_clearance_m >= P.margin_m)
     poses = mock_sweep(v0, w0, (pv, pw), (v.v, v.w), P, FP)
@@ -140,3 +142,43 @@ def test_property_spins_and_arcs_next_to_a_wall_never_touch_it(gap, w, sign, tur
                            cycles=30)
     assert d.collisions == 0
     assert clear >= min(P.margin_m, gap - 0.2125) - TOL
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(
+    pts=st.lists(st.tuples(st.floats(0.45, 1.6), st.floats(-math.pi, math.pi)), min_size=3,
+                 max_size=30),
+    v0=st.floats(0.0, 0.5), w0=st.floats(-1.7, 1.7), slack=st.floats(0.0, 0.08),
+    pick=st.lists(st.integers(0, 10_000), min_size=4, max_size=4),
+)
+def test_property_every_candidate_the_grid_admits_is_safe_and_batches_agree(
+    pts, v0, w0, slack, pick
+):
+    from navfusion.safety.admissible import candidates, committed, evaluate, sweep
+
+    xy = np.array([(r * math.cos(a), r * math.sin(a)) for r, a in pts])
+    sl = np.full(len(xy), slack)
+    thr = P.margin_m + sl
+    assume(np.all(distance_to_points(FP, 0.0, 0.0, 0.0, xy) >= thr + 0.01))
+    prev = [(v0, w0)]
+    a = committed(v0, w0, prev, FP, P)
+    cands = candidates(v0, w0, P, P.v_max, P.w_max)
+    ok, clear, _ = evaluate(sweep(a, cands, FP, P), FP, xy, thr)
+    # a batch of candidates answers as each candidate alone
+    for k in (0, len(cands) // 2, len(cands) - 1):
+        ok1, clear1, _ = evaluate(sweep(a, cands[k:k + 1], FP, P), FP, xy, thr)
+        assert bool(ok1[0]) == bool(ok[k])
+        assert clear1[0] == pytest.approx(clear[k])
+    good = np.flatnonzero(ok)
+    assume(len(good) and len(good) < len(cands))  # some admitted, some refused
+    ha = min_distance(FP, mock_sweep(v0, w0, (v0, w0), (v0, w0), P, FP)[:21], xy)
+    assume(np.all(ha >= thr))  # the committed phase itself clear
+    event("refused some candidates")
+    n_a = int(round(P.latency_s / 0.01))
+    for i in {int(good[q % len(good)]) for q in pick}:
+        cmd = (float(cands[i, 0]), float(cands[i, 1]))
+        poses = mock_sweep(v0, w0, (v0, w0), cmd, P, FP)
+        d_end_a = distance_to_points(FP, *poses[n_a], xy)
+        d_bc = min_distance(FP, poses[n_a:], xy)
+        assert np.all(d_bc >= np.minimum(thr, d_end_a) - TOL), (cmd, d_bc - thr)
