@@ -37,6 +37,9 @@ import numpy as np
 from p2dx.conventions import SIP_CYCLE_S, SONAR_MAX_RANGE_M, SONAR_MIN_RANGE_M
 from p2dx.params import SonarPose
 
+TURN_WEIGHT_M = 0.3
+"""Travel (m) counted per rad of turning (drift from heading error grows with the turn too)."""
+
 
 @dataclass(frozen=True, slots=True)
 class EchoConfig:
@@ -47,8 +50,9 @@ class EchoConfig:
     max_range_m: float = SONAR_MAX_RANGE_M
     no_echo_tol_m: float = 0.02
     range_tol_m: float = 0.02
-    keep_s: float = 10.0
+    keep_s: float = 300.0
     keep_m: float = 2.5
+    keep_travel_m: float = 5.0
     cell_m: float = 0.04
     arc_step_m: float = 0.03
     lag_s: float = SIP_CYCLE_S
@@ -86,6 +90,9 @@ class EchoMemory:
         self._sonar = np.full(cap, -1, dtype=int)
         self._used = np.zeros(cap, dtype=bool)
         self._keys = np.zeros(cap, dtype=np.int64)  # grid cell (ix << 32) + (iy & 0xFFFFFFFF)
+        self._s = np.zeros(cap)  # robot travel (m) when the point was last seen
+        self._travel = 0.0
+        self._last_pose: tuple[float, float, float] | None = None
         self._last_time: list[float | None] = [None] * len(self.poses)
         self._pa: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.evicted = 0
@@ -122,6 +129,11 @@ class EchoMemory:
         """
         cfg = self.config
         x, y, th = pose
+        if self._last_pose is not None:
+            lx0, ly0, lt0 = self._last_pose
+            self._travel += math.hypot(x - lx0, y - ly0) + TURN_WEIGHT_M * abs(
+                math.remainder(th - lt0, math.tau))
+        self._last_pose = (x, y, th)
         lag_turn = abs(vel[1]) * cfg.lag_s
         slack0 = cfg.base_slack_m + abs(vel[0]) * cfg.lag_s
         rows: list[tuple[int, float, float]] = []  # (sonar, radius, extra slack)
@@ -213,6 +225,7 @@ class EchoMemory:
             pos = np.searchsorted(kk[o], key[known])
             slots = slots_used[o[pos]]
             self._t[slots] = t
+            self._s[slots] = self._travel
             self._sonar[slots] = sonar[known]
             self._slack[slots] = np.maximum(self._slack[slots], slack[known])
         new = ~known
@@ -234,6 +247,7 @@ class EchoMemory:
         self._xy[k, 1] = (((nk & 0xFFFFFFFF) ^ 0x80000000) - 0x80000000 + 0.5) * q
         self._slack[k] = slack[new][: len(k)]
         self._t[k] = t
+        self._s[k] = self._travel
         self._sonar[k] = sonar[new][: len(k)]
         used[k] = True
         return len(k)
@@ -241,8 +255,7 @@ class EchoMemory:
     def _forget(self, t: float, x: float, y: float) -> None:
         cfg = self.config
         far = (np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y) > cfg.keep_m) | (
-            t - self._t > cfg.keep_s
-        )
+            t - self._t > cfg.keep_s) | (self._travel - self._s > cfg.keep_travel_m)
         self._used &= ~far
 
     # -- output -----------------------------------------------------------------------------

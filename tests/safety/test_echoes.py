@@ -132,3 +132,19 @@ def test_a_newer_reading_carves_the_phantom_edge_it_sees_through_and_nothing_els
     n = len(mem2)
     mem2.update(0.1, (0, 0, 0), (0, 0), _ranges(s3=1.0), [0.1] * 16)
     assert len(mem2) >= n
+
+
+def test_standing_still_keeps_echoes_and_travel_forgets_them():
+    mem = EchoMemory(POSES)
+    mem.update(0.0, (0, 0, 0), (0, 0), _ranges(s0=0.5), [0.0] * 16)
+    n = len(mem)
+    assert n > 0
+    # a minute standing still with no new reading: nothing is forgotten
+    mem.update(60.0, (0, 0, 0), (0, 0), _ranges(s0=0.5), [0.0] * 16)
+    assert len(mem) == n
+    # spinning in place counts as travel (0.3 m per rad): 20 rad = 6 m > keep_travel_m
+    th = 0.0
+    for k in range(1, 41):
+        th = math.remainder(th + 0.5, math.tau)
+        mem.update(60.0 + 0.1 * k, (0, 0, th), (0, 5.0), _ranges(s0=0.5), [0.0] * 16)
+    assert len(mem) == 0

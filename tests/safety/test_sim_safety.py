@@ -52,3 +52,17 @@ def test_the_seed_preset_still_reaches_the_paper_goal_under_the_filter(tmp_path)
     cycles = read_log(log).cycles
     assert all(c["safety"] is not None for c in cycles)
     assert all(c["cmd"] == c["safety"]["cmd"] for c in cycles[:-1])
+
+
+def test_standing_still_beside_a_wall_end_in_a_cone_gap_does_not_forget_it(tmp_path):
+    p = tmp_path / "u.yaml"
+    p.write_text(
+        "mission: u-trap\nrobot: {port: mock, baud: 9600, model: p2dx}\n"
+        f"world: {DATA / 'u_trap.yaml'}\n"
+        "start: {x: -1.5, y: -0.1692530975940053, heading_deg: 13.315149360715694}\n"
+        "goal: {x: 3.430756287489426, y: -0.49380601901064214, tolerance: 0.3}\n"
+        "limits: {timeout_s: 60}\nfusion: {method: switching}\nseed: 2\n"
+    )
+    r = simulate(load_mission(p))
+    assert r.summary["collisions"] == 0, r.summary
+    assert r.outcome != "collision"
