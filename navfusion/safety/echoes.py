@@ -50,15 +50,17 @@ class EchoConfig:
     max_range_m: float = SONAR_MAX_RANGE_M
     no_echo_tol_m: float = 0.02
     range_tol_m: float = 0.02
-    keep_s: float = 300.0
+    keep_s: float = 10.0
     keep_m: float = 2.5
     keep_travel_m: float = 5.0
+    near_m: float = 0.5
     cell_m: float = 0.04
     arc_step_m: float = 0.03
     lag_s: float = SIP_CYCLE_S
     capacity: int = 512
     carve_half_angle_rad: float = math.radians(7.5)
     carve_tol_m: float = 0.05
+    stale_carve_s: float = 2.0
 
     @property
     def base_slack_m(self) -> float:
@@ -94,6 +96,7 @@ class EchoMemory:
         self._travel = 0.0
         self._last_pose: tuple[float, float, float] | None = None
         self._last_time: list[float | None] = [None] * len(self.poses)
+        self._t_now = 0.0
         self._pa: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.evicted = 0
         """Points evicted younger than ``keep_s`` because the memory was full."""
@@ -152,6 +155,7 @@ class EchoMemory:
             else:
                 rows.append((i, float(r), 0.0))
         if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
+            self._t_now = t
             self._carve(pose, seen)
         added = 0
         if rows:
@@ -188,9 +192,10 @@ class EchoMemory:
         dy = self._xy[k, 1][None, :] - wy[:, None]
         dist = np.hypot(dx, dy)
         off = np.abs(np.remainder(np.arctan2(dy, dx) - wh[:, None] + math.pi, math.tau) - math.pi)
-        hit = (off <= cfg.carve_half_angle_rad) & (dist >= cfg.min_range_m) & (
-            dist + cfg.carve_tol_m <= rng[:, None]
-        )
+        through = (dist >= cfg.min_range_m) & (dist + cfg.carve_tol_m <= rng[:, None])
+        stale = (self._t_now - self._t[k]) >= cfg.stale_carve_s
+        hit = through & ((off <= cfg.carve_half_angle_rad) | (
+            (off <= cfg.cone_half_angle_rad) & stale[None, :]))
         gone = k[hit.any(axis=0)]
         if len(gone):
             self._used[gone] = False
@@ -254,8 +259,9 @@ class EchoMemory:
 
     def _forget(self, t: float, x: float, y: float) -> None:
         cfg = self.config
-        far = (np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y) > cfg.keep_m) | (
-            t - self._t > cfg.keep_s) | (self._travel - self._s > cfg.keep_travel_m)
+        d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
+        far = (d > cfg.keep_m) | ((t - self._t > cfg.keep_s) & (d > cfg.near_m)) | (
+            self._travel - self._s > cfg.keep_travel_m)
         self._used &= ~far
 
     # -- output -----------------------------------------------------------------------------

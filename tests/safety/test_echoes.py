@@ -134,17 +134,22 @@ def test_a_newer_reading_carves_the_phantom_edge_it_sees_through_and_nothing_els
     assert len(mem2) >= n
 
 
-def test_standing_still_keeps_echoes_and_travel_forgets_them():
+def test_standing_still_keeps_near_echoes_and_travel_forgets_them():
     mem = EchoMemory(POSES)
-    mem.update(0.0, (0, 0, 0), (0, 0), _ranges(s0=0.5), [0.0] * 16)
-    n = len(mem)
-    assert n > 0
-    # a minute standing still with no new reading: nothing is forgotten
-    mem.update(60.0, (0, 0, 0), (0, 0), _ranges(s0=0.5), [0.0] * 16)
-    assert len(mem) == n
+    # sonar 0 (left side) sees a wall end 0.2 m away: within near_m of the axle
+    mem.update(0.0, (0, 0, 0), (0, 0), _ranges(s0=0.2, s3=1.5), [0.0] * 16)
+    _, _, _, sonar = mem.points()
+    n_near = int(np.sum(sonar == 0))
+    assert n_near > 0
+    # a minute standing still with no new reading: the near echo stays, the far one (sonar 3
+    # at 1.5 m, not seen again for keep_s) is forgotten
+    mem.update(60.0, (0, 0, 0), (0, 0), _ranges(s0=0.2, s3=1.5), [0.0] * 16)
+    _, _, _, sonar = mem.points()
+    assert int(np.sum(sonar == 0)) == n_near
+    assert int(np.sum(sonar == 3)) == 0
     # spinning in place counts as travel (0.3 m per rad): 20 rad = 6 m > keep_travel_m
     th = 0.0
     for k in range(1, 41):
         th = math.remainder(th + 0.5, math.tau)
-        mem.update(60.0 + 0.1 * k, (0, 0, th), (0, 5.0), _ranges(s0=0.5), [0.0] * 16)
+        mem.update(60.0 + 0.1 * k, (0, 0, th), (0, 5.0), _ranges(s0=0.2), [0.0] * 16)
     assert len(mem) == 0
