@@ -29,6 +29,10 @@ Among admissible candidates (the fused command first, then a grid over (v, w) an
 command scaled on each channel) the one nearest the fused command in the fused information's
 metric ``Yv dv^2 + Yw dw^2`` wins, so a confident w is bent less than an unsure one. If none is,
 the answer is (0, 0) (brake as hard as the firmware allows) and ``admissible`` is False.
+
+Longer than ~400 lines on purpose: the motion model, the exact culling and point test and the
+candidate search are one argument (the guarantee in docs/safety.md) over shared private
+structures (:class:`Plan`, :class:`Committed`, :class:`Sweep`); split, the proof would be too.
 """
 
 from __future__ import annotations
