@@ -33,6 +33,7 @@ from firmware_mock.sonar import SONAR_PERIOD_S, SonarRing
 from firmware_mock.world import Pose, World, load_world
 from p2dx.conventions import FIRMWARE_WATCHDOG_S
 from p2dx.convert import deg_to_rad, mm_to_m
+from p2dx.footprint import footprint
 from p2dx.params import ModelParams, params_for_subclass
 from p2dx.protocol.commands import BAUD_BY_CODE, Cmd, CommandPacket, parse_command
 from p2dx.protocol.framer import Framer
@@ -150,7 +151,7 @@ class MockRobot:
         self.seed = seed
         self.drive = Drive(
             world=self.world,
-            radius_m=self.params.robot_radius_m,
+            footprint=footprint(self.params),
             track_mm=2.0 / self.params.diff_conv_factor,
             start=start if start is not None else (self.world.start if self.world else Pose()),
             limits=self.limits,

@@ -32,6 +32,7 @@ from navfusion.limits import apply_limits
 from navfusion.observations import Observations, ObservationSource, collect
 from navfusion.records import ControllerRecord, CycleRecord, FusedRecord, LoopCounters, Twist
 from navfusion.registry import BuildContext, Member
+from navfusion.safety.guard import DEFAULT_BAUD, SafetyGuard, SafetyRecord
 from navfusion.sonar import SonarRing, SonarSource
 from navfusion.spec import FusionSpec
 from navfusion.validate import check_spec
@@ -58,6 +59,7 @@ class FusedLoop:
         goal_tolerance_m: float,
         timer: Timer | None = None,
         sources: tuple[ObservationSource, ...] | None = None,
+        baud: int = DEFAULT_BAUD,
     ):
         self.spec = spec
         self.params = params
@@ -80,6 +82,10 @@ class FusedLoop:
         self._names = [c.name for c in self._ctrls]
         self._method = spec.method
         self._fuser: Fuser = METHODS[spec.method].build(spec, tuple(members))
+        # the last stage before the wire (docs/safety.md); off only explicitly
+        self.safety: SafetyGuard | None = (
+            SafetyGuard(spec, params, baud) if spec.limits.safety else None
+        )
         self.reset()
 
     # -- public API ---------------------------------------------------------------------------
@@ -125,6 +131,9 @@ class FusedLoop:
             s.reset()
         for c in self._ctrls:
             c.reset()
+        self._sent_prev = Twist(0.0, 0.0)
+        if self.safety is not None:
+            self.safety.reset()
 
     def step(self, state: RobotState) -> CycleRecord:
         """Run one control cycle on ``state`` (one SIP); return the command and its record."""
@@ -133,8 +142,9 @@ class FusedLoop:
         obs = collect(self.sources, state)
         props: list[Proposal] = [c.propose(state, obs) for c in self._ctrls]
         fused, strengths = self._fuser.fuse(props, dt)
-        cmd, active, reached = self._command(fused.u, obs, state)
+        cmd, active, reached, safety_rec = self._command(fused.u, fused.info, obs, state)
         self._fuser.sent(cmd)
+        self._sent_prev = cmd
 
         sonar = obs.sonar
         stale = sonar.stale_indices if sonar is not None else ()
@@ -175,6 +185,7 @@ class FusedLoop:
                 self._cycles, self._stale_total, self._missed_total, self._overruns
             ),
             observations=obs,
+            safety=safety_rec,
         )
 
     # -- the stages ---------------------------------------------------------------------------
@@ -202,21 +213,30 @@ class FusedLoop:
         return missed, dt
 
     def _command(
-        self, u: tuple[float, float], obs: Observations, state: RobotState
-    ) -> tuple[Twist, tuple[str, ...], bool]:
+        self, u: tuple[float, float], info: tuple[float, float], obs: Observations,
+        state: RobotState,
+    ) -> tuple[Twist, tuple[str, ...], bool, SafetyRecord | None]:
         """The one place the final command is formed from the fused ``u`` (v m/s, omega
-        rad/s): hard limits, then the goal stop. Returns (command, limits that acted, goal
-        reached). A later stage (e.g. a safety filter) goes here, after the limits."""
+        rad/s) and its information ``info`` ((m/s)^-2, (rad/s)^-2): hard limits, the safety
+        filter (which bends the command in the information's own metric), then the goal stop.
+        Returns (command, limits that acted, goal reached, the safety filter's record or None
+        when it is off)."""
         v, omega, active = apply_limits(
             u[0], u[1], obs, self.spec.limits,
             self.params.max_velocity_m_s, self.params.max_rot_velocity_rad_s,
             state.bumpers_front,
         )
+        safety_rec: SafetyRecord | None = None
+        if self.safety is not None:
+            safety_rec = self.safety.filter(state, (v, omega), info, self._sent_prev)
+            v, omega = safety_rec.cmd
+            if safety_rec.changed:
+                active = (*active, "safety")
         reached = self.goal_reached(state)
         if reached:
             v, omega = 0.0, 0.0
             active = (*active, "goal_reached")
-        return Twist(v, omega), active, reached
+        return Twist(v, omega), active, reached, safety_rec
 
 
 def build_loop(
@@ -227,6 +247,7 @@ def build_loop(
     *,
     timer: Timer | None = None,
     sources: tuple[ObservationSource, ...] | None = None,
+    baud: int = DEFAULT_BAUD,
 ) -> FusedLoop:
     """Validate ``spec`` (ValueError listing every problem) and build the loop.
 
@@ -238,8 +259,11 @@ def build_loop(
         timer: monotonic seconds for the overrun measurement (default time.perf_counter).
         sources: the observation sources, asked in this order every cycle (default: the
             model's sonar ring, stale after ``spec.stale_sonar_s``).
+        baud: the link's baud (bits/s), for the safety filter's latency (default 9600).
     """
     check_spec(spec)
     if not goal_tolerance_m >= 0.0:
         raise ValueError(f"goal tolerance must be >= 0 m, got {goal_tolerance_m!r}")
-    return FusedLoop(spec, params, goal_xy, goal_tolerance_m, timer=timer, sources=sources)
+    return FusedLoop(
+        spec, params, goal_xy, goal_tolerance_m, timer=timer, sources=sources, baud=baud
+    )

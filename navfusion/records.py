@@ -103,6 +103,9 @@ class CycleRecord(NamedTuple):
     compute_s: float
     counters: LoopCounters
     observations: Observations | None = None
+    safety: Any = None
+    """The safety filter's record (:class:`navfusion.safety.guard.SafetyRecord`; it has
+    ``to_json``), None when the filter is switched off."""
 
     def to_json(self) -> dict[str, Any]:
         """The docs/design.md ``{"type": "cycle", ...}`` object (a JSON-ready dict, SI units)."""
@@ -148,4 +151,5 @@ class CycleRecord(NamedTuple):
                 "missed_sips": cn.missed_sips,
                 "overruns": cn.overruns,
             },
+            "safety": self.safety.to_json() if self.safety is not None else None,
         }
