@@ -299,102 +299,12 @@ OMEGA_DEADBAND_RAD_S = 0.05
 a command dithering around 0 is not a steering reversal."""
 
 
-def footprint(model: str) -> tuple[float, float, float]:
-    """The robot's rectangular footprint (front, rear, half width), m, from the model params
-    (``p2dx/data/models.json``): front and rear are measured from the centre of rotation."""
-    from p2dx.params import model_params
-
-    p = model_params(model)
-    return p.robot_length_front_m, p.robot_length_rear_m, p.robot_width_m / 2.0
-
-
-def _rect_corners(poses: Any, fp: tuple[float, float, float]) -> Any:
-    """(P, 4, 2) corners (m) of the footprint at each pose [x, y, theta] (P, 3)."""
-    import numpy as np
-
-    front, rear, hw = fp
-    local = np.array([[front, hw], [-rear, hw], [-rear, -hw], [front, -hw]])
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    x = poses[:, None, 0] + c[:, None] * local[None, :, 0] - s[:, None] * local[None, :, 1]
-    y = poses[:, None, 1] + s[:, None] * local[None, :, 0] + c[:, None] * local[None, :, 1]
-    return np.stack((x, y), axis=-1)
-
-
-def _pt_seg(px: Any, py: Any, ax: Any, ay: Any, bx: Any, by: Any) -> Any:
-    """Distance (m) from points to segments, broadcast."""
-    import numpy as np
-
-    ex, ey = bx - ax, by - ay
-    l2 = np.maximum(ex * ex + ey * ey, 1e-18)
-    u = np.clip(((px - ax) * ex + (py - ay) * ey) / l2, 0.0, 1.0)
-    return np.hypot(px - (ax + u * ex), py - (ay + u * ey))
-
-
-def footprint_clearances(
-    poses: Sequence[Sequence[float]],
-    segments: Sequence[Sequence[float]],
-    circles: Sequence[Sequence[float]],
-    fp: tuple[float, float, float],
-) -> Any:
-    """Per pose, the distance (m) from the rectangular footprint ``fp`` (front, rear, half
-    width; :func:`footprint`) at pose [x, y, theta] to the nearest obstacle: segments
-    [x1, y1, x2, y2], circles [cx, cy, r]. 0 when they overlap; inf with no obstacles.
-
-    The one place the sweep's "minimum footprint clearance" is defined: a footprint other than
-    this rectangle (the safety layer's) replaces this function.
-    """
-    import numpy as np
-
-    P = np.asarray(poses, dtype=float).reshape(-1, 3)
-    out = np.full(len(P), np.inf)
-    if not len(P):
-        return out
-    K = _rect_corners(P, fp)  # (P, 4, 2)
-    E0 = K  # edge k runs from corner k to corner k+1
-    E1 = np.roll(K, -1, axis=1)
-    S = np.asarray(segments, dtype=float).reshape(-1, 4)
-    if len(S):
-        ax, ay, bx, by = (S[:, i][None, None, :] for i in range(4))
-        # corners to segments and segment ends to edges
-        d1 = _pt_seg(K[..., 0, None], K[..., 1, None], ax, ay, bx, by).min(axis=(1, 2))
-        e0x, e0y = E0[..., 0, None], E0[..., 1, None]
-        e1x, e1y = E1[..., 0, None], E1[..., 1, None]
-        d2 = _pt_seg(ax, ay, e0x, e0y, e1x, e1y).min(axis=(1, 2))
-        d3 = _pt_seg(bx, by, e0x, e0y, e1x, e1y).min(axis=(1, 2))
-        d = np.minimum(np.minimum(d1, d2), d3)
-        # a segment crossing an edge, or lying wholly inside the rectangle, overlaps
-        def cross(ox: Any, oy: Any, px: Any, py: Any, qx: Any, qy: Any) -> Any:
-            return (px - ox) * (qy - oy) - (py - oy) * (qx - ox)
-
-        c1 = cross(e0x, e0y, e1x, e1y, ax, ay)
-        c2 = cross(e0x, e0y, e1x, e1y, bx, by)
-        c3 = cross(ax, ay, bx, by, e0x, e0y)
-        c4 = cross(ax, ay, bx, by, e1x, e1y)
-        hit = ((c1 * c2) <= 0) & ((c3 * c4) <= 0)
-        inside = (c1 >= 0).all(axis=1)  # segment start left of every (CCW) edge
-        overlap = hit.any(axis=(1, 2)) | inside.any(axis=1)
-        d[overlap] = 0.0
-        out = np.minimum(out, d)
-    C = np.asarray(circles, dtype=float).reshape(-1, 3)
-    if len(C):
-        cx, cy, r = (C[:, i][None, None, :] for i in range(3))
-        de = _pt_seg(cx, cy, E0[..., 0, None], E0[..., 1, None],
-                     E1[..., 0, None], E1[..., 1, None]).min(axis=1)  # (P, M)
-        # centre inside the rectangle: overlap
-        th = P[:, 2][:, None]
-        lx = (cx[0] - P[:, 0, None]) * np.cos(th) + (cy[0] - P[:, 1, None]) * np.sin(th)
-        ly = -(cx[0] - P[:, 0, None]) * np.sin(th) + (cy[0] - P[:, 1, None]) * np.cos(th)
-        front, rear, hw = fp
-        inside = (lx <= front) & (lx >= -rear) & (np.abs(ly) <= hw)
-        dc = np.where(inside, 0.0, np.maximum(de - r[0], 0.0)).min(axis=1)
-        out = np.minimum(out, dc)
-    return out
-
-
 def min_footprint_clearance(records: Iterable[dict[str, Any]]) -> float | None:
-    """Smallest :func:`footprint_clearances` (m) over the true poses of a simulated log, with
-    the footprint of the header's model and the header's world; None without true poses or
-    obstacles."""
+    """Smallest distance (m) from the robot's footprint polygon to the world over the true poses
+    of a simulated log (0 = contact): the header's ``params.footprint`` (ARIA's octagon,
+    :mod:`p2dx.footprint`), or the footprint of the header's model for logs written before it
+    was recorded; the header's world. None without true poses or obstacles. The same figure as
+    the summary's ``min_clearance_m`` with ``clearance_source: world``."""
     header: dict[str, Any] = {}
     poses = []
     for r in records:
@@ -406,8 +316,14 @@ def min_footprint_clearance(records: Iterable[dict[str, Any]]) -> float | None:
     segs, circs = world.get("segments") or [], world.get("circles") or []
     if not poses or not (segs or circs):
         return None
-    model = (header.get("params") or {}).get("model") or "p2dx"
-    return float(footprint_clearances(poses, segs, circs, footprint(model)).min())
+    params = header.get("params") or {}
+    vertices = params.get("footprint")
+    if not vertices:
+        from p2dx.footprint import footprint
+        from p2dx.params import model_params
+
+        vertices = footprint(model_params(params.get("model") or "p2dx")).to_list()
+    return footprint_clearance(vertices, poses, segs, circs)
 
 
 def rms_measured_angular_accel(records: Iterable[dict[str, Any]]) -> float | None:

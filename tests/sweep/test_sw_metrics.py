@@ -6,8 +6,6 @@ import pytest
 
 from navfusion import metrics
 
-FP = (0.21, 0.301, 0.2125)  # p2dx: front, rear, half width (m)
-
 
 def log(cycles, segments=(), circles=(), model="p2dx"):
     head = {"type": "header", "params": {"model": model},
@@ -15,29 +13,26 @@ def log(cycles, segments=(), circles=(), model="p2dx"):
     return [head, *({"type": "cycle", **c} for c in cycles)]
 
 
-def test_footprint_comes_from_the_model_params():
-    assert metrics.footprint("p2dx") == pytest.approx(FP)
-
-
 @pytest.mark.parametrize(("pose", "expected"), [
-    ([0, 0, 0], 1.0 - 0.21),            # front faces the wall x = 1
-    ([0, 0, math.pi], 1.0 - 0.301),     # rear faces it
-    ([0, 0, math.pi / 2], 1.0 - 0.2125),  # the side faces it
+    ([0, 0, 0], 1.0 - 0.21),            # the front face towards the wall x = 1
+    ([0, 0, math.pi], 1.0 - 0.301),     # the rear face
+    ([0, 0, math.pi / 2], 1.0 - 0.2125),  # a side
     ([0.8, 0, 0], 0.0),                  # overlapping
 ])
-def test_rectangle_to_wall(pose, expected):
-    d = metrics.footprint_clearances([pose], [[1, -5, 1, 5]], [], FP)
-    assert d[0] == pytest.approx(expected, abs=1e-9)
+def test_footprint_to_wall_from_the_model(pose, expected):
+    recs = log([{"t": 0, "true_pose": pose}], segments=[[1, -5, 1, 5]])
+    assert metrics.min_footprint_clearance(recs) == pytest.approx(expected, abs=1e-9)
 
 
-def test_rectangle_corner_to_circle_and_wall_inside():
-    # circle centred on the front-left corner's diagonal, 1 m beyond it
-    cx, cy = 0.21 + 1 / math.sqrt(2), 0.2125 + 1 / math.sqrt(2)
-    d = metrics.footprint_clearances([[0, 0, 0]], [], [[cx, cy, 0.5]], FP)
-    assert d[0] == pytest.approx(0.5, abs=1e-9)
-    # a short segment wholly inside the body overlaps; a circle inside too
-    assert metrics.footprint_clearances([[0, 0, 0]], [[-0.1, 0, 0.1, 0]], [], FP)[0] == 0.0
-    assert metrics.footprint_clearances([[0, 0, 0]], [], [[0.05, 0, 0.01]], FP)[0] == 0.0
+def test_the_header_footprint_wins_over_the_model():
+    recs = log([{"t": 0, "true_pose": [0, 0, 0]}], segments=[[1, -5, 1, 5]])
+    recs[0]["params"]["footprint"] = [[0.5, -0.1], [0.5, 0.1], [-0.1, 0.1], [-0.1, -0.1]]
+    assert metrics.min_footprint_clearance(recs) == pytest.approx(0.5)
+
+
+def test_a_circle_inside_the_body_is_contact():
+    recs = log([{"t": 0, "true_pose": [0, 0, 0]}], circles=[[0.05, 0, 0.01]])
+    assert metrics.min_footprint_clearance(recs) == 0.0
 
 
 def test_min_footprint_clearance_over_a_log():
