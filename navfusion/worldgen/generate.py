@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from navfusion.metrics import footprint
 from navfusion.worldgen.families import FAMILIES, Layout
 from navfusion.worldgen.grid import CELL_M, PathCheck, check_passage
+from p2dx.params import model_params
 
 MARGIN_M = 0.05
 """Margin (m) added to the footprint's half width (passage) and circumscribed radius (start,
@@ -48,8 +48,10 @@ class Generated:
 
 def radii(model: str = "p2dx") -> tuple[float, float]:
     """(pass radius, turn radius) in m for ``model``: half width + margin, circumscribed
-    radius of the footprint + margin."""
-    front, rear, hw = footprint(model)
+    radius of the footprint's bounding rectangle + margin (the rectangle, not the chamfered
+    polygon, so the check stays on the safe side)."""
+    p = model_params(model)
+    front, rear, hw = p.robot_length_front_m, p.robot_length_rear_m, p.robot_width_m / 2.0
     return hw + MARGIN_M, math.hypot(max(front, rear), hw) + MARGIN_M
 
 
