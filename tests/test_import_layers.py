@@ -145,28 +145,28 @@ def test_scanner_sees_lazy_and_relative_imports(tmp_path: Path) -> None:
     ]
 
 
-def test_import_p2dx_loads_no_upper_layer_and_no_yaml() -> None:
-    code = (
-        "import sys, p2dx, p2dx.robot, p2dx.transport\n"
-        "bad = sorted(m for m in sys.modules\n"
-        "             if m.split('.')[0] in ('firmware_mock', 'navfusion', 'cli', 'yaml'))\n"
-        "print(','.join(bad))\n"
-    )
+def _modules_loaded_by(imports: str, unwanted: str) -> str:
+    """The modules a fresh interpreter has loaded after ``import {imports}`` that satisfy the
+    Python expression ``unwanted`` (over the module name ``m``), comma-separated."""
+    code = (f"import sys, {imports}\n"
+            f"print(','.join(sorted(m for m in sys.modules if {unwanted})))\n")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                          text=True, timeout=60, check=True)
-    assert out.stdout.strip() == ""
+    return out.stdout.strip()
+
+
+def test_import_p2dx_loads_no_upper_layer_and_no_yaml() -> None:
+    assert _modules_loaded_by(
+        "p2dx, p2dx.robot, p2dx.transport",
+        "m.split('.')[0] in ('firmware_mock', 'navfusion', 'cli', 'yaml')",
+    ) == ""
 
 
 def test_reading_the_world_format_loads_no_simulator() -> None:
-    code = (
-        "import sys, firmware_mock.world\n"
-        "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'firmware_mock'\n"
-        "             and m not in ('firmware_mock', 'firmware_mock.world'))\n"
-        "print(','.join(bad))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                         text=True, timeout=60, check=True)
-    assert out.stdout.strip() == ""
+    assert _modules_loaded_by(
+        "firmware_mock.world",
+        "m.startswith('firmware_mock.') and m != 'firmware_mock.world'",
+    ) == ""
 
 
 def test_the_mock_package_still_exports_its_names() -> None:
