@@ -12,6 +12,11 @@
   carries the 4-6 readings fired since the previous one (POLLING changes the order: see
   docs/mock.md). The mobilesim profile fires all 16 every SIP cycle, as AMRISim does (see
   the captures).
+* Edges and thin things: a transducer hears the whole cone, not a handful of rays. A wall end,
+  a corner or a thin post inside the cone (a segment end point, a circle's nearest point) that
+  no ray happens to hit still returns an echo at its distance, unless something nearer hides
+  it (checked with one ray towards it). Without this, a zero-thickness wall seen edge-on falls
+  between the rays and is never heard, which no real transducer does to a wall end.
 * Casting: every ray of every firing in a SIP cycle in one batch (:meth:`SonarRing.ranges`,
   :meth:`firmware_mock.world.World.cast_rows`).
 * Noise: optional seeded Gaussian range noise (std in m) and a dropout probability (a
@@ -145,12 +150,49 @@ class SonarRing:
                 ks, kc = world._k_seg, world._k_circ
             hits = world.cast_rows(rows, ks, kc, self.max_range_m)
             d = hits.reshape(n, self._offsets.size).min(axis=1)
+            d = self._edge_echoes(world, groups, d)
         if self.noise_sigma_m > 0:
             d = d + self.rng.normal(0.0, self.noise_sigma_m, n)
         if self.dropout > 0:
             d = np.where(self.rng.random(n) < self.dropout, math.inf, d)
         d = np.where(d > self.max_range_m, self.max_range_m, d)
         return np.maximum(d, self.min_range_m)
+
+    def _edge_echoes(
+        self, world: World, groups: Sequence[tuple[tuple[int, ...], float, float, float]],
+        d: np.ndarray,
+    ) -> np.ndarray:
+        """``d`` (m, one per firing) lowered to the nearest visible segment end point or circle
+        inside each firing's cone (see the module docstring)."""
+        pts = world.edge_points
+        if len(pts) == 0:
+            return d
+        ox, oy, head = [], [], []
+        for idx, x, y, th in groups:
+            c, s_ = math.cos(th), math.sin(th)
+            for i in idx:
+                ox.append(x + c * self._px[i] - s_ * self._py[i])
+                oy.append(y + s_ * self._px[i] + c * self._py[i])
+                head.append(th + self._ph[i])
+        ox_a, oy_a, head_a = np.array(ox), np.array(oy), np.array(head)
+        dx = pts[None, :, 0] - ox_a[:, None]
+        dy = pts[None, :, 1] - oy_a[:, None]
+        r = np.hypot(dx, dy) - pts[None, :, 2]  # circles: to the rim
+        bearing = np.arctan2(dy, dx) - head_a[:, None]
+        bearing = (bearing + math.pi) % (2.0 * math.pi) - math.pi
+        cand = (np.abs(bearing) <= self.beam_width_rad / 2) & (r < d[:, None]) & (r > 0.0)
+        if not cand.any():
+            return d
+        f, e = np.nonzero(cand)
+        ang = np.arctan2(dy[f, e], dx[f, e])
+        # one ray towards each candidate: a nearer obstacle in between hides it (a ray grazing
+        # the candidate's own segment stops at the point itself, hence the tolerance)
+        seen = world.raycast(ox_a[f], oy_a[f], ang) >= r[f, e] - 1e-3
+        if not seen.any():
+            return d
+        out = d.copy()
+        np.minimum.at(out, f[seen], r[f, e][seen])
+        return out
 
     def _rays(self, idx: tuple[int, ...]) -> np.ndarray:
         """Robot-frame ray columns (8, len(idx) * rays) of these transducers (cached)."""

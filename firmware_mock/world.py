@@ -64,6 +64,12 @@ class World:
         self._seg_list = [tuple(map(float, r)) for r in s]
         self._circ_list = [tuple(map(float, r)) for r in self.circles]
         self._k_seg, self._k_circ = _pack(self.segments, self.circles)
+        ends = np.concatenate((s[:, 0:2], s[:, 2:4])) if len(s) else np.zeros((0, 2))
+        self.edge_points = np.concatenate((
+            np.column_stack((ends, np.zeros(len(ends)))), self.circles
+        )) if len(ends) or len(self.circles) else np.zeros((0, 3))
+        """(K, 3) x, y, radius (m): segment end points (radius 0) and circles, the places a
+        sonar cone hears even between its rays (:mod:`firmware_mock.sonar`)."""
         self._near: dict[tuple[int, int, float], tuple[np.ndarray, np.ndarray]] = {}
         self._memo: dict[tuple[float, float], tuple[float, float, float]] = {}
 

@@ -63,8 +63,43 @@ def test_raycast_matches_plain_python_caster(name):
     assert all(math.isinf(v) == (e > 5.0) for v, e in zip(lim, exp, strict=True))
 
 
+def ref_edge_echo(w, ox, oy, heading, half_beam):
+    """Plain reference of the mock's edge echoes: the nearest segment end point or circle rim
+    inside the cone (|bearing| <= half_beam) that a ray towards it reaches (m), else inf."""
+    pts = [(s[0], s[1], 0.0) for s in w.segments] + [(s[2], s[3], 0.0) for s in w.segments]
+    pts += [tuple(c) for c in w.circles]
+    best = math.inf
+    for px, py, r in pts:
+        dist = math.hypot(px - ox, py - oy) - r
+        ang = math.atan2(py - oy, px - ox)
+        bearing = (ang - heading + math.pi) % (2 * math.pi) - math.pi
+        if dist > 0 and abs(bearing) <= half_beam and ref_ray(w, ox, oy, ang) >= dist - 1e-3:
+            best = min(best, dist)
+    return best
+
+
+def test_an_edge_on_wall_end_between_the_rays_is_heard():
+    """A zero-thickness wall seen end-on, 1 m ahead, slips between the cone's rays; the
+    transducer still hears its end (a real one hears the whole cone)."""
+    from firmware_mock.world import World
+
+    w = World(segments=np.array([[1.0, 0.0, 3.0, 0.0]]))
+    ring = MockRobot(w).sonar
+    front = min(range(ring.count), key=lambda i: abs(ring.poses[i].heading_rad - 0.0)
+                + abs(ring.poses[i].y_m) * 10)
+    p = ring.poses[front]
+    # shift the robot so the wall's end lies on the transducer axis, between two rays
+    y = -p.y_m + 1e-3
+    offs = np.linspace(-BEAM_WIDTH_RAD / 2, BEAM_WIDTH_RAD / 2, BEAM_RAYS)
+    rays = w.raycast(p.x_m, y + p.y_m, p.heading_rad + offs, ring.max_range_m)
+    assert np.isinf(rays).all()  # every ray of the cone misses the wall
+    got = ring.measure(w, [(front, 0.0, y, 0.0)])[0]
+    assert got == pytest.approx(1.0 - p.x_m, abs=0.01)
+
+
 def test_sonar_ranges_with_culling_equal_the_plain_cast_everywhere():
-    """Every transducer, at poses all over the paper world: culled batch == plain caster."""
+    """Every transducer, at poses all over the paper world: culled batch == plain caster
+    (rays, then the edge echoes)."""
     robot = MockRobot("paper")
     w, ring = robot.world, robot.sonar
     offs = np.linspace(-BEAM_WIDTH_RAD / 2, BEAM_WIDTH_RAD / 2, BEAM_RAYS)
@@ -76,6 +111,7 @@ def test_sonar_ranges_with_culling_equal_the_plain_cast_everywhere():
             ox = x + math.cos(th) * p.x_m - math.sin(th) * p.y_m
             oy = y + math.sin(th) * p.x_m + math.cos(th) * p.y_m
             e = min(ref_ray(w, ox, oy, th + p.heading_rad + o) for o in offs)
+            e = min(e, ref_edge_echo(w, ox, oy, th + p.heading_rad, BEAM_WIDTH_RAD / 2))
             e = min(max(e, ring.min_range_m), ring.max_range_m)
             assert got[i] == pytest.approx(e, abs=1e-9), (x, y, th, i)
     # firings at several poses in one batch (p2os: one pair per 40 ms slot)
