@@ -23,13 +23,7 @@ from p2dx.state import RobotState
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", [
-    pytest.param(m, marks=pytest.mark.xfail(
-        strict=True, reason="stops short beside the first box, no collision: the plain average "
-        "keeps pushing into it closer than the safety filter's margin allows (docs/safety.md "
-        "'Limits'); routing around is the next issue")) if m == "average" else m
-    for m in FUSION_METHODS
-])
+@pytest.mark.parametrize("method", FUSION_METHODS)
 def test_paper_mission_reaches_the_goal_without_collision(tmp_path, method):
     m = load_mission("paper", fusion_method=method, log=str(tmp_path / "p.jsonl"))
     r = simulate(m)
