@@ -121,8 +121,8 @@ def sweep(
     on the mock in simulated time, through the same code as `navfusion sim`.
 
     Rows go to OUT/results.csv as they finish; run again with the same arguments to continue
-    an interrupted sweep (finished runs are skipped). At the end: OUT/results.md (family x
-    method) and OUT/failures.png (the failed runs). Exit 0 when every run has a row (whatever
+    an interrupted sweep (finished runs are skipped). At the end, in OUT: the results.md page
+    (family x method, as docs/results.md) and failures.png (the failed runs). Exit 0 when every run has a row (whatever
     its outcome), 130 if interrupted, 2 for invalid input.
     """
     from navfusion.mission_loader import MissionError, load_mission
