@@ -122,8 +122,8 @@ def sweep(
 
     Rows go to OUT/results.csv as they finish; run again with the same arguments to continue
     an interrupted sweep (finished runs are skipped). At the end, in OUT: the results.md page
-    (family x method, as docs/results.md) and failures.png (the failed runs). Exit 0 when every run has a row (whatever
-    its outcome), 130 if interrupted, 2 for invalid input.
+    (family x method, as docs/results.md) and failures.png (the failed runs). Exit 0 when
+    every run has a row (whatever its outcome), 130 if interrupted, 2 for invalid input.
     """
     from navfusion.mission_loader import MissionError, load_mission
     from navfusion.sweep import expand, read_rows, run_sweep
