@@ -70,8 +70,10 @@ class FilterParams:
         n_v, n_w: candidate grid size over v in [v_lo, v_max] and w in [-w_max, w_max].
         n_latency, n_hold, n_brake: checked intervals in phases A, B, C.
         integration_slack_m: bound on the path integration error (m).
-        chunk: candidates in the first batch after the fused one (nearest first; each next
-            batch is twice as large).
+        chunk: candidates in the first fully checked batch after the fused one (nearest
+            first; each next batch is twice as large).
+        probe: the points every candidate is first tested against (the nearest now; a
+            refusal by them is final, an admission is checked against every point).
         max_eval: at most this many candidates are tried per cycle (the nearest); none of them
             admissible -> (0, 0) and ``admissible`` False (skipping candidates never admits a
             bad one: it only costs optimality).
@@ -90,8 +92,9 @@ class FilterParams:
     n_hold: int = 2
     n_brake: int = 10
     integration_slack_m: float = 0.003
-    chunk: int = 8
+    chunk: int = 2
     max_eval: int = 64
+    probe: int = 24
 
 
 @dataclass(frozen=True, slots=True)
@@ -415,50 +418,74 @@ def _metric(yv: float, yw: float, v_cap: float, w_cap: float) -> tuple[float, fl
     return max(yv, top * 1e-6), max(yw, top * 1e-6)
 
 
-def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray,
+def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: bool = True,
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per candidate: admissible (C,), clearance (C,) beyond the margin (min over points and
     poses of h - inflation - thr_j; >= 0 = clear; +inf when no point is near) and the worst
-    point's index (C,; -1 when none is near).
+    point's index (C,; -1 when none is near, or when ``worst`` is False: it costs a sort).
 
     Culled exactly: every checked pose of candidate c lies within rho_c of the poses' mean m_c,
     and h >= h_ratio x (Euclidean distance) >= h_ratio x (distance to the pose - r_max), so a
     point farther than rho_c + r_max + (thr_j + infl_c) / h_ratio from m_c has h >= thr_j +
-    infl_c at every pose of c; only the other (candidate, point) pairs are tested."""
+    infl_c at every pose of c; only the other (candidate, point) pairs are tested.
+    :func:`evaluate_reference` is the same test without culling (the tests compare them)."""
     n_c = sw.x.shape[0]
     mx = sw.x.mean(axis=1)
     my = sw.y.mean(axis=1)
-    rho = np.sqrt(((sw.x - mx[:, None]) ** 2 + (sw.y - my[:, None]) ** 2).max(axis=1))
+    ex = sw.x - mx[:, None]
+    ey = sw.y - my[:, None]
+    rho = np.sqrt((ex * ex + ey * ey).max(axis=1))
     dxc = pts[:, 0][None, :] - mx[:, None]
     dyc = pts[:, 1][None, :] - my[:, None]
     lim = (rho + fp.r_max)[:, None] + (thr[None, :] + sw.infl[:, None]) / fp.h_ratio
-    pc, pj = np.nonzero(dxc * dxc + dyc * dyc < lim * lim)
+    near = dxc * dxc + dyc * dyc < lim * lim  # (C, N)
     clear = np.full(n_c, math.inf)
-    worst = np.full(n_c, -1)
+    bad_c = np.full(n_c, -1)
     ok = np.ones(n_c, dtype=bool)
-    if not len(pc):
-        return ok, clear, worst
-    c = sw.cos[pc]
-    s = sw.sin[pc]
-    dx = pts[pj, 0][:, None] - sw.x[pc]
-    dy = pts[pj, 1][:, None] - sw.y[pc]
-    h = _edges(fp, c * dx + s * dy, c * dy - s * dx)  # (P, K)
-    need = (thr[pj] + sw.infl[pc])
-    m = h.min(axis=1) - need  # (P,)
-    order = np.argsort(m, kind="stable")
-    _, first = np.unique(pc[order], return_index=True)
-    best = order[first]
-    clear[pc[best]] = m[best]
-    worst[pc[best]] = pj[best]
-    bad = m < 0.0
-    if bad.any():
-        # violated: excused only if the point is within the margin when the command takes
-        # effect and no later checked pose comes closer (moving away is allowed)
-        hb = h[bad]
-        h_ref = hb[:, 0]
-        excused = (h_ref < need[bad]) & (hb[:, 1:].min(axis=1) >= h_ref)
-        ok[pc[bad][~excused]] = False
-    return ok, clear, worst
+    cols = np.flatnonzero(near.any(axis=0))
+    if not len(cols):
+        return ok, clear, bad_c
+    # dense over the points some candidate may reach: (C, K, n), few numpy calls
+    q = pts[cols]
+    dx = q[:, 0] - sw.x[..., None]
+    dy = q[:, 1] - sw.y[..., None]
+    c = sw.cos[..., None]
+    s = sw.sin[..., None]
+    h = _edges(fp, c * dx + s * dy, c * dy - s * dx)
+    need = thr[cols][None, :] + sw.infl[:, None]  # (C, n)
+    h0 = h[:, 0, :]
+    hmin = h.min(axis=1)
+    m = np.where(near[:, cols], hmin - need, math.inf)
+    clear = m.min(axis=1)
+    if worst:
+        j = m.argmin(axis=1)
+        bad_c = np.where(np.isfinite(clear), cols[j], -1)
+    # violated: excused only if the point is within the margin when the command takes effect
+    # and no later checked pose comes closer (moving away is allowed)
+    refused = (m < 0.0) & ~((h0 < need) & (hmin >= h0))
+    ok = ~refused.any(axis=1)
+    return ok, clear, bad_c
+
+
+def evaluate_reference(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray,
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`evaluate` without culling, every (candidate, point, pose) (slow; for tests):
+    admissible (C,) and clearance (C,) beyond the margin (+inf with no point)."""
+    n_c = sw.x.shape[0]
+    if not len(pts):
+        return np.ones(n_c, dtype=bool), np.full(n_c, math.inf)
+    h = halfspace(fp, sw.x, sw.y, sw.th, pts)  # (C, K, N)
+    need = thr[None, :] + sw.infl[:, None]  # (C, N)
+    hmin = h.min(axis=1)
+    m = hmin - need
+    excused = (h[:, 0, :] < need) & (hmin >= h[:, 0, :])
+    ok = np.all((m >= 0.0) | excused, axis=1)
+    return ok, m.min(axis=1)
+
+
+def _take(sw: Sweep, idx: np.ndarray) -> Sweep:
+    """The candidates ``idx`` of a sweep."""
+    return Sweep(sw.x[idx], sw.y[idx], sw.th[idx], sw.cos[idx], sw.sin[idx], sw.infl[idx])
 
 
 def _halfspace_pairs(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
@@ -540,16 +567,32 @@ def admit(
     rest = cands[1:]
     cost = yv * (rest[:, 0] - f_v) ** 2 + yw * (rest[:, 1] - f_w) ** 2
     rest = rest[np.argsort(cost, kind="stable")][: max(p.max_eval - 1, 0)]
-    n_eval = 1
+    n_eval = 1 + len(rest)
+    if not len(rest):
+        return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,
+                       n_eval)
+    sw = sweep(a, rest, fp, p)
+    # Refuting is cheap, admitting is not: a candidate refused by a subset of the points is
+    # refused (admissible = every point clear), so every candidate is first tested against
+    # the points nearest the robot now plus the binding one, and only the survivors, nearest
+    # first, against all of them.
+    if len(pts) > p.probe:
+        near_a = ha.min(axis=0) - thr
+        probe = np.argpartition(near_a, p.probe - 1)[: p.probe]
+        probe = np.union1d(probe, [int(worst[0])]) if worst[0] >= 0 else probe
+        ok_p, _, _ = evaluate(sw, fp, pts[probe], thr[probe], worst=False)
+        alive = np.flatnonzero(ok_p)
+    else:
+        alive = np.arange(len(rest))
     k, size = 0, p.chunk
-    while k < len(rest):
-        chunk = rest[k: k + size]
-        ok, clear, _ = evaluate(sweep(a, chunk, fp, p), fp, pts, thr)
-        n_eval += len(chunk)
+    while k < len(alive):
+        sel = alive[k: k + size]
+        ok, clear, _ = evaluate(_take(sw, sel), fp, pts, thr, worst=False)
         hit = np.flatnonzero(ok)
         if len(hit):
             j = int(hit[0])
-            return Verdict(float(chunk[j, 0]), float(chunk[j, 1]), True, False,
+            c = rest[sel[j]]
+            return Verdict(float(c[0]), float(c[1]), True, False,
                            float(clear[j]) + p.margin_m, binding, b_clear, committed_clear,
                            n_eval)
         k += size

@@ -188,14 +188,25 @@ class EchoMemory:
         wy = y + s * sx[idx] + c * sy[idx]
         wh = th + sh[idx]
         k = np.flatnonzero(self._used)
-        dx = self._xy[k, 0][None, :] - wx[:, None]
-        dy = self._xy[k, 1][None, :] - wy[:, None]
-        dist = np.hypot(dx, dy)
-        off = np.abs(np.remainder(np.arctan2(dy, dx) - wh[:, None] + math.pi, math.tau) - math.pi)
+        px = self._xy[k, 0]
+        py = self._xy[k, 1]
+        # cheap first: only points nearer than the longest new range can be seen through
+        r_top = float(rng.max()) - cfg.carve_tol_m
+        r_top += float(np.hypot(sx, sy).max())  # transducer offset from the axle
+        cand = np.flatnonzero((px - x) ** 2 + (py - y) ** 2 < r_top * r_top)
+        if not len(cand):
+            return
+        k = k[cand]
+        dx = px[cand][None, :] - wx[:, None]
+        dy = py[cand][None, :] - wy[:, None]
+        dist = np.sqrt(dx * dx + dy * dy)
+        # the angle off the axis is <= a  <=>  (the point's component along the axis) >=
+        # dist cos(a): no arctan, no wrap-around
+        along = dx * np.cos(wh)[:, None] + dy * np.sin(wh)[:, None]
         through = (dist >= cfg.min_range_m) & (dist + cfg.carve_tol_m <= rng[:, None])
         stale = (self._t_now - self._t[k]) >= cfg.stale_carve_s
-        hit = through & ((off <= cfg.carve_half_angle_rad) | (
-            (off <= cfg.cone_half_angle_rad) & stale[None, :]))
+        hit = through & ((along >= dist * math.cos(cfg.carve_half_angle_rad)) | (
+            (along >= dist * math.cos(cfg.cone_half_angle_rad)) & stale[None, :]))
         gone = k[hit.any(axis=0)]
         if len(gone):
             self._used[gone] = False
@@ -222,13 +233,15 @@ class EchoMemory:
         key, slack, sonar = key[first], slack[first], sonar[first]
         used = self._used
         slots_used = np.flatnonzero(used)
-        known = np.isin(key, self._keys[slots_used]) if len(slots_used) else np.zeros(
-            len(key), dtype=bool)
-        if known.any():
+        known = np.zeros(len(key), dtype=bool)
+        if len(slots_used):
             kk = self._keys[slots_used]
             o = np.argsort(kk)
-            pos = np.searchsorted(kk[o], key[known])
-            slots = slots_used[o[pos]]
+            ks = kk[o]
+            pos = np.minimum(np.searchsorted(ks, key), len(ks) - 1)
+            known = ks[pos] == key
+        if known.any():
+            slots = slots_used[o[pos[known]]]
             self._t[slots] = t
             self._s[slots] = self._travel
             self._sonar[slots] = sonar[known]

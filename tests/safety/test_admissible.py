@@ -182,3 +182,74 @@ def test_property_every_candidate_the_grid_admits_is_safe_and_batches_agree(
         d_end_a = distance_to_points(FP, *poses[n_a], xy)
         d_bc = min_distance(FP, poses[n_a:], xy)
         assert np.all(d_bc >= np.minimum(thr, d_end_a) - TOL), (cmd, d_bc - thr)
+
+
+def _admit_reference(fused, info, vel, prev, pts, slack, p, v_cap, w_cap):
+    """The exact slow path: every candidate's sweep tested against every point (no culling,
+    no probing, no batching), the first admissible one in the metric's order."""
+    from navfusion.safety.admissible import (
+        _metric,
+        candidates,
+        committed,
+        evaluate_reference,
+        sweep,
+    )
+
+    cands = candidates(fused[0], fused[1], p, v_cap, w_cap)
+    thr = p.margin_m + slack
+    a = committed(vel[0], vel[1], prev, FP, p)
+    ok, _ = evaluate_reference(sweep(a, cands, FP, p), FP, pts, thr)
+    if ok[0]:
+        return (float(cands[0, 0]), float(cands[0, 1])), True
+    yv, yw = _metric(info[0], info[1], v_cap, w_cap)
+    rest = cands[1:]
+    cost = yv * (rest[:, 0] - cands[0, 0]) ** 2 + yw * (rest[:, 1] - cands[0, 1]) ** 2
+    order = np.argsort(cost, kind="stable")[: p.max_eval - 1]
+    for i in order:
+        if ok[1 + i]:
+            return (float(rest[i, 0]), float(rest[i, 1])), True
+    return (0.0, 0.0), False
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    wall_d=st.floats(0.5, 1.2), wall_a=st.floats(-1.2, 1.2),
+    pts=st.lists(st.tuples(st.floats(0.36, 1.3), st.floats(-math.pi, math.pi)), min_size=0,
+                 max_size=30),
+    v0=st.floats(0.0, 0.3), w0=st.floats(-0.5, 0.5),
+    pv=st.floats(0.0, 0.3), pw=st.floats(-0.5, 0.5),
+    fv=st.floats(0.2, 0.5), fw=st.floats(-1.7, 1.7),
+    yv=st.floats(0.1, 1e3), yw=st.floats(0.1, 1e3),
+    slack=st.floats(0.0, 0.1), probe=st.sampled_from((1, 4, 24)),
+)
+def test_property_fast_path_answers_as_the_exact_slow_path(
+    wall_d, wall_a, pts, v0, w0, pv, pw, fv, fw, yv, yw, slack, probe
+):
+    """Culling, probing with the nearest points and batching change the cost, never the
+    answer: the same command as brute force over every (candidate, pose, point), on a wall
+    at a random distance and bearing plus scattered echoes."""
+    import dataclasses
+
+    from navfusion.safety.admissible import candidates, committed, evaluate, evaluate_reference
+    from navfusion.safety.admissible import sweep as sweep_of
+
+    p = dataclasses.replace(P, probe=probe)
+    u = np.arange(-1.5, 1.5, 0.04)
+    ca, sa = math.cos(wall_a), math.sin(wall_a)
+    wall = np.stack([wall_d * ca - u * sa, wall_d * sa + u * ca], axis=1)
+    extra = np.array([(r * math.cos(a), r * math.sin(a)) for r, a in pts]).reshape(-1, 2)
+    xy = np.concatenate([wall, extra])
+    sl = np.full(len(xy), slack)
+    v = admit((fv, fw), (yv, yw), (v0, w0), [(pv, pw)], xy, sl, FP, p)
+    want, ok = _admit_reference((fv, fw), (yv, yw), (v0, w0), [(pv, pw)], xy, sl, p,
+                                p.v_max, p.w_max)
+    event("fused admitted" if v.fused_ok else "replaced" if v.admissible else "none")
+    assert (v.v, v.w) == want
+    assert v.admissible == ok
+    # and the batch test itself: same refusals, same violations, as the reference
+    a = committed(v0, w0, [(pv, pw)], FP, p)
+    sw = sweep_of(a, candidates(fv, fw, p, p.v_max, p.w_max), FP, p)
+    ok_f, clear_f, _ = evaluate(sw, FP, xy, p.margin_m + sl)
+    ok_r, clear_r = evaluate_reference(sw, FP, xy, p.margin_m + sl)
+    assert ok_f.tolist() == ok_r.tolist()
+    assert np.minimum(clear_f, 0.0) == pytest.approx(np.minimum(clear_r, 0.0))
