@@ -66,3 +66,35 @@ def test_standing_still_beside_a_wall_end_in_a_cone_gap_does_not_forget_it(tmp_p
     r = simulate(load_mission(p))
     assert r.summary["collisions"] == 0, r.summary
     assert r.outcome != "collision"
+
+
+def _edge_on_wall_end(tmp_path: Path, method: str = "priority", seed: int = 2) -> Path:
+    """bench/safety_worlds.py set B, corridor world 4: the robot starts 1.3 m before a
+    corridor's wall end, edge-on to its sonars (the mock's rays miss the zero-width end until
+    0.26 m), its right side 0.2 m outside the wall's line."""
+    world = tmp_path / "corridor4.yaml"
+    world.write_text(
+        "world: corridor\nwalls:\n"
+        "  - [[-5, -5], [7, -5]]\n  - [[7, -5], [7, 5]]\n  - [[7, 5], [-5, 5]]\n"
+        "  - [[-5, 5], [-5, -5]]\n"
+        "  - [[0, -0.505168850929734], [5, -0.505168850929734]]\n"
+        "  - [[0, 0.505168850929734], [5, 0.505168850929734]]\n"
+    )
+    p = tmp_path / f"corridor4_{method}_{seed}.yaml"
+    p.write_text(
+        "mission: corridor-edge-on\nrobot: {port: mock, baud: 9600, model: p2dx}\n"
+        f"world: {world}\n"
+        "start: {x: -1.3182830609772722, y: -0.4914448938633321,"
+        " heading_deg: 5.486084534033601}\n"
+        "goal: {x: 4.223896965209821, y: 0.13646787094259982, tolerance: 0.3}\n"
+        f"limits: {{timeout_s: 20}}\nfusion: {{method: {method}}}\nseed: {seed}\n"
+    )
+    return p
+
+
+def test_an_edge_on_wall_end_the_sonars_see_late_is_not_hit(tmp_path):
+    log = tmp_path / "c4.jsonl"
+    r = simulate(load_mission(_edge_on_wall_end(tmp_path), log=str(log)))
+    assert r.summary["collisions"] == 0, r.summary
+    assert r.outcome != "collision"
+    assert r.summary["min_clearance_m"] > 0.0
