@@ -27,8 +27,11 @@ thr. A candidate is admissible iff for every point either
 
 Among admissible candidates (the fused command first, then a grid over (v, w) and the fused
 command scaled on each channel) the one nearest the fused command in the fused information's
-metric ``Yv dv^2 + Yw dw^2`` wins, so a confident w is bent less than an unsure one. If none is,
-the answer is (0, 0) (brake as hard as the firmware allows) and ``admissible`` is False.
+metric ``Yv dv^2 + Yw dw^2`` wins, so a confident w is bent less than an unsure one, plus
+``smooth`` (0.1) times the same metric to the command sent last, so that successive
+replacements stay neighbours (no chatter across the grid; the optimum of a channel moves at most
+1/11 of the way toward the last command). If none is, the answer is (0, 0) (brake as hard as
+the firmware allows) and ``admissible`` is False.
 
 Longer than ~400 lines on purpose: the motion model, the exact culling and point test and the
 candidate search are one argument (the guarantee in docs/safety.md) over shared private
@@ -72,6 +75,8 @@ class FilterParams:
         integration_slack_m: bound on the path integration error (m).
         chunk: candidates in the first fully checked batch after the fused one (nearest
             first; each next batch is twice as large).
+        smooth: weight of the distance to the last command sent in the replacement cost
+            (:func:`replacement_cost`; 0: nearest the fused command only).
         probe: the points every candidate is first tested against (the nearest now; a
             refusal by them is final, an admission is checked against every point).
         max_eval: at most this many candidates are tried per cycle (the nearest); none of them
@@ -95,6 +100,7 @@ class FilterParams:
     chunk: int = 2
     max_eval: int = 64
     probe: int = 24
+    smooth: float = 0.1
 
 
 @dataclass(frozen=True, slots=True)
@@ -418,6 +424,17 @@ def _metric(yv: float, yw: float, v_cap: float, w_cap: float) -> tuple[float, fl
     return max(yv, top * 1e-6), max(yw, top * 1e-6)
 
 
+def replacement_cost(c: np.ndarray, fused: tuple[float, float], last: tuple[float, float],
+                     yv: float, yw: float, p: FilterParams) -> np.ndarray:
+    """Cost (dimensionless) of replacement candidates ``c`` (C, 2): the fused information's
+    metric ``Yv dv^2 + Yw dw^2`` to the fused command plus ``p.smooth`` times the same metric
+    to the command sent last (``last``, m/s and rad/s), so that successive interventions pick
+    neighbouring commands instead of jumping across the grid (chatter, jerk)."""
+    dv, dw = c[:, 0] - fused[0], c[:, 1] - fused[1]
+    ev, ew = c[:, 0] - last[0], c[:, 1] - last[1]
+    return yv * (dv * dv + p.smooth * ev * ev) + yw * (dw * dw + p.smooth * ew * ew)
+
+
 def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: bool = True,
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per candidate: admissible (C,), clearance (C,) beyond the margin (min over points and
@@ -565,7 +582,7 @@ def admit(
     b_clear = float(clear[0]) + p.margin_m
     yv, yw = _metric(info[0], info[1], vc, wc)
     rest = cands[1:]
-    cost = yv * (rest[:, 0] - f_v) ** 2 + yw * (rest[:, 1] - f_w) ** 2
+    cost = replacement_cost(rest, (f_v, f_w), prev[0] if prev else (0.0, 0.0), yv, yw, p)
     rest = rest[np.argsort(cost, kind="stable")][: max(p.max_eval - 1, 0)]
     n_eval = 1 + len(rest)
     if not len(rest):

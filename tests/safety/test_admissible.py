@@ -203,7 +203,9 @@ def _admit_reference(fused, info, vel, prev, pts, slack, p, v_cap, w_cap):
         return (float(cands[0, 0]), float(cands[0, 1])), True
     yv, yw = _metric(info[0], info[1], v_cap, w_cap)
     rest = cands[1:]
-    cost = yv * (rest[:, 0] - cands[0, 0]) ** 2 + yw * (rest[:, 1] - cands[0, 1]) ** 2
+    dv, dw = rest[:, 0] - cands[0, 0], rest[:, 1] - cands[0, 1]
+    ev, ew = rest[:, 0] - prev[0][0], rest[:, 1] - prev[0][1]
+    cost = yv * (dv ** 2 + p.smooth * ev ** 2) + yw * (dw ** 2 + p.smooth * ew ** 2)
     order = np.argsort(cost, kind="stable")[: p.max_eval - 1]
     for i in order:
         if ok[1 + i]:
