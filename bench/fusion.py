@@ -125,13 +125,18 @@ def bench_safety(n: int) -> None:
     times_ok: list[float] = []
     times_cut: list[float] = []
     clock = time.perf_counter
+    cpu = time.process_time  # this process's CPU time: less at the mercy of the machine's load
+    cpu_s: list[float] = []
     prev = (0.4, 0.0)
     for k, st in enumerate(states[200:]):
         fused = (0.4, 0.6 * math.sin(0.3 * k))  # a goal controller that swings its turn rate
+        c0 = cpu()
         t0 = clock()
         rec = g.filter(st, fused, (50.0, 20.0), prev)
         dt = clock() - t0
-        (times_cut if rec.changed else times_ok).append(dt)
+        cpu_s.append(cpu() - c0)
+        # by the work done: the fused command (perhaps capped) admitted, or a grid search
+        (times_cut if rec.evaluated > 1 else times_ok).append(dt)
     every = sorted(times_ok + times_cut)
 
     def q(xs: list[float], f: float) -> float:
@@ -141,6 +146,8 @@ def bench_safety(n: int) -> None:
     print(f"safety filter alone: memory {full}/{cap} points, 16 sonars/cycle, "
           f"{len(every)} cycles")
     print(f"{'  all cycles':<34} p50 {q(every, .5):7.1f} us   p99 {q(every, .99):7.1f} us")
+    print(f"{'  all cycles, process CPU time':<34} p50 {q(cpu_s, .5):7.1f} us   p99 "
+          f"{q(cpu_s, .99):7.1f} us")
     print(f"{'  fused admitted':<34} p50 {q(times_ok, .5):7.1f} us   p99 {q(times_ok, .99):7.1f}"
           f" us   ({len(times_ok)} cycles)")
     print(f"{'  replaced (grid search)':<34} p50 {q(times_cut, .5):7.1f} us   p99 "

@@ -42,11 +42,12 @@ HISTORY = 8
 """Commands remembered (newest first): enough for a latency of 7 cycles."""
 DEFAULT_BAUD = 9600
 """The P2OS HOST-port default: the slowest link, so the safe default."""
-UNSEEN_HORIZON_M = 0.40
-"""Forward stopping distance (m) allowed while nothing is seen ahead: an edge-on wall end in
-the gap between a cone's rays is first echoed only ~0.26 m from the transducer (bench
-corridor world 4), so the forward speed is capped to stop within this after the latency
-(docs/safety.md "Unseen space": a mitigation measured on the bench, not a guarantee)."""
+UNSEEN_HORIZON_M = 0.25
+"""Forward stopping distance (m) allowed near structure ahead: an edge-on wall end in the gap
+between a cone's rays is first echoed only ~0.26 m from the transducer (bench corridor world
+4), so the forward speed is capped to stop within this after the latency (0.30 m/s at 9600
+baud). 0.40 m moved the collision to other methods and seeds; 0.30 m cleared them by 11 mm;
+0.25 m by more than 30 mm (docs/safety.md "Unseen space": measured, not a guarantee)."""
 
 
 def unseen_speed(latency_s: float, hold_s: float, decel: float,

@@ -87,14 +87,17 @@ def _edge_on_wall_end(tmp_path: Path, method: str = "priority", seed: int = 2) -
         "start: {x: -1.3182830609772722, y: -0.4914448938633321,"
         " heading_deg: 5.486084534033601}\n"
         "goal: {x: 4.223896965209821, y: 0.13646787094259982, tolerance: 0.3}\n"
-        f"limits: {{timeout_s: 20}}\nfusion: {{method: {method}}}\nseed: {seed}\n"
+        f"limits: {{timeout_s: 10}}\nfusion: {{method: {method}}}\nseed: {seed}\n"
     )
     return p
 
 
-def test_an_edge_on_wall_end_the_sonars_see_late_is_not_hit(tmp_path):
+@pytest.mark.parametrize(("method", "seed"), [("priority", 2), ("dif", 2), ("kf", 2),
+                                             ("priority", 3)])
+def test_an_edge_on_wall_end_the_sonars_see_late_is_not_hit(tmp_path, method, seed):
+    # priority/2 collided before the unseen-space cap; the others with a 0.40 m horizon
     log = tmp_path / "c4.jsonl"
-    r = simulate(load_mission(_edge_on_wall_end(tmp_path), log=str(log)))
+    r = simulate(load_mission(_edge_on_wall_end(tmp_path, method, seed), log=str(log)))
     assert r.summary["collisions"] == 0, r.summary
     assert r.outcome != "collision"
     assert r.summary["min_clearance_m"] > 0.0
