@@ -28,10 +28,9 @@ thr. A candidate is admissible iff for every point either
 Among admissible candidates (the fused command first, then a grid over (v, w) and the fused
 command scaled on each channel) the one nearest the fused command in the fused information's
 metric ``Yv dv^2 + Yw dw^2`` wins, so a confident w is bent less than an unsure one, plus
-``smooth`` (0.1) times the same metric to the command sent last, so that successive
-replacements stay neighbours (no chatter across the grid; the optimum of a channel moves at most
-1/11 of the way toward the last command). If none is, the answer is (0, 0) (brake as hard as
-the firmware allows) and ``admissible`` is False.
+``smooth`` times the same metric to the command sent last (default 0: at 0.1 the demo's jerk
+fell 3.01 -> 2.49 m/s^3 but the u_trap regression world collided; docs/safety.md). If none
+is, the answer is (0, 0) (brake as hard as the firmware allows) and ``admissible`` is False.
 
 Longer than ~400 lines on purpose: the motion model, the exact culling and point test and the
 candidate search are one argument (the guarantee in docs/safety.md) over shared private
@@ -100,7 +99,7 @@ class FilterParams:
     chunk: int = 2
     max_eval: int = 64
     probe: int = 24
-    smooth: float = 0.1
+    smooth: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)

@@ -42,23 +42,6 @@ HISTORY = 8
 """Commands remembered (newest first): enough for a latency of 7 cycles."""
 DEFAULT_BAUD = 9600
 """The P2OS HOST-port default: the slowest link, so the safe default."""
-UNSEEN_HORIZON_M = 0.25
-"""Forward stopping distance (m) allowed near structure ahead: an edge-on wall end in the gap
-between a cone's rays is first echoed only ~0.26 m from the transducer (bench corridor world
-4), so the forward speed is capped to stop within this after the latency (0.30 m/s at 9600
-baud). 0.40 m moved the collision to other methods and seeds; 0.30 m cleared them by 11 mm;
-0.25 m by more than 30 mm (docs/safety.md "Unseen space": measured, not a guarantee)."""
-
-
-def unseen_speed(latency_s: float, hold_s: float, decel: float,
-                 horizon_m: float = UNSEEN_HORIZON_M) -> float:
-    """Largest forward speed (m/s) whose travel during the latency and the hold (s) plus its
-    braking distance at ``decel`` (m/s^2) stays within ``horizon_m`` (m)."""
-    t = latency_s + hold_s
-    a = 0.5 / decel
-    return (-t + math.sqrt(t * t + 4.0 * a * horizon_m)) / (2.0 * a)
-
-
 @dataclass(frozen=True, slots=True)
 class SafetyRecord:
     """What the filter did this cycle (SI units). :meth:`to_json` goes into the cycle record.
@@ -188,14 +171,6 @@ class SafetyGuard:
         c, s = math.cos(state.theta), math.sin(state.theta)
         dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
         local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
-        if len(local) and _structure_ahead(local):
-            # near structure (wall ends, jambs, corridor mouths) a thin edge-on feature may
-            # sit unseen in a gap between rays: stop within the unseen horizon
-            v_unseen = unseen_speed(p.latency_s, p.hold_s, p.dyn.decel_v)
-            if v_cap is None or v_unseen < v_cap:
-                v_cap = v_unseen
-                if f_v > v_unseen:
-                    flags.append("unseen")
         self._sent.appendleft((float(prev[0]), float(prev[1])))
         verdict: Verdict = admit((f_v, f_w), info, (state.v, state.omega), list(self._sent),
                                  local, slack, self.fp, p, v_cap, w_cap)
@@ -220,20 +195,6 @@ class SafetyGuard:
             clearance_m=verdict.clearance_m, binding=binding, flags=tuple(flags),
             latency_s=p.latency_s, echoes=len(xy), evaluated=verdict.evaluated,
         )
-
-
-AHEAD_M = 1.5
-"""Echoes within this range (m) of the axle ..."""
-AHEAD_HALF_ANGLE_RAD = math.radians(30.0)
-"""... and this bearing of the heading (rad) mean structure ahead (:data:`UNSEEN_HORIZON_M`)."""
-
-
-def _structure_ahead(local: np.ndarray) -> bool:
-    """Some echo (robot-frame points, m) lies within :data:`AHEAD_M` and
-    :data:`AHEAD_HALF_ANGLE_RAD` ahead."""
-    x, y = local[:, 0], local[:, 1]
-    ahead = (x > 0.0) & (np.abs(y) <= x * math.tan(AHEAD_HALF_ANGLE_RAD))
-    return bool(np.any(ahead & (x * x + y * y <= AHEAD_M * AHEAD_M)))
 
 
 def _fields(p: FilterParams) -> dict[str, Any]:

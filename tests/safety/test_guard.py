@@ -142,26 +142,3 @@ def test_mission_limits_for_the_filter_are_validated_with_file_and_line(tmp_path
     assert m.fusion.limits.safety is False
     assert m.fusion.limits.safety_margin_m == 0.1
 
-
-def test_structure_ahead_caps_the_speed_to_stop_within_the_unseen_horizon():
-    from navfusion.safety.guard import UNSEEN_HORIZON_M, unseen_speed
-
-    g = _guard()
-    far = list((5.0,) * 16)
-    t0 = tuple(0.0 for _ in far)
-    free = g.filter(state(v=0.5, ranges=far, times=t0, new=range(16)), (0.5, 0.0), (1.0, 1.0),
-                    (0.5, 0.0))
-    assert free.cmd == (0.5, 0.0)  # open space: the full speed
-    assert "unseen" not in free.flags
-    g.reset()
-    near = list(far)
-    near[2] = 1.2  # a wall end 1.2 m ahead-left (sonar 2, 30 deg)
-    rec = g.filter(state(v=0.5, ranges=near, times=t0, new=range(16)), (0.5, 0.0), (1.0, 1.0),
-                   (0.5, 0.0))
-    v_max = unseen_speed(rec.latency_s, SPEC.cycle_s, SPEC.limits.safety_decel_m_s2)
-    assert "unseen" in rec.flags
-    assert rec.cmd[0] == pytest.approx(v_max)
-    # that speed's travel over the latency and the hold plus its braking is the horizon
-    t = rec.latency_s + SPEC.cycle_s
-    assert v_max * t + v_max ** 2 / (2 * SPEC.limits.safety_decel_m_s2) == pytest.approx(
-        UNSEEN_HORIZON_M)
