@@ -42,8 +42,6 @@ HISTORY = 8
 """Commands remembered (newest first): enough for a latency of 7 cycles."""
 DEFAULT_BAUD = 9600
 """The P2OS HOST-port default: the slowest link, so the safe default."""
-
-
 @dataclass(frozen=True, slots=True)
 class SafetyRecord:
     """What the filter did this cycle (SI units). :meth:`to_json` goes into the cycle record.

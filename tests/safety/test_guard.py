@@ -141,3 +141,4 @@ def test_mission_limits_for_the_filter_are_validated_with_file_and_line(tmp_path
     m = load_mission(p)
     assert m.fusion.limits.safety is False
     assert m.fusion.limits.safety_margin_m == 0.1
+
