@@ -92,14 +92,13 @@ def _edge_on_wall_end(tmp_path: Path, method: str = "priority", seed: int = 2) -
     return p
 
 
-@pytest.mark.parametrize(("method", "seed"), [
-    pytest.param("priority", 2, marks=pytest.mark.xfail(
-        strict=True, reason="outside the guarantee: the wall end returns no echo until inside "
-        "the braking distance (docs/safety.md 'Unseen space'); a speed cap near structure "
-        "only moved the collision to other runs")),
-    ("dif", 2), ("kf", 2), ("priority", 3)])
+@pytest.mark.parametrize(
+    ("method", "seed"), [("priority", 2), ("dif", 2), ("kf", 2), ("priority", 3)]
+)
 def test_an_edge_on_wall_end_the_sonars_see_late_is_not_hit(tmp_path, method, seed):
-    # priority/2 collides; a 0.40 m unseen-horizon cap moved it to dif/kf 2 and priority 3
+    # priority/2 collided while the mock's sonar heard only its five rays per cone (the
+    # zero-width end fell between them); a transducer hears the whole cone
+    # (firmware_mock.sonar, edge echoes), so the filter sees the end in time
     log = tmp_path / "c4.jsonl"
     r = simulate(load_mission(_edge_on_wall_end(tmp_path, method, seed), log=str(log)))
     assert r.summary["collisions"] == 0, r.summary
