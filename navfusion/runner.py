@@ -18,6 +18,10 @@ was not reached, and writes the summary.
 Frames: the robot's odometry starts at (0, 0, 0) when the connection opens; the mission's start
 pose places that origin in the world, so ``pose`` in the log and everything the controllers see
 is odometry expressed in the world frame (start ⊕ odometry). Units: SI throughout.
+
+Why one module of this length: every stop condition and every path out of the loop (each one
+stops the robot) is in :func:`run_loop` and its ``finally``, so that the safety review of the
+loop reads one function rather than a call graph.
 """
 
 from __future__ import annotations

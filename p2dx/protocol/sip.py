@@ -4,6 +4,10 @@ gripper (0xE0), SYNC echoes and the SYNC2 identity (§2.2, §4). Raw robot units
 Decoders never raise: a packet that ends early is returned with ``problem`` set and the
 missing fields None; an unknown type comes back as a :class:`RawPacket`. Encoders (used by the
 firmware mock and the round-trip tests) raise :class:`ValueError` for values that do not fit.
+
+Why one module of this length: every robot -> client packet's layout lives here once, and each
+decoder sits beside its encoder, so the mock and the client cannot drift apart (the mock packs
+SIPs with :func:`pack_sip`, built from the decoder's own layout).
 """
 
 from __future__ import annotations
