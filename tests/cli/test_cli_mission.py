@@ -172,6 +172,7 @@ def test_demo_runs_in_an_empty_directory(tmp_path, monkeypatch):
     assert png_size(tmp_path / "demo.png") == (1000, 1100)
 
 
+@pytest.mark.slow
 def test_demo_without_matplotlib_still_writes_the_log_and_says_how(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setitem(sys.modules, "matplotlib", None)

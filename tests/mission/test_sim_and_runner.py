@@ -105,6 +105,7 @@ def test_a_collision_aborts_the_simulation(tmp_path):
     assert r.summary["safety"] == "off"
 
 
+@pytest.mark.slow
 def test_the_safety_filter_stops_the_same_crash_short_of_the_wall(tmp_path):
     (tmp_path / "m.yaml").write_text(CRASH.format(safety="true"))
     p = tmp_path / "c.jsonl"

@@ -34,6 +34,7 @@ def _random_states(n: int, seed: int = 1):
 
 @pytest.mark.parametrize("channels", ["independent", "joint"])
 @pytest.mark.parametrize("prior", ["random_walk", "none"])
+@pytest.mark.slow
 def test_kf_gives_the_same_command_as_dif(channels, prior):
     dif = build_loop(_spec(channels=channels, prior=prior), P, (3.0, 1.0), 0.1)
     kf = build_loop(_spec(method="kf", channels=channels, prior=prior), P, (3.0, 1.0), 0.1)

@@ -111,6 +111,7 @@ def test_moving_away_from_an_echo_already_within_the_margin_is_allowed():
     yv=st.floats(0.1, 1e3), yw=st.floats(0.1, 1e3),
     slack=st.floats(0.0, 0.1),
 )
+@pytest.mark.slow
 def test_property_admitted_sweeps_keep_the_margin_from_every_echo(
     pts, v0, w0, pv, pw, fv, fw, yv, yw, slack
 ):
@@ -136,6 +137,7 @@ def test_property_admitted_sweeps_keep_the_margin_from_every_echo(
 @settings(max_examples=25, deadline=None)
 @given(gap=st.floats(0.23, 0.40), w=st.floats(0.3, 1.7), sign=st.sampled_from((-1.0, 1.0)),
        turn=st.sampled_from((-1.0, 1.0)), v=st.floats(0.0, 0.3))
+@pytest.mark.slow
 def test_property_spins_and_arcs_next_to_a_wall_never_touch_it(gap, w, sign, turn, v):
     wall = np.array([[-3.0, sign * gap, 3.0, sign * gap]])
     d, clear = closed_loop(wall, (0.0, 0.0, 0.0), lambda pose, vel: (v, turn * w), P, FP,
@@ -152,6 +154,7 @@ def test_property_spins_and_arcs_next_to_a_wall_never_touch_it(gap, w, sign, tur
     v0=st.floats(0.0, 0.5), w0=st.floats(-1.7, 1.7), slack=st.floats(0.0, 0.08),
     pick=st.lists(st.integers(0, 10_000), min_size=4, max_size=4),
 )
+@pytest.mark.slow
 def test_property_every_candidate_the_grid_admits_is_safe_and_batches_agree(
     pts, v0, w0, slack, pick
 ):
@@ -224,6 +227,7 @@ def _admit_reference(fused, info, vel, prev, pts, slack, p, v_cap, w_cap):
     yv=st.floats(0.1, 1e3), yw=st.floats(0.1, 1e3),
     slack=st.floats(0.0, 0.1), probe=st.sampled_from((1, 4, 24)),
 )
+@pytest.mark.slow
 def test_property_fast_path_answers_as_the_exact_slow_path(
     wall_d, wall_a, pts, v0, w0, pv, pw, fv, fw, yv, yw, slack, probe
 ):

@@ -32,6 +32,7 @@ def test_turning_round_beside_a_wall_collides_without_the_filter(tmp_path):
 
 
 @pytest.mark.parametrize("method", ["dif", "switching", "average"])
+@pytest.mark.slow
 def test_the_filter_turns_round_beside_a_wall_without_touching_it(tmp_path, method):
     log = tmp_path / "l.jsonl"
     r = simulate(load_mission(_mission(tmp_path, method, True), log=str(log)))
@@ -42,6 +43,7 @@ def test_the_filter_turns_round_beside_a_wall_without_touching_it(tmp_path, meth
     assert read_log(log).header["safety"]["state"] == "on"
 
 
+@pytest.mark.slow
 def test_the_seed_preset_still_reaches_the_paper_goal_under_the_filter(tmp_path):
     log = tmp_path / "seed.jsonl"
     m = load_mission("paper", preset="seed", log=str(log))
@@ -54,6 +56,7 @@ def test_the_seed_preset_still_reaches_the_paper_goal_under_the_filter(tmp_path)
     assert all(c["cmd"] == c["safety"]["cmd"] for c in cycles[:-1])
 
 
+@pytest.mark.slow
 def test_standing_still_beside_a_wall_end_in_a_cone_gap_does_not_forget_it(tmp_path):
     p = tmp_path / "u.yaml"
     p.write_text(

@@ -37,6 +37,7 @@ def reference(tmp_path_factory):
     return specs, read_rows(out / "results.csv")
 
 
+@pytest.mark.slow
 def test_rows_equal_per_run_sim_summaries(reference, tmp_path):
     specs, rows = reference
     by_id = {r["run_id"]: r for r in rows}
@@ -60,6 +61,7 @@ def test_rows_equal_per_run_sim_summaries(reference, tmp_path):
             assert row[col] == pytest.approx(s[key], rel=1e-5, abs=1e-9), col
 
 
+@pytest.mark.slow
 def test_shortest_path_from_meta_or_measured(reference):
     specs, rows = reference
     sp = {s.world: s.shortest_path_m for s in specs}
@@ -96,7 +98,8 @@ def _data_rows(path):
     return max(0, path.read_text().count("\n") - 1)
 
 
-@pytest.mark.parametrize("jobs", [1, pytest.param(2, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("jobs", [1, 2])
+@pytest.mark.slow
 def test_resume_after_sigint_loses_and_duplicates_nothing(reference, tmp_path, jobs):
     _, ref_rows = reference
     csv_path = tmp_path / "results.csv"
@@ -167,6 +170,7 @@ def test_cli_sweep_writes_the_table_and_rejects_bad_input(tmp_path):
     assert os.path.exists(tmp_path / "results.csv")
 
 
+@pytest.mark.slow
 def test_presets_and_law_variants_are_runs_of_their_own_equal_to_sim(tmp_path):
     specs = expand([TINY], methods=["dif"], seeds=1, presets=["file", "seed"],
                    law_variants=[(), ("avoid=distance",)])

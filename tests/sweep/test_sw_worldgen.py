@@ -15,6 +15,7 @@ from navfusion.worldgen.generate import radii
 from navfusion.worldgen.grid import check_passage
 
 
+@pytest.mark.slow
 def test_same_seed_same_bytes_other_seed_other_worlds(tmp_path):
     runner = CliRunner()
     for d in ("a", "b"):
@@ -33,6 +34,7 @@ def test_same_seed_same_bytes_other_seed_other_worlds(tmp_path):
 
 
 @pytest.mark.parametrize("family", sorted(FAMILIES))
+@pytest.mark.slow
 def test_every_world_is_passable_and_a_valid_mission(tmp_path, family):
     pass_r, turn_r = radii()
     for g in generate(family, 4, 0, tmp_path):
