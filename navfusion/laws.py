@@ -2,12 +2,20 @@
 information (1/variance) of its proposal on each channel (v in m/s, omega in rad/s).
 
 A law is chosen by name from :data:`LAWS` (never by eval) and bound to its parameter values with
-:func:`make_law`, which returns a plain function ``law(distance_m, var_v, var_omega) -> (Iv, Iw)``:
+:func:`make_law`, which returns a plain function
+``law(distance_m, var_v, var_omega, ctx=None) -> (Iv, Iw)``:
 
 * ``distance_m``: the distance the controller reacts to (m), e.g. one sonar's range; None if the
   controller has none.
 * ``var_v``, ``var_omega``: the controller's own estimate of its output variance ((m/s)^2,
   (rad/s)^2), e.g. propagated from the corridor estimator; None if it has none.
+* ``ctx``: the cycle's :class:`~navfusion.context.LawContext` (goal distance and bearing, sector
+  ranges, corridor confidence, progress) for the laws that read it (``LawInfo.context``), None
+  otherwise. A law written with three arguments is wrapped by :func:`make_law`, so every
+  controller may pass the fourth.
+
+The context-aware laws (``goal_bearing``, ``goal_aware``, ``fuzzy``) are in
+:mod:`navfusion.context_laws`; they register here like the others.
 
 Information is in (m/s)^-2 and (rad/s)^-2. Information 0 means "no opinion" on that channel.
 Variances are floored at :data:`VAR_MIN` so that information is always finite.
@@ -15,8 +23,10 @@ Variances are floored at :data:`VAR_MIN` so that information is always finite.
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Mapping
+from typing import Any
 
 from navfusion.fields import Param
 from navfusion.registry import LawFn, LawInfo, Registry, describe_params
@@ -43,19 +53,43 @@ def _info(sigma: float) -> float:
     return 1.0 / max(sigma * sigma, VAR_MIN)
 
 
-def make_law(spec: LawSpec) -> LawFn:
-    """Bind a law to its parameters; raise ValueError naming the law if it is unknown."""
+def make_law(spec: LawSpec, controller: str | None = None) -> LawFn:
+    """Bind a law to its parameters (and its data, for a law with ``data_keys``; ``controller``
+    names the controller it serves, for a law whose defaults depend on it, as the fuzzy
+    law's rule base does); raise ValueError naming the law if it is unknown."""
     info = LAWS.get(spec.name)
     if info is None:
         raise ValueError(f"unknown covariance law {spec.name!r}; known: {', '.join(LAWS)}")
     assert info.factory is not None, info.name
-    return info.factory(resolved(info.params, spec.params))
+    values: dict[str, Any] = resolved(info.params, spec.params)
+    if info.data_keys:
+        values["controller"] = controller
+        for k in info.data_keys:
+            if k in spec.data:
+                values[k] = spec.data[k]
+    return _four_args(info.factory(values))
+
+
+def _four_args(fn: LawFn) -> LawFn:
+    """``fn`` itself if it takes the optional context argument, else a wrapper that drops it
+    (a law written for ``law(d, var_v, var_omega)`` keeps working)."""
+    try:
+        params = inspect.signature(fn).parameters.values()
+    except (TypeError, ValueError):
+        return fn
+    if any(p.kind is p.VAR_POSITIONAL for p in params) or len(params) >= 4:
+        return fn
+
+    def law(d, var_v, var_omega, ctx=None):
+        return fn(d, var_v, var_omega)
+
+    return law
 
 
 def _constant(p: Mapping[str, float]) -> LawFn:
     iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
 
-    def law(d, var_v, var_omega):
+    def law(d, var_v, var_omega, ctx=None):
         return iv, iw
 
     return law
@@ -66,7 +100,7 @@ def _distance(p: Mapping[str, float]) -> LawFn:
     kv = scale * p["v_unit"] ** 2 / d_unit
     kw = scale * p["w_unit"] ** 2 / d_unit
 
-    def law(d, var_v, var_omega):
+    def law(d, var_v, var_omega, ctx=None):
         if d is None:
             return 0.0, 0.0
         dd = d if d > d_min else d_min
@@ -80,7 +114,7 @@ def _inverse_distance(p: Mapping[str, float]) -> LawFn:
     ell, d_min = p["length"], p["d_min"]
     off = ell / p["activation"]
 
-    def law(d, var_v, var_omega):
+    def law(d, var_v, var_omega, ctx=None):
         if d is None:
             return 0.0, 0.0
         g = ell / (d if d > d_min else d_min) - off
@@ -103,7 +137,7 @@ def _estimator(p: Mapping[str, float]) -> LawFn:
     floor2 = p["sigma_w_floor"] ** 2
     scale = p["scale"]
 
-    def law(d, var_v, var_omega):
+    def law(d, var_v, var_omega, ctx=None):
         if var_omega is None:
             return 0.0, 0.0
         return iv, 1.0 / max(scale * var_omega + floor2, VAR_MIN)
@@ -189,6 +223,13 @@ LAWS.register(LawInfo(
 
         factory=_estimator,
 ))
+
+
+from navfusion.context_laws import FUZZY, GOAL_AWARE, GOAL_BEARING  # noqa: E402 (after LAWS)
+
+LAWS.register(GOAL_BEARING)
+LAWS.register(GOAL_AWARE)
+LAWS.register(FUZZY)
 
 
 def describe_laws() -> str:

@@ -26,8 +26,10 @@ import math
 import time
 from collections.abc import Callable
 
+from navfusion.context_tracker import ContextTracker
 from navfusion.controllers import CONTROLLERS, Controller, Proposal, build_controller
 from navfusion.fusers import METHODS, Fuser
+from navfusion.laws import LAWS
 from navfusion.limits import apply_limits
 from navfusion.observations import Observations, ObservationSource, collect
 from navfusion.records import ControllerRecord, CycleRecord, FusedRecord, LoopCounters, Twist
@@ -80,6 +82,13 @@ class FusedLoop:
             prio = cs.priority if cs.priority is not None else CONTROLLERS[cs.name].default_priority
             members.append(Member(cs.name, prio, float(cs.weight), float(cs.strength)))
         self._names = [c.name for c in self._ctrls]
+        # the situation for context-aware laws (docs/fusion.md §4.1), built only if one is used
+        self._context: ContextTracker | None = (
+            ContextTracker(self.ring)
+            if any(cs.enabled and getattr(LAWS.get(cs.law.name), "context", False)
+                   for cs in spec.controllers)
+            else None
+        )
         self._method = spec.method
         self._fuser: Fuser = METHODS[spec.method].build(spec, tuple(members))
         # the last stage before the wire (docs/safety.md); off only explicitly
@@ -131,6 +140,8 @@ class FusedLoop:
             s.reset()
         for c in self._ctrls:
             c.reset()
+        if self._context is not None:
+            self._context.reset()
         self._sent_prev = Twist(0.0, 0.0)
         if self.safety is not None:
             self.safety.reset()
@@ -140,6 +151,8 @@ class FusedLoop:
         t_start = self.timer()
         missed, dt = self._sip_gap(state)
         obs = collect(self.sources, state)
+        if self._context is not None:
+            obs = obs._replace(context=self._context.update(state, obs, self._goal))
         props: list[Proposal] = [c.propose(state, obs) for c in self._ctrls]
         fused, strengths = self._fuser.fuse(props, dt)
         cmd, active, reached, safety_rec = self._command(fused.u, fused.info, obs, state)

@@ -4,6 +4,7 @@ table of docs/missions.md generated from the field tables (:func:`reference_rows
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -53,7 +54,7 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         entry["strength"] = _out(c.strength)
         entry["covariance"] = {"law": c.law.name} | {
             p.name: _out(c.law.params.get(p.name, p.default)) for p in LAWS[c.law.name].params
-        }
+        } | {k: copy.deepcopy(v) for k, v in c.law.data.items()}
         ctrls[c.name] = entry
     out: dict[str, Any] = {"mission": m.name, "robot": _section_data(m.robot, ROBOT_FIELDS)}
     if m.world is not None:

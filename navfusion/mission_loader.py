@@ -32,6 +32,7 @@ from typing import Any
 
 from navfusion.controllers import CONTROLLERS
 from navfusion.fields import Field, closest, describe
+from navfusion.laws import LAWS
 from navfusion.mission import (
     GOAL_FIELDS,
     MISSION_LIMIT_FIELDS,
@@ -159,8 +160,13 @@ def _controller(
         if cov is None:
             return None
         lname = cov.get("law", law.name)
-        params = {k: v for k, v in cov.items() if k != "law"}
-        law = LawSpec(lname, {**law.params, **params} if lname == law.name else params)
+        info = LAWS.get(lname) if isinstance(lname, str) else None
+        data_keys = info.data_keys if info is not None else ()
+        params = {k: v for k, v in cov.items() if k != "law" and k not in data_keys}
+        data = {k: v for k, v in cov.items() if k in data_keys}
+        same = lname == law.name
+        law = LawSpec(lname, {**law.params, **params} if same else params,
+                      {**law.data, **data} if same else data)
     gains = {**base.gains, **{k: v for k, v in m.items() if k not in _CONTROLLER_KEYS}}
     other = {k: m[k] for k in _CONTROLLER_KEYS[1:] if k in m}
     return replace(base, law=law, gains=gains, **other)

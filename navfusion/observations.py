@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 from p2dx.state import RobotState
 
 if TYPE_CHECKING:
+    from navfusion.context import LawContext
     from navfusion.sonar import SonarObservation
 
 Pose2 = tuple[float, float, float]
@@ -82,11 +83,15 @@ class Observations(NamedTuple):
         items: source name -> its observation (a source with none yet is absent).
         sonar: ``items["sonar"]``, the sonar ring's observation, or None (every controller
             and the limiter read it: kept at hand).
+        context: the situation context-aware covariance laws read
+            (:class:`navfusion.context.LawContext`), built by the loop from this bundle and the
+            goal; None when no law of the loop asks for it.
     """
 
     t: float
     items: Mapping[str, Observation] = _NONE
     sonar: SonarObservation | None = None
+    context: LawContext | None = None
 
     def get(self, source: str) -> Observation | None:
         """The observation of ``source``, or None."""

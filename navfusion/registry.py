@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Generic, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
 from navfusion.fields import Param
 
@@ -53,9 +53,10 @@ class Registry(dict[str, R], Generic[R]):
         del self[name]
 
 
-LawFn = Callable[[float | None, float | None, float | None], tuple[float, float]]
-"""A bound covariance law: ``(distance m | None, var_v (m/s)^2 | None, var_omega (rad/s)^2 | None)
--> (Iv (m/s)^-2, Iw (rad/s)^-2)``; see :mod:`navfusion.laws`."""
+LawFn = Callable[..., tuple[float, float]]
+"""A bound covariance law: ``(distance m | None, var_v (m/s)^2 | None, var_omega (rad/s)^2 | None
+[, ctx: LawContext | None]) -> (Iv (m/s)^-2, Iw (rad/s)^-2)``; see :mod:`navfusion.laws`.
+:func:`navfusion.laws.make_law` always returns one that takes the optional fourth argument."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,13 +69,22 @@ class LawInfo:
         factory: resolved parameter values (every name of ``params``) -> the bound law.
         check: optional cross-parameter check on the resolved values: None if they are
             consistent, else (parameter name, message) for the validator to report.
+        context: True if the law reads the cycle's :class:`~navfusion.context.LawContext` (its
+            fourth argument): the loop then builds one every cycle.
+        data_keys: the law's non-numeric settings in a mission file (the fuzzy law's
+            ``rules`` and ``terms``), kept in :attr:`~navfusion.spec.LawSpec.data`.
+        check_data: checks those settings: a list of (path below the law's ``covariance``
+            key, message), empty when they are valid.
     """
 
     name: str
     doc: str
     params: tuple[Param, ...]
-    factory: Callable[[Mapping[str, float]], LawFn] | None = None
+    factory: Callable[[Mapping[str, Any]], LawFn] | None = None
     check: Callable[[Mapping[str, float]], tuple[str, str] | None] | None = None
+    context: bool = False
+    data_keys: tuple[str, ...] = ()
+    check_data: Callable[[Mapping[str, Any]], list[tuple[tuple[Any, ...], str]]] | None = None
 
     def param(self, name: str) -> Param:
         """The parameter called ``name`` (KeyError if unknown)."""

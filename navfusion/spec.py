@@ -10,6 +10,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 from navfusion.fields import Field, Param
 
@@ -18,10 +19,13 @@ _EMPTY: Mapping[str, float] = MappingProxyType({})
 
 @dataclass(frozen=True, slots=True)
 class LawSpec:
-    """Which covariance law a controller uses, and its parameter values (missing = default)."""
+    """Which covariance law a controller uses, its parameter values (missing = default) and,
+    for a law that has some (``LawInfo.data_keys``), its non-numeric settings as plain YAML
+    data (the fuzzy law's ``rules`` and ``terms``; never executed)."""
 
     name: str
     params: Mapping[str, float] = field(default_factory=lambda: _EMPTY)
+    data: Mapping[str, Any] = field(default_factory=lambda: _EMPTY)
 
 
 @dataclass(frozen=True, slots=True)

@@ -115,6 +115,13 @@ def validate_spec(spec: FusionSpec) -> list[Problem]:
                 bad((*cov, k), p.check(v) if p else _unknown(
                     "parameter", k, list(known), "parameters", f" of law {law.name!r}"
                 ))
+            for k in c.law.data:
+                if k not in law.data_keys:
+                    bad((*cov, k), _unknown("parameter", k, list(known), "parameters",
+                                            f" of law {law.name!r}"))
+            if law.check_data is not None and c.law.data:
+                for sub, message in law.check_data(c.law.data):
+                    bad((*cov, *sub), message)
             if law.check is not None and len(out) == n_before:
                 found = law.check(resolved(law.params, c.law.params))
                 if found is not None:

@@ -258,7 +258,7 @@ class CorridorController:
         ring = SonarRing.from_params(params)
         self.geom = CorridorGeometry.from_ring(ring)
         self.sides = ring.side_pairs
-        self.law = make_law(spec.law)
+        self.law = make_law(spec.law, self.name)
         self.i_ref = (1.0 / g["strength_sigma_v"] ** 2, 1.0 / g["strength_sigma_w"] ** 2)
 
     def propose(self, state: RobotState, obs: Observations) -> Proposal:
@@ -288,7 +288,7 @@ class CorridorController:
         v = state.v if state.v > 0.0 else 0.0
         omega = corridor_law(est.x_t, est.th_t, v, g["k_theta"], g["k_x"])
         var_omega = g["k_theta"] ** 2 * est.var_th + (g["k_x"] * v) ** 2 * est.var_x
-        info_v, info_omega = self.law(min(est.d_left, est.d_right), None, var_omega)
+        info_v, info_omega = self.law(min(est.d_left, est.d_right), None, var_omega, obs.context)
         return Proposal(
             g["v_cruise"], omega, info_v, info_omega, {"x_t": est.x_t, "th_t": est.th_t},
             confidence(info_v, self.i_ref[0]), confidence(info_omega, self.i_ref[1]),
@@ -307,7 +307,7 @@ INFO = ControllerInfo(
     "sonar corridor centering (Carelli & Freire), side sonars 0/15 and 7/8, Lyapunov law",
     GAINS,
     default_law="estimator",
-    allowed_laws=("estimator", "constant"),
+    allowed_laws=("estimator", "constant", "goal_aware", "fuzzy"),
     default_priority=2,
     factory=_build,
 )

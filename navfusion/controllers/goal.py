@@ -69,7 +69,7 @@ class GoalController:
     def __init__(self, spec: ControllerSpec, goal_xy: tuple[float, float], tolerance_m: float):
         g = resolved(GAINS, spec.gains)
         self.v_max, self.k_w, self.rho0 = g["v_max"], g["k_w"], g["rho0"]
-        self.law = make_law(spec.law)
+        self.law = make_law(spec.law, self.name)
         self.goal = (float(goal_xy[0]), float(goal_xy[1]))
         self.tolerance = float(tolerance_m)
 
@@ -83,7 +83,7 @@ class GoalController:
             state.x, state.y, state.theta, self.goal[0], self.goal[1],
             self.v_max, self.k_w, self.rho0, self.tolerance,
         )
-        info_v, info_omega = self.law(rho, None, None)
+        info_v, info_omega = self.law(rho, None, None, obs.context)
         return Proposal(v, omega, info_v, info_omega, {"rho": rho, "alpha": alpha})
 
     def reset(self) -> None:
@@ -99,7 +99,7 @@ INFO = ControllerInfo(
     "point-to-point position controller (Secchi/Carelli), tanh saturation, no reversing",
     GAINS,
     default_law="constant",
-    allowed_laws=("constant",),
+    allowed_laws=("constant", "goal_bearing", "fuzzy"),
     default_priority=1,
     factory=_build,
 )

@@ -1,0 +1,134 @@
+"""Builds the per-cycle :class:`~navfusion.context.LawContext` (docs/fusion.md §4.1).
+
+One :class:`ContextTracker` per loop; :meth:`ContextTracker.update` is called once per cycle
+with the state, the observation bundle and the current goal. It keeps the little memory the
+context needs (the goal-distance history for ``progress_m_s``, the corridor confidence's
+average) and forgets it on :meth:`reset` and, for progress, on a goal change.
+
+The corridor part re-runs the corridor controller's estimator
+(:func:`navfusion.controllers.corridor.estimate_corridor`) with its default gates: the context
+describes the corridor as the default controller would see it, whatever gains a mission gives
+the controller itself.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+from navfusion.context import LawContext
+from navfusion.controllers.corridor import GAINS as CORRIDOR_GAINS
+from navfusion.controllers.corridor import CorridorGeometry, estimate_corridor
+from navfusion.observations import Observations
+from navfusion.sonar import SonarRing
+from navfusion.spec import resolved
+from p2dx.conventions import wrap_angle
+from p2dx.state import RobotState
+
+PROGRESS_WINDOW_S = 5.0
+"""Window (s) over which ``progress_m_s`` is the goal distance's rate of decrease."""
+
+CORRIDOR_TAU_S = 1.0
+"""Time constant (s) of the corridor confidence's exponential average."""
+
+SIDE_MIN_RAD = math.radians(35.0)
+SIDE_MAX_RAD = math.radians(100.0)
+"""A transducer forward of the axle whose heading's magnitude lies in [35, 100] deg belongs to
+a side sector."""
+
+
+def sectors(ring: SonarRing) -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]:
+    """(front, left, right) transducer numbers: the limiter's forward cone, then those forward
+    of the axle looking 35..100 deg to the left and to the right (on a Pioneer ring: (2..5),
+    (0, 1), (6, 7))."""
+    front = tuple(ring.limit_front)
+    fwd = [(i, m.heading_rad) for i, m in enumerate(ring.mounts) if m.x_m > 0.0 and i not in front]
+    left = tuple(i for i, h in fwd if SIDE_MIN_RAD <= h <= SIDE_MAX_RAD)
+    right = tuple(i for i, h in fwd if -SIDE_MAX_RAD <= h <= -SIDE_MIN_RAD)
+    return front, left, right
+
+
+def _nearest(ranges: tuple[float | None, ...], idx: tuple[int, ...]) -> float:
+    best = math.inf
+    n = len(ranges)
+    for i in idx:
+        r = ranges[i] if i < n else None
+        if r is not None and r < best:
+            best = r
+    return best
+
+
+class ContextTracker:
+    """The context's memory and its per-cycle computation for one robot ring."""
+
+    def __init__(self, ring: SonarRing) -> None:
+        self.front, self.left, self.right = sectors(ring)
+        self.sides = ring.side_pairs
+        self.geom = CorridorGeometry.from_ring(ring) if ring.side_pairs is not None else None
+        self.g = resolved(CORRIDOR_GAINS, {})
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the progress history and the corridor average."""
+        self._hist: deque[tuple[float, float]] = deque()
+        self._goal: tuple[float, float] | None = None
+        self._corr = 0.0
+        self._t_last: float | None = None
+
+    def _corridor(self, state: RobotState, obs: Observations) -> tuple[bool, float, float]:
+        """(seen, x_t m, th_t rad) of the corridor estimate this cycle."""
+        sonar = obs.sonar
+        if sonar is None or self.sides is None or self.geom is None:
+            return False, 0.0, 0.0
+        g = self.g
+        ages = []
+        for i in self.sides:
+            ts = sonar.times[i]
+            a = 0.0 if ts is None else sonar.now - ts
+            if a > g["max_age"]:
+                return False, 0.0, 0.0
+            ages.append(a if a > 0.0 else 0.0)
+        r = sonar.fresh
+        s = self.sides
+        est = estimate_corridor(
+            r[s[0]], r[s[1]], r[s[2]], r[s[3]], self.geom, g["max_side_range"],
+            g["max_heading"], g["max_disagree"], g["sigma_r0"], g["sigma_r_rel"],
+            ages=ages, v=state.v, omega=state.omega, sigma_t=g["sigma_t"],
+        )
+        if est is None:
+            return False, 0.0, 0.0
+        return True, est.x_t, est.th_t
+
+    def update(
+        self, state: RobotState, obs: Observations, goal: tuple[float, float]
+    ) -> LawContext:
+        """This cycle's context for ``state`` (odometry, m and rad), ``obs`` and ``goal`` (m)."""
+        dx, dy = goal[0] - state.x, goal[1] - state.y
+        rho = math.hypot(dx, dy)
+        alpha = wrap_angle(math.atan2(dy, dx) - state.theta) if rho > 0.0 else 0.0
+        t = state.t
+        if goal != self._goal:
+            self._goal = goal
+            self._hist.clear()
+        hist = self._hist
+        hist.append((t, rho))
+        while len(hist) > 1 and t - hist[1][0] >= PROGRESS_WINDOW_S:
+            hist.popleft()
+        t0, rho0 = hist[0]
+        progress = (rho0 - rho) / (t - t0) if t - t0 >= PROGRESS_WINDOW_S else math.nan
+
+        seen, x_t, th_t = self._corridor(state, obs)
+        dt = 0.0 if self._t_last is None else max(0.0, t - self._t_last)
+        self._t_last = t
+        k = 1.0 - math.exp(-dt / CORRIDOR_TAU_S) if dt > 0.0 else 0.0
+        self._corr += k * ((1.0 if seen else 0.0) - self._corr)
+        # the goal's lateral position from the centre line: the robot's offset plus the
+        # goal's displacement across the corridor axis (axis at -th_t in the robot frame)
+        offset = x_t + rho * math.sin(alpha + th_t) if seen else math.nan
+
+        sonar = obs.sonar
+        ranges = sonar.fresh if sonar is not None else ()
+        return LawContext(
+            rho, alpha, _nearest(ranges, self.front), _nearest(ranges, self.left),
+            _nearest(ranges, self.right), self._corr, offset, progress,
+        )
