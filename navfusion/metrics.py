@@ -24,6 +24,9 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
   difference of v, each difference divided by its own Δt (midpoint times for the second),
   Δt floored at half a SIP cycle (:data:`MIN_DT_S`).
 * ``aol_rad_m``: angle over length, Σ abs(wrapped Δθ) / path length (rad/m).
+* ``failure``, ``failure_detail``: why a run that did not reach its goal failed (``trapped``,
+  ``oscillating``, ``blocked_door``, ``safety_stop``, ``timeout``, ``collision``, ...) and the
+  numbers behind it, from :func:`navfusion.diagnose.diagnose`; None for a reached goal.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ SUMMARY_KEYS = (
     "clearance_source", "collisions", "rms_angular_accel_rad_s2", "rms_linear_accel_m_s2",
     "rms_linear_jerk_m_s3", "aol_rad_m", "mean_speed_m_s", "final_distance_to_goal_m", "cycles",
     "missed_sips", "overruns", "safety", "safety_interventions", "safety_no_admissible",
+    "failure", "failure_detail",
 )
 
 
@@ -205,6 +209,9 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     if safety_state is None and any(r is not None for r in safety_recs):
         safety_state = "on"
     n_wp_reached = len({e.get("index") for e in reached})
+    from navfusion.diagnose import diagnose  # it uses this module's figures
+
+    why = diagnose([header, *cycles, *events]) if outcome != "goal_reached" else None
 
     return {
         "outcome": outcome,
@@ -232,6 +239,8 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "safety": safety_state,
         "safety_interventions": sum(1 for r in safety_recs if r and r.get("changed")),
         "safety_no_admissible": sum(1 for r in safety_recs if r and not r.get("admissible", True)),
+        "failure": why.reason if why else None,
+        "failure_detail": why.detail if why else None,
     }
 
 
@@ -272,6 +281,8 @@ def format_summary(s: dict[str, Any]) -> str:
     out = [f"outcome:          {s['outcome']}"]
     if s.get("reason") and s["outcome"] != "goal_reached":
         out[-1] += f" ({s['reason']})" if s["reason"] != s["outcome"] else ""
+    if s.get("failure"):
+        out.append(f"why:              {s['failure']}: {s.get('failure_detail') or ''}".rstrip())
     out += [
         f"fusion method:    {s.get('method') or '-'}",
         f"waypoints:        {s.get('waypoints_reached', 0)}/{s.get('waypoints', 0)} reached",

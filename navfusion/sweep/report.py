@@ -80,6 +80,25 @@ def outcome_counts(rows: Sequence[dict[str, Any]]) -> list[str]:
     return out
 
 
+def reason_counts(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """Markdown lines: why the runs that missed their goal failed (the ``reason`` column,
+    :mod:`navfusion.diagnose`), per (preset, variant, method) and family; [] if none failed."""
+    failed = [r for r in rows if r["outcome"] != "goal_reached"]
+    if not failed:
+        return []
+    reasons = sorted({r.get("reason") or r["outcome"] for r in failed})
+    keys = sorted({(r["preset"], r["variant"], r["method"], r["family"]) for r in failed})
+    out = ["| preset | laws | method | family | " + " | ".join(reasons) + " |",
+           "|---|---|---|---|" + "|".join("---" for _ in reasons) + "|"]
+    for p, v, m, fam in keys:
+        sel = [r for r in failed if (r["preset"], r["variant"], r["method"], r["family"])
+               == (p, v, m, fam)]
+        out.append(f"| {p} | {v} | {m} | {fam} | " + " | ".join(
+            str(sum((r.get("reason") or r["outcome"]) == x for r in sel)) for x in reasons)
+            + " |")
+    return out
+
+
 SMOOTHNESS: tuple[tuple[str, str], ...] = (
     ("rms_ang_accel_meas_rad_s2", "RMS angular acceleration, measured"),
     ("rms_ang_accel_cmd_rad_s2", "RMS angular acceleration, commanded"),
@@ -142,6 +161,10 @@ def write_results_md(rows: Sequence[dict[str, Any]], path: str | Path, methods: 
               "runs that reached the goal). Columns: docs/sweep.md.", ""]
     lines += summary_table(rows, methods)
     lines += ["### Outcomes", "", *outcome_counts(rows), ""]
+    why = reason_counts(rows)
+    if why:
+        lines += ["### Why the failed runs failed", "", "The `reason` column "
+                  "(docs/fusion.md §14.1).", "", *why, ""]
     if "dif" in methods and "switching" in methods:
         lines += ["### dif against switching, run for run", "", *paired_comparison(rows)]
     Path(path).write_text("\n".join(lines), encoding="utf-8")

@@ -3,7 +3,9 @@
 Only the sweep's parent process writes it. On restart the completed ids are read back and
 skipped; a torn last line (the process killed mid-write) is cut off first, so a run is either
 in the file once or will be run again. Numbers are written with 6 significant digits; an empty
-field is None (not applicable, e.g. the time ratio of a failed run).
+field is None (not applicable, e.g. the time ratio of a failed run). ``reason`` is why a run
+that did not reach its goal failed (:mod:`navfusion.diagnose`: trapped, oscillating,
+blocked_door, safety_stop, timeout, collision, ...), empty for a reached goal.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 COLUMNS: tuple[str, ...] = (
-    "run_id", "family", "world", "method", "seed", "preset", "variant", "outcome",
+    "run_id", "family", "world", "method", "seed", "preset", "variant", "outcome", "reason",
     "collisions", "time_s", "time_to_goal_s", "shortest_path_m", "time_ratio",
     "path_length_m", "path_ratio", "min_clearance_m", "min_footprint_clearance_m",
     "mean_speed_m_s", "rms_ang_accel_meas_rad_s2", "rms_ang_accel_cmd_rad_s2", "rms_jerk_m_s3",
@@ -24,7 +26,7 @@ COLUMNS: tuple[str, ...] = (
 )
 """The columns, in order (units in the names: s, m, m/s, rad/s^2, m/s^3, 1/min)."""
 
-NUMERIC = frozenset(COLUMNS[8:25]) | {"seed"}
+NUMERIC = frozenset(COLUMNS[COLUMNS.index("collisions"):COLUMNS.index("error")]) | {"seed"}
 
 
 def _fmt(v: Any) -> str:

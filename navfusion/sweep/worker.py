@@ -92,6 +92,7 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
     return {
         **_base(spec),
         "outcome": outcome,
+        "reason": None if reached else (s.get("failure") or _why(records, outcome)),
         "collisions": s["collisions"],
         "time_s": s["time_s"],
         "time_to_goal_s": s["time_to_goal_s"],
@@ -110,6 +111,13 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
         "final_distance_m": s["final_distance_to_goal_m"],
         "cycles": s["cycles"],
     }
+
+
+def _why(records: list[dict[str, Any]], outcome: str) -> str:
+    """The failure mode for a log whose summary predates ``failure`` (or a wall-capped run)."""
+    from navfusion.diagnose import diagnose
+
+    return diagnose(records).reason or outcome
 
 
 def _trace(records: list[dict[str, Any]]) -> dict[str, Any]:
