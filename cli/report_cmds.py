@@ -34,6 +34,8 @@ def laws(as_json: bool) -> None:
             law.name: {
                 "doc": law.doc,
                 "controllers": users(law.name),
+                "context": law.context,
+                "data": list(law.data_keys),
                 "params": [
                     {"name": p.name, "default": _jnum(p.default), "unit": p.unit,
                      "min": _jnum(p.min), "max": _jnum(p.max), "doc": p.doc}

@@ -238,4 +238,8 @@ def describe_laws() -> str:
     for law in LAWS.values():
         lines.append(f"{law.name}: {law.doc}")
         lines.extend(describe_params(law.params))
+        if law.context:
+            lines.append("    (reads the cycle's context: docs/fusion.md §4.1)")
+        for k in law.data_keys:
+            lines.append(f"    {k}: mission-file data (docs/fusion.md §4.3)")
     return "\n".join(lines)
