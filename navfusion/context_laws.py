@@ -50,12 +50,15 @@ def bearing_share(alpha: float, alpha_full: float, alpha_zero: float, floor: flo
 
 def _goal_bearing(p: Mapping[str, float]) -> LawFn:
     iv, iw = _info(p["sigma_v"]), _info(p["sigma_w"])
-    a_full, a_zero, floor = p["alpha_full"], p["alpha_zero"], p["floor"]
+    a_full, a_zero, floor, near = p["alpha_full"], p["alpha_zero"], p["floor"], p["near"]
 
     def law(d, var_v, var_omega, ctx: LawContext | None = None):
         if ctx is None:
             return iv, iw
-        return iv * bearing_share(ctx.goal_bearing_rad, a_full, a_zero, floor), iw
+        share = bearing_share(ctx.goal_bearing_rad, a_full, a_zero, floor)
+        # near the goal its v ~ 0 is real braking (tanh(rho/rho0) -> 0): keep it whole there
+        share += (1.0 - share) * (1.0 - fade(ctx.goal_distance_m, near, 2.0 * near))
+        return iv * share, iw
 
     return law
 
@@ -73,7 +76,8 @@ GOAL_BEARING = LawInfo(
     "bearing (rad): share 1 up to alpha_full, `floor` from alpha_zero on, a half cosine "
     "between (docs/fusion.md §4.1). Far off the heading the goal law's v is max(0, ...cos "
     "alpha) ~ 0: not a speed it wants but one it has no opinion about, so it stops braking "
-    "the others. Without a context: `constant`.",
+    "the others. Within `near` of the goal the v information stays whole (there v ~ 0 is "
+    "braking). Without a context: `constant`.",
     (
         Param("sigma_v", 0.05, "m/s", 1e-4, math.inf, "standard deviation of v with the goal "
               "ahead; inf = no opinion on v"),
@@ -84,6 +88,8 @@ GOAL_BEARING = LawInfo(
               "bearing from which only `floor` of the v information is left"),
         Param("floor", 0.0, "", 0.0, 1.0, "share of the v information kept far off the heading "
               "(0 = no opinion on v)"),
+        Param("near", 1.0, "m", 0.0, 50.0, "within this goal distance the v information stays "
+              "whole (the goal's v ~ 0 is braking there), fading to the bearing share by 2 x near"),
     ),
     factory=_goal_bearing,
     check=_goal_bearing_check,
@@ -165,9 +171,12 @@ GOAL_AWARE = LawInfo(
 
 DEFAULT_RULES: dict[str, list[dict[str, Any]]] = {
     "goal": [
+        {"if": {"goal_distance": "near"}, "then": {"v": 1.0, "w": 1.0}},
         {"if": {"goal_bearing_deg": "ahead"}, "then": {"v": 1.0, "w": 1.0}},
-        {"if": {"goal_bearing_deg": "aside"}, "then": {"v": 0.3, "w": 1.0}},
-        {"if": {"goal_bearing_deg": "behind"}, "then": {"v": 0.0, "w": 1.0}},
+        {"if": {"goal_distance": ["mid", "far"], "goal_bearing_deg": "aside"},
+         "then": {"v": 0.3, "w": 1.0}},
+        {"if": {"goal_distance": ["mid", "far"], "goal_bearing_deg": "behind"},
+         "then": {"v": 0.0, "w": 1.0}},
         {"if": {"front": "near", "progress": "stalled"}, "then": {"w": 0.3}, "weight": 0.5},
     ],
     "corridor": [

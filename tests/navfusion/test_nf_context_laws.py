@@ -139,6 +139,9 @@ def test_goal_bearing_gives_up_v_far_off_the_heading_and_keeps_omega():
     assert all(a >= b for a, b in zip(vs, vs[1:], strict=False))  # monotone
     assert law(5.0, None, None, ctx(alpha=-80 * DEG)) == (0.0, iw0)
     assert law(5.0, None, None, ctx(alpha=25 * DEG))[0] == iv0
+    # near the goal the goal's v ~ 0 is braking: its information stays whole
+    assert law(5.0, None, None, ctx(rho=0.8, alpha=170 * DEG))[0] == iv0
+    assert 0.0 < law(5.0, None, None, ctx(rho=1.5, alpha=170 * DEG))[0] < iv0
     assert bearing_share(1.0, 0.5, 1.3, 0.2) == pytest.approx(0.2 + 0.8 * (1 - (
         0.5 - 0.5 * math.cos(math.pi * 0.5 / 0.8))))
 
@@ -233,6 +236,7 @@ def test_fuzzy_law_without_rules_uses_the_controllers_built_in_rule_base():
     corr = make_law(LawSpec("fuzzy", {"sigma_v": 0.2}), "corridor")
     assert goal(5.0, None, None, ctx(alpha=0.0))[0] == pytest.approx(400.0)
     assert goal(5.0, None, None, ctx(alpha=170 * DEG))[0] == 0.0
+    assert goal(0.3, None, None, ctx(rho=0.3, alpha=170 * DEG))[0] == pytest.approx(400.0)
     # corridor: a centred far goal keeps the estimator's information, an off-centre near one
     # silences it
     assert corr(1.0, None, 0.01, ctx(rho=8.0, goal_offset_m=0.0)) == pytest.approx(
@@ -326,3 +330,14 @@ def test_off_centre_corridor_goal_is_reached_with_goal_aware(tmp_path: Path):
 def test_off_centre_corridor_goal_times_out_with_the_estimator_law(tmp_path: Path):
     result, _ = _off_centre_run(tmp_path, "estimator", 25.0)
     assert result.outcome == "timeout"
+
+
+def test_the_fuzzy_mission_reaches_its_off_centre_goal(tmp_path: Path):
+    from navfusion.sim import simulate
+
+    root = Path(__file__).resolve().parents[2]
+    m = load_mission(root / "missions" / "fuzzy.yaml", log=str(tmp_path / "fz.jsonl"), seed=0)
+    assert {c.name: c.law.name for c in m.fusion.controllers}["corridor"] == "fuzzy"
+    result = simulate(m)
+    assert result.outcome == "goal_reached"
+    assert result.summary["collisions"] == 0
