@@ -102,13 +102,16 @@ GOAL_BEARING = LawInfo(
 def corridor_share(ctx: LawContext, p: Mapping[str, float]) -> float:
     """The share of its information the corridor keeps in ``ctx``: h_near * h_off, with
     h_near = fade(goal distance; near_zero, near_full) and h_off = 1 - fade(y; offset_free,
-    offset_zero), y = abs(goal offset from the centre line) * min(1, horizon / goal distance)
-    (m): a goal off the centre line counts fully within ``horizon``, less beyond."""
+    offset_zero), y = abs(goal offset from the centre line) * (1 - fade(goal distance;
+    horizon, 2 horizon)) (m): the offset counts fully within ``horizon`` and not at all beyond
+    twice it, where a heading error of a degree already moves a goal's apparent offset by
+    more than 0.1 m."""
     rho = ctx.goal_distance_m
     h = fade(rho, p["near_zero"], p["near_full"])
     off = ctx.goal_offset_m
     if h > 0.0 and not math.isnan(off):
-        y = abs(off) * (min(1.0, p["horizon"] / rho) if rho > 0.0 else 1.0)
+        horizon = p["horizon"]
+        y = abs(off) * (1.0 - fade(rho, horizon, 2.0 * horizon))
         h *= 1.0 - fade(y, p["offset_free"], p["offset_zero"])
     return h
 
@@ -144,8 +147,8 @@ GOAL_AWARE = LawInfo(
     "goal_aware",
     "Corridor controller: the `estimator` law times a share h in [0, 1] that fades as the goal "
     "comes near (0 within near_zero, 1 beyond near_full) and when the goal lies off the centre "
-    "line (1 up to offset_free, 0 from offset_zero; the offset counts fully within `horizon`, "
-    "proportionally less beyond) (docs/fusion.md §4.2). Without a context: `estimator`.",
+    "line (1 up to offset_free, 0 from offset_zero; the offset counts fully within `horizon` "
+    "and not at all beyond twice it) (docs/fusion.md §4.2). Without a context: `estimator`.",
     (
         Param("sigma_v", 0.2, "m/s", 1e-4, math.inf, "standard deviation of the v proposal"),
         Param("sigma_w_floor", 0.05, "rad/s", 0.0, 10.0,
@@ -160,7 +163,7 @@ GOAL_AWARE = LawInfo(
         Param("offset_zero", 0.4, "m", 0.01, 10.0, "goal offset from the centre line at which "
               "it is silent"),
         Param("horizon", 4.0, "m", 0.1, 100.0, "goal distance within which the goal's offset "
-              "counts fully"),
+              "counts fully (beyond 2 x horizon not at all)"),
     ),
     factory=_goal_aware,
     check=_goal_aware_check,

@@ -31,6 +31,14 @@ PROGRESS_WINDOW_S = 5.0
 CORRIDOR_TAU_S = 1.0
 """Time constant (s) of the corridor confidence's exponential average."""
 
+LINE_TAU_S = 2.0
+"""Time constant (s) of the centre line's average in the odometry frame (its direction and
+lateral position): one estimate's heading error (~0.06 rad with 1 cm sonar noise) times a goal
+distance of several metres would otherwise swamp the goal's offset."""
+
+LINE_GAP_S = 2.0
+"""Without a corridor estimate for this long (s) the centre line is forgotten."""
+
 SIDE_MIN_RAD = math.radians(35.0)
 SIDE_MAX_RAD = math.radians(100.0)
 """A transducer forward of the axle whose heading's magnitude lies in [35, 100] deg belongs to
@@ -74,6 +82,8 @@ class ContextTracker:
         self._goal: tuple[float, float] | None = None
         self._corr = 0.0
         self._t_last: float | None = None
+        self._line: list[float] | None = None  # cos, sin of the axis direction; lateral offset
+        self._t_seen = -math.inf
 
     def _corridor(self, state: RobotState, obs: Observations) -> tuple[bool, float, float]:
         """(seen, x_t m, th_t rad) of the corridor estimate this cycle."""
@@ -99,6 +109,36 @@ class ContextTracker:
             return False, 0.0, 0.0
         return True, est.x_t, est.th_t
 
+    def _goal_offset(self, state: RobotState, goal: tuple[float, float], t: float, dt: float,
+                     seen: bool, x_t: float, th_t: float) -> float:
+        """The goal's lateral distance from the centre line (m, + left of the axis), the line
+        averaged in the odometry frame (:data:`LINE_TAU_S`); nan without a recent corridor."""
+        if seen:
+            psi = state.theta - th_t  # the axis direction in the odometry frame
+            c, s = math.cos(psi), math.sin(psi)
+            if self._line is None or t - self._t_seen > LINE_GAP_S:
+                self._line = [c, s, 0.0]
+                k_line = 1.0
+            else:
+                k_line = 1.0 - math.exp(-dt / LINE_TAU_S)
+                ln = self._line
+                if ln[0] * c + ln[1] * s < 0.0:  # the same axis seen facing the other way
+                    c, s = -c, -s
+                ln[0] += k_line * (c - ln[0])
+                ln[1] += k_line * (s - ln[1])
+            ln = self._line
+            norm = math.hypot(ln[0], ln[1]) or 1.0
+            ln[0], ln[1] = ln[0] / norm, ln[1] / norm
+            # the centre line's lateral position along the averaged normal n = (-sin, cos):
+            # the robot's minus its offset x_t from the line
+            lat = -ln[1] * state.x + ln[0] * state.y - x_t
+            ln[2] = lat if k_line >= 1.0 else ln[2] + k_line * (lat - ln[2])
+            self._t_seen = t
+        if self._line is None or t - self._t_seen > LINE_GAP_S:
+            return math.nan
+        ln = self._line
+        return -ln[1] * goal[0] + ln[0] * goal[1] - ln[2]
+
     def update(
         self, state: RobotState, obs: Observations, goal: tuple[float, float]
     ) -> LawContext:
@@ -122,9 +162,7 @@ class ContextTracker:
         self._t_last = t
         k = 1.0 - math.exp(-dt / CORRIDOR_TAU_S) if dt > 0.0 else 0.0
         self._corr += k * ((1.0 if seen else 0.0) - self._corr)
-        # the goal's lateral position from the centre line: the robot's offset plus the
-        # goal's displacement across the corridor axis (axis at -th_t in the robot frame)
-        offset = x_t + rho * math.sin(alpha + th_t) if seen else math.nan
+        offset = self._goal_offset(state, goal, t, dt, seen, x_t, th_t)
 
         sonar = obs.sonar
         ranges = sonar.fresh if sonar is not None else ()

@@ -157,8 +157,9 @@ def test_goal_aware_fades_near_the_goal_and_for_an_off_centre_goal():
     assert 0.0 < corridor_share(ctx(rho=1.0, goal_offset_m=0.0), P_AWARE) < 1.0
     # the goal, 0.5 m off the line 4 m ahead: silent
     assert corridor_share(ctx(rho=4.0, goal_offset_m=0.5), P_AWARE) == 0.0
-    # the same offset 20 m away counts as 0.1 m: centring goes on
-    assert corridor_share(ctx(rho=20.0, goal_offset_m=-0.5), P_AWARE) == 1.0
+    # the same offset beyond twice the horizon does not count: centring goes on
+    assert corridor_share(ctx(rho=8.0, goal_offset_m=-0.5), P_AWARE) == 1.0
+    assert 0.0 < corridor_share(ctx(rho=6.0, goal_offset_m=-0.5), P_AWARE) < 1.0
     # no corridor estimate in the context: only nearness fades it
     assert corridor_share(ctx(rho=5.0), P_AWARE) == 1.0
 
