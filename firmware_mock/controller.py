@@ -245,6 +245,15 @@ class MockRobot:
         self.uart.discard(self.now)  # bytes meant for the old socket never reach the new one
         self._reset_connection()
         self.session_ended = False
+        self.new_parser()
+
+    def new_parser(self) -> None:
+        """Forget the partial packet the last client left in the command parser.
+
+        A new connection (a TCP client, a pty reopened after a silence) starts its byte stream
+        afresh; without this a client that left ``FA FB`` pairs behind would hold the next
+        client's handshake inside a bogus 250-byte candidate for many stale-partial timeouts.
+        The robot's state (open, pose) is kept, as a serial-to-TCP bridge keeps it."""
         self.framer = Framer(stale_after_s=0.5)
 
     # ------------------------------------------------------------------ input

@@ -2,7 +2,8 @@
 
 Both run the robot on :func:`time.monotonic` in the calling thread until ``stop`` is set.
 Events (``on_event(kind, detail)``) report where to connect, clients, sessions:
-``listening``, ``connect``, ``disconnect``, ``open``, ``close``.
+``listening``, ``connect``, ``disconnect``, ``open``, ``close``, ``refused`` (a second TCP
+client turned away).
 """
 
 from __future__ import annotations
@@ -125,6 +126,7 @@ class PtyEndpoint:
                 if data:
                     if not active:
                         active = True
+                        self.robot.new_parser()  # a new client's bytes: nothing of the last
                         on_event("connect", self.path)
                     last_rx = clk.now()
                     self.robot.receive(garble(data) if self._mismatch() else data)
@@ -241,7 +243,9 @@ class TxQueue:
 class TcpEndpoint:
     """The mock on a TCP port, one client at a time (MobileSim / serial-bridge style).
 
-    A second client waits in the listen backlog and is served when the first leaves. With
+    A second client while one is served is refused: its connection is accepted and closed at
+    once (a ``refused`` event, ``clients_refused``), so it fails fast with "closed by the other
+    end" instead of waiting unanswered in the backlog. With
     the mobilesim profile every connection is a new session (CLOSE ends it); with p2os the
     robot keeps its state across connections, like a robot behind a serial-to-TCP bridge.
     While no client is connected the robot's output is discarded (counted in
@@ -274,6 +278,8 @@ class TcpEndpoint:
         self._tx = TxQueue(tx_limit_bytes)
         self.bytes_discarded = 0
         """Robot output thrown away because no client was connected (bytes)."""
+        self.clients_refused = 0
+        """Clients turned away (connection closed at once) because another one was served."""
 
     @property
     def packets_dropped(self) -> int:
@@ -301,6 +307,8 @@ class TcpEndpoint:
             on_event("connect", peer)
             if self.robot.profile.close_ends_session:
                 self.robot.new_session()
+            else:
+                self.robot.new_parser()  # the robot keeps its state, the stream starts afresh
             clk.advance()
             self._discard_output()
             reason = self._session(conn, stop, clk, on_event)
@@ -328,8 +336,11 @@ class TcpEndpoint:
         tx = self._tx
         tx.clear()
         while not stop.is_set():
-            r, w, _ = select.select([conn], [conn] if tx.buf else [], [], clk.wait_s())
+            r, w, _ = select.select([conn, self.sock], [conn] if tx.buf else [], [], clk.wait_s())
             clk.advance()
+            if self.sock in r:
+                self._refuse(on_event)
+                r = [s for s in r if s is not self.sock]
             if r:
                 try:
                     data = conn.recv(4096)
@@ -361,6 +372,18 @@ class TcpEndpoint:
                 robot.link_down = False
                 return "disconnect fault"
         return "stopped"
+
+    def _refuse(self, on_event: EventFn) -> None:
+        """A second client while one is served: accept and close it at once (counted), so it
+        learns it is refused instead of waiting silently in the backlog."""
+        try:
+            extra, addr = self.sock.accept()
+        except OSError:
+            return
+        self.clients_refused += 1
+        with contextlib.suppress(OSError):
+            extra.close()
+        on_event("refused", f"{addr[0]}:{addr[1]} (one client at a time; another is connected)")
 
     def _flush(self, conn: socket.socket, timeout_s: float = 0.5) -> None:
         """Send what is still queued before closing (bounded by ``timeout_s``)."""

@@ -325,6 +325,13 @@ def _closed_error(io: LinkIO, pc: _PeerClosed, after_close: bool) -> SyncError:
             f"the robot on {io.transport.description} closed the link on CLOSE "
             f"(MobileSim does this) during {pc.stage}; reconnect needed (no reopen given)",
         )
+    if not io.bytes_in:
+        return SyncError(
+            pc.stage,
+            f"link closed by the other end during {pc.stage} before a byte arrived from "
+            f"{io.transport.description}: another client may be connected (the mock and "
+            "MobileSim serve one client at a time), or the server refused the connection",
+        )
     return SyncError(pc.stage, f"link closed by the other end during {pc.stage}: {pc.exc}")
 
 
