@@ -43,6 +43,17 @@ PULSE = encode_command(Cmd.PULSE)
 
 _HINT = "is the robot on, and the cable in the HOST port?"
 
+OPEN_RETRY_S = 0.3
+"""OPEN is re-sent this often (s, three SIP cycles) until the first SIP arrives, within the
+OPEN deadline: one corrupted OPEN must not fail the connection."""
+
+ECHOES_TO_GIVE_UP = 2
+"""SYNC2 attempts answered only by our own SYNC2 (an empty type-2 packet: a real robot always
+sends its identity) before the handshake says the port echoes (a loopback plug, ``loop://``,
+an echoing modem)."""
+
+ECHO_MESSAGE = "the port echoes what we send (loopback?)"
+
 
 @dataclass
 class HandshakeResult:
@@ -162,6 +173,10 @@ class _SyncState:
     reopens: int = 0
     dislodge_opens: int = 0
     recovered: int = 0
+    echoes: int = 0
+    """SYNC2 attempts that heard our own SYNC2 back."""
+    restarts: int = 0
+    """Restarts at SYNC0 after an unexpected reply (bounded by ``tries``)."""
 
 
 def _handshake(
@@ -234,18 +249,27 @@ def _handshake(
         params.name,
     )
 
-    # OPEN, then CONFIG (re-requested every 200 ms).
+    # OPEN, then CONFIG (re-requested every 200 ms). A robot not yet open ignores CONFIG, and
+    # one corrupted OPEN would leave it so: OPEN is re-sent every OPEN_RETRY_S until the first
+    # SIP shows the robot open (a repeat to an open robot is harmless, it acts as a PULSE),
+    # all within the same deadline.
     _write(io, OPEN_1, "OPEN")
+    opens = 1
     early: list[Packet] = []
     config: Config | None = None
     t_open = clock.now()
     deadline = t_open + config_timeout_s
     next_req = t_open
+    next_open = t_open + OPEN_RETRY_S
     while clock.now() < deadline and config is None:
+        if not early and clock.now() >= next_open:
+            _write(io, OPEN_1, "OPEN")
+            opens += 1
+            next_open = clock.now() + OPEN_RETRY_S
         if clock.now() >= next_req:
             _write(io, CONFIG_1, "CONFIG")
             next_req = clock.now() + 0.2
-        pkts = _read(io, min(next_req, deadline), "CONFIG")
+        pkts = _read(io, min(next_req, next_open if not early else deadline, deadline), "CONFIG")
         for p in pkts:
             if p.type == 0x20 and config is None:
                 config = decode_config(p)
@@ -259,14 +283,21 @@ def _handshake(
     if not any(p.type in SIP_TYPES for p in early):
         first_deadline = t_open + max(open_timeout_s, config_timeout_s)
         while clock.now() < first_deadline and not early:
-            early.extend(p for p in _read(io, first_deadline, "OPEN") if p.type in SIP_TYPES)
+            if clock.now() >= next_open:
+                _write(io, OPEN_1, "OPEN")
+                opens += 1
+                next_open = clock.now() + OPEN_RETRY_S
+            stop_at = min(first_deadline, next_open)
+            early.extend(p for p in _read(io, stop_at, "OPEN") if p.type in SIP_TYPES)
         if not early:
             raise SyncError(
                 "OPEN",
                 f"robot answered SYNC2 ({identity.name!r}) but sent no SIP within "
-                f"{max(open_timeout_s, config_timeout_s):.1f} s of OPEN"
+                f"{max(open_timeout_s, config_timeout_s):.1f} s of OPEN (sent {opens} times)"
                 + (f"; heard: {io.heard_hex()}" if io.heard else ""),
             )
+    if opens > 1:
+        log.info("OPEN sent %d times before the first SIP", opens)
 
     baud = io.transport.baud
     if (
@@ -430,14 +461,31 @@ def _sync(
             st.attempts += 1
             deadline = clock.now() + timeout_s
             reply: Packet | None = None
+            echoed = False
             while reply is None and clock.now() < deadline:
                 pkts = _read(io, deadline, stage)
                 # Ignore late duplicate echoes of earlier stages (a retried SYNC answered twice).
                 pkts = [p for p in pkts if not (p.type < k and not p.payload)]
+                if k == 2:
+                    # SYNC0/1 echoes look like the robot's, but the robot answers SYNC2 with its
+                    # identity: an empty type 2 is our own packet coming back.
+                    mine = [p for p in pkts if p.type == 2 and not p.payload]
+                    if mine:
+                        echoed = True
+                        pkts = [p for p in pkts if p not in mine]
                 if pkts:
                     # A sync echo or identity is what we wait for; otherwise the first packet.
                     want = [p for p in pkts if p.type == k]
                     reply = want[0] if want else pkts[0]
+            if reply is None and echoed:
+                st.echoes += 1
+                if st.echoes >= ECHOES_TO_GIVE_UP:
+                    raise SyncError(
+                        stage,
+                        f"{ECHO_MESSAGE}: {io.transport.description} sent our SYNC packets "
+                        f"back unchanged and no robot answered SYNC2 ({st.echoes} tries); "
+                        "is it a loopback plug, or a radio modem in echo mode?",
+                    )
             if reply is None:
                 misses += 1
                 st.silent += 1
@@ -486,7 +534,8 @@ def _sync(
             log.info("unexpected reply 0x%02X to %s; restarting at SYNC0", reply.type, stage)
             _drain(io, 0.2, stage, reopen, st)
             misses += 1
-            if misses >= tries:
+            st.restarts += 1  # misses restart with every good echo: this one does not
+            if misses >= tries or st.restarts > 2 * tries:
                 raise SyncError(
                     stage,
                     f"no valid answer to {stage} after {tries} tries "
