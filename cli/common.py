@@ -30,8 +30,26 @@ EXIT_SIGTERM = 128 + signal.SIGTERM
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+HANGUP_SIGNALS: tuple[int, ...] = tuple(
+    getattr(signal, n) for n in ("SIGHUP", "SIGQUIT") if hasattr(signal, n)
+)
+"""The terminal or SSH session closed (SIGHUP), Ctrl-\\ (SIGQUIT): handled like SIGTERM
+(exit 129, 131), unless inherited as ignored (``nohup``: the user asked to outlive the
+terminal)."""
+
+
 class Terminated(KeyboardInterrupt):
-    """Raised in the main thread by SIGTERM, so it unwinds exactly like Ctrl-C."""
+    """Raised in the main thread by SIGTERM, SIGHUP or SIGQUIT, so it unwinds exactly like
+    Ctrl-C; ``args[0]`` is the signal's name, :attr:`signum` its number."""
+
+    def __init__(self, name: str = "SIGTERM", signum: int = int(signal.SIGTERM)) -> None:
+        super().__init__(name)
+        self.signum = signum
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal number (143 SIGTERM, 129 SIGHUP, 131 SIGQUIT)."""
+        return 128 + int(self.signum)
 
 
 class Signals:
@@ -42,20 +60,24 @@ class Signals:
 
     @property
     def exit_code(self) -> int:
-        """143 after SIGTERM, else 130."""
-        return EXIT_SIGTERM if self.signum == signal.SIGTERM else EXIT_INTERRUPTED
+        """130 after SIGINT (or nothing), else 128 + the signal (143 SIGTERM, 129 SIGHUP, 131
+        SIGQUIT)."""
+        if self.signum is None or self.signum == signal.SIGINT:
+            return EXIT_INTERRUPTED
+        return 128 + int(self.signum)
 
 
 @contextlib.contextmanager
 def stop_on_signals() -> Iterator[Signals]:
-    """SIGINT and SIGTERM both unwind the command, so the code holding the robot stops and
-    closes it (a ``with Robot`` block, or the mission runner's ``finally``).
+    """SIGINT, SIGTERM, SIGHUP and SIGQUIT all unwind the command, so the code holding the
+    robot stops and closes it (a ``with Robot`` block, or the mission runner's ``finally``).
 
     The first signal raises in the main thread: ``KeyboardInterrupt("SIGINT")`` or
-    :class:`Terminated` ``("SIGTERM")``. Later ones are ignored while stopping, so a second
-    Ctrl-C cannot cut the stop-and-close short (it is bounded: the port's write timeout and a
-    2 s reader join). SIGINT is installed even if inherited as ignored (a background job): a
-    robot program must stop on it. The old handlers are restored on exit. Yields a
+    :class:`Terminated` ``("SIGTERM")`` (``"SIGHUP"``, ``"SIGQUIT"``). Later ones are ignored
+    while stopping, so a second Ctrl-C cannot cut the stop-and-close short (it is bounded: the
+    port's write timeout and a 2 s reader join). SIGINT is installed even if inherited as
+    ignored (a background job): a robot program must stop on it; SIGHUP inherited as ignored
+    (``nohup``) is left alone. The old handlers are restored on exit. Yields a
     :class:`Signals` naming the signal that fired (for the exit code).
     """
     seen = Signals()
@@ -64,13 +86,15 @@ def stop_on_signals() -> Iterator[Signals]:
         if seen.signum is not None:
             return
         seen.signum = signum
-        if signum == signal.SIGTERM:
-            raise Terminated("SIGTERM")
-        raise KeyboardInterrupt("SIGINT")
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt("SIGINT")
+        raise Terminated(signal.Signals(signum).name, signum)
 
     old: dict[int, Any] = {}
     try:
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in (signal.SIGINT, signal.SIGTERM, *HANGUP_SIGNALS):
+            if sig in HANGUP_SIGNALS and signal.getsignal(sig) is signal.SIG_IGN:
+                continue  # nohup: the user asked the command to outlive the terminal
             old[sig] = signal.signal(sig, handler)
     except ValueError:  # not in the main thread (an embedding application): leave them
         pass
@@ -83,13 +107,12 @@ def stop_on_signals() -> Iterator[Signals]:
 
 
 def exit_interrupted(exc: BaseException | None = None, signals: Signals | None = None) -> None:
-    """Report an interrupt and exit 143 for SIGTERM, 130 for SIGINT / Ctrl-C (the robot has
-    already been stopped and closed by the code that unwound)."""
+    """Report an interrupt and exit 143 for SIGTERM (129 SIGHUP, 131 SIGQUIT), 130 for SIGINT /
+    Ctrl-C (the robot has already been stopped and closed by the code that unwound)."""
     click.echo("interrupted: robot stopped", err=True)
-    term = isinstance(exc, Terminated) or (
-        signals is not None and signals.signum == signal.SIGTERM
-    )
-    sys.exit(EXIT_SIGTERM if term else EXIT_INTERRUPTED)
+    if isinstance(exc, Terminated):
+        sys.exit(exc.exit_code)
+    sys.exit(signals.exit_code if signals is not None else EXIT_INTERRUPTED)
 
 
 def fail(message: str, code: int = EXIT_RUNTIME) -> None:

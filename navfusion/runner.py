@@ -10,8 +10,8 @@ The loop body is exactly::
 Stop conditions: the last waypoint reached (``goal_reached``), the mission timeout, a stall
 longer than ``limits.stall_abort_s``, no fresh front sonar reading for ``limits.blind_abort_s``
 (``blind``; a ``blind`` event is logged when it starts), a collision (simulation), the link lost
-without a successful reconnection, Ctrl-C or SIGTERM (``interrupted``; the CLI turns SIGTERM
-into a KeyboardInterrupt), or any error. Every path out stops the robot
+without a successful reconnection, Ctrl-C, SIGTERM, SIGHUP or SIGQUIT (``interrupted``; the CLI
+turns each into a KeyboardInterrupt), or any error. Every path out stops the robot
 and closes the connection (``finally``), logs an ``aborted`` event with the reason when the goal
 was not reached, and writes the summary.
 
@@ -342,7 +342,7 @@ def run_loop(
     except _Stop as stop:
         outcome, reason = stop.outcome, stop.reason
     except KeyboardInterrupt as exc:
-        # the CLI's signal handler says which signal it was ("SIGINT", "SIGTERM")
+        # the CLI's signal handler says which signal it was ("SIGINT", "SIGTERM", "SIGHUP")
         sig = exc.args[0] if exc.args and isinstance(exc.args[0], str) else None
         outcome, reason = "interrupted", sig or "Ctrl-C"
     except LinkLost as exc:

@@ -3,11 +3,12 @@
 * :data:`LIVE` holds every open robot (weakly); at interpreter exit (``atexit``, and
   ``threading``'s shutdown hook, which runs *before* non-daemon threads are joined) each is
   closed, so a control loop on a non-daemon thread cannot keep the robot driving.
-* :class:`SigtermGuard` (one instance, :data:`SIGTERM_GUARD`): the library's SIGTERM handler,
-  reference counted by the open robots, raising ``SystemExit(143)``; a second SIGTERM sends the
-  closing packets to every robot and dies with the usual status.
-* :class:`DeferSignals`: SIGINT / SIGTERM arriving while the closing packets go out run their
-  handler once the packets are out.
+* :class:`SigtermGuard` (one instance, :data:`SIGTERM_GUARD`): the library's handler for
+  SIGTERM, SIGHUP and SIGQUIT, reference counted by the open robots, raising
+  ``SystemExit(128 + signum)``; a second one sends the closing packets to every robot and dies
+  with the usual status.
+* :class:`DeferSignals`: SIGINT / SIGTERM / SIGHUP / SIGQUIT arriving while the closing packets
+  go out run their handler once the packets are out.
 * :func:`send_final`: the closing packets, resumable, even if an interrupt lands mid-write.
 
 A guarded object needs ``close()`` and ``stop_now()`` (the closing packets, best effort, never
@@ -72,7 +73,8 @@ def stop_all_now() -> None:
 
 
 class DeferSignals:
-    """Main thread only: SIGINT / SIGTERM arriving while held run their handler at release.
+    """Main thread only: SIGINT, SIGTERM, SIGHUP or SIGQUIT arriving while held run their
+    handler at release.
 
     Used around the closing packets, so a Ctrl-C or SIGTERM cannot cut them short: the
     handler (KeyboardInterrupt, the SIGTERM SystemExit, an application's handler) runs once
@@ -89,7 +91,7 @@ class DeferSignals:
     def hold(self) -> None:
         if threading.current_thread() is not threading.main_thread():
             return
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in DEFERRED_SIGNALS:
             try:
                 h = signal.getsignal(sig)
                 if callable(h):
@@ -117,17 +119,34 @@ class DeferSignals:
 SIGTERM_EXIT = 143
 """The ``SystemExit`` code raised by the SIGTERM handler (128 + 15, as shells report it)."""
 
+GUARDED_SIGNALS: tuple[int, ...] = tuple(
+    getattr(signal, name) for name in ("SIGTERM", "SIGHUP", "SIGQUIT") if hasattr(signal, name)
+)
+"""Signals whose default action kills the process without unwinding: SIGTERM (``kill``,
+systemd), SIGHUP (the terminal or the SSH session closed), SIGQUIT (Ctrl-\\). Each would leave
+the robot driving until the firmware watchdog (MobileSim's only warns)."""
+
+DEFERRED_SIGNALS: tuple[int, ...] = (signal.SIGINT, *GUARDED_SIGNALS)
+"""Signals held while the closing packets go out (:class:`DeferSignals`)."""
+
+
+def exit_code(signum: int) -> int:
+    """The exit status a shell reports for a death by ``signum`` (128 + number)."""
+    return 128 + int(signum)
+
 
 class SigtermGuard:
-    """The library's SIGTERM handler, shared by every open Robot (reference counted).
+    """The library's handler for SIGTERM, SIGHUP and SIGQUIT (:data:`GUARDED_SIGNALS`),
+    shared by every open Robot (reference counted).
 
-    Installed only from the main thread and only over SIG_DFL (an application's or the CLI's
-    own handler always wins); restored to what was there when the last holder releases it.
-    The first SIGTERM raises ``SystemExit(143)`` (the closing packets themselves are never
-    cut short: :meth:`Robot.close` holds signals while it sends them). A second SIGTERM is
-    the "really stop" request: the closing packets are sent once more to every open robot
-    (best effort, bounded wait), SIGTERM is reset to SIG_DFL and re-raised, so the process
-    dies with the usual SIGTERM status even if a non-daemon thread is still running.
+    Installed only from the main thread and, per signal, only over SIG_DFL (an application's or
+    the CLI's own handler, or SIG_IGN as ``nohup`` sets for SIGHUP, always wins); restored to
+    what was there when the last holder releases it. The first such signal raises
+    ``SystemExit(128 + signum)`` (143, 129, 131; the closing packets themselves are never cut
+    short: :meth:`Robot.close` holds signals while it sends them). A second one is the "really
+    stop" request: the closing packets are sent once more to every open robot (best effort,
+    bounded wait), that signal is reset to SIG_DFL and re-raised, so the process dies with the
+    usual status even if a non-daemon thread is still running.
     """
 
     def __init__(self) -> None:
@@ -135,33 +154,38 @@ class SigtermGuard:
         self.holders = 0
         self.installed = False
         self.fired = False
-        self._previous: Any = None
+        self._previous: dict[int, Any] = {}
 
     def handler(self, signum: int, frame: Any) -> None:
+        name = _name(signum)
         if self.fired:
-            log.warning("second SIGTERM: sending stop/close and exiting now")
+            log.warning("second %s: sending stop/close and exiting now", name)
             stop_all_now()
             try:
-                signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                signal.signal(signum, signal.SIG_DFL)
             except (ValueError, OSError):  # pragma: no cover
                 pass
-            os.kill(os.getpid(), signal.SIGTERM)
+            os.kill(os.getpid(), signum)
             return
         self.fired = True
-        log.warning("SIGTERM: stopping and closing the robot before exit")
-        raise SystemExit(SIGTERM_EXIT)
+        log.warning("%s: stopping and closing the robot before exit", name)
+        raise SystemExit(exit_code(signum))
 
     def acquire(self) -> bool:
-        """Hold the handler (install it if possible); True if this call holds it."""
+        """Hold the handler (install it where possible); True if this call holds it."""
         if threading.current_thread() is not threading.main_thread():
             return False
         with self._lock:
             if not self.installed:
-                try:
-                    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
-                        return False
-                    self._previous = signal.signal(signal.SIGTERM, self.handler)
-                except (ValueError, OSError):  # pragma: no cover - no signals here
+                self._previous = {}
+                for sig in GUARDED_SIGNALS:
+                    try:
+                        if signal.getsignal(sig) is not signal.SIG_DFL:
+                            continue
+                        self._previous[sig] = signal.signal(sig, self.handler)
+                    except (ValueError, OSError):  # pragma: no cover - no signals here
+                        continue
+                if not self._previous:
                     return False
                 self.installed = True
                 self.fired = False
@@ -169,20 +193,29 @@ class SigtermGuard:
             return True
 
     def release(self) -> None:
-        """Drop one hold; the last one restores the previous handler (main thread only; from
-        another thread the handler stays until a later release in the main thread)."""
+        """Drop one hold; the last one restores the previous handlers (main thread only; from
+        another thread the handlers stay until a later release in the main thread)."""
         with self._lock:
             self.holders = max(0, self.holders - 1)
             if self.holders or not self.installed:
                 return
             if threading.current_thread() is not threading.main_thread():
                 return
-            try:
-                if signal.getsignal(signal.SIGTERM) == self.handler:
-                    signal.signal(signal.SIGTERM, self._previous)
-            except (ValueError, OSError, TypeError):  # pragma: no cover
-                pass
+            for sig, prev in self._previous.items():
+                try:
+                    if signal.getsignal(sig) == self.handler:
+                        signal.signal(sig, prev)
+                except (ValueError, OSError, TypeError):  # pragma: no cover
+                    pass
+            self._previous = {}
             self.installed = False
+
+
+def _name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:  # pragma: no cover
+        return f"signal {signum}"
 
 
 SIGTERM_GUARD = SigtermGuard()

@@ -5,7 +5,10 @@ from __future__ import annotations
 import pytest
 
 from firmware_mock import MockRobot, TcpEndpoint
-from tests.robot.conftest import Served
+from tests.robot.conftest import (
+    Served,
+    tcp_mock,  # noqa: F401  (the robot tests' TCP mock, re-used)
+)
 
 
 @pytest.fixture
