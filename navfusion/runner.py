@@ -17,7 +17,12 @@ was not reached, and writes the summary.
 
 Frames: the robot's odometry starts at (0, 0, 0) when the connection opens; the mission's start
 pose places that origin in the world, so ``pose`` in the log and everything the controllers see
-is odometry expressed in the world frame (start ⊕ odometry). Units: SI throughout.
+is odometry expressed in the world frame (start ⊕ odometry). A reconnect opens the robot again
+and restarts its odometry at zero: the first SIP after it is placed at the last pose seen before
+the loss (:mod:`navfusion.continuity`), a ``pose_reanchored`` event logs the bound on the motion
+nobody saw, and the mission aborts (``link_lost``) when that bound, carried to the goal, is more
+than the goal tolerance, so ``goal_reached`` is never claimed on an unknown pose. Units: SI
+throughout.
 
 Why one module of this length: every stop condition and every path out of the loop (each one
 stops the robot) is in :func:`run_loop` and its ``finally``, so that the safety review of the
@@ -35,6 +40,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from navfusion.continuity import gap_motion_s, gap_uncertainty, position_bound_at, reanchor
 from navfusion.loop import build_loop
 from navfusion.metrics import info_shares, summarize
 from navfusion.mission import Mission
@@ -51,10 +57,29 @@ EventFn = Callable[[str, float, str], None]
 TruthFn = Callable[[], dict[str, Any]]
 
 RECONNECT_WAIT_S = 10.0
-"""How long the runner waits for the client to reconnect after a link loss (s)."""
+"""How long the runner waits for the client to reconnect after a link loss (s); then the
+mission ends ``link_lost`` (docs/missions.md, docs/reliability.md)."""
 
 SIP_WAIT_S = 1.0
 """Longest wait for one SIP before checking the link again (s)."""
+
+LINK_CHECK_S = 1.0
+"""How often (s) the runner reads the link counters; new checksum errors, garbage bytes or
+unexpected packets or missed SIPs since the last look give one ``link_errors`` event
+(corruption, a short stall, an echo or a babbling device is then named in the log, at most once
+per period)."""
+
+_LINK_COUNTERS = (("checksum_errors", "corrupted packets"), ("garbage_bytes", "garbage bytes"),
+                  ("other_packets", "unexpected packets"), ("sips_missed", "SIPs missed"))
+
+
+def link_errors(before: dict[str, float], now: dict[str, float]) -> str | None:
+    """A sentence naming what the link counters (``LinkStats.as_dict()``) gained between two
+    looks, or None if nothing did."""
+    parts = [f"{int(now.get(k, 0) - before.get(k, 0))} {what}" for k, what in _LINK_COUNTERS
+             if now.get(k, 0) > before.get(k, 0)]
+    return ", ".join(parts) if parts else None
+
 
 BLIND_EVENT_CYCLES = 2
 """The ``blind`` event is logged when a blind spell (no fresh front sonar reading) reaches this
@@ -228,7 +253,13 @@ def run_loop(
     def robot_event(e: Any) -> None:  # may run in the reader thread: only queue it
         pending.append((e.kind, rel(e.t), e.detail))
 
+    t_logged = [0.0]  # the latest event time logged (the aborted event is never before it)
+    ended = [False]  # after ``aborted`` nothing more is logged as an event
+
     def log_event(kind: str, t: float, detail: str = "", **fields: Any) -> None:
+        if ended[0]:
+            return
+        t_logged[0] = max(t_logged[0], t)
         writer.event(t, kind, detail=detail, **fields)
         if on_event is not None:
             on_event(kind, t, detail)
@@ -246,6 +277,14 @@ def run_loop(
     failure: Exception | None = None
     wps = mission.waypoints
     x0, y0, th0 = mission.start.x, mission.start.y, mission.start.theta
+    t_abort = 0.0
+    last_world: RobotState | None = None  # the last pose seen (world frame), for a reconnect
+    last_cmd = (0.0, 0.0)
+    reanchor_due = False
+    pose_unc_m, heading_unc_rad = 0.0, 0.0  # accumulated over reconnects
+    stats_fn = getattr(robot, "stats", None)
+    link_seen: dict[str, float] = stats_fn().as_dict() if stats_fn is not None else {}
+    link_next = LINK_CHECK_S
     try:
         unsubscribe = robot.on_event(robot_event)
         writer.header(**header_record(mission, robot, header_extra))
@@ -268,14 +307,48 @@ def run_loop(
             except LinkLost as exc:
                 drain()
                 if not robot.wait_connected(RECONNECT_WAIT_S):
-                    raise _Stop("link_lost", str(exc)) from None
+                    raise _Stop("link_lost", f"{exc}; not reconnected within "
+                                f"{RECONNECT_WAIT_S:g} s") from None
                 drain()
                 robot.enable_motors()
+                reanchor_due = last_world is not None
                 continue
             if first:
                 t_origin[0] = raw.t
                 first = False
+            drain()  # what happened while waiting (a dead-man stop) goes before this cycle's
+            if reanchor_due and last_world is not None:
+                # the robot reset its odometry at OPEN: continue from the last pose seen
+                reanchor_due = False
+                x0, y0, th0 = reanchor((last_world.x, last_world.y, last_world.theta),
+                                       (raw.x, raw.y, raw.theta))
+                motion = gap_motion_s(getattr(robot, "deadman_s", 0.5),
+                                      getattr(robot, "link_timeout_s", 2.0),
+                                      getattr(robot, "watchdog_s", 2.0),
+                                      getattr(robot, "sip_cycle_s", 0.1))
+                lim = mission.fusion.limits
+                dp, dh = gap_uncertainty(max(abs(last_world.v), abs(last_cmd[0])),
+                                         max(abs(last_world.omega), abs(last_cmd[1])),
+                                         motion, lim.safety_decel_m_s2,
+                                         lim.safety_rot_decel_rad_s2)
+                pose_unc_m += dp
+                heading_unc_rad += dh
+                g = wps[-1]
+                ahead = math.hypot(g.x - last_world.x, g.y - last_world.y)
+                at_goal = position_bound_at(pose_unc_m, heading_unc_rad, ahead)
+                log_event("pose_reanchored", max(rel(raw.t), t_logged[0]),  # after reconnected
+                          f"odometry restarted at the reconnect: continuing from the last pose "
+                          f"seen, uncertain by up to {pose_unc_m:.2f} m and "
+                          f"{math.degrees(heading_unc_rad):.0f} deg",
+                          pose=[last_world.x, last_world.y, last_world.theta],
+                          odometry=[raw.x, raw.y, raw.theta], uncertainty_m=pose_unc_m,
+                          heading_uncertainty_rad=heading_unc_rad, at_goal_m=at_goal)
+                if at_goal > g.tolerance_m:
+                    raise _Stop("link_lost", f"pose uncertain by up to {at_goal:.2f} m at the "
+                                f"goal after the reconnect (tolerance {g.tolerance_m:g} m): "
+                                "aborted rather than claim the goal on an unknown pose")
             state = to_world(raw, x0, y0, th0)
+            last_world = state
             # waypoint switching: an intermediate waypoint counts as reached before the step
             while wp < len(wps) - 1 and loop.goal_reached(state):
                 log_event("goal_reached", rel(raw.t), f"waypoint {wp + 1} of {len(wps)}",
@@ -285,6 +358,7 @@ def run_loop(
             rec = loop.step(state)
             t = rec.t
             robot.set_velocity(*rec.cmd)
+            last_cmd = (rec.cmd.v, rec.cmd.omega)
             extra: dict[str, Any] = {"waypoint": wp}
             tr = truth() if truth is not None else None
             if tr is not None:
@@ -292,6 +366,15 @@ def run_loop(
             rec_json = rec.to_json()
             writer.cycle(rec_json, **extra)
             cycles += 1
+            if stats_fn is not None and rel(raw.t) >= link_next:
+                link_next = rel(raw.t) + LINK_CHECK_S
+                counters = stats_fn().as_dict()
+                what = link_errors(link_seen, counters)
+                if what is not None:
+                    log_event("link_errors", rel(raw.t), f"{what} since t = "
+                              f"{max(0.0, rel(raw.t) - LINK_CHECK_S):.1f} s",
+                              **{k: counters[k] for k, _ in _LINK_COUNTERS})
+                link_seen = counters
             if progress is not None:
                 g = wps[wp]
                 progress({
@@ -301,8 +384,9 @@ def run_loop(
                 })
             if rec.goal_reached:
                 robot.stop()
+                more = {"pose_uncertainty_m": pose_unc_m} if pose_unc_m else {}
                 log_event("goal_reached", t, f"goal ({wps[wp].x:g}, {wps[wp].y:g}) reached",
-                          index=wp, final=True, x=wps[wp].x, y=wps[wp].y)
+                          index=wp, final=True, x=wps[wp].x, y=wps[wp].y, **more)
                 outcome, reason = "goal_reached", None
                 break
             if tr is not None:
@@ -352,13 +436,16 @@ def run_loop(
     except Exception as exc:  # a bug: stop, log, summarise, then let it propagate
         outcome, reason, failure = "error", f"{type(exc).__name__}: {exc}", exc
     finally:
+        t_abort = rel(clock.now()) if not first else 0.0  # the loop ended now
         _stop_and_close(robot)
         unsubscribe()
     try:
         drain()
-        t_end = rel(clock.now()) if not first else 0.0
         if outcome != "goal_reached":
-            log_event("aborted", max(t, min(t_end, t + 1.0)), reason or outcome, reason=outcome)
+            # the time the run ended, never before anything already in the log
+            log_event("aborted", max(t_abort, t, t_logged[0]), reason or outcome,
+                      reason=outcome)
+            ended[0] = True
         summary = summarize(writer.records)
         writer.summary(summary)
     finally:

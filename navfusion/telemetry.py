@@ -28,9 +28,10 @@ from typing import IO, Any
 RECORD_TYPES = ("header", "cycle", "event", "summary")
 EVENT_KINDS = (
     "goal_reached", "waypoint", "link_lost", "reconnected", "watchdog", "estop", "aborted",
-    "collision", "stall",
+    "collision", "stall", "pose_reanchored", "link_errors",
 )
-"""Event kinds written by the runner (docs/design.md's list plus ``waypoint`` and ``stall``)."""
+"""Event kinds written by the runner (docs/design.md's list plus ``waypoint`` and ``stall``;
+``pose_reanchored`` after a reconnect and ``link_errors`` for corruption: docs/reliability.md)."""
 
 
 class TelemetryError(ValueError):

@@ -41,6 +41,8 @@ class LinkPump:
 
     _framer_base = (0, 0, 0)
     """Framer counters of the links before the current one (checksum, garbage, stale)."""
+    _loss_reason = ""
+    """Why the link was last lost (the ``link_lost`` event's sentence), for LinkLost."""
 
     def _safety_run(self) -> None:
         """The dead-man timer (real time): independent of the reader and of the callbacks.
@@ -130,7 +132,9 @@ class LinkPump:
                 except TransportError as exc:
                     s.link_up = False
                     events.append(Event("link_lost", now, str(exc)))
-            if any(e.kind == "link_lost" for e in events):
+            lost_ev = [e for e in events if e.kind == "link_lost"]
+            if lost_ev:
+                self._loss_reason = lost_ev[0].detail
                 self._on_lost(now)
             if states or events:
                 self._cond.notify_all()

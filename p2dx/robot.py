@@ -344,6 +344,26 @@ class Robot(LinkPump):
         return self._session.baud
 
     @property
+    def deadman_s(self) -> float | None:
+        """The dead-man period (s), None when disabled."""
+        return self._session.deadman_s
+
+    @property
+    def link_timeout_s(self) -> float:
+        """No SIP for this long (s) is a link loss."""
+        return self._session.link_timeout_s
+
+    @property
+    def watchdog_s(self) -> float:
+        """The firmware watchdog (s, from CONFIG when known; 2 s on P2OS)."""
+        return self._session.watchdog_s
+
+    @property
+    def sip_cycle_s(self) -> float:
+        """The SIP period (s, from CONFIG when known; 0.1 s)."""
+        return self._session.sip_cycle_s
+
+    @property
     def description(self) -> str:
         """The port's description."""
         return self._io.transport.description
@@ -488,10 +508,15 @@ class Robot(LinkPump):
         if self._gave_up:
             raise LinkLost(f"link to {self.description} lost and reconnection gave up")
         if self._loss_epoch != epoch or not self._session.link_up:
+            why = self._loss_reason or (
+                f"no SIP for more than {self._session.link_timeout_s:.1f} s"
+            )
+            prefix = f"{self.description}: "
+            if why.startswith(prefix):
+                why = why[len(prefix):]
             raise LinkLost(
-                f"link to {self.description} lost: no SIP for more than "
-                f"{self._session.link_timeout_s:.1f} s"
-                + (" (reconnecting; call wait_connected())" if self._reconnect else "")
+                f"link to {self.description} lost: {why}"
+                + (" (reconnecting)" if self._reconnect else "")
             )
 
     # ------------------------------------------------------------------ commands (SI)

@@ -63,7 +63,52 @@ def _hint(port: str, exc: BaseException) -> str:
         return f"cannot open {port}: no such port; available ports: {_available_ports()}"
     if "connection refused" in low or err == errno.ECONNREFUSED:
         return f"cannot open {port}: connection refused (is the simulator or bridge running?)"
+    if "name or service not known" in low or "nodename nor servname" in low or (
+        "getaddrinfo failed" in low
+    ):
+        return f"cannot open {port}: host not found (check the name, or use an IP address)"
+    if "timed out" in low:
+        return f"cannot open {port}: no answer (timed out): is the host up and the port open?"
+    # pyserial prefixes its own "Could not open port PORT: "; the port is already named
+    text = re.sub(r"^could not open port [^:]*(:[^:]*)?: ", "", text, flags=re.IGNORECASE)
     return f"cannot open {port}: {text}"
+
+
+_TCP_SCHEMES = ("socket", "rfc2217")
+
+
+def check_tcp_url(port: str) -> None:
+    """Refuse a ``socket://`` / ``rfc2217://`` URL pyserial would reject with its internals
+    (a missing or out-of-range port, no host), in words that say what to write instead.
+
+    Raises:
+        TransportError: ``cannot open PORT: ...``.
+    """
+    from urllib.parse import urlsplit
+
+    scheme = port.split("://", 1)[0].lower()
+    if scheme not in _TCP_SCHEMES or "://" not in port:
+        return
+    form = f"{scheme}://HOST:PORT, e.g. {scheme}://127.0.0.1:8101"
+    rest = port.split("://", 1)[1]
+    netloc = rest.split("?", 1)[0].split("/", 1)[0]
+    host, sep, num = netloc.rpartition(":")
+    if not sep:
+        raise TransportError(f"cannot open {port}: no TCP port given ({form})")
+    if not host:
+        raise TransportError(f"cannot open {port}: no host given ({form})")
+    try:
+        n = int(num)
+    except ValueError:
+        raise TransportError(
+            f"cannot open {port}: TCP port {num!r} is not a number ({form})"
+        ) from None
+    if not 1 <= n <= 65535:
+        raise TransportError(f"cannot open {port}: TCP port {n} is out of range (1 to 65535)")
+    try:
+        urlsplit(port)
+    except ValueError as exc:
+        raise TransportError(f"cannot open {port}: {exc} ({form})") from None
 
 
 def _is_disconnect(exc: BaseException) -> bool:
@@ -165,6 +210,9 @@ class SerialTransport:
 
     # -- helpers -------------------------------------------------------------------------------
     def _error(self, op: str, exc: BaseException) -> TransportError:
+        if self._is_socket and (_is_disconnect(exc) or self._closed):
+            # pyserial's "socket disconnected" and the like: say it in the user's words
+            return LinkClosed(f"{self.description}: the other end closed the connection ({op})")
         if _is_disconnect(exc) or self._closed:
             return LinkClosed(f"{self.description}: link closed during {op} ({exc})")
         return TransportError(f"{self.description}: {op} failed: {exc}")
@@ -207,6 +255,7 @@ def open_transport(
         raise TransportError("pyserial is not installed: pip install pyserial") from exc
     is_url = "://" in port
     scheme = port.split("://", 1)[0].lower() if is_url else ""
+    check_tcp_url(port)
     is_serial = scheme in ("", "rfc2217", "hwgrep", "spy", "alt")
     name = port
     if not is_url and _COM.match(port) and int(port[3:]) >= 10 and sys.platform == "win32":

@@ -238,7 +238,10 @@ def test_link_loss_then_reconnect_re_enables_the_motors(tmp_path):
         return _state(r)
 
     r, robot, log = _run_fake(tmp_path, script, reconnect_ok=True)
-    assert r.outcome == "timeout"
+    # the loop was steering when the link went: after the reconnect the pose is uncertain by
+    # more than the goal tolerance, so the mission ends rather than risk a false success
+    assert r.outcome == "link_lost"
+    assert [e["kind"] for e in log.events] == ["pose_reanchored", "aborted"]
     i = robot.calls.index("wait_connected")
     assert robot.calls[i + 1] == "enable"
     assert robot.calls[0] == "enable"
