@@ -7,8 +7,11 @@ client left the robot open: CLOSE int 1, drain 200 ms, start again — over TCP 
 CLOSE ends the session, so the caller's ``reopen`` opens a new one and SYNC0 starts again; no
 answer: ARIA's dislodge, CLOSE int 1 at every baud after two silent SYNCs on serial and OPEN
 int 1 after more than three), optional baud sweep on serial,
-``OPEN`` (int 1), ``CONFIG`` (int 1, re-requested every 200 ms for up to 1 s; a robot without
-CONFIG is tolerated) and the optional ``HOSTBAUD`` switch, verified by a PULSE.
+``OPEN`` (int 1, re-sent every 300 ms until the first SIP, so one corrupted OPEN does not fail
+the connection), ``CONFIG`` (int 1, re-requested every 200 ms for up to 1 s; a robot without
+CONFIG is tolerated) and the optional ``HOSTBAUD`` switch, verified by a PULSE. An echoing link
+(loopback plug, ``loop://``) is recognised at SYNC2, whose echo is empty where a robot sends its
+identity: "the port echoes what we send (loopback?)".
 
 Over 400 lines on purpose: the stages share one deadline/retry/recovery state (a SIP in reply
 at any stage restarts from SYNC0 after a CLOSE), and ARIA's recovery steps are spelled out one
