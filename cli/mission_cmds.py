@@ -27,6 +27,7 @@ from cli.common import (
 )
 from cli.params import GOAL, LAW
 from navfusion.fusers import FUSION_METHODS
+from p2dx.params import known_models
 
 MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
 
@@ -47,6 +48,12 @@ _preset_opt = click.option(
     help="Use a fusion preset's controllers and covariance laws instead of the file's: "
     "`default` (tuned) or `seed` (the paper's laws: variance = distance, no prior). "
     "--law still applies on top.",
+)
+_model_opt = click.option(
+    "--model", type=click.Choice(["auto", *known_models()], case_sensitive=False),
+    help="Robot model (conversion factors, sonar poses): auto = the subclass the robot reports "
+    "(ARIA's rule, the default), or force one. Overrides robot.model; a forced model the robot "
+    "contradicts is warned about in the output and the log.",
 )
 _print_opt = click.option(
     "--print-mission", is_flag=True,
@@ -81,6 +88,10 @@ def _safety_off(m):
     data["limits"] = {**(data.get("limits") or {}), "safety": False}
     return replace(m, fusion=replace(m.fusion, limits=hard), limits=replace(m.limits, hard=hard),
                    data=data, overrides=(*m.overrides, "--no-safety"))
+
+
+def _lower(model: str | None) -> str | None:
+    return model.lower() if model is not None else None
 
 
 def _warn_if_unsafe(m) -> None:
@@ -254,14 +265,15 @@ def _port_source(mission: str, port: str | None) -> str:
 @_goal_opt
 @_law_opt
 @_preset_opt
+@_model_opt
 @_print_opt
 @_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress line, no summary.")
 @handle_errors
 def run(
     mission: str, port: str | None, log_path: str | None, capture: str | None,
-    fusion: str | None, goals: list, laws: list, preset: str | None, print_mission: bool,
-    no_safety: bool, quiet_run: bool,
+    fusion: str | None, goals: list, laws: list, preset: str | None, model: str | None,
+    print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
 
@@ -277,7 +289,7 @@ def run(
 
     port_source = _port_source(mission, port)
     m = _load(mission, no_safety, port=port, goals=goals, laws=laws, fusion_method=fusion,
-              log=log_path, capture=capture, preset=preset)
+              log=log_path, capture=capture, preset=preset, model=_lower(model))
     if print_mission:
         click.echo(f"# robot.port {m.robot.port}: from {port_source}")
         click.echo(mission_yaml(m), nl=False)
@@ -316,6 +328,7 @@ def run(
 @_goal_opt
 @_law_opt
 @_preset_opt
+@_model_opt
 @_print_opt
 @_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress lines, no summary.")
@@ -323,7 +336,7 @@ def run(
 def sim(
     mission: str, fusion: str | None, seed: int | None, log_path: str | None,
     sonar_noise: float, plot_path: str | None, goals: list, laws: list, preset: str | None,
-    print_mission: bool, no_safety: bool, quiet_run: bool,
+    model: str | None, print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Simulate MISSION: the same loop, client and mock robot on a simulated clock, as fast as
     the machine allows. The log has the true pose, collisions and the summary (outcome, time,
@@ -334,7 +347,7 @@ def sim(
     from navfusion.mission_loader import mission_yaml
 
     m = _load(mission, no_safety, goals=goals, laws=laws, fusion_method=fusion, seed=seed,
-              log=log_path, preset=preset)
+              log=log_path, preset=preset, model=_lower(model))
     if print_mission:
         click.echo(mission_yaml(m), nl=False)
         return

@@ -92,6 +92,7 @@ class LoggedCommand:
 class _Requests:
     encoder: int = 0
     io: int = 0
+    simstat: bool = False
     pending: list[bytes] = field(default_factory=list)
 
 
@@ -309,7 +310,7 @@ class MockRobot:
             else:
                 self.counters.unknown_commands += 1
             return
-        if cp.problem is not None:
+        if cp.problem is not None and c != Cmd.SIM_SET_POSE:  # its type byte is ignored
             self.counters.bad_arguments += 1
         self._log(cp)
         handler(self, cp)
@@ -488,6 +489,36 @@ class MockRobot:
         mask, val = r >> 8, r & 0xFF
         self.digout = (self.digout & ~mask & 0xFF) | (val & mask)
 
+    def _c_sim_stat(self, cp: CommandPacket) -> None:
+        if not self.profile.sim_commands:
+            self.counters.unknown_commands += 1
+            return
+        v = self._arg(cp, 0)  # AMRISim reads a missing argument as 0: stop
+        if v == 1:
+            self._emit(replies.simstat_packet(self))
+        elif v in (0, 2):
+            self._req.simstat = v == 2
+        else:
+            self.counters.bad_arguments += 1
+
+    def _c_sim_set_pose(self, cp: CommandPacket) -> None:
+        if not self.profile.sim_commands:
+            self.counters.unknown_commands += 1
+            return
+        pose = cp.sim_pose_args
+        if pose is None:
+            self.counters.bad_arguments += 1
+            return
+        x, y, th = pose
+        self.drive.place(Pose(x / 1000.0, y / 1000.0, math.radians(th)))
+
+    def _c_sim_reset(self, cp: CommandPacket) -> None:
+        if not self.profile.sim_commands:
+            self.counters.unknown_commands += 1
+            return
+        self.drive.reset_odometry()
+        self.drive.place(self.drive.start)
+
     def _c_config(self, cp: CommandPacket) -> None:
         self._emit(self.config_packet())
 
@@ -598,6 +629,8 @@ class MockRobot:
             raw = np.minimum(np.rint(ranges * 1000.0 / self.params.range_conv_factor), 0xFFFF)
             nums = [n for f in firings for n in f[0]]
             readings = tuple(zip(nums, raw.astype(int).tolist(), strict=True))
+        if self._req.simstat:  # before the SIP, as AMRISim sends it
+            self._emit(replies.simstat_packet(self))
         self._emit(replies.sip_packet(self, readings))
         self.counters.sips_sent += 1
         if self._req.encoder:
@@ -667,6 +700,9 @@ _HANDLERS = {
     Cmd.IOREQUEST: MockRobot._c_ioreq,
     Cmd.BUMPSTALL: MockRobot._c_bumpstall,
     Cmd.HOSTBAUD: MockRobot._c_hostbaud,
+    Cmd.SIM_STAT: MockRobot._c_sim_stat,
+    Cmd.SIM_SET_POSE: MockRobot._c_sim_set_pose,
+    Cmd.SIM_RESET: MockRobot._c_sim_reset,
 }
 
 

@@ -199,6 +199,13 @@ class Drive:
         self.v = 0.0
         self.w = 0.0
 
+    def place(self, pose: Pose) -> None:
+        """SIM_SET_POSE / SIM_RESET: the true pose jumps to ``pose`` (m, rad); odometry and
+        velocities are left alone, as in the simulators."""
+        self.x, self.y, self.theta = pose.x, pose.y, math.remainder(pose.theta, math.tau)
+        self._free = -1.0
+        self._last_blocked = None
+
     def reset_odometry(self) -> None:
         """SETO / OPEN: odometry origin at the current pose."""
         self.odo_x = self.odo_y = self.odo_th = 0.0

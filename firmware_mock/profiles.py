@@ -45,6 +45,11 @@ class Profile:
     version: str
     digout: int
     """DIGOUT after a (re)connection."""
+    sim_commands: bool = True
+    """Obeys the simulator commands SIM_STAT (SIMSTAT packets), SIM_SET_POSE and SIM_RESET as
+    MobileSim / AMRISim do. The built-in p2os profile does too (a real P2OS would not): the
+    mock is a simulator whatever firmware it speaks, and says so with its ``NFM-`` serial
+    (p2dx.simulator)."""
 
 
 P2OS = Profile(

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 from p2dx.protocol.commands import BAUD_CODES
 from p2dx.protocol.packet import frame
+from p2dx.protocol.simstat import SimStat, encode_simstat
 from p2dx.protocol.sip import (
     IO_TYPE,
     SIP_MOVING,
@@ -56,6 +57,25 @@ def config_packet(robot: MockRobot) -> bytes:
             lat_decel=0, charge_threshold=0,
         )
     return encode_config(Config(**cfg))
+
+
+SIMSTAT_INTERVAL_MS = 100
+"""The SIMSTAT loop intervals (simulated, real, last) the mock reports: its SIP cycle (ms)."""
+
+
+def simstat_packet(robot: MockRobot) -> bytes:
+    """The SIMSTAT (0x62) packet as AMRISim writes it: two reserved NULs, flags 0 (no
+    georeference, no odometry-error model), the loop intervals, the true pose (x, y mm
+    truncated toward zero, z 0, theta whole degrees), no geoposition (0, 0, 0, -1) and a
+    zero odometry error."""
+    d = robot.drive
+    th = round(math.degrees(math.remainder(d.theta, math.tau)))
+    return encode_simstat(SimStat(
+        flags=0, sim_interval_ms=SIMSTAT_INTERVAL_MS, real_interval_ms=SIMSTAT_INTERVAL_MS,
+        last_interval_ms=SIMSTAT_INTERVAL_MS, x_mm=int(d.x * 1000.0), y_mm=int(d.y * 1000.0),
+        z_mm=0, th_deg=th, lat_e7=0, lon_e7=0, alt_cm=0, gps_dop_x100=-1,
+        odom_error_x_e7=0, odom_error_y_e7=0, odom_error_th_e7=0,
+    ))
 
 
 def encoder_packet(robot: MockRobot) -> bytes:

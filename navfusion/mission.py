@@ -24,6 +24,10 @@ BAUD_RATES: tuple[int, ...] = (9600, 19200, 38400, 57600, 115200)
 MOCK_PORT = "mock"
 """The ``robot.port`` (or ``--port``) value meaning: the in-process mock robot."""
 
+AUTO_MODEL = "auto"
+"""``robot.model`` (the default) meaning: the parameter set the robot's SYNC2 subclass names,
+as ARIA chooses it."""
+
 DEFAULT_TOLERANCE_M = 0.2
 """Goal tolerance (m) when the file (or ``--goal X,Y``) gives none."""
 
@@ -35,12 +39,18 @@ class RobotSettings:
     Attributes:
         port: device path, pyserial URL (``socket://``, ``rfc2217://``) or ``mock``.
         baud: line speed (bits/s), one of :data:`BAUD_RATES`.
-        model: robot model name of :func:`p2dx.params.model_params` (``p2dx``, ``p3dx``...).
+        model: ``auto`` (the robot's SYNC2 subclass decides) or a model name of
+            :func:`p2dx.params.model_params` (``p2dx``, ``p3dx``...) that forces it.
     """
 
     port: str = MOCK_PORT
     baud: int = 9600
-    model: str = "p2dx"
+    model: str = AUTO_MODEL
+
+    @property
+    def forced_model(self) -> str | None:
+        """The model the mission forces, or None for ``auto``."""
+        return None if self.model == AUTO_MODEL else self.model
 
     @property
     def is_mock(self) -> bool:
@@ -159,8 +169,9 @@ ROBOT_FIELDS: tuple[Field, ...] = (
     Field("port", "port", doc="device (`/dev/ttyUSB0`, `COM3`), pyserial URL "
           "(`socket://host:8101`, `rfc2217://`), a pty, or `mock` (`--port`)", kind="text"),
     Field("baud", "baud", "bits/s", doc="line speed", kind="int", choices=BAUD_RATES),
-    Field("model", "model", doc="parameter set (`p2dx`, `p2de`, `p3dx`...: conversion factors, "
-          "sonar poses)", kind="text"),
+    Field("model", "model", doc="parameter set: `auto` (default: the subclass the robot reports, "
+          "as ARIA does) or `p2dx`, `p2de`, `p3dx`... to force one (conversion factors, sonar "
+          "poses; `--model`)", kind="text"),
 )
 START_FIELDS: tuple[Field, ...] = (
     Field("x", "x", "m", doc="start position in the world frame"),

@@ -33,6 +33,7 @@ from typing import Any
 from navfusion.controllers import CONTROLLERS
 from navfusion.fields import Field, closest, describe
 from navfusion.mission import (
+    AUTO_MODEL,
     GOAL_FIELDS,
     MISSION_LIMIT_FIELDS,
     ROBOT_FIELDS,
@@ -91,11 +92,12 @@ def _robot(src: ProblemLog, d: Any) -> RobotSettings:
     kw = fill(src, ("robot",), m, ROBOT_FIELDS)
     if "model" in kw:
         model, models = kw["model"].strip().lower(), known_models()
-        if model in models:
+        if model in models or model == AUTO_MODEL:
             kw["model"] = model
         else:
             src.err(("robot", "model"), f"unknown robot model {kw.pop('model')!r}"
-                    f"{closest(model, models)} (known: {', '.join(models)})", named=False)
+                    f"{closest(model, models)} (known: {AUTO_MODEL}, {', '.join(models)})",
+                    named=False)
     return RobotSettings(**kw)
 
 
@@ -227,14 +229,15 @@ def mission_from_doc(
     log: str | None = None,
     capture: str | None = None,
     preset: str | None = None,
+    model: str | None = None,
 ) -> Mission:
     """Validate a parsed mission document (plus command-line overrides) into a Mission.
 
     Args:
         doc: the parsed file (:func:`p2dx.yamlsource.load_yaml`).
         base_dir: directory that relative world paths are relative to (default: the file's).
-        port, goals, laws, fusion_method, seed, log, capture, preset: command-line overrides
-            (``preset`` replaces the file's controller list by the preset's).
+        port, goals, laws, fusion_method, seed, log, capture, preset, model: command-line
+            overrides (``preset`` replaces the file's controller list by the preset's).
 
     Raises:
         MissionError: every problem found, each ``file:line: message`` (or ``--option: ...``).
@@ -248,7 +251,7 @@ def mission_from_doc(
     data = copy.deepcopy(doc.data)
     applied = apply_overrides(
         src, data, port=port, goals=goals, laws=laws, fusion_method=fusion_method, seed=seed,
-        log=log, capture=capture, preset=preset,
+        log=log, capture=capture, preset=preset, model=model,
     )
     mapping_of(src, (), data, "the mission", _TOP_KEYS)
     if data.get("meta") is not None and not isinstance(data["meta"], dict):  # provenance only

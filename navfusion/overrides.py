@@ -107,6 +107,7 @@ def apply_overrides(
     log: str | None,
     capture: str | None,
     preset: str | None = None,
+    model: str | None = None,
 ) -> list[str]:
     """Merge command-line values into ``data`` (in place); return the option texts applied.
     A section that is not a mapping is left alone, for the validator to report."""
@@ -126,6 +127,8 @@ def apply_overrides(
 
     if port is not None:
         put(section("robot"), ("robot", "port"), port, f"--port {port}")
+    if model is not None:
+        put(section("robot"), ("robot", "model"), model, f"--model {model}")
     if goals:
         g = data.pop("goal", None)
         tol = g.get("tolerance", DEFAULT_TOLERANCE_M) if isinstance(g, dict) else None

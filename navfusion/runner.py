@@ -38,6 +38,7 @@ from typing import Any
 from navfusion.loop import build_loop
 from navfusion.metrics import info_shares, summarize
 from navfusion.mission import Mission
+from navfusion.start_pose import StartHook, place_at_start, simstat_truth
 from navfusion.telemetry import TelemetryWriter
 from p2dx.conventions import wrap_angle
 from p2dx.errors import LinkLost, P2dxError
@@ -130,6 +131,20 @@ def safety_header(mission: Mission) -> dict[str, Any]:
     }
 
 
+def model_warning(mission: Mission, robot: Any) -> str | None:
+    """Why the model in use may be wrong for this robot: the mission forces a model other than
+    the one the robot's SYNC2 subclass names, or the subclass is unknown (p2dx fallback)."""
+    from p2dx.params import known_models
+
+    forced = mission.robot.forced_model
+    reported = (robot.identity.subclass or "").strip().lower()
+    if forced is not None and reported in known_models() and reported != forced:
+        return (f"the mission forces model {forced} but the robot reports subclass {reported}: "
+                f"odometry, speeds and sonar ranges are converted with {forced}'s factors "
+                f"(give robot.model: auto or --model {reported})")
+    return getattr(robot, "model_warning", None)
+
+
 def header_record(mission: Mission, robot: Any, extra: dict[str, Any] | None = None) -> dict:
     """The header fields (without ``type``) for a run of ``mission`` on ``robot``."""
     from p2dx import __version__
@@ -153,6 +168,9 @@ def header_record(mission: Mission, robot: Any, extra: dict[str, Any] | None = N
         "wall_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "safety": safety_header(mission),
     }
+    warning = model_warning(mission, robot)
+    if warning:
+        rec["model_warning"] = warning
     if extra:
         rec.update(extra)
     return rec
@@ -201,6 +219,7 @@ def run_loop(
     truth: TruthFn | None = None,
     progress: ProgressFn | None = None,
     on_event: EventFn | None = None,
+    place: StartHook | None = None,
 ) -> RunResult:
     """Run ``mission`` on the connected ``robot`` (a :class:`p2dx.robot.Robot`) and log to
     ``writer``. Always stops and closes the robot and writes the summary before returning.
@@ -215,6 +234,10 @@ def run_loop(
             "stalled": bool}`` after each cycle.
         progress: called once per cycle with t, waypoint, distance, v, omega, info shares.
         on_event: called for every logged event (kind, t, detail), e.g. for printing.
+        place: called once before the header is written, with the robot and the mission's
+            start pose (:func:`navfusion.start_pose.place_at_start`); its fields go into the
+            header. None: the robot already stands at the start (the simulator builds it
+            there).
 
     Returns:
         The :class:`RunResult`; KeyboardInterrupt is turned into ``interrupted``.
@@ -246,9 +269,14 @@ def run_loop(
     failure: Exception | None = None
     wps = mission.waypoints
     x0, y0, th0 = mission.start.x, mission.start.y, mission.start.theta
+    first, t = True, 0.0  # before the try: a failure while placing the robot ends the run too
     try:
         unsubscribe = robot.on_event(robot_event)
-        writer.header(**header_record(mission, robot, header_extra))
+        placed = place(robot, mission.start) if place is not None else {}
+        header = header_record(mission, robot, {**(header_extra or {}), **placed})
+        writer.header(**header)
+        if header.get("model_warning"):
+            log_event("model_mismatch", 0.0, header["model_warning"])
         loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m,
                           baud=mission.robot.baud)
         robot.enable_motors()
@@ -257,8 +285,6 @@ def run_loop(
         blind_since: float | None = None
         blind_cycles = 0
         collisions0: int | None = None
-        first = True
-        t = 0.0
         while True:
             drain()
             try:
@@ -287,7 +313,7 @@ def run_loop(
             robot.set_velocity(*rec.cmd)
             extra: dict[str, Any] = {"waypoint": wp}
             tr = truth() if truth is not None else None
-            if tr is not None:
+            if tr is not None and "true_pose" in tr:
                 extra["true_pose"] = tr["true_pose"]
             rec_json = rec.to_json()
             writer.cycle(rec_json, **extra)
@@ -305,13 +331,13 @@ def run_loop(
                           index=wp, final=True, x=wps[wp].x, y=wps[wp].y)
                 outcome, reason = "goal_reached", None
                 break
-            if tr is not None:
-                n = int(tr.get("collisions", 0))
+            if tr is not None and "collisions" in tr:
+                n = int(tr["collisions"])
                 if collisions0 is None:
                     collisions0 = n
                 elif n > collisions0:
                     log_event("collision", t, "the robot touched an obstacle",
-                              true_pose=tr["true_pose"])
+                              true_pose=tr.get("true_pose"))
                     raise _Stop("collision", f"collision at t = {t:.1f} s")
             if state.estop:
                 log_event("estop", t, "the robot reports its emergency stop engaged")
@@ -422,6 +448,7 @@ def run_mission(
     on_event: EventFn | None = None,
     connect_kwargs: dict[str, Any] | None = None,
     header_extra: dict[str, Any] | None = None,
+    place: StartHook | None = place_at_start,
 ) -> RunResult:
     """Connect to the mission's robot in real time and run the mission.
 
@@ -432,6 +459,9 @@ def run_mission(
     (:class:`p2dx.transport_base.SimulatedTransport`) adds it to the log. The log and capture
     files are opened (checked) first, so an unwritable path fails before a byte is sent to the
     robot. ``header_extra`` adds fields to the log header (the CLI: where the port came from).
+    ``place`` puts the robot at the mission's start pose first (default
+    :func:`navfusion.start_pose.place_at_start`: SIM_SET_POSE on a simulator, SETO on a real
+    robot); on a simulator the log's ``true_pose`` then comes from its SIMSTAT packets.
 
     Raises:
         OutputError: the log or capture file cannot be written (nothing was connected).
@@ -446,7 +476,8 @@ def run_mission(
     log_existed = bool(mission.log) and Path(str(mission.log)).exists()
     writer = open_writer(mission)
     try:
-        robot = Robot.connect(mission.robot.port, mission.robot.baud, model=mission.robot.model,
+        robot = Robot.connect(mission.robot.port, mission.robot.baud,
+                              model=mission.robot.forced_model,
                               clock=clock, capture=mission.capture,
                               transport_options=transport_options(mission), **kw)
     except BaseException:
@@ -455,14 +486,30 @@ def run_mission(
             writer.path.unlink(missing_ok=True)
         raise
     truth, extra = simulation_fields(robot)
+    truth = with_simstat(robot, truth)
     extra.update(header_extra or {})
     try:
         return run_loop(mission, robot, clock, writer, header_extra=extra, truth=truth,
-                        progress=progress, on_event=on_event)
+                        progress=progress, on_event=on_event, place=place)
     except BaseException:  # run_loop stops and closes on every path; this covers its first line
         _stop_and_close(robot)
         writer.close()
         raise
+
+
+def with_simstat(robot: Any, truth: TruthFn | None) -> TruthFn | None:
+    """``truth`` with ``true_pose`` taken from the simulator's SIMSTAT packets when the robot is
+    a simulator (the transport's truth, if any, still gives collisions)."""
+    if getattr(robot, "simulator", None) is None:
+        return truth
+
+    def combined() -> dict[str, Any]:
+        out = dict(truth() or {}) if truth is not None else {}
+        out.pop("true_pose", None)  # only the simulator's own word counts
+        out.update(simstat_truth(robot) or {})
+        return out
+
+    return combined
 
 
 def transport_options(mission: Mission) -> dict[str, Any]:

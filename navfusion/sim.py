@@ -73,7 +73,7 @@ def simulate(
     clock = SimClock(mock.now)
     link = SimLink(mock, clock, baud=mission.robot.baud)
     robot = Robot.connect(
-        link, mission.robot.baud, model=mission.robot.model, clock=clock,
+        link, mission.robot.baud, model=mission.robot.forced_model, clock=clock,
         capture=mission.capture, link_timeout_s=SIM_LINK_TIMEOUT_S,
     )
     try:

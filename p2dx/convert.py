@@ -1,7 +1,8 @@
 """Raw robot units -> SI: the one place where conversion happens (per-model factors).
 
 SIPs go through :class:`SipConverter`; CONFIG fields through :func:`config_value_si` /
-:func:`config_si`, command arguments through :func:`command_si` (the decoder of
+:func:`config_si`, a simulator's SIMSTAT through :func:`simstat_si`, command arguments through
+:func:`command_si` (the decoder of
 ``navfusion decode``, the session's limits and the CLI all use these).
 
 :class:`SipConverter` keeps what must persist between SIPs: the 15-bit X/Y counters are
@@ -14,11 +15,13 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
+from typing import Any
 
 from p2dx.conventions import FIRMWARE_WATCHDOG_S, SONAR_COUNT
 from p2dx.params import ModelParams
 from p2dx.protocol.commands import BAUD_BY_CODE, Cmd
 from p2dx.protocol.frozen import frozen_builder
+from p2dx.protocol.simstat import FLAG_GEO, FLAG_ODOM_ERROR, GEO_SCALE, SimStat
 from p2dx.protocol.sip import Config, Sip
 from p2dx.state import RobotState
 
@@ -313,6 +316,32 @@ def sip_cycle_s(c: Config | None) -> float:
 def watchdog_s(c: Config | None) -> float:
     """Firmware watchdog (s): CONFIG's, else :data:`p2dx.conventions.FIRMWARE_WATCHDOG_S`."""
     return config_value_si(c, "watchdog") or FIRMWARE_WATCHDOG_S
+
+
+def simstat_si(s: SimStat) -> dict[str, Any]:
+    """A SIMSTAT packet in SI: ``true_pose`` [x m, y m, theta rad] (the simulator's map frame,
+    theta wrapped to (-pi, pi]; absent if the packet is too short), ``z_m``, the loop
+    intervals in s, ``geo`` {lat_deg, lon_deg, alt_m, dop} when flagged valid, and
+    ``odom_error`` [x, y, th] (x 10**-7, in the simulator's units, unverified) when flagged."""
+    out: dict[str, Any] = {}
+    if s.has_pose:
+        th = math.remainder(math.radians(s.th_deg or 0), _TWO_PI)
+        out["true_pose"] = [mm_to_m(s.x_mm or 0), mm_to_m(s.y_mm or 0), th]
+    if s.z_mm is not None:
+        out["z_m"] = mm_to_m(s.z_mm)
+    for name in ("sim_interval_ms", "real_interval_ms", "last_interval_ms"):
+        v = getattr(s, name)
+        if v is not None:
+            out[name[:-3] + "_s"] = ms_to_s(v)
+    flags = s.flags or 0
+    if flags & FLAG_GEO and s.alt_cm is not None:
+        out["geo"] = {"lat_deg": (s.lat_e7 or 0) / GEO_SCALE,
+                      "lon_deg": (s.lon_e7 or 0) / GEO_SCALE, "alt_m": s.alt_cm / 100.0,
+                      "dop": None if s.gps_dop_x100 is None else s.gps_dop_x100 / 100.0}
+    if flags & FLAG_ODOM_ERROR and s.odom_error_th_e7 is not None:
+        out["odom_error"] = [(s.odom_error_x_e7 or 0) / GEO_SCALE,
+                             (s.odom_error_y_e7 or 0) / GEO_SCALE, s.odom_error_th_e7 / GEO_SCALE]
+    return out
 
 
 COMMAND_SI: dict[int, tuple[str, Callable[[float], float]]] = {

@@ -29,11 +29,12 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from p2dx.capture import EVENT, HOST_TO_ROBOT, ROBOT_TO_HOST, CaptureRecord
-from p2dx.convert import SipConverter, command_si, config_si
+from p2dx.convert import SipConverter, command_si, config_si, simstat_si
 from p2dx.params import ModelParams, model_params, params_for_subclass
 from p2dx.protocol.commands import Cmd, CommandPacket, parse_command
 from p2dx.protocol.framer import Framer
 from p2dx.protocol.packet import Packet
+from p2dx.protocol.simstat import SimStat
 from p2dx.protocol.sip import (
     Config,
     Identity,
@@ -194,6 +195,8 @@ class StreamDecoder:
             out["si"] = state_si_fields(self.converter.update(msg, t))
         elif isinstance(msg, Config):
             out["si"] = config_si_fields(msg)
+        elif isinstance(msg, SimStat):
+            out["si"] = simstat_si(msg)
         if problem:
             out["problem"] = problem
         return out
@@ -211,7 +214,11 @@ class StreamDecoder:
         if c.extra:
             raw["extra"] = c.extra.hex()
         out["raw"] = raw
-        if c.value is not None:
+        if c.cmd == Cmd.SIM_SET_POSE and c.sim_pose_args is not None:
+            x, y, th = c.sim_pose_args
+            raw["pose"] = [x, y, th]
+            out["si"] = {"x": x / 1000.0, "y": y / 1000.0, "theta": _r(math.radians(th))}
+        elif c.value is not None:
             si = command_si_fields(c, self.params())
             if si:
                 out["si"] = si

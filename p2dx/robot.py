@@ -37,6 +37,7 @@ and wins over a reconnect in progress (the handshake is cancelled through
 from __future__ import annotations
 
 import logging
+import math
 import threading
 from collections import deque
 from collections.abc import Callable
@@ -47,14 +48,16 @@ from typing import Any
 from p2dx.clock import Clock, MonotonicClock, SimClock
 from p2dx.connect_options import ConnectOptions
 from p2dx.dispatch import CALLBACK_STALL_S, Callbacks, Dispatcher, EventCallback, SipCallback
-from p2dx.errors import LinkLost, P2dxError, TransportError
+from p2dx.errors import CommandError, LinkLost, P2dxError, TransportError
 from p2dx.exit_guard import LIVE, SIGTERM_EXIT, SIGTERM_GUARD, DeferSignals, safe_close, send_final
 from p2dx.handshake import HandshakeResult, handshake
 from p2dx.linkio import LinkIO
 from p2dx.params import ModelParams, model_params
+from p2dx.protocol.commands import Cmd, encode_command, encode_sim_set_pose
 from p2dx.protocol.sip import Config, Identity
 from p2dx.pump import LinkPump
 from p2dx.session import Event, LinkStats, Session, shutdown_packets
+from p2dx.simulator import simulator_name
 from p2dx.state import RobotState
 from p2dx.transport_base import Transport
 
@@ -591,6 +594,64 @@ class Robot(LinkPump):
     def sonar(self, on: bool) -> None:
         """SONAR 1 / SONAR 0: all sonar on or off."""
         self._command(lambda s, t: s.sonar(on))
+
+    # ------------------------------------------------------------------ simulators only
+    @property
+    def simulator(self) -> str | None:
+        """The simulator's name if the robot is one that obeys SIM_STAT / SIM_SET_POSE /
+        SIM_RESET (MobileSim, AMRISim, the navfusion mock: :mod:`p2dx.simulator`), else None."""
+        with self._lock:
+            return simulator_name(self._result.identity, self._session.config)
+
+    @property
+    def sim_truth(self) -> dict[str, Any] | None:
+        """The last SIMSTAT in SI (:func:`p2dx.convert.simstat_si`: ``true_pose`` [x m, y m,
+        theta rad] in the simulator's map frame, ``t`` its clock time in s), or None before
+        the first one (ask with :meth:`request_sim_stat`)."""
+        with self._lock:
+            return self._session.sim_truth
+
+    def _sim(self, what: str, packet: bytes, reset: bool = False) -> None:
+        if self.simulator is None:
+            raise CommandError(
+                f"{what} is a simulator command and {self.description} is not a simulator "
+                "(its CONFIG serial is not SIM): nothing sent"
+            )
+
+        def queue(s: Session, t: float) -> None:
+            s.sim_command(packet)
+            if reset:
+                s.converter.reset_odometry()
+
+        self._command(queue)
+
+    def request_sim_stat(self, mode: int = 2) -> None:
+        """SIM_STAT: SIMSTAT packets (true pose) 0 = stop, 1 = one, 2 = before every SIP.
+
+        Raises:
+            CommandError: the robot is not a simulator (nothing is sent).
+        """
+        self._sim("SIM_STAT", encode_command(Cmd.SIM_STAT, mode))
+
+    def sim_set_pose(self, x_m: float, y_m: float, theta_rad: float) -> None:
+        """SIM_SET_POSE: move the simulated robot to (x m, y m, theta rad) in the simulator's
+        map frame (sent as whole mm and degrees). Odometry is not changed (follow with
+        :meth:`reset_odometry` to start it there).
+
+        Raises:
+            CommandError: the robot is not a simulator (nothing is sent).
+        """
+        self._sim("SIM_SET_POSE", encode_sim_set_pose(
+            round(x_m * 1000.0), round(y_m * 1000.0), round(math.degrees(theta_rad))))
+
+    def sim_reset(self) -> None:
+        """SIM_RESET: the simulated robot back to its start pose (a map's home), odometry to
+        (0, 0, 0) on the robot and in the client (re-origined as after SETO).
+
+        Raises:
+            CommandError: the robot is not a simulator (nothing is sent).
+        """
+        self._sim("SIM_RESET", encode_command(Cmd.SIM_RESET), reset=True)
 
     # ------------------------------------------------------------------ closing
     def close(self) -> None:

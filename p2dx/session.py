@@ -22,11 +22,12 @@ from collections import deque
 from dataclasses import asdict, dataclass
 
 from p2dx.conventions import wrap_angle
-from p2dx.convert import SipConverter, config_value_si, sip_cycle_s, watchdog_s
+from p2dx.convert import SipConverter, config_value_si, simstat_si, sip_cycle_s, watchdog_s
 from p2dx.errors import CommandError
 from p2dx.params import ModelParams
 from p2dx.protocol.commands import INT_MAX, Cmd, encode_command, encode_vel2
 from p2dx.protocol.packet import Packet
+from p2dx.protocol.simstat import SIMSTAT_TYPE, decode_simstat
 from p2dx.protocol.sip import SIP_TYPES, Config, Identity, decode_config, decode_sip
 from p2dx.state import RobotState
 
@@ -168,6 +169,9 @@ class Session:
         self.stats = stats if stats is not None else LinkStats()
         self.converter = SipConverter(params)
         self.state: RobotState | None = None
+        self.sim_truth: dict | None = None
+        """The last SIMSTAT (simulators only) in SI, with its clock time ``t``; see
+        :func:`p2dx.convert.simstat_si`."""
         self.link_up = True
         self.motors_requested = False
         """True after enable_motors() (False after connect, reconnect and disable)."""
@@ -249,6 +253,10 @@ class Session:
                 out.append(self.state)
             elif p.type == 0x20:
                 self.config = decode_config(p)
+            elif p.type == SIMSTAT_TYPE:
+                self.sim_truth = {"t": p.t if p.t is not None else now,
+                                  **simstat_si(decode_simstat(p))}
+                self.stats.other_packets += 1
             else:
                 self.stats.other_packets += 1
         return out
@@ -567,6 +575,10 @@ class Session:
         still carry the old counters): see :class:`~p2dx.convert.SipConverter`."""
         self._outbox.append(encode_command(Cmd.SETO))
         self.converter.reset_odometry()
+
+    def sim_command(self, packet: bytes) -> None:
+        """Queue a simulator command (SIM_STAT, SIM_SET_POSE, SIM_RESET) as encoded."""
+        self._outbox.append(packet)
 
     def sonar(self, on: bool) -> None:
         """SONAR 1 / SONAR 0."""

@@ -90,7 +90,7 @@ def measure_shortest(mission: str) -> float | None:
     xs, ys = [p[0] for p in pts], [p[1] for p in pts]
     segs = w.segments if w is not None else np.zeros((0, 4))
     circs = w.circles if w is not None else np.zeros((0, 3))
-    pass_r, _ = radii(m.robot.model)
+    pass_r, _ = radii(m.robot.forced_model or "p2dx")  # auto: the mock reports p2dx
     chk = check_passage(segs, circs, pts[0], pts[1], pass_radius=pass_r, turn_radius=0.0,
                         bounds=(min(xs) - 1, min(ys) - 1, max(xs) + 1, max(ys) + 1))
     return chk.length_m

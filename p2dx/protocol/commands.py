@@ -7,6 +7,7 @@ naming the command and the range.
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 from enum import Enum, IntEnum
 
@@ -179,6 +180,7 @@ _RANGE: dict[int, tuple[int, int]] = {
     Cmd.AUX2BAUD: (0, 4),
     Cmd.BUMPSTALL: (0, 3),
     Cmd.SOUNDTOG: (0, 1),
+    Cmd.SIM_STAT: (0, 2),
 }
 """Commands whose argument is a code with a documented range (§3)."""
 
@@ -380,6 +382,22 @@ class CommandPacket:
             return None
         hi, lo = r >> 8, r & 0xFF
         return (hi - 256 if hi > 127 else hi, lo - 256 if lo > 127 else lo)
+
+    @property
+    def sim_pose_args(self) -> tuple[int, int, int] | None:
+        """SIM_SET_POSE's (x mm, y mm, th deg): three little-endian int32 after an argument-type
+        byte the simulators ignore (ARIA writes 0x00 there, :func:`encode_sim_set_pose` 0x3B);
+        None if fewer than 12 bytes follow it."""
+        if self.arg_type is None:
+            return None
+        if self.value is not None:  # a 3B / 1B type byte: the first two bytes became ``value``
+            raw = abs(self.value).to_bytes(2, "little") + self.extra
+        else:
+            raw = self.extra
+        if len(raw) < 12:
+            return None
+        x, y, th = struct.unpack_from("<iii", raw, 0)
+        return x, y, th
 
     @property
     def pose_args(self) -> tuple[int, int, int] | None:

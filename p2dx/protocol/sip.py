@@ -18,6 +18,7 @@ from typing import Any
 
 from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.packet import Packet, frame
+from p2dx.protocol.simstat import SIMSTAT_TYPE, SimStat, decode_simstat
 
 SIP_STOPPED = 0x32
 SIP_MOVING = 0x33
@@ -495,7 +496,7 @@ class RawPacket:
     problem: str | None = None
 
 
-Decoded = SyncEcho | Identity | Sip | Config | Encoder | IoPacket | Gripper | RawPacket
+Decoded = SyncEcho | Identity | Sip | Config | Encoder | IoPacket | Gripper | SimStat | RawPacket
 
 
 def decode_identity(pkt: Packet) -> Identity:
@@ -560,6 +561,8 @@ def decode_packet(pkt: Packet) -> Decoded:
         if len(pkt.payload) < 3:
             return RawPacket(t, pkt.payload, "gripper packet shorter than 3 data bytes")
         return Gripper(*pkt.payload[:3])
+    if t == SIMSTAT_TYPE:
+        return decode_simstat(pkt)
     return RawPacket(t, pkt.payload)
 
 
@@ -569,7 +572,7 @@ PACKET_TYPE_NAMES: dict[int, str] = {
     0xB0: "AUX1", 0xB8: "AUX2", 0xC8: "AUX3", 0x98: "GYRO", 0xA0: "ARM_STATUS",
     0xA1: "ARM_INFO", 0xC0: "COMPASS", 0xF8: "JOYSTICK", 0xFA: "BATTERY_INFO",
     0xFE: "RESET", 0xFF: "RESET", 0x60: "SIM_LASER", 0x61: "SIM_LASER_EXT",
-    0x62: "SIMSTAT", 0x63: "SIMINFO", 0x66: "SIM_MAP_CHANGED",
+    SIMSTAT_TYPE: "SIMSTAT", 0x63: "SIMINFO", 0x66: "SIM_MAP_CHANGED",
 }
 """Robot -> client packet type names (§4.1); a SYNC2 reply with data is ``IDENTITY``."""
 

@@ -201,7 +201,7 @@ def test_io_gripper_and_unknown_types():
     assert bad_io.problem
     assert decode_packet(packet(frame(bytes([0xE0, 1, 2, 3])))) == Gripper(1, 2, 3)
     assert isinstance(decode_packet(packet(frame(bytes([0xE0, 1])))), RawPacket)
-    for t in (0x62, 0x98, 0xB0, 0xFF, 0x42):
+    for t in (0x98, 0xB0, 0xFF, 0x42):  # 0x62 is SIMSTAT (tests/protocol/test_simstat.py)
         msg = decode_packet(packet(frame(bytes([t, 9, 8, 7]))))
         assert msg == RawPacket(t, bytes([9, 8, 7]))
     assert isinstance(decode_packet(packet(frame(bytes([0x90, 1, 2])))), RawPacket)

@@ -1,7 +1,7 @@
 # Drive down a 2 m wide, 30 m long corridor: the corridor-centering controller keeps the robot
 # in the middle while the goal controller pulls it to the far end.
 mission: corridor
-robot: {port: mock, baud: 9600, model: p2dx}
+robot: {port: mock, baud: 9600}
 world: corridor
 start: {x: 0, y: 0.3, heading_deg: 10}
 goal:  {x: 27, y: 0, tolerance: 0.3}
