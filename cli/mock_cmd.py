@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ipaddress
+import math
 import signal
 import socket
 import sys
@@ -38,6 +39,12 @@ def is_loopback(host: str) -> bool:
     except (socket.gaierror, UnicodeError) as exc:
         raise ValueError(f"--tcp: cannot resolve host {host!r} to an IPv4 address: {exc}") from None
     return all(ipaddress.ip_address(info[4][0]).is_loopback for info in infos)
+
+
+def pose_text(pose) -> str:
+    """``x 0.50 m, y -0.30 m, heading 29.0 deg (world frame)`` for a pose in m and rad."""
+    return (f"x {pose.x:.2f} m, y {pose.y:.2f} m, heading {math.degrees(pose.theta):.1f} deg "
+            "(world frame)")
 
 
 @click.command("mock")
@@ -86,17 +93,20 @@ def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile
     except OSError as exc:
         fail(f"--world: {world}: {exc.strerror or exc}", EXIT_USAGE)
     stop = threading.Event()
+    robot = MockRobot(w, profile, seed=seed, paced=use_pty or profile == "p2os")
 
     def on_event(kind: str, detail: str) -> None:
-        click.echo(detail if kind == "listening" else f"{kind} {detail}".rstrip())
+        line = detail if kind == "listening" else f"{kind} {detail}".rstrip()
+        if kind == "connect":  # where the robot really is: a run will start from here
+            line += f"; robot at {pose_text(robot.true_pose)}"
+        click.echo(line)
         sys.stdout.flush()
 
     old_term = signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:
         if use_pty:
-            serve_pty(MockRobot(w, profile, seed=seed), link, stop, on_event)
+            serve_pty(robot, link, stop, on_event)
         else:
-            robot = MockRobot(w, profile, seed=seed, paced=profile == "p2os")
             try:
                 serve_tcp(robot, host, port, stop, on_event)
             except OSError as exc:

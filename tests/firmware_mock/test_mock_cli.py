@@ -132,3 +132,26 @@ def test_mock_tcp_port_only_serves_on_127_0_0_1():
             p.kill()
             raise
     assert rc == 0
+
+
+def test_each_new_connection_prints_where_the_robot_is(monkeypatch):
+    """After a `drive` the robot is elsewhere: the next client's line says where (world frame)."""
+    import math
+
+    from firmware_mock.world import Pose
+
+    def serve(robot, host, port, stop, on_event):
+        on_event("listening", f"tcp {host}:{port}")
+        on_event("connect", "127.0.0.1:40001")
+        robot.drive.place(Pose(0.5, -0.3, math.radians(29)))  # what the first client did
+        on_event("disconnect", "127.0.0.1:40001 (client closed)")
+        on_event("connect", "127.0.0.1:40002")
+
+    monkeypatch.setattr(firmware_mock, "serve_tcp", serve)
+    r = _invoke("--tcp", "8101", "--world", "empty")
+    assert r.exit_code == 0, r.output
+    lines = r.output.splitlines()
+    assert lines[1] == ("connect 127.0.0.1:40001; robot at x 0.00 m, y 0.00 m, heading 0.0 deg "
+                        "(world frame)")
+    assert lines[3] == ("connect 127.0.0.1:40002; robot at x 0.50 m, y -0.30 m, heading 29.0 deg "
+                        "(world frame)")
