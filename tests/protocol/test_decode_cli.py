@@ -134,3 +134,53 @@ def test_bad_input_exits_2_with_one_line(tmp_path):
     assert "--hex" in res.stderr
     res, _ = run([])
     assert res.exit_code == 2
+
+
+def test_a_file_with_no_packet_is_an_error_naming_it(tmp_path):
+    empty = tmp_path / "empty.p2w"
+    empty.write_bytes(b"")
+    junk = tmp_path / "junk.bin"
+    junk.write_bytes(b"not a robot\n" * 3)
+    for f, n in ((empty, 0), (junk, 36)):
+        res, lines = run([str(f)])
+        assert res.exit_code == 2, res.output
+        assert res.stderr.strip() == (f"Error: {f}: no packet found ({n} bytes, none framed as "
+                                      "FA FB ... with a valid checksum)")
+        assert lines == []  # not `packets 0` counters
+    res, _ = run(["--hex", "01 02 03"])
+    assert res.exit_code == 2
+    assert "--hex: no packet found" in res.stderr
+
+
+def test_table_format_shows_each_packet_in_human_units():
+    res = CliRunner().invoke(decode, [str(CAPTURES / "aria-amrisim-p3dx.jsonl"), "--format",
+                                      "table"])
+    assert res.exit_code == 0, res.output
+    out = res.stdout.splitlines()
+    assert out[0].split() == ["t", "(s)", "dir", "offset", "packet", "fields"]
+    ident = next(ln for ln in out if " IDENTITY " in ln)
+    assert ident.split()[1:] == ["r2c", "12", "IDENTITY", "AMRISim", "/", "Pioneer", "/", "p3dx"]
+    vel = next(ln for ln in out if " VEL " in ln)
+    assert vel.split()[-2:] == ["v", "0.300"]  # VEL 300 mm/s, in m/s
+    assert " SETRV " in "\n".join(out)
+    assert "omega_max 150.0 deg/s" in "\n".join(out)
+    sip = next(ln for ln in out if " SIP " in ln)
+    assert "bat 13.0 V" in sip
+    assert "sonar 16 new, nearest #12 0.53 m" in sip
+    assert out[-2:] == ["r2c: 90 packets in 7817 bytes; nothing dropped",
+                        "c2r: 53 packets in 468 bytes; nothing dropped"]
+    json_res, lines = run([str(CAPTURES / "aria-amrisim-p3dx.jsonl")])
+    packets = [x for x in lines if x["record"] == "packet"]
+    assert len(out) == 1 + len(packets) + 2  # one row per packet the JSON lines have
+
+
+def test_table_shows_a_simstat_true_pose():
+    res = CliRunner().invoke(decode, ["--format", "table", "--hex",
+                                      "FA FB 3B 62 00 00 00 00 00 00 64 00 64 00 64 00 DC 05 00 00"
+                                      " 3C F6 FF FF 00 00 00 00 5A 00 00 00 00 00 00 00 00 00 00 00"
+                                      " 00 00 00 00 FF FF FF FF 00 00 00 00 00 00 00 00 00 00 00 00"
+                                      " 5F 9B"])
+    assert res.exit_code == 0, res.output
+    row = res.stdout.splitlines()[1]
+    assert "SIMSTAT" in row
+    assert "true x 1.500 m  y -2.500 m  th 90 deg (map frame)" in row

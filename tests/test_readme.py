@@ -1,0 +1,37 @@
+"""The README's command lines say what a newcomer needs (issue 14, items 6 and 8)."""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from cli.main import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def _commands(prefix: str) -> list[str]:
+    return [ln.split("#", 1)[0].strip() for ln in README.splitlines()
+            if ln.startswith(f"navfusion {prefix}")]
+
+
+def test_the_tcp_mock_line_tells_mobilesim_users_which_profile():
+    (line,) = [ln for ln in README.splitlines() if ln.startswith("navfusion mock --tcp")]
+    assert "--profile mobilesim" in line.split("#", 1)[0]
+    assert "MobileSim" in line.split("#", 1)[1]
+
+
+def test_the_readme_points_at_the_real_captures_and_its_decode_line_runs(monkeypatch):
+    monkeypatch.chdir(ROOT)  # the README's paths are relative to the source tree
+    named = set(re.findall(r"tests/data/captures/[\w.-]+", README))
+    assert named, "the README names no capture"
+    for rel in named:
+        assert (ROOT / rel).is_file(), rel
+    for cmd in _commands("decode tests/data/captures/"):
+        res = CliRunner().invoke(cli, shlex.split(cmd)[1:], catch_exceptions=False)
+        assert res.exit_code == 0, (cmd, res.output)
+        assert res.stdout.startswith("    t (s)  dir   offset  packet")
