@@ -97,7 +97,7 @@ def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile
 
     def on_event(kind: str, detail: str) -> None:
         line = detail if kind == "listening" else f"{kind} {detail}".rstrip()
-        if kind == "connect":  # where the robot really is: a run will start from here
+        if kind in ("connect", "open"):  # where the robot really is: a run starts from here
             line += f"; robot at {pose_text(robot.true_pose)}"
         click.echo(line)
         sys.stdout.flush()

@@ -96,10 +96,18 @@ def place_at_start(robot: Any, start: Any) -> dict[str, Any]:
     return out
 
 
+SIMSTAT_MAX_AGE_S = 0.3
+"""A SIMSTAT older than this (s) before the latest SIP is not the robot's pose now: streamed
+ones come just before each SIP (100 ms apart)."""
+
+
 def simstat_truth(robot: Any) -> dict[str, Any] | None:
-    """``{"true_pose": [x m, y m, theta rad]}`` from the robot's last SIMSTAT, or None."""
-    st = robot.sim_truth
+    """``{"true_pose": [x m, y m, theta rad]}`` from the robot's last SIMSTAT if it is fresh
+    (at most :data:`SIMSTAT_MAX_AGE_S` before the last SIP), else None."""
+    st, state = robot.sim_truth, robot.state
     if not st or "true_pose" not in st:
+        return None
+    if state is not None and state.t - st["t"] > SIMSTAT_MAX_AGE_S:
         return None
     return {"true_pose": list(st["true_pose"]), "truth_source": "simstat"}
 

@@ -146,6 +146,7 @@ def test_each_new_connection_prints_where_the_robot_is(monkeypatch):
         robot.drive.place(Pose(0.5, -0.3, math.radians(29)))  # what the first client did
         on_event("disconnect", "127.0.0.1:40001 (client closed)")
         on_event("connect", "127.0.0.1:40002")
+        on_event("open", "")  # a new session on the same connection (a pty): said again
 
     monkeypatch.setattr(firmware_mock, "serve_tcp", serve)
     r = _invoke("--tcp", "8101", "--world", "empty")
@@ -155,3 +156,4 @@ def test_each_new_connection_prints_where_the_robot_is(monkeypatch):
                         "(world frame)")
     assert lines[3] == ("connect 127.0.0.1:40002; robot at x 0.50 m, y -0.30 m, heading 29.0 deg "
                         "(world frame)")
+    assert lines[4] == "open; robot at x 0.50 m, y -0.30 m, heading 29.0 deg (world frame)"
