@@ -93,7 +93,7 @@ def decode(file: str | None, hex_text: str | None, model: str | None, direction:
     \b
     Examples:
       navfusion decode run.p2w
-      navfusion decode run.p2w --format table | less
+      navfusion decode run.p2w --format table
       navfusion decode --hex "FA FB 03 00 00 00"
       navfusion decode --direction c2r --hex "FA FB 06 0B 3B 2C 01 37 3C"
     """

@@ -10,7 +10,7 @@ from p2dx import __version__
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
-@click.version_option(__version__, prog_name="navfusion")
+@click.version_option(__version__, "-V", "--version", prog_name="navfusion")
 @click.option("-v", "--verbose", count=True, help="More log output on stderr (-v, -vv, -vvv wire).")
 @click.option("-q", "--quiet", is_flag=True, help="Only errors on stderr.")
 @click.option("--debug", is_flag=True, help="Show tracebacks instead of one-line errors.")

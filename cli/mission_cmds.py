@@ -26,6 +26,7 @@ from cli.common import (
     stop_on_signals,
 )
 from cli.params import GOAL, LAW
+from cli.progress import progress_line, terminal_width
 from navfusion.fusers import FUSION_METHODS
 from p2dx.params import known_models
 
@@ -136,6 +137,11 @@ def validate(mission: str, first: bool) -> None:
     MISSION is a YAML file or a built-in mission name (paper, corridor, obstacles). Every
     problem is printed as `file:line: message`; exit 2 if there is any, 0 with a one-line
     summary if the mission is valid.
+
+    \b
+    Examples:
+      navfusion validate missions/paper.yaml
+      navfusion validate my_mission.yaml --first
     """
     from navfusion.mission_loader import MissionError, load_mission
 
@@ -166,19 +172,14 @@ class _Progress:
     def __call__(self, p: dict[str, Any]) -> None:
         if self.quiet:
             return
-        shares = ", ".join(f"{n} {s * 100:.0f}%" for n, s in p["shares"].items() if s >= 0.05)
-        line = (
-            f"t {p['t']:6.1f} s  goal {p['waypoint'] + 1}/{p['waypoints']}  "
-            f"dist {p['distance_m']:6.2f} m  v {p['v']:+.2f} m/s  w {p['omega']:+.2f} rad/s  "
-            f"info(w): {shares or 'none'}"
-        )
-        if self.tty:
+        if self.tty:  # one line rewritten in place: it must never wrap (docs/missions.md)
+            line = progress_line(p, terminal_width())
             pad = max(0, self._width - len(line))
             sys.stdout.write("\r" + line + " " * pad)
             sys.stdout.flush()
             self._width = len(line)
         elif p["t"] - self._last_t >= 1.0:
-            click.echo(line)
+            click.echo(progress_line(p))
             self._last_t = p["t"]
 
     def event(self, kind: str, t: float, detail: str) -> None:
@@ -283,7 +284,15 @@ def run(
     end. Exit 0 when the (last) goal is reached; 5 on timeout / collision / stall / blind /
     link loss / e-stop; 3 if the robot cannot be reached; 130 on Ctrl-C (SIGINT), 143 on
     SIGTERM (the robot stopped first); 2 for an invalid mission or option or an unwritable
-    --log / --capture path.
+    --log / --capture path. The robot is first put at the mission's start pose: moved there on
+    a simulator (SIM_SET_POSE; the log's true_pose then comes from its SIMSTAT), odometry reset
+    (SETO) on a real robot; the robot model follows the subclass it reports unless --model.
+
+    \b
+    Examples:
+      navfusion run paper --port /dev/ttyUSB0 --log run.jsonl
+      navfusion run paper --port socket://127.0.0.1:8101 --goal 3,1   # MobileSim, AMRISim
+      navfusion run my_mission.yaml --port mock --capture run.p2w
     """
     from navfusion.mission_loader import mission_yaml
 
@@ -317,7 +326,9 @@ def run(
 @click.argument("mission", metavar="MISSION")
 @click.option("--fusion", type=click.Choice(FUSION_METHODS),
               help="Fusion method (overrides the file).")
-@click.option("--seed", type=click.IntRange(min=0), help="Random seed of the simulator.")
+@click.option("--seed", type=click.IntRange(min=0),
+              help="Seed of the simulated sonar noise (overrides the file's seed): the same seed "
+              "gives the same run.")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False),
               help="Telemetry log (JSON lines).")
 @click.option("--sonar-noise", type=click.FloatRange(0.0, 1.0), default=0.01,
@@ -343,6 +354,12 @@ def sim(
     path length, min clearance, RMS angular acceleration, RMS jerk).
 
     Exit 0 when the goal is reached, 5 otherwise, 2 for an invalid mission or option.
+
+    \b
+    Examples:
+      navfusion sim paper --log sim.jsonl --plot sim.png
+      navfusion sim paper --fusion switching --seed 7
+      navfusion sim corridor --goal 20,0 --law avoid=distance
     """
     from navfusion.mission_loader import mission_yaml
 
@@ -384,13 +401,20 @@ def _plot_or_hint(log_file: str | Path, png: str | Path) -> bool:
 @click.command()
 @click.option("--fusion", type=click.Choice(FUSION_METHODS), default="dif", show_default=True,
               help="Fusion method.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the simulated sonar noise: the same seed gives the same run.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=".",
               show_default=True, help="Directory for demo.jsonl and demo.png.")
 @handle_errors
 def demo(fusion: str, seed: int, out_dir: str) -> None:
     """The seed paper's experiment on the mock: start (0, 0), goal (15 m, 5 m), a corridor and
-    obstacles, in simulated time. Writes demo.jsonl and demo.png and prints the summary."""
+    obstacles, in simulated time. Writes demo.jsonl and demo.png and prints the summary.
+
+    \b
+    Examples:
+      navfusion demo
+      navfusion demo --fusion kf --seed 3 --out demo-kf
+    """
     from navfusion.metrics import format_summary
     from navfusion.sim import simulate
 

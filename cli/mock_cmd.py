@@ -67,6 +67,12 @@ def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile
 
     TCP listens on 127.0.0.1 unless a HOST is given; a non-loopback HOST needs
     --allow-remote. Bad input (world, --tcp) exits 2 with one line.
+
+    \b
+    Examples:
+      navfusion mock --pty
+      navfusion mock --tcp 8101 --profile mobilesim   # as MobileSim (p3dx)
+      navfusion mock --pty --world corridor --link /tmp/robot
     """
     from firmware_mock import MockRobot, load_world, serve_pty, serve_tcp
     from p2dx.yamlsource import YamlSourceError

@@ -16,7 +16,12 @@ from cli.params import SIZE
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 def laws(as_json: bool) -> None:
     """List every covariance law: parameters, units, defaults, valid ranges, and which
-    controllers may use it (from the fusion registry)."""
+    controllers may use it (from the fusion registry).
+
+    \b
+    Examples:
+      navfusion laws
+    """
     from navfusion.controllers import CONTROLLERS
     from navfusion.laws import LAWS, describe_laws
 
@@ -98,7 +103,12 @@ def plot(log_file: str, output: str, size: tuple[int, int]) -> None:
     """Draw a run log: world, path (odometry and true pose), start, goals, sonar echoes; commanded
     v and omega over time, and how each command was formed: each controller's share of the
     information and the prior's (dif/kf), the winner (switching), the resolver weights
-    (priority). Needs matplotlib: pip install '.[plot]'."""
+    (priority). Needs matplotlib: pip install '.[plot]'.
+
+    \b
+    Examples:
+      navfusion plot run.jsonl -o run.png
+    """
     from navfusion.plot import PlotUnavailable, plot_log
     from navfusion.telemetry import TelemetryError
 

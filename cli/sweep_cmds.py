@@ -38,6 +38,10 @@ def worlds(family: str, count: int, seed: int, out_dir: str, picture: str | None
     Each world is checked before it is written: start and goal clear for turning in place
     (the footprint's circumscribed radius + 5 cm), a passage for the footprint's width + 10 cm
     by a grid search, and the shortest such path (m) stored in the mission's meta.
+
+    \b
+    Examples:
+      navfusion worlds door --count 20 --out worlds/door
     """
     from navfusion.worldgen import generate
 
@@ -124,6 +128,11 @@ def sweep(
     an interrupted sweep (finished runs are skipped). At the end, in OUT: the results.md page
     (family x method, as docs/results.md) and failures.png (the failed runs). Exit 0 when
     every run has a row (whatever its outcome), 130 if interrupted, 2 for invalid input.
+
+    \b
+    Examples:
+      navfusion sweep door trap --seeds 3 --out sw
+      navfusion sweep worlds/door --methods dif,kf --out sw-door
     """
     from navfusion.mission_loader import MissionError, load_mission
     from navfusion.sweep import expand, read_rows, run_sweep

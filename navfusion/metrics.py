@@ -263,8 +263,13 @@ def footprint_clearance(
     )
 
 
+def _deg(v: float | None) -> float | None:
+    """rad (or rad/s, rad/s^2) -> deg for human output; None stays None (SI stays in the log)."""
+    return None if v is None else math.degrees(v)
+
+
 def format_summary(s: dict[str, Any]) -> str:
-    """The summary as short human lines (units in the labels)."""
+    """The summary as short human lines (units in the labels; angles in degrees)."""
 
     def f(v: Any, fmt: str = "{:.3f}") -> str:
         return "-" if v is None else fmt.format(v)
@@ -282,7 +287,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"min clearance:    {f(s['min_clearance_m'])} m ({s['clearance_source']})",
         f"collisions:       {s['collisions']}",
         f"safety filter:    {_safety_line(s)}",
-        f"RMS ang. accel.:  {f(s['rms_angular_accel_rad_s2'])} rad/s^2 (commands)",
+        f"RMS ang. accel.:  {f(_deg(s['rms_angular_accel_rad_s2']))} deg/s^2 (commands)",
         f"RMS lin. jerk:    {f(s['rms_linear_jerk_m_s3'])} m/s^3 (commands)",
         f"mean speed:       {f(s['mean_speed_m_s'])} m/s",
         f"final distance:   {f(s['final_distance_to_goal_m'])} m to the goal",
