@@ -35,3 +35,16 @@ def test_the_readme_points_at_the_real_captures_and_its_decode_line_runs(monkeyp
         res = CliRunner().invoke(cli, shlex.split(cmd)[1:], catch_exceptions=False)
         assert res.exit_code == 0, (cmd, res.output)
         assert res.stdout.startswith("    t (s)  dir   offset  packet")
+
+
+def test_the_documented_shell_completion_works():
+    for shell in ("bash", "zsh", "fish"):
+        assert f"_NAVFUSION_COMPLETE={shell}_source navfusion" in README
+        res = CliRunner().invoke(cli, [], prog_name="navfusion",
+                                 env={"_NAVFUSION_COMPLETE": f"{shell}_source"})
+        assert res.exit_code == 0
+        assert "_NAVFUSION_COMPLETE" in res.output  # the script calls back into navfusion
+    res = CliRunner().invoke(cli, [], prog_name="navfusion", env={
+        "_NAVFUSION_COMPLETE": "bash_complete", "COMP_WORDS": "navfusion mock --profile ",
+        "COMP_CWORD": "3"})
+    assert res.output.split() == ["plain,p2os", "plain,mobilesim"]
