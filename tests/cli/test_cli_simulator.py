@@ -123,3 +123,40 @@ def test_a_real_robot_gets_seto_and_never_a_simulator_command(tmp_path, served):
     assert not sent & {Cmd.SIM_STAT, Cmd.SIM_SET_POSE, Cmd.SIM_RESET}
     assert robot.counters.unknown_commands == 0
     assert not any("true_pose" in r for r in recs if r["type"] == "cycle")
+
+
+@pytest.mark.slow
+@pytest.mark.pty
+def test_after_a_drive_the_next_run_on_the_pty_mock_starts_at_the_mission_start(tmp_path):
+    """The README's order: `mock --pty`, `drive` (the robot ends 0.5 m away, turned ~29 deg),
+    then `run`: the mock is moved back to the mission's start before the run begins."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": str(root) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    nav = [sys.executable, "-c", "from cli.main import cli; cli()"]
+    mock = subprocess.Popen([*nav, "mock", "--pty", "--world", "empty"], cwd=root, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        tty = mock.stdout.readline().split()[-1]
+        drive = subprocess.run([*nav, "drive", "--port", tty, "--speed", "0.2", "--turn-rate",
+                                "10", "--for", "3"], env=env, capture_output=True, text=True,
+                               timeout=60)
+        assert drive.returncode == 0, drive.stdout + drive.stderr
+        log = tmp_path / "run.jsonl"
+        run = subprocess.run([*nav, "run", "paper", "--port", tty, "--goal", "0.6,0,0.2",
+                              "--log", str(log), "-q"], env=env, capture_output=True, text=True,
+                             timeout=90)
+        assert run.returncode == 0, run.stdout + run.stderr
+        head = json.loads(log.read_text().splitlines()[0])
+        assert head["placement"] == "sim_set_pose"
+        assert head["placed"] is True  # a SIMSTAT showed it at (0, 0, 0) before the motors
+        assert head["simstat"].startswith("off: a 9600-baud serial line")
+    finally:
+        mock.terminate()
+        out, _ = mock.communicate(timeout=10)
+    opens = [ln for ln in out.splitlines() if ln.startswith("open; robot at")]
+    assert opens[-1] != opens[0]  # the run's session saw the robot where the drive left it
