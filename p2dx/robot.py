@@ -258,7 +258,7 @@ class Robot(LinkPump):
             raise
 
     def _new_session(self, result: HandshakeResult) -> Session:
-        return Session(
+        s = Session(
             result.identity,
             result.params,
             result.config,
@@ -267,6 +267,10 @@ class Robot(LinkPump):
             stats=self.stats_total,
             **self._opts,  # type: ignore[arg-type]
         )
+        # a reconnection is a new simulator session: ask again for the SIMSTATs asked for
+        if getattr(self, "_sim_stat_mode", 0) and simulator_name(result.identity, result.config):
+            s.sim_command(encode_command(Cmd.SIM_STAT, self._sim_stat_mode))
+        return s
 
     def _fallback(self) -> list[Event]:
         w = self._result.model_warning
@@ -626,12 +630,14 @@ class Robot(LinkPump):
         self._command(queue)
 
     def request_sim_stat(self, mode: int = 2) -> None:
-        """SIM_STAT: SIMSTAT packets (true pose) 0 = stop, 1 = one, 2 = before every SIP.
+        """SIM_STAT: SIMSTAT packets (true pose) 0 = stop, 1 = one, 2 = before every SIP (asked
+        again after a reconnection).
 
         Raises:
             CommandError: the robot is not a simulator (nothing is sent).
         """
         self._sim("SIM_STAT", encode_command(Cmd.SIM_STAT, mode))
+        self._sim_stat_mode = 2 if mode == 2 else 0  # repeated after a reconnection
 
     def sim_set_pose(self, x_m: float, y_m: float, theta_rad: float) -> None:
         """SIM_SET_POSE: move the simulated robot to (x m, y m, theta rad) in the simulator's
