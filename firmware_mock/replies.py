@@ -69,7 +69,8 @@ def simstat_packet(robot: MockRobot) -> bytes:
     truncated toward zero, z 0, theta whole degrees), no geoposition (0, 0, 0, -1) and a
     zero odometry error."""
     d = robot.drive
-    th = round(math.degrees(math.remainder(d.theta, math.tau)))
+    deg = math.degrees(math.remainder(d.theta, math.tau))
+    th = int(math.copysign(math.floor(abs(deg) + 0.5), deg))  # ArMath::roundInt: half away
     return encode_simstat(SimStat(
         flags=0, sim_interval_ms=SIMSTAT_INTERVAL_MS, real_interval_ms=SIMSTAT_INTERVAL_MS,
         last_interval_ms=SIMSTAT_INTERVAL_MS, x_mm=int(d.x * 1000.0), y_mm=int(d.y * 1000.0),
