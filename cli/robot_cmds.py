@@ -87,6 +87,14 @@ def _info(port: str, baud: str, model: str | None, capture: str | None) -> tuple
             pass  # keep the first SIP
         ident = robot.identity
         cfg = robot.config
+        truth = None
+        if robot.simulator is not None:  # ask it where the robot really is (map frame)
+            robot.request_sim_stat(1)
+            for _ in range(3):
+                st = robot.wait_sip(1.0)
+                if robot.sim_truth is not None:
+                    truth = robot.sim_truth.get("true_pose")
+                    break
         out = {
             "port": robot.description,
             "baud": robot.baud,
@@ -97,6 +105,8 @@ def _info(port: str, baud: str, model: str | None, capture: str | None) -> tuple
             },
             "model": robot.params.name,
             "model_warning": robot.model_warning,
+            "simulator": robot.simulator,
+            "true_pose": truth,
             "config": packet_fields(cfg) if cfg is not None else None,
             "config_si": config_si_fields(cfg) if cfg is not None else None,
             "sip": state_si_fields(st),
@@ -135,6 +145,11 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
         click.echo(f"config:   {shown}")
     s = out["sip"]
     click.echo(f"pose:     x={s['x']:.3f} m  y={s['y']:.3f} m  heading={s['theta_deg']:.1f} deg")
+    tp = out.get("true_pose")
+    if out.get("simulator"):
+        where = (f": true pose x={tp[0]:.3f} m  y={tp[1]:.3f} m  heading="
+                 f"{math.degrees(tp[2]):.0f} deg (map frame)" if tp else "")
+        click.echo(f"simulator: {out['simulator']}{where}")
     click.echo(f"velocity: v={s['v']:.3f} m/s  omega={s['omega_deg']:.1f} deg/s")
     click.echo(
         f"battery:  {s['battery']:.1f} V   motors {'on' if s['motors_enabled'] else 'off'}"

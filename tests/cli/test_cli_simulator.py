@@ -160,3 +160,16 @@ def test_after_a_drive_the_next_run_on_the_pty_mock_starts_at_the_mission_start(
         out, _ = mock.communicate(timeout=10)
     opens = [ln for ln in out.splitlines() if ln.startswith("open; robot at")]
     assert opens[-1] != opens[0]  # the run's session saw the robot where the drive left it
+
+
+def test_info_on_a_simulator_shows_the_true_pose(served):
+    robot = MockRobot("empty", "mobilesim", paced=False, start=Pose(1.0, 2.0, math.radians(29)))
+    port = served(robot)
+    res = CliRunner().invoke(cli, ["info", "--port", port])
+    assert res.exit_code == 0, res.output
+    assert ("simulator: MobileSim: true pose x=1.000 m  y=2.000 m  heading=29 deg (map frame)"
+            in res.output.splitlines())
+    res = CliRunner().invoke(cli, ["info", "--port", port, "--json"])  # a second session
+    out = json.loads(res.stdout)
+    assert out["simulator"] == "MobileSim"
+    assert out["true_pose"] == pytest.approx([1.0, 2.0, math.radians(29)])
