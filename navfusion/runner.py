@@ -499,14 +499,16 @@ def run_mission(
 
 def with_simstat(robot: Any, truth: TruthFn | None) -> TruthFn | None:
     """``truth`` with ``true_pose`` taken from the simulator's SIMSTAT packets when the robot is
-    a simulator (the transport's truth, if any, still gives collisions)."""
+    a simulator streaming them (the transport's truth, if any, still gives collisions; without
+    streaming, on a slow serial line, the transport's true pose stays)."""
     if getattr(robot, "simulator", None) is None:
         return truth
 
     def combined() -> dict[str, Any]:
         out = dict(truth() or {}) if truth is not None else {}
-        out.pop("true_pose", None)  # only the simulator's own word counts
-        out.update(simstat_truth(robot) or {})
+        if getattr(robot, "sim_stat_streaming", False):  # then only the simulator's own word
+            out.pop("true_pose", None)
+            out.update(simstat_truth(robot) or {})
         return out
 
     return combined

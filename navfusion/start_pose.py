@@ -102,10 +102,11 @@ ones come just before each SIP (100 ms apart)."""
 
 
 def simstat_truth(robot: Any) -> dict[str, Any] | None:
-    """``{"true_pose": [x m, y m, theta rad]}`` from the robot's last SIMSTAT if it is fresh
-    (at most :data:`SIMSTAT_MAX_AGE_S` before the last SIP), else None."""
+    """``{"true_pose": [x m, y m, theta rad]}`` from the robot's last SIMSTAT while they are
+    streamed and fresh (at most :data:`SIMSTAT_MAX_AGE_S` before the last SIP), else None: a
+    log has a true pose in every cycle or in none."""
     st, state = robot.sim_truth, robot.state
-    if not st or "true_pose" not in st:
+    if not getattr(robot, "sim_stat_streaming", False) or not st or "true_pose" not in st:
         return None
     if state is not None and state.t - st["t"] > SIMSTAT_MAX_AGE_S:
         return None

@@ -100,6 +100,7 @@ class Robot(LinkPump):
         self._own_capture = own_capture
         self.stats_total = LinkStats()
         self._result = result
+        self._sim_stat_mode = 0  # the last SIM_STAT 0 / 2 asked (a reconnection repeats it)
         self._session = self._new_session(result)
         self._lock = threading.RLock()
         self._cond = threading.Condition(self._lock)
@@ -268,7 +269,7 @@ class Robot(LinkPump):
             **self._opts,  # type: ignore[arg-type]
         )
         # a reconnection is a new simulator session: ask again for the SIMSTATs asked for
-        if getattr(self, "_sim_stat_mode", 0) and simulator_name(result.identity, result.config):
+        if self._sim_stat_mode and simulator_name(result.identity, result.config):
             s.sim_command(encode_command(Cmd.SIM_STAT, self._sim_stat_mode))
         return s
 
@@ -615,6 +616,12 @@ class Robot(LinkPump):
         with self._lock:
             return self._session.sim_truth
 
+    @property
+    def sim_stat_streaming(self) -> bool:
+        """True after ``request_sim_stat(2)`` (a SIMSTAT before every SIP, asked again after a
+        reconnection), until ``request_sim_stat(0)``."""
+        return self._sim_stat_mode == 2
+
     def _sim(self, what: str, packet: bytes, reset: bool = False) -> None:
         if self.simulator is None:
             raise CommandError(
@@ -637,7 +644,8 @@ class Robot(LinkPump):
             CommandError: the robot is not a simulator (nothing is sent).
         """
         self._sim("SIM_STAT", encode_command(Cmd.SIM_STAT, mode))
-        self._sim_stat_mode = 2 if mode == 2 else 0  # repeated after a reconnection
+        if mode != 1:  # SIM_STAT 1 leaves streaming as it was
+            self._sim_stat_mode = mode  # repeated after a reconnection
 
     def sim_set_pose(self, x_m: float, y_m: float, theta_rad: float) -> None:
         """SIM_SET_POSE: move the simulated robot to (x m, y m, theta rad) in the simulator's

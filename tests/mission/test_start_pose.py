@@ -22,6 +22,7 @@ class Robot:
         self.obeys = obeys
         self.sent: list[tuple] = []
         self.sim_truth = None
+        self.sim_stat_streaming = False
         self.state = SimpleNamespace(t=0.0)
         self._pose = None
 
@@ -35,6 +36,8 @@ class Robot:
 
     def request_sim_stat(self, mode):
         self.sent.append(("SIM_STAT", mode))
+        if mode != 1:
+            self.sim_stat_streaming = mode == 2
 
     def wait_sip(self, timeout_s=1.0):
         self.state = SimpleNamespace(t=self.state.t + 0.1)
@@ -83,6 +86,9 @@ def test_a_placement_that_never_shows_is_said_in_the_header():
 def test_a_stale_simstat_is_not_the_true_pose():
     r = Robot("MobileSim", serial=False)
     r.sim_truth = {"t": 1.0, "true_pose": [1.0, 2.0, 0.0]}
+    r.state = SimpleNamespace(t=1.1)
+    assert simstat_truth(r) is None  # fresh, but not streamed: a one-off is not logged
+    r.sim_stat_streaming = True
     r.state = SimpleNamespace(t=1.1)
     assert simstat_truth(r) == {"true_pose": [1.0, 2.0, 0.0], "truth_source": "simstat"}
     r.state = SimpleNamespace(t=1.5)  # five SIPs later, nothing new: the robot moved since
