@@ -22,6 +22,7 @@ import heapq
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -181,6 +182,9 @@ class MockRobot:
         """Set when a ``disconnect`` fault fires; endpoints then drop the client."""
         self.session_ended = False
         """Set when a mobilesim CLOSE ends the session; endpoints close the connection."""
+        self.peripherals: list[Any] = []
+        """Devices on the robot's own clock (e.g. :class:`firmware_mock.can_board.SimCanBoard`):
+        each tick calls ``p.tick(t, x, y, theta)`` with the time (s) and the true pose."""
         self._reset_connection()
 
     # ------------------------------------------------------------------ state
@@ -582,6 +586,8 @@ class MockRobot:
                 self._sip_cycle()
         elif d.v != 0.0 or d.w != 0.0:  # d.moving
             d.step(TICK_S, False)
+        for p in self.peripherals:
+            p.tick(t, d.x, d.y, d.theta)
 
     def _sip_cycle(self) -> None:
         d = self.drive

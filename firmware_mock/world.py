@@ -6,11 +6,16 @@ File format (docs/design.md, "Files a user writes")::
     walls:   [[[-1, -1.5], [16, -1.5]], ...]           # segments [[x1, y1], [x2, y2]] (m)
     boxes:   [{center: [6, 0.3], size: [0.6, 0.6], heading_deg: 0}]   # size = [length, width]
     circles: [{center: [11, 3], radius: 0.3}]
+    # a box or circle with `low: true` lies below the sonar plane (a kerb, a table's foot):
+    # the body collides with it, the sonars never see it, the CAN range sensors do
     start:   {x: 0, y: 0, heading_deg: 0}              # optional true start pose
     goal:    {x: 15, y: 5}                             # optional, informative only
 
 Geometry: every box becomes its four edge segments; ray casting and clearance queries work
 on one segment array and one circle array (numpy, vectorised over rays x obstacles).
+Low obstacles are in those arrays too (collisions, metrics and plots see every obstacle);
+``low_segments`` / ``low_circles`` mark them, and :meth:`World.raycast` (the sonars) skips them
+unless asked with ``low=True`` (the CAN board's sensors, mounted low: docs/can.md).
 """
 
 from __future__ import annotations
@@ -44,7 +49,8 @@ class World:
     """Static obstacles in the world frame (m).
 
     ``segments`` is an (N, 4) array of x1, y1, x2, y2 (walls plus box edges); ``circles`` an
-    (M, 3) array of cx, cy, r.
+    (M, 3) array of cx, cy, r. ``low_segments`` (N,) and ``low_circles`` (M,) are True for
+    the obstacles below the sonar plane (default: none).
     """
 
     name: str = "empty"
@@ -53,21 +59,31 @@ class World:
     start: Pose = field(default_factory=Pose)
     goal: tuple[float, float] | None = None
     source: str = "<built-in>"
+    low_segments: np.ndarray | None = None
+    low_circles: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.segments = np.asarray(self.segments, dtype=float).reshape(-1, 4)
         self.circles = np.asarray(self.circles, dtype=float).reshape(-1, 3)
+        self.low_segments = _mask(self.low_segments, len(self.segments))
+        self.low_circles = _mask(self.low_circles, len(self.circles))
+        # the sonars' view: what stands above the sonar plane
+        tall_s = self.segments[~self.low_segments]
+        tall_c = self.circles[~self.low_circles]
+        self._tall = (tall_s, tall_c)
+        self._k_low = (_pack(self.segments, self.circles)
+                       if self.low_segments.any() or self.low_circles.any() else None)
         s = self.segments
         self._sx, self._sy = s[:, 0], s[:, 1]
         self._ex, self._ey = s[:, 2] - s[:, 0], s[:, 3] - s[:, 1]
         self._elen2 = np.maximum(self._ex * self._ex + self._ey * self._ey, 1e-18)
         self._seg_list = [tuple(map(float, r)) for r in s]
         self._circ_list = [tuple(map(float, r)) for r in self.circles]
-        self._k_seg, self._k_circ = _pack(self.segments, self.circles)
-        ends = np.concatenate((s[:, 0:2], s[:, 2:4])) if len(s) else np.zeros((0, 2))
+        self._k_seg, self._k_circ = _pack(tall_s, tall_c)
+        ends = np.concatenate((tall_s[:, 0:2], tall_s[:, 2:4])) if len(tall_s) else np.zeros((0, 2))
         self.edge_points = np.concatenate((
-            np.column_stack((ends, np.zeros(len(ends)))), self.circles
-        )) if len(ends) or len(self.circles) else np.zeros((0, 3))
+            np.column_stack((ends, np.zeros(len(ends)))), tall_c
+        )) if len(ends) or len(tall_c) else np.zeros((0, 3))
         """(K, 3) x, y, radius (m): segment end points (radius 0) and circles, the places a
         sonar cone hears even between its rays (:mod:`firmware_mock.sonar`)."""
         self._near: dict[tuple[int, int, float], tuple[np.ndarray, np.ndarray]] = {}
@@ -80,11 +96,13 @@ class World:
         oy: np.ndarray | float,
         angle: np.ndarray | float,
         max_range: float = math.inf,
+        low: bool = False,
     ) -> np.ndarray:
         """Distance (m) along each ray to the first obstacle, ``inf`` if none within range.
 
         ``ox``, ``oy`` (m) and ``angle`` (rad, world frame) broadcast to one shape (the rays).
-        A ray starting inside a circle or exactly on a segment reports 0.
+        A ray starting inside a circle or exactly on a segment reports 0. ``low``: the rays
+        run below the sonar plane and see the low obstacles too.
         """
         ox, oy, angle = np.broadcast_arrays(
             np.asarray(ox, dtype=float), np.asarray(oy, dtype=float), np.asarray(angle, float)
@@ -96,7 +114,8 @@ class World:
             (dx, dy, ox, oy, ox * dy - oy * dx, ox * dx + oy * dy, ox * ox + oy * oy,
              np.ones_like(ox))
         )
-        return self.cast_rows(rows, self._k_seg, self._k_circ, max_range).reshape(shape)
+        ks, kc = self._k_low if low and self._k_low is not None else (self._k_seg, self._k_circ)
+        return self.cast_rows(rows, ks, kc, max_range).reshape(shape)
 
     def cast_rows(
         self, rows: np.ndarray, k_seg: np.ndarray, k_circ: np.ndarray, max_range: float
@@ -156,6 +175,7 @@ class World:
 
         Exact culling: an obstacle left out is farther than ``radius`` from every point of
         the cell, so no ray starting there can reach it within ``radius``. Cached per cell.
+        Low obstacles are left out: this is the sonars' view.
         """
         i, j = self.cell(x, y)
         key = (i, j, radius)
@@ -164,12 +184,13 @@ class World:
             return got
         cx, cy = (i + 0.5) * NEAR_CELL_M, (j + 0.5) * NEAR_CELL_M
         reach = radius + NEAR_CELL_M * math.sqrt(0.5) + 1e-6
-        segs = [k for k, sg in enumerate(self._seg_list) if _seg_dist(cx, cy, *sg)[0] <= reach]
+        tall_s, tall_c = self._tall
+        segs = [k for k, sg in enumerate(tall_s.tolist()) if _seg_dist(cx, cy, *sg)[0] <= reach]
         circs = [
-            k for k, (ccx, ccy, r) in enumerate(self._circ_list)
+            k for k, (ccx, ccy, r) in enumerate(tall_c.tolist())
             if math.hypot(cx - ccx, cy - ccy) - r <= reach
         ]
-        got = _pack(self.segments[segs], self.circles[circs])
+        got = _pack(tall_s[segs], tall_c[circs])
         if len(self._near) >= 4096:
             self._near.clear()
         self._near[key] = got
@@ -215,6 +236,11 @@ class World:
 
 NEAR_CELL_M = 1.0
 """Grid cell (m) of :meth:`World.near`'s culling cache."""
+
+
+def _mask(m: np.ndarray | None, n: int) -> np.ndarray:
+    """A boolean (n,) mask; None = all False."""
+    return np.zeros(n, dtype=bool) if m is None else np.asarray(m, dtype=bool).reshape(n)
 
 
 def _seg_dist(
@@ -314,6 +340,8 @@ def world_from_doc(doc: YamlDoc) -> World:
     if not isinstance(name, str):
         raise doc.error(("world",), f"world name must be text, got {name!r}")
     segs: list[tuple[float, float, float, float]] = []
+    low_s: list[bool] = []  # per segment: below the sonar plane
+    low_c: list[bool] = []
     for i, w in enumerate(_list(doc, ("walls",), d.get("walls"), "walls")):
         p = ("walls", i)
         if not isinstance(w, list) or len(w) != 2:
@@ -323,9 +351,10 @@ def world_from_doc(doc: YamlDoc) -> World:
         if a == b:
             raise doc.error(p, "wall has zero length")
         segs.append((*a, *b))
+        low_s.append(False)
     for i, bx in enumerate(_list(doc, ("boxes",), d.get("boxes"), "boxes")):
         p = ("boxes", i)
-        _mapping(doc, p, bx, "box", {"center", "size", "heading_deg"}, {"center", "size"})
+        _mapping(doc, p, bx, "box", {"center", "size", "heading_deg", "low"}, {"center", "size"})
         c = _point(doc, (*p, "center"), bx["center"], "box center")
         size = bx["size"]
         if not isinstance(size, list) or len(size) != 2:
@@ -336,15 +365,17 @@ def world_from_doc(doc: YamlDoc) -> World:
             raise doc.error((*p, "size"), f"box size must be positive, got {size!r}")
         h = _num(doc, (*p, "heading_deg"), bx.get("heading_deg", 0.0), "box heading_deg")
         segs.extend(box_segments(c[0], c[1], ln, wd, math.radians(h)))
+        low_s.extend([_flag(doc, (*p, "low"), bx.get("low", False))] * 4)
     circles: list[tuple[float, float, float]] = []
     for i, cc in enumerate(_list(doc, ("circles",), d.get("circles"), "circles")):
         p = ("circles", i)
-        _mapping(doc, p, cc, "circle", {"center", "radius"}, {"center", "radius"})
+        _mapping(doc, p, cc, "circle", {"center", "radius", "low"}, {"center", "radius"})
         c = _point(doc, (*p, "center"), cc["center"], "circle center")
         r = _num(doc, (*p, "radius"), cc["radius"], "circle radius")
         if r <= 0:
             raise doc.error((*p, "radius"), f"circle radius must be positive, got {r}")
         circles.append((*c, r))
+        low_c.append(_flag(doc, (*p, "low"), cc.get("low", False)))
     start = Pose()
     if "start" in d:
         s = _mapping(doc, ("start",), d["start"], "start", {"x", "y", "heading_deg"}, set())
@@ -357,7 +388,14 @@ def world_from_doc(doc: YamlDoc) -> World:
     if "goal" in d:
         g = _mapping(doc, ("goal",), d["goal"], "goal", {"x", "y"}, {"x", "y"})
         goal = (_num(doc, ("goal", "x"), g["x"], "goal x"), _num(doc, ("goal", "y"), g["y"], "y"))
-    return World(name, np.array(segs, float), np.array(circles, float), start, goal, doc.file)
+    return World(name, np.array(segs, float), np.array(circles, float), start, goal, doc.file,
+                 np.array(low_s, bool), np.array(low_c, bool))
+
+
+def _flag(doc: YamlDoc, path: tuple, v: Any) -> bool:
+    if not isinstance(v, bool):
+        raise doc.error(path, f"low must be true or false, got {v!r}")
+    return v
 
 
 def load_world_text(text: str, file: str = "<string>") -> World:
@@ -386,11 +424,19 @@ def load_world(name_or_path: str | Path | None = None) -> World:
 
 
 def world_geometry(world: World | None) -> dict[str, Any]:
-    """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r]."""
+    """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r];
+    with low obstacles also ``low_segments`` / ``low_circles``, the indices of those below the
+    sonar plane."""
     if world is None:
         return {"name": "empty", "segments": [], "circles": []}
-    return {
+    geo: dict[str, Any] = {
         "name": world.name,
         "segments": world.segments.tolist(),
         "circles": world.circles.tolist(),
     }
+    assert world.low_segments is not None
+    assert world.low_circles is not None
+    if world.low_segments.any() or world.low_circles.any():
+        geo["low_segments"] = np.flatnonzero(world.low_segments).tolist()
+        geo["low_circles"] = np.flatnonzero(world.low_circles).tolist()
+    return geo

@@ -24,11 +24,21 @@ to reach 1 at ``strength_full``: s_c = min(1, max_i I_i,c / I_c(strength_full)),
 information the covariance law gives sonar i and I_c(d) the law's information at range d. With
 ``inverse_distance`` that is g(d)/g(strength_full) (0 beyond the activation distance); with the
 seed's ``distance`` law it is strength_full/d (never 0: far sonars keep a small strength).
+
+More range sensors (docs/can.md): every observation in the bundle with ``fresh_ranges()`` and a
+``law`` (a sensor group such as the CAN board, :mod:`navfusion.sources.can_range`) adds its
+forward-facing readings as members of the same filter, each with the group's own covariance
+law. A sensor at heading h sits where a seed sonar at that heading would: p = -h / 20 deg in
+units of i - 3.5, so v = v_gain abs(p) and w = w_gain / p, with abs(p) >= 0.5 (sonars 3 and
+4). A sensor within 10 deg of dead ahead cannot say which way to turn: it engages the
+tie-break like sonars 3 and 4 together, and its turn follows the forced sign.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 from navfusion.controllers.base import Proposal
 from navfusion.fields import Param
@@ -36,7 +46,7 @@ from navfusion.laws import make_law
 from navfusion.observations import Observations
 from navfusion.registry import BuildContext, ControllerInfo, LawFn
 from navfusion.sonar import SonarRing
-from navfusion.spec import ControllerSpec, resolved
+from navfusion.spec import ControllerSpec, LawSpec, resolved
 from p2dx.state import RobotState
 
 SEED_FRONT = (1, 2, 3, 4, 5, 6)
@@ -55,6 +65,39 @@ GAINS: tuple[Param, ...] = (
     Param("strength_full", 0.5, "m", 0.05, 5.0,
           "priority method: the strength reaches 1 for an obstacle at this sonar range"),
 )
+
+
+SEED_STEP_RAD = math.radians(20.0)
+"""Heading between neighbouring seed sonars (rad): one unit of i - 3.5."""
+
+
+class ExtraRow(NamedTuple):
+    """One reading of another sensor group as a member of the filter: its proposal (v m/s,
+    w rad/s), its information (Iv, Iw), dead ahead or not, and the range (m)."""
+
+    v: float
+    omega: float
+    info_v: float
+    info_omega: float
+    ahead: bool
+    range_m: float
+
+
+def extra_rows(
+    readings: Sequence[tuple[float, float, LawFn]], v_gain: float, w_gain: float
+) -> tuple[ExtraRow, ...]:
+    """Rows for ``(heading rad, range m, law)`` readings (see the module doc); readings
+    facing sideways or backwards (abs(heading) >= 90 deg) are left out."""
+    rows = []
+    for heading, d, law in readings:
+        if abs(heading) >= 0.5 * math.pi:
+            continue
+        p = -heading / SEED_STEP_RAD
+        ahead = abs(p) < 0.5
+        p = math.copysign(max(abs(p), 0.5), p) if p != 0.0 else 0.5
+        iv, iw = law(d, None, None)
+        rows.append(ExtraRow(v_gain * abs(p), w_gain / p, iv, iw, ahead, d))
+    return tuple(rows)
 
 
 def sonar_table(v_gain: float, w_gain: float, n: int = 6) -> tuple[tuple[float, float], ...]:
@@ -77,6 +120,7 @@ def avoid_law(
     full_info: tuple[float, float] | None = None,
     tie_break_range: float = 1.5,
     front: Sequence[int] = SEED_FRONT,
+    extra: Sequence[ExtraRow] = (),
 ) -> tuple[Proposal, int]:
     """Pure avoidance law.
 
@@ -94,6 +138,7 @@ def avoid_law(
             tie-break engaged in free space.
         front: the obstacle sonars, left to right (the ring's ``front``); the middle two are
             the dead-ahead pair of the tie-break, the halves its sides.
+        extra: other sensors' readings as members (:func:`extra_rows`).
 
     Returns:
         (proposal, new_sign). The proposal's detail has the per-sonar information ``"iw"``
@@ -117,7 +162,11 @@ def avoid_law(
     act3 = lit3 and d3 is not None and d3 < tie_break_range
     act4 = lit4 and d4 is not None and d4 < tie_break_range
     forced = 0
-    if tie_break and act3 and act4:
+    act_x = any(
+        r.ahead and (r.info_v > 0.0 or r.info_omega > 0.0) and r.range_m < tie_break_range
+        for r in extra
+    )
+    if tie_break and ((act3 and act4) or act_x):
         left = right = 0.0  # summed in the seed's order: omega then v, left to right
         for k in range(h):
             left += infos_omega[k]
@@ -127,11 +176,17 @@ def avoid_law(
             right += infos_omega[k]
         for k in range(h, n):
             right += infos_v[k]
+        for r in extra:
+            if not r.ahead:
+                if r.omega < 0.0:  # turns right: the obstacle is on the left
+                    left += r.info_omega + r.info_v
+                else:
+                    right += r.info_omega + r.info_v
         big = left if left > right else right
         if sign == 0 or abs(left - right) >= hysteresis * big:
             sign = 1 if left <= right else -1
         forced = sign
-    elif not act3 and not act4:
+    elif not act3 and not act4 and not act_x:
         sign = 0
     sum_v = info_v = sum_omega = info_omega = 0.0
     for k in range(n):
@@ -143,13 +198,22 @@ def avoid_law(
         info_v += i_v
         sum_omega += i_omega * omega_k
         info_omega += i_omega
+    for r in extra:
+        omega_k = forced * abs(r.omega) if forced else r.omega
+        sum_v += r.info_v * r.v
+        info_v += r.info_v
+        sum_omega += r.info_omega * omega_k
+        info_omega += r.info_omega
     v = sum_v / info_v if info_v > 0.0 else 0.0
     omega = sum_omega / info_omega if info_omega > 0.0 else 0.0
     st_v = st_omega = None
     if full_info is not None:
-        st_v = _ramp_strength(max(infos_v), full_info[0])
-        st_omega = _ramp_strength(max(infos_omega), full_info[1])
-    detail = {"turn": forced, "iw": infos_omega}  # "iw": the log's key, kept for old logs
+        st_v = _ramp_strength(max([*infos_v, *(r.info_v for r in extra)]), full_info[0])
+        st_omega = _ramp_strength(max([*infos_omega, *(r.info_omega for r in extra)]),
+                                  full_info[1])
+    detail: dict = {"turn": forced, "iw": infos_omega}  # "iw": the log's key, for old logs
+    if extra:
+        detail["extra_iw"] = [r.info_omega for r in extra]
     return Proposal(v, omega, info_v, info_omega, detail, st_v, st_omega), sign
 
 
@@ -177,14 +241,29 @@ class AvoidController:
         self.tie_break_range = g["tie_break_range"]
         self.law = make_law(spec.law)
         self.full_info = self.law(g["strength_full"], None, None)
+        self.v_gain, self.w_gain = g["v_gain"], g["w_gain"]
+        self._group_laws: dict[tuple, LawFn] = {}  # by (law name, params)
         self.sign = 0
 
     def propose(self, state: RobotState, obs: Observations) -> Proposal:
         sonar = obs.sonar
         ranges = sonar.fresh if sonar is not None else ()
+        extra: tuple[ExtraRow, ...] = ()
+        groups = [o for o in obs.items.values() if hasattr(o, "fresh_ranges")]
+        if groups:
+            readings = []
+            for o in groups:
+                spec: LawSpec = o.law  # type: ignore[attr-defined]
+                key = (spec.name, tuple(sorted(spec.params.items())))
+                law = self._group_laws.get(key)
+                if law is None:
+                    law = self._group_laws[key] = make_law(spec)
+                readings += [(m.heading_rad, r, law)
+                             for m, r in o.fresh_ranges()]  # type: ignore[attr-defined]
+            extra = extra_rows(readings, self.v_gain, self.w_gain)
         p, self.sign = avoid_law(
             ranges, self.table, self.law, self.tie_break, self.hysteresis, self.sign,
-            self.full_info, self.tie_break_range, self.front,
+            self.full_info, self.tie_break_range, self.front, extra,
         )
         return p
 

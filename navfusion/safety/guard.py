@@ -15,12 +15,19 @@ Where it cannot guarantee anything it says so in ``flags`` and slows down: a tra
 for ``limits.safety_silent_s`` (``blind``), a pressed bumper (``bumper``; no motion toward it)
 or a stall (``stall``) cap abs(v) at ``limits.blind_speed_m_s`` and abs(w) so that no body
 point moves faster than that.
+
+More range sensors join through ``extra`` (:class:`RangeEchoes`, one per sensor group, e.g. the
+CAN board of :mod:`navfusion.sources.can_range`): each group gets its own :class:`EchoMemory`
+(its mounts, its cone and ranges), whose points the filter checks with the sonar's; a group's
+``blind`` sensors (silent, stale, faulty, bus lost) slow the robot as a silent sonar does
+(flag ``blind:<group>:<ids>``).
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,7 +38,7 @@ from navfusion.safety.admissible import Dynamics, FilterParams, Verdict, admit
 from navfusion.safety.echoes import EchoConfig, EchoMemory
 from p2dx.conventions import SIP_CYCLE_S
 from p2dx.footprint import Footprint, footprint
-from p2dx.params import ModelParams
+from p2dx.params import ModelParams, SonarPose
 from p2dx.state import RobotState
 
 SIP_FIXED_BYTES = 40
@@ -42,6 +49,27 @@ HISTORY = 8
 """Commands remembered (newest first): enough for a latency of 7 cycles."""
 DEFAULT_BAUD = 9600
 """The P2OS HOST-port default: the slowest link, so the safe default."""
+@dataclass(frozen=True, slots=True)
+class RangeEchoes:
+    """One cycle of another range-sensor group for the guard.
+
+    Attributes:
+        name: the group (its memory's key; ``binding`` names it).
+        mounts: each sensor's pose on the body (m, rad), index = position in ``ranges``.
+        config: its cone, ranges and memory bounds.
+        ranges: last range (m) per sensor, None = no usable reading (never, stale or faulty).
+        times: capture time (s, the robot clock) per sensor, None = never.
+        blind: sensors (their labels) the group cannot vouch for now: the guard slows down.
+    """
+
+    name: str
+    mounts: tuple[SonarPose, ...]
+    config: EchoConfig
+    ranges: tuple[float | None, ...]
+    times: tuple[float | None, ...]
+    blind: tuple[str, ...] = ()
+
+
 @dataclass(frozen=True, slots=True)
 class SafetyRecord:
     """What the filter did this cycle (SI units). :meth:`to_json` goes into the cycle record.
@@ -124,20 +152,25 @@ class SafetyGuard:
         )
         self.interventions = 0
         self._sent: deque[tuple[float, float]] = deque(maxlen=HISTORY)
+        self.extra_memories: dict[str, EchoMemory] = {}
+        """One memory per :class:`RangeEchoes` group seen (made at its first cycle)."""
 
     def reset(self) -> None:
         """Forget the echoes, the commands sent and the intervention count."""
         self.memory.reset()
+        self.extra_memories.clear()
         self._sent.clear()
         self.interventions = 0
 
     def filter(self, state: RobotState, fused: tuple[float, float],
-               info: tuple[float, float], prev: tuple[float, float]) -> SafetyRecord:
+               info: tuple[float, float], prev: tuple[float, float],
+               extra: Sequence[RangeEchoes] = ()) -> SafetyRecord:
         """One cycle: remember the new echoes, then admit or replace ``fused`` (m/s, rad/s).
 
         ``info`` is the fused information (Yv, Yw) (the metric); ``prev`` the command sent
         last cycle. The guard keeps the ones before it: with a latency longer than a cycle,
-        more than one command is still in flight."""
+        more than one command is still in flight. ``extra``: other range-sensor groups
+        (:class:`RangeEchoes`), remembered and checked like the sonar's echoes."""
         mem = self.memory
         pose = (state.x, state.y, state.theta)
         mem.update(state.t, pose, (state.v, state.omega), state.sonar_range, state.sonar_time)
@@ -157,7 +190,12 @@ class SafetyGuard:
             flags.append("blind:" + ",".join(map(str, silent)))
         if state.stalled:
             flags.append("stall")
-        if silent or state.stalled:
+        extra_blind = False
+        for g in extra:
+            if g.blind:
+                flags.append(f"blind:{g.name}:" + ",".join(g.blind))
+                extra_blind = True
+        if silent or state.stalled or extra_blind:
             v_cap, w_cap = self.blind_speed, slow_w
         f_v, f_w = fused
         if state.bumpers_front or state.bumpers_rear:
@@ -168,6 +206,19 @@ class SafetyGuard:
             if state.bumpers_rear and f_v < 0.0:
                 f_v = 0.0
         xy, slack, t_pts, sonar = mem.points()
+        n_sonar = len(xy)
+        groups: list[tuple[str, int]] = []  # (group, points) after the sonar's
+        if extra:
+            parts = [(xy, slack, t_pts, sonar)]
+            vel = (state.v, state.omega)
+            for g in extra:
+                gm = self.extra_memories.get(g.name)
+                if gm is None:
+                    gm = self.extra_memories[g.name] = EchoMemory(g.mounts, g.config)
+                gm.update(state.t, pose, vel, g.ranges, g.times)
+                parts.append(gm.points())
+                groups.append((g.name, len(parts[-1][0])))
+            xy, slack, t_pts, sonar = (np.concatenate(a) for a in zip(*parts, strict=True))
         c, s = math.cos(state.theta), math.sin(state.theta)
         dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
         local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
@@ -186,6 +237,13 @@ class SafetyGuard:
                 "age_s": float(state.t - t_pts[b]),
                 "clearance_m": verdict.binding_clearance_m,
             }
+            if b >= n_sonar:  # another group's point: "sonar" is that group's sensor index
+                k = n_sonar
+                for name, n in groups:
+                    if b < k + n:
+                        binding["group"] = name
+                        break
+                    k += n
         cmd = (verdict.v, verdict.w)
         changed = cmd != (float(fused[0]), float(fused[1]))
         self.interventions += int(changed)
