@@ -228,7 +228,10 @@ class FusedLoop:
         )
         safety_rec: SafetyRecord | None = None
         if self.safety is not None:
-            safety_rec = self.safety.filter(state, (v, omega), info, self._sent_prev)
+            # other range-sensor groups (the CAN board) feed the guard their echoes
+            extra = tuple(e for o in obs.items.values()
+                          if (e := getattr(o, "echoes", None)) is not None)
+            safety_rec = self.safety.filter(state, (v, omega), info, self._sent_prev, extra)
             v, omega = safety_rec.cmd
             if safety_rec.changed:
                 active = (*active, "safety")

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from navfusion.fields import Field
+from navfusion.sources.can_config import CanSettings
 from navfusion.spec import FusionSpec, LimitsSpec
 
 BAUD_RATES: tuple[int, ...] = (9600, 19200, 38400, 57600, 115200)
@@ -123,6 +124,7 @@ class Mission:
         overrides: command-line options merged into the file (recorded in the log header).
         data: the mission as plain data in the file format, all defaults filled in
             (``--print-mission`` and the log header).
+        can: the CAN range-sensor board (``can:``, docs/can.md), or None.
     """
 
     name: str
@@ -139,6 +141,7 @@ class Mission:
     source: str = "<mission>"
     overrides: tuple[str, ...] = ()
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    can: CanSettings | None = None
 
     @property
     def goal(self) -> Waypoint:

@@ -23,6 +23,7 @@ from navfusion.mission import (
     StartPose,
     Waypoint,
 )
+from navfusion.sources.can_config import can_to_data
 from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec, LimitsSpec
 
 
@@ -72,7 +73,17 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         **_section_data(fs, FUSION_FIELDS), "controllers": ctrls,
     }
     out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
+    if m.can is not None:
+        out["can"] = _out_tree(can_to_data(m.can))
     return out
+
+
+def _out_tree(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _out_tree(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_out_tree(x) for x in v]
+    return _out(v)
 
 
 def _type_text(f: Field) -> str:

@@ -49,6 +49,7 @@ from navfusion.mission_errors import MissionError, ProblemLog, fill, mapping_of
 from navfusion.overrides import GoalOption, LawOption, apply_overrides, parse_goal, parse_law
 from navfusion.presets import PRESETS
 from navfusion.presets import preset as preset_spec
+from navfusion.sources.can_config import check_can_law, parse_can
 from navfusion.spec import (
     FUSION_FIELDS,
     LIMIT_FIELDS,
@@ -73,7 +74,7 @@ BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles")
 
 _TOP_KEYS = (
     "mission", "robot", "world", "start", "goal", "waypoints", "limits", "fusion", "log",
-    "capture", "seed",
+    "capture", "seed", "can",
     "meta",  # free-form provenance, not used to run (`navfusion worlds`: family, shortest_path_m)
 )
 _ALL_LIMIT_FIELDS = LIMIT_FIELDS + MISSION_LIMIT_FIELDS
@@ -275,13 +276,17 @@ def mission_from_doc(
         else:
             world = _world(src, w, base_dir or Path(doc.file).parent)
 
+    can = parse_can(src, data.get("can"), base_dir or Path(doc.file).parent)
+    if can is not None:
+        check_can_law(src, can)
+
     if src.errors:
         raise MissionError(src.errors)
     assert fusion is not None
     m = Mission(
         **{"name": Path(doc.file).stem, **top}, robot=robot, world=world, start=start,
         waypoints=waypoints, limits=limits, fusion=fusion, preset=pname, source=doc.file,
-        overrides=tuple(applied),
+        overrides=tuple(applied), can=can,
     )
     return replace(m, data=mission_to_data(m))
 

@@ -38,6 +38,7 @@ from typing import Any
 from navfusion.loop import build_loop
 from navfusion.metrics import info_shares, summarize
 from navfusion.mission import Mission
+from navfusion.sonar import SonarRing, SonarSource
 from navfusion.telemetry import TelemetryWriter
 from p2dx.conventions import wrap_angle
 from p2dx.errors import LinkLost, P2dxError
@@ -241,6 +242,7 @@ def run_loop(
             log_event(kind, t, detail)
 
     unsubscribe: Callable[[], None] = lambda: None  # noqa: E731
+    can_src: Any = None  # the CAN range board's source (docs/can.md), if the mission has one
     outcome, reason = "error", "the run did not start"
     cycles = 0
     failure: Exception | None = None
@@ -249,8 +251,15 @@ def run_loop(
     try:
         unsubscribe = robot.on_event(robot_event)
         writer.header(**header_record(mission, robot, header_extra))
+        sources = None
+        if mission.can is not None:
+            from navfusion.sources.can_range import CanRangeSource
+
+            can_src = CanRangeSource(mission.can)
+            sources = (SonarSource(SonarRing.from_params(robot.params),
+                                   mission.fusion.stale_sonar_s), can_src)
         loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m,
-                          baud=mission.robot.baud)
+                          baud=mission.robot.baud, sources=sources)
         robot.enable_motors()
         wp = 0
         stall_since: float | None = None
@@ -286,6 +295,12 @@ def run_loop(
             t = rec.t
             robot.set_velocity(*rec.cmd)
             extra: dict[str, Any] = {"waypoint": wp}
+            if can_src is not None:
+                for e in can_src.events():
+                    log_event(e.kind, rel(e.t), e.detail, **e.fields)
+                co = rec.observations.get("can")
+                if co is not None:  # per sensor: the fresh range (m) or None (plot: the hits)
+                    extra["can"] = [None if r.stale else r.range_m for r in co.readings]
             tr = truth() if truth is not None else None
             if tr is not None:
                 extra["true_pose"] = tr["true_pose"]
@@ -354,6 +369,8 @@ def run_loop(
     finally:
         _stop_and_close(robot)
         unsubscribe()
+        if can_src is not None:
+            can_src.close()
     try:
         drain()
         t_end = rel(clock.now()) if not first else 0.0

@@ -16,6 +16,9 @@ This is the only navfusion module that imports :mod:`firmware_mock` (docs/design
 
 from __future__ import annotations
 
+import uuid
+from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 from firmware_mock.transport import SCHEME, mock_robot
@@ -34,6 +37,9 @@ from navfusion.runner import (
 SIM_SONAR_NOISE_M = 0.01
 """Default sonar range noise of the simulator (std, m), seeded by the mission's seed. Odometry
 noise stays off by default: pass ``mock_options={"odometry_noise": OdometryNoise(...)}``."""
+
+SIM_CAN_NOISE_M = 0.005
+"""Range noise of the simulated CAN sensors (std, m): a ToF sensor's few mm."""
 
 SIM_LINK_TIMEOUT_S = 2.0
 """Link-loss timeout of the client in simulation (s), as on a real robot."""
@@ -55,6 +61,7 @@ def simulate(
     progress: ProgressFn | None = None,
     on_event: EventFn | None = None,
     mock_options: dict[str, Any] | None = None,
+    can_faults: Sequence[Any] = (),
 ) -> RunResult:
     """Run ``mission`` against the mock on a simulated clock (as fast as possible).
 
@@ -63,6 +70,10 @@ def simulate(
     unless ``mock_options`` says otherwise, e.g. ``{"sonar_noise_m": 0.0}``). Returns the
     :class:`~navfusion.runner.RunResult`; the log (if the mission has a path) holds true poses,
     collisions and the summary.
+
+    A mission with a ``can:`` section gets the simulated board (:func:`attach_can_board`) on
+    a private ``virtual`` bus, whatever interface the file names; ``can_faults``
+    (:class:`firmware_mock.can_board.CanFault`) are injected into it.
     """
     from firmware_mock import SimLink
     from p2dx.clock import SimClock
@@ -70,6 +81,9 @@ def simulate(
 
     opts = {"sonar_noise_m": SIM_SONAR_NOISE_M, **(mock_options or {})}
     mock = make_mock(mission, **opts)
+    board_bus = None
+    if mission.can is not None:
+        mission, board_bus = attach_can_board(mission, mock, can_faults)
     clock = SimClock(mock.now)
     link = SimLink(mock, clock, baud=mission.robot.baud)
     robot = Robot.connect(
@@ -82,14 +96,44 @@ def simulate(
         robot.close()
         raise
     truth, extra = simulation_fields(robot)
-    return run_loop(
-        mission, robot, clock, writer, header_extra=extra, truth=truth, progress=progress,
-        on_event=on_event,
-    )
+    try:
+        return run_loop(
+            mission, robot, clock, writer, header_extra=extra, truth=truth, progress=progress,
+            on_event=on_event,
+        )
+    finally:
+        if board_bus is not None:
+            board_bus.shutdown()
+
+
+def attach_can_board(
+    mission: Mission, mock: Any, faults: Sequence[Any] = ()
+) -> tuple[Mission, Any]:
+    """Put the mission's CAN board on ``mock``: a :class:`firmware_mock.can_board.SimCanBoard`
+    casting the ``can.sensors`` rays in the mock's world, sending on a fresh in-process
+    ``virtual`` channel. Returns the mission re-pointed at that channel, and the board's bus
+    (shut it down after the run)."""
+    import can
+
+    from firmware_mock.can_board import SensorMount, SimCanBoard
+    from p2dx.can_range import RangeLayout
+
+    assert mission.can is not None
+    cs = replace(mission.can, interface="virtual", channel=f"navfusion-sim-{uuid.uuid4().hex}",
+                 bitrate=None)
+    bus = can.Bus(interface="virtual", channel=cs.channel, preserve_timestamps=True)
+    mounts = tuple(SensorMount(s.id, s.x_m, s.y_m, s.heading_rad, s.fov_rad, s.min_range_m,
+                               s.max_range_m) for s in cs.sensors)
+    board = SimCanBoard(mock.world, mounts, bus, RangeLayout(cs.dbc),
+                        noise_sigma_m=SIM_CAN_NOISE_M, seed=mission.seed + 2,
+                        faults=list(faults))
+    mock.peripherals.append(board)
+    return replace(mission, can=cs), bus
 
 
 __all__ = [
     "BUILTIN_WORLDS",
+    "attach_can_board",
     "check_world",
     "make_mock",
     "simulate",

@@ -6,10 +6,10 @@ can:
   channel: can0
   bitrate: 500000             # bits/s; null = leave the adapter's setting alone
   dbc: null                   # null = the shipped layout (docs/can.md); else a path
-  stale_s: 0.15               # a reading older than this (s) is stale: logged, never used
+  stale_s: 0.1                # a reading older than this (s) is stale: logged, never used
   silent_s: 0.3               # a sensor (or heartbeat) unheard this long (s) is silent
   reconnect_s: 1.0            # retry a lost bus this often (s)
-  covariance: {law: inverse_distance, activation: 1.0, d_min: 0.1}
+  covariance: {law: inverse_distance, activation: 2.0, d_min: 0.1}
   sensors:
     - {id: 0, x: 0.26, y: 0.0, heading_deg: 0}     # mounting pose on the body (m, deg)
     - {id: 1, x: 0.24, y: 0.12, heading_deg: 30, fov_deg: 27, min_range: 0.04, max_range: 4.0}
@@ -31,9 +31,11 @@ from navfusion.fields import Field
 from navfusion.mission_errors import ProblemLog, fill, mapping_of
 from navfusion.spec import LawSpec
 
-CAN_DEFAULT_LAW = LawSpec("inverse_distance", {"activation": 1.0, "d_min": 0.1})
-"""The CAN sensors' covariance law: a ToF reading is sharper than a sonar's (a 27 deg cone,
-mm accuracy) but shorter-ranged, so the ramp starts at 1 m and caps at 0.1 m."""
+CAN_DEFAULT_LAW = LawSpec("inverse_distance", {"activation": 2.0, "d_min": 0.1})
+"""The CAN sensors' covariance law: a few narrow (27 deg) cones see what they see late, so the
+ramp starts farther out than the sonar's (2 m, not 1.5 m); mm accuracy lets it cap nearer
+(0.1 m, not 0.15 m). In the kerb test world an activation of 1 m left the robot pinned beside
+the obstacle by the safety filter (no collision, a timeout) in 3 of 3 seeds, 2 m in none."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,7 +60,7 @@ class CanSettings:
     channel: str = "can0"
     bitrate: int | None = 500000
     dbc: str | None = None
-    stale_s: float = 0.15
+    stale_s: float = 0.1
     silent_s: float = 0.3
     reconnect_s: float = 1.0
     law: LawSpec = CAN_DEFAULT_LAW
