@@ -50,14 +50,17 @@ def test_a_known_heartbeat_decodes(layout):
     head = bytes([5, 0b101, 9])
     f = layout.decode(0x710, head + bytes([crc8_j1850(head)]))
     assert f == HeartbeatFrame(5, 0b101, 9, True)
-    assert f.alive(0) and not f.alive(1) and f.alive(2)
+    assert f.alive(0)
+    assert not f.alive(1)
+    assert f.alive(2)
 
 
 def test_a_flipped_bit_fails_the_checksum(layout):
     _, data = layout.encode_range(0, 500, 100, Status.VALID, 1)
     bad = bytes([data[0] ^ 0x10]) + data[1:]
     f = layout.decode(0x510, bad)
-    assert isinstance(f, RangeFrame) and not f.checksum_ok
+    assert isinstance(f, RangeFrame)
+    assert not f.checksum_ok
 
 
 def test_a_short_payload_is_an_error_and_a_foreign_id_is_none(layout):
@@ -69,7 +72,8 @@ def test_a_short_payload_is_an_error_and_a_foreign_id_is_none(layout):
 def test_values_beyond_a_signal_saturate_instead_of_wrapping(layout):
     _, data = layout.encode_range(0, 70000, 10, Status.VALID, 300)
     f = layout.decode(0x510, data)
-    assert f.range_mm == 65535 and f.counter == 300 % 256
+    assert f.range_mm == 65535
+    assert f.counter == 300 % 256
 
 
 def test_error_frame_classes_are_named():

@@ -43,14 +43,18 @@ def test_readings_match_the_geometry_and_carry_bus_time(rig):
     obs = rig.run(1.0)
     r0 = obs.readings[0]
     # the low box's face at x = 1.35 m, the sensor at x = 0.26 m
-    assert r0.status == "valid" and r0.range_m == pytest.approx(1.09, abs=0.005)
-    assert not r0.stale and 0.0 <= r0.age_s <= 0.02 + 1e-9
-    assert obs.blind == () and obs.bus_ok
+    assert r0.status == "valid"
+    assert r0.range_m == pytest.approx(1.09, abs=0.005)
+    assert not r0.stale
+    assert 0.0 <= r0.age_s <= 0.02 + 1e-9
+    assert obs.blind == ()
+    assert obs.bus_ok
     cmd, flags = guard_cmd(obs, 1.0)
     assert not any(f.startswith("blind") for f in flags)
     # the bus opened at the first cycle (0.1 s): 0.9 s of 2 sensors at 50 frames/s since
     assert rig.source.counters.range_frames == round(0.9 * 50 * 2)
-    assert rig.source.counters.frame_errors == 0 and rig.source.counters.lost_frames == 0
+    assert rig.source.counters.frame_errors == 0
+    assert rig.source.counters.lost_frames == 0
 
 
 def test_the_board_is_below_the_sonar_plane(rig):
@@ -64,10 +68,13 @@ def test_a_silent_sensor_is_an_event_a_blind_sensor_and_a_slow_down(rig):
     rig.board.add_fault("silence", 1.0, duration_s=1.0, sensors=(1,))
     obs = rig.run(1.8)
     assert "can_sensor_silent" in rig.kinds()
-    assert obs.blind == ("1",) and obs.readings[1].stale and not obs.readings[0].stale
+    assert obs.blind == ("1",)
+    assert obs.readings[1].stale
+    assert not obs.readings[0].stale
     assert_slowed(obs, 1.8)
     obs = rig.run(2.5)
-    assert "can_sensor_back" in rig.kinds() and obs.blind == ()
+    assert "can_sensor_back" in rig.kinds()
+    assert obs.blind == ()
     assert rig.source.counters.silent == 1
 
 
@@ -76,7 +83,8 @@ def test_a_missed_heartbeat_blinds_the_whole_board(rig):
     rig.board.add_fault("silence", 1.0, duration_s=1.0)
     obs = rig.run(1.8)
     assert "can_heartbeat_missed" in rig.kinds()
-    assert obs.blind == ("0", "1") and obs.stale
+    assert obs.blind == ("0", "1")
+    assert obs.stale
     assert_slowed(obs, 1.8)
     rig.run(2.6)
     assert "can_heartbeat_back" in rig.kinds()
@@ -96,7 +104,8 @@ def test_dropped_frames_show_as_counter_gaps_then_silence(rig):
     rig.run(0.5)
     rig.board.add_fault("drop", 0.5, duration_s=0.6, sensors=(0,))
     obs = rig.run(1.0)
-    assert "can_sensor_silent" in rig.kinds() and "0" in obs.blind
+    assert "can_sensor_silent" in rig.kinds()
+    assert "0" in obs.blind
     assert_slowed(obs, 1.0)
     rig.run(1.5)
     assert rig.source.counters.lost_frames >= 25
@@ -117,8 +126,10 @@ def test_a_saturated_reading_is_a_fault_and_an_obstacle_at_the_minimum_range():
         obs = r.run(0.5, x=1.07)  # the sensor 2 cm from the box's face: below its 4 cm
         assert "can_reading_fault" in r.kinds()
         r0 = obs.readings[0]
-        assert r0.status == "saturated" and r0.range_m == pytest.approx(0.04)
-        assert not r0.stale and "0" in obs.blind  # used as an obstacle, and blind
+        assert r0.status == "saturated"
+        assert r0.range_m == pytest.approx(0.04)
+        assert not r0.stale
+        assert "0" in obs.blind
         cmd, _ = guard_cmd(obs, 0.5)
         assert cmd[0] == 0.0  # an obstacle 4 cm ahead: no forward motion
     finally:
@@ -137,8 +148,10 @@ def test_an_implausible_range_is_a_fault(rig):
     finally:
         tx.shutdown()
     ev = [e for e in rig.events if e.kind == "can_reading_fault"]
-    assert ev and ev[0].fields["status"] == "implausible"
-    assert obs.readings[0].range_m is None and "0" in obs.blind
+    assert ev
+    assert ev[0].fields["status"] == "implausible"
+    assert obs.readings[0].range_m is None
+    assert "0" in obs.blind
     assert_slowed(obs, 0.6)
 
 
@@ -151,11 +164,14 @@ def test_error_frames_and_bus_off_are_events_and_bus_off_blinds(rig):
     assert rig.kinds().count("can_error_frame") <= 2  # repeated: once per second at most
     rig.board.add_fault("bus_off", 1.0, duration_s=0.5)
     obs = rig.run(1.3)
-    assert "can_bus_off" in rig.kinds() and not obs.bus_ok
+    assert "can_bus_off" in rig.kinds()
+    assert not obs.bus_ok
     assert obs.blind == ("0", "1")
     assert_slowed(obs, 1.3)
     obs = rig.run(2.5)
-    assert "can_bus_restarted" in rig.kinds() and obs.bus_ok and obs.blind == ()
+    assert "can_bus_restarted" in rig.kinds()
+    assert obs.bus_ok
+    assert obs.blind == ()
 
 
 def test_a_bus_that_disappears_is_reopened_when_it_returns():
@@ -174,14 +190,18 @@ def test_a_bus_that_disappears_is_reopened_when_it_returns():
         attempts["fail"] = 2  # the next two opening attempts fail
         r.source.bus.shutdown()  # the adapter vanishes: the next read raises
         obs = r.run(0.6)
-        assert "can_bus_lost" in r.kinds() and not obs.bus_ok
+        assert "can_bus_lost" in r.kinds()
+        assert not obs.bus_ok
         assert obs.blind == ("0", "1")
         assert_slowed(obs, 0.6)
         obs = r.run(2.0)  # retried at 1.6 s (fails), then 2.6 s...
         assert "can_bus_back" not in r.kinds()
         obs = r.run(3.9)
-        assert "can_bus_back" in r.kinds() and obs.bus_ok and obs.blind == ()
-        assert r.source.counters.bus_lost == 1 and r.source.counters.reconnects == 1
+        assert "can_bus_back" in r.kinds()
+        assert obs.bus_ok
+        assert obs.blind == ()
+        assert r.source.counters.bus_lost == 1
+        assert r.source.counters.reconnects == 1
         assert obs.readings[0].range_m == pytest.approx(1.09, abs=0.005)
     finally:
         r.close()

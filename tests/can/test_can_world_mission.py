@@ -23,7 +23,8 @@ def test_a_low_box_is_seen_below_the_sonar_plane_only_and_the_body_hits_it():
     assert float(w.raycast(0.0, 0.0, 1.5707963)) == pytest.approx(2.8)  # tall: both see it
     assert w.collides(2.0, 0.15, 0.1)  # the body collides with it
     geo = world_geometry(w)
-    assert geo["low_segments"] == [0, 1, 2, 3] and geo["low_circles"] == []
+    assert geo["low_segments"] == [0, 1, 2, 3]
+    assert geo["low_circles"] == []
 
 
 def test_a_world_without_low_obstacles_keeps_its_geometry_record():
@@ -38,8 +39,10 @@ def test_low_must_be_a_boolean_with_file_and_line(tmp_path):
 
 def test_the_can_section_loads_and_round_trips():
     m = load_mission(DATA / "kerb_can.yaml")
-    assert m.can is not None and [s.id for s in m.can.sensors] == [0, 1, 2, 3, 4]
-    assert m.can.interface == "socketcan" and m.can.bitrate == 500000
+    assert m.can is not None
+    assert [s.id for s in m.can.sensors] == [0, 1, 2, 3, 4]
+    assert m.can.interface == "socketcan"
+    assert m.can.bitrate == 500000
     text = mission_yaml(m)
     again = DATA / "_roundtrip.yaml"
     try:
@@ -79,10 +82,12 @@ def test_a_silent_board_in_the_run_is_logged_and_slows_the_robot(tmp_path):
     simulate(m, can_faults=[CanFault("silence", 2.0, duration_s=1.0)])
     log = read_log(tmp_path / "run.jsonl")
     kinds = [e["kind"] for e in log.events]
-    assert "can_heartbeat_missed" in kinds and "can_heartbeat_back" in kinds
+    assert "can_heartbeat_missed" in kinds
+    assert "can_heartbeat_back" in kinds
     t_miss = next(e["t"] for e in log.events if e["kind"] == "can_heartbeat_missed")
     t_back = next(e["t"] for e in log.events if e["kind"] == "can_heartbeat_back")
     during = [c for c in log.cycles if t_miss + 0.5 <= c["t"] < t_back]
-    assert during and all(abs(c["cmd"][0]) <= 0.1 + 1e-9 for c in during)
+    assert during
+    assert all(abs(c["cmd"][0]) <= 0.1 + 1e-9 for c in during)
     assert all(any(f.startswith("blind:can:") for f in c["safety"]["flags"]) for c in during)
     assert any(c["can"][0] is not None for c in log.cycles if c["t"] > t_back + 0.3)
