@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from cli import decode_cmd, mission_cmds, mock_cmd, report_cmds, robot_cmds, sweep_cmds
+from cli import can_cmd, decode_cmd, mission_cmds, mock_cmd, report_cmds, robot_cmds, sweep_cmds
 from cli.common import setup_logging
 from p2dx import __version__
 
@@ -38,5 +38,6 @@ for _cmd in (
     report_cmds.plot,
     sweep_cmds.worlds,
     sweep_cmds.sweep,
+    can_cmd.can_monitor,
 ):
     cli.add_command(_cmd)
