@@ -85,6 +85,30 @@ def sonar_hits(log: Log, max_range_m: float = 4.9) -> list[tuple[float, float]]:
     return hits
 
 
+def can_hits(log: Log) -> list[tuple[float, float]]:
+    """World positions (m) of the CAN range sensors' fresh hits (docs/can.md): each cycle's
+    ``can`` ranges projected from the (true, else odometry) pose through each sensor's
+    mounting pose in the header's mission data."""
+    sensors = (((log.header or {}).get("mission_data") or {}).get("can") or {}).get("sensors")
+    hits: list[tuple[float, float]] = []
+    if not sensors:
+        return hits
+    for c in log.cycles:
+        pose = c.get("true_pose") or c.get("pose")
+        ranges = c.get("can")
+        if not pose or not ranges:
+            continue
+        x, y, th = pose
+        ct, st = math.cos(th), math.sin(th)
+        for s, r in zip(sensors, ranges, strict=False):
+            if r is None:
+                continue
+            sx, sy, sh = s["x"], s["y"], math.radians(s.get("heading_deg", 0.0))
+            ox, oy = x + ct * sx - st * sy, y + st * sx + ct * sy
+            hits.append((ox + r * math.cos(th + sh), oy + r * math.sin(th + sh)))
+    return hits
+
+
 def log_priorities(header: dict[str, Any]) -> dict[str, int]:
     """Each controller's priority for ``switching`` / ``priority``: the header's
     ``fusion.controllers.<name>.priority``, else the registry default."""
@@ -232,15 +256,22 @@ def plot_log(
 
     # world
     geo = header.get("world_geometry") or {}
-    for x1, y1, x2, y2 in geo.get("segments") or []:
-        ax.plot([x1, x2], [y1, y2], color="0.2", lw=2.0, solid_capstyle="butt")
-    for cx, cy, r in geo.get("circles") or []:
-        ax.add_patch(Circle((cx, cy), r, color="0.35"))
+    low_s, low_c = set(geo.get("low_segments") or ()), set(geo.get("low_circles") or ())
+    for k, (x1, y1, x2, y2) in enumerate(geo.get("segments") or []):
+        low = k in low_s  # below the sonar plane: lighter, dashed
+        ax.plot([x1, x2], [y1, y2], color="0.55" if low else "0.2", lw=2.0,
+                ls="--" if low else "-", solid_capstyle="butt")
+    for k, (cx, cy, r) in enumerate(geo.get("circles") or []):
+        ax.add_patch(Circle((cx, cy), r, color="0.7" if k in low_c else "0.35"))
 
     hits = sonar_hits(log)
     if hits:
         ax.scatter([h[0] for h in hits], [h[1] for h in hits], s=2, color="tab:orange",
                    alpha=0.35, label="sonar echoes", zorder=2)
+    chits = can_hits(log)
+    if chits:
+        ax.scatter([h[0] for h in chits], [h[1] for h in chits], s=3, color="tab:purple",
+                   alpha=0.5, label="CAN range hits", zorder=2)
     odo = [c["pose"] for c in cycles if c.get("pose")]
     true = [c["true_pose"] for c in cycles if c.get("true_pose")]
     if true:

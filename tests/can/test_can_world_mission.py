@@ -75,6 +75,7 @@ def test_the_kerb_collides_without_the_board_and_is_passed_with_it():
 @pytest.mark.slow
 def test_a_silent_board_in_the_run_is_logged_and_slows_the_robot(tmp_path):
     from firmware_mock.can_board import CanFault
+    from navfusion.plot import can_hits
     from navfusion.telemetry import read_log
 
     m = load_mission(DATA / "kerb_can.yaml", log=str(tmp_path / "run.jsonl"))
@@ -91,3 +92,6 @@ def test_a_silent_board_in_the_run_is_logged_and_slows_the_robot(tmp_path):
     assert all(abs(c["cmd"][0]) <= 0.1 + 1e-9 for c in during)
     assert all(any(f.startswith("blind:can:") for f in c["safety"]["flags"]) for c in during)
     assert any(c["can"][0] is not None for c in log.cycles if c["t"] > t_back + 0.3)
+    hits = can_hits(log)  # what the plot draws in its own colour: inside the arena's walls
+    assert hits
+    assert all(-1.05 <= x <= 7.05 and -2.55 <= y <= 2.55 for x, y in hits)
