@@ -10,7 +10,8 @@ File format (docs/design.md, "Files a user writes")::
     goal:    {x: 15, y: 5}                             # optional, informative only
 
 Geometry: every box becomes its four edge segments; ray casting and clearance queries work
-on one segment array and one circle array (numpy, vectorised over rays x obstacles).
+on one segment array and one circle array (numpy, vectorised over rays x obstacles). Just over
+400 lines: the format's checks stay beside the type they build, one module for the world file.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text
+from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text, shown_name
 
 BUILTIN_WORLDS = ("empty", "paper", "corridor", "obstacles")
 
@@ -253,9 +254,21 @@ def _pack(segments: np.ndarray, circles: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 # ---------------------------------------------------------------------- loading
+# A mission may name any file as its world (a typo, or /etc/shadow): messages about a world
+# file state the shape of a wrong value, never its text, so no line of another file is echoed.
+def _shape(v: Any) -> str:
+    """``v`` described without its content: numbers as they are, text by its length."""
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return f"{type(v).__name__} {v!r}"
+    kinds = {str: f"text ({len(v)} characters)" if isinstance(v, str) else "",
+             list: f"a list of {len(v)}" if isinstance(v, list) else "", dict: "a mapping",
+             type(None): "null"}
+    return kinds.get(type(v)) or f"the {type(v).__name__} {v!r}"
+
+
 def _num(doc: YamlDoc, path: tuple, v: Any, what: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise doc.error(path, f"{what} must be a number (m), got {type(v).__name__} {v!r}")
+        raise doc.error(path, f"{what} must be a number (m), got {_shape(v)}")
     if not math.isfinite(v):
         raise doc.error(path, f"{what} must be finite, got {v!r}")
     return float(v)
@@ -263,17 +276,21 @@ def _num(doc: YamlDoc, path: tuple, v: Any, what: str) -> float:
 
 def _point(doc: YamlDoc, path: tuple, v: Any, what: str) -> tuple[float, float]:
     if not isinstance(v, list) or len(v) != 2:
-        raise doc.error(path, f"{what} must be a point [x, y] in metres, got {v!r}")
+        raise doc.error(path, f"{what} must be a point [x, y] in metres, got {_shape(v)}")
     return _num(doc, (*path, 0), v[0], f"{what} x"), _num(doc, (*path, 1), v[1], f"{what} y")
 
 
 def _mapping(doc: YamlDoc, path: tuple, v: Any, what: str, keys: set[str], required: set[str]):
     if not isinstance(v, dict):
-        raise doc.error(path, f"{what} must be a mapping, got {v!r}")
+        raise doc.error(path, f"{what} must be a mapping, got {_shape(v)}")
+    if not path and v and not any(k in keys for k in v):
+        raise doc.error(path, f"not a world file: none of its keys is a world key "
+                        f"({', '.join(sorted(keys))})")
     for k in v:
         if k not in keys:
             raise doc.error(
-                (*path, k), f"unknown key {k!r} in {what}; expected one of {sorted(keys)}"
+                (*path, k), f"unknown key {shown_name(str(k), 40)!r} in {what}; expected one "
+                f"of {sorted(keys)}"
             )
     for k in sorted(required):
         if k not in v:
@@ -285,7 +302,7 @@ def _list(doc: YamlDoc, path: tuple, v: Any, what: str) -> list:
     if v is None:
         return []
     if not isinstance(v, list):
-        raise doc.error(path, f"{what} must be a list, got {type(v).__name__}")
+        raise doc.error(path, f"{what} must be a list, got {_shape(v)}")
     return v
 
 
@@ -312,12 +329,12 @@ def world_from_doc(doc: YamlDoc) -> World:
     _mapping(doc, (), d, "the world file", _TOP_KEYS, set())
     name = d.get("world", Path(doc.file).stem)
     if not isinstance(name, str):
-        raise doc.error(("world",), f"world name must be text, got {name!r}")
+        raise doc.error(("world",), f"world name must be text, got {_shape(name)}")
     segs: list[tuple[float, float, float, float]] = []
     for i, w in enumerate(_list(doc, ("walls",), d.get("walls"), "walls")):
         p = ("walls", i)
         if not isinstance(w, list) or len(w) != 2:
-            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]], got {w!r}")
+            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]], got {_shape(w)}")
         a = _point(doc, (*p, 0), w[0], "wall start")
         b = _point(doc, (*p, 1), w[1], "wall end")
         if a == b:
@@ -329,11 +346,12 @@ def world_from_doc(doc: YamlDoc) -> World:
         c = _point(doc, (*p, "center"), bx["center"], "box center")
         size = bx["size"]
         if not isinstance(size, list) or len(size) != 2:
-            raise doc.error((*p, "size"), f"box size must be [length, width] in m, got {size!r}")
+            raise doc.error((*p, "size"), f"box size must be [length, width] in m, got "
+                            f"{_shape(size)}")
         ln = _num(doc, (*p, "size", 0), size[0], "box length")
         wd = _num(doc, (*p, "size", 1), size[1], "box width")
         if ln <= 0 or wd <= 0:
-            raise doc.error((*p, "size"), f"box size must be positive, got {size!r}")
+            raise doc.error((*p, "size"), f"box size must be positive, got [{ln:g}, {wd:g}]")
         h = _num(doc, (*p, "heading_deg"), bx.get("heading_deg", 0.0), "box heading_deg")
         segs.extend(box_segments(c[0], c[1], ln, wd, math.radians(h)))
     circles: list[tuple[float, float, float]] = []

@@ -27,12 +27,14 @@ def describe(value: Any) -> str:
 
 
 def closest(word: Any, options: Sequence[str]) -> str:
-    """``"; did you mean 'x'?"`` for the option closest to ``word``, or ``""``."""
-    w = str(word)
-    m = difflib.get_close_matches(w, list(options), n=1, cutoff=0.6)
+    """``"; did you mean 'x'?"`` for the option closest to ``word`` (case aside: ``DIF`` ->
+    ``dif``), or ``""``."""
+    w = str(word).lower()
+    by_lower = {str(o).lower(): o for o in options}
+    m = difflib.get_close_matches(w, list(by_lower), n=1, cutoff=0.6)
     if not m and len(w) >= 2:
-        m = [o for o in options if o.startswith(w) or w.startswith(o)][:1]
-    return f"; did you mean {m[0]!r}?" if m else ""
+        m = [o for o in by_lower if o.startswith(w) or w.startswith(o)][:1]
+    return f"; did you mean {by_lower[m[0]]!r}?" if m else ""
 
 
 def problem_text(path: Sequence[Any], message: str) -> str:
@@ -62,8 +64,17 @@ def check_number(
             return f"{v:g}{u} must be {'>' if lo_open else '>='} {lo:g}{u}"
         return (
             f"{v:g}{u} is outside the valid range {'(' if lo_open else '['}{lo:g}, {hi:g}]{u}"
+            f"{_milli_hint(v, unit, lo, hi)}"
         )
     return None
+
+
+def _milli_hint(v: float, unit: str, lo: float, hi: float) -> str:
+    """``" (mm/s? the unit is m/s)"`` when ``v`` fits the range once read in thousandths: the
+    robot's own units (mm, mm/s) are the usual slip; a value just over the range is not one."""
+    if unit in ("m", "m/s", "m/s^2") and v > 10.0 * hi and lo <= v / 1000.0 <= hi:
+        return f" (m{unit}? the unit is {unit})"
+    return ""
 
 
 @dataclass(frozen=True, slots=True)

@@ -115,8 +115,8 @@ class Mission:
         limits: speed, turn-rate, distance and time limits.
         fusion: the fused loop's spec (method, controllers with gains and laws, hard limits).
         preset: the fusion preset the controllers were based on.
-        log: telemetry log path (JSON lines) or None; relative paths are relative to the
-            current directory.
+        log: telemetry log path (JSON lines) or None; the loader makes a file's relative path
+            relative to the mission file (``--log`` stays relative to the current directory).
         capture: raw wire capture path or None.
         seed: random seed of the simulator (sonar/odometry noise).
         source: where the mission came from (file path, or ``<built-in mission paper>``).

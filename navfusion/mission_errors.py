@@ -26,6 +26,11 @@ class ProblemLog:
         self.doc = doc
         self.options: dict[PathKey, str] = {}
         self._found: list[tuple[int, str]] = []  # (sort key: -1 option, else line), text
+        self._trapped: set[PathKey] = set()
+        for p in doc.problems:  # traps and duplicate keys found while parsing (keep_going)
+            self._found.append((p.line or 0, str(p)))
+            if p.trap and p.path is not None:
+                self._trapped.add(tuple(p.path))
 
     def where(self, path: PathKey) -> tuple[int, str]:
         for n in range(len(path), 0, -1):
@@ -36,7 +41,10 @@ class ProblemLog:
         return (line, f"{self.doc.file}:{line}") if line is not None else (0, self.doc.file)
 
     def err(self, path: PathKey, message: str, *, named: bool = True) -> None:
-        """A problem at ``path``; ``named`` prefixes the message with the dotted path."""
+        """A problem at ``path``; ``named`` prefixes the message with the dotted path. Nothing
+        more is said about a value already reported as a YAML 1.1 trap (one line per mistake)."""
+        if any(tuple(path[:n]) in self._trapped for n in range(len(path), 0, -1)):
+            return
         key, where = self.where(path)
         self._found.append((key, f"{where}: {problem_text(path, message) if named else message}"))
 

@@ -60,7 +60,15 @@ from navfusion.spec import (
 from navfusion.validate import validate_spec
 from navfusion.worlds import builtin_worlds, check_world_file
 from p2dx.params import known_models
-from p2dx.yamlsource import PathKey, YamlDoc, YamlSourceError, load_yaml, load_yaml_text
+from p2dx.yamlsource import (
+    PathKey,
+    YamlDoc,
+    YamlSourceError,
+    load_yaml,
+    load_yaml_text,
+    name_problem,
+    shown_name,
+)
 
 __all__ = [  # the names below moved to their own modules and stay importable from here
     "BUILTIN_MISSIONS", "GoalOption", "LawOption", "MissionError", "builtin_mission_doc",
@@ -196,13 +204,25 @@ def _world(src: ProblemLog, w: str, base_dir: Path) -> str | None:
     builtin = builtin_worlds()
     if w in builtin:
         return w
+    bad = name_problem(w)
+    if bad:
+        src.err(("world",), f"world: {bad}", named=False)
+        return None
     p = Path(w).expanduser()
     if not p.is_absolute():
-        p = (base_dir / p).resolve()
-    if not p.is_file():
+        p = base_dir / p
+    try:
+        p = p.resolve()
+        exists = p.exists()
+    except (OSError, RuntimeError) as exc:  # a symlink loop, a name the OS refuses
+        src.err(("world",), f"world: cannot use {shown_name(w)!r}: {exc.__class__.__name__}",
+                named=False)
+        return None
+    if not exists:
         src.err(
             ("world",),
-            f"no such world file {w!r} (looked for {p}; built-in worlds: {', '.join(builtin)})",
+            f"no such world file {shown_name(w)!r} (looked for {shown_name(str(p))}; built-in "
+            f"worlds: {', '.join(builtin)})",
             named=False,
         )
         return None
@@ -213,6 +233,21 @@ def _world(src: ProblemLog, w: str, base_dir: Path) -> str | None:
             src.err(("world",), f"world file is invalid: {e}", named=False)
         return None
     return str(p)
+
+
+def _output_path(src: ProblemLog, key: str, value: Any, base_dir: Path | None) -> Any:
+    """A ``log:`` / ``capture:`` path of the file, made relative to the mission's folder (a
+    command-line ``--log`` stays relative to the current directory)."""
+    if not isinstance(value, str) or not value.strip():
+        return value  # the field check reports it
+    bad = name_problem(value)
+    if bad:
+        src.err((key,), bad)
+        return None
+    if base_dir is None or (key,) in src.options:
+        return value
+    p = Path(value).expanduser()
+    return str(p if p.is_absolute() else base_dir / p)
 
 
 def mission_from_doc(
@@ -232,7 +267,8 @@ def mission_from_doc(
 
     Args:
         doc: the parsed file (:func:`p2dx.yamlsource.load_yaml`).
-        base_dir: directory that relative world paths are relative to (default: the file's).
+        base_dir: directory that relative world, ``log:`` and ``capture:`` paths are relative
+            to (default: the file's for the world; the current directory for the outputs).
         port, goals, laws, fusion_method, seed, log, capture, preset: command-line overrides
             (``preset`` replaces the file's controller list by the preset's).
 
@@ -254,6 +290,9 @@ def mission_from_doc(
     if data.get("meta") is not None and not isinstance(data["meta"], dict):  # provenance only
         src.err(("meta",), f"must be a mapping (provenance), got {describe(data['meta'])}")
     top = fill(src, (), data, TOP_FIELDS)
+    for key in ("log", "capture"):
+        if top.get(key) is not None:
+            top[key] = _output_path(src, key, top[key], base_dir)
     robot = _robot(src, data.get("robot"))
     start_m = mapping_of(src, ("start",), data.get("start"), "start", _keys(START_FIELDS)) or {}
     start = StartPose(**fill(src, ("start",), start_m, START_FIELDS))
@@ -273,7 +312,7 @@ def mission_from_doc(
             src.err(("world",), f"must be a built-in world name or a file path, got "
                     f"{describe(w)}")
         else:
-            world = _world(src, w, base_dir or Path(doc.file).parent)
+            world = _world(src, w, base_dir or Path(doc.file).parent.resolve())
 
     if src.errors:
         raise MissionError(src.errors)
@@ -292,18 +331,23 @@ def load_mission(path: str | Path, **overrides: Any) -> Mission:
     Keyword arguments are the overrides of :func:`mission_from_doc`.
 
     Raises:
-        MissionError: every problem found (``file:line: message`` each). A missing file, a
-            YAML syntax error or every YAML 1.1 trap / duplicate key is reported the same way
-            (the file's values are then not checked).
+        MissionError: every problem found (``file:line: message`` each). A missing file or a
+            YAML syntax error is reported alone; YAML 1.1 traps and duplicate keys are reported
+            together with every other problem of the file.
     """
     s = str(path)
     try:
         if s in BUILTIN_MISSIONS and not Path(s).exists():
             doc = builtin_mission_doc(s)
             return mission_from_doc(doc, **overrides)
-        doc = load_yaml(path)
+        doc = load_yaml(path, keep_going=True)
     except YamlSourceError as exc:
-        raise MissionError([str(e) for e in exc.errors]) from None
+        errors = [str(e) for e in exc.errors]
+        if exc.message == "file not found" and "/" not in s:
+            hint = closest(s.removesuffix(".yaml").lower(), BUILTIN_MISSIONS)
+            if hint:
+                errors[0] += hint.replace("did you mean", "did you mean the built-in mission")
+        raise MissionError(errors) from None
     return mission_from_doc(doc, base_dir=Path(path).resolve().parent, **overrides)
 
 

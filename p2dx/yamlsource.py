@@ -6,11 +6,19 @@ is ever executed. YAML 1.1 traps that PyYAML silently converts (``on``/``off``/`
 as booleans, ``1:30`` as the sexagesimal integer 90, ``0755`` as octal) are refused with a
 message that says how to write the value. Every trap and duplicate key of a file is reported at
 once (:class:`YamlSourceErrors`); a syntax error stops the parse.
+
+Hostile input is bounded (docs/missions.md, "Limits"): a file is read only if it is a regular
+file of at most :data:`MAX_BYTES`; aliases (``*name``) are refused, so no alias bomb or
+self-reference can expand; nesting deeper than :data:`MAX_DEPTH` is refused before Python's
+recursion limit is near; control characters and bytes that are not UTF-8 are reported at
+``file:line:column``. Every failure is a :class:`YamlSourceError`, never another exception.
 """
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,15 +33,53 @@ _PLAIN_BOOLS = {"true", "false"}
 _SEXAGESIMAL = re.compile(r"^[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+(\.[0-9_]*)?$")
 _OCTAL = re.compile(r"^[-+]?0[0-7_]+$")
 
+MAX_BYTES = 256 * 1024
+"""Largest file read (bytes): a mission is ~2 KB, a generated world ~20 KB."""
+MAX_DEPTH = 64
+"""Deepest nesting of lists and mappings accepted (a mission needs 5)."""
+MAX_NAME_CHARS = 4096
+"""Longest file name accepted (PATH_MAX on Linux)."""
+
+
+def shown_name(name: str, limit: int = 120) -> str:
+    """``name`` as an error message may print it: control characters escaped, and a very long
+    name cut in the middle (a 6 000-character path must not fill the terminal)."""
+    out = "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in name)
+    if len(out) > limit:
+        out = f"{out[: limit // 2]}...({len(name)} characters)...{out[-limit // 4:]}"
+    return out
+
+
+def name_problem(name: str) -> str | None:
+    """What makes ``name`` unusable as a file name (NUL byte, too long), or None."""
+    if "\0" in name:
+        return "the file name contains a NUL byte"
+    if len(name) > MAX_NAME_CHARS:
+        return f"the file name is too long ({len(name)} characters, at most {MAX_NAME_CHARS})"
+    if any(len(part.encode("utf-8", "surrogateescape")) > 255 for part in name.split("/")):
+        return "a part of the file name is longer than 255 bytes"
+    return None
+
 
 class YamlSourceError(ValueError):
-    """A file could not be read or is not valid YAML; ``str()`` is ``file:line: message``."""
+    """A file could not be read or is not valid YAML; ``str()`` is ``file:line[:column]:
+    message`` (``file: message`` when the file itself cannot be read). ``path`` is where the
+    value sits in the document, if known; ``trap`` marks a YAML 1.1 trap (the value was read,
+    but not as the writer meant)."""
 
-    def __init__(self, file: str, line: int | None, message: str) -> None:
+    def __init__(
+        self, file: str, line: int | None, message: str, *, column: int | None = None,
+        path: PathKey | None = None, trap: bool = False,
+    ) -> None:
         self.file = file
         self.line = line
+        self.column = column
         self.message = message
+        self.path = path
+        self.trap = trap
         where = f"{file}:{line}" if line is not None else file
+        if line is not None and column is not None:
+            where += f":{column}"
         super().__init__(f"{where}: {message}")
         self.errors: list[YamlSourceError] = [self]
         """Every problem found (this one alone, or several for :class:`YamlSourceErrors`)."""
@@ -57,6 +103,8 @@ class YamlDoc:
     data: Any
     file: str
     lines: dict[PathKey, int] = field(default_factory=dict)
+    problems: list[YamlSourceError] = field(default_factory=list)
+    """Traps and duplicate keys, when parsed with ``keep_going`` (else they are raised)."""
 
     def line_of(self, path: PathKey) -> int | None:
         """Line of the value at ``path``, or of its nearest located parent."""
@@ -100,19 +148,21 @@ class _Walker:
         self.doc, self.loader = doc, loader
         self.problems: list[YamlSourceError] = []
 
-    def problem(self, node: yaml.Node, message: str) -> None:
-        self.problems.append(YamlSourceError(self.doc.file, node.start_mark.line + 1, message))
+    def problem(self, node: yaml.Node, message: str, path: PathKey, trap: bool = False) -> None:
+        self.problems.append(YamlSourceError(
+            self.doc.file, node.start_mark.line + 1, message, path=path, trap=trap))
 
-    def scalar(self, node: yaml.ScalarNode) -> Any:
+    def scalar(self, node: yaml.ScalarNode, path: PathKey) -> Any:
+        value = self.loader.construct_object(node, deep=True)
         trap = _check_scalar(node)
         if trap:
-            self.problem(node, trap)
-        return self.loader.construct_object(node, deep=True)
+            self.problem(node, trap, path, trap=True)
+        return value
 
     def walk(self, node: yaml.Node, path: PathKey) -> Any:
         self.doc.lines[path] = node.start_mark.line + 1
         if isinstance(node, yaml.ScalarNode):
-            return self.scalar(node)
+            return self.scalar(node, path)
         if isinstance(node, yaml.SequenceNode):
             return [self.walk(item, (*path, i)) for i, item in enumerate(node.value)]
         if not isinstance(node, yaml.MappingNode):
@@ -120,41 +170,100 @@ class _Walker:
         out: dict[Any, Any] = {}
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                self.problem(key_node, "keys must be plain text")
+                self.problem(key_node, "keys must be plain text", path)
                 continue
-            key = self.scalar(key_node)
-            if key in out:
-                self.problem(key_node, f"duplicate key {key!r}")
+            key = self.loader.construct_object(key_node, deep=True)
+            trap = _check_scalar(key_node)
+            if trap:
+                self.problem(key_node, trap, (*path, key), trap=True)
+            try:
+                seen = key in out
+            except TypeError:  # an unhashable key (a timestamp is fine, a list never gets here)
+                self.problem(key_node, "keys must be plain text", path)
+                continue
+            if seen:
+                self.problem(key_node, f"duplicate key {key!r}", (*path, key))
                 continue  # the first one stays
             out[key] = self.walk(value_node, (*path, key))
             self.doc.lines[(*path, key)] = key_node.start_mark.line + 1
         return out
 
 
-def load_yaml_text(text: str, file: str = "<string>") -> YamlDoc:
+class _BoundedLoader(yaml.SafeLoader):
+    """:class:`yaml.SafeLoader` that refuses aliases and deep nesting while composing (the
+    composer recurses once per level, and an alias would let a 300-byte file expand into
+    gigabytes, or into itself)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            raise yaml.composer.ComposerError(
+                None, None, f"aliases (*{event.anchor}) are not supported: write the value out",
+                event.start_mark)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _line_col(text: str, position: int) -> tuple[int, int]:
+    """1-based line and column of character ``position`` of ``text``."""
+    line = text.count("\n", 0, position) + 1
+    return line, position - (text.rfind("\n", 0, position) + 1) + 1
+
+
+def load_yaml_text(text: str, file: str = "<string>", *, keep_going: bool = False) -> YamlDoc:
     """Parse ``text`` (named ``file`` in errors) into a :class:`YamlDoc`.
 
+    ``keep_going``: YAML 1.1 traps and duplicate keys go to ``doc.problems`` instead of being
+    raised, so a caller can check the rest of the file too (a syntax error still raises).
+
     Raises:
-        YamlSourceError: syntax error, YAML 1.1 trap, duplicate key, anchors/tags that are not
-            plain data; :class:`YamlSourceErrors` (a subclass) when there are several.
+        YamlSourceError: syntax error, control character, alias, nesting deeper than
+            :data:`MAX_DEPTH`, YAML 1.1 trap, duplicate key, tags that are not plain data;
+            :class:`YamlSourceErrors` (a subclass) when there are several.
     """
     doc = YamlDoc(data=None, file=file)
-    loader = yaml.SafeLoader(text)
+    loader: _BoundedLoader | None = None
     try:
+        loader = _BoundedLoader(text)
         root = loader.get_single_node()
         if root is None:
             doc.data = None
             return doc
         walker = _Walker(doc, loader)
         doc.data = walker.walk(root, ())
+    except yaml.reader.ReaderError as exc:
+        line, col = _line_col(text, exc.position)
+        ch = chr(exc.character) if isinstance(exc.character, int) else str(exc.character)
+        raise YamlSourceError(
+            file, line, f"control character {ch!r} (U+{ord(ch[:1] or chr(0)):04X}) is not "
+            "allowed in YAML; remove it, or write it as an escape in double quotes",
+            column=col) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
-        raise YamlSourceError(file, line, f"YAML syntax: {exc.problem or exc.context}") from None
+        col = mark.column + 1 if mark is not None else None
+        raise YamlSourceError(file, line, f"YAML syntax: {exc.problem or exc.context}",
+                              column=col) from None
     except yaml.YAMLError as exc:
         raise YamlSourceError(file, None, f"YAML: {exc}") from None
+    except RecursionError:  # belt and braces: MAX_DEPTH keeps well below the limit
+        raise YamlSourceError(file, None, f"nested deeper than {MAX_DEPTH} levels") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
+    if keep_going:
+        doc.problems = walker.problems
+        return doc
     if len(walker.problems) == 1:
         raise walker.problems[0]
     if walker.problems:
@@ -162,17 +271,60 @@ def load_yaml_text(text: str, file: str = "<string>") -> YamlDoc:
     return doc
 
 
-def load_yaml(path: str | Path) -> YamlDoc:
-    """Read and parse the YAML file at ``path``.
+def read_text_file(path: str | Path, max_bytes: int = MAX_BYTES) -> str:
+    """The UTF-8 text of the regular file at ``path``, at most ``max_bytes`` long.
 
     Raises:
-        YamlSourceError: the file is missing or unreadable, or see :func:`load_yaml_text`.
+        YamlSourceError: the name is unusable, the file is missing, not a regular file (a FIFO,
+            a device, a directory: never opened, so nothing hangs), too large, unreadable, or
+            not UTF-8 (``file:line:column`` of the first bad byte).
     """
-    p = Path(path)
+    name = str(path)
+    shown = shown_name(name)
+    bad = name_problem(name)
+    if bad:
+        raise YamlSourceError(shown, None, bad)
     try:
-        text = p.read_text(encoding="utf-8")
+        st = os.stat(name)
     except FileNotFoundError:
-        raise YamlSourceError(str(p), None, "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise YamlSourceError(str(p), None, f"cannot read: {exc}") from None
-    return load_yaml_text(text, str(p))
+        raise YamlSourceError(shown, None, "file not found") from None
+    except (OSError, ValueError) as exc:
+        raise YamlSourceError(shown, None, f"cannot read: {_os_reason(exc)}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise YamlSourceError(shown, None, "is a directory, not a file")
+    if not stat.S_ISREG(st.st_mode):
+        raise YamlSourceError(shown, None, "is not a regular file (a FIFO, socket or device)")
+    if st.st_size > max_bytes:
+        raise YamlSourceError(shown, None, f"too large ({st.st_size} bytes; at most {max_bytes})")
+    try:
+        with open(name, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise YamlSourceError(shown, None, f"cannot read: {_os_reason(exc)}") from None
+    if len(data) > max_bytes:
+        raise YamlSourceError(shown, None, f"too large (more than {max_bytes} bytes)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise YamlSourceError(
+            shown, line, f"byte 0x{data[exc.start]:02x} is not UTF-8 (save the file as UTF-8)",
+            column=col) from None
+
+
+def _os_reason(exc: BaseException) -> str:
+    """An OS error as a sentence without the file name (the caller names the file)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror[0].lower() + exc.strerror[1:]
+    return str(exc)
+
+
+def load_yaml(path: str | Path, *, keep_going: bool = False) -> YamlDoc:
+    """Read and parse the YAML file at ``path`` (see :func:`read_text_file` for what is
+    refused before parsing, :func:`load_yaml_text` for ``keep_going``).
+
+    Raises:
+        YamlSourceError: the file cannot be read, or see :func:`load_yaml_text`.
+    """
+    return load_yaml_text(read_text_file(path), shown_name(str(path)), keep_going=keep_going)
