@@ -25,7 +25,7 @@ from cli.common import (
     handle_errors,
     stop_on_signals,
 )
-from cli.params import GOAL, LAW
+from cli.params import GOAL, LAW, finite
 from navfusion.fusers import FUSION_METHODS
 
 MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
@@ -52,6 +52,50 @@ _print_opt = click.option(
     "--print-mission", is_flag=True,
     help="Print the merged mission as YAML and exit (nothing runs).",
 )
+_force_opt = click.option(
+    "--force", is_flag=True,
+    help="Overwrite an existing log, capture or plot file (never the mission file, a link, "
+    "a FIFO or a device).",
+)
+
+
+def _refuse_empty(**given: str | None) -> None:
+    """``--log ""`` and the like: a usage error that says so (before anything is loaded)."""
+    for opt, value in given.items():
+        if value is not None and not value.strip():
+            extra = "; --no-log records nothing" if opt == "log" else ""
+            fail(f"--{opt}: give a file name (the name is empty){extra}", EXIT_USAGE)
+
+
+def _checked_outputs(m, mission: str, *, force: bool, log_opt: str | None,
+                     capture_opt: str | None = None, plot: str | None = None,
+                     default_log: bool = False):
+    """The mission with its output files checked (docs/missions.md, "Files a run writes"), and
+    with ``run``'s default log under ./runs/ when it has none; exit 2 naming the file if one
+    is refused."""
+    from dataclasses import replace
+
+    from navfusion.outputs import Output, OutputRefused, check_outputs, default_log_path
+
+    if default_log and not m.log:
+        m = replace(m, log=default_log_path(m.name))
+        log_src = "the default log"
+    else:
+        log_src = "--log" if log_opt else "log (in the mission file)"
+    outs = []
+    if m.log:
+        outs.append(Output("log", str(m.log), log_src))
+    if m.capture:
+        outs.append(Output("capture", str(m.capture),
+                           "--capture" if capture_opt else "capture (in the mission file)"))
+    if plot:
+        outs.append(Output("plot", plot, "--plot"))
+    protect = [Path(mission)] if Path(mission).is_file() else []
+    try:
+        check_outputs(outs, force=force, protect=protect)
+    except OutputRefused as exc:
+        fail(str(exc), EXIT_USAGE)
+    return m
 
 
 def _load(mission: str, no_safety: bool = False, **overrides: Any):
@@ -109,6 +153,7 @@ def _describe(m, sim: bool = False) -> str:
         f"{'goal' if len(m.waypoints) == 1 else 'waypoints'} {wps}; "
         f"fusion {m.fusion.method} [{ctrls}]; max {m.limits.max_speed_m_s:g} m/s, "
         f"{m.limits.max_turn_rate_deg_s:g} deg/s, timeout {m.limits.timeout_s:g} s"
+        + "".join(f"; {k} {v}" for k, v in (("log", m.log), ("capture", m.capture)) if v)
     )
 
 
@@ -192,13 +237,16 @@ def _exit_for(result, signals: Signals | None = None) -> int:
     return EXIT_ABORTED
 
 
-def _finish(result, quiet: bool, signals: Signals | None = None) -> None:
+def _finish(result, quiet: bool, signals: Signals | None = None,
+            capture: str | None = None) -> None:
     from navfusion.metrics import format_summary
 
     if result.summary is not None and not quiet:
         click.echo(format_summary(result.summary))
     if result.log_path:
         click.echo(f"log: {result.log_path}")
+    if capture:
+        click.echo(f"capture: {capture}")
     code = _exit_for(result, signals)
     if code != EXIT_OK:
         click.echo(f"Error: mission not completed: {result.outcome}"
@@ -246,9 +294,12 @@ def _port_source(mission: str, port: str | None) -> str:
               "a pty from `navfusion mock --pty`, or `mock` (in-process mock, real time). "
               "Overrides robot.port. (P2DX_PORT is not used here: the file's port counts.)")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False),
-              help="Telemetry log (JSON lines), flushed every cycle. Overrides the file's log.")
+              help="Telemetry log (JSON lines), flushed every cycle. Overrides the file's log. "
+              "Default: runs/MISSION-YYYYmmdd-HHMMSS.jsonl.")
+@click.option("--no-log", is_flag=True, help="Record no log (not even the default one).")
 @click.option("--capture", type=click.Path(dir_okay=False),
               help="Raw wire capture of every byte both ways (for `navfusion decode`).")
+@_force_opt
 @click.option("--fusion", type=click.Choice(FUSION_METHODS),
               help="Fusion method (overrides the file).")
 @_goal_opt
@@ -259,9 +310,9 @@ def _port_source(mission: str, port: str | None) -> str:
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress line, no summary.")
 @handle_errors
 def run(
-    mission: str, port: str | None, log_path: str | None, capture: str | None,
-    fusion: str | None, goals: list, laws: list, preset: str | None, print_mission: bool,
-    no_safety: bool, quiet_run: bool,
+    mission: str, port: str | None, log_path: str | None, no_log: bool, capture: str | None,
+    force: bool, fusion: str | None, goals: list, laws: list, preset: str | None,
+    print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
 
@@ -272,9 +323,17 @@ def run(
     link loss / e-stop; 3 if the robot cannot be reached; 130 on Ctrl-C (SIGINT), 143 on
     SIGTERM (the robot stopped first); 2 for an invalid mission or option or an unwritable
     --log / --capture path.
+
+    It logs by default to runs/MISSION-YYYYmmdd-HHMMSS.jsonl (--no-log: nothing) and never
+    overwrites a file without --force; the summary says where the log and capture went.
     """
+    from dataclasses import replace
+
     from navfusion.mission_loader import mission_yaml
 
+    _refuse_empty(log=log_path, capture=capture)
+    if no_log and log_path:
+        fail("give --log or --no-log, not both", EXIT_USAGE)
     port_source = _port_source(mission, port)
     m = _load(mission, no_safety, port=port, goals=goals, laws=laws, fusion_method=fusion,
               log=log_path, capture=capture, preset=preset)
@@ -282,6 +341,10 @@ def run(
         click.echo(f"# robot.port {m.robot.port}: from {port_source}")
         click.echo(mission_yaml(m), nl=False)
         return
+    if no_log:
+        m = replace(m, log=None)
+    m = _checked_outputs(m, mission, force=force, log_opt=log_path, capture_opt=capture,
+                         default_log=not no_log)
     from navfusion.runner import OutputError, run_mission
 
     prog = _Progress(quiet_run)
@@ -298,7 +361,7 @@ def run(
             fail(f"{opt} {exc.path}: cannot write: {exc.reason}", EXIT_USAGE)
         finally:
             prog.finish()
-    _finish(result, quiet_run, signals)
+    _finish(result, quiet_run, signals, capture=m.capture)
 
 
 @click.command()
@@ -308,11 +371,13 @@ def run(
 @click.option("--seed", type=click.IntRange(min=0), help="Random seed of the simulator.")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False),
               help="Telemetry log (JSON lines).")
-@click.option("--sonar-noise", type=click.FloatRange(0.0, 1.0), default=0.01,
+@click.option("--sonar-noise", type=finite(0.0, 1.0), default=0.01,
               show_default=True,
               help="Std of the simulated sonar range noise (m), seeded by --seed; 0 = ideal.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False),
-              help="Also draw the run into this PNG (needs matplotlib: pip install '.[plot]').")
+              help="Also draw the run into this PNG (needs matplotlib: pip install '.[plot]'); "
+              "works without --log too.")
+@_force_opt
 @_goal_opt
 @_law_opt
 @_preset_opt
@@ -322,22 +387,39 @@ def run(
 @handle_errors
 def sim(
     mission: str, fusion: str | None, seed: int | None, log_path: str | None,
-    sonar_noise: float, plot_path: str | None, goals: list, laws: list, preset: str | None,
-    print_mission: bool, no_safety: bool, quiet_run: bool,
+    sonar_noise: float, plot_path: str | None, force: bool, goals: list, laws: list,
+    preset: str | None, print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Simulate MISSION: the same loop, client and mock robot on a simulated clock, as fast as
     the machine allows. The log has the true pose, collisions and the summary (outcome, time,
     path length, min clearance, RMS angular acceleration, RMS jerk).
 
-    Exit 0 when the goal is reached, 5 otherwise, 2 for an invalid mission or option.
+    Exit 0 when the goal is reached, 5 otherwise, 2 for an invalid mission or option or an
+    output file that would be overwritten without --force.
     """
     from navfusion.mission_loader import mission_yaml
 
+    _refuse_empty(log=log_path, plot=plot_path)
     m = _load(mission, no_safety, goals=goals, laws=laws, fusion_method=fusion, seed=seed,
               log=log_path, preset=preset)
     if print_mission:
         click.echo(mission_yaml(m), nl=False)
         return
+    m = _checked_outputs(m, mission, force=force, log_opt=log_path, plot=plot_path)
+    if plot_path and not m.log:
+        import tempfile
+        from dataclasses import replace
+
+        with tempfile.TemporaryDirectory(prefix="navfusion-") as tmp:  # the plot reads a log
+            _sim(replace(m, log=str(Path(tmp) / "sim.jsonl")), sonar_noise, plot_path,
+                 quiet_run, keep_log=False)
+    _sim(m, sonar_noise, plot_path, quiet_run)
+
+
+def _sim(m, sonar_noise: float, plot_path: str | None, quiet_run: bool,
+         keep_log: bool = True) -> None:
+    from dataclasses import replace
+
     from navfusion.sim import simulate
 
     prog = _Progress(quiet_run)
@@ -350,7 +432,9 @@ def sim(
                           mock_options={"sonar_noise_m": sonar_noise})
     if plot_path and result.log_path:
         _plot_or_hint(result.log_path, plot_path)
-    _finish(result, quiet_run, signals)
+    if not keep_log:
+        result = replace(result, log_path=None)  # a temporary log, gone with its folder
+    _finish(result, quiet_run, signals)  # exits; the temporary folder is removed on the way
 
 
 def _plot_or_hint(log_file: str | Path, png: str | Path) -> bool:

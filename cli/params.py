@@ -1,9 +1,10 @@
 """click parameter types: ``--goal X,Y[,TOL]`` and ``--law CONTROLLER=LAW[:P=V,...]`` read
-into :mod:`navfusion.overrides` values, ``--size WIDTHxHEIGHT`` (pixels); a bad value is a
-usage error naming the option."""
+into :mod:`navfusion.overrides` values, ``--size WIDTHxHEIGHT`` (pixels), finite numbers
+(:func:`finite`); a bad value is a usage error naming the option."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -43,6 +44,22 @@ class SizeType(click.ParamType):
         except ValueError:
             self.fail(f"expected WIDTHxHEIGHT in pixels (100..10000), got {value!r}", param, ctx)
         return w, h
+
+
+class FiniteFloat(click.FloatRange):
+    """A float in a range that is also finite: click's own range lets ``nan`` through (every
+    comparison with it is false), and ``--for nan`` would drive until Ctrl-C."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None):
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return rv
+
+
+def finite(min: float | None = None, max: float | None = None) -> FiniteFloat:
+    """Every float option's type: finite, in [min, max] (either bound may be None)."""
+    return FiniteFloat(min, max)
 
 
 GOAL = OverrideType("X,Y[,TOL]", parse_goal)

@@ -9,6 +9,7 @@ from typing import Any
 import click
 
 from cli.common import exit_interrupted, handle_errors, stop_on_signals
+from cli.params import finite
 from p2dx.decode_stream import config_si_fields, state_si_fields
 from p2dx.errors import CommandError
 from p2dx.params import known_models
@@ -148,7 +149,7 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
 @_port_options
 @click.option(
     "--speed",
-    type=float,
+    type=finite(),
     default=0.0,
     show_default=True,
     metavar="M_S",
@@ -156,7 +157,7 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
 )
 @click.option(
     "--turn-rate",
-    type=float,
+    type=finite(),
     default=0.0,
     show_default=True,
     metavar="DEG_S",
@@ -165,14 +166,14 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
 @click.option(
     "--for",
     "duration",
-    type=click.FloatRange(min=0.0),
+    type=finite(0.0, 86400.0),
     required=True,
     metavar="SECONDS",
     help="How long to drive, in seconds; then the robot stops.",
 )
 @click.option(
     "--deadman",
-    type=click.FloatRange(min=0.05),
+    type=finite(0.05, 60.0),
     default=0.5,
     show_default=True,
     metavar="SECONDS",

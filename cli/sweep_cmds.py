@@ -13,6 +13,7 @@ from pathlib import Path
 import click
 
 from cli.common import EXIT_INTERRUPTED, EXIT_USAGE, handle_errors, stop_on_signals
+from cli.params import finite
 from navfusion.config import FUSION_METHODS
 
 FAMILY_NAMES = ("corridor", "offset", "room", "turn", "door", "trap", "paper")
@@ -105,9 +106,9 @@ def _variants(ctx: click.Context, param: click.Parameter, values: tuple[str, ...
 @click.option("--scheduler", metavar="tcp://HOST:8786",
               help="Run on this Dask distributed scheduler instead (pip install "
               "'navfusion[cluster]').")
-@click.option("--sim-cap", type=click.FloatRange(min=1.0), default=600.0, show_default=True,
+@click.option("--sim-cap", type=finite(min=1.0), default=600.0, show_default=True,
               help="Simulated-time cap per run (s); the mission's timeout if smaller.")
-@click.option("--wall-cap", type=click.FloatRange(min=1.0), default=120.0, show_default=True,
+@click.option("--wall-cap", type=finite(min=1.0), default=120.0, show_default=True,
               help="Wall-clock cap per run (s); past it the row's outcome is wall_cap.")
 @click.option("--report", "report_path", type=click.Path(dir_okay=False),
               help="Also write the results.md page here (e.g. docs/results.md).")

@@ -18,6 +18,7 @@ HOST-port speed, plus any other
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
@@ -73,6 +74,8 @@ def parse_mock_port(port: str) -> dict[str, Any]:
         if {"x", "y", "theta"} & vals.keys():
             out["start"] = Pose(float(vals.get("x", 0.0)), float(vals.get("y", 0.0)),
                                 float(vals.get("theta", 0.0)))
+            if not all(map(math.isfinite, (out["start"].x, out["start"].y, out["start"].theta))):
+                raise ValueError("x, y and theta must be finite")
     except ValueError as exc:
         raise ValueError(f"bad number in the query: {exc}") from None
     return out

@@ -243,6 +243,7 @@ def run_loop(
     unsubscribe: Callable[[], None] = lambda: None  # noqa: E731
     outcome, reason = "error", "the run did not start"
     cycles = 0
+    first, t = True, 0.0  # bound before the header is written: a full disk fails there
     failure: Exception | None = None
     wps = mission.waypoints
     x0, y0, th0 = mission.start.x, mission.start.y, mission.start.theta

@@ -37,6 +37,22 @@ class TelemetryError(ValueError):
     """A log file cannot be read; ``str()`` is ``file:line: message``."""
 
 
+class LogWriteError(OSError):
+    """The log file could not be written (a full disk, a lost mount); ``str()`` names the file
+    and says what happened in a sentence. Records after it are kept in memory only."""
+
+
+def _write_failure(path: Path, exc: OSError) -> LogWriteError:
+    import errno
+
+    why = {errno.ENOSPC: "the disk is full (no space left on the device)",
+           errno.EDQUOT: "the disk quota is exhausted"}.get(exc.errno or 0)
+    err = LogWriteError(f"{path}: cannot write the log: "
+                        f"{why or (exc.strerror or str(exc)).lower()}")
+    err.errno = exc.errno  # kept for a program; the message has no bare errno
+    return err
+
+
 def _clean(v: Any) -> Any:
     """JSON-safe copy: non-finite floats -> None, tuples -> lists."""
     if isinstance(v, float):
@@ -90,10 +106,19 @@ class TelemetryWriter:
             )
         line = dumps(record)
         if self._f is not None:
-            self._f.write(line + "\n")
-            self._f.flush()
-            if self.fsync:
-                os.fsync(self._f.fileno())
+            try:
+                self._f.write(line + "\n")
+                self._f.flush()
+                if self.fsync:
+                    os.fsync(self._f.fileno())
+            except OSError as exc:
+                f, self._f = self._f, None  # later records (abort, summary) stay in memory
+                try:
+                    f.close()
+                except OSError:
+                    pass  # the buffered line fails again on close: already reported
+                assert self.path is not None
+                raise _write_failure(self.path, exc) from None
         stored = json.loads(line) if self.keep else record
         if self.keep:
             self.records.append(stored)
