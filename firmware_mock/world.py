@@ -16,6 +16,7 @@ on one segment array and one circle array (numpy, vectorised over rays x obstacl
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -257,13 +258,16 @@ def _pack(segments: np.ndarray, circles: np.ndarray) -> tuple[np.ndarray, np.nda
 # A mission may name any file as its world (a typo, or /etc/shadow): messages about a world
 # file state the shape of a wrong value, never its text, so no line of another file is echoed.
 def _shape(v: Any) -> str:
-    """``v`` described without its content: numbers as they are, text by its length."""
-    if isinstance(v, (int, float)) and not isinstance(v, bool):
-        return f"{type(v).__name__} {v!r}"
-    kinds = {str: f"text ({len(v)} characters)" if isinstance(v, str) else "",
-             list: f"a list of {len(v)}" if isinstance(v, list) else "", dict: "a mapping",
-             type(None): "null"}
-    return kinds.get(type(v)) or f"the {type(v).__name__} {v!r}"
+    """``v`` described without its content: its kind, and a length for text and lists."""
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, (int, float)):
+        return "a number"
+    if isinstance(v, str):
+        return f"text ({len(v)} characters)"
+    if isinstance(v, list):
+        return f"a list of {len(v)}"
+    return {dict: "a mapping", type(None): "null"}.get(type(v), type(v).__name__)
 
 
 def _num(doc: YamlDoc, path: tuple, v: Any, what: str) -> float:
@@ -287,11 +291,11 @@ def _mapping(doc: YamlDoc, path: tuple, v: Any, what: str, keys: set[str], requi
         raise doc.error(path, f"not a world file: none of its keys is a world key "
                         f"({', '.join(sorted(keys))})")
     for k in v:
-        if k not in keys:
-            raise doc.error(
-                (*path, k), f"unknown key {shown_name(str(k), 40)!r} in {what}; expected one "
-                f"of {sorted(keys)}"
-            )
+        if k not in keys:  # named only if it is a typo of a world key (else it is content)
+            typo = difflib.get_close_matches(str(k), sorted(keys), n=1, cutoff=0.6)
+            named = f" {shown_name(str(k), 40)!r}" if typo else ""
+            raise doc.error((*path, k), f"unknown key{named} in {what}; expected one of "
+                            f"{sorted(keys)}")
     for k in sorted(required):
         if k not in v:
             raise doc.error(path, f"{what} needs {k!r}")

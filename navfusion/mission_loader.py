@@ -24,6 +24,7 @@ File format: ``docs/missions.md``.
 from __future__ import annotations
 
 import copy
+import re
 from collections.abc import Sequence
 from dataclasses import replace
 from importlib import resources
@@ -88,6 +89,9 @@ _ALL_LIMIT_FIELDS = LIMIT_FIELDS + MISSION_LIMIT_FIELDS
 _FUSION_KEYS = ("method", "preset", "prior", "channels", *(f.key for f in FUSION_FIELDS),
                 "controllers")
 _CONTROLLER_KEYS = ("covariance", "enabled", "priority", "weight", "strength")
+
+
+_QUOTED = re.compile(r"'[^']*'|\"[^\"]*\"")
 
 
 def _keys(fields: Sequence[Field]) -> list[str]:
@@ -230,7 +234,11 @@ def _world(src: ProblemLog, w: str, base_dir: Path) -> str | None:
         check_world_file(p)
     except YamlSourceError as exc:
         for e in exc.errors:
-            src.err(("world",), f"world file is invalid: {e}", named=False)
+            text = str(e)
+            if e.trap or e.message.startswith(("YAML", "duplicate key", "control character")):
+                # these quote the world file's own text: masked, it is not the mission's
+                text = text[: len(text) - len(e.message)] + _QUOTED.sub("'...'", e.message)
+            src.err(("world",), f"world file is invalid: {text}", named=False)
         return None
     return str(p)
 

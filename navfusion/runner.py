@@ -26,6 +26,7 @@ loop reads one function rather than a call graph.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -445,6 +446,7 @@ def run_mission(
     kw = dict(connect_kwargs or {})
     check_capture(mission.capture)
     log_existed = bool(mission.log) and Path(str(mission.log)).exists()
+    made_dir = bool(mission.log) and not Path(str(mission.log)).parent.exists()
     writer = open_writer(mission)
     try:
         robot = Robot.connect(mission.robot.port, mission.robot.baud, model=mission.robot.model,
@@ -454,6 +456,9 @@ def run_mission(
         writer.close()
         if writer.path is not None and not log_existed:  # leave no empty log behind
             writer.path.unlink(missing_ok=True)
+            if made_dir:  # nor the folder made for it (./runs/ of a run that never started)
+                with contextlib.suppress(OSError):
+                    writer.path.parent.rmdir()
         raise
     truth, extra = simulation_fields(robot)
     extra.update(header_extra or {})

@@ -202,7 +202,7 @@ class _BoundedLoader(yaml.SafeLoader):
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent):
             raise yaml.composer.ComposerError(
-                None, None, f"aliases (*{event.anchor}) are not supported: write the value out",
+                None, None, f"aliases are not supported ('*{event.anchor}'): write the value out",
                 event.start_mark)
         self._depth += 1
         try:

@@ -71,7 +71,7 @@ def test_a_byte_that_is_not_utf8_is_reported_at_its_line_and_column(tmp_path):
 def test_aliases_are_refused_so_nothing_expands_or_loops(tmp_path, text):
     p = write(tmp_path, GOOD + text)
     lines = problems(validate(p))
-    assert any("aliases (*" in ln and "not supported" in ln for ln in lines), lines
+    assert any("aliases are not supported ('*" in ln for ln in lines), lines
 
 
 @pytest.mark.timeout(20)
