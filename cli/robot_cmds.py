@@ -25,6 +25,10 @@ _BAUDS = ["9600", "19200", "38400", "57600", "115200"]
 
 def _port_options(f: Any) -> Any:
     f = click.option(
+        "--force", is_flag=True,
+        help="Overwrite an existing --capture file (never a link, a FIFO or a device).",
+    )(f)
+    f = click.option(
         "--capture",
         type=click.Path(dir_okay=False, writable=True),
         help="Write every byte in both directions to this raw wire capture file.",
@@ -51,6 +55,19 @@ def _port_options(f: Any) -> Any:
     return f
 
 
+def _check_capture(capture: str | None, force: bool) -> None:
+    """Refuse a --capture path that would overwrite a file (docs/missions.md, "Files a run
+    writes"): a usage error, before anything connects."""
+    if capture is None:
+        return
+    from navfusion.outputs import Output, OutputRefused, check_output
+
+    try:
+        check_output(Output("capture", capture, "--capture"), force=force)
+    except OutputRefused as exc:
+        raise click.UsageError(str(exc)) from None
+
+
 def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw: Any) -> Any:
     from p2dx.robot import Robot
 
@@ -61,7 +78,9 @@ def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw:
 @_port_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 @handle_errors
-def info(port: str, baud: str, model: str | None, capture: str | None, as_json: bool) -> None:
+def info(
+    port: str, baud: str, model: str | None, capture: str | None, force: bool, as_json: bool
+) -> None:
     """Connect, print the robot's identity, its CONFIG packet and one SIP in SI units, close.
 
     The motors are never enabled. Units: m, m/s, deg, deg/s, V; CONFIG values are the
@@ -69,6 +88,7 @@ def info(port: str, baud: str, model: str | None, capture: str | None, as_json: 
 
     Example: navfusion info --port /dev/ttyUSB0
     """
+    _check_capture(capture, force)
     try:
         with stop_on_signals():
             out, ident, cfg = _info(port, baud, model, capture)
@@ -185,6 +205,7 @@ def drive(
     baud: str,
     model: str | None,
     capture: str | None,
+    force: bool,
     speed: float,
     turn_rate: float,
     duration: float,
@@ -199,6 +220,7 @@ def drive(
 
     Example: navfusion drive --port mock --speed 0.2 --turn-rate 10 --for 3
     """
+    _check_capture(capture, force)
     omega = math.radians(turn_rate)
     try:
         with (

@@ -231,3 +231,16 @@ def test_header_line_of_a_log_is_what_marks_it_ours(tmp_path):
     assert json.loads(p.read_text().splitlines()[0])["type"] == "header"
     with pytest.raises(OutputRefused, match="from an earlier run"):
         check_output(Output("log", str(p), "--log"))
+
+
+@pytest.mark.parametrize("cmd", [("info",), ("drive", "--for", "0.1")])
+def test_info_and_drive_never_overwrite_a_file_with_their_capture(here, cmd):
+    notes = here / "notes.txt"
+    notes.write_text("my notes\n")
+    r = invoke(*cmd, "--port", "mock", "--capture", "notes.txt")
+    assert r.exit_code == 2
+    assert "--capture notes.txt: the file exists and is not a wire capture" in r.output
+    assert notes.read_text() == "my notes\n"
+    r = invoke(*cmd, "--port", "mock", "--capture", "/dev/null", "--force")
+    assert r.exit_code == 2
+    assert "is a device, not a file" in r.output
