@@ -90,7 +90,7 @@ def _checked_outputs(m, mission: str, *, force: bool, log_opt: str | None,
                            "--capture" if capture_opt else "capture (in the mission file)"))
     if plot:
         outs.append(Output("plot", plot, "--plot"))
-    protect = [Path(mission)] if Path(mission).is_file() else []
+    protect = [(Path(mission), "the mission file")] if Path(mission).is_file() else []
     try:
         check_outputs(outs, force=force, protect=protect)
     except OutputRefused as exc:

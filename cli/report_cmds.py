@@ -93,15 +93,24 @@ def _jnum(v: float) -> float | str:
               help="PNG file to write.")
 @click.option("--size", default="1000x1100", show_default=True, type=SIZE,
               help="Picture size WIDTHxHEIGHT in pixels.")
+@click.option("--force", is_flag=True, help="Overwrite an existing file that is not a PNG.")
 @handle_errors
-def plot(log_file: str, output: str, size: tuple[int, int]) -> None:
+def plot(log_file: str, output: str, size: tuple[int, int], force: bool) -> None:
     """Draw a run log: world, path (odometry and true pose), start, goals, sonar echoes; commanded
     v and omega over time, and how each command was formed: each controller's share of the
     information and the prior's (dif/kf), the winner (switching), the resolver weights
     (priority). Needs matplotlib: pip install '.[plot]'."""
+    from pathlib import Path
+
+    from navfusion.outputs import Output, OutputRefused, check_output
     from navfusion.plot import PlotUnavailable, plot_log
     from navfusion.telemetry import TelemetryError
 
+    try:  # `plot run.jsonl -o run.jsonl` must not replace the log by its picture
+        check_output(Output("plot", output, "-o"), force=force,
+                     protect=[(Path(log_file), "the log to draw")])
+    except OutputRefused as exc:
+        raise click.UsageError(str(exc)) from None
     try:
         plot_log(log_file, output, size_px=size)
     except PlotUnavailable as exc:

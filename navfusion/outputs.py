@@ -79,10 +79,13 @@ def _kind(mode: int) -> str | None:
     return "not a regular file"
 
 
-def check_output(out: Output, *, force: bool = False, protect: Sequence[Path] = ()) -> Path:
+def check_output(
+    out: Output, *, force: bool = False, protect: Sequence[tuple[Path, str]] = ()
+) -> Path:
     """The absolute path ``out`` will be written to, or :class:`OutputRefused` saying why not.
 
-    ``protect``: files that are never overwritten, even with ``force`` (the mission file).
+    ``protect``: (file, what it is) pairs never overwritten, even with ``force``: the
+    command's inputs (``the mission file``, ``the log to draw``).
     """
     name = out.path
     label = f"{out.source} {shown_name(name)}" if name else out.source
@@ -106,9 +109,9 @@ def check_output(out: Output, *, force: bool = False, protect: Sequence[Path] = 
     if kind:
         raise OutputRefused(f"{label}: is {kind}, not a file; give a file name")
     real = Path(os.path.realpath(p))
-    for q in protect:
+    for q, what_q in protect:
         if os.path.exists(q) and os.path.samefile(real, q):
-            raise OutputRefused(f"{label}: is the mission file itself; give another name")
+            raise OutputRefused(f"{label}: is {what_q} itself; give another name")
     ours = is_ours(real, out.what)
     if force or (ours and out.what == "plot"):
         return real
@@ -120,7 +123,7 @@ def check_output(out: Output, *, force: bool = False, protect: Sequence[Path] = 
 
 
 def check_outputs(
-    outputs: Sequence[Output], *, force: bool = False, protect: Sequence[Path] = ()
+    outputs: Sequence[Output], *, force: bool = False, protect: Sequence[tuple[Path, str]] = ()
 ) -> list[Path]:
     """:func:`check_output` for each, then refuse two outputs that name one file (``--log X
     --capture X`` would interleave both in it). Returns the absolute paths, in order."""

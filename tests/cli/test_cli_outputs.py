@@ -244,3 +244,18 @@ def test_info_and_drive_never_overwrite_a_file_with_their_capture(here, cmd):
     r = invoke(*cmd, "--port", "mock", "--capture", "/dev/null", "--force")
     assert r.exit_code == 2
     assert "is a device, not a file" in r.output
+
+
+def test_plot_never_draws_over_its_log_or_a_foreign_file(here):
+    log = here / "run.jsonl"
+    log.write_text('{"type":"header","mission":"x"}\n')
+    for extra in ((), ("--force",)):
+        r = invoke("plot", "run.jsonl", "-o", "run.jsonl", *extra)
+        assert r.exit_code == 2
+        assert "-o run.jsonl: is the log to draw itself" in r.output
+    (here / "notes.txt").write_text("keep\n")
+    r = invoke("plot", "run.jsonl", "-o", "notes.txt")
+    assert r.exit_code == 2
+    assert "is not a PNG picture" in r.output
+    assert log.read_text().startswith('{"type":"header"')
+    assert (here / "notes.txt").read_text() == "keep\n"
