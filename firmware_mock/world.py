@@ -16,10 +16,13 @@ on one segment array and one circle array (numpy, vectorised over rays x obstacl
 Low obstacles are in those arrays too (collisions, metrics and plots see every obstacle);
 ``low_segments`` / ``low_circles`` mark them, and :meth:`World.raycast` (the sonars) skips them
 unless asked with ``low=True`` (the CAN board's sensors, mounted low: docs/can.md).
+Just over 400 lines: the format's checks stay beside the type they build, one module for the
+world file.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -28,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text
+from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text, shown_name
 
 BUILTIN_WORLDS = ("empty", "paper", "corridor", "obstacles")
 
@@ -279,9 +282,24 @@ def _pack(segments: np.ndarray, circles: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 # ---------------------------------------------------------------------- loading
+# A mission may name any file as its world (a typo, or /etc/shadow): messages about a world
+# file state the shape of a wrong value, never its text, so no line of another file is echoed.
+def _shape(v: Any) -> str:
+    """``v`` described without its content: its kind, and a length for text and lists."""
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, (int, float)):
+        return "a number"
+    if isinstance(v, str):
+        return f"text ({len(v)} characters)"
+    if isinstance(v, list):
+        return f"a list of {len(v)}"
+    return {dict: "a mapping", type(None): "null"}.get(type(v), type(v).__name__)
+
+
 def _num(doc: YamlDoc, path: tuple, v: Any, what: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise doc.error(path, f"{what} must be a number (m), got {type(v).__name__} {v!r}")
+        raise doc.error(path, f"{what} must be a number (m), got {_shape(v)}")
     if not math.isfinite(v):
         raise doc.error(path, f"{what} must be finite, got {v!r}")
     return float(v)
@@ -289,18 +307,22 @@ def _num(doc: YamlDoc, path: tuple, v: Any, what: str) -> float:
 
 def _point(doc: YamlDoc, path: tuple, v: Any, what: str) -> tuple[float, float]:
     if not isinstance(v, list) or len(v) != 2:
-        raise doc.error(path, f"{what} must be a point [x, y] in metres, got {v!r}")
+        raise doc.error(path, f"{what} must be a point [x, y] in metres, got {_shape(v)}")
     return _num(doc, (*path, 0), v[0], f"{what} x"), _num(doc, (*path, 1), v[1], f"{what} y")
 
 
 def _mapping(doc: YamlDoc, path: tuple, v: Any, what: str, keys: set[str], required: set[str]):
     if not isinstance(v, dict):
-        raise doc.error(path, f"{what} must be a mapping, got {v!r}")
+        raise doc.error(path, f"{what} must be a mapping, got {_shape(v)}")
+    if not path and v and not any(k in keys for k in v):
+        raise doc.error(path, f"not a world file: none of its keys is a world key "
+                        f"({', '.join(sorted(keys))})")
     for k in v:
-        if k not in keys:
-            raise doc.error(
-                (*path, k), f"unknown key {k!r} in {what}; expected one of {sorted(keys)}"
-            )
+        if k not in keys:  # named only if it is a typo of a world key (else it is content)
+            typo = difflib.get_close_matches(str(k), sorted(keys), n=1, cutoff=0.6)
+            named = f" {shown_name(str(k), 40)!r}" if typo else ""
+            raise doc.error((*path, k), f"unknown key{named} in {what}; expected one of "
+                            f"{sorted(keys)}")
     for k in sorted(required):
         if k not in v:
             raise doc.error(path, f"{what} needs {k!r}")
@@ -311,7 +333,7 @@ def _list(doc: YamlDoc, path: tuple, v: Any, what: str) -> list:
     if v is None:
         return []
     if not isinstance(v, list):
-        raise doc.error(path, f"{what} must be a list, got {type(v).__name__}")
+        raise doc.error(path, f"{what} must be a list, got {_shape(v)}")
     return v
 
 
@@ -338,14 +360,14 @@ def world_from_doc(doc: YamlDoc) -> World:
     _mapping(doc, (), d, "the world file", _TOP_KEYS, set())
     name = d.get("world", Path(doc.file).stem)
     if not isinstance(name, str):
-        raise doc.error(("world",), f"world name must be text, got {name!r}")
+        raise doc.error(("world",), f"world name must be text, got {_shape(name)}")
     segs: list[tuple[float, float, float, float]] = []
     low_s: list[bool] = []  # per segment: below the sonar plane
     low_c: list[bool] = []
     for i, w in enumerate(_list(doc, ("walls",), d.get("walls"), "walls")):
         p = ("walls", i)
         if not isinstance(w, list) or len(w) != 2:
-            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]], got {w!r}")
+            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]], got {_shape(w)}")
         a = _point(doc, (*p, 0), w[0], "wall start")
         b = _point(doc, (*p, 1), w[1], "wall end")
         if a == b:
@@ -358,11 +380,12 @@ def world_from_doc(doc: YamlDoc) -> World:
         c = _point(doc, (*p, "center"), bx["center"], "box center")
         size = bx["size"]
         if not isinstance(size, list) or len(size) != 2:
-            raise doc.error((*p, "size"), f"box size must be [length, width] in m, got {size!r}")
+            raise doc.error((*p, "size"), f"box size must be [length, width] in m, got "
+                            f"{_shape(size)}")
         ln = _num(doc, (*p, "size", 0), size[0], "box length")
         wd = _num(doc, (*p, "size", 1), size[1], "box width")
         if ln <= 0 or wd <= 0:
-            raise doc.error((*p, "size"), f"box size must be positive, got {size!r}")
+            raise doc.error((*p, "size"), f"box size must be positive, got [{ln:g}, {wd:g}]")
         h = _num(doc, (*p, "heading_deg"), bx.get("heading_deg", 0.0), "box heading_deg")
         segs.extend(box_segments(c[0], c[1], ln, wd, math.radians(h)))
         low_s.extend([_flag(doc, (*p, "low"), bx.get("low", False))] * 4)

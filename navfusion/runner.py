@@ -31,6 +31,7 @@ loop reads one function rather than a call graph.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -299,6 +300,7 @@ def run_loop(
     can_src: Any = None  # the CAN range board's source (docs/can.md), if the mission has one
     outcome, reason = "error", "the run did not start"
     cycles = 0
+    first, t = True, 0.0  # bound before the header is written: a full disk fails there
     failure: Exception | None = None
     wps = mission.waypoints
     x0, y0, th0 = mission.start.x, mission.start.y, mission.start.theta
@@ -578,6 +580,7 @@ def run_mission(
     kw = dict(connect_kwargs or {})
     check_capture(mission.capture)
     log_existed = bool(mission.log) and Path(str(mission.log)).exists()
+    made_dir = bool(mission.log) and not Path(str(mission.log)).parent.exists()
     writer = open_writer(mission)
     try:
         robot = Robot.connect(mission.robot.port, mission.robot.baud,
@@ -588,6 +591,9 @@ def run_mission(
         writer.close()
         if writer.path is not None and not log_existed:  # leave no empty log behind
             writer.path.unlink(missing_ok=True)
+            if made_dir:  # nor the folder made for it (./runs/ of a run that never started)
+                with contextlib.suppress(OSError):
+                    writer.path.parent.rmdir()
         raise
     truth, extra = simulation_fields(robot)
     truth = with_simstat(robot, truth)
