@@ -13,6 +13,7 @@ from pathlib import Path
 import click
 
 from cli.common import EXIT_INTERRUPTED, EXIT_USAGE, handle_errors, stop_on_signals
+from cli.params import finite
 from navfusion.config import FUSION_METHODS
 
 FAMILY_NAMES = ("corridor", "offset", "room", "turn", "door", "trap", "paper")
@@ -38,6 +39,10 @@ def worlds(family: str, count: int, seed: int, out_dir: str, picture: str | None
     Each world is checked before it is written: start and goal clear for turning in place
     (the footprint's circumscribed radius + 5 cm), a passage for the footprint's width + 10 cm
     by a grid search, and the shortest such path (m) stored in the mission's meta.
+
+    \b
+    Examples:
+      navfusion worlds door --count 20 --out worlds/door
     """
     from navfusion.worldgen import generate
 
@@ -105,9 +110,9 @@ def _variants(ctx: click.Context, param: click.Parameter, values: tuple[str, ...
 @click.option("--scheduler", metavar="tcp://HOST:8786",
               help="Run on this Dask distributed scheduler instead (pip install "
               "'navfusion[cluster]').")
-@click.option("--sim-cap", type=click.FloatRange(min=1.0), default=600.0, show_default=True,
+@click.option("--sim-cap", type=finite(min=1.0), default=600.0, show_default=True,
               help="Simulated-time cap per run (s); the mission's timeout if smaller.")
-@click.option("--wall-cap", type=click.FloatRange(min=1.0), default=120.0, show_default=True,
+@click.option("--wall-cap", type=finite(min=1.0), default=120.0, show_default=True,
               help="Wall-clock cap per run (s); past it the row's outcome is wall_cap.")
 @click.option("--report", "report_path", type=click.Path(dir_okay=False),
               help="Also write the results.md page here (e.g. docs/results.md).")
@@ -124,6 +129,11 @@ def sweep(
     an interrupted sweep (finished runs are skipped). At the end, in OUT: the results.md page
     (family x method, as docs/results.md) and failures.png (the failed runs). Exit 0 when
     every run has a row (whatever its outcome), 130 if interrupted, 2 for invalid input.
+
+    \b
+    Examples:
+      navfusion sweep door trap --seeds 3 --out sw
+      navfusion sweep worlds/door --methods dif,kf --out sw-door
     """
     from navfusion.mission_loader import MissionError, load_mission
     from navfusion.sweep import expand, read_rows, run_sweep

@@ -22,6 +22,7 @@ import heapq
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -92,6 +93,7 @@ class LoggedCommand:
 class _Requests:
     encoder: int = 0
     io: int = 0
+    simstat: bool = False
     pending: list[bytes] = field(default_factory=list)
 
 
@@ -181,6 +183,9 @@ class MockRobot:
         """Set when a ``disconnect`` fault fires; endpoints then drop the client."""
         self.session_ended = False
         """Set when a mobilesim CLOSE ends the session; endpoints close the connection."""
+        self.peripherals: list[Any] = []
+        """Devices on the robot's own clock (e.g. :class:`firmware_mock.can_board.SimCanBoard`):
+        each tick calls ``p.tick(t, x, y, theta)`` with the time (s) and the true pose."""
         self._reset_connection()
 
     # ------------------------------------------------------------------ state
@@ -318,7 +323,7 @@ class MockRobot:
             else:
                 self.counters.unknown_commands += 1
             return
-        if cp.problem is not None:
+        if cp.problem is not None and c != Cmd.SIM_SET_POSE:  # its type byte is ignored
             self.counters.bad_arguments += 1
         self._log(cp)
         handler(self, cp)
@@ -497,6 +502,36 @@ class MockRobot:
         mask, val = r >> 8, r & 0xFF
         self.digout = (self.digout & ~mask & 0xFF) | (val & mask)
 
+    def _c_sim_stat(self, cp: CommandPacket) -> None:
+        if not self.profile.sim_commands:
+            self.counters.unknown_commands += 1
+            return
+        v = self._arg(cp, 0)  # AMRISim reads a missing argument as 0: stop
+        if v == 1:
+            self._emit(replies.simstat_packet(self))
+        elif v in (0, 2):
+            self._req.simstat = v == 2
+        else:
+            self.counters.bad_arguments += 1
+
+    def _c_sim_set_pose(self, cp: CommandPacket) -> None:
+        if not self.profile.sim_commands:
+            self.counters.unknown_commands += 1
+            return
+        pose = cp.sim_pose_args
+        if pose is None:
+            self.counters.bad_arguments += 1
+            return
+        x, y, th = pose
+        self.drive.place(Pose(x / 1000.0, y / 1000.0, math.radians(th)))
+
+    def _c_sim_reset(self, cp: CommandPacket) -> None:
+        if not self.profile.sim_commands:
+            self.counters.unknown_commands += 1
+            return
+        self.drive.reset_odometry()
+        self.drive.place(self.drive.start)
+
     def _c_config(self, cp: CommandPacket) -> None:
         self._emit(self.config_packet())
 
@@ -591,6 +626,8 @@ class MockRobot:
                 self._sip_cycle()
         elif d.v != 0.0 or d.w != 0.0:  # d.moving
             d.step(TICK_S, False)
+        for p in self.peripherals:
+            p.tick(t, d.x, d.y, d.theta)
 
     def _sip_cycle(self) -> None:
         d = self.drive
@@ -607,6 +644,8 @@ class MockRobot:
             raw = np.minimum(np.rint(ranges * 1000.0 / self.params.range_conv_factor), 0xFFFF)
             nums = [n for f in firings for n in f[0]]
             readings = tuple(zip(nums, raw.astype(int).tolist(), strict=True))
+        if self._req.simstat:  # before the SIP, as AMRISim sends it
+            self._emit(replies.simstat_packet(self))
         self._emit(replies.sip_packet(self, readings))
         self.counters.sips_sent += 1
         if self._req.encoder:
@@ -676,6 +715,9 @@ _HANDLERS = {
     Cmd.IOREQUEST: MockRobot._c_ioreq,
     Cmd.BUMPSTALL: MockRobot._c_bumpstall,
     Cmd.HOSTBAUD: MockRobot._c_hostbaud,
+    Cmd.SIM_STAT: MockRobot._c_sim_stat,
+    Cmd.SIM_SET_POSE: MockRobot._c_sim_set_pose,
+    Cmd.SIM_RESET: MockRobot._c_sim_reset,
 }
 
 
