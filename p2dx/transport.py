@@ -213,7 +213,12 @@ class SerialTransport:
         if self._is_socket and (_is_disconnect(exc) or self._closed):
             # pyserial's "socket disconnected" and the like: say it in the user's words
             return LinkClosed(f"{self.description}: the other end closed the connection ({op})")
-        if _is_disconnect(exc) or self._closed:
+        if self._closed:
+            return LinkClosed(f"{self.description}: port closed ({op})")
+        if "returned no data" in str(exc).lower():  # pyserial's words for a vanished tty
+            return LinkClosed(f"{self.description}: the device disconnected, or another "
+                              f"program is reading the port ({op})")
+        if _is_disconnect(exc):
             return LinkClosed(f"{self.description}: link closed during {op} ({exc})")
         return TransportError(f"{self.description}: {op} failed: {exc}")
 

@@ -71,8 +71,8 @@ def test_a_closed_socket_is_reported_as_closed_without_library_advice():
     from firmware_mock import MockRobot, TcpEndpoint
     from tests.robot.conftest import Served
 
-    served = Served(TcpEndpoint(MockRobot(profile="p2os", paced=False), "127.0.0.1", 0),
-                    MockRobot)
+    bot = MockRobot(profile="p2os", paced=False)
+    served = Served(TcpEndpoint(bot, "127.0.0.1", 0), bot)
     url = f"socket://127.0.0.1:{served.endpoint.port}"
     try:
         with Robot.connect(url, handle_sigterm=False, reconnect_attempts=1) as r:
