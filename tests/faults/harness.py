@@ -109,6 +109,9 @@ class FaultLink:
         if self.echo:
             out, self.echo = bytes(self.echo[:max_bytes]), self.echo[max_bytes:]
             return out
+        if self.h.plug:  # nothing behind the plug: time passes, nothing arrives
+            self.h.clock.advance(max(0.0, timeout_s))
+            return b""
         # in slices of at most SAMPLE_S, so the speed trace has that resolution
         end = self.h.clock.now() + max(0.0, timeout_s)
         while True:
@@ -120,9 +123,10 @@ class FaultLink:
 
     def write(self, data: bytes) -> None:
         self._tick()
-        if self.h.echo:
+        if self.h.echo or self.h.plug:
             self.echo += data
-        self.inner.write(data)
+        if not self.h.plug:
+            self.inner.write(data)
 
     def set_baud(self, baud: int) -> None:
         self.inner.set_baud(baud)
@@ -154,6 +158,8 @@ class Harness:
     restart_at: float | None = None
     restarted: bool = False
     echo: bool = False
+    plug: bool = False
+    """A loopback plug instead of the robot: the client hears only itself."""
     speeds: list[tuple[float, float, float]] = field(default_factory=list)
     """(clock s, v m/s, omega rad/s) whenever the true speed changed."""
     links: int = 0
@@ -179,6 +185,8 @@ class Case:
     slow: bool = False
     goal: str = "8,0"
     stop_within_s: float | None = None
+    before_connect: bool = False
+    """Set the fault up before the connection (then ``setup`` gets t0 = t1 = 0)."""
 
 
 @dataclass
@@ -262,6 +270,8 @@ def run_case(case: Case, tmp: Path, *, seed: int = 3) -> CaseRun:
     clock = SimClock(mock.now)
     h = Harness(mock, clock)
     # the fault's times in firmware time: the first SIP comes ~0.5 s after the link opens
+    if case.before_connect:
+        case.setup(h, 0.0, 0.0)
     first = link = h.open()
     try:
         robot = Robot.connect(link, clock=clock, reopen=h.open, handle_sigterm=False,
@@ -272,7 +282,8 @@ def run_case(case: Case, tmp: Path, *, seed: int = 3) -> CaseRun:
     del first
     t_origin = clock.now()
     t0 = t_origin + FAULT_AT_S
-    case.setup(h, t0, t0 + case.duration_s)
+    if not case.before_connect:
+        case.setup(h, t0, t0 + case.duration_s)
     writer = TelemetryWriter(Path(mission.log))
     truth, extra = simulation_fields(robot)
     result = run_loop(mission, robot, clock, writer, header_extra=extra, truth=truth)
@@ -323,6 +334,10 @@ def _echo(h: Harness, t0: float, t1: float) -> None:
     h.echo = True
 
 
+def _plug(h: Harness, t0: float, t1: float) -> None:
+    h.plug = True
+
+
 def _flood(h: Harness, t0: float, t1: float) -> None:
     h.mock.faults.hook = Flood(400, t0, t1)
 
@@ -352,6 +367,7 @@ CASES: tuple[Case, ...] = (
     Case("corruption 1 % both ways", _noise(0.01), 20.0, "link_errors", ("goal_reached",)),
     Case("corruption 5 % both ways", _noise(0.05), 20.0, "link_errors",
          ("goal_reached", "link_lost", "blind", "timeout"), slow=True),
+    Case("loopback plug (only our echo)", _plug, 0.0, "", ("connect",), before_connect=True),
     Case("echoing modem", _echo, 0.0, "link_errors", ("goal_reached",)),
     Case("flooding robot", _flood, 20.0, "link_errors", ("goal_reached",)),
 )

@@ -30,7 +30,8 @@ def row(run: CaseRun) -> str:
     """One table row (markdown)."""
     res = run.result
     if res is None:
-        return f"| {run.case.name} | connect failed (exit 3) | — | — | — | — |"
+        why = (run.error or "").split(":")[0]
+        return f"| {run.case.name} | connect failed (exit 3): {why} | — | — | — | — |"
     outcome = f"{res.outcome} (exit {run.exit_code})"
     if res.outcome != "goal_reached" and res.reason:
         why = res.reason.split(":")[0]

@@ -27,6 +27,13 @@ def _params():
 @pytest.mark.parametrize("case", list(_params()))
 def test_fault_case(case: Case, tmp_path):
     run = run_case(case, tmp_path)
+    if "connect" in case.outcomes:  # the handshake must fail, bounded, and say why
+        assert run.result is None
+        assert run.exit_code == 3
+        assert "the port echoes what we send (loopback?)" in (run.error or "")
+        assert run.harness.clock.now() < 10.0  # simulated s: bounded, not an endless loop
+        assert not run.harness.mock.is_open
+        return
     assert run.result is not None, run.error
     res, log = run.result, run.log
     assert log is not None
