@@ -78,7 +78,14 @@ def frame_text(rec: dict[str, Any]) -> str:
 @handle_errors
 def can_monitor(interface: str, channel: str, bitrate: int | None, dbc: str | None,
                 count: int | None, seconds: float | None, as_json: bool) -> None:
-    """Print the CAN range board's frames, decoded, as they arrive (bring-up: docs/can.md)."""
+    """Print the CAN range board's frames, decoded, as they arrive (bring-up: docs/can.md).
+
+    \b
+    Examples:
+      navfusion can-monitor --interface socketcan --channel can0 --seconds 5
+      navfusion can-monitor --interface slcan --channel /dev/ttyACM0 --bitrate 500000 --count 20
+      navfusion can-monitor --interface virtual --channel demo --json
+    """
     import can
 
     layout = RangeLayout(dbc)

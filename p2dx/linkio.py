@@ -70,6 +70,7 @@ class LinkIO:
         """Capture records dropped because a signal handler on the writing thread re-entered
         (the packet itself was sent; only its record in the capture is missing)."""
         self._cap_t0 = clock.now()
+        self._cap_last = 0.0  # time (s since _cap_t0) of the last capture record
         self._cancelled = threading.Event()
 
     # ------------------------------------------------------------------ cancel
@@ -101,7 +102,11 @@ class LinkIO:
                 return
             self._cap_owner = me
             try:
-                cap.write(direction, data, max(0.0, now - self._cap_t0))
+                # ``now`` was read before the lock: a thread preempted in between would write a
+                # time older than the record before it; the file's order is the true order.
+                t = max(0.0, now - self._cap_t0, self._cap_last)
+                self._cap_last = t
+                cap.write(direction, data, t)
             except Exception as exc:  # a full disk must not stop the robot being stopped
                 wire.warning("capture write failed (%s); capture stopped", exc)
                 self.capture = None
