@@ -178,7 +178,8 @@ class Robot(LinkPump):
                 or an open :class:`~p2dx.transport_base.Transport` (e.g. firmware_mock
                 ``SimLink``).
             baud: starting line speed (bits/s).
-            model: force the parameter set (``p2dx``, ``p2de``, ``p3dx``); default from SYNC2.
+            model: force the parameter set (``p2dx``, ``p2de``, ``p3dx``); None or ``"auto"``
+                (the default): the SYNC2 subclass decides, as ARIA does.
             clock: time source; a :class:`~p2dx.clock.SimClock` selects the single-threaded
                 pump (default: real time with a reader thread).
             capture: a file path for the raw wire capture (p2dx.capture), or a writer with
@@ -197,6 +198,8 @@ class Robot(LinkPump):
         o = options if options is not None else ConnectOptions()
         if overrides:
             o = replace(o, **overrides)
+        if isinstance(model, str) and model.strip().lower() == "auto":
+            model = None
         if model is not None:
             model_params(model)  # UnknownModel before the port is opened: no byte is sent
         clock = clock if clock is not None else MonotonicClock()

@@ -77,3 +77,10 @@ def test_simstat_streaming_is_asked_again_after_a_reconnection():
             r.wait_sip()
         assert r.sim_truth is not None
         assert r.sim_truth["t"] > t_back  # SIMSTATs flow again in the new session
+
+
+def test_model_auto_is_the_subclass_the_robot_reports():
+    clock, bot, link = _sim()
+    with Robot.connect(link, 115200, model="auto", clock=clock) as r:
+        assert r.params.name == "p3dx"
+        assert r.model_warning is None
