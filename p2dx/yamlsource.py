@@ -214,6 +214,39 @@ class _BoundedLoader(yaml.SafeLoader):
             self._depth -= 1
 
 
+def _flow_too_deep(text: str) -> int | None:
+    """Where flow nesting (``[``, ``{``) first passes :data:`MAX_DEPTH`, or None.
+
+    PyYAML's scanner looks up to 1 024 characters ahead for a possible key at every flow
+    level, so 2 000 ``[`` cost it a second before the composer sees the depth: this scan says
+    it in milliseconds. Quoted text and comments are skipped; a bracket inside plain text
+    counts (65 unclosed ones in plain text are not a mission)."""
+    if text.count("[") + text.count("{") <= MAX_DEPTH:
+        return None
+    depth, quote, i, n = 0, "", 0, len(text)
+    while i < n:
+        c = text[i]
+        if quote:
+            if c == "\\" and quote == '"':
+                i += 1
+            elif c == quote:
+                quote = ""
+        elif c in "[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                return i
+        elif c in "]}":
+            depth = max(0, depth - 1)
+        elif c in "'\"" and (i == 0 or text[i - 1] in " \t\n[{,:"):
+            quote = c
+        elif c == "#" and (i == 0 or text[i - 1] in " \t\n"):
+            i = text.find("\n", i)
+            if i < 0:
+                break
+        i += 1
+    return None
+
+
 def _line_col(text: str, position: int) -> tuple[int, int]:
     """1-based line and column of character ``position`` of ``text``."""
     line = text.count("\n", 0, position) + 1
@@ -232,6 +265,11 @@ def load_yaml_text(text: str, file: str = "<string>", *, keep_going: bool = Fals
             :class:`YamlSourceErrors` (a subclass) when there are several.
     """
     doc = YamlDoc(data=None, file=file)
+    deep = _flow_too_deep(text)
+    if deep is not None:
+        line, col = _line_col(text, deep)
+        raise YamlSourceError(file, line, f"YAML syntax: nested deeper than {MAX_DEPTH} levels",
+                              column=col)
     loader: _BoundedLoader | None = None
     try:
         loader = _BoundedLoader(text)

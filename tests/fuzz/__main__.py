@@ -108,8 +108,17 @@ def _atheris(run: _Run, seconds: float) -> None:
             os._exit(1 if run.failures else 0)
         run.one(data)
 
-    atheris.Setup([sys.argv[0], "-rss_limit_mb=2048", "-print_final_stats=0",
-                   f"-artifact_prefix={tempfile.gettempdir()}/"], body)
+    # seeds: the corpus and some generated files, in a scratch folder (libFuzzer adds to it)
+    seeds = Path(tempfile.mkdtemp(prefix=f"nf-fuzz-{run.target}-"))
+    # (small ones only: instrumented, a 2 000-deep nesting takes the fuzzer tens of seconds)
+    gen = _GENERATED.get(run.target)
+    rng = random.Random(0)
+    found = [p.read_bytes() for p in (CORPUS / run.target).glob("*.bin")]
+    for i, data in enumerate(found + [gen(rng) for _ in range(100 if gen else 0)]):
+        if len(data) <= 2048:
+            (seeds / f"seed-{i}.bin").write_bytes(data)
+    atheris.Setup([sys.argv[0], "-rss_limit_mb=2048", "-print_final_stats=0", "-max_len=4096",
+                   f"-artifact_prefix={tempfile.gettempdir()}/", str(seeds)], body)
     atheris.Fuzz()
 
 
