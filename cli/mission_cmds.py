@@ -26,7 +26,9 @@ from cli.common import (
     stop_on_signals,
 )
 from cli.params import GOAL, LAW, finite
+from cli.progress import progress_line, terminal_width
 from navfusion.fusers import FUSION_METHODS
+from p2dx.params import known_models
 
 MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
 
@@ -47,6 +49,12 @@ _preset_opt = click.option(
     help="Use a fusion preset's controllers and covariance laws instead of the file's: "
     "`default` (tuned) or `seed` (the paper's laws: variance = distance, no prior). "
     "--law still applies on top.",
+)
+_model_opt = click.option(
+    "--model", type=click.Choice(["auto", *known_models()], case_sensitive=False),
+    help="Robot model (conversion factors, sonar poses): auto = the subclass the robot reports "
+    "(ARIA's rule, the default), or force one. Overrides robot.model; a forced model the robot "
+    "contradicts is warned about in the output and the log.",
 )
 _print_opt = click.option(
     "--print-mission", is_flag=True,
@@ -127,6 +135,10 @@ def _safety_off(m):
                    data=data, overrides=(*m.overrides, "--no-safety"))
 
 
+def _lower(model: str | None) -> str | None:
+    return model.lower() if model is not None else None
+
+
 def _warn_if_unsafe(m) -> None:
     if not m.fusion.limits.safety:
         from navfusion.runner import SAFETY_OFF_WARNING
@@ -170,6 +182,11 @@ def validate(mission: str, first: bool) -> None:
     MISSION is a YAML file or a built-in mission name (paper, corridor, obstacles). Every
     problem is printed as `file:line: message`; exit 2 if there is any, 0 with a one-line
     summary if the mission is valid.
+
+    \b
+    Examples:
+      navfusion validate missions/paper.yaml
+      navfusion validate my_mission.yaml --first
     """
     from navfusion.mission_loader import MissionError, load_mission
 
@@ -200,19 +217,14 @@ class _Progress:
     def __call__(self, p: dict[str, Any]) -> None:
         if self.quiet:
             return
-        shares = ", ".join(f"{n} {s * 100:.0f}%" for n, s in p["shares"].items() if s >= 0.05)
-        line = (
-            f"t {p['t']:6.1f} s  goal {p['waypoint'] + 1}/{p['waypoints']}  "
-            f"dist {p['distance_m']:6.2f} m  v {p['v']:+.2f} m/s  w {p['omega']:+.2f} rad/s  "
-            f"info(w): {shares or 'none'}"
-        )
-        if self.tty:
+        if self.tty:  # one line rewritten in place: it must never wrap (docs/missions.md)
+            line = progress_line(p, terminal_width())
             pad = max(0, self._width - len(line))
             sys.stdout.write("\r" + line + " " * pad)
             sys.stdout.flush()
             self._width = len(line)
         elif p["t"] - self._last_t >= 1.0:
-            click.echo(line)
+            click.echo(progress_line(p))
             self._last_t = p["t"]
 
     def event(self, kind: str, t: float, detail: str) -> None:
@@ -305,6 +317,7 @@ def _port_source(mission: str, port: str | None) -> str:
 @_goal_opt
 @_law_opt
 @_preset_opt
+@_model_opt
 @_print_opt
 @_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress line, no summary.")
@@ -312,6 +325,7 @@ def _port_source(mission: str, port: str | None) -> str:
 def run(
     mission: str, port: str | None, log_path: str | None, no_log: bool, capture: str | None,
     force: bool, fusion: str | None, goals: list, laws: list, preset: str | None,
+    model: str | None,
     print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
@@ -322,10 +336,18 @@ def run(
     end. Exit 0 when the (last) goal is reached; 5 on timeout / collision / stall / blind /
     link loss / e-stop; 3 if the robot cannot be reached; 130 on Ctrl-C (SIGINT), 143 on
     SIGTERM (the robot stopped first); 2 for an invalid mission or option or an unwritable
-    --log / --capture path.
+    --log / --capture path. The robot is first put at the mission's start pose: moved there on
+    a simulator (SIM_SET_POSE; the log's true_pose then comes from its SIMSTAT), odometry reset
+    (SETO) on a real robot; the robot model follows the subclass it reports unless --model.
 
     It logs by default to runs/MISSION-YYYYmmdd-HHMMSS.jsonl (--no-log: nothing) and never
     overwrites a file without --force; the summary says where the log and capture went.
+
+    \b
+    Examples:
+      navfusion run paper --port /dev/ttyUSB0 --log run.jsonl
+      navfusion run paper --port socket://127.0.0.1:8101 --goal 3,1   # MobileSim, AMRISim
+      navfusion run my_mission.yaml --port mock --capture run.p2w
     """
     from dataclasses import replace
 
@@ -336,7 +358,7 @@ def run(
         fail("give --log or --no-log, not both", EXIT_USAGE)
     port_source = _port_source(mission, port)
     m = _load(mission, no_safety, port=port, goals=goals, laws=laws, fusion_method=fusion,
-              log=log_path, capture=capture, preset=preset)
+              log=log_path, capture=capture, preset=preset, model=_lower(model))
     if print_mission:
         click.echo(f"# robot.port {m.robot.port}: from {port_source}")
         click.echo(mission_yaml(m), nl=False)
@@ -368,7 +390,9 @@ def run(
 @click.argument("mission", metavar="MISSION")
 @click.option("--fusion", type=click.Choice(FUSION_METHODS),
               help="Fusion method (overrides the file).")
-@click.option("--seed", type=click.IntRange(min=0), help="Random seed of the simulator.")
+@click.option("--seed", type=click.IntRange(min=0),
+              help="Seed of the simulated sonar noise (overrides the file's seed): the same seed "
+              "gives the same run.")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False),
               help="Telemetry log (JSON lines).")
 @click.option("--sonar-noise", type=finite(0.0, 1.0), default=0.01,
@@ -381,6 +405,7 @@ def run(
 @_goal_opt
 @_law_opt
 @_preset_opt
+@_model_opt
 @_print_opt
 @_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress lines, no summary.")
@@ -388,7 +413,8 @@ def run(
 def sim(
     mission: str, fusion: str | None, seed: int | None, log_path: str | None,
     sonar_noise: float, plot_path: str | None, force: bool, goals: list, laws: list,
-    preset: str | None, print_mission: bool, no_safety: bool, quiet_run: bool,
+    preset: str | None, model: str | None, print_mission: bool, no_safety: bool,
+    quiet_run: bool,
 ) -> None:
     """Simulate MISSION: the same loop, client and mock robot on a simulated clock, as fast as
     the machine allows. The log has the true pose, collisions and the summary (outcome, time,
@@ -396,12 +422,18 @@ def sim(
 
     Exit 0 when the goal is reached, 5 otherwise, 2 for an invalid mission or option or an
     output file that would be overwritten without --force.
+
+    \b
+    Examples:
+      navfusion sim paper --log sim.jsonl --plot sim.png
+      navfusion sim paper --fusion switching --seed 7
+      navfusion sim corridor --goal 20,0 --law avoid=distance
     """
     from navfusion.mission_loader import mission_yaml
 
     _refuse_empty(log=log_path, plot=plot_path)
     m = _load(mission, no_safety, goals=goals, laws=laws, fusion_method=fusion, seed=seed,
-              log=log_path, preset=preset)
+              log=log_path, preset=preset, model=_lower(model))
     if print_mission:
         click.echo(mission_yaml(m), nl=False)
         return
@@ -455,13 +487,20 @@ def _plot_or_hint(log_file: str | Path, png: str | Path) -> bool:
 @click.command()
 @click.option("--fusion", type=click.Choice(FUSION_METHODS), default="dif", show_default=True,
               help="Fusion method.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the simulated sonar noise: the same seed gives the same run.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=".",
               show_default=True, help="Directory for demo.jsonl and demo.png.")
 @handle_errors
 def demo(fusion: str, seed: int, out_dir: str) -> None:
     """The seed paper's experiment on the mock: start (0, 0), goal (15 m, 5 m), a corridor and
-    obstacles, in simulated time. Writes demo.jsonl and demo.png and prints the summary."""
+    obstacles, in simulated time. Writes demo.jsonl and demo.png and prints the summary.
+
+    \b
+    Examples:
+      navfusion demo
+      navfusion demo --fusion kf --seed 3 --out demo-kf
+    """
     from navfusion.metrics import format_summary
     from navfusion.sim import simulate
 

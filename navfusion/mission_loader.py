@@ -34,6 +34,7 @@ from typing import Any
 from navfusion.controllers import CONTROLLERS
 from navfusion.fields import Field, closest, describe
 from navfusion.mission import (
+    AUTO_MODEL,
     GOAL_FIELDS,
     MISSION_LIMIT_FIELDS,
     ROBOT_FIELDS,
@@ -50,6 +51,7 @@ from navfusion.mission_errors import MissionError, ProblemLog, fill, mapping_of
 from navfusion.overrides import GoalOption, LawOption, apply_overrides, parse_goal, parse_law
 from navfusion.presets import PRESETS
 from navfusion.presets import preset as preset_spec
+from navfusion.sources.can_config import check_can_law, parse_can
 from navfusion.spec import (
     FUSION_FIELDS,
     LIMIT_FIELDS,
@@ -82,7 +84,7 @@ BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles")
 
 _TOP_KEYS = (
     "mission", "robot", "world", "start", "goal", "waypoints", "limits", "fusion", "log",
-    "capture", "seed",
+    "capture", "seed", "can",
     "meta",  # free-form provenance, not used to run (`navfusion worlds`: family, shortest_path_m)
 )
 _ALL_LIMIT_FIELDS = LIMIT_FIELDS + MISSION_LIMIT_FIELDS
@@ -103,11 +105,12 @@ def _robot(src: ProblemLog, d: Any) -> RobotSettings:
     kw = fill(src, ("robot",), m, ROBOT_FIELDS)
     if "model" in kw:
         model, models = kw["model"].strip().lower(), known_models()
-        if model in models:
+        if model in models or model == AUTO_MODEL:
             kw["model"] = model
         else:
             src.err(("robot", "model"), f"unknown robot model {kw.pop('model')!r}"
-                    f"{closest(model, models)} (known: {', '.join(models)})", named=False)
+                    f"{closest(model, models)} (known: {AUTO_MODEL}, {', '.join(models)})",
+                    named=False)
     return RobotSettings(**kw)
 
 
@@ -270,6 +273,7 @@ def mission_from_doc(
     log: str | None = None,
     capture: str | None = None,
     preset: str | None = None,
+    model: str | None = None,
 ) -> Mission:
     """Validate a parsed mission document (plus command-line overrides) into a Mission.
 
@@ -277,8 +281,8 @@ def mission_from_doc(
         doc: the parsed file (:func:`p2dx.yamlsource.load_yaml`).
         base_dir: directory that relative world, ``log:`` and ``capture:`` paths are relative
             to (default: the file's for the world; the current directory for the outputs).
-        port, goals, laws, fusion_method, seed, log, capture, preset: command-line overrides
-            (``preset`` replaces the file's controller list by the preset's).
+        port, goals, laws, fusion_method, seed, log, capture, preset, model: command-line
+            overrides (``preset`` replaces the file's controller list by the preset's).
 
     Raises:
         MissionError: every problem found, each ``file:line: message`` (or ``--option: ...``).
@@ -292,7 +296,7 @@ def mission_from_doc(
     data = copy.deepcopy(doc.data)
     applied = apply_overrides(
         src, data, port=port, goals=goals, laws=laws, fusion_method=fusion_method, seed=seed,
-        log=log, capture=capture, preset=preset,
+        log=log, capture=capture, preset=preset, model=model,
     )
     mapping_of(src, (), data, "the mission", _TOP_KEYS)
     if data.get("meta") is not None and not isinstance(data["meta"], dict):  # provenance only
@@ -322,13 +326,17 @@ def mission_from_doc(
         else:
             world = _world(src, w, base_dir or Path(doc.file).parent.resolve())
 
+    can = parse_can(src, data.get("can"), base_dir or Path(doc.file).parent)
+    if can is not None:
+        check_can_law(src, can)
+
     if src.errors:
         raise MissionError(src.errors)
     assert fusion is not None
     m = Mission(
         **{"name": Path(doc.file).stem, **top}, robot=robot, world=world, start=start,
         waypoints=waypoints, limits=limits, fusion=fusion, preset=pname, source=doc.file,
-        overrides=tuple(applied),
+        overrides=tuple(applied), can=can,
     )
     return replace(m, data=mission_to_data(m))
 
