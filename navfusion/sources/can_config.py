@@ -30,6 +30,7 @@ from typing import Any
 from navfusion.fields import Field
 from navfusion.mission_errors import ProblemLog, fill, mapping_of
 from navfusion.spec import LawSpec
+from p2dx.yamlsource import name_problem
 
 CAN_DEFAULT_LAW = LawSpec("inverse_distance", {"activation": 2.0, "d_min": 0.1})
 """The CAN sensors' covariance law: a few narrow (27 deg) cones see what they see late, so the
@@ -114,6 +115,10 @@ def parse_can(src: ProblemLog, d: Any, base_dir: Path) -> CanSettings | None:
     if m is None:
         return None
     kw = fill(src, ("can",), m, CAN_FIELDS)
+    bad = name_problem(kw["dbc"]) if isinstance(kw.get("dbc"), str) else None
+    if bad:  # a NUL or an over-long name would crash the path calls below
+        src.err(("can", "dbc"), bad)
+        kw.pop("dbc")
     if kw.get("dbc") is not None:
         p = Path(kw["dbc"])
         p = p if p.is_absolute() else base_dir / p

@@ -56,7 +56,8 @@ VALUES = [
 KEYS = ["mision", "robot", "world", "start", "goal", "waypoints", "limits", "fusion", "log",
         "capture", "seed", "meta", "max_speed", "Mission", "x", "y", "tolerance", "method",
         "controllers", "covariance", "law", "enabled", "priority", "weight", "strength",
-        "walls", "boxes", "circles", "center", "size", "radius", "heading_deg", "on", "<<"]
+        "walls", "boxes", "circles", "center", "size", "radius", "heading_deg", "on", "<<",
+        "can", "dbc", "sensors"]
 WORLD_KEYS = ["walls", "boxes", "circles", "center", "size", "radius", "start", "goal",
               "world", "heading_deg", f"{MARKER}_key", f"wall{MARKER}"]
 
@@ -109,8 +110,10 @@ def _mutate(rng: random.Random, text: str, world: bool) -> bytes:
         elif op == 10:
             paths = ['"a\\0b"', "x" * 6000, "/dev/zero", "/etc/passwd", "/tmp", "../" * 50,
                      "nowhere.yaml", '"\\x01"']
-            key = rng.choice(["world", "log", "capture"]) if not world else "world"
-            lines.append(f"{key}: {rng.choice(paths)}\n")
+            key = rng.choice(["world", "log", "capture", "can"]) if not world else "world"
+            path = rng.choice(paths)
+            lines.append(f"can: {{dbc: {path}, sensors: [{{id: 1, x: 0, y: 0}}]}}\n"
+                         if key == "can" else f"{key}: {path}\n")
         elif op == 11 and world:
             lines.append(f"# {MARKER} in a comment\n{MARKER}: {MARKER}\n")
         elif op == 12:
