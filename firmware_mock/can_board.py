@@ -135,6 +135,8 @@ class SimCanBoard:
         self._bus_off = False
         off = np.linspace(-0.5, 0.5, max(1, self.rays)) if self.rays > 1 else np.zeros(1)
         self._ray_offsets = off  # fraction of the field of view
+        self._mount_arrays = tuple(np.array([getattr(m, k) for m in self.mounts], float) for k in
+                                   ("x_m", "y_m", "heading_rad", "fov_rad", "max_range_m"))
 
     def add_fault(self, kind: str, at_s: float, **kw: Any) -> CanFault:
         """Add a :class:`CanFault`; returns it."""
@@ -173,19 +175,21 @@ class SimCanBoard:
 
     def ranges(self, x: float, y: float, theta: float) -> list[float]:
         """Each sensor's nearest hit (m; inf if none within its range), noise included."""
-        out = []
+        if self.world is None:
+            return [math.inf] * len(self.mounts)
         c, s = math.cos(theta), math.sin(theta)
-        for m in self.mounts:
-            ox = x + c * m.x_m - s * m.y_m
-            oy = y + s * m.x_m + c * m.y_m
-            ang = theta + m.heading_rad + m.fov_rad * self._ray_offsets
-            if self.world is None:
-                r = math.inf
-            else:
-                r = float(np.min(self.world.raycast(ox, oy, ang, m.max_range_m, low=True)))
-            if math.isfinite(r) and self.noise_sigma_m > 0.0:
-                r = max(0.0, r + self._rng.gauss(0.0, self.noise_sigma_m))
-            out.append(r)
+        mx, my, mh, fov, top = self._mount_arrays
+        ox = (x + c * mx - s * my)[:, None]
+        oy = (y + s * mx + c * my)[:, None]
+        ang = theta + mh[:, None] + fov[:, None] * self._ray_offsets[None, :]
+        # one cast for every ray of every sensor, below the sonar plane
+        hits = self.world.raycast(ox, oy, ang, float(top.max()), low=True).min(axis=1)
+        hits[hits > top] = math.inf
+        out = hits.tolist()
+        if self.noise_sigma_m > 0.0:
+            g = self._rng.gauss
+            out = [max(0.0, r + g(0.0, self.noise_sigma_m)) if math.isfinite(r) else r
+                   for r in out]
         return out
 
     # -- frames -----------------------------------------------------------------------------
