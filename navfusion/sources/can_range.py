@@ -24,8 +24,10 @@ by capping the speed (docs/safety.md, docs/can.md):
   heartbeat for ``silent_s`` (every sensor blind);
 * ``can_reading_fault``: a reading whose status is not valid (saturated: treated as an
   obstacle at the minimum range; sigma / signal / hardware fail) or whose range lies outside
-  the sensor's; ``can_frame_error``: a bad checksum or a short payload (frame dropped);
-* ``can_error_frame``, ``can_bus_off`` / ``can_bus_restarted``: the controller's error frames;
+  the sensor's; ``can_frame_error``: a bad checksum or a short payload (frame dropped; that
+  sensor, or every one for a heartbeat, is suspect for ``silent_s``);
+* ``can_error_frame``: the controller's error frames (frames are being lost: every sensor is
+  suspect for ``silent_s`` after the last one); ``can_bus_off`` / ``can_bus_restarted``;
 * ``can_bus_lost`` / ``can_bus_back``: the bus raised (adapter unplugged) or could not be
   opened; it is retried every ``reconnect_s`` of robot time.
 
@@ -222,6 +224,7 @@ class CanRangeSource:
         self._retry_at: float | None = None
         self._prev: tuple[float, Pose2] | None = None
         self._said: dict[str, float] = {}
+        self._suspect: dict[int | None, float] = {}  # sensor (None: all) -> suspect until (s)
 
     def close(self) -> None:
         """Shut the bus down (idempotent)."""
@@ -326,12 +329,12 @@ class CanRangeSource:
         try:
             f = self.layout.decode(cid, bytes(msg.data))
         except ValueError as exc:
-            self._frame_error(t, f"frame 0x{cid:03X} does not decode: {exc}")
+            self._frame_error(t, cid, f"frame 0x{cid:03X} does not decode: {exc}")
             return
         if f is None:
             return
         if not f.checksum_ok:
-            self._frame_error(t, f"frame 0x{cid:03X}: bad checksum (dropped)")
+            self._frame_error(t, cid, f"frame 0x{cid:03X}: bad checksum (dropped)")
             return
         if isinstance(f, HeartbeatFrame):
             self.counters.heartbeats += 1
@@ -367,6 +370,7 @@ class CanRangeSource:
 
     def _error_frame(self, cid: int, t: float) -> None:
         self.counters.error_frames += 1
+        self._suspect[None] = t + self.settings.silent_s
         classes = error_classes(cid)
         if cid & ERR_BUSOFF and not self._bus_off:
             self._bus_off = True
@@ -382,8 +386,10 @@ class CanRangeSource:
                         f"class 0x{cid:X}"), classes=list(classes),
                         total=self.counters.error_frames)
 
-    def _frame_error(self, t: float, detail: str) -> None:
+    def _frame_error(self, t: float, cid: int, detail: str) -> None:
         self.counters.frame_errors += 1
+        sensor = next((s.id for s in self.sensors if self.layout.range_id(s.id) == cid), None)
+        self._suspect[sensor] = t + self.settings.silent_s
         if self._due("frame_error", t):
             self._event("can_frame_error", t, detail, total=self.counters.frame_errors)
 
@@ -427,7 +433,9 @@ class CanRangeSource:
 
     def _observation(self, now: float) -> CanRangeObservation:
         cfg = self.settings
-        all_blind = self.bus is None or self._bus_off or self._hb_missed
+        sus = self._suspect
+        all_blind = (self.bus is None or self._bus_off or self._hb_missed
+                     or sus.get(None, -math.inf) > now)
         readings = []
         blind: list[str] = []
         ranges: list[float | None] = []
@@ -438,7 +446,8 @@ class CanRangeSource:
             last = self._last[s.id]
             f = last.frame
             age = now - last.t if last.t is not None else math.inf
-            bad = all_blind or last.silent or last.faulty is not None or age > cfg.stale_s
+            bad = (all_blind or last.silent or last.faulty is not None or age > cfg.stale_s
+                   or sus.get(s.id, -math.inf) > now)
             if bad:
                 blind.append(str(s.id))
             rng: float | None = None

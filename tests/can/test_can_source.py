@@ -90,14 +90,17 @@ def test_a_missed_heartbeat_blinds_the_whole_board(rig):
     assert "can_heartbeat_back" in rig.kinds()
 
 
-def test_corrupt_frames_are_dropped_counted_and_reported(rig):
+def test_corrupt_frames_are_dropped_counted_reported_and_slow_the_robot(rig):
     rig.run(0.5)
     rig.board.add_fault("corrupt", 0.5, duration_s=0.5)
-    obs = rig.run(1.5)
+    obs = rig.run(1.0)
     assert rig.source.counters.frame_errors > 10
     assert "can_frame_error" in rig.kinds()
-    assert all(r.range_m is None or abs(r.range_m - 1.09) < 0.01 or r.sensor == 1
-               for r in obs.readings)  # no corrupt value got through as a reading
+    assert obs.blind  # within silent_s of the last bad frame: its sensor is suspect
+    assert_slowed(obs, 1.0)
+    obs = rig.run(1.5)
+    assert obs.blind == ()
+    assert obs.readings[0].range_m == pytest.approx(1.09, abs=0.005)  # no corrupt value kept
 
 
 def test_dropped_frames_show_as_counter_gaps_then_silence(rig):
@@ -158,10 +161,15 @@ def test_an_implausible_range_is_a_fault(rig):
 def test_error_frames_and_bus_off_are_events_and_bus_off_blinds(rig):
     rig.run(0.5)
     rig.board.add_fault("error_frame", 0.5, duration_s=0.2)
-    rig.run(1.0)
+    rig.run(0.7)
     assert "can_error_frame" in rig.kinds()
     assert rig.source.counters.error_frames >= 10
     assert rig.kinds().count("can_error_frame") <= 2  # repeated: once per second at most
+    obs = rig.run(0.8)  # 0.1 s after the last error frame: frames may be lost, slow down
+    assert obs.blind == ("0", "1")
+    assert_slowed(obs, 0.8)
+    obs = rig.run(1.0)
+    assert obs.blind == ()
     rig.board.add_fault("bus_off", 1.0, duration_s=0.5)
     obs = rig.run(1.3)
     assert "can_bus_off" in rig.kinds()
