@@ -32,10 +32,9 @@ from navfusion.mission_errors import ProblemLog, fill, mapping_of
 from navfusion.spec import LawSpec
 
 CAN_DEFAULT_LAW = LawSpec("inverse_distance", {"activation": 2.0, "d_min": 0.1})
-"""The CAN sensors' covariance law: a few narrow (27 deg) cones see what they see late, so the
+"""The CAN sensors' covariance law: a few narrow (27 deg) cones see an obstacle late, so the
 ramp starts farther out than the sonar's (2 m, not 1.5 m); mm accuracy lets it cap nearer
-(0.1 m, not 0.15 m). In the kerb test world an activation of 1 m left the robot pinned beside
-the obstacle by the safety filter (no collision, a timeout) in 3 of 3 seeds, 2 m in none."""
+(0.1 m, not 0.15 m)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -66,6 +66,13 @@ CAN = "can"
 EVENT_REPEAT_S = 1.0
 """A fault that repeats (error frames, bad frames) is logged at most once per this (s)."""
 
+CAN_KEEP_S = 3.0
+"""How long (s) the safety filter remembers a CAN echo, near the robot or not. A few narrow
+cones cannot carve their own arcs' phantom ends (the sonar ring's many cones do), so a point
+kept while near (the sonar's rule) pinned the robot beside an obstacle for good in the
+``obstacles`` world; 3 s covers passing a low obstacle at 0.3 m/s with a body length to spare.
+Points older than a quarter of it are carved by a sensor's whole cone, not its lobe's core."""
+
 BusFactory = Callable[[CanSettings], Any]
 
 
@@ -203,6 +210,7 @@ class CanRangeSource:
             min_range_m=min(s.min_range_m for s in self.sensors),
             max_range_m=max(s.max_range_m for s in self.sensors),
             lag_s=settings.stale_s,
+            keep_s=CAN_KEEP_S, near_m=0.0, stale_carve_s=CAN_KEEP_S / 4.0,
         ) if self.sensors else EchoConfig()
         self.bus: Any = None
         self.counters = CanCounters()

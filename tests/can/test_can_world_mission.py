@@ -95,3 +95,12 @@ def test_a_silent_board_in_the_run_is_logged_and_slows_the_robot(tmp_path):
     hits = can_hits(log)  # what the plot draws in its own colour: inside the arena's walls
     assert hits
     assert all(-1.05 <= x <= 7.05 and -2.55 <= y <= 2.55 for x, y in hits)
+
+
+@pytest.mark.slow
+def test_the_board_does_not_pin_the_robot_in_the_obstacle_field():
+    # with the sonar's memory rule (near points kept while near) one phantom arc end of a
+    # side sensor held the robot beside an obstacle until this mission timed out
+    can = load_mission(DATA / "kerb_can.yaml").can
+    res = simulate(dataclasses.replace(load_mission("obstacles"), can=can))
+    assert res.outcome == "goal_reached", res.reason
