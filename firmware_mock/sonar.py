@@ -39,6 +39,8 @@ SONAR_PERIOD_S = 0.040
 """Time between firings of one bank (s)."""
 MAX_RANGE_M = 5.0
 MIN_RANGE_M = 0.1
+EDGE_CANDIDATES = 4
+"""Edge echoes checked per firing, nearest first (see :meth:`SonarRing._edge_echoes`)."""
 
 
 class SonarRing:
@@ -144,13 +146,13 @@ class SonarRing:
             rows = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
             x0, y0 = groups[0][1], groups[0][2]
             cell = world.cell(x0, y0)
+            near = None
             if all(world.cell(g[1], g[2]) == cell for g in groups[1:]):
-                ks, kc = world.near(x0, y0, self.max_range_m + self.reach_m)
-            else:
-                ks, kc = world._k_seg, world._k_circ
+                near = world.near(x0, y0, self.max_range_m + self.reach_m)
+            ks, kc = near if near is not None else (world._k_seg, world._k_circ)
             hits = world.cast_rows(rows, ks, kc, self.max_range_m)
             d = hits.reshape(n, self._offsets.size).min(axis=1)
-            d = self._edge_echoes(world, groups, d)
+            d = self._edge_echoes(world, groups, d, near)
         if self.noise_sigma_m > 0:
             d = d + self.rng.normal(0.0, self.noise_sigma_m, n)
         if self.dropout > 0:
@@ -160,11 +162,16 @@ class SonarRing:
 
     def _edge_echoes(
         self, world: World, groups: Sequence[tuple[tuple[int, ...], float, float, float]],
-        d: np.ndarray,
+        d: np.ndarray, near: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """``d`` (m, one per firing) lowered to the nearest visible segment end point or circle
-        inside each firing's cone (see the module docstring)."""
-        pts = world.edge_points
+        inside each firing's cone (see the module docstring); of a firing's candidates only
+        the :data:`EDGE_CANDIDATES` nearest are checked (a map's point cloud puts hundreds in
+        one cone). ``near``: the obstacles of :meth:`World.near` for the firings' cell."""
+        if near is not None:
+            pts = world.near_edges(groups[0][1], groups[0][2], self.max_range_m + self.reach_m)
+        else:
+            pts = world.edge_points
         if len(pts) == 0:
             return d
         ox, oy, head = [], [], []
@@ -183,11 +190,16 @@ class SonarRing:
         cand = (np.abs(bearing) <= self.beam_width_rad / 2) & (r < d[:, None]) & (r > 0.0)
         if not cand.any():
             return d
+        if cand.sum(axis=1).max() > EDGE_CANDIDATES:
+            rank = np.argsort(np.where(cand, r, np.inf), axis=1)[:, :EDGE_CANDIDATES]
+            keep = np.zeros_like(cand)
+            np.put_along_axis(keep, rank, True, axis=1)
+            cand &= keep
         f, e = np.nonzero(cand)
         ang = np.arctan2(dy[f, e], dx[f, e])
         # one ray towards each candidate: a nearer obstacle in between hides it (a ray grazing
         # the candidate's own segment stops at the point itself, hence the tolerance)
-        seen = world.raycast(ox_a[f], oy_a[f], ang) >= r[f, e] - 1e-3
+        seen = world.raycast(ox_a[f], oy_a[f], ang, near=near) >= r[f, e] - 1e-3
         if not seen.any():
             return d
         out = d.copy()

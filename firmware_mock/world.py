@@ -8,6 +8,11 @@ File format (docs/design.md, "Files a user writes")::
     circles: [{center: [11, 3], radius: 0.3}]
     start:   {x: 0, y: 0, heading_deg: 0}              # optional true start pose
     goal:    {x: 15, y: 5}                             # optional, informative only
+    map:     office.map                                # optional ARIA map (docs/maps.md)
+
+``map:`` is relative to the world file; the map's lines, points and boxes join the obstacles,
+and the start defaults to the map's home.
+A ``.map`` file itself is a world too (:func:`load_world`, :mod:`firmware_mock.aria_map`).
 
 Geometry: every box becomes its four edge segments; ray casting and clearance queries work
 on one segment array and one circle array (numpy, vectorised over rays x obstacles).
@@ -27,7 +32,7 @@ from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text
 
 BUILTIN_WORLDS = ("empty", "paper", "corridor", "obstacles")
 
-_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal"}
+_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal", "map"}
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,8 @@ class World:
     start: Pose = field(default_factory=Pose)
     goal: tuple[float, float] | None = None
     source: str = "<built-in>"
+    aria_map: Any = None
+    """The :class:`~firmware_mock.aria_map.AriaMap` the world was built from, or None."""
 
     def __post_init__(self) -> None:
         self.segments = np.asarray(self.segments, dtype=float).reshape(-1, 4)
@@ -80,11 +87,14 @@ class World:
         oy: np.ndarray | float,
         angle: np.ndarray | float,
         max_range: float = math.inf,
+        near: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """Distance (m) along each ray to the first obstacle, ``inf`` if none within range.
 
         ``ox``, ``oy`` (m) and ``angle`` (rad, world frame) broadcast to one shape (the rays).
-        A ray starting inside a circle or exactly on a segment reports 0.
+        A ray starting inside a circle or exactly on a segment reports 0. ``near``: the
+        packed obstacles of :meth:`near` to cast against instead of all of them (rays that
+        stay inside that radius get the same answer, much faster on a big map).
         """
         ox, oy, angle = np.broadcast_arrays(
             np.asarray(ox, dtype=float), np.asarray(oy, dtype=float), np.asarray(angle, float)
@@ -96,7 +106,8 @@ class World:
             (dx, dy, ox, oy, ox * dy - oy * dx, ox * dx + oy * dy, ox * ox + oy * oy,
              np.ones_like(ox))
         )
-        return self.cast_rows(rows, self._k_seg, self._k_circ, max_range).reshape(shape)
+        ks, kc = near if near is not None else (self._k_seg, self._k_circ)
+        return self.cast_rows(rows, ks, kc, max_range).reshape(shape)
 
     def cast_rows(
         self, rows: np.ndarray, k_seg: np.ndarray, k_circ: np.ndarray, max_range: float
@@ -165,14 +176,29 @@ class World:
         cx, cy = (i + 0.5) * NEAR_CELL_M, (j + 0.5) * NEAR_CELL_M
         reach = radius + NEAR_CELL_M * math.sqrt(0.5) + 1e-6
         segs = [k for k, sg in enumerate(self._seg_list) if _seg_dist(cx, cy, *sg)[0] <= reach]
-        circs = [
-            k for k, (ccx, ccy, r) in enumerate(self._circ_list)
-            if math.hypot(cx - ccx, cy - ccy) - r <= reach
-        ]
-        got = _pack(self.segments[segs], self.circles[circs])
+        c = self.circles  # numpy: a map's point cloud is thousands of discs
+        circs = np.hypot(c[:, 0] - cx, c[:, 1] - cy) - c[:, 2] <= reach
+        got = _pack(self.segments[segs], c[circs])
         if len(self._near) >= 4096:
             self._near.clear()
         self._near[key] = got
+        return got
+
+    def near_edges(self, x: float, y: float, radius: float) -> np.ndarray:
+        """The rows of :attr:`edge_points` that can lie within ``radius`` (m) of some point
+        of the grid cell holding (x, y) (exact culling, as :meth:`near`; cached per cell)."""
+        i, j = self.cell(x, y)
+        key = (i, j, radius, "edges")
+        got = self._near.get(key)  # type: ignore[call-overload]
+        if got is not None:
+            return got
+        cx, cy = (i + 0.5) * NEAR_CELL_M, (j + 0.5) * NEAR_CELL_M
+        reach = radius + NEAR_CELL_M * math.sqrt(0.5) + 1e-6
+        e = self.edge_points
+        got = e[np.hypot(e[:, 0] - cx, e[:, 1] - cy) - e[:, 2] <= reach]
+        if len(self._near) >= 4096:
+            self._near.clear()
+        self._near[key] = got  # type: ignore[index]
         return got
 
     # ------------------------------------------------------------------ clearance
@@ -357,7 +383,29 @@ def world_from_doc(doc: YamlDoc) -> World:
     if "goal" in d:
         g = _mapping(doc, ("goal",), d["goal"], "goal", {"x", "y"}, {"x", "y"})
         goal = (_num(doc, ("goal", "x"), g["x"], "goal x"), _num(doc, ("goal", "y"), g["y"], "y"))
-    return World(name, np.array(segs, float), np.array(circles, float), start, goal, doc.file)
+    seg_a, circ_a, amap = np.array(segs, float).reshape(-1, 4), np.array(circles, float), None
+    if d.get("map") is not None:
+        mw = _map_world(doc, d["map"])
+        seg_a = np.concatenate((mw.segments, seg_a))
+        circ_a = np.concatenate((mw.circles, circ_a.reshape(-1, 3)))
+        amap = mw.aria_map
+        if "start" not in d:
+            start = mw.start
+    return World(name, seg_a, circ_a, start, goal, doc.file, aria_map=amap)
+
+
+def _map_world(doc: YamlDoc, ref: Any) -> World:
+    """The world of the ``map:`` a world file names (relative to that file)."""
+    from firmware_mock.aria_map import load_map, map_world
+
+    if not isinstance(ref, str) or not ref.strip():
+        raise doc.error(("map",), f"map must be the path of a .map file, got {ref!r}")
+    p = Path(ref).expanduser()
+    if not p.is_absolute() and not doc.file.startswith("<"):
+        p = Path(doc.file).parent / p
+    if not p.is_file():
+        raise doc.error(("map",), f"no such map file {ref!r} (looked for {p})")
+    return map_world(load_map(p))
 
 
 def load_world_text(text: str, file: str = "<string>") -> World:
@@ -382,6 +430,10 @@ def load_world(name_or_path: str | Path | None = None) -> World:
         raise YamlSourceError(
             s, None, f"no such world file (built-in worlds: {', '.join(BUILTIN_WORLDS)})"
         )
+    if p.suffix.lower() == ".map":
+        from firmware_mock.aria_map import load_map, map_world
+
+        return map_world(load_map(p))
     return world_from_doc(load_yaml(p))
 
 

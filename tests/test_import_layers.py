@@ -30,9 +30,12 @@ FORBIDDEN: dict[str, frozenset[str]] = {
 EXCEPTIONS: frozenset[tuple[str, str]] = frozenset({("navfusion.sim", "firmware_mock")})
 """(module, package) arrows allowed despite :data:`FORBIDDEN`: the simulator wires the mock in."""
 
-SHARED_FORMATS: frozenset[tuple[str, str]] = frozenset({("navfusion", "firmware_mock.world")})
-"""(package, module) arrows allowed despite :data:`FORBIDDEN`: the world file format belongs to
-the mock, and navfusion reads it (validation, world families, sweeps) without the simulator."""
+SHARED_FORMATS: frozenset[tuple[str, str]] = frozenset({
+    ("navfusion", "firmware_mock.world"), ("navfusion", "firmware_mock.aria_map"),
+})
+"""(package, module) arrows allowed despite :data:`FORBIDDEN`: the world file formats (YAML
+worlds, ARIA maps) belong to the mock, and navfusion reads them (validation, world families,
+sweeps, the global planner) without the simulator."""
 
 
 def module_name(path: Path, root: Path) -> str:
@@ -166,6 +169,13 @@ def test_reading_the_world_format_loads_no_simulator() -> None:
     assert _modules_loaded_by(
         "firmware_mock.world",
         "m.startswith('firmware_mock.') and m != 'firmware_mock.world'",
+    ) == ""
+
+
+def test_reading_the_map_format_loads_no_simulator() -> None:
+    assert _modules_loaded_by(
+        "firmware_mock.aria_map",
+        "m.startswith('firmware_mock.') and m != 'firmware_mock.aria_map'",
     ) == ""
 
 
