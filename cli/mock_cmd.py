@@ -49,13 +49,17 @@ def is_loopback(host: str) -> bool:
                    "the network, without authentication).")
 @click.option("--world", "world", default="paper", show_default=True,
               help="Built-in world (empty, paper, corridor, obstacles) or a world YAML file (m).")
+@click.option("--map", "map_file", default=None, metavar="FILE.map",
+              help="An ARIA map (or the built-in office) instead of --world: walls from its "
+                   "lines, obstacles from its points and boxes, the robot at its RobotHome "
+                   "(else Dock, else the origin).")
 @click.option("--profile", type=click.Choice(["p2os", "mobilesim"]), default="p2os",
               show_default=True, help="Firmware to emulate.")
 @click.option("--seed", type=int, default=None, help="Seed for odometry/sonar noise.")
 @click.option("--link", "link", default=None, metavar="PATH",
               help="With --pty: also create this stable symlink to the tty.")
-def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile: str,
-         seed: int | None, link: str | None) -> None:
+def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str,
+         map_file: str | None, profile: str, seed: int | None, link: str | None) -> None:
     """Run the mock Pioneer 2 DX. First line: where to connect; then one line per event.
 
     TCP listens on 127.0.0.1 unless a HOST is given; a non-loopback HOST needs
@@ -79,12 +83,18 @@ def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile
         if remote:
             click.echo(f"warning: the mock robot on {host}:{port} is reachable from the "
                        f"network, without authentication", err=True)
+    opt = "--map" if map_file is not None else "--world"
     try:
-        w = load_world(world)
+        if map_file is not None:
+            from firmware_mock.aria_map import load_map, map_world
+
+            w = map_world(load_map(map_file))
+        else:
+            w = load_world(world)
     except YamlSourceError as exc:
-        fail(f"--world: {exc}", EXIT_USAGE)
+        fail(f"{opt}: {exc}", EXIT_USAGE)
     except OSError as exc:
-        fail(f"--world: {world}: {exc.strerror or exc}", EXIT_USAGE)
+        fail(f"{opt}: {map_file or world}: {exc.strerror or exc}", EXIT_USAGE)
     stop = threading.Event()
 
     def on_event(kind: str, detail: str) -> None:

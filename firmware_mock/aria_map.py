@@ -24,6 +24,7 @@ import math
 import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -384,13 +385,31 @@ def parse_map(lines: Iterable[str], file: str = "<map>") -> AriaMap:
     return m
 
 
+BUILTIN_MAPS = ("office",)
+"""Maps shipped with the mock (``firmware_mock/data/maps/<name>.map``)."""
+
+
+def map_path(name_or_path: str | Path) -> Path:
+    """The file of a built-in map name (:data:`BUILTIN_MAPS`) or the path itself."""
+    s = str(name_or_path)
+    if s in BUILTIN_MAPS and not Path(s).exists():
+        return Path(str(resources.files("firmware_mock.data.maps").joinpath(f"{s}.map")))
+    return Path(s).expanduser()
+
+
 def load_map(path: str | Path) -> AriaMap:
-    """Parse the map file at ``path`` (streamed). Raises YamlSourceError (``file:line``)."""
-    p = Path(path)
+    """Parse the map file at ``path`` or the built-in map of that name (streamed).
+
+    Raises:
+        YamlSourceError: ``file:line: message`` problems, or a missing file (listing the
+            built-in maps).
+    """
+    p = map_path(path)
     if not p.is_file():
-        raise YamlSourceError(str(path), None, "no such map file")
+        raise YamlSourceError(str(path), None, f"no such map file (built-in maps: "
+                              f"{', '.join(BUILTIN_MAPS)})")
     try:
-        return parse_map(iter_map_lines(p), str(path))
+        return parse_map(iter_map_lines(p), str(p))
     except OSError as exc:
         raise YamlSourceError(str(path), None, f"cannot read the map: {exc}") from None
 
@@ -540,6 +559,6 @@ def world_map(world: World, *, resolution_mm: float = 20.0, circle_sides: int = 
 
 
 __all__ = [
-    "AriaMap", "MapObject", "Place", "canonical", "iter_map_text", "load_map", "map_text",
+    "BUILTIN_MAPS", "map_path", "AriaMap", "MapObject", "Place", "canonical", "iter_map_text", "load_map", "map_text",
     "map_world", "parse_map", "parse_map_text", "world_map", "write_map",
 ]
