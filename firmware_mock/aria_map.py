@@ -559,6 +559,6 @@ def world_map(world: World, *, resolution_mm: float = 20.0, circle_sides: int = 
 
 
 __all__ = [
-    "BUILTIN_MAPS", "map_path", "AriaMap", "MapObject", "Place", "canonical", "iter_map_text", "load_map", "map_text",
-    "map_world", "parse_map", "parse_map_text", "world_map", "write_map",
+    "BUILTIN_MAPS", "AriaMap", "MapObject", "Place", "canonical", "iter_map_text", "load_map",
+    "map_path", "map_text", "map_world", "parse_map", "parse_map_text", "world_map", "write_map",
 ]
