@@ -32,9 +32,10 @@ MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corrid
 
 
 _goal_opt = click.option(
-    "--goal", "goals", multiple=True, type=GOAL, metavar="X,Y[,TOL]",
-    help="Goal position in metres (world frame), optional tolerance in m; repeat for waypoints. "
-    "Replaces the file's goal/waypoints.",
+    "--goal", "goals", multiple=True, type=GOAL, metavar="X,Y[,TOL]|NAME[,TOL]",
+    help="Goal position in metres (world frame), or a place name of the mission's map "
+    "(room1), optional tolerance in m; repeat for waypoints. Replaces the file's "
+    "goal/waypoints.",
 )
 _law_opt = click.option(
     "--law", "laws", multiple=True, type=LAW,

@@ -45,8 +45,9 @@ class SizeType(click.ParamType):
         return w, h
 
 
-GOAL = OverrideType("X,Y[,TOL]", parse_goal)
-"""``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres -> :class:`navfusion.overrides.GoalOption`."""
+GOAL = OverrideType("X,Y[,TOL]|NAME", parse_goal)
+"""``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres, or a place name of the mission's map
+(``NAME[,TOL]``) -> :class:`navfusion.overrides.GoalOption`."""
 LAW = OverrideType("CONTROLLER=LAW[:P=V,...]", parse_law)
 """``--law``: ``CONTROLLER=LAW[:PARAM=VALUE,...]`` -> :class:`navfusion.overrides.LawOption`."""
 SIZE = SizeType()

@@ -64,11 +64,13 @@ class StartPose:
 
 @dataclass(frozen=True, slots=True)
 class Waypoint:
-    """A goal position (m) and how close (m) counts as reached."""
+    """A goal position (m) and how close (m) counts as reached; ``name`` is the map place it
+    came from (``goal: room1``), if any."""
 
     x: float
     y: float
     tolerance_m: float = DEFAULT_TOLERANCE_M
+    name: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,7 +111,8 @@ class Mission:
     Attributes:
         name: the mission's name (text).
         robot: how to reach the robot.
-        world: built-in world name or absolute path of a world file; used only with the mock.
+        world: built-in world name or absolute path of a world (or ``.map``) file; used only
+            with the mock.
         start: start pose (world frame; for the mock it places the robot).
         waypoints: the goals, in order; the last one ends the mission.
         limits: speed, turn-rate, distance and time limits.
@@ -123,6 +126,9 @@ class Mission:
         overrides: command-line options merged into the file (recorded in the log header).
         data: the mission as plain data in the file format, all defaults filled in
             (``--print-mission`` and the log header).
+        map: absolute path of the mission's ARIA map (``map:``, docs/maps.md) or None; with a
+            map, ``world`` is the same file, named goals are its places, and the global
+            planner (:mod:`navfusion.planner`) drives the route.
     """
 
     name: str
@@ -139,6 +145,7 @@ class Mission:
     source: str = "<mission>"
     overrides: tuple[str, ...] = ()
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    map: str | None = None
 
     @property
     def goal(self) -> Waypoint:

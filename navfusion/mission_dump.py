@@ -56,10 +56,13 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         }
         ctrls[c.name] = entry
     out: dict[str, Any] = {"mission": m.name, "robot": _section_data(m.robot, ROBOT_FIELDS)}
-    if m.world is not None:
+    if m.map is not None:
+        out["map"] = m.map
+    elif m.world is not None:
         out["world"] = m.world
     out["start"] = _section_data(m.start, START_FIELDS)
-    wps = [_section_data(w, GOAL_FIELDS) for w in m.waypoints]
+    wps = [_section_data(w, GOAL_FIELDS) if w.name is None else
+           {"name": w.name, "tolerance": _out(w.tolerance_m)} for w in m.waypoints]
     if len(wps) == 1:
         out["goal"] = wps[0]
     else:

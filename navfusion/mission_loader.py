@@ -24,6 +24,7 @@ File format: ``docs/missions.md``.
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 from importlib import resources
@@ -72,7 +73,7 @@ BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles")
 """Missions shipped as package data (``navfusion/data/missions/<name>.yaml``)."""
 
 _TOP_KEYS = (
-    "mission", "robot", "world", "start", "goal", "waypoints", "limits", "fusion", "log",
+    "mission", "robot", "world", "map", "start", "goal", "waypoints", "limits", "fusion", "log",
     "capture", "seed",
     "meta",  # free-form provenance, not used to run (`navfusion worlds`: family, shortest_path_m)
 )
@@ -99,7 +100,47 @@ def _robot(src: ProblemLog, d: Any) -> RobotSettings:
     return RobotSettings(**kw)
 
 
-def _waypoint(src: ProblemLog, path: PathKey, d: Any) -> Waypoint | None:
+Places = dict[str, Any]
+"""Named places of the mission's map (:meth:`firmware_mock.aria_map.AriaMap.places`)."""
+
+_UNCHECKED: Places = {}
+"""The places of a map that failed to load (its problems are reported once, at ``map:``)."""
+
+
+def _place(
+    src: ProblemLog, path: PathKey, d: Any, places: Places | None
+) -> Waypoint | None:
+    """A goal by name: ``room1`` or ``{name: room1, tolerance: 0.3}``."""
+    m = d if isinstance(d, dict) else {"name": d}
+    what = ".".join(map(str, path))
+    if mapping_of(src, path, m, what, ["name", "tolerance"]) is None:
+        return None
+    name = m["name"]
+    if places is _UNCHECKED:
+        return None
+    if not isinstance(name, str) or not name.strip():
+        src.err(path, f"{what}: a place name must be text, got {describe(name)}", named=False)
+        return None
+    if places is None:
+        src.err(path, f"{what} names the place {name!r}, but the mission has no map "
+                f"(add map: FILE.map)", named=False)
+        return None
+    if name not in places:
+        known = list(places)
+        src.err(path, f"unknown place {name!r}{closest(name, known)} (places of the map: "
+                f"{', '.join(known) or 'none'})", named=False)
+        return None
+    n = len(src.errors)
+    kw = fill(src, path, {k: v for k, v in m.items() if k == "tolerance"}, GOAL_FIELDS)
+    p = places[name]
+    return Waypoint(p.x, p.y, name=name, **kw) if len(src.errors) == n else None
+
+
+def _waypoint(
+    src: ProblemLog, path: PathKey, d: Any, places: Places | None = None
+) -> Waypoint | None:
+    if isinstance(d, str) or (isinstance(d, dict) and "name" in d):
+        return _place(src, path, d, places)
     if isinstance(d, list):
         if len(d) not in (2, 3):
             src.err(path, f"must be [x, y] or [x, y, tolerance] (m), got {d!r}")
@@ -117,7 +158,7 @@ def _waypoint(src: ProblemLog, path: PathKey, d: Any) -> Waypoint | None:
     return Waypoint(**kw) if not missing and len(src.errors) == n else None
 
 
-def _waypoints(src: ProblemLog, data: dict) -> tuple[Waypoint, ...]:
+def _waypoints(src: ProblemLog, data: dict, places: Places | None) -> tuple[Waypoint, ...]:
     has_goal, has_wps = "goal" in data, "waypoints" in data
     if has_goal and has_wps:
         src.err(("waypoints",), "give either goal or waypoints, not both", named=False)
@@ -126,13 +167,14 @@ def _waypoints(src: ProblemLog, data: dict) -> tuple[Waypoint, ...]:
         src.err((), "the mission needs a goal {x, y, tolerance} or a list of waypoints")
         return ()
     if has_goal:
-        wp = _waypoint(src, ("goal",), data["goal"])
+        wp = _waypoint(src, ("goal",), data["goal"], places)
         return (wp,) if wp else ()
     wps = data["waypoints"]
     if not isinstance(wps, list) or not wps:
         src.err(("waypoints",), f"must be a non-empty list, got {describe(wps)}")
         return ()
-    return tuple(w for i, x in enumerate(wps) if (w := _waypoint(src, ("waypoints", i), x)))
+    return tuple(w for i, x in enumerate(wps)
+                 if (w := _waypoint(src, ("waypoints", i), x, places)))
 
 
 def _limits(src: ProblemLog, d: Any) -> MissionLimits:
@@ -215,6 +257,27 @@ def _world(src: ProblemLog, w: str, base_dir: Path) -> str | None:
     return str(p)
 
 
+def _map(src: ProblemLog, ref: Any, base_dir: Path) -> tuple[str | None, Any]:
+    """The mission's ``map:``: (absolute path, parsed map) or (None, None) after reporting
+    why not. A built-in map name (``office``) or a file, relative to the mission file."""
+    from firmware_mock.aria_map import BUILTIN_MAPS, load_map, map_path
+
+    if not isinstance(ref, str) or not ref.strip():
+        src.err(("map",), f"must be a .map file or a built-in map ({', '.join(BUILTIN_MAPS)}), "
+                f"got {describe(ref)}", named=False)
+        return None, None
+    p = map_path(ref)
+    if ref not in BUILTIN_MAPS and not p.is_absolute():
+        p = (base_dir / p).resolve()
+    try:
+        amap = load_map(p)
+    except YamlSourceError as exc:
+        for e in exc.errors:
+            src.err(("map",), f"map file is invalid: {e}", named=False)
+        return None, None
+    return str(p), amap
+
+
 def mission_from_doc(
     doc: YamlDoc,
     *,
@@ -255,9 +318,21 @@ def mission_from_doc(
         src.err(("meta",), f"must be a mapping (provenance), got {describe(data['meta'])}")
     top = fill(src, (), data, TOP_FIELDS)
     robot = _robot(src, data.get("robot"))
+    map_file, amap = None, None
+    if data.get("map") is not None:
+        map_file, amap = _map(src, data["map"], base_dir or Path(doc.file).parent)
+        if data.get("world") is not None:
+            src.err(("map",), "give either world or map, not both (a world file may name "
+                    "its map: docs/maps.md)", named=False)
     start_m = mapping_of(src, ("start",), data.get("start"), "start", _keys(START_FIELDS)) or {}
     start = StartPose(**fill(src, ("start",), start_m, START_FIELDS))
-    waypoints = _waypoints(src, data)
+    if amap is not None and data.get("start") is None and amap.home_pose() is not None:
+        hx, hy, hth = amap.home_pose()
+        start = StartPose(hx, hy, math.degrees(hth))  # the map's home, as MobileSim does
+    places = amap.places() if amap is not None else None
+    if data.get("map") is not None and amap is None:
+        places = _UNCHECKED  # a broken map: its problem is reported, names are not checked
+    waypoints = _waypoints(src, data, places)
     limits = _limits(src, data.get("limits"))
     fusion, pname = _fusion(src, data.get("fusion"), limits.hard)
     # a broken fusion section still gets its hard limits checked
@@ -267,7 +342,9 @@ def mission_from_doc(
             src.err(path, message)
 
     world: str | None = "empty" if robot.is_mock else None
-    if data.get("world") is not None:
+    if map_file is not None:
+        world = map_file
+    elif data.get("world") is not None:
         w = data["world"]
         if not isinstance(w, str) or not w.strip():
             src.err(("world",), f"must be a built-in world name or a file path, got "
@@ -281,7 +358,7 @@ def mission_from_doc(
     m = Mission(
         **{"name": Path(doc.file).stem, **top}, robot=robot, world=world, start=start,
         waypoints=waypoints, limits=limits, fusion=fusion, preset=pname, source=doc.file,
-        overrides=tuple(applied),
+        overrides=tuple(applied), map=map_file,
     )
     return replace(m, data=mission_to_data(m))
 

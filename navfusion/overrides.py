@@ -23,12 +23,14 @@ from p2dx.yamlsource import PathKey
 
 @dataclass(frozen=True, slots=True)
 class GoalOption:
-    """A parsed ``--goal X,Y[,TOL]`` (m); ``tolerance_m`` None = the file's tolerance."""
+    """A parsed ``--goal X,Y[,TOL]`` (m) or ``--goal NAME[,TOL]`` (a place of the mission's
+    map: ``x``, ``y`` are then NaN); ``tolerance_m`` None = the file's tolerance."""
 
     x: float
     y: float
     tolerance_m: float | None
     text: str
+    name: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -51,9 +53,25 @@ def _parse_float(s: str, what: str) -> float:
     return v
 
 
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
 def parse_goal(text: str) -> GoalOption:
-    """Parse ``X,Y`` or ``X,Y,TOL`` (metres). Raises ValueError with what is wrong."""
+    """Parse ``X,Y`` or ``X,Y,TOL`` (metres), or ``NAME`` / ``NAME,TOL`` (a named place of the
+    mission's map, checked when merged). Raises ValueError with what is wrong."""
     parts = [p.strip() for p in text.split(",")]
+    if parts[0] and not _is_number(parts[0]) and len(parts) <= 2:
+        tol = None
+        if len(parts) == 2:
+            tol = _parse_float(parts[1], "TOL")
+            if tol <= 0:
+                raise ValueError(f"TOL must be > 0 m, got {parts[1]!r}")
+        return GoalOption(math.nan, math.nan, tol, text, parts[0])
     if len(parts) not in (2, 3) or any(p == "" for p in parts):
         raise ValueError(f"expected X,Y or X,Y,TOL in metres (e.g. 12,4 or 12,4,0.3), got {text!r}")
     x = _parse_float(parts[0], "X")
@@ -132,7 +150,8 @@ def apply_overrides(
         tol = DEFAULT_TOLERANCE_M if tol is None else tol
         data["waypoints"] = [None] * len(goals)
         for i, o in enumerate(goals):
-            wp = {"x": o.x, "y": o.y, "tolerance": tol if o.tolerance_m is None else o.tolerance_m}
+            wp = {"x": o.x, "y": o.y} if o.name is None else {"name": o.name}
+            wp["tolerance"] = tol if o.tolerance_m is None else o.tolerance_m
             put(data["waypoints"], ("waypoints", i), wp, f"--goal {o.text}")
     fusion = section("fusion") if (preset or fusion_method or laws) else None
     if preset is not None and fusion is not None:

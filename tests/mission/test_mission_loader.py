@@ -292,7 +292,7 @@ def test_cli_port_and_fusion_override(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "bad", ["12", "12,", "a,4", "1,2,3,4", "1,2,0", "1,2,-1", "nan,1", "1,inf"]
+    "bad", ["12", "12,", "a,4,1", ",4", "1,2,3,4", "1,2,0", "1,2,-1", "nan,1", "1,inf"]
 )
 def test_parse_goal_refuses(bad):
     with pytest.raises(ValueError, match="|".join(["expected", "must be", "must be >"])):
