@@ -28,7 +28,8 @@ from cli.common import (
 from cli.params import GOAL, LAW
 from navfusion.fusers import FUSION_METHODS
 
-MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
+MISSION_HELP = ("a mission file (YAML), or a built-in mission name: paper, corridor, obstacles, "
+                "office")
 
 
 _goal_opt = click.option(
@@ -123,7 +124,7 @@ def _describe(m, sim: bool = False) -> str:
 def validate(mission: str, first: bool) -> None:
     """Check MISSION (schema, ranges, names, world file) without touching a robot.
 
-    MISSION is a YAML file or a built-in mission name (paper, corridor, obstacles). Every
+    MISSION is a YAML file or a built-in mission name (paper, corridor, obstacles, office). Every
     problem is printed as `file:line: message`; exit 2 if there is any, 0 with a one-line
     summary if the mission is valid.
     """

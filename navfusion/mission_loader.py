@@ -69,7 +69,7 @@ __all__ = [  # the names below moved to their own modules and stay importable fr
     "parse_law", "reference_rows",
 ]
 
-BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles")
+BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles", "office")
 """Missions shipped as package data (``navfusion/data/missions/<name>.yaml``)."""
 
 _TOP_KEYS = (

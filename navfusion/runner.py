@@ -38,6 +38,7 @@ from typing import Any
 from navfusion.loop import build_loop
 from navfusion.metrics import info_shares, summarize
 from navfusion.mission import Mission
+from navfusion.route import Route, echo_points, route_for_map
 from navfusion.telemetry import TelemetryWriter
 from p2dx.conventions import wrap_angle
 from p2dx.errors import LinkLost, P2dxError
@@ -252,6 +253,7 @@ def run_loop(
         writer.header(**header_record(mission, robot, header_extra))
         loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m,
                           baud=mission.robot.baud)
+        route = _map_route(mission, robot.params, log_event, lambda: t)
         robot.enable_motors()
         wp = 0
         stall_since: float | None = None
@@ -277,13 +279,22 @@ def run_loop(
                 t_origin[0] = raw.t
                 first = False
             state = to_world(raw, x0, y0, th0)
+            if route is not None and route.goal is None:
+                route.set_goal(wps[0].x, wps[0].y, wps[0].tolerance_m, (state.x, state.y))
             # waypoint switching: an intermediate waypoint counts as reached before the step
-            while wp < len(wps) - 1 and loop.goal_reached(state):
+            while wp < len(wps) - 1 and _reached(loop, route, state, wps[wp]):
                 log_event("goal_reached", rel(raw.t), f"waypoint {wp + 1} of {len(wps)}",
                           index=wp, final=False, x=wps[wp].x, y=wps[wp].y)
                 wp += 1
                 loop.set_goal(wps[wp].x, wps[wp].y, wps[wp].tolerance_m)
+                if route is not None:
+                    route.set_goal(wps[wp].x, wps[wp].y, wps[wp].tolerance_m,
+                                   (state.x, state.y), t)
+            if route is not None:  # the goal controller steers to the carrot on the path
+                loop.set_goal(*route.target(state.x, state.y))
             rec = loop.step(state)
+            if route is not None:
+                route.observe(state.x, state.y, rec.t, echo_points(rec.observations))
             t = rec.t
             robot.set_velocity(*rec.cmd)
             extra: dict[str, Any] = {"waypoint": wp}
@@ -367,6 +378,27 @@ def run_loop(
     if failure is not None:
         raise failure
     return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles)
+
+
+def _map_route(mission: Mission, params: Any, log_event: Callable[..., None],
+               now: Callable[[], float]) -> Route | None:
+    """The global planner's route on the mission's map (None without a map); its plan /
+    replan / no_path events go to the log with the path (docs/maps.md)."""
+    if mission.map is None:
+        return None
+
+    def on_event(kind: str, detail: str, fields: dict[str, Any]) -> None:
+        log_event(kind, now(), detail, **fields)
+
+    return route_for_map(mission.map, params.robot_width_m / 2.0, on_event=on_event)
+
+
+def _reached(loop: Any, route: Route | None, state: RobotState, w: Any) -> bool:
+    """An intermediate waypoint reached: the loop's goal test, or with a route (whose carrot
+    is the loop's goal) the robot within the waypoint's tolerance of it."""
+    if route is None:
+        return bool(loop.goal_reached(state))
+    return math.hypot(w.x - state.x, w.y - state.y) <= w.tolerance_m
 
 
 def _stop_and_close(robot: Any) -> None:

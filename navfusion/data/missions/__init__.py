@@ -1,1 +1,1 @@
-"""Example missions shipped with navfusion (paper, corridor, obstacles)."""
+"""Example missions shipped with navfusion (paper, corridor, obstacles, office)."""

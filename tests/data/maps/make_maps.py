@@ -72,7 +72,7 @@ def office() -> AriaMap:
         MapObject("Goal", 3000, 3000, 0.0, name="room1"),
         MapObject("Goal", 9000, 2500, 0.0, name="room2"),
         MapObject("Goal", 15000, 3000, 0.0, name="room3"),
-        MapObject("GoalWithHeading", 21000, 2500, -90.0, name="lab"),
+        MapObject("GoalWithHeading", 22500, 2500, -90.0, name="lab"),
         MapObject("Goal", 4000, 11000, 0.0, name="office4"),
         MapObject("Goal", 11000, 11500, 0.0, name="kitchen"),
         MapObject("GoalWithHeading", 19000, 11000, 90.0, name="meeting"),
