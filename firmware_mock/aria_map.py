@@ -536,6 +536,21 @@ def map_world(m: AriaMap, name: str | None = None) -> World:
                  Pose(*home) if home else Pose(), None, m.source, aria_map=m)
 
 
+def map_record(m: AriaMap) -> dict:
+    """What a log header keeps of a map besides its obstacles (m, rad): the file, the places
+    (name, kind, x, y, theta or None), forbidden lines [x1, y1, x2, y2] and areas (corner
+    lists), and ``points``: the count of DATA points, which are the first circles of the
+    world's geometry (:func:`map_world` puts them first; a plot draws them as a cloud)."""
+    return {
+        "source": m.source,
+        "points": int(len(m.points)),
+        "places": [{"name": p.name, "kind": p.kind, "x": p.x, "y": p.y, "theta": p.theta}
+                   for p in m.places().values()],
+        "forbidden_lines": [list(s) for s in m.forbidden_lines_m()],
+        "forbidden_areas": [[list(c) for c in a] for a in m.forbidden_areas_m()],
+    }
+
+
 def world_map(world: World, *, resolution_mm: float = 20.0, circle_sides: int = 16) -> AriaMap:
     """A map of a YAML world that MobileSim opens: segments as LINES, circles as regular
     polygons of ``circle_sides`` LINES (MobileSim has no circles), the start as RobotHome,
@@ -560,5 +575,6 @@ def world_map(world: World, *, resolution_mm: float = 20.0, circle_sides: int = 
 
 __all__ = [
     "BUILTIN_MAPS", "AriaMap", "MapObject", "Place", "canonical", "iter_map_text", "load_map",
-    "map_path", "map_text", "map_world", "parse_map", "parse_map_text", "world_map", "write_map",
+    "map_path", "map_record", "map_text", "map_world", "parse_map", "parse_map_text",
+    "world_map", "write_map",
 ]

@@ -438,11 +438,18 @@ def load_world(name_or_path: str | Path | None = None) -> World:
 
 
 def world_geometry(world: World | None) -> dict[str, Any]:
-    """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r]."""
+    """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r];
+    for a world on an ARIA map also ``map`` (:func:`firmware_mock.aria_map.map_record`: its
+    places and forbidden zones, and how many of the first circles are its point cloud)."""
     if world is None:
         return {"name": "empty", "segments": [], "circles": []}
-    return {
+    out = {
         "name": world.name,
         "segments": world.segments.tolist(),
         "circles": world.circles.tolist(),
     }
+    if world.aria_map is not None:
+        from firmware_mock.aria_map import map_record
+
+        out["map"] = map_record(world.aria_map)
+    return out

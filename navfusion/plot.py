@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from navfusion.baselines import MIN_STRENGTH
+from navfusion.plot_map import draw_map
 from navfusion.telemetry import Log, read_log
 
 PRIOR = "prior"
@@ -234,7 +235,8 @@ def plot_log(
     geo = header.get("world_geometry") or {}
     for x1, y1, x2, y2 in geo.get("segments") or []:
         ax.plot([x1, x2], [y1, y2], color="0.2", lw=2.0, solid_capstyle="butt")
-    for cx, cy, r in geo.get("circles") or []:
+    n_cloud = draw_map(ax, geo, log.events)  # an ARIA map: its points, zones, places, plans
+    for cx, cy, r in (geo.get("circles") or [])[n_cloud:]:
         ax.add_patch(Circle((cx, cy), r, color="0.35"))
 
     hits = sonar_hits(log)
