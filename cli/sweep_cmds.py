@@ -82,7 +82,7 @@ def _variants(ctx: click.Context, param: click.Parameter, values: tuple[str, ...
 
 
 @click.command()
-@click.argument("targets", nargs=-1, required=True, metavar="MISSION|DIR|FAMILY...")
+@click.argument("targets", nargs=-1, required=True, metavar="MISSION|DIR|FAMILY|MAP[:GOALS]...")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True,
               help="Results folder: results.csv, results.md, failures.png, worlds/ (resumable).")
 @click.option("--methods", default=",".join(FUSION_METHODS), show_default=True, callback=_csv,
@@ -117,8 +117,11 @@ def sweep(
     presets: tuple[str, ...], laws: list, count: int, world_seed: int, jobs: int | None,
     scheduler: str | None, sim_cap: float, wall_cap: float, report_path: str | None,
 ) -> None:
-    """Run every mission of MISSION|DIR|FAMILY... x --methods x --seeds (x --preset x --law)
-    on the mock in simulated time, through the same code as `navfusion sim`.
+    """Run every mission of MISSION|DIR|FAMILY|MAP[:GOALS]... x --methods x --seeds (x --preset
+    x --law) on the mock in simulated time, through the same code as `navfusion sim`.
+
+    MAP[:GOALS] is a .map file or the built-in office with place names (office:room1,lab;
+    all its goals when none are given): one mission per goal, from the map's home.
 
     Rows go to OUT/results.csv as they finish; run again with the same arguments to continue
     an interrupted sweep (finished runs are skipped). At the end, in OUT: the results.md page

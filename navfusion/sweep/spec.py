@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from navfusion.sweep.map_family import map_missions, split_target
 from navfusion.worldgen import FAMILIES
 
 DEFAULT_WALL_CAP_S = 120.0
@@ -113,7 +114,8 @@ def expand(
     then the k-th mission of every target in turn, then preset, variant and method (so the
     first runs already cover every family, preset and method). A target that is neither a
     file nor a folder but a family name is generated (``count`` worlds, ``world_seed``) into
-    ``worlds_dir/FAMILY`` first.
+    ``worlds_dir/FAMILY`` first; a map target ``MAP[:GOAL,...]`` gets one mission per goal
+    in ``worlds_dir/<map>`` (:mod:`navfusion.sweep.map_family`).
 
     Raises:
         ValueError: a target that is none of these.
@@ -130,9 +132,13 @@ def expand(
                 raise ValueError(f"family {t!r} needs a folder to generate its worlds into")
             per_target.append([g.mission_file
                                for g in generate(t, count, world_seed, worlds_dir / t)])
+        elif split_target(t) is not None:  # MAP[:GOAL,...]: a map and its goals
+            if worlds_dir is None:
+                raise ValueError(f"map target {t!r} needs a folder to write its missions into")
+            per_target.append(map_missions(t, worlds_dir))
         else:
-            raise ValueError(f"{t}: not a mission file, a folder or a world family "
-                             f"({', '.join(FAMILIES)})")
+            raise ValueError(f"{t}: not a mission file, a folder, a world family "
+                             f"({', '.join(FAMILIES)}) or a map (MAP.map[:GOAL,...])")
     files = [fs[k] for k in range(max(map(len, per_target), default=0))
              for fs in per_target if k < len(fs)]
     info = []
