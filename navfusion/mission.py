@@ -126,9 +126,10 @@ class Mission:
         overrides: command-line options merged into the file (recorded in the log header).
         data: the mission as plain data in the file format, all defaults filled in
             (``--print-mission`` and the log header).
-        map: absolute path of the mission's ARIA map (``map:``, docs/maps.md) or None; with a
-            map, ``world`` is the same file, named goals are its places, and the global
-            planner (:mod:`navfusion.planner`) drives the route.
+        map: absolute path of the mission's ARIA map (``map:``, docs/maps.md) or None: what
+            the robot knows (named goals are its places, the global planner
+            :mod:`navfusion.planner` drives the route). ``world`` is the same file unless the
+            mission names a world too (what the mock simulates, e.g. with unmapped obstacles).
     """
 
     name: str

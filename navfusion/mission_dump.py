@@ -58,7 +58,7 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
     out: dict[str, Any] = {"mission": m.name, "robot": _section_data(m.robot, ROBOT_FIELDS)}
     if m.map is not None:
         out["map"] = m.map
-    elif m.world is not None:
+    if m.world is not None and m.world != m.map:
         out["world"] = m.world
     out["start"] = _section_data(m.start, START_FIELDS)
     wps = [_section_data(w, GOAL_FIELDS) if w.name is None else

@@ -320,10 +320,9 @@ def mission_from_doc(
     robot = _robot(src, data.get("robot"))
     map_file, amap = None, None
     if data.get("map") is not None:
+        # with a world too, the world is what the mock simulates and the map what the robot
+        # knows (names, the planner): a chair the map does not show, for instance
         map_file, amap = _map(src, data["map"], base_dir or Path(doc.file).parent)
-        if data.get("world") is not None:
-            src.err(("map",), "give either world or map, not both (a world file may name "
-                    "its map: docs/maps.md)", named=False)
     start_m = mapping_of(src, ("start",), data.get("start"), "start", _keys(START_FIELDS)) or {}
     start = StartPose(**fill(src, ("start",), start_m, START_FIELDS))
     if amap is not None and data.get("start") is None and amap.home_pose() is not None:
@@ -342,7 +341,7 @@ def mission_from_doc(
             src.err(path, message)
 
     world: str | None = "empty" if robot.is_mock else None
-    if map_file is not None:
+    if map_file is not None and data.get("world") is None:
         world = map_file
     elif data.get("world") is not None:
         w = data["world"]

@@ -13,6 +13,10 @@ Replanning (:meth:`Route.observe`, once per cycle with the cycle's observations)
 * **no progress**: the distance still to go along the path has not shrunk by ``progress_m``
   in ``stuck_s`` (s): replanned with what has been blocked so far.
 
+Replans are at least ``min_replan_s`` apart, and a blocking echo is forgotten after
+``block_ttl_s``: a sonar places an echo only within its 30 deg cone, so a wrong block must
+not close a passage for good.
+
 If no path is left with the blocks, they are forgotten and the map alone is tried; if even
 that fails, the route keeps its last path (the local controllers and the safety filter keep the
 robot safe; the mission's timeout ends the run). Frames: world = map frame (m, rad).
@@ -41,17 +45,24 @@ class RouteConfig:
         lookahead_m: carrot distance ahead of the robot along the path.
         margin_m: added to the robot's half-width for the planner's inflation.
         look_m: how far ahead along the path an echo can block it.
-        echo_max_m: echoes farther than this from the robot are not used to block.
+        echo_max_m: echoes farther than this from the robot are not used to block (a sonar
+            cone is 30 deg wide: farther echoes are placed too loosely to close a passage).
         progress_m, stuck_s: replan when the distance to go shrank less than progress_m in
             stuck_s.
+        min_replan_s: no replan sooner than this after the last one (a blocked path may wait
+            for the next: the local controllers and the safety filter keep the robot clear).
+        block_ttl_s: a blocking echo is forgotten this long after it was heard (a person who
+            walked away, an echo placed wrong by the wide cone).
     """
 
     lookahead_m: float = 0.8
     margin_m: float = 0.1
     look_m: float = 2.5
-    echo_max_m: float = 2.0
+    echo_max_m: float = 1.5
     progress_m: float = 0.3
     stuck_s: float = 12.0
+    min_replan_s: float = 3.0
+    block_ttl_s: float = 30.0
 
 
 @dataclass
@@ -64,6 +75,8 @@ class Route:
     path: list[tuple[float, float]] = field(default_factory=list)
     goal: tuple[float, float, float] | None = None  # x m, y m, tolerance m
     replans: int = 0
+    _blocks: list[tuple[float, float, float]] = field(default_factory=list)  # (t s, x m, y m)
+    _last_plan_t: float = -math.inf
     _k: int = 0  # path segment the robot was last projected on
     _best: float = math.inf
     _best_t: float | None = None
@@ -79,9 +92,17 @@ class Route:
     def _replan(self, start: tuple[float, float], t: float, kind: str) -> bool:
         assert self.goal is not None
         gx, gy, _ = self.goal
+        self._last_plan_t = t
+        ttl = self.config.block_ttl_s
+        fresh = [b for b in self._blocks if t - b[0] <= ttl]
+        if len(fresh) != len(self._blocks):  # forget old echoes: rebuild the blocked cells
+            self._blocks = fresh
+            self.planner.clear_blocks()
+            self.planner.block([(b[1], b[2]) for b in fresh])
         path = self.planner.plan(start, (gx, gy))
         if path is None and self.planner.blocked.any():
-            self.planner.clear_blocks()
+            self.planner.clear_blocks()  # no way round what was heard: the map alone
+            self._blocks = []
             path = self.planner.plan(start, (gx, gy))
         ok = path is not None
         if path is None:
@@ -157,6 +178,8 @@ class Route:
         if rem < self._best - self.config.progress_m:
             self._best, self._best_t = rem, t
         cfg = self.config
+        if t - self._last_plan_t < cfg.min_replan_s:
+            return False
         if len(echoes):
             near = np.hypot(echoes[:, 0] - x, echoes[:, 1] - y) <= cfg.echo_max_m
             ahead = self._ahead(x, y, cfg.look_m)
@@ -167,6 +190,7 @@ class Route:
                 # an echo in a cell the map already closes is the map's own wall: not news
                 news = [p for p in on_path if not self.planner.static[self.planner.index(*p)]]
                 if news and self.planner.block(news) > 0:
+                    self._blocks += [(t, float(p[0]), float(p[1])) for p in news]
                     self._replan((x, y), t, "replan")
                     return True
         if self._best_t is not None and t - self._best_t >= cfg.stuck_s and rem > cfg.progress_m:

@@ -66,8 +66,11 @@ def test_a_name_without_a_map_and_a_broken_map_are_reported_once(tmp_path):
     text = str(exc.value)
     assert f"{bad}:3:" in text and "LINES line must be 4 numbers" in text
     assert "unknown place" not in text  # the map's problem, not a cascade
-    with pytest.raises(MissionError, match="either world or map"):
-        load_mission(_write(tmp_path, "map: office\nworld: paper\ngoal: room1\n"))
+    # a world besides the map: the mock simulates the world, the robot plans on the map
+    m = load_mission(_write(tmp_path, "map: office\nworld: paper\ngoal: room1\n"))
+    assert m.world == "paper"
+    assert m.map.endswith("office.map")
+    assert "world: paper" in mission_yaml(m)
 
 
 def test_goal_option_takes_a_name_with_or_without_tolerance(tmp_path):

@@ -5,6 +5,7 @@ plan and the map for the plot."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 
@@ -15,6 +16,8 @@ from navfusion.sim import simulate
 from navfusion.telemetry import read_log
 
 OFFICE = load_map("office")
+OFFICE_MISSION = Path(__file__).resolve().parents[2] / "navfusion" / "data" / "missions" / \
+    "office.yaml"
 PLACES = [n for n in OFFICE.places() if n != "home"]
 
 
@@ -71,3 +74,41 @@ def test_a_tour_of_named_waypoints_switches_at_each_and_logs_the_names(tmp_path)
     assert [e["kind"] for e in run.events if e["kind"] in ("plan", "replan")][:2] == [
         "plan", "plan"]
     assert res.summary["collisions"] == 0
+
+
+@pytest.mark.slow
+def test_an_obstacle_the_map_does_not_show_is_heard_and_driven_round(tmp_path):
+    """The mock simulates a world (the office map plus a trolley in the corridor); the robot
+    plans on the map alone, hears the trolley, replans round it, and arrives."""
+    world = tmp_path / "trolley.world.yaml"
+    world.write_text(f"map: {OFFICE.source}\nboxes: [{{center: [7.0, 6.4], size: [0.6, 0.8]}}]\n",
+                     encoding="utf-8")
+    log = tmp_path / "t.jsonl"
+    mission = tmp_path / "m.yaml"
+    text = OFFICE_MISSION.read_text(encoding="utf-8")
+    mission.write_text(text.replace("goal: {name: lab, tolerance: 0.2}",
+                                    f"goal: room3\nworld: {world}\nlog: {log}"),
+                       encoding="utf-8")
+    res = simulate(load_mission(mission))
+    assert res.outcome == "goal_reached", res.reason
+    run = read_log(log)
+    assert res.summary["collisions"] == 0
+    kinds = [e["kind"] for e in run.events]
+    assert "replan" in kinds
+    first, *_ = [e["path"] for e in run.events if e["kind"] == "plan"]
+    later = [e["path"] for e in run.events if e["kind"] == "replan"]
+    # the first plan (the map alone) grazes the trolley (x 6.7..7.3, y 6.0..6.8) closer than
+    # the planner's inflation; the replan keeps that clearance from it
+    def gap(path):
+        return min(math.hypot(max(6.7 - q[0], 0, q[0] - 7.3), max(6.0 - q[1], 0, q[1] - 6.8))
+                   for q in _densify(path))
+    assert gap(first) < 0.3
+    assert gap(later[-1]) >= 0.3
+
+
+def _densify(path, step=0.05):
+    out = []
+    for a, b in zip(path[:-1], path[1:], strict=False):
+        n = max(2, int(math.dist(a, b) / step))
+        out += [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n)]
+    return out

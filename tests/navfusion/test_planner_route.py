@@ -133,13 +133,21 @@ def test_route_replans_when_an_echo_blocks_the_path_ahead(office):
     r = Route(planner, RouteConfig(), lambda k, d, f: events.append(k))
     try:
         r.set_goal(20.0, 7.0, 0.2, (2.0, 7.0))
-        # the robot at x = 10 m hears something 1 m ahead, on its path, in free space
-        assert r.observe(10.0, 7.0, 1.0, np.array([[11.0, 7.0], [11.0, 6.9], [11.0, 7.1]]))
+        echo = np.array([[11.0, 7.0], [11.0, 6.9], [11.0, 7.1]])
+        # the robot at x = 10 m hears something 1 m ahead, on its path, in free space; not
+        # sooner than min_replan_s after the plan
+        assert not r.observe(10.0, 7.0, 1.0, echo)
+        assert r.observe(10.0, 7.0, 3.5, echo)
         assert events == ["plan", "replan"]
         assert r.replans == 1
         assert all(math.dist(p, (11.0, 7.0)) > 0.3 for p in r.path[1:])
         # an echo off the wall the map already has is not news
-        assert not r.observe(10.0, 7.0, 2.0, np.array([[12.0, 8.0]]))
+        assert not r.observe(10.0, 7.0, 7.0, np.array([[12.0, 8.0]]))
+        # the block is forgotten block_ttl_s after it was heard: the straight way is back
+        assert planner.blocked.any()
+        r._replan((10.0, 7.0), 3.5 + r.config.block_ttl_s + 1.0, "replan")
+        assert not planner.blocked.any()
+        assert all(abs(y - 7.0) < 0.1 for _, y in r.path[1:])
     finally:
         planner.clear_blocks()
 
