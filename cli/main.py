@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import click
 
-from cli import decode_cmd, mission_cmds, mock_cmd, report_cmds, robot_cmds, sweep_cmds
+from cli import (
+    decode_cmd,
+    map_cmds,
+    mission_cmds,
+    mock_cmd,
+    report_cmds,
+    robot_cmds,
+    sweep_cmds,
+)
 from cli.common import setup_logging
 from p2dx import __version__
 
@@ -38,5 +46,6 @@ for _cmd in (
     report_cmds.plot,
     sweep_cmds.worlds,
     sweep_cmds.sweep,
+    map_cmds.map_group,
 ):
     cli.add_command(_cmd)
