@@ -75,11 +75,13 @@ class StartPose:
 
 @dataclass(frozen=True, slots=True)
 class Waypoint:
-    """A goal position (m) and how close (m) counts as reached."""
+    """A goal position (m) and how close (m) counts as reached; ``name`` is the map place it
+    came from (``goal: room1``), if any."""
 
     x: float
     y: float
     tolerance_m: float = DEFAULT_TOLERANCE_M
+    name: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,7 +122,8 @@ class Mission:
     Attributes:
         name: the mission's name (text).
         robot: how to reach the robot.
-        world: built-in world name or absolute path of a world file; used only with the mock.
+        world: built-in world name or absolute path of a world (or ``.map``) file; used only
+            with the mock.
         start: start pose (world frame; for the mock it places the robot).
         waypoints: the goals, in order; the last one ends the mission.
         limits: speed, turn-rate, distance and time limits.
@@ -135,6 +138,10 @@ class Mission:
         data: the mission as plain data in the file format, all defaults filled in
             (``--print-mission`` and the log header).
         can: the CAN range-sensor board (``can:``, docs/can.md), or None.
+        map: absolute path of the mission's ARIA map (``map:``, docs/maps.md) or None: what
+            the robot knows (named goals are its places, the global planner
+            :mod:`navfusion.planner` drives the route). ``world`` is the same file unless the
+            mission names a world too (what the mock simulates, e.g. with unmapped obstacles).
     """
 
     name: str
@@ -152,6 +159,7 @@ class Mission:
     overrides: tuple[str, ...] = ()
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     can: CanSettings | None = None
+    map: str | None = None
 
     @property
     def goal(self) -> Waypoint:

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from navfusion.baselines import MIN_STRENGTH
+from navfusion.plot_map import draw_map
 from navfusion.telemetry import Log, read_log
 
 PRIOR = "prior"
@@ -261,7 +262,10 @@ def plot_log(
         low = k in low_s  # below the sonar plane: lighter, dashed
         ax.plot([x1, x2], [y1, y2], color="0.55" if low else "0.2", lw=2.0,
                 ls="--" if low else "-", solid_capstyle="butt")
-    for k, (cx, cy, r) in enumerate(geo.get("circles") or []):
+    n_cloud = draw_map(ax, geo, log.events)  # an ARIA map: its points, zones, places, plans
+    circles = geo.get("circles") or []
+    for k in range(n_cloud, len(circles)):
+        cx, cy, r = circles[k]
         ax.add_patch(Circle((cx, cy), r, color="0.7" if k in low_c else "0.35"))
 
     hits = sonar_hits(log)
