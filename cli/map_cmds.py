@@ -12,7 +12,14 @@ from cli.common import EXIT_USAGE, handle_errors
 
 @click.group("map")
 def map_group() -> None:
-    """ARIA .map files: show or check one, export a world as one (docs/maps.md)."""
+    """ARIA .map files: show or check one, export a world as one (docs/maps.md).
+
+    \b
+    Examples:
+      navfusion map show office
+      navfusion map check my_lab.map
+      navfusion map export paper -o paper.map
+    """
 
 
 def _load(path: str):
