@@ -3,7 +3,7 @@
 # obstacle avoidance acts only close in (0.7 m), so it does not push the robot out of a door
 # the path goes through; corridor centering is off (the path already keeps to the middle).
 mission: office
-robot: {port: mock, baud: 9600, model: p2dx}
+robot: {port: mock, baud: 9600}   # model: auto (the robot says), --model
 map: office
 goal: {name: lab, tolerance: 0.2}
 limits: {max_speed: 0.5, max_turn_rate_deg: 100, timeout_s: 240}
