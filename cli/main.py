@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import click
 
-from cli import can_cmd, decode_cmd, mission_cmds, mock_cmd, report_cmds, robot_cmds, sweep_cmds
+from cli import (
+    can_cmd,
+    decode_cmd,
+    map_cmds,
+    mission_cmds,
+    mock_cmd,
+    report_cmds,
+    robot_cmds,
+    sweep_cmds,
+)
 from cli.common import setup_logging
 from p2dx import __version__
 
@@ -39,5 +48,6 @@ for _cmd in (
     sweep_cmds.worlds,
     sweep_cmds.sweep,
     can_cmd.can_monitor,
+    map_cmds.map_group,
 ):
     cli.add_command(_cmd)

@@ -62,8 +62,9 @@ def finite(min: float | None = None, max: float | None = None) -> FiniteFloat:
     return FiniteFloat(min, max)
 
 
-GOAL = OverrideType("X,Y[,TOL]", parse_goal)
-"""``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres -> :class:`navfusion.overrides.GoalOption`."""
+GOAL = OverrideType("X,Y[,TOL]|NAME", parse_goal)
+"""``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres, or a place name of the mission's map
+(``NAME[,TOL]``) -> :class:`navfusion.overrides.GoalOption`."""
 LAW = OverrideType("CONTROLLER=LAW[:P=V,...]", parse_law)
 """``--law``: ``CONTROLLER=LAW[:PARAM=VALUE,...]`` -> :class:`navfusion.overrides.LawOption`."""
 SIZE = SizeType()
