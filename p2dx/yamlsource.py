@@ -33,8 +33,9 @@ _PLAIN_BOOLS = {"true", "false"}
 _SEXAGESIMAL = re.compile(r"^[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+(\.[0-9_]*)?$")
 _OCTAL = re.compile(r"^[-+]?0[0-7_]+$")
 
-MAX_BYTES = 256 * 1024
-"""Largest file read (bytes): a mission is ~2 KB, a generated world ~20 KB."""
+MAX_BYTES = 128 * 1024
+"""Largest file read (bytes): a mission is ~1 KB, a generated world ~2 KB; a file this size
+parses in about 2 s of CPU (pure-Python PyYAML)."""
 MAX_DEPTH = 64
 """Deepest nesting of lists and mappings accepted (a mission needs 5)."""
 MAX_NAME_CHARS = 4096
