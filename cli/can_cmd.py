@@ -15,6 +15,7 @@ from typing import Any
 import click
 
 from cli.common import EXIT_CONNECT, fail, handle_errors, stop_on_signals
+from cli.params import finite
 from p2dx.can_range import HeartbeatFrame, RangeFrame, RangeLayout, error_classes
 
 _NMT = {0: "boot_up", 4: "stopped", 5: "operational", 127: "pre_operational"}
@@ -72,7 +73,7 @@ def frame_text(rec: dict[str, Any]) -> str:
 @click.option("--dbc", type=click.Path(exists=True, dir_okay=False), default=None,
               help="The board's DBC layout (default: the shipped one, docs/can.md).")
 @click.option("--count", type=click.IntRange(1), default=None, help="Stop after N frames.")
-@click.option("--seconds", type=click.FloatRange(0.0, min_open=True), default=None,
+@click.option("--seconds", type=finite(0.0, min_open=True), default=None,
               help="Stop after this many seconds (default 10 when --count is not given).")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per frame.")
 @handle_errors

@@ -57,9 +57,12 @@ class FiniteFloat(click.FloatRange):
         return rv
 
 
-def finite(min: float | None = None, max: float | None = None) -> FiniteFloat:
-    """Every float option's type: finite, in [min, max] (either bound may be None)."""
-    return FiniteFloat(min, max)
+def finite(
+    min: float | None = None, max: float | None = None, *, min_open: bool = False
+) -> FiniteFloat:
+    """Every float option's type: finite, in [min, max] (either bound may be None; ``min_open``
+    excludes min)."""
+    return FiniteFloat(min, max, min_open=min_open)
 
 
 GOAL = OverrideType("X,Y[,TOL]", parse_goal)

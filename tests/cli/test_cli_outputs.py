@@ -259,3 +259,25 @@ def test_plot_never_draws_over_its_log_or_a_foreign_file(here):
     assert "is not a PNG picture" in r.output
     assert log.read_text().startswith('{"type":"header"')
     assert (here / "notes.txt").read_text() == "keep\n"
+
+
+def test_every_float_option_of_every_command_refuses_nan_and_infinity():
+    import click
+
+    from cli.params import FiniteFloat
+
+    def commands(group: click.Group):
+        for cmd in group.commands.values():
+            yield from commands(cmd) if isinstance(cmd, click.Group) else (cmd,)
+
+    floats = [(cmd.name, p.name) for cmd in commands(cli) for p in cmd.params
+              if isinstance(p.type, click.types.FloatParamType)]
+    assert ("drive", "duration") in floats
+    assert ("can-monitor", "seconds") in floats
+    plain = [f for f in floats if not isinstance(
+        next(p for c in commands(cli) if c.name == f[0] for p in c.params if p.name == f[1]).type,
+        FiniteFloat)]
+    assert plain == [], "a float option click's own range would let nan through"
+    r = invoke("can-monitor", "--interface", "virtual", "--channel", "x", "--seconds", "nan")
+    assert r.exit_code == 2
+    assert "'nan' is not a finite number" in r.output
