@@ -26,11 +26,11 @@ class ProblemLog:
         self.doc = doc
         self.options: dict[PathKey, str] = {}
         self._found: list[tuple[int, str]] = []  # (sort key: -1 option, else line), text
-        self._trapped: set[PathKey] = set()
+        self._trapped: dict[PathKey, bool] = {}  # path of a trap -> it is in a key
         for p in doc.problems:  # traps and duplicate keys found while parsing (keep_going)
             self._found.append((p.line or 0, str(p)))
             if p.trap and p.path is not None:
-                self._trapped.add(tuple(p.path))
+                self._trapped[tuple(p.path)] = p.on_key
 
     def where(self, path: PathKey) -> tuple[int, str]:
         for n in range(len(path), 0, -1):
@@ -42,9 +42,12 @@ class ProblemLog:
 
     def err(self, path: PathKey, message: str, *, named: bool = True) -> None:
         """A problem at ``path``; ``named`` prefixes the message with the dotted path. Nothing
-        more is said about a value already reported as a YAML 1.1 trap (one line per mistake)."""
-        if any(tuple(path[:n]) in self._trapped for n in range(len(path), 0, -1)):
-            return
+        more is said about a value already reported as a YAML 1.1 trap (one line per mistake),
+        except that its key is unknown, unless the trap is the key itself (``on:``)."""
+        for n in range(len(path), 0, -1):
+            on_key = self._trapped.get(tuple(path[:n]))
+            if on_key is not None and (on_key or not message.startswith("unknown key")):
+                return
         key, where = self.where(path)
         self._found.append((key, f"{where}: {problem_text(path, message) if named else message}"))
 

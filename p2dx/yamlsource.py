@@ -66,11 +66,11 @@ class YamlSourceError(ValueError):
     """A file could not be read or is not valid YAML; ``str()`` is ``file:line[:column]:
     message`` (``file: message`` when the file itself cannot be read). ``path`` is where the
     value sits in the document, if known; ``trap`` marks a YAML 1.1 trap (the value was read,
-    but not as the writer meant)."""
+    but not as the writer meant), ``on_key`` one in a key (``on:``)."""
 
     def __init__(
         self, file: str, line: int | None, message: str, *, column: int | None = None,
-        path: PathKey | None = None, trap: bool = False,
+        path: PathKey | None = None, trap: bool = False, on_key: bool = False,
     ) -> None:
         self.file = file
         self.line = line
@@ -78,6 +78,7 @@ class YamlSourceError(ValueError):
         self.message = message
         self.path = path
         self.trap = trap
+        self.on_key = on_key
         where = f"{file}:{line}" if line is not None else file
         if line is not None and column is not None:
             where += f":{column}"
@@ -149,9 +150,13 @@ class _Walker:
         self.doc, self.loader = doc, loader
         self.problems: list[YamlSourceError] = []
 
-    def problem(self, node: yaml.Node, message: str, path: PathKey, trap: bool = False) -> None:
+    def problem(
+        self, node: yaml.Node, message: str, path: PathKey, trap: bool = False,
+        on_key: bool = False,
+    ) -> None:
         self.problems.append(YamlSourceError(
-            self.doc.file, node.start_mark.line + 1, message, path=path, trap=trap))
+            self.doc.file, node.start_mark.line + 1, message, path=path, trap=trap,
+            on_key=on_key))
 
     def scalar(self, node: yaml.ScalarNode, path: PathKey) -> Any:
         value = self.loader.construct_object(node, deep=True)
@@ -176,7 +181,7 @@ class _Walker:
             key = self.loader.construct_object(key_node, deep=True)
             trap = _check_scalar(key_node)
             if trap:
-                self.problem(key_node, trap, (*path, key), trap=True)
+                self.problem(key_node, trap, (*path, key), trap=True, on_key=True)
             try:
                 seen = key in out
             except TypeError:  # an unhashable key (a timestamp is fine, a list never gets here)

@@ -164,7 +164,16 @@ def test_a_yaml_trap_does_not_hide_the_other_problems(tmp_path):
     assert "robot.baud must be one of" in text
     assert "did you mean 'dif'?" in text
     assert "'on' is read by YAML 1.1 as a boolean" in text
-    assert [int(LOCATED.match(ln)["line"]) for ln in lines] == [2, 6, 7, 8]
+    assert "unknown key 'limits2' in the mission; did you mean 'limits'?" in text
+    assert [int(LOCATED.match(ln)["line"]) for ln in lines] == [2, 6, 7, 8, 8]
+
+
+def test_a_trap_is_one_line_for_one_mistake(tmp_path):
+    p = write(tmp_path, GOOD.replace("max_speed: 0.4", "max_speed: 0755") + "on: 1\n")
+    lines = problems(validate(p))
+    assert len(lines) == 2, lines  # not also "493 m/s is outside", nor "unknown key True"
+    assert "'0755' is read by YAML 1.1 as an octal number" in lines[0]
+    assert "'on' is read by YAML 1.1 as a boolean" in lines[1]
 
 
 @pytest.mark.parametrize("key", [
