@@ -30,13 +30,15 @@ from cli.progress import progress_line, terminal_width
 from navfusion.fusers import FUSION_METHODS
 from p2dx.params import known_models
 
-MISSION_HELP = "a mission file (YAML), or a built-in mission name: paper, corridor, obstacles"
+MISSION_HELP = ("a mission file (YAML), or a built-in mission name: paper, corridor, obstacles, "
+                "office")
 
 
 _goal_opt = click.option(
-    "--goal", "goals", multiple=True, type=GOAL, metavar="X,Y[,TOL]",
-    help="Goal position in metres (world frame), optional tolerance in m; repeat for waypoints. "
-    "Replaces the file's goal/waypoints.",
+    "--goal", "goals", multiple=True, type=GOAL, metavar="X,Y[,TOL]|NAME[,TOL]",
+    help="Goal position in metres (world frame), or a place name of the mission's map "
+    "(room1), optional tolerance in m; repeat for waypoints. Replaces the file's "
+    "goal/waypoints.",
 )
 _law_opt = click.option(
     "--law", "laws", multiple=True, type=LAW,
@@ -179,7 +181,7 @@ def _describe(m, sim: bool = False) -> str:
 def validate(mission: str, first: bool) -> None:
     """Check MISSION (schema, ranges, names, world file) without touching a robot.
 
-    MISSION is a YAML file or a built-in mission name (paper, corridor, obstacles). Every
+    MISSION is a YAML file or a built-in mission name (paper, corridor, obstacles, office). Every
     problem is printed as `file:line: message`; exit 2 if there is any, 0 with a one-line
     summary if the mission is valid.
 

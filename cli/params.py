@@ -65,8 +65,9 @@ def finite(
     return FiniteFloat(min, max, min_open=min_open)
 
 
-GOAL = OverrideType("X,Y[,TOL]", parse_goal)
-"""``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres -> :class:`navfusion.overrides.GoalOption`."""
+GOAL = OverrideType("X,Y[,TOL]|NAME", parse_goal)
+"""``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres, or a place name of the mission's map
+(``NAME[,TOL]``) -> :class:`navfusion.overrides.GoalOption`."""
 LAW = OverrideType("CONTROLLER=LAW[:P=V,...]", parse_law)
 """``--law``: ``CONTROLLER=LAW[:PARAM=VALUE,...]`` -> :class:`navfusion.overrides.LawOption`."""
 SIZE = SizeType()

@@ -10,6 +10,11 @@ File format (docs/design.md, "Files a user writes")::
     # the body collides with it, the sonars never see it, the CAN range sensors do
     start:   {x: 0, y: 0, heading_deg: 0}              # optional true start pose
     goal:    {x: 15, y: 5}                             # optional, informative only
+    map:     office.map                                # optional ARIA map (docs/maps.md)
+
+``map:`` is relative to the world file; the map's lines, points and boxes join the obstacles,
+and the start defaults to the map's home.
+A ``.map`` file itself is a world too (:func:`load_world`, :mod:`firmware_mock.aria_map`).
 
 Geometry: every box becomes its four edge segments; ray casting and clearance queries work
 on one segment array and one circle array (numpy, vectorised over rays x obstacles).
@@ -35,7 +40,7 @@ from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text,
 
 BUILTIN_WORLDS = ("empty", "paper", "corridor", "obstacles")
 
-_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal"}
+_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal", "map"}
 
 
 @dataclass(frozen=True)
@@ -64,6 +69,8 @@ class World:
     source: str = "<built-in>"
     low_segments: np.ndarray | None = None
     low_circles: np.ndarray | None = None
+    aria_map: Any = None
+    """The :class:`~firmware_mock.aria_map.AriaMap` the world was built from, or None."""
 
     def __post_init__(self) -> None:
         self.segments = np.asarray(self.segments, dtype=float).reshape(-1, 4)
@@ -100,12 +107,16 @@ class World:
         angle: np.ndarray | float,
         max_range: float = math.inf,
         low: bool = False,
+        near: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """Distance (m) along each ray to the first obstacle, ``inf`` if none within range.
 
         ``ox``, ``oy`` (m) and ``angle`` (rad, world frame) broadcast to one shape (the rays).
         A ray starting inside a circle or exactly on a segment reports 0. ``low``: the rays
-        run below the sonar plane and see the low obstacles too.
+        run below the sonar plane and see the low obstacles too. ``near``: the
+        packed (tall) obstacles of :meth:`near` to cast against instead of all of them
+        (rays that stay inside that radius get the same answer, much faster on a big
+        map); it takes precedence over ``low``.
         """
         ox, oy, angle = np.broadcast_arrays(
             np.asarray(ox, dtype=float), np.asarray(oy, dtype=float), np.asarray(angle, float)
@@ -117,7 +128,12 @@ class World:
             (dx, dy, ox, oy, ox * dy - oy * dx, ox * dx + oy * dy, ox * ox + oy * oy,
              np.ones_like(ox))
         )
-        ks, kc = self._k_low if low and self._k_low is not None else (self._k_seg, self._k_circ)
+        if near is not None:
+            ks, kc = near
+        elif low and self._k_low is not None:
+            ks, kc = self._k_low
+        else:
+            ks, kc = self._k_seg, self._k_circ
         return self.cast_rows(rows, ks, kc, max_range).reshape(shape)
 
     def cast_rows(
@@ -189,14 +205,29 @@ class World:
         reach = radius + NEAR_CELL_M * math.sqrt(0.5) + 1e-6
         tall_s, tall_c = self._tall
         segs = [k for k, sg in enumerate(tall_s.tolist()) if _seg_dist(cx, cy, *sg)[0] <= reach]
-        circs = [
-            k for k, (ccx, ccy, r) in enumerate(tall_c.tolist())
-            if math.hypot(cx - ccx, cy - ccy) - r <= reach
-        ]
+        # numpy for the circles: a map's point cloud is thousands of discs
+        circs = np.hypot(tall_c[:, 0] - cx, tall_c[:, 1] - cy) - tall_c[:, 2] <= reach
         got = _pack(tall_s[segs], tall_c[circs])
         if len(self._near) >= 4096:
             self._near.clear()
         self._near[key] = got
+        return got
+
+    def near_edges(self, x: float, y: float, radius: float) -> np.ndarray:
+        """The rows of :attr:`edge_points` that can lie within ``radius`` (m) of some point
+        of the grid cell holding (x, y) (exact culling, as :meth:`near`; cached per cell)."""
+        i, j = self.cell(x, y)
+        key = (i, j, radius, "edges")
+        got = self._near.get(key)  # type: ignore[call-overload]
+        if got is not None:
+            return got
+        cx, cy = (i + 0.5) * NEAR_CELL_M, (j + 0.5) * NEAR_CELL_M
+        reach = radius + NEAR_CELL_M * math.sqrt(0.5) + 1e-6
+        e = self.edge_points
+        got = e[np.hypot(e[:, 0] - cx, e[:, 1] - cy) - e[:, 2] <= reach]
+        if len(self._near) >= 4096:
+            self._near.clear()
+        self._near[key] = got  # type: ignore[index]
         return got
 
     # ------------------------------------------------------------------ clearance
@@ -411,14 +442,38 @@ def world_from_doc(doc: YamlDoc) -> World:
     if "goal" in d:
         g = _mapping(doc, ("goal",), d["goal"], "goal", {"x", "y"}, {"x", "y"})
         goal = (_num(doc, ("goal", "x"), g["x"], "goal x"), _num(doc, ("goal", "y"), g["y"], "y"))
-    return World(name, np.array(segs, float), np.array(circles, float), start, goal, doc.file,
-                 np.array(low_s, bool), np.array(low_c, bool))
+    seg_a, circ_a, amap = np.array(segs, float).reshape(-1, 4), np.array(circles, float), None
+    low_sa, low_ca = np.array(low_s, bool), np.array(low_c, bool)
+    if d.get("map") is not None:
+        mw = _map_world(doc, d["map"])
+        seg_a = np.concatenate((mw.segments, seg_a))
+        circ_a = np.concatenate((mw.circles, circ_a.reshape(-1, 3)))
+        low_sa = np.concatenate((np.zeros(len(mw.segments), bool), low_sa))
+        low_ca = np.concatenate((np.zeros(len(mw.circles), bool), low_ca))
+        amap = mw.aria_map
+        if "start" not in d:
+            start = mw.start
+    return World(name, seg_a, circ_a, start, goal, doc.file, low_sa, low_ca, aria_map=amap)
 
 
 def _flag(doc: YamlDoc, path: tuple, v: Any) -> bool:
     if not isinstance(v, bool):
         raise doc.error(path, f"low must be true or false, got {v!r}")
     return v
+
+
+def _map_world(doc: YamlDoc, ref: Any) -> World:
+    """The world of the ``map:`` a world file names (relative to that file)."""
+    from firmware_mock.aria_map import load_map, map_world
+
+    if not isinstance(ref, str) or not ref.strip():
+        raise doc.error(("map",), f"map must be the path of a .map file, got {ref!r}")
+    p = Path(ref).expanduser()
+    if not p.is_absolute() and not doc.file.startswith("<"):
+        p = Path(doc.file).parent / p
+    if not p.is_file():
+        raise doc.error(("map",), f"no such map file {ref!r} (looked for {p})")
+    return map_world(load_map(p))
 
 
 def load_world_text(text: str, file: str = "<string>") -> World:
@@ -443,13 +498,18 @@ def load_world(name_or_path: str | Path | None = None) -> World:
         raise YamlSourceError(
             s, None, f"no such world file (built-in worlds: {', '.join(BUILTIN_WORLDS)})"
         )
+    if p.suffix.lower() == ".map":
+        from firmware_mock.aria_map import load_map, map_world
+
+        return map_world(load_map(p))
     return world_from_doc(load_yaml(p))
 
 
 def world_geometry(world: World | None) -> dict[str, Any]:
     """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r];
     with low obstacles also ``low_segments`` / ``low_circles``, the indices of those below the
-    sonar plane."""
+    sonar plane; for a world on an ARIA map also ``map`` (:func:`firmware_mock.aria_map.map_record`:
+    its places and forbidden zones, and how many of the first circles are its point cloud)."""
     if world is None:
         return {"name": "empty", "segments": [], "circles": []}
     geo: dict[str, Any] = {
@@ -462,4 +522,8 @@ def world_geometry(world: World | None) -> dict[str, Any]:
     if world.low_segments.any() or world.low_circles.any():
         geo["low_segments"] = np.flatnonzero(world.low_segments).tolist()
         geo["low_circles"] = np.flatnonzero(world.low_circles).tolist()
+    if world.aria_map is not None:
+        from firmware_mock.aria_map import map_record
+
+        geo["map"] = map_record(world.aria_map)
     return geo
