@@ -312,14 +312,25 @@ def _map(src: ProblemLog, ref: Any, base_dir: Path) -> tuple[str | None, Any]:
         src.err(("map",), f"must be a .map file or a built-in map ({', '.join(BUILTIN_MAPS)}), "
                 f"got {describe(ref)}", named=False)
         return None, None
+    bad = name_problem(ref)
+    if bad:  # a NUL or an over-long name would crash the path calls below
+        src.err(("map",), f"map: {bad}", named=False)
+        return None, None
     p = map_path(ref)
-    if ref not in BUILTIN_MAPS and not p.is_absolute():
-        p = (base_dir / p).resolve()
     try:
+        if ref not in BUILTIN_MAPS and not p.is_absolute():
+            p = (base_dir / p).resolve()
         amap = load_map(p)
+    except (OSError, RuntimeError) as exc:
+        src.err(("map",), f"map: cannot use {shown_name(ref)!r}: {exc.__class__.__name__}",
+                named=False)
+        return None, None
     except YamlSourceError as exc:
         for e in exc.errors:
-            src.err(("map",), f"map file is invalid: {e}", named=False)
+            text = str(e)
+            if e.message.startswith("not an ARIA map"):  # then it quotes another file's text
+                text = text[: len(text) - len(e.message)] + _QUOTED.sub("'...'", e.message)
+            src.err(("map",), f"map file is invalid: {text}", named=False)
         return None, None
     return str(p), amap
 

@@ -191,3 +191,18 @@ def test_nan_and_infinity_are_refused_in_every_numeric_field(tmp_path, key, valu
     text = base + key.replace("VALUE", value) + "\n"
     lines = problems(validate(write(tmp_path, text)))
     assert any(("finite" in ln or "outside" in ln or "must be" in ln) for ln in lines), lines
+
+
+@pytest.mark.parametrize("value", ['"a\\0b.map"', "m" * 6000 + ".map"])
+def test_unusable_map_paths_are_refused_at_their_line(tmp_path, value):
+    p = write(tmp_path, GOOD + f"map: {value}\n")
+    (line,) = problems(validate(p))
+    assert line.startswith(f"{p}:5: map: "), line
+
+
+def test_a_map_that_is_not_a_map_is_reported_without_echoing_it(tmp_path):
+    shadow = write(tmp_path, "root:$6$SECRETHASH0123:19000:0:99999:7:::\n", "shadow")
+    p = write(tmp_path, GOOD + f"map: {shadow}\n")
+    lines = problems(validate(p))
+    assert "SECRETHASH" not in "".join(lines), lines
+    assert f"{p}:5: map file is invalid: {shadow}:1: not an ARIA map" in lines[0]

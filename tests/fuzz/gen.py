@@ -57,7 +57,7 @@ KEYS = ["mision", "robot", "world", "start", "goal", "waypoints", "limits", "fus
         "capture", "seed", "meta", "max_speed", "Mission", "x", "y", "tolerance", "method",
         "controllers", "covariance", "law", "enabled", "priority", "weight", "strength",
         "walls", "boxes", "circles", "center", "size", "radius", "heading_deg", "on", "<<",
-        "can", "dbc", "sensors"]
+        "can", "dbc", "sensors", "map"]
 WORLD_KEYS = ["walls", "boxes", "circles", "center", "size", "radius", "start", "goal",
               "world", "heading_deg", f"{MARKER}_key", f"wall{MARKER}"]
 
@@ -110,7 +110,7 @@ def _mutate(rng: random.Random, text: str, world: bool) -> bytes:
         elif op == 10:
             paths = ['"a\\0b"', "x" * 6000, "/dev/zero", "/etc/passwd", "/tmp", "../" * 50,
                      "nowhere.yaml", '"\\x01"']
-            key = rng.choice(["world", "log", "capture", "can"]) if not world else "world"
+            key = rng.choice(["world", "map", "log", "capture", "can"]) if not world else "world"
             path = rng.choice(paths)
             lines.append(f"can: {{dbc: {path}, sensors: [{{id: 1, x: 0, y: 0}}]}}\n"
                          if key == "can" else f"{key}: {path}\n")
