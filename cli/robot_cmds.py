@@ -9,6 +9,7 @@ from typing import Any
 import click
 
 from cli.common import exit_interrupted, handle_errors, stop_on_signals
+from cli.params import finite
 from p2dx.decode_stream import config_si_fields, state_si_fields
 from p2dx.errors import CommandError
 from p2dx.params import known_models
@@ -23,6 +24,10 @@ _BAUDS = ["9600", "19200", "38400", "57600", "115200"]
 
 
 def _port_options(f: Any) -> Any:
+    f = click.option(
+        "--force", is_flag=True,
+        help="Overwrite an existing --capture file (never a link, a FIFO or a device).",
+    )(f)
     f = click.option(
         "--capture",
         type=click.Path(dir_okay=False, writable=True),
@@ -50,6 +55,19 @@ def _port_options(f: Any) -> Any:
     return f
 
 
+def _check_capture(capture: str | None, force: bool) -> None:
+    """Refuse a --capture path that would overwrite a file (docs/missions.md, "Files a run
+    writes"): a usage error, before anything connects."""
+    if capture is None:
+        return
+    from navfusion.outputs import Output, OutputRefused, check_output
+
+    try:
+        check_output(Output("capture", capture, "--capture"), force=force)
+    except OutputRefused as exc:
+        raise click.UsageError(str(exc)) from None
+
+
 def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw: Any) -> Any:
     from p2dx.robot import Robot
 
@@ -60,7 +78,9 @@ def _connect(port: str, baud: str, model: str | None, capture: str | None, **kw:
 @_port_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 @handle_errors
-def info(port: str, baud: str, model: str | None, capture: str | None, as_json: bool) -> None:
+def info(
+    port: str, baud: str, model: str | None, capture: str | None, force: bool, as_json: bool
+) -> None:
     """Connect, print the robot's identity, its CONFIG packet and one SIP in SI units, close.
 
     The motors are never enabled. Units: m, m/s, deg, deg/s, V; CONFIG values are the
@@ -68,6 +88,7 @@ def info(port: str, baud: str, model: str | None, capture: str | None, as_json: 
 
     Example: navfusion info --port /dev/ttyUSB0
     """
+    _check_capture(capture, force)
     try:
         with stop_on_signals():
             out, ident, cfg = _info(port, baud, model, capture)
@@ -87,6 +108,14 @@ def _info(port: str, baud: str, model: str | None, capture: str | None) -> tuple
             pass  # keep the first SIP
         ident = robot.identity
         cfg = robot.config
+        truth = None
+        if robot.simulator is not None:  # ask it where the robot really is (map frame)
+            robot.request_sim_stat(1)
+            for _ in range(3):
+                st = robot.wait_sip(1.0)
+                if robot.sim_truth is not None:
+                    truth = robot.sim_truth.get("true_pose")
+                    break
         out = {
             "port": robot.description,
             "baud": robot.baud,
@@ -97,6 +126,8 @@ def _info(port: str, baud: str, model: str | None, capture: str | None) -> tuple
             },
             "model": robot.params.name,
             "model_warning": robot.model_warning,
+            "simulator": robot.simulator,
+            "true_pose": truth,
             "config": packet_fields(cfg) if cfg is not None else None,
             "config_si": config_si_fields(cfg) if cfg is not None else None,
             "sip": state_si_fields(st),
@@ -135,6 +166,11 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
         click.echo(f"config:   {shown}")
     s = out["sip"]
     click.echo(f"pose:     x={s['x']:.3f} m  y={s['y']:.3f} m  heading={s['theta_deg']:.1f} deg")
+    tp = out.get("true_pose")
+    if out.get("simulator"):
+        where = (f": true pose x={tp[0]:.3f} m  y={tp[1]:.3f} m  heading="
+                 f"{math.degrees(tp[2]):.0f} deg (map frame)" if tp else "")
+        click.echo(f"simulator: {out['simulator']}{where}")
     click.echo(f"velocity: v={s['v']:.3f} m/s  omega={s['omega_deg']:.1f} deg/s")
     click.echo(
         f"battery:  {s['battery']:.1f} V   motors {'on' if s['motors_enabled'] else 'off'}"
@@ -148,7 +184,7 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
 @_port_options
 @click.option(
     "--speed",
-    type=float,
+    type=finite(),
     default=0.0,
     show_default=True,
     metavar="M_S",
@@ -156,7 +192,7 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
 )
 @click.option(
     "--turn-rate",
-    type=float,
+    type=finite(),
     default=0.0,
     show_default=True,
     metavar="DEG_S",
@@ -165,14 +201,14 @@ def _print_info(out: dict[str, Any], ident: Any, cfg: Any, as_json: bool) -> Non
 @click.option(
     "--for",
     "duration",
-    type=click.FloatRange(min=0.0),
+    type=finite(0.0, 86400.0),
     required=True,
     metavar="SECONDS",
     help="How long to drive, in seconds; then the robot stops.",
 )
 @click.option(
     "--deadman",
-    type=click.FloatRange(min=0.05),
+    type=finite(0.05, 60.0),
     default=0.5,
     show_default=True,
     metavar="SECONDS",
@@ -184,6 +220,7 @@ def drive(
     baud: str,
     model: str | None,
     capture: str | None,
+    force: bool,
     speed: float,
     turn_rate: float,
     duration: float,
@@ -198,6 +235,7 @@ def drive(
 
     Example: navfusion drive --port mock --speed 0.2 --turn-rate 10 --for 3
     """
+    _check_capture(capture, force)
     omega = math.radians(turn_rate)
     try:
         with (

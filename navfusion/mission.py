@@ -25,6 +25,10 @@ BAUD_RATES: tuple[int, ...] = (9600, 19200, 38400, 57600, 115200)
 MOCK_PORT = "mock"
 """The ``robot.port`` (or ``--port``) value meaning: the in-process mock robot."""
 
+AUTO_MODEL = "auto"
+"""``robot.model`` (the default) meaning: the parameter set the robot's SYNC2 subclass names,
+as ARIA chooses it."""
+
 DEFAULT_TOLERANCE_M = 0.2
 """Goal tolerance (m) when the file (or ``--goal X,Y``) gives none."""
 
@@ -36,12 +40,18 @@ class RobotSettings:
     Attributes:
         port: device path, pyserial URL (``socket://``, ``rfc2217://``) or ``mock``.
         baud: line speed (bits/s), one of :data:`BAUD_RATES`.
-        model: robot model name of :func:`p2dx.params.model_params` (``p2dx``, ``p3dx``...).
+        model: ``auto`` (the robot's SYNC2 subclass decides) or a model name of
+            :func:`p2dx.params.model_params` (``p2dx``, ``p3dx``...) that forces it.
     """
 
     port: str = MOCK_PORT
     baud: int = 9600
-    model: str = "p2dx"
+    model: str = AUTO_MODEL
+
+    @property
+    def forced_model(self) -> str | None:
+        """The model the mission forces, or None for ``auto``."""
+        return None if self.model == AUTO_MODEL else self.model
 
     @property
     def is_mock(self) -> bool:
@@ -65,11 +75,13 @@ class StartPose:
 
 @dataclass(frozen=True, slots=True)
 class Waypoint:
-    """A goal position (m) and how close (m) counts as reached."""
+    """A goal position (m) and how close (m) counts as reached; ``name`` is the map place it
+    came from (``goal: room1``), if any."""
 
     x: float
     y: float
     tolerance_m: float = DEFAULT_TOLERANCE_M
+    name: str | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,14 +122,15 @@ class Mission:
     Attributes:
         name: the mission's name (text).
         robot: how to reach the robot.
-        world: built-in world name or absolute path of a world file; used only with the mock.
+        world: built-in world name or absolute path of a world (or ``.map``) file; used only
+            with the mock.
         start: start pose (world frame; for the mock it places the robot).
         waypoints: the goals, in order; the last one ends the mission.
         limits: speed, turn-rate, distance and time limits.
         fusion: the fused loop's spec (method, controllers with gains and laws, hard limits).
         preset: the fusion preset the controllers were based on.
-        log: telemetry log path (JSON lines) or None; relative paths are relative to the
-            current directory.
+        log: telemetry log path (JSON lines) or None; the loader makes a file's relative path
+            relative to the mission file (``--log`` stays relative to the current directory).
         capture: raw wire capture path or None.
         seed: random seed of the simulator (sonar/odometry noise).
         source: where the mission came from (file path, or ``<built-in mission paper>``).
@@ -125,6 +138,10 @@ class Mission:
         data: the mission as plain data in the file format, all defaults filled in
             (``--print-mission`` and the log header).
         can: the CAN range-sensor board (``can:``, docs/can.md), or None.
+        map: absolute path of the mission's ARIA map (``map:``, docs/maps.md) or None: what
+            the robot knows (named goals are its places, the global planner
+            :mod:`navfusion.planner` drives the route). ``world`` is the same file unless the
+            mission names a world too (what the mock simulates, e.g. with unmapped obstacles).
     """
 
     name: str
@@ -142,6 +159,7 @@ class Mission:
     overrides: tuple[str, ...] = ()
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     can: CanSettings | None = None
+    map: str | None = None
 
     @property
     def goal(self) -> Waypoint:
@@ -162,8 +180,9 @@ ROBOT_FIELDS: tuple[Field, ...] = (
     Field("port", "port", doc="device (`/dev/ttyUSB0`, `COM3`), pyserial URL "
           "(`socket://host:8101`, `rfc2217://`), a pty, or `mock` (`--port`)", kind="text"),
     Field("baud", "baud", "bits/s", doc="line speed", kind="int", choices=BAUD_RATES),
-    Field("model", "model", doc="parameter set (`p2dx`, `p2de`, `p3dx`...: conversion factors, "
-          "sonar poses)", kind="text"),
+    Field("model", "model", doc="parameter set: `auto` (default: the subclass the robot reports, "
+          "as ARIA does) or `p2dx`, `p2de`, `p3dx`... to force one (conversion factors, sonar "
+          "poses; `--model`)", kind="text"),
 )
 START_FIELDS: tuple[Field, ...] = (
     Field("x", "x", "m", doc="start position in the world frame"),

@@ -28,13 +28,30 @@ from typing import IO, Any
 RECORD_TYPES = ("header", "cycle", "event", "summary")
 EVENT_KINDS = (
     "goal_reached", "waypoint", "link_lost", "reconnected", "watchdog", "estop", "aborted",
-    "collision", "stall",
+    "collision", "stall", "pose_reanchored", "link_errors",
 )
-"""Event kinds written by the runner (docs/design.md's list plus ``waypoint`` and ``stall``)."""
+"""Event kinds written by the runner (docs/design.md's list plus ``waypoint`` and ``stall``;
+``pose_reanchored`` after a reconnect and ``link_errors`` for corruption: docs/reliability.md)."""
 
 
 class TelemetryError(ValueError):
     """A log file cannot be read; ``str()`` is ``file:line: message``."""
+
+
+class LogWriteError(OSError):
+    """The log file could not be written (a full disk, a lost mount); ``str()`` names the file
+    and says what happened in a sentence. Records after it are kept in memory only."""
+
+
+def _write_failure(path: Path, exc: OSError) -> LogWriteError:
+    import errno
+
+    why = {errno.ENOSPC: "the disk is full (no space left on the device)",
+           errno.EDQUOT: "the disk quota is exhausted"}.get(exc.errno or 0)
+    err = LogWriteError(f"{path}: cannot write the log: "
+                        f"{why or (exc.strerror or str(exc)).lower()}")
+    err.errno = exc.errno  # kept for a program; the message has no bare errno
+    return err
 
 
 def _clean(v: Any) -> Any:
@@ -90,10 +107,19 @@ class TelemetryWriter:
             )
         line = dumps(record)
         if self._f is not None:
-            self._f.write(line + "\n")
-            self._f.flush()
-            if self.fsync:
-                os.fsync(self._f.fileno())
+            try:
+                self._f.write(line + "\n")
+                self._f.flush()
+                if self.fsync:
+                    os.fsync(self._f.fileno())
+            except OSError as exc:
+                f, self._f = self._f, None  # later records (abort, summary) stay in memory
+                try:
+                    f.close()
+                except OSError:
+                    pass  # the buffered line fails again on close: already reported
+                assert self.path is not None
+                raise _write_failure(self.path, exc) from None
         stored = json.loads(line) if self.keep else record
         if self.keep:
             self.records.append(stored)
