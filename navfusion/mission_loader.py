@@ -52,7 +52,7 @@ from navfusion.mission_errors import MissionError, ProblemLog, fill, mapping_of
 from navfusion.overrides import GoalOption, LawOption, apply_overrides, parse_goal, parse_law
 from navfusion.presets import PRESETS
 from navfusion.presets import preset as preset_spec
-from navfusion.sources.can_config import check_can_law, parse_can
+from navfusion.sources.can_config import check_can_law, check_can_layout, parse_can
 from navfusion.spec import (
     FUSION_FIELDS,
     LIMIT_FIELDS,
@@ -405,6 +405,8 @@ def mission_from_doc(
     can = parse_can(src, data.get("can"), base_dir or Path(doc.file).parent)
     if can is not None:
         check_can_law(src, can)
+        if not src.errors:
+            check_can_layout(src, can)
 
     if src.errors:
         raise MissionError(src.errors)

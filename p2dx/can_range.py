@@ -123,7 +123,7 @@ class RangeLayout:
         path = Path(dbc) if dbc is not None else default_dbc_path()
         try:
             self.db = cantools.database.load_file(str(path), strict=True)
-        except (OSError, cantools.database.UnsupportedDatabaseFormatError) as exc:
+        except Exception as exc:  # cantools raises parser-specific errors: all mean "bad file"
             raise ValueError(f"{path}: cannot read the CAN layout: {exc}") from None
         self.path = path
         self._by_id: dict[int, tuple[str, int | None, Any]] = {}

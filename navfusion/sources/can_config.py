@@ -179,6 +179,28 @@ def check_can_law(src: ProblemLog, can: CanSettings) -> None:
             src.err((*path, k), problem)
 
 
+def check_can_layout(src: ProblemLog, can: CanSettings) -> None:
+    """Report a missing ``can`` extra, a DBC that does not load, or a sensor the layout has
+    no ``RANGE_S<id>`` message for (at the sensor's ``id``)."""
+    import importlib.util
+
+    missing = [m for m in ("can", "cantools") if importlib.util.find_spec(m) is None]
+    if missing:
+        src.err(("can",), f"needs {' and '.join(missing)}: pip install '.[can]' (docs/can.md)")
+        return
+    from p2dx.can_range import RangeLayout
+
+    try:
+        layout = RangeLayout(can.dbc)
+    except ValueError as exc:
+        src.err(("can", "dbc"), str(exc))
+        return
+    for i, s in enumerate(can.sensors):
+        if s.id not in layout.sensors:
+            src.err(("can", "sensors", i, "id"), f"the layout has no RANGE_S{s.id} message "
+                    f"(it has {', '.join(map(str, layout.sensors))})")
+
+
 def can_to_data(can: CanSettings) -> dict[str, Any]:
     """The section back to the file format (every default filled in)."""
     out: dict[str, Any] = {f.key: f.from_attr(getattr(can, f.attr)) for f in CAN_FIELDS}

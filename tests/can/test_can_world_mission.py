@@ -64,6 +64,19 @@ def test_a_bad_can_section_names_file_and_line(tmp_path):
     assert "m.yaml:7: can.sensors.1.fov_deg" in text
 
 
+def test_a_sensor_the_layout_lacks_and_a_broken_dbc_are_refused_at_load(tmp_path):
+    p = tmp_path / "m.yaml"
+    p.write_text("goal: {x: 1, y: 0}\ncan:\n  sensors:\n    - {id: 9, x: 0.2, y: 0}\n")
+    with pytest.raises(MissionError, match=r"m\.yaml:4: can\.sensors\.0\.id: the layout has "
+                       r"no RANGE_S9"):
+        load_mission(p)
+    (tmp_path / "bad.dbc").write_text("this is not a DBC\n")
+    p.write_text("goal: {x: 1, y: 0}\ncan:\n  dbc: bad.dbc\n  sensors:\n"
+                 "    - {id: 0, x: 0.2, y: 0}\n")
+    with pytest.raises(MissionError, match=r"m\.yaml:3: can\.dbc: .*bad\.dbc"):
+        load_mission(p)
+
+
 @pytest.mark.slow
 def test_the_kerb_collides_without_the_board_and_is_passed_with_it():
     without = simulate(load_mission(DATA / "kerb_sonar.yaml"))
