@@ -168,7 +168,16 @@ def _describe(m, sim: bool = False) -> str:
         f"fusion {m.fusion.method} [{ctrls}]; max {m.limits.max_speed_m_s:g} m/s, "
         f"{m.limits.max_turn_rate_deg_s:g} deg/s, timeout {m.limits.timeout_s:g} s"
         + "".join(f"; {k} {v}" for k, v in (("log", m.log), ("capture", m.capture)) if v)
+        + _describe_can(m, sim)
     )
+
+
+def _describe_can(m, sim: bool) -> str:
+    can = getattr(m, "can", None)
+    if can is None:
+        return ""
+    bus = "simulated board, virtual bus" if sim else f"{can.interface}:{can.channel}"
+    return f"; CAN board ({bus}) {len(can.sensors)} sensors [{can.law.name}]"
 
 
 # --------------------------------------------------------------------------- validate

@@ -63,3 +63,12 @@ def test_a_bus_that_cannot_be_opened_exits_3():
                                    "--channel", "x", "--count", "1"])
     assert res.exit_code == 3
     assert "cannot open CAN bus" in res.output
+
+
+def test_validate_names_the_board():
+    from pathlib import Path
+
+    mission = Path(__file__).resolve().parents[1] / "data" / "can" / "kerb_can.yaml"
+    res = CliRunner().invoke(cli, ["validate", str(mission)])
+    assert res.exit_code == 0, res.output
+    assert "CAN board (socketcan:can0) 5 sensors [inverse_distance]" in res.output
