@@ -280,6 +280,10 @@ class CanRangeSource:
             return
         self._offset = None
         self._retry_at = None
+        # silence is counted from the (re)opening: what was missed while the bus was gone
+        # is the bus's fault, already reported
+        self._t_start = now
+        self._hb_t = None
         if self._lost:
             self._lost = False
             self.counters.reconnects += 1
@@ -424,7 +428,7 @@ class CanRangeSource:
                 self._event("can_heartbeat_back", now, "CAN board heartbeat again")
         for s in self.sensors:
             last = self._last[s.id]
-            ref = last.t if last.t is not None else self._t_start
+            ref = max(last.t, self._t_start) if last.t is not None else self._t_start
             dropped = self._hb_alive is not None and not self._hb_alive >> s.id & 1
             silent = now - ref > silent_s or dropped
             if silent != last.silent and not self._lost:

@@ -210,6 +210,10 @@ def test_a_bus_that_disappears_is_reopened_when_it_returns():
         assert obs.blind == ()
         assert r.source.counters.bus_lost == 1
         assert r.source.counters.reconnects == 1
+        # the silence while the bus was gone is the bus's: no silent-sensor episode after it
+        after = r.kinds()[r.kinds().index("can_bus_back"):]
+        assert "can_sensor_silent" not in after
+        assert "can_heartbeat_missed" not in after
         assert obs.readings[0].range_m == pytest.approx(1.09, abs=0.005)
     finally:
         r.close()
