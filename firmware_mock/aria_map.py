@@ -519,10 +519,26 @@ def map_segments_m(m: AriaMap) -> np.ndarray:
 
 def map_circles_m(m: AriaMap) -> np.ndarray:
     """(M, 3) DATA points as small discs (x m, y m, r m): MobileSim makes every point of the
-    cloud an obstacle one map cell across (:meth:`AriaMap.point_radius_m`)."""
+    cloud an obstacle one map cell across (:meth:`AriaMap.point_radius_m`).
+
+    Points within one radius of a LINES segment are left out: they are the scan the line was
+    drawn through, the line already stops whatever they would (the surface moves by at most
+    the radius, 50 mm at a 100 mm resolution), and a map's walls are most of its points -- the
+    sonar and the collision test then work on a few discs instead of thousands."""
     r = m.point_radius_m()
     p = m.points / 1000.0
-    return np.column_stack((p, np.full(len(p), r))) if len(p) else np.zeros((0, 3))
+    if not len(p):
+        return np.zeros((0, 3))
+    keep = np.ones(len(p), bool)
+    for x1, y1, x2, y2 in m.lines / 1000.0:  # one vectorised pass per line
+        ex, ey = x2 - x1, y2 - y1
+        l2 = ex * ex + ey * ey
+        if l2 <= 0:
+            continue
+        u = np.clip(((p[:, 0] - x1) * ex + (p[:, 1] - y1) * ey) / l2, 0.0, 1.0)
+        keep &= np.hypot(p[:, 0] - (x1 + u * ex), p[:, 1] - (y1 + u * ey)) > r
+    p = p[keep]
+    return np.column_stack((p, np.full(len(p), r)))
 
 
 def map_world(m: AriaMap, name: str | None = None) -> World:
@@ -539,11 +555,12 @@ def map_world(m: AriaMap, name: str | None = None) -> World:
 def map_record(m: AriaMap) -> dict:
     """What a log header keeps of a map besides its obstacles (m, rad): the file, the places
     (name, kind, x, y, theta or None), forbidden lines [x1, y1, x2, y2] and areas (corner
-    lists), and ``points``: the count of DATA points, which are the first circles of the
-    world's geometry (:func:`map_world` puts them first; a plot draws them as a cloud)."""
+    lists), and ``points``: how many of the world geometry's first circles are the map's
+    DATA points (:func:`map_circles_m`, which :func:`map_world` puts first; a plot draws them
+    as a cloud)."""
     return {
         "source": m.source,
-        "points": int(len(m.points)),
+        "points": int(len(map_circles_m(m))),
         "places": [{"name": p.name, "kind": p.kind, "x": p.x, "y": p.y, "theta": p.theta}
                    for p in m.places().values()],
         "forbidden_lines": [list(s) for s in m.forbidden_lines_m()],

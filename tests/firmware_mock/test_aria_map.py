@@ -14,6 +14,7 @@ from firmware_mock.aria_map import (
     MapObject,
     canonical,
     load_map,
+    map_circles_m,
     map_text,
     map_world,
     parse_map,
@@ -154,17 +155,24 @@ def test_writer_adds_the_box_declaration_mobilesim_needs() -> None:
 
 
 # ---------------------------------------------------------------------- the map as a world
+def test_points_on_a_line_are_left_out_points_off_it_kept() -> None:
+    m = parse_map_text("2D-Map\nResolution: 100\nLINES\n0 0 1000 0\nDATA\n500 0\n500 40\n"
+                       "500 60\n1200 0\n")
+    assert map_circles_m(m)[:, :2].tolist() == [[0.5, 0.06], [1.2, 0.0]]
+
+
 def test_office_as_a_world_walls_points_boxes_and_home() -> None:
     m = load_map(OFFICE)
     w = map_world(m)
     assert w.start.x == pytest.approx(2.0)
     assert w.start.y == pytest.approx(7.0)
     assert len(w.segments) == len(m.lines) + 4 * len(m.box_objects())
-    assert len(w.circles) == len(m.points)
+    # the points of the walls' scan lie on the LINES and are left out; the cabinet's are not
+    assert len(m.points) == 1527
+    assert len(w.circles) == 64
     assert np.allclose(w.circles[:, 2], 0.05)  # Resolution 100 mm: discs 100 mm across
-    # a wall stops a ray (its scan points, 50 mm discs on the line, first); a table (a box
-    # obstacle) too
-    assert w.raycast(2.0, 7.0, -math.pi / 2)[()] == pytest.approx(0.95)
+    # a wall stops a ray; a table (a box obstacle) too
+    assert w.raycast(2.0, 7.0, -math.pi / 2)[()] == pytest.approx(1.0)
     assert w.raycast(10.5, 3.0, math.pi / 2)[()] == pytest.approx(1.0)
     # the cabinet in room3 is only in the point cloud, and still stops a ray
     assert w.raycast(15.0, 0.6, 0.0)[()] == pytest.approx(16.8 - 15.0 - 0.05, abs=1e-6)

@@ -12,7 +12,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from firmware_mock.aria_map import load_map, map_world  # noqa: E402
+from firmware_mock.aria_map import load_map, map_circles_m, map_world  # noqa: E402
 from firmware_mock.world import world_geometry  # noqa: E402
 from navfusion.plot import DEFAULT_SIZE_PX, plot_log, png_size  # noqa: E402
 from navfusion.plot_map import draw_map  # noqa: E402
@@ -23,9 +23,9 @@ def test_header_geometry_of_a_map_world_names_its_cloud_places_and_zones():
     m = load_map("office")
     geo = world_geometry(map_world(m))
     rec = geo["map"]
-    assert rec["points"] == len(m.points)
+    assert rec["points"] == len(map_circles_m(m)) == 64  # the cabinet (walls: their lines)
     # the cloud is the first circles: the plot can tell it from the world's own discs
-    assert geo["circles"][0][:2] == (m.points[0] / 1000.0).tolist()
+    assert geo["circles"][0] == map_circles_m(m)[0].tolist()
     assert [p["name"] for p in rec["places"]][:3] == ["home", "dock", "room1"]
     assert rec["forbidden_lines"] == [[21.9, 6.0, 23.1, 6.0]]
     assert len(rec["forbidden_areas"]) == 1
@@ -39,7 +39,7 @@ def test_draw_map_draws_every_layer_and_nothing_without_a_map():
     try:
         n = draw_map(ax, geo, events)
         assert n == geo["map"]["points"]
-        assert len(ax.collections) == 1  # one scatter for 1527 points
+        assert len(ax.collections) == 1  # one scatter for the whole cloud
         assert len(ax.collections[0].get_offsets()) == n
         assert len(ax.patches) == 1  # the forbidden area
         labels = {t.get_text() for t in ax.texts}
