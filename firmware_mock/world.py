@@ -6,6 +6,8 @@ File format (docs/design.md, "Files a user writes")::
     walls:   [[[-1, -1.5], [16, -1.5]], ...]           # segments [[x1, y1], [x2, y2]] (m)
     boxes:   [{center: [6, 0.3], size: [0.6, 0.6], heading_deg: 0}]   # size = [length, width]
     circles: [{center: [11, 3], radius: 0.3}]
+    # a box or circle with `low: true` lies below the sonar plane (a kerb, a table's foot):
+    # the body collides with it, the sonars never see it, the CAN range sensors do
     start:   {x: 0, y: 0, heading_deg: 0}              # optional true start pose
     goal:    {x: 15, y: 5}                             # optional, informative only
     map:     office.map                                # optional ARIA map (docs/maps.md)
@@ -16,10 +18,16 @@ A ``.map`` file itself is a world too (:func:`load_world`, :mod:`firmware_mock.a
 
 Geometry: every box becomes its four edge segments; ray casting and clearance queries work
 on one segment array and one circle array (numpy, vectorised over rays x obstacles).
+Low obstacles are in those arrays too (collisions, metrics and plots see every obstacle);
+``low_segments`` / ``low_circles`` mark them, and :meth:`World.raycast` (the sonars) skips them
+unless asked with ``low=True`` (the CAN board's sensors, mounted low: docs/can.md).
+Just over 400 lines: the format's checks stay beside the type they build, one module for the
+world file.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -28,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text
+from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text, shown_name
 
 BUILTIN_WORLDS = ("empty", "paper", "corridor", "obstacles")
 
@@ -49,7 +57,8 @@ class World:
     """Static obstacles in the world frame (m).
 
     ``segments`` is an (N, 4) array of x1, y1, x2, y2 (walls plus box edges); ``circles`` an
-    (M, 3) array of cx, cy, r.
+    (M, 3) array of cx, cy, r. ``low_segments`` (N,) and ``low_circles`` (M,) are True for
+    the obstacles below the sonar plane (default: none).
     """
 
     name: str = "empty"
@@ -58,23 +67,33 @@ class World:
     start: Pose = field(default_factory=Pose)
     goal: tuple[float, float] | None = None
     source: str = "<built-in>"
+    low_segments: np.ndarray | None = None
+    low_circles: np.ndarray | None = None
     aria_map: Any = None
     """The :class:`~firmware_mock.aria_map.AriaMap` the world was built from, or None."""
 
     def __post_init__(self) -> None:
         self.segments = np.asarray(self.segments, dtype=float).reshape(-1, 4)
         self.circles = np.asarray(self.circles, dtype=float).reshape(-1, 3)
+        self.low_segments = _mask(self.low_segments, len(self.segments))
+        self.low_circles = _mask(self.low_circles, len(self.circles))
+        # the sonars' view: what stands above the sonar plane
+        tall_s = self.segments[~self.low_segments]
+        tall_c = self.circles[~self.low_circles]
+        self._tall = (tall_s, tall_c)
+        self._k_low = (_pack(self.segments, self.circles)
+                       if self.low_segments.any() or self.low_circles.any() else None)
         s = self.segments
         self._sx, self._sy = s[:, 0], s[:, 1]
         self._ex, self._ey = s[:, 2] - s[:, 0], s[:, 3] - s[:, 1]
         self._elen2 = np.maximum(self._ex * self._ex + self._ey * self._ey, 1e-18)
         self._seg_list = [tuple(map(float, r)) for r in s]
         self._circ_list = [tuple(map(float, r)) for r in self.circles]
-        self._k_seg, self._k_circ = _pack(self.segments, self.circles)
-        ends = np.concatenate((s[:, 0:2], s[:, 2:4])) if len(s) else np.zeros((0, 2))
+        self._k_seg, self._k_circ = _pack(tall_s, tall_c)
+        ends = np.concatenate((tall_s[:, 0:2], tall_s[:, 2:4])) if len(tall_s) else np.zeros((0, 2))
         self.edge_points = np.concatenate((
-            np.column_stack((ends, np.zeros(len(ends)))), self.circles
-        )) if len(ends) or len(self.circles) else np.zeros((0, 3))
+            np.column_stack((ends, np.zeros(len(ends)))), tall_c
+        )) if len(ends) or len(tall_c) else np.zeros((0, 3))
         """(K, 3) x, y, radius (m): segment end points (radius 0) and circles, the places a
         sonar cone hears even between its rays (:mod:`firmware_mock.sonar`)."""
         self._near: dict[tuple[int, int, float], tuple[np.ndarray, np.ndarray]] = {}
@@ -87,14 +106,17 @@ class World:
         oy: np.ndarray | float,
         angle: np.ndarray | float,
         max_range: float = math.inf,
+        low: bool = False,
         near: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
         """Distance (m) along each ray to the first obstacle, ``inf`` if none within range.
 
         ``ox``, ``oy`` (m) and ``angle`` (rad, world frame) broadcast to one shape (the rays).
-        A ray starting inside a circle or exactly on a segment reports 0. ``near``: the
-        packed obstacles of :meth:`near` to cast against instead of all of them (rays that
-        stay inside that radius get the same answer, much faster on a big map).
+        A ray starting inside a circle or exactly on a segment reports 0. ``low``: the rays
+        run below the sonar plane and see the low obstacles too. ``near``: the
+        packed (tall) obstacles of :meth:`near` to cast against instead of all of them
+        (rays that stay inside that radius get the same answer, much faster on a big
+        map); it takes precedence over ``low``.
         """
         ox, oy, angle = np.broadcast_arrays(
             np.asarray(ox, dtype=float), np.asarray(oy, dtype=float), np.asarray(angle, float)
@@ -106,7 +128,12 @@ class World:
             (dx, dy, ox, oy, ox * dy - oy * dx, ox * dx + oy * dy, ox * ox + oy * oy,
              np.ones_like(ox))
         )
-        ks, kc = near if near is not None else (self._k_seg, self._k_circ)
+        if near is not None:
+            ks, kc = near
+        elif low and self._k_low is not None:
+            ks, kc = self._k_low
+        else:
+            ks, kc = self._k_seg, self._k_circ
         return self.cast_rows(rows, ks, kc, max_range).reshape(shape)
 
     def cast_rows(
@@ -167,6 +194,7 @@ class World:
 
         Exact culling: an obstacle left out is farther than ``radius`` from every point of
         the cell, so no ray starting there can reach it within ``radius``. Cached per cell.
+        Low obstacles are left out: this is the sonars' view.
         """
         i, j = self.cell(x, y)
         key = (i, j, radius)
@@ -175,10 +203,11 @@ class World:
             return got
         cx, cy = (i + 0.5) * NEAR_CELL_M, (j + 0.5) * NEAR_CELL_M
         reach = radius + NEAR_CELL_M * math.sqrt(0.5) + 1e-6
-        segs = [k for k, sg in enumerate(self._seg_list) if _seg_dist(cx, cy, *sg)[0] <= reach]
-        c = self.circles  # numpy: a map's point cloud is thousands of discs
-        circs = np.hypot(c[:, 0] - cx, c[:, 1] - cy) - c[:, 2] <= reach
-        got = _pack(self.segments[segs], c[circs])
+        tall_s, tall_c = self._tall
+        segs = [k for k, sg in enumerate(tall_s.tolist()) if _seg_dist(cx, cy, *sg)[0] <= reach]
+        # numpy for the circles: a map's point cloud is thousands of discs
+        circs = np.hypot(tall_c[:, 0] - cx, tall_c[:, 1] - cy) - tall_c[:, 2] <= reach
+        got = _pack(tall_s[segs], tall_c[circs])
         if len(self._near) >= 4096:
             self._near.clear()
         self._near[key] = got
@@ -243,6 +272,11 @@ NEAR_CELL_M = 1.0
 """Grid cell (m) of :meth:`World.near`'s culling cache."""
 
 
+def _mask(m: np.ndarray | None, n: int) -> np.ndarray:
+    """A boolean (n,) mask; None = all False."""
+    return np.zeros(n, dtype=bool) if m is None else np.asarray(m, dtype=bool).reshape(n)
+
+
 def _seg_dist(
     x: float, y: float, x1: float, y1: float, x2: float, y2: float
 ) -> tuple[float, float, float]:
@@ -279,9 +313,24 @@ def _pack(segments: np.ndarray, circles: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 # ---------------------------------------------------------------------- loading
+# A mission may name any file as its world (a typo, or /etc/shadow): messages about a world
+# file state the shape of a wrong value, never its text, so no line of another file is echoed.
+def _shape(v: Any) -> str:
+    """``v`` described without its content: its kind, and a length for text and lists."""
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, (int, float)):
+        return "a number"
+    if isinstance(v, str):
+        return f"text ({len(v)} characters)"
+    if isinstance(v, list):
+        return f"a list of {len(v)}"
+    return {dict: "a mapping", type(None): "null"}.get(type(v), type(v).__name__)
+
+
 def _num(doc: YamlDoc, path: tuple, v: Any, what: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise doc.error(path, f"{what} must be a number (m), got {type(v).__name__} {v!r}")
+        raise doc.error(path, f"{what} must be a number (m), got {_shape(v)}")
     if not math.isfinite(v):
         raise doc.error(path, f"{what} must be finite, got {v!r}")
     return float(v)
@@ -289,18 +338,22 @@ def _num(doc: YamlDoc, path: tuple, v: Any, what: str) -> float:
 
 def _point(doc: YamlDoc, path: tuple, v: Any, what: str) -> tuple[float, float]:
     if not isinstance(v, list) or len(v) != 2:
-        raise doc.error(path, f"{what} must be a point [x, y] in metres, got {v!r}")
+        raise doc.error(path, f"{what} must be a point [x, y] in metres, got {_shape(v)}")
     return _num(doc, (*path, 0), v[0], f"{what} x"), _num(doc, (*path, 1), v[1], f"{what} y")
 
 
 def _mapping(doc: YamlDoc, path: tuple, v: Any, what: str, keys: set[str], required: set[str]):
     if not isinstance(v, dict):
-        raise doc.error(path, f"{what} must be a mapping, got {v!r}")
+        raise doc.error(path, f"{what} must be a mapping, got {_shape(v)}")
+    if not path and v and not any(k in keys for k in v):
+        raise doc.error(path, f"not a world file: none of its keys is a world key "
+                        f"({', '.join(sorted(keys))})")
     for k in v:
-        if k not in keys:
-            raise doc.error(
-                (*path, k), f"unknown key {k!r} in {what}; expected one of {sorted(keys)}"
-            )
+        if k not in keys:  # named only if it is a typo of a world key (else it is content)
+            typo = difflib.get_close_matches(str(k), sorted(keys), n=1, cutoff=0.6)
+            named = f" {shown_name(str(k), 40)!r}" if typo else ""
+            raise doc.error((*path, k), f"unknown key{named} in {what}; expected one of "
+                            f"{sorted(keys)}")
     for k in sorted(required):
         if k not in v:
             raise doc.error(path, f"{what} needs {k!r}")
@@ -311,7 +364,7 @@ def _list(doc: YamlDoc, path: tuple, v: Any, what: str) -> list:
     if v is None:
         return []
     if not isinstance(v, list):
-        raise doc.error(path, f"{what} must be a list, got {type(v).__name__}")
+        raise doc.error(path, f"{what} must be a list, got {_shape(v)}")
     return v
 
 
@@ -338,39 +391,45 @@ def world_from_doc(doc: YamlDoc) -> World:
     _mapping(doc, (), d, "the world file", _TOP_KEYS, set())
     name = d.get("world", Path(doc.file).stem)
     if not isinstance(name, str):
-        raise doc.error(("world",), f"world name must be text, got {name!r}")
+        raise doc.error(("world",), f"world name must be text, got {_shape(name)}")
     segs: list[tuple[float, float, float, float]] = []
+    low_s: list[bool] = []  # per segment: below the sonar plane
+    low_c: list[bool] = []
     for i, w in enumerate(_list(doc, ("walls",), d.get("walls"), "walls")):
         p = ("walls", i)
         if not isinstance(w, list) or len(w) != 2:
-            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]], got {w!r}")
+            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]], got {_shape(w)}")
         a = _point(doc, (*p, 0), w[0], "wall start")
         b = _point(doc, (*p, 1), w[1], "wall end")
         if a == b:
             raise doc.error(p, "wall has zero length")
         segs.append((*a, *b))
+        low_s.append(False)
     for i, bx in enumerate(_list(doc, ("boxes",), d.get("boxes"), "boxes")):
         p = ("boxes", i)
-        _mapping(doc, p, bx, "box", {"center", "size", "heading_deg"}, {"center", "size"})
+        _mapping(doc, p, bx, "box", {"center", "size", "heading_deg", "low"}, {"center", "size"})
         c = _point(doc, (*p, "center"), bx["center"], "box center")
         size = bx["size"]
         if not isinstance(size, list) or len(size) != 2:
-            raise doc.error((*p, "size"), f"box size must be [length, width] in m, got {size!r}")
+            raise doc.error((*p, "size"), f"box size must be [length, width] in m, got "
+                            f"{_shape(size)}")
         ln = _num(doc, (*p, "size", 0), size[0], "box length")
         wd = _num(doc, (*p, "size", 1), size[1], "box width")
         if ln <= 0 or wd <= 0:
-            raise doc.error((*p, "size"), f"box size must be positive, got {size!r}")
+            raise doc.error((*p, "size"), f"box size must be positive, got [{ln:g}, {wd:g}]")
         h = _num(doc, (*p, "heading_deg"), bx.get("heading_deg", 0.0), "box heading_deg")
         segs.extend(box_segments(c[0], c[1], ln, wd, math.radians(h)))
+        low_s.extend([_flag(doc, (*p, "low"), bx.get("low", False))] * 4)
     circles: list[tuple[float, float, float]] = []
     for i, cc in enumerate(_list(doc, ("circles",), d.get("circles"), "circles")):
         p = ("circles", i)
-        _mapping(doc, p, cc, "circle", {"center", "radius"}, {"center", "radius"})
+        _mapping(doc, p, cc, "circle", {"center", "radius", "low"}, {"center", "radius"})
         c = _point(doc, (*p, "center"), cc["center"], "circle center")
         r = _num(doc, (*p, "radius"), cc["radius"], "circle radius")
         if r <= 0:
             raise doc.error((*p, "radius"), f"circle radius must be positive, got {r}")
         circles.append((*c, r))
+        low_c.append(_flag(doc, (*p, "low"), cc.get("low", False)))
     start = Pose()
     if "start" in d:
         s = _mapping(doc, ("start",), d["start"], "start", {"x", "y", "heading_deg"}, set())
@@ -384,14 +443,23 @@ def world_from_doc(doc: YamlDoc) -> World:
         g = _mapping(doc, ("goal",), d["goal"], "goal", {"x", "y"}, {"x", "y"})
         goal = (_num(doc, ("goal", "x"), g["x"], "goal x"), _num(doc, ("goal", "y"), g["y"], "y"))
     seg_a, circ_a, amap = np.array(segs, float).reshape(-1, 4), np.array(circles, float), None
+    low_sa, low_ca = np.array(low_s, bool), np.array(low_c, bool)
     if d.get("map") is not None:
         mw = _map_world(doc, d["map"])
         seg_a = np.concatenate((mw.segments, seg_a))
         circ_a = np.concatenate((mw.circles, circ_a.reshape(-1, 3)))
+        low_sa = np.concatenate((np.zeros(len(mw.segments), bool), low_sa))
+        low_ca = np.concatenate((np.zeros(len(mw.circles), bool), low_ca))
         amap = mw.aria_map
         if "start" not in d:
             start = mw.start
-    return World(name, seg_a, circ_a, start, goal, doc.file, aria_map=amap)
+    return World(name, seg_a, circ_a, start, goal, doc.file, low_sa, low_ca, aria_map=amap)
+
+
+def _flag(doc: YamlDoc, path: tuple, v: Any) -> bool:
+    if not isinstance(v, bool):
+        raise doc.error(path, f"low must be true or false, got {v!r}")
+    return v
 
 
 def _map_world(doc: YamlDoc, ref: Any) -> World:
@@ -439,17 +507,23 @@ def load_world(name_or_path: str | Path | None = None) -> World:
 
 def world_geometry(world: World | None) -> dict[str, Any]:
     """The world's obstacles as plain lists (m): segments [x1, y1, x2, y2], circles [cx, cy, r];
-    for a world on an ARIA map also ``map`` (:func:`firmware_mock.aria_map.map_record`: its
-    places and forbidden zones, and how many of the first circles are its point cloud)."""
+    with low obstacles also ``low_segments`` / ``low_circles``, the indices of those below the
+    sonar plane; for a world on an ARIA map also ``map`` (:func:`firmware_mock.aria_map.map_record`:
+    its places and forbidden zones, and how many of the first circles are its point cloud)."""
     if world is None:
         return {"name": "empty", "segments": [], "circles": []}
-    out = {
+    geo: dict[str, Any] = {
         "name": world.name,
         "segments": world.segments.tolist(),
         "circles": world.circles.tolist(),
     }
+    assert world.low_segments is not None
+    assert world.low_circles is not None
+    if world.low_segments.any() or world.low_circles.any():
+        geo["low_segments"] = np.flatnonzero(world.low_segments).tolist()
+        geo["low_circles"] = np.flatnonzero(world.low_circles).tolist()
     if world.aria_map is not None:
         from firmware_mock.aria_map import map_record
 
-        out["map"] = map_record(world.aria_map)
-    return out
+        geo["map"] = map_record(world.aria_map)
+    return geo

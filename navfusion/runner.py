@@ -10,14 +10,19 @@ The loop body is exactly::
 Stop conditions: the last waypoint reached (``goal_reached``), the mission timeout, a stall
 longer than ``limits.stall_abort_s``, no fresh front sonar reading for ``limits.blind_abort_s``
 (``blind``; a ``blind`` event is logged when it starts), a collision (simulation), the link lost
-without a successful reconnection, Ctrl-C or SIGTERM (``interrupted``; the CLI turns SIGTERM
-into a KeyboardInterrupt), or any error. Every path out stops the robot
+without a successful reconnection, Ctrl-C, SIGTERM, SIGHUP or SIGQUIT (``interrupted``; the CLI
+turns each into a KeyboardInterrupt), or any error. Every path out stops the robot
 and closes the connection (``finally``), logs an ``aborted`` event with the reason when the goal
 was not reached, and writes the summary.
 
 Frames: the robot's odometry starts at (0, 0, 0) when the connection opens; the mission's start
 pose places that origin in the world, so ``pose`` in the log and everything the controllers see
-is odometry expressed in the world frame (start ⊕ odometry). Units: SI throughout.
+is odometry expressed in the world frame (start ⊕ odometry). A reconnect opens the robot again
+and restarts its odometry at zero: the first SIP after it is placed at the last pose seen before
+the loss (:mod:`navfusion.continuity`), a ``pose_reanchored`` event logs the bound on the motion
+nobody saw, and the mission aborts (``link_lost``) when that bound, carried to the goal, is more
+than the goal tolerance, so ``goal_reached`` is never claimed on an unknown pose. Units: SI
+throughout.
 
 Why one module of this length: every stop condition and every path out of the loop (each one
 stops the robot) is in :func:`run_loop` and its ``finally``, so that the safety review of the
@@ -26,6 +31,7 @@ loop reads one function rather than a call graph.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -35,10 +41,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from navfusion.continuity import gap_motion_s, gap_uncertainty, position_bound_at, reanchor
 from navfusion.loop import build_loop
 from navfusion.metrics import info_shares, summarize
 from navfusion.mission import Mission
 from navfusion.route import Route, echo_points, route_for_map
+from navfusion.sonar import SonarRing, SonarSource
+from navfusion.start_pose import StartHook, place_at_start, simstat_truth
 from navfusion.telemetry import TelemetryWriter
 from p2dx.conventions import wrap_angle
 from p2dx.errors import LinkLost, P2dxError
@@ -52,10 +61,29 @@ EventFn = Callable[[str, float, str], None]
 TruthFn = Callable[[], dict[str, Any]]
 
 RECONNECT_WAIT_S = 10.0
-"""How long the runner waits for the client to reconnect after a link loss (s)."""
+"""How long the runner waits for the client to reconnect after a link loss (s); then the
+mission ends ``link_lost`` (docs/missions.md, docs/reliability.md)."""
 
 SIP_WAIT_S = 1.0
 """Longest wait for one SIP before checking the link again (s)."""
+
+LINK_CHECK_S = 1.0
+"""How often (s) the runner reads the link counters; new checksum errors, garbage bytes or
+unexpected packets or missed SIPs since the last look give one ``link_errors`` event
+(corruption, a short stall, an echo or a babbling device is then named in the log, at most once
+per period)."""
+
+_LINK_COUNTERS = (("checksum_errors", "corrupted packets"), ("garbage_bytes", "garbage bytes"),
+                  ("other_packets", "unexpected packets"), ("sips_missed", "SIPs missed"))
+
+
+def link_errors(before: dict[str, float], now: dict[str, float]) -> str | None:
+    """A sentence naming what the link counters (``LinkStats.as_dict()``) gained between two
+    looks, or None if nothing did."""
+    parts = [f"{int(now.get(k, 0) - before.get(k, 0))} {what}" for k, what in _LINK_COUNTERS
+             if now.get(k, 0) > before.get(k, 0)]
+    return ", ".join(parts) if parts else None
+
 
 BLIND_EVENT_CYCLES = 2
 """The ``blind`` event is logged when a blind spell (no fresh front sonar reading) reaches this
@@ -131,6 +159,20 @@ def safety_header(mission: Mission) -> dict[str, Any]:
     }
 
 
+def model_warning(mission: Mission, robot: Any) -> str | None:
+    """Why the model in use may be wrong for this robot: the mission forces a model other than
+    the one the robot's SYNC2 subclass names, or the subclass is unknown (p2dx fallback)."""
+    from p2dx.params import known_models
+
+    forced = mission.robot.forced_model
+    reported = (robot.identity.subclass or "").strip().lower()
+    if forced is not None and reported in known_models() and reported != forced:
+        return (f"the mission forces model {forced} but the robot reports subclass {reported}: "
+                f"odometry, speeds and sonar ranges are converted with {forced}'s factors "
+                f"(give robot.model: auto or --model {reported})")
+    return getattr(robot, "model_warning", None)
+
+
 def header_record(mission: Mission, robot: Any, extra: dict[str, Any] | None = None) -> dict:
     """The header fields (without ``type``) for a run of ``mission`` on ``robot``."""
     from p2dx import __version__
@@ -155,6 +197,9 @@ def header_record(mission: Mission, robot: Any, extra: dict[str, Any] | None = N
         "wall_time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "safety": safety_header(mission),
     }
+    warning = model_warning(mission, robot)
+    if warning:
+        rec["model_warning"] = warning
     if extra:
         rec.update(extra)
     return rec
@@ -203,6 +248,7 @@ def run_loop(
     truth: TruthFn | None = None,
     progress: ProgressFn | None = None,
     on_event: EventFn | None = None,
+    place: StartHook | None = None,
 ) -> RunResult:
     """Run ``mission`` on the connected ``robot`` (a :class:`p2dx.robot.Robot`) and log to
     ``writer``. Always stops and closes the robot and writes the summary before returning.
@@ -217,6 +263,10 @@ def run_loop(
             "stalled": bool}`` after each cycle.
         progress: called once per cycle with t, waypoint, distance, v, omega, info shares.
         on_event: called for every logged event (kind, t, detail), e.g. for printing.
+        place: called once before the header is written, with the robot and the mission's
+            start pose (:func:`navfusion.start_pose.place_at_start`); its fields go into the
+            header. None: the robot already stands at the start (the simulator builds it
+            there).
 
     Returns:
         The :class:`RunResult`; KeyboardInterrupt is turned into ``interrupted``.
@@ -230,7 +280,13 @@ def run_loop(
     def robot_event(e: Any) -> None:  # may run in the reader thread: only queue it
         pending.append((e.kind, rel(e.t), e.detail))
 
+    t_logged = [0.0]  # the latest event time logged (the aborted event is never before it)
+    ended = [False]  # after ``aborted`` nothing more is logged as an event
+
     def log_event(kind: str, t: float, detail: str = "", **fields: Any) -> None:
+        if ended[0]:
+            return
+        t_logged[0] = max(t_logged[0], t)
         writer.event(t, kind, detail=detail, **fields)
         if on_event is not None:
             on_event(kind, t, detail)
@@ -243,16 +299,38 @@ def run_loop(
             log_event(kind, t, detail)
 
     unsubscribe: Callable[[], None] = lambda: None  # noqa: E731
+    can_src: Any = None  # the CAN range board's source (docs/can.md), if the mission has one
     outcome, reason = "error", "the run did not start"
     cycles = 0
+    first, t = True, 0.0  # bound before the header is written: a full disk fails there
     failure: Exception | None = None
     wps = mission.waypoints
     x0, y0, th0 = mission.start.x, mission.start.y, mission.start.theta
+    first, t = True, 0.0  # before the try: a failure while placing the robot ends the run too
+    t_abort = 0.0
+    last_world: RobotState | None = None  # the last pose seen (world frame), for a reconnect
+    last_cmd = (0.0, 0.0)
+    reanchor_due = False
+    pose_unc_m, heading_unc_rad = 0.0, 0.0  # accumulated over reconnects
+    stats_fn = getattr(robot, "stats", None)
+    link_seen: dict[str, float] = stats_fn().as_dict() if stats_fn is not None else {}
+    link_next = LINK_CHECK_S
     try:
         unsubscribe = robot.on_event(robot_event)
-        writer.header(**header_record(mission, robot, header_extra))
+        placed = place(robot, mission.start) if place is not None else {}
+        header = header_record(mission, robot, {**(header_extra or {}), **placed})
+        writer.header(**header)
+        if header.get("model_warning"):
+            log_event("model_mismatch", 0.0, header["model_warning"])
+        sources = None
+        if mission.can is not None:
+            from navfusion.sources.can_range import CanRangeSource
+
+            can_src = CanRangeSource(mission.can)
+            sources = (SonarSource(SonarRing.from_params(robot.params),
+                                   mission.fusion.stale_sonar_s), can_src)
         loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m,
-                          baud=mission.robot.baud)
+                          baud=mission.robot.baud, sources=sources)
         route = _map_route(mission, robot.params, log_event, lambda: t)
         robot.enable_motors()
         wp = 0
@@ -260,8 +338,6 @@ def run_loop(
         blind_since: float | None = None
         blind_cycles = 0
         collisions0: int | None = None
-        first = True
-        t = 0.0
         while True:
             drain()
             try:
@@ -271,14 +347,48 @@ def run_loop(
             except LinkLost as exc:
                 drain()
                 if not robot.wait_connected(RECONNECT_WAIT_S):
-                    raise _Stop("link_lost", str(exc)) from None
+                    raise _Stop("link_lost", f"{exc}; not reconnected within "
+                                f"{RECONNECT_WAIT_S:g} s") from None
                 drain()
                 robot.enable_motors()
+                reanchor_due = last_world is not None
                 continue
             if first:
                 t_origin[0] = raw.t
                 first = False
+            drain()  # what happened while waiting (a dead-man stop) goes before this cycle's
+            if reanchor_due and last_world is not None:
+                # the robot reset its odometry at OPEN: continue from the last pose seen
+                reanchor_due = False
+                x0, y0, th0 = reanchor((last_world.x, last_world.y, last_world.theta),
+                                       (raw.x, raw.y, raw.theta))
+                motion = gap_motion_s(getattr(robot, "deadman_s", 0.5),
+                                      getattr(robot, "link_timeout_s", 2.0),
+                                      getattr(robot, "watchdog_s", 2.0),
+                                      getattr(robot, "sip_cycle_s", 0.1))
+                lim = mission.fusion.limits
+                dp, dh = gap_uncertainty(max(abs(last_world.v), abs(last_cmd[0])),
+                                         max(abs(last_world.omega), abs(last_cmd[1])),
+                                         motion, lim.safety_decel_m_s2,
+                                         lim.safety_rot_decel_rad_s2)
+                pose_unc_m += dp
+                heading_unc_rad += dh
+                g = wps[-1]
+                ahead = math.hypot(g.x - last_world.x, g.y - last_world.y)
+                at_goal = position_bound_at(pose_unc_m, heading_unc_rad, ahead)
+                log_event("pose_reanchored", max(rel(raw.t), t_logged[0]),  # after reconnected
+                          f"odometry restarted at the reconnect: continuing from the last pose "
+                          f"seen, uncertain by up to {pose_unc_m:.2f} m and "
+                          f"{math.degrees(heading_unc_rad):.0f} deg",
+                          pose=[last_world.x, last_world.y, last_world.theta],
+                          odometry=[raw.x, raw.y, raw.theta], uncertainty_m=pose_unc_m,
+                          heading_uncertainty_rad=heading_unc_rad, at_goal_m=at_goal)
+                if at_goal > g.tolerance_m:
+                    raise _Stop("link_lost", f"pose uncertain by up to {at_goal:.2f} m at the "
+                                f"goal after the reconnect (tolerance {g.tolerance_m:g} m): "
+                                "aborted rather than claim the goal on an unknown pose")
             state = to_world(raw, x0, y0, th0)
+            last_world = state
             if route is not None and route.goal is None:
                 route.set_goal(wps[0].x, wps[0].y, wps[0].tolerance_m, (state.x, state.y))
             # waypoint switching: an intermediate waypoint counts as reached before the step
@@ -297,13 +407,29 @@ def run_loop(
                 route.observe(state.x, state.y, rec.t, echo_points(rec.observations))
             t = rec.t
             robot.set_velocity(*rec.cmd)
+            last_cmd = (rec.cmd.v, rec.cmd.omega)
             extra: dict[str, Any] = {"waypoint": wp}
+            if can_src is not None:
+                for e in can_src.events():
+                    log_event(e.kind, rel(e.t), e.detail, **e.fields)
+                co = rec.observations.get("can")
+                if co is not None:  # per sensor: the fresh range (m) or None (plot: the hits)
+                    extra["can"] = [None if r.stale else r.range_m for r in co.readings]
             tr = truth() if truth is not None else None
-            if tr is not None:
+            if tr is not None and "true_pose" in tr:
                 extra["true_pose"] = tr["true_pose"]
             rec_json = rec.to_json()
             writer.cycle(rec_json, **extra)
             cycles += 1
+            if stats_fn is not None and rel(raw.t) >= link_next:
+                link_next = rel(raw.t) + LINK_CHECK_S
+                counters = stats_fn().as_dict()
+                what = link_errors(link_seen, counters)
+                if what is not None:
+                    log_event("link_errors", rel(raw.t), f"{what} since t = "
+                              f"{max(0.0, rel(raw.t) - LINK_CHECK_S):.1f} s",
+                              **{k: counters[k] for k, _ in _LINK_COUNTERS})
+                link_seen = counters
             if progress is not None:
                 g = wps[wp]
                 progress({
@@ -313,17 +439,18 @@ def run_loop(
                 })
             if rec.goal_reached:
                 robot.stop()
+                more = {"pose_uncertainty_m": pose_unc_m} if pose_unc_m else {}
                 log_event("goal_reached", t, f"goal ({wps[wp].x:g}, {wps[wp].y:g}) reached",
-                          index=wp, final=True, x=wps[wp].x, y=wps[wp].y)
+                          index=wp, final=True, x=wps[wp].x, y=wps[wp].y, **more)
                 outcome, reason = "goal_reached", None
                 break
-            if tr is not None:
-                n = int(tr.get("collisions", 0))
+            if tr is not None and "collisions" in tr:
+                n = int(tr["collisions"])
                 if collisions0 is None:
                     collisions0 = n
                 elif n > collisions0:
                     log_event("collision", t, "the robot touched an obstacle",
-                              true_pose=tr["true_pose"])
+                              true_pose=tr.get("true_pose"))
                     raise _Stop("collision", f"collision at t = {t:.1f} s")
             if state.estop:
                 log_event("estop", t, "the robot reports its emergency stop engaged")
@@ -354,7 +481,7 @@ def run_loop(
     except _Stop as stop:
         outcome, reason = stop.outcome, stop.reason
     except KeyboardInterrupt as exc:
-        # the CLI's signal handler says which signal it was ("SIGINT", "SIGTERM")
+        # the CLI's signal handler says which signal it was ("SIGINT", "SIGTERM", "SIGHUP")
         sig = exc.args[0] if exc.args and isinstance(exc.args[0], str) else None
         outcome, reason = "interrupted", sig or "Ctrl-C"
     except LinkLost as exc:
@@ -364,13 +491,18 @@ def run_loop(
     except Exception as exc:  # a bug: stop, log, summarise, then let it propagate
         outcome, reason, failure = "error", f"{type(exc).__name__}: {exc}", exc
     finally:
+        t_abort = rel(clock.now()) if not first else 0.0  # the loop ended now
         _stop_and_close(robot)
         unsubscribe()
+        if can_src is not None:
+            can_src.close()
     try:
         drain()
-        t_end = rel(clock.now()) if not first else 0.0
         if outcome != "goal_reached":
-            log_event("aborted", max(t, min(t_end, t + 1.0)), reason or outcome, reason=outcome)
+            # the time the run ended, never before anything already in the log
+            log_event("aborted", max(t_abort, t, t_logged[0]), reason or outcome,
+                      reason=outcome)
+            ended[0] = True
         summary = summarize(writer.records)
         writer.summary(summary)
     finally:
@@ -455,6 +587,7 @@ def run_mission(
     on_event: EventFn | None = None,
     connect_kwargs: dict[str, Any] | None = None,
     header_extra: dict[str, Any] | None = None,
+    place: StartHook | None = place_at_start,
 ) -> RunResult:
     """Connect to the mission's robot in real time and run the mission.
 
@@ -465,6 +598,9 @@ def run_mission(
     (:class:`p2dx.transport_base.SimulatedTransport`) adds it to the log. The log and capture
     files are opened (checked) first, so an unwritable path fails before a byte is sent to the
     robot. ``header_extra`` adds fields to the log header (the CLI: where the port came from).
+    ``place`` puts the robot at the mission's start pose first (default
+    :func:`navfusion.start_pose.place_at_start`: SIM_SET_POSE on a simulator, SETO on a real
+    robot); on a simulator the log's ``true_pose`` then comes from its SIMSTAT packets.
 
     Raises:
         OutputError: the log or capture file cannot be written (nothing was connected).
@@ -477,25 +613,48 @@ def run_mission(
     kw = dict(connect_kwargs or {})
     check_capture(mission.capture)
     log_existed = bool(mission.log) and Path(str(mission.log)).exists()
+    made_dir = bool(mission.log) and not Path(str(mission.log)).parent.exists()
     writer = open_writer(mission)
     try:
-        robot = Robot.connect(mission.robot.port, mission.robot.baud, model=mission.robot.model,
+        robot = Robot.connect(mission.robot.port, mission.robot.baud,
+                              model=mission.robot.forced_model,
                               clock=clock, capture=mission.capture,
                               transport_options=transport_options(mission), **kw)
     except BaseException:
         writer.close()
         if writer.path is not None and not log_existed:  # leave no empty log behind
             writer.path.unlink(missing_ok=True)
+            if made_dir:  # nor the folder made for it (./runs/ of a run that never started)
+                with contextlib.suppress(OSError):
+                    writer.path.parent.rmdir()
         raise
     truth, extra = simulation_fields(robot)
+    truth = with_simstat(robot, truth)
     extra.update(header_extra or {})
     try:
         return run_loop(mission, robot, clock, writer, header_extra=extra, truth=truth,
-                        progress=progress, on_event=on_event)
+                        progress=progress, on_event=on_event, place=place)
     except BaseException:  # run_loop stops and closes on every path; this covers its first line
         _stop_and_close(robot)
         writer.close()
         raise
+
+
+def with_simstat(robot: Any, truth: TruthFn | None) -> TruthFn | None:
+    """``truth`` with ``true_pose`` taken from the simulator's SIMSTAT packets when the robot is
+    a simulator streaming them (the transport's truth, if any, still gives collisions; without
+    streaming, on a slow serial line, the transport's true pose stays)."""
+    if getattr(robot, "simulator", None) is None:
+        return truth
+
+    def combined() -> dict[str, Any]:
+        out = dict(truth() or {}) if truth is not None else {}
+        if getattr(robot, "sim_stat_streaming", False):  # then only the simulator's own word
+            out.pop("true_pose", None)
+            out.update(simstat_truth(robot) or {})
+        return out
+
+    return combined
 
 
 def transport_options(mission: Mission) -> dict[str, Any]:

@@ -64,7 +64,8 @@ def map_missions(target: str, worlds_dir: Path) -> list[Path]:
     home = amap.home_pose() or (0.0, 0.0, 0.0)
     # the shortest passage, as the world families measure it (docs/worlds.md): no clearance
     # cost, the footprint's pass radius
-    pass_r, _ = radii(str(base.get("robot", {}).get("model", "p2dx")))
+    model = str((base.get("robot") or {}).get("model") or "p2dx")
+    pass_r, _ = radii("p2dx" if model == "auto" else model)  # auto: the robot says; a P2DX
     planner = GlobalPlanner(geometry_of_map(amap), inflate_m=pass_r, comfort_m=pass_r,
                             weight=0.0)
     family = Path(str(map_path(ref))).stem
