@@ -253,14 +253,15 @@ def footprint_clearance(
     pose (x, y, theta) to the segments and circles; 0 on contact; inf without obstacles."""
     import numpy as np
 
-    from p2dx.footprint import distance_to_world, polygon
+    from p2dx.footprint import distances_to_world, polygon
 
     fp = polygon(np.asarray(vertices, dtype=float))
     segs = np.asarray(segments, dtype=float).reshape(-1, 4)
     circs = np.asarray(circles, dtype=float).reshape(-1, 3)
-    return min(
-        (distance_to_world(fp, p[0], p[1], p[2], segs, circs) for p in poses), default=math.inf
-    )
+    if not len(poses):
+        return math.inf
+    # batched over the poses: the same values as distance_to_world pose by pose
+    return float(distances_to_world(fp, np.asarray(poses, dtype=float), segs, circs).min())
 
 
 def format_summary(s: dict[str, Any]) -> str:

@@ -196,6 +196,66 @@ def distance_to_world(
     return d
 
 
+def distances_to_world(
+    fp: Footprint, poses: np.ndarray, segments: np.ndarray, circles: np.ndarray,
+    chunk: int = 256,
+) -> np.ndarray:
+    """:func:`distance_to_world` (m) at each of (P, 3) poses (x m, y m, theta rad), batched.
+
+    The same element-wise operations as the one-pose functions, over a pose axis (``chunk``
+    poses at a time bounds the temporaries), so each value equals :func:`distance_to_world`'s
+    exactly; a log's thousands of poses cost a few dozen numpy calls instead of a few per pose.
+    """
+    ps = np.asarray(poses, dtype=float).reshape(-1, 3)
+    segs = np.asarray(segments, dtype=float).reshape(-1, 4)
+    circ = np.asarray(circles, dtype=float).reshape(-1, 3)
+    out = np.full(len(ps), math.inf)
+    for k in range(0, len(ps), chunk):
+        out[k:k + chunk] = _distances_chunk(fp, ps[k:k + chunk], segs, circ)
+    return out
+
+
+def _distances_chunk(fp: Footprint, ps: np.ndarray, segs: np.ndarray,
+                     circ: np.ndarray) -> np.ndarray:
+    x, y, th = ps[:, 0], ps[:, 1], ps[:, 2]
+    c, s = np.cos(th), np.sin(th)
+    d = np.full(len(ps), math.inf)
+    if len(segs):
+        v = fp.vertices
+        # placed(): corners (P, K, 2) in the world frame
+        cx = x[:, None] + c[:, None] * v[:, 0] - s[:, None] * v[:, 1]
+        cy = y[:, None] + s[:, None] * v[:, 0] + c[:, None] * v[:, 1]
+        corners = np.stack([cx, cy], axis=2)
+        a0 = corners[:, :, None, :]
+        a1 = np.roll(corners, -1, axis=1)[:, :, None, :]
+        b0 = segs[None, None, :, 0:2]
+        b1 = segs[None, None, :, 2:4]
+        d = np.min(_seg_seg_dist(a0, a1, b0, b1), axis=(1, 2))
+        # a segment entirely inside the body touches no edge (_to_local per pose)
+        dx = segs[None, :, 0] - x[:, None]
+        dy = segs[None, :, 1] - y[:, None]
+        local = np.stack([c[:, None] * dx + s[:, None] * dy, -s[:, None] * dx + c[:, None] * dy],
+                         axis=2)
+        d = np.where((d > 0.0) & np.any(inside(fp, local), axis=1), 0.0, d)
+    if len(circ):
+        dx = circ[None, :, 0] - x[:, None]
+        dy = circ[None, :, 1] - y[:, None]
+        local = np.stack([c[:, None] * dx + s[:, None] * dy, -s[:, None] * dx + c[:, None] * dy],
+                         axis=2)  # (P, M, 2)
+        v0 = fp.vertices[None, None, :, :]
+        v1 = np.roll(fp.vertices, -1, axis=0)[None, None, :, :]
+        e = v1 - v0
+        l2 = np.sum(e * e, axis=-1)
+        q = local[:, :, None, :]
+        u = np.clip(np.sum((q - v0) * e, axis=-1) / l2, 0.0, 1.0)
+        near = v0 + u[..., None] * e
+        dp = np.min(np.hypot(q[..., 0] - near[..., 0], q[..., 1] - near[..., 1]), axis=2)
+        dp = np.where(inside(fp, local), 0.0, dp)
+        dc = dp - circ[None, :, 2]
+        d = np.minimum(d, np.maximum(np.min(dc, axis=1), 0.0))
+    return d
+
+
 def swing_bound(fp: Footprint, ds: float, dtheta: float) -> float:
     """Upper bound (m) on how far any body point moves for a translation ``ds`` (m) of the
     axle centre plus a rotation ``dtheta`` (rad): abs(ds) + r_max abs(dtheta)."""
