@@ -206,11 +206,27 @@ class Plan:
     uc: np.ndarray
     unit_v: np.ndarray
     unit_w: np.ndarray
+    decel: np.ndarray
+
+
+_PLANS: dict[int, tuple[FilterParams, Plan]] = {}
+
+
+def plan(p: FilterParams) -> Plan:
+    """The :class:`Plan` of ``p`` (cached: the parameters are frozen; by identity first, since
+    hashing the parameters costs more than the lookup saves)."""
+    got = _PLANS.get(id(p))
+    if got is not None and got[0] is p:
+        return got[1]
+    pl = _plan(p)
+    if len(_PLANS) > 64:
+        _PLANS.clear()
+    _PLANS[id(p)] = (p, pl)
+    return pl
 
 
 @cache
-def plan(p: FilterParams) -> Plan:
-    """The :class:`Plan` of ``p`` (cached: the parameters are frozen)."""
+def _plan(p: FilterParams) -> Plan:
     u = np.linspace(0.0, 1.0, p.n_brake * _SUB + 1)
     return Plan(
         ta=np.linspace(0.0, p.latency_s, p.n_latency * _SUB + 1),
@@ -218,6 +234,7 @@ def plan(p: FilterParams) -> Plan:
         uc=(1.0 - np.sqrt(1.0 - u))[None, :],
         unit_v=np.linspace(0.0, 1.0, p.n_v),
         unit_w=np.linspace(-1.0, 1.0, p.n_w),
+        decel=np.array([[[p.dyn.decel_v]], [[p.dyn.decel_w]]]),
     )
 
 
@@ -323,27 +340,64 @@ def _ramp_from(a: float, b: np.ndarray, t: np.ndarray, up: float, dn: float) -> 
 
 
 def sweep(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sweep:
-    """The checked poses of phases B and C of every candidate (see the module docstring)."""
+    """The checked poses of phases B and C of every candidate (see the module docstring).
+
+    Both channels (v, w) go through each step together, as one (2, C, nodes) array: the
+    same element-wise arithmetic as :func:`_integrate` (its trapezoids, its cumulative sums)
+    in half the numpy calls, which is what a sweep of a few candidates costs."""
     dyn = p.dyn
     pl = plan(p)
     x1, y1, th1, v1, w1 = a.end
     tb = pl.tb
-    vb = _ramp_from(v1, cands[:, 0:1], tb, dyn.accel_v, dyn.decel_v)
-    wb = _ramp_from(w1, cands[:, 1:2], tb, dyn.accel_w, dyn.decel_w)
+    nb = tb.shape[1]
+    n_c = len(cands)
+    n = nb + pl.uc.shape[1] - 1
+    vw = np.empty((2, n_c, n))  # v (m/s), w (rad/s) at every node
+    vw[0, :, :nb] = _ramp_from(v1, cands[:, 0:1], tb, dyn.accel_v, dyn.decel_v)
+    vw[1, :, :nb] = _ramp_from(w1, cands[:, 1:2], tb, dyn.accel_w, dyn.decel_w)
     # phase C: brake; nodes spaced for equal travel of a linear ramp to rest
-    ve, we = vb[:, -1:], wb[:, -1:]
-    t_stop = np.maximum(np.abs(ve) / dyn.decel_v, np.abs(we) / dyn.decel_w)
-    tc = t_stop * pl.uc
-    vc = np.sign(ve) * np.maximum(np.abs(ve) - dyn.decel_v * tc, 0.0)
-    wc = np.sign(we) * np.maximum(np.abs(we) - dyn.decel_w * tc, 0.0)
-    t = np.concatenate([np.broadcast_to(tb, vb.shape), p.hold_s + tc[:, 1:]], axis=1)
-    v = np.concatenate([vb, vc[:, 1:]], axis=1)
-    w = np.concatenate([wb, wc[:, 1:]], axis=1)
-    x, y, th, ds, dth = _integrate(t, v, w, x1, y1, th1)
-    sw = _swing_per_interval(ds, dth, fp.r_max)
+    e = vw[:, :, nb - 1:nb]
+    ae = np.abs(e)
+    t_stop = np.maximum(ae[0] / dyn.decel_v, ae[1] / dyn.decel_w)
+    tc = t_stop * pl.uc[:, 1:]
+    brake = pl.decel * tc  # (2, C, n - nb): decel_v tc, decel_w tc
+    np.subtract(ae, brake, out=brake)
+    np.maximum(brake, 0.0, out=brake)
+    np.multiply(np.sign(e), brake, out=vw[:, :, nb:])
+    t = np.empty((n_c, n))
+    t[:, :nb] = tb
+    np.add(p.hold_s, tc, out=t[:, nb:])
+    # trapezoids along the nodes (as _integrate)
+    dt = t[:, 1:] - t[:, :-1]
+    w = vw[1]
+    th = np.empty((n_c, n))
+    th[:, 0] = th1
+    inc = w[:, 1:] + w[:, :-1]
+    inc *= 0.5
+    inc *= dt
+    np.cumsum(inc, axis=-1, out=inc)
+    np.add(th1, inc, out=th[:, 1:])
+    cs = np.empty((2, n_c, n))
+    np.cos(th, out=cs[0])
+    np.sin(th, out=cs[1])
+    cs *= vw[0]
+    step = cs[:, :, 1:] + cs[:, :, :-1]
+    step *= 0.5
+    step *= dt
+    np.cumsum(step, axis=-1, out=step)
+    xy = np.empty((2, n_c, n))
+    xy[0, :, 0] = x1
+    xy[1, :, 0] = y1
+    np.add(np.array([[[x1]], [[y1]]]), step, out=xy[:, :, 1:])
+    avw = np.abs(vw)
+    da = avw[:, :, 1:] + avw[:, :, :-1]
+    da *= 0.5
+    da *= dt  # abs(ds), abs(dth) per step
+    sw = _swing_per_interval(da[0], da[1], fp.r_max)
     infl = 0.5 * sw.max(axis=1) + p.integration_slack_m
-    th = th[:, ::_SUB]
-    return Sweep(x[:, ::_SUB], y[:, ::_SUB], th, np.cos(th), np.sin(th), infl)
+    k = slice(None, None, _SUB)
+    th = th[:, k]
+    return Sweep(xy[0][:, k], xy[1][:, k], th, np.cos(th), np.sin(th), infl)
 
 
 def halfspace(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
@@ -365,27 +419,49 @@ def halfspace(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
 
 def _edges(fp: Footprint, lx: np.ndarray, ly: np.ndarray) -> np.ndarray:
     """max over edges of (n_i . (lx, ly) - d_i), robot-frame coordinates (m)."""
-    n, d = fp.normals, fp.offsets
     if fp.symmetric:
         ly = np.abs(ly)
-        keep = np.flatnonzero(n[:, 1] >= -1e-12)
-        n, d = n[keep], d[keep]
     h: np.ndarray | None = None
-    for (nx, ny), di in zip(n.tolist(), d.tolist(), strict=True):
-        if nx == 0.0:
-            e = ny * ly
-        elif ny == 0.0:
-            e = nx * lx
+    e = np.empty(lx.shape)
+    for nx, ny, di in _edge_list(fp):
+        # n . p - d with the products by 1.0 and -1.0 (exact) left out: the same numbers
+        if nx == 0.0 or ny == 0.0:
+            k, a = (ny, ly) if nx == 0.0 else (nx, lx)
+            if k == 1.0:
+                np.subtract(a, di, out=e)
+            else:
+                np.multiply(a, k, out=e)
+                e -= di
         else:
-            e = nx * lx
+            np.multiply(lx, nx, out=e)
             e += ny * ly
-        e -= di
+            e -= di
         if h is None:
-            h = e
+            h, e = e, np.empty(lx.shape)
         else:
             np.maximum(h, e, out=h)
     assert h is not None
     return h
+
+
+_EDGES: dict[int, tuple[Footprint, tuple[tuple[float, float, float], ...]]] = {}
+
+
+def _edge_list(fp: Footprint) -> tuple[tuple[float, float, float], ...]:
+    """(nx, ny, d) of the edges :func:`_edges` tests (the left ones of a symmetric footprint),
+    as plain floats, built once per footprint (it is immutable)."""
+    got = _EDGES.get(id(fp))
+    if got is not None and got[0] is fp:
+        return got[1]
+    n, d = fp.normals, fp.offsets
+    if fp.symmetric:
+        keep = np.flatnonzero(n[:, 1] >= -1e-12)
+        n, d = n[keep], d[keep]
+    edges = tuple((float(a), float(b), float(c)) for (a, b), c in zip(n, d, strict=True))
+    if len(_EDGES) > 16:
+        _EDGES.clear()
+    _EDGES[id(fp)] = (fp, edges)
+    return edges
 
 
 def candidates(v_f: float, w_f: float, p: FilterParams, v_cap: float, w_cap: float) -> np.ndarray:
@@ -467,7 +543,12 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     dy = q[:, 1] - sw.y[..., None]
     c = sw.cos[..., None]
     s = sw.sin[..., None]
-    h = _edges(fp, c * dx + s * dy, c * dy - s * dx)
+    lx = c * dx
+    lx += s * dy
+    dy *= c  # ly = c dy - s dx, as halfspace() computes it
+    dx *= s
+    dy -= dx
+    h = _edges(fp, lx, dy)
     need = thr[cols][None, :] + sw.infl[:, None]  # (C, n)
     h0 = h[:, 0, :]
     hmin = h.min(axis=1)
@@ -497,6 +578,21 @@ def evaluate_reference(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarra
     excused = (h[:, 0, :] < need) & (hmin >= h[:, 0, :])
     ok = np.all((m >= 0.0) | excused, axis=1)
     return ok, m.min(axis=1)
+
+
+PROBE_POSES = 3
+"""Checked poses (evenly spread, the first and the last included) of the first refutation
+pass in :func:`admit`."""
+
+
+def _at_poses(sw: Sweep, n: int) -> Sweep:
+    """The sweep at ``n`` of its checked poses, evenly spread, pose 0 first (same inflation)."""
+    k = sw.x.shape[1]
+    if n >= k:
+        return sw
+    idx = np.unique(np.linspace(0, k - 1, n).round().astype(int))
+    return Sweep(sw.x[:, idx], sw.y[:, idx], sw.th[:, idx], sw.cos[:, idx], sw.sin[:, idx],
+                 sw.infl)
 
 
 def _take(sw: Sweep, idx: np.ndarray) -> Sweep:
@@ -559,8 +655,9 @@ def admit(
     prev = list(prev)  # type: ignore[arg-type]
     vc = p.v_max if v_cap is None else max(0.0, min(v_cap, p.v_max))
     wc = p.w_max if w_cap is None else max(0.0, min(w_cap, p.w_max))
-    cands = candidates(fused[0], fused[1], p, vc, wc)
-    f_v, f_w = float(cands[0, 0]), float(cands[0, 1])
+    # the capped fused command, as candidates() makes its first row (the rest only if needed)
+    f_v = float(min(max(fused[0], -vc if p.allow_reverse else 0.0), vc))
+    f_w = float(min(max(fused[1], -wc), wc))
     unchanged = f_v == fused[0] and f_w == fused[1]
     thr_all = p.margin_m + slack
     if len(pts):
@@ -573,14 +670,14 @@ def admit(
     a = committed(vel[0], vel[1], prev, fp, p)
     ha = halfspace(fp, a.x, a.y, a.th, pts)
     committed_clear = float((ha.min(axis=0) - a.infl - thr).min()) + p.margin_m
-    ok, clear, worst = evaluate(sweep(a, cands[:1], fp, p), fp, pts, thr)
+    ok, clear, worst = evaluate(sweep(a, np.array([[f_v, f_w]]), fp, p), fp, pts, thr)
     if ok[0]:
         return Verdict(f_v, f_w, True, unchanged, float(clear[0]) + p.margin_m, None, None,
                        committed_clear, 1)
     binding = int(idx[worst[0]])
     b_clear = float(clear[0]) + p.margin_m
     yv, yw = _metric(info[0], info[1], vc, wc)
-    rest = cands[1:]
+    rest = candidates(fused[0], fused[1], p, vc, wc)[1:]
     cost = replacement_cost(rest, (f_v, f_w), prev[0] if prev else (0.0, 0.0), yv, yw, p)
     rest = rest[np.argsort(cost, kind="stable")][: max(p.max_eval - 1, 0)]
     n_eval = 1 + len(rest)
@@ -596,8 +693,15 @@ def admit(
         near_a = ha.min(axis=0) - thr
         probe = np.argpartition(near_a, p.probe - 1)[: p.probe]
         probe = np.union1d(probe, [int(worst[0])]) if worst[0] >= 0 else probe
-        ok_p, _, _ = evaluate(sw, fp, pts[probe], thr[probe], worst=False)
+        q, q_thr = pts[probe], thr[probe]
+        # first at a few of the checked poses (pose 0 among them): a refusal there is a
+        # refusal at all of them (the minimum over more poses is lower, :func:`evaluate`'s
+        # excuse needs it at pose 0), so only the survivors are tested at every pose
+        ok_p, _, _ = evaluate(_at_poses(sw, PROBE_POSES), fp, q, q_thr, worst=False)
         alive = np.flatnonzero(ok_p)
+        if len(alive):
+            ok_p, _, _ = evaluate(_take(sw, alive), fp, q, q_thr, worst=False)
+            alive = alive[ok_p]
     else:
         alive = np.arange(len(rest))
     k, size = 0, p.chunk

@@ -124,6 +124,7 @@ class SafetyGuard:
         )
         self.interventions = 0
         self._sent: deque[tuple[float, float]] = deque(maxlen=HISTORY)
+        self._by_latency: dict[float, FilterParams] = {}
 
     def reset(self) -> None:
         """Forget the echoes, the commands sent and the intervention count."""
@@ -145,8 +146,13 @@ class SafetyGuard:
         n_new = len(state.sonar_new) if state.sonar_new else 6
         lat = cycle_latency(self.baud, n_new, self.host_s)
         if lat != p.latency_s:
-            # the latency moves only with the SIP's size: a few distinct values, cached plans
-            p = FilterParams(**{**_fields(p), "latency_s": round(lat, 4)})
+            # the latency moves only with the SIP's size: a few distinct values, one
+            # parameter object (and so one cached plan) each
+            key = round(lat, 4)
+            q = self._by_latency.get(key)
+            if q is None:
+                q = self._by_latency[key] = FilterParams(**{**_fields(p), "latency_s": key})
+            p = q
             self.params = p
         flags: list[str] = []
         v_cap: float | None = None
