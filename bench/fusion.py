@@ -8,18 +8,30 @@ The safety section times :meth:`navfusion.safety.guard.SafetyGuard.filter` alone
 update + admissible-command filter) in a 1.2 m corridor with a box ahead every 4 m, all 16
 sonars reading every cycle and the echo memory full (its capacity), split into cycles where
 the fused command was admitted and cycles where the filter replaced it.
+
+``python bench/fusion.py --safety-only --compare DIR [--rounds R] [cycles]`` times the safety
+section on this tree and on another source tree (e.g. the revision before an optimisation,
+unpacked with ``git archive REV | tar -x -C DIR``) in subprocesses, alternating the two R times
+so that load changes hit both alike, and prints them side by side (best and median round of
+each percentile; the CPU-time rows are what to compare on a busy machine).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import os
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+ROOT = str(Path(__file__).resolve().parent.parent)
+# --root DIR (internal, for --compare): measure the source tree in DIR
+_TREE = sys.argv[sys.argv.index("--root") + 1] if "--root" in sys.argv else ROOT
+sys.path.insert(0, _TREE)
 
 from bench._machine import machine_info  # noqa: E402
 from navfusion import build_loop, preset  # noqa: E402
@@ -114,6 +126,14 @@ def _corridor_states(n: int) -> list[RobotState]:
 
 
 def bench_safety(n: int) -> None:
+    """Print the safety filter's cost per cycle on this tree."""
+    r = measure_safety(n)
+    _print_safety(r)
+
+
+def measure_safety(n: int) -> dict:
+    """Per-cycle times (s) of SafetyGuard.filter: wall and process CPU, all cycles, admitted,
+    replaced; and the memory's fill."""
     from navfusion.safety.guard import SafetyGuard
 
     spec = preset("default")
@@ -137,27 +157,78 @@ def bench_safety(n: int) -> None:
         cpu_s.append(cpu() - c0)
         # by the work done: the fused command (perhaps capped) admitted, or a grid search
         (times_cut if rec.evaluated > 1 else times_ok).append(dt)
-    every = sorted(times_ok + times_cut)
+    return {"all": times_ok + times_cut, "cpu": cpu_s, "ok": times_ok, "cut": times_cut,
+            "full": full, "cap": g.memory.config.capacity}
 
-    def q(xs: list[float], f: float) -> float:
-        return sorted(xs)[min(len(xs) - 1, int(len(xs) * f))] * 1e6 if xs else math.nan
 
-    cap = g.memory.config.capacity
-    print(f"safety filter alone: memory {full}/{cap} points, 16 sonars/cycle, "
-          f"{len(every)} cycles")
-    print(f"{'  all cycles':<34} p50 {q(every, .5):7.1f} us   p99 {q(every, .99):7.1f} us")
-    print(f"{'  all cycles, process CPU time':<34} p50 {q(cpu_s, .5):7.1f} us   p99 "
-          f"{q(cpu_s, .99):7.1f} us")
-    print(f"{'  fused admitted':<34} p50 {q(times_ok, .5):7.1f} us   p99 {q(times_ok, .99):7.1f}"
-          f" us   ({len(times_ok)} cycles)")
-    print(f"{'  replaced (grid search)':<34} p50 {q(times_cut, .5):7.1f} us   p99 "
-          f"{q(times_cut, .99):7.1f} us   ({len(times_cut)} cycles)")
+def _q(xs: list[float], f: float) -> float:
+    return sorted(xs)[min(len(xs) - 1, int(len(xs) * f))] * 1e6 if xs else math.nan
+
+
+_ROWS = (("all", "  all cycles"), ("cpu", "  all cycles, process CPU time"),
+         ("ok", "  fused admitted"), ("cut", "  replaced (grid search)"))
+
+
+def _print_safety(r: dict) -> None:
+    print(f"safety filter alone: memory {r['full']}/{r['cap']} points, 16 sonars/cycle, "
+          f"{len(r['all'])} cycles")
+    for key, label in _ROWS:
+        xs = r[key]
+        extra = f"   ({len(xs)} cycles)" if key in ("ok", "cut") else ""
+        print(f"{label:<34} p50 {_q(xs, .5):7.1f} us   p99 {_q(xs, .99):7.1f} us{extra}")
+
+
+def compare_safety(other: str, n: int, rounds: int) -> None:
+    """The safety section on this tree and on ``other``, alternating, side by side."""
+    trees = {"this tree": ROOT, f"compare {other}": os.path.abspath(other)}
+    res: dict[str, list[dict]] = {k: [] for k in trees}
+    for _ in range(rounds):
+        for name, root in trees.items():
+            cmd = [sys.executable, os.path.abspath(__file__), "--root", root, "--json-safety",
+                   str(n)]
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            res[name].append(json.loads(out))
+    r0 = res["this tree"][0]
+    print(f"safety filter alone: memory {r0['full']}/{r0['cap']} points, 16 sonars/cycle, "
+          f"{len(r0['all'])} cycles, {rounds} alternating rounds; best (median) round, us")
+    names = list(trees)
+    print(f"{'':<34}" + "".join(f"{nm[:26]:>28}" for nm in names))
+    for key, label in _ROWS:
+        for f, fl in ((.5, "p50"), (.99, "p99")):
+            cells = []
+            for nm in names:
+                vals = sorted(_q(r[key], f) for r in res[nm])
+                cells.append(f"{vals[0]:9.1f} ({statistics.median(vals):9.1f})")
+            print(f"{label + ' ' + fl:<34}" + "".join(f"{c:>28}" for c in cells))
+    best = {nm: min(_q(r["cpu"], .99) for r in res[nm]) for nm in names}
+    print(f"p99 process CPU, compared / this tree (best rounds): "
+          f"{best[names[1]] / best[names[0]]:.2f}x")
 
 
 def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 20000
+    import argparse
+
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("cycles", nargs="?", type=int, default=20000)
+    ap.add_argument("--safety-only", action="store_true", help="only the safety section")
+    ap.add_argument("--compare", metavar="DIR", help="also time the safety filter of DIR")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating rounds for --compare")
+    ap.add_argument("--root", help=argparse.SUPPRESS)
+    ap.add_argument("--json-safety", type=int, help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.json_safety:
+        print(json.dumps(measure_safety(a.json_safety)))
+        return
+    n = a.cycles
+    print(f"{machine_info()}; load average {os.getloadavg()[0]:.2f}")
+    if a.compare:
+        compare_safety(a.compare, min(n, 3000), a.rounds)
+        if a.safety_only:
+            return
+    elif a.safety_only:
+        bench_safety(min(n, 3000))
+        return
     states = _states(n)
-    print(machine_info())
     base = preset("default")
     nosafe = dataclasses.replace(base, limits=dataclasses.replace(base.limits, safety=False))
     bench("fusion only, dif (safety off)", nosafe, states)
@@ -170,7 +241,8 @@ def main() -> None:
     for m in ("switching", "priority", "average"):
         bench(m, dataclasses.replace(base, method=m), states)
     bench_json(states[:5000])
-    bench_safety(min(n, 3000))
+    if not a.compare:
+        bench_safety(min(n, 3000))
 
 
 if __name__ == "__main__":

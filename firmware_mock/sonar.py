@@ -150,7 +150,7 @@ class SonarRing:
                 ks, kc = world._k_seg, world._k_circ
             hits = world.cast_rows(rows, ks, kc, self.max_range_m)
             d = hits.reshape(n, self._offsets.size).min(axis=1)
-            d = self._edge_echoes(world, groups, d)
+            d = self._edge_echoes(world, groups, d, ks, kc)
         if self.noise_sigma_m > 0:
             d = d + self.rng.normal(0.0, self.noise_sigma_m, n)
         if self.dropout > 0:
@@ -160,10 +160,13 @@ class SonarRing:
 
     def _edge_echoes(
         self, world: World, groups: Sequence[tuple[tuple[int, ...], float, float, float]],
-        d: np.ndarray,
+        d: np.ndarray, k_seg: np.ndarray, k_circ: np.ndarray,
     ) -> np.ndarray:
         """``d`` (m, one per firing) lowered to the nearest visible segment end point or circle
-        inside each firing's cone (see the module docstring)."""
+        inside each firing's cone (see the module docstring). ``k_seg``, ``k_circ``: the packed
+        obstacles the firings' rays were cast against (every one within the maximum range of
+        the transducers): a candidate is nearer than ``d``, so its visibility ray needs no
+        other."""
         pts = world.edge_points
         if len(pts) == 0:
             return d
@@ -187,7 +190,11 @@ class SonarRing:
         ang = np.arctan2(dy[f, e], dx[f, e])
         # one ray towards each candidate: a nearer obstacle in between hides it (a ray grazing
         # the candidate's own segment stops at the point itself, hence the tolerance)
-        seen = world.raycast(ox_a[f], oy_a[f], ang) >= r[f, e] - 1e-3
+        ox_f, oy_f = ox_a[f], oy_a[f]
+        ux, uy = np.cos(ang), np.sin(ang)
+        rows = np.stack((ux, uy, ox_f, oy_f, ox_f * uy - oy_f * ux, ox_f * ux + oy_f * uy,
+                         ox_f * ox_f + oy_f * oy_f, np.ones_like(ox_f)))
+        seen = world.cast_rows(rows, k_seg, k_circ, self.max_range_m) >= r[f, e] - 1e-3
         if not seen.any():
             return d
         out = d.copy()

@@ -98,6 +98,7 @@ class EchoMemory:
         self._last_time: list[float | None] = [None] * len(self.poses)
         self._t_now = 0.0
         self._pa: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._reach = 0.0  # farthest transducer from the axle centre (m), with _pa
         self.evicted = 0
         """Points evicted younger than ``keep_s`` because the memory was full."""
         self.carved = 0
@@ -181,8 +182,8 @@ class EchoMemory:
         cfg = self.config
         x, y, th = pose
         sx, sy, sh = self._pose_arrays()
-        idx = np.array([i for i, _ in seen])
-        rng = np.array([r for _, r in seen])
+        idx = np.fromiter((i for i, _ in seen), dtype=int, count=len(seen))
+        rng = np.fromiter((r for _, r in seen), dtype=float, count=len(seen))
         c, s = math.cos(th), math.sin(th)
         wx = x + c * sx[idx] - s * sy[idx]
         wy = y + s * sx[idx] + c * sy[idx]
@@ -192,7 +193,7 @@ class EchoMemory:
         py = self._xy[k, 1]
         # cheap first: only points nearer than the longest new range can be seen through
         r_top = float(rng.max()) - cfg.carve_tol_m
-        r_top += float(np.hypot(sx, sy).max())  # transducer offset from the axle
+        r_top += self._reach  # transducer offset from the axle
         cand = np.flatnonzero((px - x) ** 2 + (py - y) ** 2 < r_top * r_top)
         if not len(cand):
             return
@@ -217,6 +218,7 @@ class EchoMemory:
             self._pa = (np.array([p.x_m for p in self.poses]),
                         np.array([p.y_m for p in self.poses]),
                         np.array([p.heading_rad for p in self.poses]))
+            self._reach = float(np.hypot(self._pa[0], self._pa[1]).max())
         return self._pa
 
     def _insert(self, wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, t: float,
@@ -229,7 +231,9 @@ class EchoMemory:
         key = (ix << 32) + (iy & 0xFFFFFFFF)
         order = np.lexsort((-slack, key))  # per cell, the largest slack first
         key, slack, sonar = key[order], slack[order], sonar[order]
-        first = np.r_[True, key[1:] != key[:-1]]
+        first = np.empty(len(key), dtype=bool)
+        first[0] = True
+        np.not_equal(key[1:], key[:-1], out=first[1:])
         key, slack, sonar = key[first], slack[first], sonar[first]
         used = self._used
         slots_used = np.flatnonzero(used)
@@ -255,7 +259,7 @@ class EchoMemory:
             need = min(n - len(free), len(used))
             age = np.where(used, self._t, np.inf)
             old = np.argpartition(age, need - 1)[:need] if need < len(age) else np.arange(need)
-            self.evicted += int(np.sum(t - self._t[old] <= self.config.keep_s))
+            self.evicted += int(np.count_nonzero(t - self._t[old] <= self.config.keep_s))
             used[old] = False
             free = np.flatnonzero(~used)
         k = free[:n]
