@@ -521,22 +521,27 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     point farther than rho_c + r_max + (thr_j + infl_c) / h_ratio from m_c has h >= thr_j +
     infl_c at every pose of c; only the other (candidate, point) pairs are tested.
     :func:`evaluate_reference` is the same test without culling (the tests compare them)."""
-    n_c = sw.x.shape[0]
-    mx = sw.x.mean(axis=1)
-    my = sw.y.mean(axis=1)
+    n_c, n_k = sw.x.shape
+    mx = np.add.reduce(sw.x, axis=1) / n_k  # = mean(axis=1), without its Python layer
+    my = np.add.reduce(sw.y, axis=1) / n_k
     ex = sw.x - mx[:, None]
     ey = sw.y - my[:, None]
-    rho = np.sqrt((ex * ex + ey * ey).max(axis=1))
+    ex *= ex
+    ey *= ey
+    ex += ey
+    rho = np.sqrt(np.maximum.reduce(ex, axis=1))
     dxc = pts[:, 0][None, :] - mx[:, None]
     dyc = pts[:, 1][None, :] - my[:, None]
     lim = (rho + fp.r_max)[:, None] + (thr[None, :] + sw.infl[:, None]) / fp.h_ratio
-    near = dxc * dxc + dyc * dyc < lim * lim  # (C, N)
-    clear = np.full(n_c, math.inf)
-    bad_c = np.full(n_c, -1)
-    ok = np.ones(n_c, dtype=bool)
-    cols = np.flatnonzero(near.any(axis=0))
+    dxc *= dxc
+    dyc *= dyc
+    dxc += dyc
+    lim *= lim
+    near = dxc < lim  # (C, N)
+    cols = np.flatnonzero(np.logical_or.reduce(near, axis=0))
     if not len(cols):
-        return ok, clear, bad_c
+        return np.ones(n_c, dtype=bool), np.full(n_c, math.inf), np.full(n_c, -1)
+    bad_c = np.full(n_c, -1)
     # dense over the points some candidate may reach: (C, K, n), few numpy calls
     q = pts[cols]
     dx = q[:, 0] - sw.x[..., None]
@@ -551,16 +556,19 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     h = _edges(fp, lx, dy)
     need = thr[cols][None, :] + sw.infl[:, None]  # (C, n)
     h0 = h[:, 0, :]
-    hmin = h.min(axis=1)
+    hmin = np.minimum.reduce(h, axis=1)
     m = np.where(near[:, cols], hmin - need, math.inf)
-    clear = m.min(axis=1)
+    clear = np.minimum.reduce(m, axis=1)
     if worst:
         j = m.argmin(axis=1)
         bad_c = np.where(np.isfinite(clear), cols[j], -1)
     # violated: excused only if the point is within the margin when the command takes effect
     # and no later checked pose comes closer (moving away is allowed)
-    refused = (m < 0.0) & ~((h0 < need) & (hmin >= h0))
-    ok = ~refused.any(axis=1)
+    refused = m < 0.0
+    if not refused.any():
+        return np.ones(n_c, dtype=bool), clear, bad_c
+    refused &= ~((h0 < need) & (hmin >= h0))
+    ok = ~np.logical_or.reduce(refused, axis=1)
     return ok, clear, bad_c
 
 
