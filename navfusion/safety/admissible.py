@@ -538,7 +538,7 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     dxc += dyc
     lim *= lim
     near = dxc < lim  # (C, N)
-    cols = np.flatnonzero(np.logical_or.reduce(near, axis=0))
+    cols = np.logical_or.reduce(near, axis=0).nonzero()[0]
     if not len(cols):
         return np.ones(n_c, dtype=bool), np.full(n_c, math.inf), np.full(n_c, -1)
     bad_c = np.full(n_c, -1)
@@ -598,9 +598,14 @@ def _at_poses(sw: Sweep, n: int) -> Sweep:
     k = sw.x.shape[1]
     if n >= k:
         return sw
-    idx = np.unique(np.linspace(0, k - 1, n).round().astype(int))
+    idx = _pose_index(k, n)
     return Sweep(sw.x[:, idx], sw.y[:, idx], sw.th[:, idx], sw.cos[:, idx], sw.sin[:, idx],
                  sw.infl)
+
+
+@cache
+def _pose_index(k: int, n: int) -> np.ndarray:
+    return np.unique(np.linspace(0, k - 1, n).round().astype(int))
 
 
 def _take(sw: Sweep, idx: np.ndarray) -> Sweep:
@@ -671,7 +676,7 @@ def admit(
     if len(pts):
         r = reach(vel, prev, vc, wc, fp, p)
         near = np.hypot(pts[:, 0], pts[:, 1]) <= r + thr_all
-        idx = np.flatnonzero(near)
+        idx = near.nonzero()[0]
         pts, thr = pts[idx], thr_all[idx]
     if not len(pts):
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
@@ -700,13 +705,15 @@ def admit(
     if len(pts) > p.probe:
         near_a = ha.min(axis=0) - thr
         probe = np.argpartition(near_a, p.probe - 1)[: p.probe]
-        probe = np.union1d(probe, [int(worst[0])]) if worst[0] >= 0 else probe
+        w0 = int(worst[0])
+        if w0 >= 0 and not (probe == w0).any():  # the order of the points is immaterial
+            probe = np.concatenate((probe, [w0]))
         q, q_thr = pts[probe], thr[probe]
         # first at a few of the checked poses (pose 0 among them): a refusal there is a
         # refusal at all of them (the minimum over more poses is lower, :func:`evaluate`'s
         # excuse needs it at pose 0), so only the survivors are tested at every pose
         ok_p, _, _ = evaluate(_at_poses(sw, PROBE_POSES), fp, q, q_thr, worst=False)
-        alive = np.flatnonzero(ok_p)
+        alive = ok_p.nonzero()[0]
         if len(alive):
             ok_p, _, _ = evaluate(_take(sw, alive), fp, q, q_thr, worst=False)
             alive = alive[ok_p]
@@ -716,7 +723,7 @@ def admit(
     while k < len(alive):
         sel = alive[k: k + size]
         ok, clear, _ = evaluate(_take(sw, sel), fp, pts, thr, worst=False)
-        hit = np.flatnonzero(ok)
+        hit = ok.nonzero()[0]
         if len(hit):
             j = int(hit[0])
             c = rest[sel[j]]

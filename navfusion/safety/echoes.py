@@ -109,7 +109,7 @@ class EchoMemory:
         self.__init__(self.poses, self.config)  # type: ignore[misc]
 
     def __len__(self) -> int:
-        return int(self._used.sum())
+        return int(np.count_nonzero(self._used))
 
     # -- input ------------------------------------------------------------------------------
 
@@ -188,13 +188,13 @@ class EchoMemory:
         wx = x + c * sx[idx] - s * sy[idx]
         wy = y + s * sx[idx] + c * sy[idx]
         wh = th + sh[idx]
-        k = np.flatnonzero(self._used)
+        k = self._used.nonzero()[0]
         px = self._xy[k, 0]
         py = self._xy[k, 1]
         # cheap first: only points nearer than the longest new range can be seen through
         r_top = float(rng.max()) - cfg.carve_tol_m
         r_top += self._reach  # transducer offset from the axle
-        cand = np.flatnonzero((px - x) ** 2 + (py - y) ** 2 < r_top * r_top)
+        cand = ((px - x) ** 2 + (py - y) ** 2 < r_top * r_top).nonzero()[0]
         if not len(cand):
             return
         k = k[cand]
@@ -236,7 +236,7 @@ class EchoMemory:
         np.not_equal(key[1:], key[:-1], out=first[1:])
         key, slack, sonar = key[first], slack[first], sonar[first]
         used = self._used
-        slots_used = np.flatnonzero(used)
+        slots_used = used.nonzero()[0]
         known = np.zeros(len(key), dtype=bool)
         if len(slots_used):
             kk = self._keys[slots_used]
@@ -251,17 +251,17 @@ class EchoMemory:
             self._sonar[slots] = sonar[known]
             self._slack[slots] = np.maximum(self._slack[slots], slack[known])
         new = ~known
-        n = int(new.sum())
+        n = int(np.count_nonzero(new))
         if n == 0:
             return 0
-        free = np.flatnonzero(~used)
+        free = (~used).nonzero()[0]
         if len(free) < n:
             need = min(n - len(free), len(used))
             age = np.where(used, self._t, np.inf)
             old = np.argpartition(age, need - 1)[:need] if need < len(age) else np.arange(need)
             self.evicted += int(np.count_nonzero(t - self._t[old] <= self.config.keep_s))
             used[old] = False
-            free = np.flatnonzero(~used)
+            free = (~used).nonzero()[0]
         k = free[:n]
         nk = key[new][: len(k)]
         self._keys[k] = nk
@@ -285,7 +285,7 @@ class EchoMemory:
 
     def points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(xy (n, 2) m odometry frame, slack (n,) m, time (n,) s, sonar index (n,))."""
-        k = np.flatnonzero(self._used)
+        k = self._used.nonzero()[0]
         return self._xy[k], self._slack[k], self._t[k], self._sonar[k]
 
     def silent(self, t: float, max_age_s: float) -> tuple[int, ...]:

@@ -176,7 +176,9 @@ class SafetyGuard:
         xy, slack, t_pts, sonar = mem.points()
         c, s = math.cos(state.theta), math.sin(state.theta)
         dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
-        local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+        local = np.empty((len(dx), 2))
+        np.add(c * dx, s * dy, out=local[:, 0])
+        np.add(-s * dx, c * dy, out=local[:, 1])
         self._sent.appendleft((float(prev[0]), float(prev[1])))
         verdict: Verdict = admit((f_v, f_w), info, (state.v, state.omega), list(self._sent),
                                  local, slack, self.fp, p, v_cap, w_cap)
