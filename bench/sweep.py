@@ -14,12 +14,20 @@ outcomes decide their length (a timeout runs to the mission's timeout: a family 
 methods fail costs more per run), so compare the ways on the same N, not across families.
 
     python bench/sweep.py [--families corridor,offset,...] [--count 1] [--jobs 2]
+
+``--compare DIR`` (another source tree, e.g. the revision before an optimisation unpacked with
+``git archive REV | tar -x -C DIR``) measures only the in-process way, on this tree and on DIR in
+subprocesses, alternating ``--rounds`` times so that load changes hit both alike, and prints
+the CPU time per run of each side by side (the figure to compare on a busy machine) and the
+1 800-run time it implies on ``--jobs`` idle cores.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -27,7 +35,9 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+ROOT = str(Path(__file__).resolve().parents[1])
+# --root DIR (internal, for --compare): measure the source tree in DIR
+sys.path.insert(0, sys.argv[sys.argv.index("--root") + 1] if "--root" in sys.argv else ROOT)
 
 from bench._machine import machine_info  # noqa: E402
 from navfusion.sweep import expand, run_sweep  # noqa: E402
@@ -47,13 +57,61 @@ def _sim_process(spec, tmp: Path) -> float:
     return time.perf_counter() - t0
 
 
+def _in_process(fams: list[str], count: int) -> dict:
+    """CPU and wall time (s) of the in-process way over the runs, and the runs' outcomes."""
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        specs = expand(fams, methods=METHODS, seeds=1, worlds_dir=tmp / "worlds", count=count)
+        t0, c0 = time.perf_counter(), time.process_time()
+        run_sweep(specs, tmp / "inproc", jobs=1)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        rows = (tmp / "inproc" / "results.csv").read_text().splitlines()
+    return {"n": len(specs), "cpu": cpu, "wall": wall, "rows": len(rows) - 1}
+
+
+def compare(other: str, fams: list[str], count: int, rounds: int, jobs: int) -> None:
+    """The in-process way on this tree and on ``other``, alternating, side by side."""
+    trees = {"this tree": ROOT, f"compare {other}": os.path.abspath(other)}
+    res: dict[str, list[dict]] = {k: [] for k in trees}
+    for _ in range(rounds):
+        for name, root in trees.items():
+            cmd = [sys.executable, os.path.abspath(__file__), "--root", root, "--json",
+                   "--families", ",".join(fams), "--count", str(count)]
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            res[name].append(json.loads(out.splitlines()[-1]))
+    n = res["this tree"][0]["n"]
+    print(f"{n} runs ({len(fams)} families x {count} worlds x {len(METHODS)} methods x 1 seed), "
+          f"in-process, {rounds} alternating rounds; best (median) round")
+    idle = f"1800 runs, {jobs} idle cores"
+    print(f"{'tree':<34} {'CPU s/run':>18} {'wall s/run':>18} {idle:>26}")
+    for name in trees:
+        cpu = sorted(r["cpu"] / r["n"] for r in res[name])
+        wall = sorted(r["wall"] / r["n"] for r in res[name])
+        print(f"{name[:34]:<34} {cpu[0]:8.3f} ({statistics.median(cpu):7.3f}) "
+              f"{wall[0]:8.3f} ({statistics.median(wall):7.3f}) "
+              f"{1800 * cpu[0] / jobs / 60:19.1f} min")
+    b = {nm: min(r["cpu"] / r["n"] for r in res[nm]) for nm in trees}
+    names = list(trees)
+    print(f"CPU per run, compared / this tree (best rounds): {b[names[1]] / b[names[0]]:.2f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--families", default="corridor,offset,room,turn,door,trap,paper")
     ap.add_argument("--count", type=int, default=1, help="worlds per family (x 5 methods)")
     ap.add_argument("--jobs", type=int, default=default_jobs())
+    ap.add_argument("--compare", metavar="DIR", help="CPU per run of this tree and of DIR")
+    ap.add_argument("--rounds", type=int, default=2, help="alternating rounds for --compare")
+    ap.add_argument("--root", help=argparse.SUPPRESS)
+    ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.json:
+        print(json.dumps(_in_process(a.families.split(","), a.count)))
+        return
     print(f"machine: {machine_info()}; load average {os.getloadavg()[0]:.2f}")
+    if a.compare:
+        compare(a.compare, a.families.split(","), a.count, a.rounds, a.jobs)
+        return
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         fams = a.families.split(",")

@@ -483,9 +483,13 @@ def simulation_fields(robot: Any) -> tuple[TruthFn | None, dict[str, Any]]:
         return None, {}
     info = link.simulation_info()
 
+    checked: list[Any] = [link, True]  # the link last checked and whether it is simulated
+
     def truth() -> dict[str, Any]:
         now = robot.transport
-        return now.ground_truth() if isinstance(now, SimulatedTransport) else {}
+        if now is not checked[0]:  # a runtime-checkable Protocol's isinstance costs ~10 us
+            checked[:] = [now, isinstance(now, SimulatedTransport)]
+        return now.ground_truth() if checked[1] else {}
 
     return truth, {
         "simulation": {k: info[k] for k in ("clock", "seed", "profile", "sonar_noise_m")},
