@@ -4,13 +4,22 @@ from __future__ import annotations
 
 import click
 
-from cli import decode_cmd, mission_cmds, mock_cmd, report_cmds, robot_cmds, sweep_cmds
+from cli import (
+    can_cmd,
+    decode_cmd,
+    map_cmds,
+    mission_cmds,
+    mock_cmd,
+    report_cmds,
+    robot_cmds,
+    sweep_cmds,
+)
 from cli.common import setup_logging
 from p2dx import __version__
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
-@click.version_option(__version__, prog_name="navfusion")
+@click.version_option(__version__, "-V", "--version", prog_name="navfusion")
 @click.option("-v", "--verbose", count=True, help="More log output on stderr (-v, -vv, -vvv wire).")
 @click.option("-q", "--quiet", is_flag=True, help="Only errors on stderr.")
 @click.option("--debug", is_flag=True, help="Show tracebacks instead of one-line errors.")
@@ -38,5 +47,7 @@ for _cmd in (
     report_cmds.plot,
     sweep_cmds.worlds,
     sweep_cmds.sweep,
+    can_cmd.can_monitor,
+    map_cmds.map_group,
 ):
     cli.add_command(_cmd)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ipaddress
+import math
 import signal
 import socket
 import sys
@@ -40,6 +41,12 @@ def is_loopback(host: str) -> bool:
     return all(ipaddress.ip_address(info[4][0]).is_loopback for info in infos)
 
 
+def pose_text(pose) -> str:
+    """``x 0.50 m, y -0.30 m, heading 29.0 deg (world frame)`` for a pose in m and rad."""
+    return (f"x {pose.x:.2f} m, y {pose.y:.2f} m, heading {math.degrees(pose.theta):.1f} deg "
+            "(world frame)")
+
+
 @click.command("mock")
 @click.option("--pty", "use_pty", is_flag=True, help="Serve on a new pseudo-terminal.")
 @click.option("--tcp", "tcp", metavar="[HOST:]PORT",
@@ -49,17 +56,27 @@ def is_loopback(host: str) -> bool:
                    "the network, without authentication).")
 @click.option("--world", "world", default="paper", show_default=True,
               help="Built-in world (empty, paper, corridor, obstacles) or a world YAML file (m).")
+@click.option("--map", "map_file", default=None, metavar="FILE.map",
+              help="An ARIA map (or the built-in office) instead of --world: walls from its "
+                   "lines, obstacles from its points and boxes, the robot at its RobotHome "
+                   "(else Dock, else the origin).")
 @click.option("--profile", type=click.Choice(["p2os", "mobilesim"]), default="p2os",
               show_default=True, help="Firmware to emulate.")
 @click.option("--seed", type=int, default=None, help="Seed for odometry/sonar noise.")
 @click.option("--link", "link", default=None, metavar="PATH",
               help="With --pty: also create this stable symlink to the tty.")
-def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile: str,
-         seed: int | None, link: str | None) -> None:
+def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str,
+         map_file: str | None, profile: str, seed: int | None, link: str | None) -> None:
     """Run the mock Pioneer 2 DX. First line: where to connect; then one line per event.
 
     TCP listens on 127.0.0.1 unless a HOST is given; a non-loopback HOST needs
     --allow-remote. Bad input (world, --tcp) exits 2 with one line.
+
+    \b
+    Examples:
+      navfusion mock --pty
+      navfusion mock --tcp 8101 --profile mobilesim   # as MobileSim (p3dx)
+      navfusion mock --pty --world corridor --link /tmp/robot
     """
     from firmware_mock import MockRobot, load_world, serve_pty, serve_tcp
     from p2dx.yamlsource import YamlSourceError
@@ -79,24 +96,33 @@ def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str, profile
         if remote:
             click.echo(f"warning: the mock robot on {host}:{port} is reachable from the "
                        f"network, without authentication", err=True)
+    opt = "--map" if map_file is not None else "--world"
     try:
-        w = load_world(world)
+        if map_file is not None:
+            from firmware_mock.aria_map import load_map, map_world
+
+            w = map_world(load_map(map_file))
+        else:
+            w = load_world(world)
     except YamlSourceError as exc:
-        fail(f"--world: {exc}", EXIT_USAGE)
+        fail(f"{opt}: {exc}", EXIT_USAGE)
     except OSError as exc:
-        fail(f"--world: {world}: {exc.strerror or exc}", EXIT_USAGE)
+        fail(f"{opt}: {map_file or world}: {exc.strerror or exc}", EXIT_USAGE)
     stop = threading.Event()
+    robot = MockRobot(w, profile, seed=seed, paced=use_pty or profile == "p2os")
 
     def on_event(kind: str, detail: str) -> None:
-        click.echo(detail if kind == "listening" else f"{kind} {detail}".rstrip())
+        line = detail if kind == "listening" else f"{kind} {detail}".rstrip()
+        if kind in ("connect", "open"):  # where the robot really is: a run starts from here
+            line += f"; robot at {pose_text(robot.true_pose)}"
+        click.echo(line)
         sys.stdout.flush()
 
     old_term = signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:
         if use_pty:
-            serve_pty(MockRobot(w, profile, seed=seed), link, stop, on_event)
+            serve_pty(robot, link, stop, on_event)
         else:
-            robot = MockRobot(w, profile, seed=seed, paced=profile == "p2os")
             try:
                 serve_tcp(robot, host, port, stop, on_event)
             except OSError as exc:

@@ -13,6 +13,7 @@ from pathlib import Path
 import click
 
 from cli.common import EXIT_INTERRUPTED, EXIT_USAGE, handle_errors, stop_on_signals
+from cli.params import finite
 from navfusion.config import FUSION_METHODS
 
 FAMILY_NAMES = ("corridor", "offset", "room", "turn", "door", "trap", "paper")
@@ -38,6 +39,10 @@ def worlds(family: str, count: int, seed: int, out_dir: str, picture: str | None
     Each world is checked before it is written: start and goal clear for turning in place
     (the footprint's circumscribed radius + 5 cm), a passage for the footprint's width + 10 cm
     by a grid search, and the shortest such path (m) stored in the mission's meta.
+
+    \b
+    Examples:
+      navfusion worlds door --count 20 --out worlds/door
     """
     from navfusion.worldgen import generate
 
@@ -82,7 +87,7 @@ def _variants(ctx: click.Context, param: click.Parameter, values: tuple[str, ...
 
 
 @click.command()
-@click.argument("targets", nargs=-1, required=True, metavar="MISSION|DIR|FAMILY...")
+@click.argument("targets", nargs=-1, required=True, metavar="MISSION|DIR|FAMILY|MAP[:GOALS]...")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True,
               help="Results folder: results.csv, results.md, failures.png, worlds/ (resumable).")
 @click.option("--methods", default=",".join(FUSION_METHODS), show_default=True, callback=_csv,
@@ -105,9 +110,9 @@ def _variants(ctx: click.Context, param: click.Parameter, values: tuple[str, ...
 @click.option("--scheduler", metavar="tcp://HOST:8786",
               help="Run on this Dask distributed scheduler instead (pip install "
               "'navfusion[cluster]').")
-@click.option("--sim-cap", type=click.FloatRange(min=1.0), default=600.0, show_default=True,
+@click.option("--sim-cap", type=finite(min=1.0), default=600.0, show_default=True,
               help="Simulated-time cap per run (s); the mission's timeout if smaller.")
-@click.option("--wall-cap", type=click.FloatRange(min=1.0), default=120.0, show_default=True,
+@click.option("--wall-cap", type=finite(min=1.0), default=120.0, show_default=True,
               help="Wall-clock cap per run (s); past it the row's outcome is wall_cap.")
 @click.option("--report", "report_path", type=click.Path(dir_okay=False),
               help="Also write the results.md page here (e.g. docs/results.md).")
@@ -117,13 +122,21 @@ def sweep(
     presets: tuple[str, ...], laws: list, count: int, world_seed: int, jobs: int | None,
     scheduler: str | None, sim_cap: float, wall_cap: float, report_path: str | None,
 ) -> None:
-    """Run every mission of MISSION|DIR|FAMILY... x --methods x --seeds (x --preset x --law)
-    on the mock in simulated time, through the same code as `navfusion sim`.
+    """Run every mission of MISSION|DIR|FAMILY|MAP[:GOALS]... x --methods x --seeds (x --preset
+    x --law) on the mock in simulated time, through the same code as `navfusion sim`.
+
+    MAP[:GOALS] is a .map file or the built-in office with place names (office:room1,lab;
+    all its goals when none are given): one mission per goal, from the map's home.
 
     Rows go to OUT/results.csv as they finish; run again with the same arguments to continue
     an interrupted sweep (finished runs are skipped). At the end, in OUT: the results.md page
     (family x method, as docs/results.md) and failures.png (the failed runs). Exit 0 when
     every run has a row (whatever its outcome), 130 if interrupted, 2 for invalid input.
+
+    \b
+    Examples:
+      navfusion sweep door trap --seeds 3 --out sw
+      navfusion sweep worlds/door --methods dif,kf --out sw-door
     """
     from navfusion.mission_loader import MissionError, load_mission
     from navfusion.sweep import expand, read_rows, run_sweep

@@ -262,18 +262,24 @@ def footprint_clearance(
     pose (x, y, theta) to the segments and circles; 0 on contact; inf without obstacles."""
     import numpy as np
 
-    from p2dx.footprint import distance_to_world, polygon
+    from p2dx.footprint import distances_to_world, polygon
 
     fp = polygon(np.asarray(vertices, dtype=float))
     segs = np.asarray(segments, dtype=float).reshape(-1, 4)
     circs = np.asarray(circles, dtype=float).reshape(-1, 3)
-    return min(
-        (distance_to_world(fp, p[0], p[1], p[2], segs, circs) for p in poses), default=math.inf
-    )
+    if not len(poses):
+        return math.inf
+    # batched over the poses: the same values as distance_to_world pose by pose
+    return float(distances_to_world(fp, np.asarray(poses, dtype=float), segs, circs).min())
+
+
+def _deg(v: float | None) -> float | None:
+    """rad (or rad/s, rad/s^2) -> deg for human output; None stays None (SI stays in the log)."""
+    return None if v is None else math.degrees(v)
 
 
 def format_summary(s: dict[str, Any]) -> str:
-    """The summary as short human lines (units in the labels)."""
+    """The summary as short human lines (units in the labels; angles in degrees)."""
 
     def f(v: Any, fmt: str = "{:.3f}") -> str:
         return "-" if v is None else fmt.format(v)
@@ -293,7 +299,7 @@ def format_summary(s: dict[str, Any]) -> str:
         f"min clearance:    {f(s['min_clearance_m'])} m ({s['clearance_source']})",
         f"collisions:       {s['collisions']}",
         f"safety filter:    {_safety_line(s)}",
-        f"RMS ang. accel.:  {f(s['rms_angular_accel_rad_s2'])} rad/s^2 (commands)",
+        f"RMS ang. accel.:  {f(_deg(s['rms_angular_accel_rad_s2']))} deg/s^2 (commands)",
         f"RMS lin. jerk:    {f(s['rms_linear_jerk_m_s3'])} m/s^3 (commands)",
         f"mean speed:       {f(s['mean_speed_m_s'])} m/s",
         f"final distance:   {f(s['final_distance_to_goal_m'])} m to the goal",

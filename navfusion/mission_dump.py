@@ -24,6 +24,7 @@ from navfusion.mission import (
     StartPose,
     Waypoint,
 )
+from navfusion.sources.can_config import can_to_data
 from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec, LimitsSpec
 
 
@@ -57,10 +58,13 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         } | {k: copy.deepcopy(v) for k, v in c.law.data.items()}
         ctrls[c.name] = entry
     out: dict[str, Any] = {"mission": m.name, "robot": _section_data(m.robot, ROBOT_FIELDS)}
-    if m.world is not None:
+    if m.map is not None:
+        out["map"] = m.map
+    if m.world is not None and m.world != m.map:
         out["world"] = m.world
     out["start"] = _section_data(m.start, START_FIELDS)
-    wps = [_section_data(w, GOAL_FIELDS) for w in m.waypoints]
+    wps = [_section_data(w, GOAL_FIELDS) if w.name is None else
+           {"name": w.name, "tolerance": _out(w.tolerance_m)} for w in m.waypoints]
     if len(wps) == 1:
         out["goal"] = wps[0]
     else:
@@ -73,7 +77,17 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         **_section_data(fs, FUSION_FIELDS), "controllers": ctrls,
     }
     out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
+    if m.can is not None:
+        out["can"] = _out_tree(can_to_data(m.can))
     return out
+
+
+def _out_tree(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _out_tree(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_out_tree(x) for x in v]
+    return _out(v)
 
 
 def _type_text(f: Field) -> str:
