@@ -41,8 +41,8 @@ def reference(tmp_path_factory):
 def test_rows_equal_per_run_sim_summaries(reference, tmp_path):
     specs, rows = reference
     by_id = {r["run_id"]: r for r in rows}
-    for spec in specs[::3]:
-        logf = tmp_path / "sim.jsonl"
+    for i, spec in enumerate(specs[::3]):
+        logf = tmp_path / f"sim-{i}.jsonl"  # a log is never overwritten without --force
         r = CliRunner().invoke(cli, ["sim", spec.mission, "--fusion", spec.method, "--seed",
                                      str(spec.seed), "--log", str(logf), "-q"])
         assert r.exit_code in (0, 5), r.output
@@ -179,7 +179,7 @@ def test_presets_and_law_variants_are_runs_of_their_own_equal_to_sim(tmp_path):
     assert len({s.run_id for s in specs}) == 4
     for spec, extra in ((specs[1], ["--law", "avoid=distance"]), (specs[2], ["--preset", "seed"])):
         got = execute(spec)["row"]
-        logf = tmp_path / "s.jsonl"
+        logf = tmp_path / f"s-{spec.run_id}.jsonl".replace("/", "_")  # never overwritten
         r = CliRunner().invoke(cli, ["sim", TINY, "--fusion", "dif", "--seed", "0", "--log",
                                      str(logf), "-q", *extra])
         assert r.exit_code in (0, 5), r.output
