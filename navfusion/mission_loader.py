@@ -34,6 +34,7 @@ from typing import Any
 
 from navfusion.controllers import CONTROLLERS
 from navfusion.fields import Field, closest, describe
+from navfusion.laws import LAWS
 from navfusion.mission import (
     AUTO_MODEL,
     GOAL_FIELDS,
@@ -52,7 +53,7 @@ from navfusion.mission_errors import MissionError, ProblemLog, fill, mapping_of
 from navfusion.overrides import GoalOption, LawOption, apply_overrides, parse_goal, parse_law
 from navfusion.presets import PRESETS
 from navfusion.presets import preset as preset_spec
-from navfusion.sources.can_config import check_can_law, parse_can
+from navfusion.sources.can_config import check_can_law, check_can_layout, parse_can
 from navfusion.spec import (
     FUSION_FIELDS,
     LIMIT_FIELDS,
@@ -216,8 +217,13 @@ def _controller(
         if cov is None:
             return None
         lname = cov.get("law", law.name)
-        params = {k: v for k, v in cov.items() if k != "law"}
-        law = LawSpec(lname, {**law.params, **params} if lname == law.name else params)
+        info = LAWS.get(lname) if isinstance(lname, str) else None
+        data_keys = info.data_keys if info is not None else ()
+        params = {k: v for k, v in cov.items() if k != "law" and k not in data_keys}
+        data = {k: v for k, v in cov.items() if k in data_keys}
+        same = lname == law.name
+        law = LawSpec(lname, {**law.params, **params} if same else params,
+                      {**law.data, **data} if same else data)
     gains = {**base.gains, **{k: v for k, v in m.items() if k not in _CONTROLLER_KEYS}}
     other = {k: m[k] for k in _CONTROLLER_KEYS[1:] if k in m}
     return replace(base, law=law, gains=gains, **other)
@@ -416,6 +422,8 @@ def mission_from_doc(
     can = parse_can(src, data.get("can"), base_dir or Path(doc.file).parent)
     if can is not None:
         check_can_law(src, can)
+        if not src.errors:
+            check_can_layout(src, can)
 
     if src.errors:
         raise MissionError(src.errors)

@@ -154,6 +154,7 @@ class SafetyGuard:
         self._sent: deque[tuple[float, float]] = deque(maxlen=HISTORY)
         self.extra_memories: dict[str, EchoMemory] = {}
         """One memory per :class:`RangeEchoes` group seen (made at its first cycle)."""
+        self._by_latency: dict[float, FilterParams] = {}
 
     def reset(self) -> None:
         """Forget the echoes, the commands sent and the intervention count."""
@@ -178,8 +179,13 @@ class SafetyGuard:
         n_new = len(state.sonar_new) if state.sonar_new else 6
         lat = cycle_latency(self.baud, n_new, self.host_s)
         if lat != p.latency_s:
-            # the latency moves only with the SIP's size: a few distinct values, cached plans
-            p = FilterParams(**{**_fields(p), "latency_s": round(lat, 4)})
+            # the latency moves only with the SIP's size: a few distinct values, one
+            # parameter object (and so one cached plan) each
+            key = round(lat, 4)
+            q = self._by_latency.get(key)
+            if q is None:
+                q = self._by_latency[key] = FilterParams(**{**_fields(p), "latency_s": key})
+            p = q
             self.params = p
         flags: list[str] = []
         v_cap: float | None = None
@@ -221,7 +227,9 @@ class SafetyGuard:
             xy, slack, t_pts, sonar = (np.concatenate(a) for a in zip(*parts, strict=True))
         c, s = math.cos(state.theta), math.sin(state.theta)
         dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
-        local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+        local = np.empty((len(dx), 2))
+        np.add(c * dx, s * dy, out=local[:, 0])
+        np.add(-s * dx, c * dy, out=local[:, 1])
         self._sent.appendleft((float(prev[0]), float(prev[1])))
         verdict: Verdict = admit((f_v, f_w), info, (state.v, state.omega), list(self._sent),
                                  local, slack, self.fp, p, v_cap, w_cap)
