@@ -722,6 +722,14 @@ def admit(
     k, size = 0, p.chunk
     while k < len(alive):
         sel = alive[k: k + size]
+        k += size
+        size *= 2
+        if len(sel) > 1:  # refute at a few poses first (as the probe), then check in full
+            ok, _, _ = evaluate(_at_poses(_take(sw, sel), PROBE_POSES), fp, pts, thr,
+                                worst=False)
+            sel = sel[ok]
+            if not len(sel):
+                continue
         ok, clear, _ = evaluate(_take(sw, sel), fp, pts, thr, worst=False)
         hit = ok.nonzero()[0]
         if len(hit):
@@ -730,6 +738,4 @@ def admit(
             return Verdict(float(c[0]), float(c[1]), True, False,
                            float(clear[j]) + p.margin_m, binding, b_clear, committed_clear,
                            n_eval)
-        k += size
-        size *= 2
     return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear, n_eval)
