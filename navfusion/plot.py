@@ -34,7 +34,7 @@ INSTALL_HINT = "pip install '.[plot]'  (or: pip install matplotlib)"
 DEFAULT_SIZE_PX = (1000, 1100)
 DPI = 100
 _COLORS = {"goal": "tab:green", "avoid": "tab:red", "corridor": "tab:blue", "flow": "tab:purple",
-           PRIOR: "0.75"}
+           "planner": "tab:olive", PRIOR: "0.75"}
 _EVENT_STYLE = {"goal_reached": ("tab:green", "--"), "waypoint": ("tab:green", "--"),
                 "collision": ("magenta", "-"), "aborted": ("tab:red", "-")}
 _SHARE_LABEL = {"dif": "share of\ninformation", "kf": "share of\ninformation",
@@ -44,6 +44,16 @@ _SHARE_LABEL = {"dif": "share of\ninformation", "kf": "share of\ninformation",
 
 class PlotUnavailable(ImportError):
     """matplotlib is not installed."""
+
+
+def last_local_map(cycles: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The newest local-map snapshot in the log (the planner's detail ``map``, written every
+    few seconds; docs/missions.md), or None."""
+    for c in reversed(cycles):
+        d = ((c.get("controllers") or {}).get("planner") or {}).get("detail") or {}
+        if "map" in d:
+            return d["map"]
+    return None
 
 
 def _mpl() -> Any:
@@ -237,6 +247,15 @@ def plot_log(
     for cx, cy, r in geo.get("circles") or []:
         ax.add_patch(Circle((cx, cy), r, color="0.35"))
 
+    snap = last_local_map(cycles)
+    if snap is not None:
+        c = float(snap["cell"])
+        occ = snap.get("occ") or []
+        if occ:
+            ax.scatter([snap["x0"] + (j + 0.5) * c for _, j, _ in occ],
+                       [snap["y0"] + (i + 0.5) * c for i, _, _ in occ], s=4, marker="s",
+                       c=[min(1.0, v / 4.0) for *_, v in occ], cmap="Greys", vmin=0.0,
+                       vmax=1.0, linewidths=0, label="local map (last snapshot)", zorder=1)
     hits = sonar_hits(log)
     if hits:
         ax.scatter([h[0] for h in hits], [h[1] for h in hits], s=2, color="tab:orange",

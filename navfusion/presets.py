@@ -24,19 +24,20 @@ def _default() -> FusionSpec:
     return FusionSpec(
         method="dif",
         controllers=(
-            ControllerSpec("goal", LawSpec("constant", {"sigma_v": 0.05, "sigma_w": 0.3}),
+            ControllerSpec("goal", LawSpec("constant", {"sigma_v": 0.15, "sigma_w": 0.3}),
                            strength=GOAL_STRENGTH),
             ControllerSpec(
                 "avoid",
                 LawSpec(
                     "inverse_distance",
-                    {"sigma_v": 0.05, "sigma_w": 0.3, "activation": 1.5, "d_min": 0.15,
+                    {"sigma_v": 0.1, "sigma_w": 0.3, "activation": 0.8, "d_min": 0.15,
                      "length": 1.0},
                 ),
-                {"tie_break": 1.0, "hysteresis": 0.3},
+                {"tie_break": 1.0, "hysteresis": 0.3, "tie_break_range": 0.8},
             ),
             ControllerSpec("corridor", LawSpec("estimator", {"sigma_v": 0.2,
                                                              "sigma_w_floor": 0.05})),
+            ControllerSpec("planner", LawSpec("plan", {})),
         ),
         limits=LimitsSpec(),
         prior="random_walk",

@@ -16,7 +16,7 @@ from navfusion.controllers.goal import GoalController, goal_law
 from navfusion.registry import BuildContext, ControllerInfo, Registry
 from navfusion.spec import ControllerSpec
 
-BUILTIN: tuple[str, ...] = ("goal", "avoid", "corridor", "flow")
+BUILTIN: tuple[str, ...] = ("goal", "avoid", "corridor", "flow", "planner")
 """The modules of :mod:`navfusion.controllers` registered at import, in this order."""
 
 CONTROLLERS: Registry[ControllerInfo] = Registry("controller")

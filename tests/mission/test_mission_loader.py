@@ -349,7 +349,7 @@ def test_each_problem_is_reported_once_in_the_keys_own_unit(tmp_path):
         "limits.max_speed: 3 m/s is outside the valid range [0, 2.2] m/s",
         "limits.max_turn_rate_deg: 1000 deg/s is outside the valid range [0, 504.203] deg/s",
         "fusion.controllers.goal.covariance.law: unknown covariance law 'constantt'; "
-        "did you mean 'constant'? (known: constant, distance, inverse_distance, estimator)",
+        "did you mean 'constant'? (known: constant, distance, inverse_distance, estimator, plan)",
         "fusion.controllers.goal.priority must be an integer, got float 1.5",
     ]
     for e in errs:

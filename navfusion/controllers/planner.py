@@ -1,0 +1,366 @@
+"""The planning controller: a path on the local sonar map, proposed as (v, omega)
+(docs/fusion.md §13).
+
+Every cycle the readings that are new (their time stamp changed) go into a
+:class:`~navfusion.localmap.LocalMap` (log-odds, sonar cone model, robot-centred window in the
+odometry frame). Every ``replan_s``
+a new plan starts from a snapshot of the map:
+
+* cells with log-odds above ``occ_threshold`` are obstacles; grown by the footprint's
+  half-width (the model's ``p2dx.footprint``) plus ``clearance`` they are closed (the centre
+  of the robot may not go there); unknown cells are free (optimistic);
+* cells within ``soft_m`` of an obstacle cost up to ``soft_cost`` times more per metre, so the
+  path keeps clear of walls where there is room (the safety filter, docs/safety.md, then has
+  nothing to bend);
+* the distance-to-goal field over the window is computed by segmented running minima
+  (:mod:`navfusion.pathfield`) on a grid of twice the map's cell, at most
+  ``rounds_per_cycle`` rounds of sweeps per cycle (a bounded cost per cycle), and replaces the
+  previous field once converged. A goal outside the window is reached through the border,
+  each border cell costing its straight-line distance to the goal.
+
+The proposal aims at a carrot: the point ``lookahead`` metres toward the goal when the
+straight segment to it crosses no evidence at all, else the farthest point in straight sight
+of the field's downhill trace over ``lookahead`` metres; bearing error alpha to it:
+omega = k_w alpha (clipped to w_max), v = v_max cos(alpha)^2
+(0 when abs(alpha) > 90 deg, so the robot turns in place toward the way out).
+
+Its covariance law (:data:`PLAN_LAW`, registered here) reads the controller's *need* (m): how
+far the plan departs from the straight line to the goal, min(rho, 5 m) (1 - cos beta) with beta
+the angle between the carrot's and the goal's bearings (a blocked direct bearing makes it
+grow), plus ``stall_gain`` x the time (s) without ``stall_m`` of progress toward the goal
+beyond ``stall_s``. Information rises from ``floor`` x 1/sigma^2 when the straight way is
+clear to 1/sigma^2 at ``need_full``: the plan takes over where the goal controller alone is
+trapped, and stays a quiet voice where the goal controller is right.
+
+The map is logged at a low rate: every ``log_every_s`` (s) the proposal's detail carries
+``map`` (:meth:`LocalMap.snapshot`), which ``navfusion plot`` draws (docs/missions.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from navfusion import pathfield as pf
+from navfusion.controllers.base import SILENT, Proposal
+from navfusion.fields import Param
+from navfusion.laws import LAWS, VAR_MIN, make_law
+from navfusion.localmap import LocalMap, MapConfig
+from navfusion.observations import Observations
+from navfusion.registry import BuildContext, ControllerInfo, LawFn, LawInfo
+from navfusion.sonar import SonarRing
+from navfusion.spec import ControllerSpec, resolved
+from p2dx.conventions import wrap_angle
+from p2dx.footprint import footprint
+from p2dx.params import ModelParams
+from p2dx.state import RobotState
+
+GAINS: tuple[Param, ...] = (
+    Param("v_max", 0.5, "m/s", 0.01, 2.2, "speed along a straight stretch of the plan"),
+    Param("k_w", 1.5, "1/s", 0.01, 10.0, "heading gain toward the carrot (rad/s per rad)"),
+    Param("w_max", 1.2, "rad/s", 0.05, 5.0, "largest omega it proposes"),
+    Param("lookahead", 3.0, "m", 0.2, 6.0, "carrot distance along the plan"),
+    Param("clearance", 0.05, "m", -0.2, 0.5,
+          "the footprint's half-width plus this is the radius the evidence is grown by"),
+    Param("soft_m", 0.6, "m", 0.0, 2.0, "cells this near an obstacle cost more"),
+    Param("soft_cost", 4.0, "", 0.0, 50.0, "extra cost per metre next to an obstacle"),
+    Param("occ_threshold", 0.5, "", 0.0, 4.0, "log-odds above which a cell is an obstacle"),
+    Param("hard_threshold", 2.5, "", 0.1, 4.0,
+          "log-odds at which the footprint's cells count as a wall (wall_cost)"),
+    Param("occ_cost", 10.0, "", 0.0, 100.0,
+          "extra cost per metre through evidence just below hard_threshold"),
+    Param("wall_cost", 50.0, "", 0.0, 1000.0,
+          "extra cost per metre through evidence at or above hard_threshold"),
+    Param("replan_s", 0.5, "s", 0.1, 10.0, "a new plan starts this often"),
+    Param("rounds_per_cycle", 1.0, "", 1.0, 50.0, "sweep rounds per cycle (cost bound)"),
+    Param("stall_s", 4.0, "s", 0.5, 60.0, "time without progress before the stall term"),
+    Param("stall_m", 0.3, "m", 0.01, 5.0, "progress toward the goal that resets the stall"),
+    Param("stall_gain", 0.5, "m/s", 0.0, 10.0, "need (m) added per second of stall"),
+    Param("log_every_s", 5.0, "s", 0.5, 3600.0, "map snapshot period in the log"),
+)
+
+
+def _plan_law(p: Mapping[str, float]) -> LawFn:
+    iv = 1.0 / max(p["sigma_v"] ** 2, VAR_MIN)
+    iw = 1.0 / max(p["sigma_w"] ** 2, VAR_MIN)
+    full, floor = p["need_full"], p["floor"]
+
+    def law(d, var_v, var_omega):
+        if d is None:
+            return 0.0, 0.0
+        g = d / full if d < full else 1.0
+        if g < floor:
+            g = floor
+        return g * iv, g * iw
+
+    return law
+
+
+PLAN_LAW = LAWS.register(LawInfo(
+    "plan",
+    "The planner's law (docs/fusion.md §13): d = the plan's need (m), its sideways departure "
+    "from the straight line to the goal plus the stall term; I = g (1/sigma_v^2, 1/sigma_w^2) with "
+    "g = clip(need / need_full, floor, 1).",
+    (
+        Param("sigma_v", 0.05, "m/s", 1e-4, math.inf, "standard deviation on v at full need"),
+        Param("sigma_w", 0.1, "rad/s", 1e-4, math.inf, "standard deviation on omega at full need"),
+        Param("need_full", 1.0, "m", 0.01, 100.0, "need at which the information is full"),
+        Param("floor", 0.1, "", 0.0, 1.0, "share of the full information when the way is clear"),
+    ),
+    factory=_plan_law,
+))
+
+
+class Plan:
+    """One distance-to-goal computation in progress (grid of ``cell`` m, origin x0, y0):
+    the field ``d`` (m) and the per-cell cost multiplier ``cost`` it is computed over."""
+
+    def __init__(self, d: np.ndarray, cost: np.ndarray, prep: pf.Prepared, cell: float,
+                 x0: float, y0: float) -> None:
+        self.d, self.cost, self.prep = d, cost, prep
+        self.cell, self.x0, self.y0 = cell, x0, y0
+        self.done = False
+        self.rounds = 0
+
+    def step(self, rounds: int) -> None:
+        """Run up to ``rounds`` rounds of sweeps."""
+        n, conv = pf.relax(self.d, self.prep, rounds)
+        self.rounds += n
+        self.done = conv
+
+    def value(self, i: int, j: int) -> float:
+        """Field value (m) at cell (i, j); inf outside or unreached."""
+        n0, n1 = self.d.shape
+        return float(self.d[i, j]) if 0 <= i < n0 and 0 <= j < n1 else math.inf
+
+    def cell_of(self, x: float, y: float) -> tuple[int, int]:
+        """(row, column) holding (x, y) (m)."""
+        c = self.cell
+        return int(math.floor((y - self.y0) / c)), int(math.floor((x - self.x0) / c))
+
+    def centre(self, i: int, j: int) -> tuple[float, float]:
+        """Centre (m) of cell (i, j)."""
+        return self.x0 + (j + 0.5) * self.cell, self.y0 + (i + 0.5) * self.cell
+
+
+NEED_RANGE_M = 5.0
+"""The need's sideways departure is measured over at most this distance to the goal (m)."""
+
+_NEIGH = tuple((di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj)
+
+
+def carrot(plan: Plan, x: float, y: float, lookahead: float) -> tuple[float, float] | None:
+    """The carrot (m): follow the field downhill from (x, y) for up to ``lookahead`` metres,
+    then take the farthest point of that trace in straight sight, i.e. whose segment from the
+    robot crosses no cell dearer than the trace itself (string pulling: the 8-connected trace
+    zigzags at 45 deg, the carrot does not). None if the robot's neighbourhood is unreached.
+    Starts from the best cell within one cell of the robot's."""
+    i, j = plan.cell_of(x, y)
+    best = plan.value(i, j)
+    if not math.isfinite(best):
+        for di, dj, _ in _NEIGH:
+            v = plan.value(i + di, j + dj)
+            if v < best:
+                best, i, j = v, i + di, j + dj
+        if not math.isfinite(best):
+            return None
+    trace = [(i, j)]
+    travelled = 0.0
+    for _ in range(int(math.ceil(lookahead / plan.cell)) + 1):
+        cur = plan.value(i, j)
+        if cur <= 0.0 or travelled >= lookahead:
+            break
+        nxt = None
+        for di, dj, w in _NEIGH:
+            v = plan.value(i + di, j + dj)
+            if v < cur:
+                cur, nxt = v, (i + di, j + dj, w)
+        if nxt is None:
+            break
+        i, j = nxt[0], nxt[1]
+        travelled += nxt[2] * plan.cell
+        trace.append((i, j))
+    if len(trace) == 1:
+        return plan.centre(i, j)
+    idx = np.array(trace)
+    worst = np.maximum.accumulate(plan.cost[idx[:, 0], idx[:, 1]])
+    for k in range(len(trace) - 1, 0, -1):
+        cx, cy = plan.centre(*trace[k])
+        if line_cost(plan, x, y, cx, cy) <= worst[k] + 1e-9:
+            return cx, cy
+    return plan.centre(*trace[1])
+
+
+def line_cost(plan: Plan, x0: float, y0: float, x1: float, y1: float) -> float:
+    """The largest cost multiplier on the segment (x0, y0)-(x1, y1) (m), sampled every half
+    cell; inf if it leaves the grid."""
+    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / (0.5 * plan.cell)) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    ii = np.floor((y0 + t * (y1 - y0) - plan.y0) / plan.cell).astype(int)
+    jj = np.floor((x0 + t * (x1 - x0) - plan.x0) / plan.cell).astype(int)
+    n0, n1 = plan.cost.shape
+    if ii.min() < 0 or jj.min() < 0 or ii.max() >= n0 or jj.max() >= n1:
+        return math.inf
+    return float(plan.cost[ii, jj].max())
+
+
+class PlannerController:
+    """Local map + distance field + path following; ``goal`` is settable (m)."""
+
+    name = "planner"
+
+    def __init__(self, spec: ControllerSpec, ring: SonarRing, params: ModelParams,
+                 goal_xy: tuple[float, float], tolerance_m: float) -> None:
+        g = resolved(GAINS, spec.gains)
+        self.g = g
+        self.law = make_law(spec.law)
+        self.ring = ring
+        self.map = LocalMap(MapConfig())
+        fp = footprint(params)
+        half_width = float(np.max(np.abs(fp.vertices[:, 1])))
+        cfg = self.map.config
+        self.close_cells = (half_width + g["clearance"]) / cfg.cell_m
+        self.coarse_cell = 2.0 * cfg.cell_m
+        self.soft_cells = g["soft_m"] / self.coarse_cell
+        self.lines = pf.lines((cfg.size // 2, cfg.size // 2))
+        self.goal = (float(goal_xy[0]), float(goal_xy[1]))
+        self.tolerance = float(tolerance_m)
+        self.reset()
+
+    def set_goal(self, goal_xy: tuple[float, float], tolerance_m: float) -> None:
+        """Plan to ``goal_xy`` (m) and fall silent inside ``tolerance_m`` (m)."""
+        self.goal = (float(goal_xy[0]), float(goal_xy[1]))
+        self.tolerance = float(tolerance_m)
+        self.field = None
+        self.pending = None
+        self._progress = None
+
+    def reset(self) -> None:
+        """Forget the map, the plans and the progress record."""
+        self.map.reset()
+        self.field: Plan | None = None
+        self.pending: Plan | None = None
+        self._plan_t: float | None = None
+        self._log_t: float | None = None
+        self._progress: tuple[float, float] | None = None  # (best distance m, its time s)
+        self._seen: dict[int, float | None] = {}  # transducer -> time stamp already mapped
+
+    # -- the map and the plan ----------------------------------------------------------------
+
+    def _observe(self, state: RobotState, obs: Observations) -> None:
+        """Fold the readings that are new this cycle (their time stamp changed; an unstamped
+        reading counts as new every cycle) into the map, at their capture pose."""
+        self.map.follow(state.x, state.y)
+        sonar = obs.sonar
+        if sonar is None:
+            return
+        mounts = self.ring.mounts
+        here = (state.x, state.y, state.theta)
+        seen = self._seen
+        batch = []
+        for i, r in enumerate(sonar.fresh):
+            if r is None or i >= len(mounts):
+                continue
+            ts = sonar.times[i] if i < len(sonar.times) else None
+            if ts is not None and seen.get(i) == ts:
+                continue
+            seen[i] = ts
+            pose = sonar.capture_poses[i] if i < len(sonar.capture_poses) else None
+            batch.append((pose if pose is not None else here, mounts[i], r))
+        self.map.add_readings(batch)
+
+    def _start_plan(self) -> Plan:
+        m = self.map
+        g = self.g
+        occ = m.occupied(g["occ_threshold"])
+        # the evidence the footprint would touch at each centre, optimistic over a coarse cell
+        ev = pf.pool_min(pf.dilate_max(m.logodds, self.close_cells), 2)
+        lo, hi = g["occ_threshold"], g["hard_threshold"]
+        cost = 1.0 + g["occ_cost"] * np.clip((ev - lo) / (hi - lo), 0.0, 1.0)
+        cost[ev >= hi] += g["wall_cost"]
+        closed = np.zeros(ev.shape, dtype=bool)
+        if g["soft_cost"] > 0.0 and self.soft_cells > 0.0:
+            occ_c = ~pf.pool_all(~occ, 2)  # a coarse cell holding any obstacle cell
+            k = max(1, int(math.ceil(self.soft_cells)))
+            for r in range(1, k + 1):
+                ring = pf.dilate(occ_c, float(r)) & ~closed
+                cost[ring] += g["soft_cost"] / k
+        d = pf.seeds(closed.shape, self.coarse_cell, m.x0, m.y0, self.goal, closed)
+        closed &= ~(d == 0.0)  # the goal's own cell is never closed
+        prep = pf.prepare(cost * self.coarse_cell, closed, d, self.lines)
+        return Plan(d, cost, prep, self.coarse_cell, m.x0, m.y0)
+
+    def _plan(self, t: float, x: float, y: float) -> None:
+        g = self.g
+        if self.pending is None and (self._plan_t is None or t - self._plan_t >= g["replan_s"]):
+            self.pending = self._start_plan()
+            self._plan_t = t
+            return  # preparing the grids is this cycle's share of the work
+        if self.pending is not None:
+            self.pending.step(int(g["rounds_per_cycle"]))
+            if self.pending.done:
+                done, self.pending = self.pending, None
+                self.field = done
+
+    def _stall(self, t: float, dist: float) -> float:
+        """Seconds without ``stall_m`` of progress beyond ``stall_s`` (0 if progressing)."""
+        if self._progress is None or dist < self._progress[0] - self.g["stall_m"]:
+            self._progress = (dist, t)
+            return 0.0
+        return max(0.0, t - self._progress[1] - self.g["stall_s"])
+
+    # -- the proposal ------------------------------------------------------------------------
+
+    def propose(self, state: RobotState, obs: Observations) -> Proposal:
+        g = self.g
+        self._observe(state, obs)
+        self._plan(state.t, state.x, state.y)
+        gx, gy = self.goal
+        dist = math.hypot(gx - state.x, gy - state.y)
+        stall = self._stall(state.t, dist)
+        detail: dict[str, object] = {}
+        if self._log_t is None or state.t - self._log_t >= g["log_every_s"]:
+            self._log_t = state.t
+            detail["map"] = self.map.snapshot(g["occ_threshold"])
+        field = self.field
+        if dist <= self.tolerance or field is None:
+            return Proposal(0.0, 0.0, 0.0, 0.0, detail or None) if detail else SILENT
+        # stalled (the filter or the others hold the robot): follow the field more closely
+        la = max(2.0 * self.coarse_cell, g["lookahead"] / (1.0 + stall))
+        ahead = min(la, dist)
+        direct = (state.x + (gx - state.x) * ahead / dist, state.y + (gy - state.y) * ahead / dist)
+        if line_cost(field, state.x, state.y, *direct) <= 1.0:
+            c: tuple[float, float] | None = direct  # nothing seen on the straight way
+        else:
+            c = carrot(field, state.x, state.y, la)
+        if c is None:
+            detail["plan"] = "unreached"
+            return Proposal(0.0, 0.0, 0.0, 0.0, detail)
+        alpha = wrap_angle(math.atan2(c[1] - state.y, c[0] - state.x) - state.theta)
+        omega = max(-g["w_max"], min(g["w_max"], g["k_w"] * alpha))
+        ca = math.cos(alpha)
+        v = g["v_max"] * ca * ca if ca > 0.0 else 0.0
+        beta = wrap_angle(math.atan2(c[1] - state.y, c[0] - state.x)
+                          - math.atan2(gy - state.y, gx - state.x))
+        need = min(dist, NEED_RANGE_M) * (1.0 - math.cos(beta)) + g["stall_gain"] * stall
+        info_v, info_omega = self.law(need, None, None)
+        detail.update({"carrot": [round(c[0], 3), round(c[1], 3)], "need": round(need, 3),
+                       "alpha": round(alpha, 4)})
+        return Proposal(v, omega, info_v, info_omega, detail)
+
+
+def _build(spec: ControllerSpec, ctx: BuildContext) -> PlannerController:
+    return PlannerController(spec, ctx.ring, ctx.params, ctx.goal_xy, ctx.goal_tolerance_m)
+
+
+INFO = ControllerInfo(
+    "planner",
+    "follows a path planned on the local sonar map (distance-to-goal field, footprint-inflated)",
+    GAINS,
+    default_law="plan",
+    allowed_laws=("plan", "constant"),
+    default_priority=2,
+    factory=_build,
+)

@@ -1,0 +1,226 @@
+"""Distance-to-goal fields on a grid, numpy-vectorised (pure functions; metres, cells).
+
+The planning controller (:mod:`navfusion.controllers.planner`) needs, every few cycles, the
+cost of the best path from every cell of the local map to the goal: a field whose downhill
+direction is the way to go from anywhere in the window (docs/fusion.md §13). Dijkstra in
+Python over 4 096 cells costs tens of ms; this module computes the same kind of field with
+*segmented running minima*:
+
+* along one grid line, with per-cell step cost c (m) and cumulative cost C, the relaxation
+  ``d[j] = min(d[j], d[j-1] + c[j])`` chained over the whole line is
+  ``d[j] = C[j] + min_{k <= j} (d[k] - C[k])``: one ``np.minimum.accumulate``;
+* a blocked cell (or the start of a new line) opens a new segment: subtracting
+  ``segment * big`` (big > any cost spread on the grid) before the running minimum makes
+  every earlier segment's values larger than the current one's, so the minimum never crosses
+  a wall;
+* a *round* sweeps the 8 directions (rows, columns and both diagonals, each way); rounds repeat
+  until nothing changes (the number of rounds is about the number of turns of the path plus
+  one, usually 2-5), each round a few dozen array operations.
+
+The result is a shortest-path field for 8-connected moves (axis step one cell, diagonal step
+sqrt(2) cells) weighted by a per-cell cost multiplier (>= 1): exactly what Dijkstra gives on
+the same graph once converged (a test checks it against a heap Dijkstra).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TOL_M = 1e-6
+"""A round that lowers no cell by more than this (m) has converged (floating-point noise)."""
+
+_DIRS = ((0, 1), (1, 0), (1, 1), (1, -1))
+"""Line directions (row step, column step): rows, columns, diagonal, anti-diagonal."""
+
+
+@dataclass(frozen=True)
+class Lines:
+    """The 8 sweep orders of an (n_rows, n_cols) grid, precomputed once per shape.
+
+    Attributes:
+        orders: flat cell indices, line after line, one array per sweep (4 directions x 2 ways).
+        starts: bool per position of ``orders[k]``: the first cell of a line.
+        steps: the step length (cells) of each sweep: 1 along rows and columns, sqrt(2) along
+            diagonals.
+    """
+
+    shape: tuple[int, int]
+    orders: tuple[np.ndarray, ...]
+    starts: tuple[np.ndarray, ...]
+    steps: tuple[float, ...]
+
+
+def lines(shape: tuple[int, int]) -> Lines:
+    """The sweep orders of a grid of ``shape`` (rows, columns)."""
+    n0, n1 = shape
+    ii, jj = np.mgrid[0:n0, 0:n1]
+    flat = (ii * n1 + jj).ravel()
+    orders: list[np.ndarray] = []
+    starts: list[np.ndarray] = []
+    steps: list[float] = []
+    for di, dj in _DIRS:
+        if (di, dj) == (0, 1):
+            key = ii.ravel() * n1 + jj.ravel()
+            line = ii.ravel()
+        elif (di, dj) == (1, 0):
+            key = jj.ravel() * n0 + ii.ravel()
+            line = jj.ravel()
+        elif (di, dj) == (1, 1):
+            line = (jj - ii).ravel()
+            key = line * (n0 + n1) + ii.ravel()
+        else:
+            line = (ii + jj).ravel()
+            key = line * (n0 + n1) + ii.ravel()
+        order = flat[np.argsort(key, kind="stable")]
+        lid = line[np.argsort(key, kind="stable")]
+        start = np.ones(order.size, dtype=bool)
+        start[1:] = lid[1:] != lid[:-1]
+        step = math.sqrt(2.0) if di and dj else 1.0
+        for o, s in ((order, start), (order[::-1].copy(), _starts_reversed(start))):
+            orders.append(o)
+            starts.append(s)
+            steps.append(step)
+    return Lines((n0, n1), tuple(orders), tuple(starts), tuple(steps))
+
+
+def _starts_reversed(start: np.ndarray) -> np.ndarray:
+    """Line starts of the reversed order: the cell before each forward start (and the last)."""
+    end = np.zeros_like(start)
+    end[:-1] = start[1:]
+    end[-1] = True
+    return end[::-1].copy()
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """One plan's per-sweep constants: for sweep k, ``offsets[k]`` = cumulative step cost
+    plus the segment offset along its order (m), ``blocked_at[k]`` the positions of closed
+    cells in it, and ``limit`` (m): a value above it came across a closed cell."""
+
+    lines: Lines
+    offsets: tuple[np.ndarray, ...]
+    blocked_at: tuple[np.ndarray, ...]
+    limit: float
+
+
+def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) -> Prepared:
+    """The sweep constants for a field of per-cell ``cost`` (m per cell step, >= 0), closed
+    cells ``blocked`` and initial field ``d0`` (m)."""
+    cf = cost.reshape(-1)
+    bf = blocked.reshape(-1)
+    fin = d0[np.isfinite(d0)]
+    top = float(fin.max()) if fin.size else 0.0
+    big = 2.0 * (float(cf[~bf].sum()) * math.sqrt(2.0) + top) + 1.0  # > any spread in a segment
+    offsets: list[np.ndarray] = []
+    blocked_at: list[np.ndarray] = []
+    for o, s, st in zip(ln.orders, ln.starts, ln.steps, strict=True):
+        b = bf[o]
+        c = cf[o] * st
+        c[b] = 0.0
+        offsets.append(np.cumsum(c) + np.cumsum(b | s) * big)
+        blocked_at.append(np.nonzero(b)[0])
+    return Prepared(ln, tuple(offsets), tuple(blocked_at), 0.5 * big)
+
+
+def sweep(d: np.ndarray, order: np.ndarray, offset: np.ndarray, blocked_at: np.ndarray,
+          limit: float) -> None:
+    """Relax the flat field ``d`` (m) in place along one sweep (see the module doc): every
+    cell takes the best of itself and its predecessor on the line plus its step cost. Closed
+    cells keep their value and pass nothing on."""
+    dv = d[order]
+    x = dv - offset
+    x[blocked_at] = np.inf
+    np.minimum.accumulate(x, out=x)
+    x += offset
+    x[x > limit] = np.inf  # carried over from an earlier segment: not reached
+    np.minimum(x, dv, out=x)
+    d[order] = x
+
+
+def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
+    """Up to ``max_rounds`` rounds of 8 sweeps on the (rows, cols) field ``d`` (m), in place.
+    Returns (rounds run, converged: the last round lowered no cell by more than TOL_M)."""
+    flat = d.reshape(-1)
+    ln = prep.lines
+    for r in range(max_rounds):
+        before = flat.copy()
+        for o, off, b in zip(ln.orders, prep.offsets, prep.blocked_at, strict=True):
+            sweep(flat, o, off, b, prep.limit)
+        fin = np.isfinite(flat)
+        if np.array_equal(fin, np.isfinite(before)) and (
+            not fin.any() or float(np.max(before[fin] - flat[fin])) <= TOL_M
+        ):
+            return r + 1, True
+    return max_rounds, False
+
+
+def seeds(shape: tuple[int, int], cell_m: float, x0: float, y0: float,
+          goal: tuple[float, float], blocked: np.ndarray) -> np.ndarray:
+    """The initial field (m): 0 at the goal's cell when it lies in the grid, else on the free
+    border cells the straight-line distance to the goal (what lies beyond the window is
+    unknown, so optimistic); inf elsewhere. Cell (i, j) has its centre at
+    (x0 + (j + 0.5) cell, y0 + (i + 0.5) cell)."""
+    n0, n1 = shape
+    d = np.full(shape, np.inf)
+    gi = int(math.floor((goal[1] - y0) / cell_m))
+    gj = int(math.floor((goal[0] - x0) / cell_m))
+    if 0 <= gi < n0 and 0 <= gj < n1:
+        d[gi, gj] = 0.0
+        return d
+    border = np.zeros(shape, dtype=bool)
+    border[0, :] = border[-1, :] = border[:, 0] = border[:, -1] = True
+    border &= ~blocked
+    ii, jj = np.nonzero(border)
+    cx = x0 + (jj + 0.5) * cell_m
+    cy = y0 + (ii + 0.5) * cell_m
+    d[ii, jj] = np.hypot(goal[0] - cx, goal[1] - cy)
+    return d
+
+
+def dilate(mask: np.ndarray, radius_cells: float) -> np.ndarray:
+    """``mask`` grown by a disc of ``radius_cells`` (cells, centre to centre)."""
+    r = int(math.floor(radius_cells))
+    out = mask.copy()
+    n0, n1 = mask.shape
+    for di in range(-r, r + 1):
+        for dj in range(-r, r + 1):
+            if (di or dj) and di * di + dj * dj <= radius_cells * radius_cells:
+                src = mask[max(-di, 0):n0 - max(di, 0), max(-dj, 0):n1 - max(dj, 0)]
+                out[max(di, 0):n0 - max(-di, 0), max(dj, 0):n1 - max(-dj, 0)] |= src
+    return out
+
+
+def dilate_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
+    """Grey dilation: each cell takes the largest value of ``a`` within ``radius_cells``."""
+    r = int(math.floor(radius_cells))
+    out = a.copy()
+    n0, n1 = a.shape
+    for di in range(-r, r + 1):
+        for dj in range(-r, r + 1):
+            if (di or dj) and di * di + dj * dj <= radius_cells * radius_cells:
+                src = a[max(-di, 0):n0 - max(di, 0), max(-dj, 0):n1 - max(dj, 0)]
+                dst = out[max(di, 0):n0 - max(-di, 0), max(dj, 0):n1 - max(-dj, 0)]
+                np.maximum(dst, src, out=dst)
+    return out
+
+
+def pool_min(a: np.ndarray, k: int) -> np.ndarray:
+    """Blocks of k x k cells -> their smallest value (optimistic, as :func:`pool_all`)."""
+    n0, n1 = a.shape
+    return a[: n0 - n0 % k, : n1 - n1 % k].reshape(n0 // k, k, n1 // k, k).min(axis=(1, 3))
+
+
+def pool_all(mask: np.ndarray, k: int) -> np.ndarray:
+    """Blocks of k x k cells -> one cell, True only where the whole block is (a coarse cell
+    is passable if any of its fine cells is: optimistic, so a narrow door stays open)."""
+    n0, n1 = mask.shape
+    return mask[: n0 - n0 % k, : n1 - n1 % k].reshape(n0 // k, k, n1 // k, k).all(axis=(1, 3))
+
+
+def pool_mean(a: np.ndarray, k: int) -> np.ndarray:
+    """Blocks of k x k cells -> their mean."""
+    n0, n1 = a.shape
+    return a[: n0 - n0 % k, : n1 - n1 % k].reshape(n0 // k, k, n1 // k, k).mean(axis=(1, 3))

@@ -1,0 +1,107 @@
+"""Distance fields by segmented running minima (navfusion/pathfield.py) equal Dijkstra on the
+same 8-connected weighted grid, never cross a closed cell, and reach a goal beyond the window
+through its border."""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+import pytest
+
+from navfusion import pathfield as pf
+
+
+def _dijkstra(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray) -> np.ndarray:
+    n0, n1 = cost.shape
+    d = d0.copy()
+    heap = [(float(d[i, j]), i, j) for i, j in zip(*np.nonzero(np.isfinite(d0)), strict=True)]
+    heapq.heapify(heap)
+    while heap:
+        c, i, j = heapq.heappop(heap)
+        if c > d[i, j]:
+            continue
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                a, b = i + di, j + dj
+                if (di or dj) and 0 <= a < n0 and 0 <= b < n1 and not blocked[a, b]:
+                    nc = c + cost[a, b] * math.hypot(di, dj)
+                    if nc < d[a, b]:
+                        d[a, b] = nc
+                        heapq.heappush(heap, (nc, a, b))
+    return d
+
+
+def _field(cost, blocked, d0, rounds=100):
+    d = d0.copy()
+    n, converged = pf.relax(d, pf.prepare(cost, blocked, d, pf.lines(cost.shape)), rounds)
+    return d, n, converged
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_field_equals_dijkstra_on_random_weighted_grids(seed):
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(5, 40)), int(rng.integers(5, 40)))
+    blocked = rng.random(shape) < 0.25
+    cost = 1.0 + 3.0 * rng.random(shape)
+    d0 = np.full(shape, np.inf)
+    for _ in range(int(rng.integers(1, 4))):
+        i, j = int(rng.integers(shape[0])), int(rng.integers(shape[1]))
+        d0[i, j] = float(rng.random())
+        blocked[i, j] = False
+    d, _, converged = _field(cost, blocked, d0)
+    ref = _dijkstra(cost, blocked, d0)
+    assert converged
+    fin = np.isfinite(ref)
+    assert np.array_equal(np.isfinite(d), fin)
+    np.testing.assert_allclose(d[fin], ref[fin], atol=1e-6)
+
+
+def test_a_wall_is_never_crossed_and_its_gap_is_found():
+    blocked = np.zeros((30, 30), dtype=bool)
+    blocked[:, 15] = True  # a wall down the middle
+    blocked[25, 15] = False  # one gap near the bottom
+    d0 = np.full(blocked.shape, np.inf)
+    d0[5, 25] = 0.0
+    d, _, converged = _field(np.ones(blocked.shape), blocked, d0)
+    assert converged
+    # from (5, 5), straight across is 20 cells; through the gap at row 25 it is much longer
+    assert d[5, 5] > 35.0
+    assert np.isinf(d[blocked]).all()
+    blocked[25, 15] = True  # no gap: the other side is unreachable
+    d, _, _ = _field(np.ones(blocked.shape), blocked, d0)
+    assert np.isinf(d[5, 5])
+
+
+def test_a_goal_beyond_the_window_is_reached_through_the_border():
+    shape = (20, 20)
+    blocked = np.zeros(shape, dtype=bool)
+    d0 = pf.seeds(shape, 0.2, 0.0, 0.0, (10.0, 2.0), blocked)
+    assert np.isinf(d0[5:15, 5:15]).all()
+    assert d0[10, 19] == pytest.approx(math.hypot(10.0 - 3.9, 2.0 - 2.1))
+    d, _, _ = _field(np.full(shape, 0.2), blocked, d0)
+    i, j = 10, 2
+    assert d[i, j] < d[i, j - 1]  # downhill toward the goal's side
+    assert d[i, j] == pytest.approx(math.hypot(10.0 - 0.5, 2.0 - 2.1), rel=0.1)
+
+
+def test_a_goal_inside_the_window_is_the_only_seed():
+    d0 = pf.seeds((10, 10), 0.5, 0.0, 0.0, (2.2, 1.1), np.zeros((10, 10), dtype=bool))
+    assert d0[2, 4] == 0.0
+    assert np.isfinite(d0).sum() == 1
+
+
+def test_dilation_and_pooling():
+    m = np.zeros((8, 8), dtype=bool)
+    m[4, 4] = True
+    grown = pf.dilate(m, 1.5)
+    assert grown[3:6, 3:6].all()
+    assert not grown[4, 6]
+    a = np.zeros((8, 8))
+    a[4, 4] = 2.0
+    assert pf.dilate_max(a, 1.0)[4, 5] == 2.0
+    assert pf.dilate_max(a, 1.0)[5, 5] == 0.0
+    assert pf.pool_all(grown, 2).sum() == 1  # only the block wholly inside the disc
+    assert pf.pool_min(pf.dilate_max(a, 1.5), 2)[2, 2] == 2.0
+    assert pf.pool_mean(a, 2)[2, 2] == 0.5

@@ -1,0 +1,85 @@
+"""The planning controller (navfusion/controllers/planner.py): it maps what the sonars see,
+plans round what blocks the straight way, and so takes the fused loop out of a U-shaped trap
+that holds the paper's three controllers; it is quiet where the straight way is clear."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from navfusion import build_loop, preset
+from navfusion.controllers import CONTROLLERS
+from navfusion.controllers.planner import PlannerController
+from navfusion.laws import LAWS, make_law
+from navfusion.spec import ControllerSpec, LawSpec
+from p2dx.params import model_params
+from tests.navfusion.nf_helpers import P2DX_RING, World, make_state, observe, run_closed_loop
+
+P = model_params("p2dx")
+GOAL = (6.0, 0.0)
+U_TRAP = World(segments=[((3.0, -1.5), (3.0, 1.5)), ((3.0, 1.5), (1.6, 1.5)),
+                         ((3.0, -1.5), (1.6, -1.5))])
+
+
+def _planner(goal=GOAL) -> PlannerController:
+    return PlannerController(ControllerSpec("planner", LawSpec("plan", {})), P2DX_RING, P,
+                             goal, 0.3)
+
+
+def test_registered_with_its_law():
+    assert CONTROLLERS["planner"].default_law == "plan"
+    assert "plan" in LAWS
+    assert "planner" in [c.name for c in preset("default").controllers]
+    assert "planner" not in [c.name for c in preset("seed").controllers]  # the paper's three
+
+
+def test_the_plan_law_rises_with_need_from_its_floor():
+    law = make_law(LawSpec("plan", {"sigma_v": 0.1, "sigma_w": 0.1, "need_full": 2.0,
+                                    "floor": 0.1}))
+    assert law(None, None, None) == (0.0, 0.0)
+    assert law(0.0, None, None) == law(0.1, None, None) == pytest.approx((10.0, 10.0))
+    assert law(1.0, None, None) == pytest.approx((50.0, 50.0))
+    assert law(5.0, None, None) == law(2.0, None, None) == pytest.approx((100.0, 100.0))
+
+
+def test_in_free_space_it_heads_for_the_goal_with_a_quiet_voice():
+    ctrl = _planner()
+    for k in range(12):  # a few cycles: the first plan converges
+        st = make_state(t=0.1 * k, seq=k + 1)
+        p = ctrl.propose(st, observe(st))
+    assert abs(p.omega) < 0.05
+    assert p.v > 0.4
+    assert p.detail["need"] < 0.05
+    floor = make_law(LawSpec("plan", {}))(0.0, None, None)
+    assert (p.info_v, p.info_omega) == floor
+
+
+def test_a_wall_across_the_way_turns_it_aside_and_raises_its_information():
+    ctrl = _planner()
+    for k in range(40):  # facing a 3 m wall 1.5 m ahead
+        st = make_state(t=0.1 * k, seq=k + 1)
+        p = ctrl.propose(st, observe(st, U_TRAP.ranges(0.0, 0.0, 0.0)))
+    assert abs(p.omega) > 0.3  # round the wall, not into it
+    assert p.detail["need"] > 0.5
+    floor = make_law(LawSpec("plan", {}))(0.0, None, None)
+    assert p.info_omega > 3.0 * floor[1]
+
+
+def _run(spec, steps=1200):
+    loop = build_loop(spec, P, GOAL, 0.3)
+    poses, recs = run_closed_loop(loop, U_TRAP, start=(0.0, 0.0, 0.0), steps=steps)
+    return poses, recs
+
+
+def test_the_default_preset_escapes_a_u_trap_the_paper_controllers_cannot():
+    spec = preset("default")
+    poses, recs = _run(spec)
+    assert recs[-1].goal_reached
+    assert min(U_TRAP.clearance(x, y, radius=0.3) for x, y, _ in poses) > 0.0
+    without = dataclasses.replace(
+        spec, controllers=tuple(c for c in spec.controllers if c.name != "planner"))
+    _, recs = _run(without, steps=600)
+    assert not recs[-1].goal_reached
+    assert math.hypot(recs[-1].pose[0] - GOAL[0], recs[-1].pose[1] - GOAL[1]) > 2.0
