@@ -2,7 +2,7 @@
 
 A consumer of the observation bundle (docs/architecture.md "A sensor source"): each cycle the
 readings that arrived with the SIP (``state.sonar_new``, not stale) are folded into a log-odds
-grid with the sonar cone model (docs/fusion.md §13):
+grid with the sonar cone model (docs/planner.md):
 
 * the transducer's 30 deg cone (half-angle ``cone_half_angle_rad``) around its mounting pose
   (from the model) at the robot pose of capture;
@@ -185,7 +185,7 @@ class LocalMap:
     # -- telemetry ---------------------------------------------------------------------------
 
     def snapshot(self, threshold: float = 0.0) -> dict[str, object]:
-        """The map as a small JSON-ready dict (docs/missions.md "local map"): origin ``x0``,
+        """The map as a small JSON-ready dict (docs/planner.md "The log"): origin ``x0``,
         ``y0`` (m), ``cell`` (m), ``size`` (cells), and the occupied cells (log-odds above
         ``threshold``) as ``occ`` = [[row, column, log-odds rounded to 0.1], ...]."""
         ii, jj = np.nonzero(self.logodds > threshold)

@@ -2,7 +2,7 @@
 
 The planning controller (:mod:`navfusion.controllers.planner`) needs, every few cycles, the
 cost of the best path from every cell of the local map to the goal: a field whose downhill
-direction is the way to go from anywhere in the window (docs/fusion.md §13). Dijkstra in
+direction is the way to go from anywhere in the window (docs/planner.md). Dijkstra in
 Python over 4 096 cells costs tens of ms; this module computes the same kind of field with
 *segmented running minima*:
 

@@ -48,7 +48,7 @@ class PlotUnavailable(ImportError):
 
 def last_local_map(cycles: list[dict[str, Any]]) -> dict[str, Any] | None:
     """The newest local-map snapshot in the log (the planner's detail ``map``, written every
-    few seconds; docs/missions.md), or None."""
+    few seconds; docs/planner.md), or None."""
     for c in reversed(cycles):
         d = ((c.get("controllers") or {}).get("planner") or {}).get("detail") or {}
         if "map" in d:

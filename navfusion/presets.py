@@ -30,7 +30,7 @@ def _default() -> FusionSpec:
                 "avoid",
                 LawSpec(
                     "inverse_distance",
-                    {"sigma_v": 0.1, "sigma_w": 0.3, "activation": 0.8, "d_min": 0.15,
+                    {"sigma_v": 0.1, "sigma_w": 0.5, "activation": 0.8, "d_min": 0.15,
                      "length": 1.0},
                 ),
                 {"tie_break": 1.0, "hysteresis": 0.3, "tie_break_range": 0.8},

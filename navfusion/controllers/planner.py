@@ -1,5 +1,5 @@
 """The planning controller: a path on the local sonar map, proposed as (v, omega)
-(docs/fusion.md §13).
+(docs/planner.md).
 
 Every cycle the readings that are new (their time stamp changed) go into a
 :class:`~navfusion.localmap.LocalMap` (log-odds, sonar cone model, robot-centred window in the
@@ -33,7 +33,7 @@ clear to 1/sigma^2 at ``need_full``: the plan takes over where the goal controll
 trapped, and stays a quiet voice where the goal controller is right.
 
 The map is logged at a low rate: every ``log_every_s`` (s) the proposal's detail carries
-``map`` (:meth:`LocalMap.snapshot`), which ``navfusion plot`` draws (docs/missions.md).
+``map`` (:meth:`LocalMap.snapshot`), which ``navfusion plot`` draws (docs/planner.md).
 """
 
 from __future__ import annotations
@@ -59,10 +59,10 @@ from p2dx.state import RobotState
 
 GAINS: tuple[Param, ...] = (
     Param("v_max", 0.5, "m/s", 0.01, 2.2, "speed along a straight stretch of the plan"),
-    Param("k_w", 1.5, "1/s", 0.01, 10.0, "heading gain toward the carrot (rad/s per rad)"),
-    Param("w_max", 1.2, "rad/s", 0.05, 5.0, "largest omega it proposes"),
+    Param("k_w", 1.0, "1/s", 0.01, 10.0, "heading gain toward the carrot (rad/s per rad)"),
+    Param("w_max", 0.8, "rad/s", 0.05, 5.0, "largest omega it proposes"),
     Param("lookahead", 3.0, "m", 0.2, 6.0, "carrot distance along the plan"),
-    Param("clearance", 0.05, "m", -0.2, 0.5,
+    Param("clearance", 0.1, "m", -0.2, 0.5,
           "the footprint's half-width plus this is the radius the evidence is grown by"),
     Param("soft_m", 0.6, "m", 0.0, 2.0, "cells this near an obstacle cost more"),
     Param("soft_cost", 4.0, "", 0.0, 50.0, "extra cost per metre next to an obstacle"),
@@ -100,12 +100,13 @@ def _plan_law(p: Mapping[str, float]) -> LawFn:
 
 PLAN_LAW = LAWS.register(LawInfo(
     "plan",
-    "The planner's law (docs/fusion.md §13): d = the plan's need (m), its sideways departure "
+    "The planner's law (docs/planner.md): d = the plan's need (m), its sideways departure "
     "from the straight line to the goal plus the stall term; I = g (1/sigma_v^2, 1/sigma_w^2) with "
     "g = clip(need / need_full, floor, 1).",
     (
         Param("sigma_v", 0.05, "m/s", 1e-4, math.inf, "standard deviation on v at full need"),
-        Param("sigma_w", 0.1, "rad/s", 1e-4, math.inf, "standard deviation on omega at full need"),
+        Param("sigma_w", 0.1, "rad/s", 1e-4, math.inf,
+              "standard deviation on omega at full need"),
         Param("need_full", 1.0, "m", 0.01, 100.0, "need at which the information is full"),
         Param("floor", 0.1, "", 0.0, 1.0, "share of the full information when the way is clear"),
     ),
