@@ -24,7 +24,7 @@ def _default() -> FusionSpec:
     return FusionSpec(
         method="dif",
         controllers=(
-            ControllerSpec("goal", LawSpec("constant", {"sigma_v": 0.15, "sigma_w": 0.3}),
+            ControllerSpec("goal", LawSpec("goal_bearing", {"sigma_v": 0.1, "sigma_w": 0.3}),
                            strength=GOAL_STRENGTH),
             ControllerSpec(
                 "avoid",
@@ -35,12 +35,13 @@ def _default() -> FusionSpec:
                 ),
                 {"tie_break": 1.0, "hysteresis": 0.3, "tie_break_range": 0.8},
             ),
-            ControllerSpec("corridor", LawSpec("estimator", {"sigma_v": 0.2,
-                                                             "sigma_w_floor": 0.05})),
+            ControllerSpec("corridor", LawSpec("goal_aware", {"sigma_v": 0.2,
+                                                              "sigma_w_floor": 0.05})),
             ControllerSpec("planner", LawSpec("plan", {})),
         ),
         limits=LimitsSpec(),
         prior="random_walk",
+        accel_w_rad_s2=0.8,  # a stiffer prior on omega: the planner's carrot moves in steps
     )
 
 

@@ -25,6 +25,7 @@ from navfusion.mission_loader import (
     parse_law,
     reference_rows,
 )
+from navfusion.presets import preset as preset_spec
 from p2dx.yamlsource import YamlSourceError, YamlSourceErrors, load_yaml_text
 
 GOOD = """\
@@ -400,7 +401,8 @@ def test_printed_mission_lists_every_field_of_the_tables(tmp_path):
                             ("goal", GOAL_FIELDS), ("limits", LIMIT_FIELDS + MISSION_LIMIT_FIELDS)):
         assert list(m.data[section]) == [f.key for f in fields]
     assert m.data["limits"]["max_turn_rate_deg"] == 100
-    assert m.data["fusion"]["accel_w_deg"] == 100
+    assert m.data["fusion"]["accel_w_deg"] == pytest.approx(
+        math.degrees(preset_spec("default").accel_w_rad_s2))
     assert m.limits.hard is m.fusion.limits
     assert m.limits.max_turn_rate_deg_s == pytest.approx(100)
 

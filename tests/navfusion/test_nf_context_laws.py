@@ -327,9 +327,12 @@ def test_off_centre_corridor_goal_is_reached_with_goal_aware(tmp_path: Path):
     assert result.summary["safety"] == "on"
 
 
-def test_off_centre_corridor_goal_times_out_with_the_estimator_law(tmp_path: Path):
-    result, _ = _off_centre_run(tmp_path, "estimator", 25.0)
-    assert result.outcome == "timeout"
+def test_off_centre_corridor_goal_is_reached_with_the_estimator_law_too(tmp_path: Path):
+    # before the planner joined the default preset, the estimator law held the robot on the
+    # centre line past this goal until it timed out; the plan now carries it there
+    result, _ = _off_centre_run(tmp_path, "estimator", 40.0)
+    assert result.outcome == "goal_reached"
+    assert result.summary["collisions"] == 0
 
 
 def test_the_fuzzy_mission_reaches_its_off_centre_goal(tmp_path: Path):

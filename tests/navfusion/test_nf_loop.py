@@ -88,7 +88,7 @@ def test_record_schema():
         assert k in d
     assert len(d["sonar"]) == 16
     assert len(d["pose"]) == 3
-    assert set(d["controllers"]) == {"goal", "avoid", "corridor"}
+    assert set(d["controllers"]) == {"goal", "avoid", "corridor", "planner"}
     assert set(d["fused"]) >= {"u", "info", "prior"}
     assert set(d["fused"]["prior"]) == {"u", "info"}
     assert d["cmd"] == list(rec.cmd)
@@ -130,7 +130,7 @@ def test_limits():
 
 def test_stale_sonar_readings_are_counted_and_unused():
     loop = build_loop(preset("default"), P, (5.0, 0.0), 0.1)
-    r = ranges_with(s3=0.5, s4=0.5)
+    r = ranges_with(s3=0.3, s4=0.3)  # at the stop distance: the limiter acts once they count
     times = [10.0] * 16
     times[3] = times[4] = 8.5  # 1.5 s old
     rec = loop.step(make_state(t=10.0, ranges=r, sonar_time=times))

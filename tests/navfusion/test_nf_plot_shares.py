@@ -27,7 +27,10 @@ PRIOS = {n: CONTROLLERS[n].default_priority for n in ("goal", "avoid", "corridor
 
 
 def _records(method: str, steps: int = 250) -> list[dict]:
-    loop = build_loop(dataclasses.replace(preset("default"), method=method), P, (12.0, 0.0), 0.2)
+    # the paper's three controllers (the planner, when it plans, outranks the goal in switching)
+    three = tuple(c for c in preset("default").controllers if c.name in PRIOS)
+    loop = build_loop(dataclasses.replace(preset("default"), method=method, controllers=three),
+                      P, (12.0, 0.0), 0.2)
     _, recs = run_closed_loop(loop, WORLD, start=(0.0, 0.2, 0.1), steps=steps)
     return [json.loads(json.dumps(r.to_json())) for r in recs]
 

@@ -27,7 +27,18 @@ def _g(d: float, activation: float) -> float:
     return max(0.0, 1.0 / max(d, 0.15) - 1.0 / activation)
 
 
+THREE = (  # the paper's three controllers with the laws these tests were written for
+    ControllerSpec("goal", LawSpec("constant", {"sigma_v": 0.05, "sigma_w": 0.3}),
+                   strength=GOAL_STRENGTH),
+    ControllerSpec("avoid", LawSpec("inverse_distance", {
+        "sigma_v": 0.05, "sigma_w": 0.3, "activation": 1.5, "d_min": 0.15, "length": 1.0}),
+        {"tie_break": 1.0, "hysteresis": 0.3}),
+    ControllerSpec("corridor", LawSpec("estimator", {"sigma_v": 0.2, "sigma_w_floor": 0.05})),
+)
+
+
 def _spec(method: str = "priority", **kw):
+    kw.setdefault("controllers", THREE)
     return dataclasses.replace(preset("default"), method=method, **kw)
 
 
