@@ -71,7 +71,7 @@ GAINS: tuple[Param, ...] = (
           "log-odds at which the footprint's cells count as a wall (wall_cost)"),
     Param("occ_cost", 10.0, "", 0.0, 100.0,
           "extra cost per metre through evidence just below hard_threshold"),
-    Param("wall_cost", 50.0, "", 0.0, 1000.0,
+    Param("wall_cost", 200.0, "", 0.0, 1000.0,
           "extra cost per metre through evidence at or above hard_threshold"),
     Param("replan_s", 0.5, "s", 0.1, 10.0, "a new plan starts this often"),
     Param("rounds_per_cycle", 1.0, "", 1.0, 50.0, "sweep rounds per cycle (cost bound)"),
