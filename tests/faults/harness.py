@@ -1,6 +1,6 @@
 """The fault-injection harness: `run`'s loop on the mock in simulated time, with one fault.
 
-A case is a mission (the paper world, a goal a few metres ahead) run by
+A case is a mission (the paper world with the default preset, a goal a few metres ahead) run by
 :func:`navfusion.runner.run_loop` on the unmodified :class:`p2dx.robot.Robot` over
 :class:`firmware_mock.SimLink` on a :class:`~p2dx.clock.SimClock`, with reconnection on (each
 reopen is a new SimLink to the same mock: the robot stays where it is, as a real one would).
@@ -262,7 +262,7 @@ class CaseRun:
 
 def run_case(case: Case, tmp: Path, *, seed: int = 3) -> CaseRun:
     """Run ``case`` once (simulated time) and read its log back."""
-    mission = load_mission("paper", goals=[parse_goal(case.goal)], seed=seed,
+    mission = load_mission("paper", goals=[parse_goal(case.goal)], seed=seed, preset="default",
                            log=str(tmp / f"{_slug(case.name)}.jsonl"))
     faults = Faults(seed=seed)
     mock = MockRobot(mission.world, profile="p2os", seed=seed, faults=faults,
