@@ -57,8 +57,8 @@ def table(runs: list[CaseRun]) -> str:
             "pose slip |\n|---|---|---|---|---|---|")
     body = "\n".join(row(r) for r in runs)
     note = (f"\n\nMeasured by `python -m tests.faults.table` on {platform.machine()}, Python "
-            f"{platform.python_version()}, mission `paper` (preset `default`) with goal (8, 0), seed 3, simulated "
-            "time.")
+            f"{platform.python_version()}, mission `paper` (preset `default`) with goal (8, 0), "
+            "seed 3, simulated time.")
     return f"{BEGIN}\n{head}\n{body}{note}\n{END}"
 
 
