@@ -173,3 +173,29 @@ def test_info_on_a_simulator_shows_the_true_pose(served):
     out = json.loads(res.stdout)
     assert out["simulator"] == "MobileSim"
     assert out["true_pose"] == pytest.approx([1.0, 2.0, math.radians(29)])
+
+
+@pytest.mark.slow
+def test_run_to_a_named_goal_on_a_map_over_tcp_ends_at_the_place_by_simstat(tmp_path, served):
+    """Issue 15's end to end: the mock's mobilesim profile on the office map over TCP, `run
+    office --goal room1`: placed at the map's home, the true pose from SIMSTAT (the map frame)
+    ends within the place's tolerance."""
+    from firmware_mock.aria_map import load_map, map_path, map_world
+
+    amap = load_map(map_path("office"))
+    robot = MockRobot(map_world(amap), "mobilesim", paced=False, start=Pose(5.0, 7.5, 1.0))
+    log = tmp_path / "office.jsonl"
+    res = CliRunner().invoke(cli, ["run", "office", "--goal", "room1,0.3", "--port",
+                                   served(robot), "--log", str(log)])
+    assert res.exit_code == 0, res.output
+    recs = [json.loads(ln) for ln in log.read_text().splitlines()]
+    head = recs[0]
+    assert head["placement"] == "sim_set_pose" and head["placed"] is True
+    cycles = [r for r in recs if r["type"] == "cycle"]
+    assert all("true_pose" in c for c in cycles)
+    hx, hy, _ = amap.home_pose()
+    assert cycles[0]["true_pose"][:2] == pytest.approx([hx, hy], abs=0.01)  # the map's home
+    room = amap.places()["room1"]
+    x, y, _ = cycles[-1]["true_pose"]
+    assert math.hypot(x - room.x, y - room.y) <= 0.3 + 0.05  # SIMSTAT: mm, whole degrees
+    assert robot.counters.collisions == 0
