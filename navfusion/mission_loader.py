@@ -34,6 +34,7 @@ from typing import Any
 
 from navfusion.controllers import CONTROLLERS
 from navfusion.fields import Field, closest, describe
+from navfusion.laws import LAWS
 from navfusion.mission import (
     AUTO_MODEL,
     GOAL_FIELDS,
@@ -52,7 +53,7 @@ from navfusion.mission_errors import MissionError, ProblemLog, fill, mapping_of
 from navfusion.overrides import GoalOption, LawOption, apply_overrides, parse_goal, parse_law
 from navfusion.presets import PRESETS
 from navfusion.presets import preset as preset_spec
-from navfusion.sources.can_config import check_can_law, parse_can
+from navfusion.sources.can_config import check_can_law, check_can_layout, parse_can
 from navfusion.spec import (
     FUSION_FIELDS,
     LIMIT_FIELDS,
@@ -216,8 +217,13 @@ def _controller(
         if cov is None:
             return None
         lname = cov.get("law", law.name)
-        params = {k: v for k, v in cov.items() if k != "law"}
-        law = LawSpec(lname, {**law.params, **params} if lname == law.name else params)
+        info = LAWS.get(lname) if isinstance(lname, str) else None
+        data_keys = info.data_keys if info is not None else ()
+        params = {k: v for k, v in cov.items() if k != "law" and k not in data_keys}
+        data = {k: v for k, v in cov.items() if k in data_keys}
+        same = lname == law.name
+        law = LawSpec(lname, {**law.params, **params} if same else params,
+                      {**law.data, **data} if same else data)
     gains = {**base.gains, **{k: v for k, v in m.items() if k not in _CONTROLLER_KEYS}}
     other = {k: m[k] for k in _CONTROLLER_KEYS[1:] if k in m}
     return replace(base, law=law, gains=gains, **other)
@@ -312,14 +318,25 @@ def _map(src: ProblemLog, ref: Any, base_dir: Path) -> tuple[str | None, Any]:
         src.err(("map",), f"must be a .map file or a built-in map ({', '.join(BUILTIN_MAPS)}), "
                 f"got {describe(ref)}", named=False)
         return None, None
+    bad = name_problem(ref)
+    if bad:  # a NUL or an over-long name would crash the path calls below
+        src.err(("map",), f"map: {bad}", named=False)
+        return None, None
     p = map_path(ref)
-    if ref not in BUILTIN_MAPS and not p.is_absolute():
-        p = (base_dir / p).resolve()
     try:
+        if ref not in BUILTIN_MAPS and not p.is_absolute():
+            p = (base_dir / p).resolve()
         amap = load_map(p)
+    except (OSError, RuntimeError) as exc:
+        src.err(("map",), f"map: cannot use {shown_name(ref)!r}: {exc.__class__.__name__}",
+                named=False)
+        return None, None
     except YamlSourceError as exc:
         for e in exc.errors:
-            src.err(("map",), f"map file is invalid: {e}", named=False)
+            text = str(e)
+            if e.message.startswith("not an ARIA map"):  # then it quotes another file's text
+                text = text[: len(text) - len(e.message)] + _QUOTED.sub("'...'", e.message)
+            src.err(("map",), f"map file is invalid: {text}", named=False)
         return None, None
     return str(p), amap
 
@@ -405,6 +422,8 @@ def mission_from_doc(
     can = parse_can(src, data.get("can"), base_dir or Path(doc.file).parent)
     if can is not None:
         check_can_law(src, can)
+        if not src.errors:
+            check_can_layout(src, can)
 
     if src.errors:
         raise MissionError(src.errors)

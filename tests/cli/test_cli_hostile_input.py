@@ -164,7 +164,16 @@ def test_a_yaml_trap_does_not_hide_the_other_problems(tmp_path):
     assert "robot.baud must be one of" in text
     assert "did you mean 'dif'?" in text
     assert "'on' is read by YAML 1.1 as a boolean" in text
-    assert [int(LOCATED.match(ln)["line"]) for ln in lines] == [2, 6, 7, 8]
+    assert "unknown key 'limits2' in the mission; did you mean 'limits'?" in text
+    assert [int(LOCATED.match(ln)["line"]) for ln in lines] == [2, 6, 7, 8, 8]
+
+
+def test_a_trap_is_one_line_for_one_mistake(tmp_path):
+    p = write(tmp_path, GOOD.replace("max_speed: 0.4", "max_speed: 0755") + "on: 1\n")
+    lines = problems(validate(p))
+    assert len(lines) == 2, lines  # not also "493 m/s is outside", nor "unknown key True"
+    assert "'0755' is read by YAML 1.1 as an octal number" in lines[0]
+    assert "'on' is read by YAML 1.1 as a boolean" in lines[1]
 
 
 @pytest.mark.parametrize("key", [
@@ -182,3 +191,18 @@ def test_nan_and_infinity_are_refused_in_every_numeric_field(tmp_path, key, valu
     text = base + key.replace("VALUE", value) + "\n"
     lines = problems(validate(write(tmp_path, text)))
     assert any(("finite" in ln or "outside" in ln or "must be" in ln) for ln in lines), lines
+
+
+@pytest.mark.parametrize("value", ['"a\\0b.map"', "m" * 6000 + ".map"])
+def test_unusable_map_paths_are_refused_at_their_line(tmp_path, value):
+    p = write(tmp_path, GOOD + f"map: {value}\n")
+    (line,) = problems(validate(p))
+    assert line.startswith(f"{p}:5: map: "), line
+
+
+def test_a_map_that_is_not_a_map_is_reported_without_echoing_it(tmp_path):
+    shadow = write(tmp_path, "root:$6$SECRETHASH0123:19000:0:99999:7:::\n", "shadow")
+    p = write(tmp_path, GOOD + f"map: {shadow}\n")
+    lines = problems(validate(p))
+    assert "SECRETHASH" not in "".join(lines), lines
+    assert f"{p}:5: map file is invalid: {shadow}:1: not an ARIA map" in lines[0]

@@ -25,6 +25,7 @@ from navfusion.mission_loader import (
     parse_law,
     reference_rows,
 )
+from navfusion.presets import preset as preset_spec
 from p2dx.yamlsource import YamlSourceError, YamlSourceErrors, load_yaml_text
 
 GOOD = """\
@@ -349,7 +350,8 @@ def test_each_problem_is_reported_once_in_the_keys_own_unit(tmp_path):
         "limits.max_speed: 3 m/s is outside the valid range [0, 2.2] m/s",
         "limits.max_turn_rate_deg: 1000 deg/s is outside the valid range [0, 504.203] deg/s",
         "fusion.controllers.goal.covariance.law: unknown covariance law 'constantt'; "
-        "did you mean 'constant'? (known: constant, distance, inverse_distance, estimator)",
+        "did you mean 'constant'? (known: constant, distance, inverse_distance, estimator, "
+        "goal_bearing, goal_aware, fuzzy, plan)",
         "fusion.controllers.goal.priority must be an integer, got float 1.5",
     ]
     for e in errs:
@@ -399,7 +401,8 @@ def test_printed_mission_lists_every_field_of_the_tables(tmp_path):
                             ("goal", GOAL_FIELDS), ("limits", LIMIT_FIELDS + MISSION_LIMIT_FIELDS)):
         assert list(m.data[section]) == [f.key for f in fields]
     assert m.data["limits"]["max_turn_rate_deg"] == 100
-    assert m.data["fusion"]["accel_w_deg"] == 100
+    assert m.data["fusion"]["accel_w_deg"] == pytest.approx(
+        math.degrees(preset_spec("default").accel_w_rad_s2))
     assert m.limits.hard is m.fusion.limits
     assert m.limits.max_turn_rate_deg_s == pytest.approx(100)
 
