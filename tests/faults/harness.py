@@ -214,6 +214,10 @@ class CaseRun:
         None if the robot did not have to stop (it drove through the fault)."""
         t0 = self.t_origin + self.fault_t
         until = t0 + self.case.duration_s + 2.0 if self.case.duration_s else t0 + 5.0
+        if self.log is not None:  # a stop at the goal is the mission's, not the fault's
+            goal = [e for e in self.log.events if e["kind"] == "goal_reached" and e.get("final")]
+            if goal:
+                until = min(until, self.t_origin + goal[0]["t"])
         for t, v, w in self.harness.speeds:
             if t < t0:
                 continue
