@@ -190,7 +190,8 @@ def test_run_to_a_named_goal_on_a_map_over_tcp_ends_at_the_place_by_simstat(tmp_
     assert res.exit_code == 0, res.output
     recs = [json.loads(ln) for ln in log.read_text().splitlines()]
     head = recs[0]
-    assert head["placement"] == "sim_set_pose" and head["placed"] is True
+    assert head["placement"] == "sim_set_pose"
+    assert head["placed"] is True
     cycles = [r for r in recs if r["type"] == "cycle"]
     assert all("true_pose" in c for c in cycles)
     hx, hy, _ = amap.home_pose()

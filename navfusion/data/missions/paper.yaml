@@ -9,8 +9,6 @@ goal:  {x: 15, y: 5, tolerance: 0.2}
 limits: {max_speed: 0.5, max_turn_rate_deg: 100, timeout_s: 240}
 fusion:
   method: dif                                  # dif | kf | switching | priority | average
-  controllers:
-    goal:     {covariance: {law: constant, sigma_v: 0.05, sigma_w: 0.3}}
-    avoid:    {covariance: {law: inverse_distance, activation: 1.5}}
-    corridor: {covariance: {law: estimator}}
+  # no controllers: list: the default preset's run (goal, avoid, corridor and the planner,
+  # docs/fusion.md §12); --preset seed runs the seed paper's three with its laws instead
 log: null                                      # or a path, e.g. paper.jsonl (relative to this file)
