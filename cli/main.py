@@ -13,6 +13,7 @@ from cli import (
     report_cmds,
     robot_cmds,
     sweep_cmds,
+    teleop_cmd,
 )
 from cli.common import setup_logging
 from p2dx import __version__
@@ -39,6 +40,7 @@ for _cmd in (
     mock_cmd.mock,
     robot_cmds.info,
     robot_cmds.drive,
+    teleop_cmd.teleop,
     mission_cmds.validate,
     mission_cmds.run,
     mission_cmds.sim,
