@@ -172,6 +172,8 @@ class MockRobot:
         self.uart = Uart(baud if paced else 0)
         self.baud = baud
         """The HOST-port baud the firmware expects (bits/s), also when unpaced."""
+        self.power_on_baud = baud
+        """The rate a new session starts at (bits/s), where CLOSE ends the session."""
         self.framer = Framer(stale_after_s=0.5)
         self.counters = Counters()
         self.commands: deque[LoggedCommand] = deque(maxlen=10000)
@@ -353,6 +355,13 @@ class MockRobot:
         self._reset_connection()
         if self.profile.close_ends_session:
             self.session_ended = True
+            # a new session starts afresh, at the power-on rate: else after one autobaud
+            # client (HOSTBAUD 2) every later one, syncing at 9600, met silence on a pty.
+            # P2OS keeps its state across connections, HOSTBAUD included (tests/robot)
+            if self.baud != self.power_on_baud:
+                self.baud = self.power_on_baud
+                if self.paced:
+                    self.uart.set_baud(self.baud, self.now)
 
     # ------------------------------------------------------------------ commands
     def _arg(self, cp: CommandPacket, default: int | None = None) -> int | None:

@@ -70,7 +70,9 @@ def test_aria_connect_drive_disconnect(capture, profile):
     assert robot.counters.bad_packets == 0 and robot.counters.unknown_commands == 0
     if "serial" in capture:
         assert robot.counters.garbage_bytes == 5  # WMS2\r
-        assert robot.baud == 38400  # HOSTBAUD 2 then PULSE
+        assert [c.value for c in robot.commands if c.name == "HOSTBAUD"] == [2]  # then PULSE
+        # CLOSE ends a MobileSim session: the next starts at the power-on rate; P2OS keeps it
+        assert robot.baud == (9600 if profile == "mobilesim" else 38400)
     assert robot.true_pose.x > 0.3
     # ENABLE 0 then CLOSE int 1 at the end
     assert not robot.is_open and not robot.motors_enabled

@@ -253,6 +253,20 @@ def test_encoder_ioreq_hostbaud_and_harmless_commands():
     assert d.robot.baud == 38400 and d.robot.uart.baud == 38400
 
 
+
+def test_a_mobilesim_close_returns_the_host_port_to_its_power_on_baud():
+    # CLOSE ends the session; otherwise an autobaud client (ARIA, p2dx: CONFIG says AUTOBAUD
+    # 2) leaves the port at 38400 and the next client, syncing at 9600, hears nothing
+    d = Driver(MockRobot(profile="mobilesim", paced=True))
+    d.handshake()
+    d.send(H("FA FB 06 32 3B 02 00 34 3B"))  # HOSTBAUD 2
+    d.run(0.01)
+    assert d.robot.baud == 38400
+    d.send(H("FA FB 03 02 00 02"))  # CLOSE
+    d.run(0.01)
+    assert d.robot.baud == 9600
+    assert d.robot.uart.baud == 9600
+
 def test_odometry_counters_wrap_16_bits():
     r = MockRobot()
     d = Driver(r)
