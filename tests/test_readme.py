@@ -1,4 +1,5 @@
-"""The README's command lines say what a newcomer needs (issue 14, items 6 and 8)."""
+"""The README's command lines say what a newcomer needs and it links every doc (issue 14,
+items 6, 8 and 9)."""
 
 from __future__ import annotations
 
@@ -48,3 +49,16 @@ def test_the_documented_shell_completion_works():
         "_NAVFUSION_COMPLETE": "bash_complete", "COMP_WORDS": "navfusion mock --profile ",
         "COMP_CWORD": "3"})
     assert res.output.split() == ["plain,p2os", "plain,mobilesim"]
+
+
+def test_every_doc_is_linked_from_the_readme():
+    docs = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").glob("*.md"))
+    assert docs
+    unlinked = [d for d in docs if f"]({d})" not in README]
+    assert not unlinked, f"docs not linked from the README: {unlinked}"
+
+
+def test_every_readme_link_names_a_file_of_the_repository():
+    for target in re.findall(r"\]\(([^)#\s]+)\)", README):
+        if "://" not in target:
+            assert (ROOT / target).exists(), target
