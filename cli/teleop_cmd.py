@@ -13,6 +13,7 @@ import contextlib
 import math
 import os
 import select
+import shutil
 import sys
 from collections.abc import Iterator
 from dataclasses import replace
@@ -176,7 +177,8 @@ def _drive(port: str, baud: str, model: str | None, capture: str | None, lim: An
                 sent = rec.cmd
                 robot.set_velocity(*sent)
                 lines = panel(st, sent, rec, op, lim, name, deadman_expired(op, st.t, lim))
-                out.write(_HOME_CLEAR + "\n".join(lines) + "\n")
+                cols = max(20, shutil.get_terminal_size().columns - 1)  # a wrapped line scrolls
+                out.write(_HOME_CLEAR + "\n".join(ln[:cols] for ln in lines) + "\n")
                 out.flush()
             robot.stop()
     return (f"teleop ended: robot stopped at x {st.x:+.2f} m, y {st.y:+.2f} m, heading "
