@@ -47,6 +47,22 @@ def pose_text(pose) -> str:
             "(world frame)")
 
 
+def parse_odometry_error(spec: str):
+    """``distance_scale=0.02,rotation_sigma=0.05`` -> an OdometryNoise (ValueError if bad)."""
+    from firmware_mock.physics import odometry_error
+
+    values: dict[str, float] = {}
+    for part in filter(None, (p.strip() for p in spec.split(","))):
+        key, sep, val = part.partition("=")
+        if not sep:
+            raise ValueError(f"want KEY=VALUE, got {part!r}")
+        try:
+            values[key.strip()] = float(val)
+        except ValueError:
+            raise ValueError(f"{key.strip()}: not a number: {val!r}") from None
+    return odometry_error(values)
+
+
 @click.command("mock")
 @click.option("--pty", "use_pty", is_flag=True, help="Serve on a new pseudo-terminal.")
 @click.option("--tcp", "tcp", metavar="[HOST:]PORT",
@@ -65,8 +81,13 @@ def pose_text(pose) -> str:
 @click.option("--seed", type=int, default=None, help="Seed for odometry/sonar noise.")
 @click.option("--link", "link", default=None, metavar="PATH",
               help="With --pty: also create this stable symlink to the tty.")
+@click.option("--odometry-error", "odo_error", default=None, metavar="KEY=V[,KEY=V]",
+              help="Odometry drift (overrides the world's odometry_error): distance_scale, "
+                   "rotation_scale (relative), distance_sigma (m after 1 m), rotation_sigma "
+                   "(rad after 1 rad), e.g. distance_scale=0.02,rotation_sigma=0.05.")
 def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str,
-         map_file: str | None, profile: str, seed: int | None, link: str | None) -> None:
+         map_file: str | None, profile: str, seed: int | None, link: str | None,
+         odo_error: str | None) -> None:
     """Run the mock Pioneer 2 DX. First line: where to connect; then one line per event.
 
     TCP listens on 127.0.0.1 unless a HOST is given; a non-loopback HOST needs
@@ -108,8 +129,15 @@ def mock(use_pty: bool, tcp: str | None, allow_remote: bool, world: str,
         fail(f"{opt}: {exc}", EXIT_USAGE)
     except OSError as exc:
         fail(f"{opt}: {map_file or world}: {exc.strerror or exc}", EXIT_USAGE)
+    noise = None
+    if odo_error is not None:
+        try:
+            noise = parse_odometry_error(odo_error)
+        except ValueError as exc:
+            fail(f"--odometry-error: {exc}", EXIT_USAGE)
     stop = threading.Event()
-    robot = MockRobot(w, profile, seed=seed, paced=use_pty or profile == "p2os")
+    robot = MockRobot(w, profile, seed=seed, paced=use_pty or profile == "p2os",
+                      odometry_noise=noise)
 
     def on_event(kind: str, detail: str) -> None:
         line = detail if kind == "listening" else f"{kind} {detail}".rstrip()

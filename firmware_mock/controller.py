@@ -28,7 +28,7 @@ import numpy as np
 
 from firmware_mock import replies
 from firmware_mock.link import Faults, Uart
-from firmware_mock.physics import Drive, MotionLimits, OdometryNoise
+from firmware_mock.physics import Drive, MotionLimits, OdometryNoise, odometry_error
 from firmware_mock.profiles import PROFILES, Profile, get_profile
 from firmware_mock.sonar import SONAR_PERIOD_S, SonarRing
 from firmware_mock.world import Pose, World, load_world
@@ -97,6 +97,13 @@ class _Requests:
     pending: list[bytes] = field(default_factory=list)
 
 
+def _world_noise(world: World | None) -> OdometryNoise:
+    """The world file's odometry error model, or none."""
+    if world is None or not world.odometry_error:
+        return OdometryNoise()
+    return odometry_error(world.odometry_error)
+
+
 class MockRobot:
     """A software Pioneer microcontroller in a simulated world.
 
@@ -111,7 +118,7 @@ class MockRobot:
         start: true start pose (default: the world's start).
         baud: initial HOST-port baud (bits/s); ``paced`` False sends output unpaced (TCP).
         limits: firmware motion limits (CONFIG values); defaults in docs/mock.md.
-        odometry_noise: odometry error model (off by default).
+        odometry_noise: odometry error model (default: the world's ``odometry_error``, else off).
         sonar_noise_m, sonar_dropout: sonar noise (off by default).
         faults: fault injection (see :class:`firmware_mock.link.Faults`).
         watchdog_s: firmware watchdog (s).
@@ -157,7 +164,7 @@ class MockRobot:
             track_mm=2.0 / self.params.diff_conv_factor,
             start=start if start is not None else (self.world.start if self.world else Pose()),
             limits=self.limits,
-            noise=odometry_noise if odometry_noise is not None else OdometryNoise(),
+            noise=odometry_noise if odometry_noise is not None else _world_noise(self.world),
             seed=seed,
         )
         self.sonar = SonarRing(

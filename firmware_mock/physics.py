@@ -65,16 +65,55 @@ class OdometryNoise:
     ``step_sigma``: std of the relative error of each step's wheel distance;
     ``slip_sigma``: std of relative slip of the true motion (encoders see the commanded
     wheel speed, the floor moves the robot by a slightly different amount).
+
+    The odometry error model as MobileSim states it (applied to what the encoders report,
+    the true motion is untouched; docs/localisation.md):
+    ``distance_scale``: systematic relative error of the distance travelled (0.02: 1 m
+    reads 1.02 m); ``rotation_scale``: the same for rotation; ``distance_sigma``: std (m)
+    of the random distance error after 1 m travelled (it grows as the square root of the
+    distance: a random walk); ``rotation_sigma``: std (rad) of the random heading error
+    after 1 rad turned.
     """
 
     scale_sigma: float = 0.0
     step_sigma: float = 0.0
     slip_sigma: float = 0.0
+    distance_scale: float = 0.0
+    rotation_scale: float = 0.0
+    distance_sigma: float = 0.0
+    rotation_sigma: float = 0.0
 
     @property
     def enabled(self) -> bool:
         """True if any noise term is non-zero."""
-        return self.scale_sigma > 0 or self.step_sigma > 0 or self.slip_sigma > 0
+        return any(v != 0.0 for v in (
+            self.scale_sigma, self.step_sigma, self.slip_sigma, self.distance_scale,
+            self.rotation_scale, self.distance_sigma, self.rotation_sigma))
+
+
+ODOMETRY_ERROR_KEYS = ("distance_scale", "rotation_scale", "distance_sigma", "rotation_sigma")
+"""The keys of a world's ``odometry_error:`` mapping and of ``navfusion mock --odometry-error``."""
+
+
+def odometry_error(values: dict[str, float]) -> OdometryNoise:
+    """The :class:`OdometryNoise` of an ``odometry_error`` mapping (keys: ODOMETRY_ERROR_KEYS).
+
+    Raises:
+        ValueError: an unknown key, a non-number, a scale at or below -1 or a negative sigma.
+    """
+    out: dict[str, float] = {}
+    for k, v in values.items():
+        if k not in ODOMETRY_ERROR_KEYS:
+            raise ValueError(f"unknown odometry_error key {k!r} (known: "
+                             f"{', '.join(ODOMETRY_ERROR_KEYS)})")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"odometry_error {k} must be a number, got {v!r}")
+        if k.endswith("_scale") and v <= -1.0:
+            raise ValueError(f"odometry_error {k} must be above -1, got {v}")
+        if k.endswith("_sigma") and v < 0.0:
+            raise ValueError(f"odometry_error {k} must be >= 0, got {v}")
+        out[k] = float(v)
+    return OdometryNoise(**out)
 
 
 def _approach(cur: float, target: float, accel: float, decel: float, dt: float) -> float:
@@ -313,6 +352,8 @@ class Drive:
         self.enc_right += er
         ods = (el + er) / 2.0
         odth = (er - el) / track
+        if n.distance_scale or n.distance_sigma or n.rotation_scale or n.rotation_sigma:
+            ods, odth = self._odometry_error(ods, odth)
         oth = self.odo_th
         omid = oth + odth / 2.0
         self.odo_x += ods * math.cos(omid)
@@ -320,6 +361,19 @@ class Drive:
         self.odo_th = math.remainder(oth + odth, math.tau)
         if self.mode == "move":
             self.move_left -= ods
+
+    def _odometry_error(self, ods_mm: float, odth: float) -> tuple[float, float]:
+        """The encoders' step (mm, rad) with the scale and random-walk errors applied."""
+        n = self.noise
+        ods_mm *= 1.0 + n.distance_scale
+        odth *= 1.0 + n.rotation_scale
+        if n.distance_sigma and ods_mm:
+            # variance per step proportional to the distance: sigma after 1 m, as a random walk
+            sd_m = n.distance_sigma * math.sqrt(abs(ods_mm) / 1000.0)
+            ods_mm += 1000.0 * self.rng.gauss(0.0, sd_m)
+        if n.rotation_sigma and odth:
+            odth += self.rng.gauss(0.0, n.rotation_sigma * math.sqrt(abs(odth)))
+        return ods_mm, odth
 
     def clearance_at(self, x: float, y: float, theta: float) -> float:
         """Distance (m) from the footprint at the pose to the nearest obstacle (inf if none)."""

@@ -40,7 +40,7 @@ from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text,
 
 BUILTIN_WORLDS = ("empty", "paper", "corridor", "obstacles")
 
-_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal", "map"}
+_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal", "map", "odometry_error"}
 
 
 @dataclass(frozen=True)
@@ -71,6 +71,9 @@ class World:
     low_circles: np.ndarray | None = None
     aria_map: Any = None
     """The :class:`~firmware_mock.aria_map.AriaMap` the world was built from, or None."""
+    odometry_error: dict[str, float] | None = None
+    """The world file's ``odometry_error:`` (keys: physics.ODOMETRY_ERROR_KEYS), or None: the
+    mock's odometry then drifts as that says unless the caller gives its own noise model."""
 
     def __post_init__(self) -> None:
         self.segments = np.asarray(self.segments, dtype=float).reshape(-1, 4)
@@ -453,7 +456,22 @@ def world_from_doc(doc: YamlDoc) -> World:
         amap = mw.aria_map
         if "start" not in d:
             start = mw.start
-    return World(name, seg_a, circ_a, start, goal, doc.file, low_sa, low_ca, aria_map=amap)
+    odo = _odometry_error(doc, d["odometry_error"]) if "odometry_error" in d else None
+    return World(name, seg_a, circ_a, start, goal, doc.file, low_sa, low_ca, aria_map=amap,
+                 odometry_error=odo)
+
+
+def _odometry_error(doc: YamlDoc, v: Any) -> dict[str, float]:
+    """The ``odometry_error:`` mapping, checked (physics.odometry_error states the rules)."""
+    from firmware_mock.physics import ODOMETRY_ERROR_KEYS, odometry_error
+
+    m = _mapping(doc, ("odometry_error",), v, "odometry_error", set(ODOMETRY_ERROR_KEYS), set())
+    out = {k: _num(doc, ("odometry_error", k), m[k], f"odometry_error {k}") for k in m}
+    try:
+        odometry_error(out)
+    except ValueError as exc:
+        raise doc.error(("odometry_error",), str(exc)) from None
+    return out
 
 
 def _flag(doc: YamlDoc, path: tuple, v: Any) -> bool:
