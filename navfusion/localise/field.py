@@ -23,7 +23,8 @@ class LikelihoodField:
         x0, y0: world position (m) of the lower-left corner of cell (0, 0).
         res_m: cell size (m).
         dist: (rows, cols) distance (m) from each cell centre to the nearest occupied cell
-            centre, at most ``cap_m``; row = y, column = x.
+            centre, at most ``cap_m``; row = y, column = x; the outermost cells read
+            ``cap_m`` (a lookup off the grid lands on them).
         cap_m: the largest distance stored (m); also what a point off the grid reads.
     """
 
@@ -47,18 +48,19 @@ class LikelihoodField:
         rows = int(math.ceil((pts[:, 1].max() + margin_m - y0) / res_m)) + 1
         occ = np.zeros((rows, cols), bool)
         occ[((pts[:, 1] - y0) / res_m).astype(int), ((pts[:, 0] - x0) / res_m).astype(int)] = True
-        return cls(float(x0), float(y0), res_m, _capped_edt(occ, cap_m / res_m) * res_m, cap_m)
+        dist = _capped_edt(occ, cap_m / res_m) * res_m
+        # a ring of cap cells round the grid: a lookup clips its index onto it (no mask)
+        dist[0, :] = dist[-1, :] = dist[:, 0] = dist[:, -1] = cap_m
+        return cls(float(x0), float(y0), res_m, dist, cap_m)
 
     def distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Distance (m) to the nearest obstacle at points x, y (m, any shape); ``cap_m`` off
         the grid."""
         r, c = self.dist.shape
-        ix = np.floor((x - self.x0) / self.res_m).astype(np.intp)
-        iy = np.floor((y - self.y0) / self.res_m).astype(np.intp)
-        inside = (ix >= 0) & (ix < c) & (iy >= 0) & (iy < r)
-        out = np.full(np.shape(ix), self.cap_m, dtype=self.dist.dtype)
-        out[inside] = self.dist[iy[inside], ix[inside]]
-        return out
+        inv = 1.0 / self.res_m
+        ix = np.clip((np.asarray(x) - self.x0) * inv, 0, c - 1).astype(np.intp)
+        iy = np.clip((np.asarray(y) - self.y0) * inv, 0, r - 1).astype(np.intp)
+        return self.dist.ravel().take(iy * c + ix)
 
     def cell_centres(self, min_clearance_m: float) -> np.ndarray:
         """(K, 2) centres (m) of the cells at least ``min_clearance_m`` from every obstacle

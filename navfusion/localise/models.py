@@ -150,19 +150,21 @@ def sonar_log_likelihood(particles: np.ndarray, ranges: np.ndarray, mounts: Moun
         oy = py + s * mx + c * my
         k = model.rays
         offs = np.linspace(-model.half_width_rad, model.half_width_rad, k) if k > 1 else [0.0]
-        best = np.zeros(ox.shape)
+        dmin = None
         for off in offs:
-            a = pt + mh + off
-            d = fld.distance(ox + rr * np.cos(a), oy + rr * np.sin(a))
-            np.maximum(best, np.exp(-0.5 * (d / model.sigma_m) ** 2), out=best)
+            # the ray's world direction by angle addition: no trig per particle
+            ca, sa = np.cos(mh + off) * rr, np.sin(mh + off) * rr
+            d = fld.distance(ox + c * ca - s * sa, oy + s * ca + c * sa)
+            dmin = d if dmin is None else np.minimum(dmin, d)
+        best = np.exp((-0.5 / model.sigma_m ** 2) * dmin * dmin)  # the best ray of the cone
         ll += np.log((best + model.p_random) / (1.0 + model.p_random)).sum(axis=1)
     if free.any():
         mx, my, mh = mounts.x[free], mounts.y[free], mounts.h[free]
         ox = px + c * mx - s * my
         oy = py + s * mx + c * my
-        a = pt + mh
+        cm, sm = np.cos(mh), np.sin(mh)
+        ca, sa = (c * cm - s * sm)[..., None], (s * cm + c * sm)[..., None]
         steps = np.arange(model.free_step_m, model.max_range_m, model.free_step_m)
-        ca, sa = np.cos(a)[..., None], np.sin(a)[..., None]
         d = fld.distance(ox[..., None] + steps * ca, oy[..., None] + steps * sa)
         hit = (d < model.free_step_m * 0.6).any(axis=2)
         ll += np.where(hit, math.log(model.p_specular), 0.0).sum(axis=1)
