@@ -11,7 +11,10 @@ a wrong start never had a high average to fall from), the robot is lost and that
 the particles is replaced, half about the current estimate (a small error) and half anywhere
 free on the map (kidnapped).
 
-Not done: KLD-adaptive particle count (the count is fixed).
+With ``MclConfig.kld`` the count adapts at each resampling (KLD sampling, Fox 2003): as many
+draws as bound the Kullback-Leibler error of the histogram (bins of ``kld_bin_m`` x
+``kld_bin_rad``) by ``kld_epsilon`` with probability 0.99, between ``min_particles`` and
+``max_particles``: a few hundred on a converged cloud, the maximum when lost.
 """
 
 from __future__ import annotations
@@ -51,7 +54,9 @@ class MclConfig:
     """Filter settings: particle count, update thresholds (m, rad), augmented-MCL rates,
     the largest fraction replaced per resampling, the clearance (m) of a random particle,
     the spread (m, rad) of the particles injected about the estimate, and the mean likelihood
-    per reading (0..1) of a well-localised cloud (measured on the office map: 0.8 to 0.97)."""
+    per reading (0..1) of a well-localised cloud (measured on the office map: 0.8 to 0.97);
+    ``kld`` and the four after it: the adaptive count (module doc); ``particles`` is then the
+    initial count."""
 
     particles: int = 500
     update_min_m: float = 0.1
@@ -63,6 +68,12 @@ class MclConfig:
     local_spread_m: float = 1.0
     local_spread_rad: float = math.radians(30.0)
     good_likelihood: float = 0.8
+    kld: bool = False
+    min_particles: int = 100
+    max_particles: int = 2000
+    kld_epsilon: float = 0.05
+    kld_bin_m: float = 0.5
+    kld_bin_rad: float = math.radians(10.0)
 
 
 class MonteCarloLocaliser:
@@ -141,11 +152,18 @@ class MonteCarloLocaliser:
             self._resample(inject)
 
     def _resample(self, inject: float) -> None:
-        n = len(self.weights)
+        cfg = self.config
+        n_old = len(self.weights)
+        n = n_old
+        if cfg.kld:
+            draws = self._systematic(cfg.max_particles)
+            draws = draws[self.rng.permutation(len(draws))]  # a prefix is then a fair sample
+            n = kld_count(self.particles[draws], cfg)
         keep = n - int(round(inject * n))
-        # low-variance (systematic) resampling: one random offset, evenly spaced pointers
-        pos = (self.rng.random() + np.arange(keep)) / keep
-        idx = np.minimum(np.searchsorted(np.cumsum(self.weights), pos), n - 1)
+        if cfg.kld:
+            idx = draws[:keep]
+        else:
+            idx = self._systematic(keep)
         est = self.estimate()
         parts = [self.particles[idx]]
         if keep < n:
@@ -157,6 +175,12 @@ class MonteCarloLocaliser:
             parts.append(self._anywhere(m - local))
         self.particles = np.concatenate(parts)
         self.weights = np.full(n, 1.0 / n)
+
+    def _systematic(self, k: int) -> np.ndarray:
+        """``k`` particle indices by low-variance resampling: one random offset, evenly spaced
+        pointers into the cumulative weights."""
+        pos = (self.rng.random() + np.arange(k)) / k
+        return np.minimum(np.searchsorted(np.cumsum(self.weights), pos), len(self.weights) - 1)
 
     # ------------------------------------------------------------------ poses
     def _around(self, pose: Sequence[float], sigma: tuple[float, float], n: int) -> np.ndarray:
@@ -189,3 +213,24 @@ class MonteCarloLocaliser:
         lost = self._w_slow > 0.0 and (self._w_fast < 0.5 * self._w_slow
                                        or self._w_fast < 0.6 * self.config.good_likelihood)
         return Estimate(x, y, th, cov, lost)
+
+
+KLD_Z = 2.326
+"""Upper 0.99 quantile of the standard normal (KLD sampling's confidence)."""
+
+
+def kld_count(samples: np.ndarray, cfg: MclConfig) -> int:
+    """How many of ``samples`` (a random-order (N, 3) draw from the posterior) KLD sampling
+    keeps: the first n at which n reaches the bound for the k bins the first n occupy."""
+    keys = (np.floor(samples[:, 0] / cfg.kld_bin_m).astype(np.int64) * 1_000_003
+            + np.floor(samples[:, 1] / cfg.kld_bin_m).astype(np.int64)) * 1_009 \
+        + np.floor(samples[:, 2] / cfg.kld_bin_rad).astype(np.int64)
+    _, first = np.unique(keys, return_index=True)
+    new = np.zeros(len(samples), bool)
+    new[first] = True
+    km1 = np.maximum(np.cumsum(new) - 1, 1).astype(float)
+    a = 2.0 / (9.0 * km1)
+    need = km1 / (2.0 * cfg.kld_epsilon) * (1.0 - a + np.sqrt(a) * KLD_Z) ** 3
+    n = np.arange(1, len(samples) + 1)
+    ok = np.nonzero((n >= need) & (n >= cfg.min_particles))[0]
+    return int(n[ok[0]]) if len(ok) else len(samples)

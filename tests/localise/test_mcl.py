@@ -161,3 +161,37 @@ def test_a_wrong_initial_pose_recovers_within_3_m(guess):
     first_good_for_good = int(np.nonzero(~ok)[0].max()) + 1
     assert first_good_for_good < len(pos)
     assert tr.travelled[first_good_for_good] < 3.0
+
+
+def test_kld_keeps_few_particles_on_a_tight_cloud_and_many_on_a_spread_one():
+    from navfusion.localise.mcl import kld_count
+
+    cfg = MclConfig(kld=True)
+    rng = np.random.default_rng(0)
+    tight = np.column_stack((rng.normal(3.25, 0.02, 2000), rng.normal(2.25, 0.02, 2000),
+                             rng.normal(0.26, 0.01, 2000)))  # inside one bin
+    spread = np.column_stack((rng.uniform(0, 30, 2000), rng.uniform(0, 30, 2000),
+                              rng.uniform(-math.pi, math.pi, 2000)))
+    assert kld_count(tight, cfg) == cfg.min_particles
+    assert kld_count(spread, cfg) == cfg.max_particles
+    mid = np.column_stack((rng.normal(3, 0.2, 2000), rng.normal(2, 0.2, 2000),
+                           rng.normal(0.3, 0.05, 2000)))
+    assert cfg.min_particles < kld_count(mid, cfg) < cfg.max_particles
+
+
+def test_kld_tracking_stays_within_bounds_with_fewer_particles():
+    w = office()
+    counts = []
+    mcl = localiser(w, (2.0, 7.0, 0.0), config=MclConfig(kld=True))
+
+    def cycle(m, odom, ranges):
+        e = m.update(odom, ranges)
+        counts.append(len(m.weights))
+        return e
+
+    tr = drive(w, mcl, on_cycle=cycle)
+    pos, ang = tr.est_error()
+    assert pos.max() < 0.3
+    assert np.degrees(ang.max()) < 10.0
+    assert np.mean(counts) < 500  # the fixed count's default
+    assert min(counts) >= MclConfig().min_particles
