@@ -154,6 +154,33 @@ def bench_safety(n: int) -> None:
           f"{q(times_cut, .99):7.1f} us   ({len(times_cut)} cycles)")
 
 
+def bench_planner(states) -> None:
+    """The planning controller alone (map update + a round of the plan + carrot), wall and
+    process CPU time per cycle: its share of the loop's budget (docs/planner.md)."""
+    from navfusion.controllers.planner import PlannerController
+    from navfusion.observations import collect
+    from navfusion.sonar import SonarRing, SonarSource
+    from navfusion.spec import ControllerSpec, LawSpec
+
+    params = model_params("p2dx")
+    ring = SonarRing.from_params(params)
+    src = SonarSource(ring, 1.0)
+    ctrl = PlannerController(ControllerSpec("planner", LawSpec("plan", {})), ring, params,
+                             (15.0, 5.0), 0.2)
+    wall, cpu = [], []
+    for st in states:
+        obs = collect((src,), st)
+        t0, c0 = time.perf_counter(), time.process_time()
+        ctrl.propose(st, obs)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    for label, xs in (("planner alone", wall), ("planner alone, process CPU time", cpu)):
+        xs.sort()
+        n = len(xs)
+        print(f"{label:<34} p50 {xs[n // 2] * 1e6:7.1f} us   p99 {xs[int(n * 0.99)] * 1e6:7.1f} us"
+              f"   ({n} cycles)")
+
+
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 20000
     states = _states(n)
@@ -170,6 +197,7 @@ def main() -> None:
     for m in ("switching", "priority", "average"):
         bench(m, dataclasses.replace(base, method=m), states)
     bench_json(states[:5000])
+    bench_planner(states[:3000])
     bench_safety(min(n, 3000))
 
 

@@ -12,3 +12,4 @@ fusion:
     goal:     {covariance: {law: constant, sigma_v: 0.05, sigma_w: 0.3}}
     avoid:    {covariance: {law: inverse_distance, activation: 1.0}}
     corridor: {k_theta: 1.0, covariance: {law: estimator}}
+    planner:  {}

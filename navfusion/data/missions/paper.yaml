@@ -13,4 +13,5 @@ fusion:
     goal:     {covariance: {law: constant, sigma_v: 0.05, sigma_w: 0.3}}
     avoid:    {covariance: {law: inverse_distance, activation: 1.5}}
     corridor: {covariance: {law: estimator}}
+    planner:  {}
 log: null                                      # or a path, e.g. paper.jsonl (relative to the cwd)
