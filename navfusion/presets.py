@@ -33,7 +33,7 @@ def _default() -> FusionSpec:
                     {"sigma_v": 0.1, "sigma_w": 0.5, "activation": 0.8, "d_min": 0.15,
                      "length": 1.0},
                 ),
-                {"tie_break": 1.0, "hysteresis": 0.3, "tie_break_range": 0.8},
+                {"tie_break": 1.0, "hysteresis": 0.3},
             ),
             ControllerSpec("corridor", LawSpec("goal_aware", {"sigma_v": 0.2,
                                                               "sigma_w_floor": 0.05})),

@@ -362,6 +362,6 @@ INFO = ControllerInfo(
     GAINS,
     default_law="plan",
     allowed_laws=("plan", "constant"),
-    default_priority=2,
+    default_priority=1,  # the goal's level: in switching the goal (listed first) keeps it
     factory=_build,
 )
