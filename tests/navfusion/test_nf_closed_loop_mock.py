@@ -138,12 +138,8 @@ def _world(tmp_path: Path, name: str, cx: float, cy: float, r: float) -> str:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", [
-    "dif", "kf", "switching", "priority",
-    pytest.param("average", marks=pytest.mark.xfail(
-        strict=True, reason="stops short, no collision: the plain average keeps steering past "
-        "the obstacle closer than the safety filter's cone edges allow (issue 11, docs/safety.md "
-        "'Limits'); routing around is the next issue")),
+@pytest.mark.parametrize("method", [  # average: the planner now routes it round (issue 12)
+    "dif", "kf", "switching", "priority", "average",
 ])
 def test_passes_an_obstacle_on_the_straight_line(tmp_path, method):
     world = _world(tmp_path, "on-the-line", 4.0, 0.05, 0.4)
