@@ -1,6 +1,6 @@
 # An obstacle field in a closed 16 m x 10 m arena, visited through two waypoints.
 mission: obstacle-field
-robot: {port: mock, baud: 9600}
+robot: {port: mock, baud: 9600, model: p2dx}
 world: obstacles
 start: {x: 0, y: 0, heading_deg: 0}
 waypoints:
@@ -12,4 +12,4 @@ fusion:
   controllers:
     goal:  {covariance: {law: constant, sigma_v: 0.05, sigma_w: 0.3}}
     avoid: {covariance: {law: inverse_distance, activation: 1.5}}
-    planner: {covariance: {law: plan}}   # the way out where goal and avoid cancel (docs/planner.md)
+    planner: {}

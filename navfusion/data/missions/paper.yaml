@@ -2,13 +2,16 @@
 # corridor with obstacles and a room with more obstacles. Runs against the mock robot in the
 # built-in world "paper"; on a real robot pass --port /dev/ttyUSB0 (the world is then unused).
 mission: paper-experiment
-robot: {port: mock, baud: 9600}   # port: --port; model: auto (the robot says), --model
+robot: {port: mock, baud: 9600, model: p2dx}   # port overridable by --port
 world: paper                                   # built-in world, or a path relative to this file
 start: {x: 0, y: 0, heading_deg: 0}
 goal:  {x: 15, y: 5, tolerance: 0.2}
 limits: {max_speed: 0.5, max_turn_rate_deg: 100, timeout_s: 240}
 fusion:
   method: dif                                  # dif | kf | switching | priority | average
-  # no controllers: list: the default preset's run (goal, avoid, corridor and the planner,
-  # docs/fusion.md §12); --preset seed runs the seed paper's three with its laws instead
-log: null                                      # or a path, e.g. paper.jsonl (relative to this file)
+  controllers:
+    goal:     {covariance: {law: constant, sigma_v: 0.05, sigma_w: 0.3}}
+    avoid:    {covariance: {law: inverse_distance, activation: 1.5}}
+    corridor: {covariance: {law: estimator}}
+    planner:  {}
+log: null                                      # or a path, e.g. paper.jsonl (relative to the cwd)
