@@ -54,7 +54,7 @@ from navfusion.sonar import SonarRing
 from navfusion.spec import ControllerSpec, resolved
 from p2dx.conventions import wrap_angle
 from p2dx.footprint import footprint
-from p2dx.params import ModelParams
+from p2dx.params import ModelParams, SonarPose
 from p2dx.state import RobotState
 
 GAINS: tuple[Param, ...] = (
@@ -254,13 +254,22 @@ class PlannerController:
         """Fold the readings that are new this cycle (their time stamp changed; an unstamped
         reading counts as new every cycle) into the map, at their capture pose."""
         self.map.follow(state.x, state.y)
+        here = (state.x, state.y, state.theta)
+        batch = []
+        # other range sensors (the CAN board, docs/can.md) mark the map too: a kerb only they
+        # see must not lie on the plan, or the plan leads into what the safety filter refuses
+        for name, o in obs.items.items():
+            fresh = getattr(o, "fresh_ranges", None)
+            if name == "sonar" or fresh is None:
+                continue
+            for mount, r in fresh():
+                batch.append((here, SonarPose(mount.x_m, mount.y_m, mount.heading_rad), r))
         sonar = obs.sonar
         if sonar is None:
+            self.map.add_readings(batch)
             return
         mounts = self.ring.mounts
-        here = (state.x, state.y, state.theta)
         seen = self._seen
-        batch = []
         for i, r in enumerate(sonar.fresh):
             if r is None or i >= len(mounts):
                 continue

@@ -42,6 +42,7 @@ def _start(args: list[str], cwd: Path) -> tuple[subprocess.Popen, str]:
     return p, first[-1]
 
 
+@pytest.mark.timeout(400)  # real time: the paper mission and the mocks, ~2 min alone
 def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp_path):
     cmds = more_commands()
     assert cmds[0] == "navfusion mock --pty"

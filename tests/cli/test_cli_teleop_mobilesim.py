@@ -23,6 +23,7 @@ def _lines(stream, out: list[str]) -> None:
         out.append(line.rstrip("\n"))
 
 
+@pytest.mark.timeout(300)  # real time: teleop, then the paper mission
 def test_teleop_then_the_paper_mission_on_the_mobilesim_profile(tmp_path):
     mock = subprocess.Popen([*NAVFUSION, "mock", "--tcp", "127.0.0.1:0", "--profile",
                              "mobilesim"], cwd=ROOT,

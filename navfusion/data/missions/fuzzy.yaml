@@ -3,7 +3,7 @@
 # while the goal is far or on the line, and falls silent as the off-centre goal comes near, so
 # the goal controller can steer onto it. Run: navfusion sim missions/fuzzy.yaml
 mission: fuzzy
-robot: {port: mock, baud: 9600, model: p2dx}
+robot: {port: mock, baud: 9600}   # model: auto (the robot says), --model
 world: corridor
 start: {x: 0, y: 0, heading_deg: 0}
 goal:  {x: 10, y: 0.3, tolerance: 0.2}

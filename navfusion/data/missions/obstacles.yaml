@@ -1,6 +1,6 @@
 # An obstacle field in a closed 16 m x 10 m arena, visited through two waypoints.
 mission: obstacle-field
-robot: {port: mock, baud: 9600, model: p2dx}
+robot: {port: mock, baud: 9600}   # model: auto (the robot says), --model
 world: obstacles
 start: {x: 0, y: 0, heading_deg: 0}
 waypoints:

@@ -2,7 +2,7 @@
 # corridor with obstacles and a room with more obstacles. Runs against the mock robot in the
 # built-in world "paper"; on a real robot pass --port /dev/ttyUSB0 (the world is then unused).
 mission: paper-experiment
-robot: {port: mock, baud: 9600, model: p2dx}   # port overridable by --port
+robot: {port: mock, baud: 9600}   # port: --port; model: auto (the robot says), --model
 world: paper                                   # built-in world, or a path relative to this file
 start: {x: 0, y: 0, heading_deg: 0}
 goal:  {x: 15, y: 5, tolerance: 0.2}
@@ -14,4 +14,4 @@ fusion:
     avoid:    {covariance: {law: inverse_distance, activation: 1.5}}
     corridor: {covariance: {law: estimator}}
     planner:  {}
-log: null                                      # or a path, e.g. paper.jsonl (relative to the cwd)
+log: null                                      # or a path, e.g. paper.jsonl (relative to this file)
