@@ -36,7 +36,7 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any, NamedTuple
 
-from navfusion.metrics import sign_reversals_per_min
+from navfusion.metrics import sign_reversals_per_min, split_records
 from p2dx.conventions import wrap_angle
 
 WINDOW_S = 30.0
@@ -113,17 +113,7 @@ def _outcome(events: list[dict[str, Any]]) -> str | None:
 
 def diagnose(records: Iterable[dict[str, Any]]) -> Diagnosis:
     """The failure mode of a run from its records (see the module doc)."""
-    header: dict[str, Any] = {}
-    cycles: list[dict[str, Any]] = []
-    events: list[dict[str, Any]] = []
-    for r in records:
-        t = r.get("type")
-        if t == "header":
-            header = r
-        elif t == "cycle":
-            cycles.append(r)
-        elif t == "event":
-            events.append(r)
+    header, cycles, events = split_records(records)
     outcome = _outcome(events)
     if outcome == "goal_reached":
         return Diagnosis(None, "goal reached")

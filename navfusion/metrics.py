@@ -127,9 +127,10 @@ def _path_length(points: Sequence[Sequence[float]]) -> float:
     return total
 
 
-def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
-    """The summary figures of a run from its records (header, cycles, events; a summary record
-    in the input is ignored). Units: s, m, m/s, rad/s^2, m/s^2, m/s^3, rad/m."""
+def split_records(
+    records: Iterable[dict[str, Any]],
+) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]]]:
+    """A log's records as (header, cycles, events); other records (a summary) are left out."""
     header: dict[str, Any] = {}
     cycles: list[dict[str, Any]] = []
     events: list[dict[str, Any]] = []
@@ -141,6 +142,13 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
             cycles.append(r)
         elif t == "event":
             events.append(r)
+    return header, cycles, events
+
+
+def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """The summary figures of a run from its records (header, cycles, events; a summary record
+    in the input is ignored). Units: s, m, m/s, rad/s^2, m/s^2, m/s^3, rad/m."""
+    header, cycles, events = split_records(records)
 
     waypoints = header.get("waypoints") or []
     reached = [e for e in events if e.get("kind") == "goal_reached"]

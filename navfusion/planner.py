@@ -1,5 +1,6 @@
 """The global planner on an ARIA map: an inflated occupancy grid, a clearance-weighted A*, and a
-path of corner points (m, world = map frame). Pure numpy + heapq, no I/O (docs/maps.md).
+path of corner points (m, world = map frame). Pure numpy and the grid A* of
+:mod:`navfusion.worldgen.grid`, no I/O (docs/maps.md).
 
 * **Grid**: cells of :data:`CELL_M`. The map's lines, box obstacles and point cloud (each point a
   disc, as the mock sees it) are drawn in, and so are the ``ForbiddenLine`` s and
@@ -21,20 +22,18 @@ path of corner points (m, world = map frame). Pure numpy + heapq, no I/O (docs/m
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from navfusion.worldgen.grid import line_free
+from navfusion.worldgen.grid import astar, line_free
 
 CELL_M = 0.1
 """Grid cell (m)."""
 
 SQRT2 = math.sqrt(2.0)
-_STEPS = [(di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj]
 
 
 @dataclass(frozen=True)
@@ -247,37 +246,7 @@ class GlobalPlanner:
         return [(float(start[0]), float(start[1])), *pts, (float(goal[0]), float(goal[1]))]
 
     def _astar(self, start: tuple[int, int], goal: tuple[int, int]) -> list | None:
-        free, cost = self.free, self.cost
-        ny, nx = free.shape
-        gi, gj = goal
-        g = {start: 0.0}
-        came: dict[tuple[int, int], tuple[int, int]] = {}
-        heap = [(math.hypot(start[0] - gi, start[1] - gj), 0.0, start)]
-        done = set()
-        while heap:
-            _, gc, cur = heapq.heappop(heap)
-            if cur in done:
-                continue
-            if cur == goal:
-                path = [cur]
-                while cur in came:
-                    cur = came[cur]
-                    path.append(cur)
-                return path[::-1]
-            done.add(cur)
-            ci, cj = cur
-            for di, dj, w in _STEPS:
-                ni, nj = ci + di, cj + dj
-                if not (0 <= ni < ny and 0 <= nj < nx) or not free[ni, nj]:
-                    continue
-                if di and dj and not (free[ci + di, cj] and free[ci, cj + dj]):
-                    continue
-                ng = gc + w * 0.5 * (cost[ci, cj] + cost[ni, nj])
-                if ng < g.get((ni, nj), math.inf):
-                    g[(ni, nj)] = ng
-                    came[(ni, nj)] = cur
-                    heapq.heappush(heap, (ng + math.hypot(ni - gi, nj - gj), ng, (ni, nj)))
-        return None
+        return astar(self.free, start, goal, self.cost)
 
     def _pull(self, path: list) -> list:
         """Greedy string pulling: from each kept cell, the last cell of the unbroken run of

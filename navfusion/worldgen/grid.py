@@ -79,9 +79,14 @@ def build_grid(segments: np.ndarray, circles: np.ndarray,
 _STEPS = [(di, dj, math.hypot(di, dj)) for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj]
 
 
-def astar(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> list | None:
+def astar(
+    free: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
+    cost: np.ndarray | None = None,
+) -> list | None:
     """Cells of a shortest 8-connected path over ``free`` (bool grid) from start to goal
-    (both free), or None if there is none. Diagonal moves may not cut a blocked corner."""
+    (both free), or None if there is none. Diagonal moves may not cut a blocked corner.
+    ``cost``: a per-cell factor >= 1 on each step (the mean of its two cells), None = 1; the
+    straight-line heuristic stays admissible."""
     ny, nx = free.shape
     gi, gj = goal
     g = {start: 0.0}
@@ -106,7 +111,7 @@ def astar(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) -> li
                 continue
             if di and dj and not (free[ci + di, cj] and free[ci, cj + dj]):
                 continue
-            ng = gc + w
+            ng = gc + (w if cost is None else w * 0.5 * (cost[ci, cj] + cost[ni, nj]))
             if ng < g.get((ni, nj), math.inf):
                 g[(ni, nj)] = ng
                 came[(ni, nj)] = cur
