@@ -55,12 +55,17 @@ def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp
         [a if a != "127.0.0.1:8101" else "127.0.0.1:0" for a in shlex.split(cmds[1])[1:]],
         tmp_path)
     ran = []
+    servers = [pty_mock, tcp_mock]
     try:
         for line in cmds[2:]:
             line = line.replace("/dev/ttyUSB0", tty).replace("127.0.0.1:8101", hostport)
             for a, b in SUBSTITUTIONS:
                 line = line.replace(a, b)
             args = shlex.split(line)[1:]
+            if args[0] == "mock":  # another mock (on a map): a server, it runs till the end
+                servers.append(_start(args, tmp_path)[0])
+                ran.append(args[0])
+                continue
             if args[0] == "teleop":
                 s = PtySession([*NAVFUSION, *args], cwd=tmp_path)
                 try:
@@ -82,7 +87,7 @@ def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp
         assert {"info", "teleop", "validate", "run", "sim", "laws", "plot", "decode", "worlds",
                 "sweep", "can-monitor"} <= set(ran)
     finally:
-        for p in (pty_mock, tcp_mock):
+        for p in servers:
             p.send_signal(signal.SIGTERM)
             try:
                 p.wait(10)
