@@ -126,8 +126,11 @@ def _ignore_sigint() -> None:  # runs in the child before exec: a background job
         (signal.SIGTERM, None, 143, "SIGTERM"),
         # started with SIGINT ignored (`navfusion run ... &` in a non-interactive shell)
         (signal.SIGINT, _ignore_sigint, 130, "SIGINT"),
+        # the terminal or SSH session closed, or Ctrl-\ (issue 13 item 2)
+        (signal.SIGHUP, None, 129, "SIGHUP"),
+        (signal.SIGQUIT, None, 131, "SIGQUIT"),
     ],
-    ids=["sigint", "sigterm", "sigint-inherited-ignored"],
+    ids=["sigint", "sigterm", "sigint-inherited-ignored", "sighup", "sigquit"],
 )
 @pytest.mark.slow
 def test_a_signal_during_run_leaves_the_mock_stopped_and_closed(tmp_path, sig, preexec, code,

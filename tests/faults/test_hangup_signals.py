@@ -5,15 +5,11 @@ until the firmware watchdog."""
 
 from __future__ import annotations
 
-import json
 import signal
-import subprocess
-import threading
 
 import pytest
 
 from p2dx.robot import Robot
-from tests.cli.test_cli_run_realtime import NAVFUSION, _env
 from tests.helpers import wait_for
 from tests.robot.conftest import make_sim
 from tests.robot.test_sigterm import _run_until_moving
@@ -77,47 +73,5 @@ def test_a_hangup_to_a_library_script_stops_and_closes_the_robot(tcp_mock, sig, 
     wait_for(lambda: bot.wheel_speeds == (0.0, 0.0), 3.0, "the wheels to stop")
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(("sig", "code"), HANGUPS, ids=["sighup", "sigquit"])
-def test_a_hangup_during_run_stops_the_mock_and_logs_aborted(tmp_path, sig, code):
-    from firmware_mock import MockRobot, serve_pty
-
-    robot = MockRobot("empty")
-    stop = threading.Event()
-    where: list[str] = []
-    listening = threading.Event()
-
-    def on_event(kind: str, detail: str) -> None:
-        if kind == "listening":
-            where.append(detail.split()[-1])
-            listening.set()
-
-    server = threading.Thread(target=serve_pty, args=(robot, None, stop, on_event), daemon=True)
-    server.start()
-    try:
-        assert listening.wait(5)
-        proc = subprocess.Popen(
-            [*NAVFUSION, "run", "paper", "--port", where[0], "--goal", "20,0",
-             "--log", str(tmp_path / "h.jsonl")],
-            cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        )
-        try:
-            wait_for(lambda: robot.is_open and robot.motors_enabled
-                     and robot.velocity[0] > 0.05, 20, "the robot to drive")
-            proc.send_signal(sig)
-            out, err = proc.communicate(timeout=20)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-        assert proc.returncode == code, out + err
-        wait_for(lambda: not robot.is_open, 5, "CLOSE to reach the mock")
-        assert not robot.motors_enabled
-        wait_for(lambda: abs(robot.velocity[0]) < 1e-3, 5, "the wheels to stop")
-        recs = [json.loads(ln) for ln in (tmp_path / "h.jsonl").read_text().splitlines()]
-        assert recs[-1]["type"] == "summary"
-        assert recs[-1]["outcome"] == "interrupted"
-        (aborted,) = [r for r in recs if r.get("kind") == "aborted"]
-        assert aborted["detail"] == signal.Signals(sig).name
-    finally:
-        stop.set()
-        server.join(5)
+# `navfusion run` on SIGHUP/SIGQUIT: tests/cli/test_cli_run_realtime.py
+# (test_a_signal_during_run_leaves_the_mock_stopped_and_closed, ids sighup and sigquit).
