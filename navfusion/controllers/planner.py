@@ -194,6 +194,24 @@ def carrot(plan: Plan, x: float, y: float, lookahead: float) -> tuple[float, flo
     return plan.centre(*trace[1])
 
 
+DIRECT_DESCENT = 0.5
+"""The straight carrot toward the goal is taken only where the field falls by at least this
+share of the segment's length along it (m per m): a clear stretch of floor inside a pocket
+(the way out is behind) is no way to the goal, and taking it there made the robot circle."""
+
+
+def descends(plan: Plan, x0: float, y0: float, x1: float, y1: float, length: float) -> bool:
+    """True if the field falls by at least :data:`DIRECT_DESCENT` x ``length`` (m) from the
+    cell of (x0, y0) (the best within one cell if it is unreached) to the cell of (x1, y1)
+    (m): the plan agrees with going straight there."""
+    i, j = plan.cell_of(x0, y0)
+    here = plan.value(i, j)
+    if not math.isfinite(here):
+        here = min(plan.value(i + di, j + dj) for di, dj, _ in _NEIGH)
+    there = plan.value(*plan.cell_of(x1, y1))
+    return math.isfinite(here) and there <= here - DIRECT_DESCENT * length
+
+
 def line_cost(plan: Plan, x0: float, y0: float, x1: float, y1: float) -> float:
     """The largest cost multiplier on the segment (x0, y0)-(x1, y1) (m), sampled every half
     cell; inf if it leaves the grid."""
@@ -341,8 +359,9 @@ class PlannerController:
         la = max(2.0 * self.coarse_cell, g["lookahead"] / (1.0 + stall))
         ahead = min(la, dist)
         direct = (state.x + (gx - state.x) * ahead / dist, state.y + (gy - state.y) * ahead / dist)
-        if line_cost(field, state.x, state.y, *direct) <= 1.0:
-            c: tuple[float, float] | None = direct  # nothing seen on the straight way
+        if (line_cost(field, state.x, state.y, *direct) <= 1.0
+                and descends(field, state.x, state.y, *direct, ahead)):
+            c: tuple[float, float] | None = direct  # nothing seen, and the plan goes that way
         else:
             c = carrot(field, state.x, state.y, la)
         if c is None:

@@ -83,3 +83,21 @@ def test_the_default_preset_escapes_a_u_trap_the_paper_controllers_cannot():
     _, recs = _run(without, steps=600)
     assert not recs[-1].goal_reached
     assert math.hypot(recs[-1].pose[0] - GOAL[0], recs[-1].pose[1] - GOAL[1]) > 2.0
+
+
+POCKET = World(segments=[((4.0, -1.5), (4.0, 1.5)), ((4.0, 1.5), (1.0, 1.5)),
+                         ((4.0, -1.5), (1.0, -1.5))])
+"""A dead-end pocket 3 m wide and 3 m deep, open toward -x, the goal behind its end wall."""
+
+
+def test_stalled_in_a_pocket_it_follows_the_way_out_not_the_clear_floor_toward_the_goal():
+    # stalled, the lookahead shrinks to ~0.4 m and the floor straight ahead is clear: that
+    # short straight carrot toward the goal led back into the pocket, the field's way out
+    # turned the robot round again, and it circled there until the timeout (trap-014)
+    ctrl = _planner(goal=(8.0, 0.0))
+    for k in range(100):  # 10 s without progress, facing the end wall from the pocket's middle
+        st = make_state(x=2.0, t=0.1 * k, seq=k + 1)
+        p = ctrl.propose(st, observe(st, POCKET.ranges(2.0, 0.0, 0.0)))
+    assert p.detail["carrot"][0] < 2.0  # back toward the opening
+    assert abs(p.detail["alpha"]) > math.radians(90.0)
+    assert p.v == 0.0  # it turns in place toward the way out
