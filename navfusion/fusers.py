@@ -14,7 +14,8 @@ Methods (docs/fusion.md):
 
 * ``dif`` / ``kf``: the decentralized information filter (seed eqs. 21-24) and its Kalman form.
   Prior (``prior="random_walk"``): the previous command actually sent with the previous
-  posterior variance plus Q = (a_max dt)^2, (alpha_max dt)^2. ``channels="joint"`` runs one 2x2
+  posterior variance plus Q = (a_max dt)^2, (alpha_max dt)^2; with ``slew_w_rad_s2`` the fused
+  omega moves at most that x dt from the previous command. ``channels="joint"`` runs one 2x2
   filter (numpy). On a channel where no controller has an opinion the command is 0 (the prior
   alone never drives the robot).
 * ``switching``, ``priority``, ``average``: the baselines of :mod:`navfusion.baselines`.
@@ -80,6 +81,7 @@ class InformationFuser:
         self.kalman = kalman
         self._joint_mode = spec.channels == "joint"
         self._use_prior = spec.prior == "random_walk"
+        self._slew_w = spec.slew_w_rad_s2 if self._use_prior else None
         self.reset()
 
     def reset(self) -> None:
@@ -100,6 +102,15 @@ class InformationFuser:
     def sent(self, u: tuple[float, float]) -> None:
         self._u_prev = (u[0], u[1])  # a plain tuple: the fastest to index in _channels
         self._p_prev = self._p_post
+
+    def _slew(self, omega: float, dt: float) -> float:
+        """``omega`` (rad/s) moved at most slew x ``dt`` from the last command sent: the
+        bounded acceleration the random walk stands for, as a hard bound (the estimate projected
+        on the reachable interval). Why: the planner's carrot and the corridor's confidence
+        move in steps, and the fused mean passed a share of each step on in one cycle."""
+        step = self._slew_w * dt
+        w0 = self._u_prev[1]
+        return w0 + step if omega > w0 + step else w0 - step if omega < w0 - step else omega
 
     def _q(self, dt: float) -> tuple[float, float]:
         a = self.spec.accel_v_m_s2 * dt
@@ -135,6 +146,8 @@ class InformationFuser:
                 Y = 1.0 / var if var > 0.0 and math.isfinite(var) else 0.0
             if s_info <= 0.0:
                 u = 0.0
+            elif c == 1 and self._slew_w is not None:
+                u = self._slew(u, dt)
             out_u[c] = u
             out_Y[c] = Y
             p_post[c] = 1.0 / Y if Y > 0.0 else math.inf
@@ -169,6 +182,8 @@ class InformationFuser:
         s_v = sum(p.info_v for p in props)
         s_omega = sum(p.info_omega for p in props)
         uu = [float(u[0]) if s_v > 0.0 else 0.0, float(u[1]) if s_omega > 0.0 else 0.0]
+        if s_omega > 0.0 and self._slew_w is not None:
+            uu[1] = self._slew(uu[1], dt)
         self._P_mat = P
         diagY = (float(Y[0, 0]), float(Y[1, 1]))
         p_post = tuple(1.0 / d if d > 0.0 else math.inf for d in diagY)

@@ -117,6 +117,8 @@ def reference_rows() -> list[str]:
             d = _out(f.from_attr(getattr(default, f.attr)))
             if prefix == "goal" and f.key in ("x", "y"):
                 d = "required"
+            elif d is None:
+                d = "null"
             elif isinstance(d, (bool, str)):
                 d = str(d).lower() if isinstance(d, bool) else f"`{d}`"
             rows.append(f"| `{prefix}.{f.key}` | {_type_text(f)} | {d} | {f.doc} |")

@@ -143,6 +143,9 @@ class FusionSpec:
         accel_v_m_s2: translational acceleration a_max (m/s^2); process noise
             Q_v = (a_max dt)^2.
         accel_w_rad_s2: rotational acceleration alpha_max (rad/s^2); Q_w = (alpha_max dt)^2.
+        slew_w_rad_s2: with the random-walk prior (``dif``, ``kf``), the fused omega moves at
+            most this far (rad/s^2 x dt) from the last command sent; None = no bound
+            (docs/fusion.md §1).
         channels: ``independent`` (two scalar filters, plain floats) or ``joint`` (one 2x2
             information filter, numpy, solve not inv). Identical results for diagonal
             information.
@@ -157,6 +160,7 @@ class FusionSpec:
     prior: str = "random_walk"
     accel_v_m_s2: float = 0.3
     accel_w_rad_s2: float = math.radians(100.0)
+    slew_w_rad_s2: float | None = None
     channels: str = "independent"
     cycle_s: float = 0.1
     stale_sonar_s: float = 1.0
@@ -168,6 +172,9 @@ FUSION_FIELDS: tuple[Field, ...] = (
           "process noise of the random-walk prior on v"),
     Field("accel_w_deg", "accel_w_rad_s2", "deg/s^2", math.degrees(1e-3), math.degrees(50.0),
           "process noise of the random-walk prior on omega", scale=_DEG),
+    Field("slew_w_deg", "slew_w_rad_s2", "deg/s^2", 1.0, 2000.0,
+          "the fused omega changes at most this fast (dif, kf with the prior); null = no bound",
+          scale=_DEG, nullable=True),
     Field("stale_sonar_s", "stale_sonar_s", "s", 0.05, 10.0, "older sonar readings are not used"),
 )
 """The numeric ``fusion:`` keys of a mission file that fill :class:`FusionSpec` (file units)."""
