@@ -61,7 +61,10 @@ def test_all_silent_gives_zero_command():
 
 
 def test_fusion_can_be_rechecked_from_the_log():
-    loop = build_loop(preset("default"), P, (4.0, 2.0), 0.1)
+    spec = preset("default")
+    loop = build_loop(spec, P, (4.0, 2.0), 0.1)
+    step = spec.slew_w_rad_s2 * 0.1  # the states are one cycle apart; the prior mean is the
+    bounded = 0                      # last command, omega moves at most step from it
     for st in _random_states(30, seed=4):
         d = json.loads(json.dumps(loop.step(st).to_json()))
         for c in (0, 1):
@@ -75,7 +78,11 @@ def test_fusion_can_be_rechecked_from_the_log():
                 s_info += e["info"][c]
             assert d["fused"]["info"][c] == pytest.approx(den, rel=1e-9)
             expect = num / den if s_info > 0 else 0.0
+            if c == 1 and s_info > 0 and abs(expect - pri_u) > step:
+                expect = pri_u + math.copysign(step, expect - pri_u)
+                bounded += 1
             assert d["fused"]["u"][c] == pytest.approx(expect, rel=1e-9, abs=1e-12)
+    assert bounded > 0  # random states ask for jumps in omega: the bound acted
 
 
 def test_record_schema():
@@ -99,11 +106,15 @@ def test_wall_ahead_slows_and_turns():
     free = build_loop(preset("default"), P, (10.0, 0.0), 0.1)
     world = World(segments=[((1.0, -3), (1.0, 3))])
     r = world.ranges(0.0, 0.0, 0.05)
-    for k in range(10):
+    turn = 0.0
+    for k in range(12):
         a = loop.step(make_state(theta=0.05, t=0.1 * k, seq=k + 1, v=0.3, ranges=r))
         b = free.step(make_state(theta=0.05, t=0.1 * k, seq=k + 1, v=0.3))
+        turn = max(turn, abs(a.cmd.omega))
     assert a.cmd.v < 0.5 * b.cmd.v
-    assert abs(a.cmd.omega) > 0.5
+    # omega grows by at most the slew bound per cycle (35 deg/s^2 x 0.1 s = 0.061 rad/s)
+    assert turn > 0.35
+    assert abs(b.cmd.omega) < 0.1
     # the avoid controller (v_i = 0.04 m/s for sonars 3, 4) slowed it, not only the limiter
     assert a.fused.u[0] < 0.5 * b.fused.u[0]
 
