@@ -127,9 +127,8 @@ class LocalMap:
         c = self.config
         cell, n = c.cell_m, c.size
         half = c.cone_half_angle_rad
-        flats: list[np.ndarray] = []
+        boxes: list[tuple[int, int, int, int]] = []
         params: list[tuple[float, ...]] = []
-        sizes: list[int] = []
         for (x, y, th), mount, r in readings:
             if not r > c.min_range_m:
                 continue  # blanked by the ringdown: says nothing about the cone
@@ -150,31 +149,44 @@ class LocalMap:
             i1 = min(int(math.floor((max(ys) - self.y0) / cell)) + 1, n)
             if i0 >= i1 or j0 >= j1:
                 continue
-            flats.append(np.add.outer(np.arange(i0, i1) * n, np.arange(j0, j1)).ravel())
+            boxes.append((i0, i1, j0, j1))
             params.append((sx, sy, math.cos(sh), math.sin(sh), r, reach, 1.0 if echo else 0.0))
-            sizes.append((i1 - i0) * (j1 - j0))
-        if not flats:
+        if not boxes:
             return False
-        flat = np.concatenate(flats)
-        rid = np.repeat(np.arange(len(sizes)), sizes)
+        # the cells of every cone's bounding box, box after box, row-major within a box, as
+        # (row, column) inside the union of the boxes (the only part of the grid that changes)
+        bi0 = min(b[0] for b in boxes)
+        bi1 = max(b[1] for b in boxes)
+        bj0 = min(b[2] for b in boxes)
+        bj1 = max(b[3] for b in boxes)
+        bw = bj1 - bj0
+        local = np.arange((bi1 - bi0) * bw).reshape(bi1 - bi0, bw)
+        flat = np.concatenate([local[i0 - bi0:i1 - bi0, j0 - bj0:j1 - bj0].ravel()
+                               for i0, i1, j0, j1 in boxes])
+        sizes = [(i1 - i0) * (j1 - j0) for i0, i1, j0, j1 in boxes]
+        # cell centres in float32, the same values as computed cell by cell
+        xc = (self.x0 + (np.arange(bj0, bj1) + 0.5) * cell).astype(np.float32)
+        yc = (self.y0 + (np.arange(bi0, bi1) + 0.5) * cell).astype(np.float32)
         p = np.array(params, dtype=np.float32)
-        dx = (self.x0 + (flat % n + 0.5) * cell).astype(np.float32) - p[rid, 0]
-        dy = (self.y0 + (flat // n + 0.5) * cell).astype(np.float32) - p[rid, 1]
-        cs, sn = p[rid, 2], p[rid, 3]
+        per = np.repeat(p.T, sizes, axis=1)
+        dx = xc[flat % bw] - per[0]
+        dy = yc[flat // bw] - per[1]
+        cs, sn = per[2], per[3]
         along = dx * cs + dy * sn
         across = np.abs(dy * cs - dx * sn)
         d = np.sqrt(dx * dx + dy * dy)
         spread = across / np.maximum(along, 1e-6) * (1.0 / math.tan(half))  # ~ angle / half
         cone = (along > 0.0) & (spread <= 1.0)
-        upd = np.where(cone & (d < p[rid, 5] - c.band_m), np.float32(c.l_free), np.float32(0.0))
-        occ = cone & (p[rid, 6] > 0.0) & (np.abs(d - p[rid, 4]) <= c.band_m)
+        upd = np.where(cone & (d < per[5] - c.band_m), np.float32(c.l_free), np.float32(0.0))
+        occ = cone & (per[6] > 0.0) & (np.abs(d - per[4]) <= c.band_m)
         # the echo is one point of the arc: the wider the arc, the less each cell gets
-        share = np.minimum(1.0, c.arc_ref_m / (2.0 * half * p[rid, 4]))
+        share = np.minimum(1.0, c.arc_ref_m / (2.0 * half * per[4]))
         upd = np.where(occ, c.l_occ * share * (1.0 - (1.0 - c.edge_weight) * spread), upd)
         if not upd.any():
             return False
-        total = np.bincount(flat, weights=upd, minlength=n * n).reshape(n, n)
-        np.clip(self.logodds + total, -c.l_clamp, c.l_clamp, out=self.logodds)
+        total = np.bincount(flat, weights=upd, minlength=local.size).reshape(local.shape)
+        win = self.logodds[bi0:bi1, bj0:bj1]
+        np.clip(win + total, -c.l_clamp, c.l_clamp, out=win)
         self.version += 1
         return True
 

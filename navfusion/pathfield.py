@@ -41,7 +41,8 @@ class Lines:
     """The 8 sweep orders of an (n_rows, n_cols) grid, precomputed once per shape.
 
     Attributes:
-        orders: flat cell indices, line after line, one array per sweep (4 directions x 2 ways).
+        orders: flat cell indices, line after line, one array per sweep (4 directions x 2 ways:
+            ``orders[2 k + 1]`` is ``orders[2 k]`` reversed).
         starts: bool per position of ``orders[k]``: the first cell of a line.
         steps: the step length (cells) of each sweep: 1 along rows and columns, sqrt(2) along
             diagonals.
@@ -130,14 +131,20 @@ def sweep(d: np.ndarray, order: np.ndarray, offset: np.ndarray, blocked_at: np.n
     """Relax the flat field ``d`` (m) in place along one sweep (see the module doc): every
     cell takes the best of itself and its predecessor on the line plus its step cost. Closed
     cells keep their value and pass nothing on."""
-    dv = d[order]
+    d[order] = _relaxed(d[order], offset, blocked_at, limit)
+
+
+def _relaxed(dv: np.ndarray, offset: np.ndarray, blocked_at: np.ndarray,
+             limit: float) -> np.ndarray:
+    """One sweep on ``dv``, the field already gathered in the sweep's order (m): the relaxed
+    values, in that order (``dv`` is left as it was)."""
     x = dv - offset
     x[blocked_at] = np.inf
     np.minimum.accumulate(x, out=x)
     x += offset
     x[x > limit] = np.inf  # carried over from an earlier segment: not reached
     np.minimum(x, dv, out=x)
-    d[order] = x
+    return x
 
 
 def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
@@ -147,8 +154,14 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
     ln = prep.lines
     for r in range(max_rounds):
         before = flat.copy()
-        for o, off, b in zip(ln.orders, prep.offsets, prep.blocked_at, strict=True):
-            sweep(flat, o, off, b, prep.limit)
+        # each direction's two ways in turn, as :func:`sweep` would do them one by one; the
+        # backward order is the forward one reversed, so the field stays gathered in between
+        # (one gather and one scatter per direction instead of two each)
+        for k in range(0, len(ln.orders), 2):
+            fwd = ln.orders[k]
+            x = _relaxed(flat[fwd], prep.offsets[k], prep.blocked_at[k], prep.limit)
+            x = _relaxed(x[::-1], prep.offsets[k + 1], prep.blocked_at[k + 1], prep.limit)
+            flat[fwd] = x[::-1]
         fin = np.isfinite(flat)
         if np.array_equal(fin, np.isfinite(before)) and (
             not fin.any() or float(np.max(before[fin] - flat[fin])) <= TOL_M
