@@ -193,31 +193,53 @@ def seeds(shape: tuple[int, int], cell_m: float, x0: float, y0: float,
     return d
 
 
+def _disc_rows(radius_cells: float) -> list[tuple[int, int]]:
+    """The disc of ``radius_cells`` as rows: (row offset di, half-width w) with the offsets
+    (di, dj), abs(dj) <= w, exactly those with di^2 + dj^2 <= radius^2."""
+    r = int(math.floor(radius_cells))
+    rr = radius_cells * radius_cells
+    rows = []
+    for di in range(-r, r + 1):
+        w = -1
+        while w < r and di * di + (w + 1) * (w + 1) <= rr:
+            w += 1
+        if w >= 0:
+            rows.append((di, w))
+    return rows
+
+
+def _disc_reduce(a: np.ndarray, radius_cells: float, op: np.ufunc) -> np.ndarray:
+    """Each cell takes ``op`` (maximum or logical_or: order-free, so exact) over the cells of
+    ``a`` within ``radius_cells``: running ``op`` along the rows over each half-width the
+    disc needs, then one shifted ``op`` per row of the disc (2 r + 1 + 2 r calls instead of
+    one per cell of the disc)."""
+    rows = _disc_rows(radius_cells)
+    n0, n1 = a.shape
+    wide = [a]  # wide[w][i, j] = op over a[i, j - w .. j + w]
+    for w in range(1, max((w for _, w in rows), default=0) + 1):
+        h = wide[-1].copy()
+        if w < n1:
+            op(h[:, w:], a[:, :n1 - w], out=h[:, w:])
+            op(h[:, :n1 - w], a[:, w:], out=h[:, :n1 - w])
+        wide.append(h)
+    out = a.copy()
+    for di, w in rows:
+        if abs(di) >= n0:
+            continue
+        src = wide[w][max(-di, 0):n0 - max(di, 0)]
+        dst = out[max(di, 0):n0 - max(-di, 0)]
+        op(dst, src, out=dst)
+    return out
+
+
 def dilate(mask: np.ndarray, radius_cells: float) -> np.ndarray:
     """``mask`` grown by a disc of ``radius_cells`` (cells, centre to centre)."""
-    r = int(math.floor(radius_cells))
-    out = mask.copy()
-    n0, n1 = mask.shape
-    for di in range(-r, r + 1):
-        for dj in range(-r, r + 1):
-            if (di or dj) and di * di + dj * dj <= radius_cells * radius_cells:
-                src = mask[max(-di, 0):n0 - max(di, 0), max(-dj, 0):n1 - max(dj, 0)]
-                out[max(di, 0):n0 - max(-di, 0), max(dj, 0):n1 - max(-dj, 0)] |= src
-    return out
+    return _disc_reduce(mask, radius_cells, np.logical_or)
 
 
 def dilate_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
     """Grey dilation: each cell takes the largest value of ``a`` within ``radius_cells``."""
-    r = int(math.floor(radius_cells))
-    out = a.copy()
-    n0, n1 = a.shape
-    for di in range(-r, r + 1):
-        for dj in range(-r, r + 1):
-            if (di or dj) and di * di + dj * dj <= radius_cells * radius_cells:
-                src = a[max(-di, 0):n0 - max(di, 0), max(-dj, 0):n1 - max(dj, 0)]
-                dst = out[max(di, 0):n0 - max(-di, 0), max(dj, 0):n1 - max(-dj, 0)]
-                np.maximum(dst, src, out=dst)
-    return out
+    return _disc_reduce(a, radius_cells, np.maximum)
 
 
 def pool_min(a: np.ndarray, k: int) -> np.ndarray:

@@ -124,17 +124,26 @@ class Plan:
         self.cell, self.x0, self.y0 = cell, x0, y0
         self.done = False
         self.rounds = 0
+        self._rows: list[list[float]] | None = None
 
     def step(self, rounds: int) -> None:
         """Run up to ``rounds`` rounds of sweeps."""
         n, conv = pf.relax(self.d, self.prep, rounds)
         self.rounds += n
         self.done = conv
+        self._rows = None
+
+    def rows(self) -> list[list[float]]:
+        """The field (m) as nested Python lists (row, column), made once per field: the trace
+        reads a hundred cells a cycle, and a numpy scalar read costs several times a list's."""
+        if self._rows is None:
+            self._rows = self.d.tolist()
+        return self._rows
 
     def value(self, i: int, j: int) -> float:
         """Field value (m) at cell (i, j); inf outside or unreached."""
         n0, n1 = self.d.shape
-        return float(self.d[i, j]) if 0 <= i < n0 and 0 <= j < n1 else math.inf
+        return self.rows()[i][j] if 0 <= i < n0 and 0 <= j < n1 else math.inf
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """(row, column) holding (x, y) (m)."""
@@ -158,11 +167,18 @@ def carrot(plan: Plan, x: float, y: float, lookahead: float) -> tuple[float, flo
     robot crosses no cell dearer than the trace itself (string pulling: the 8-connected trace
     zigzags at 45 deg, the carrot does not). None if the robot's neighbourhood is unreached.
     Starts from the best cell within one cell of the robot's."""
+    rows = plan.rows()
+    n0, n1 = plan.d.shape
+    inf = math.inf
+
+    def value(a: int, b: int) -> float:
+        return rows[a][b] if 0 <= a < n0 and 0 <= b < n1 else inf
+
     i, j = plan.cell_of(x, y)
-    best = plan.value(i, j)
+    best = value(i, j)
     if not math.isfinite(best):
         for di, dj, _ in _NEIGH:
-            v = plan.value(i + di, j + dj)
+            v = value(i + di, j + dj)
             if v < best:
                 best, i, j = v, i + di, j + dj
         if not math.isfinite(best):
@@ -170,12 +186,12 @@ def carrot(plan: Plan, x: float, y: float, lookahead: float) -> tuple[float, flo
     trace = [(i, j)]
     travelled = 0.0
     for _ in range(int(math.ceil(lookahead / plan.cell)) + 1):
-        cur = plan.value(i, j)
+        cur = value(i, j)
         if cur <= 0.0 or travelled >= lookahead:
             break
         nxt = None
         for di, dj, w in _NEIGH:
-            v = plan.value(i + di, j + dj)
+            v = value(i + di, j + dj)
             if v < cur:
                 cur, nxt = v, (i + di, j + dj, w)
         if nxt is None:
@@ -187,24 +203,56 @@ def carrot(plan: Plan, x: float, y: float, lookahead: float) -> tuple[float, flo
         return plan.centre(i, j)
     idx = np.array(trace)
     worst = np.maximum.accumulate(plan.cost[idx[:, 0], idx[:, 1]])
-    for k in range(len(trace) - 1, 0, -1):
-        cx, cy = plan.centre(*trace[k])
-        if line_cost(plan, x, y, cx, cy) <= worst[k] + 1e-9:
-            return cx, cy
-    return plan.centre(*trace[1])
+    ends = [plan.centre(*cell) for cell in trace[1:]]
+    # every trace point's sight line at once; the farthest in sight wins
+    seen = np.nonzero(_line_costs(plan, x, y, ends) <= worst[1:] + 1e-9)[0]
+    return ends[int(seen[-1])] if seen.size else ends[0]
+
+
+_SAMPLES: dict[int, np.ndarray] = {}
+
+
+def _samples(n: int) -> np.ndarray:
+    """``np.linspace(0, 1, n)``, made once per n (read-only)."""
+    t = _SAMPLES.get(n)
+    if t is None:
+        t = _SAMPLES[n] = np.linspace(0.0, 1.0, n)
+        t.flags.writeable = False
+    return t
+
+
+def _sample_count(plan: Plan, x0: float, y0: float, x1: float, y1: float) -> int:
+    return max(2, int(math.hypot(x1 - x0, y1 - y0) / (0.5 * plan.cell)) + 1)
 
 
 def line_cost(plan: Plan, x0: float, y0: float, x1: float, y1: float) -> float:
     """The largest cost multiplier on the segment (x0, y0)-(x1, y1) (m), sampled every half
     cell; inf if it leaves the grid."""
-    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / (0.5 * plan.cell)) + 1)
-    t = np.linspace(0.0, 1.0, n)
+    t = _samples(_sample_count(plan, x0, y0, x1, y1))
     ii = np.floor((y0 + t * (y1 - y0) - plan.y0) / plan.cell).astype(int)
     jj = np.floor((x0 + t * (x1 - x0) - plan.x0) / plan.cell).astype(int)
     n0, n1 = plan.cost.shape
     if ii.min() < 0 or jj.min() < 0 or ii.max() >= n0 or jj.max() >= n1:
         return math.inf
     return float(plan.cost[ii, jj].max())
+
+
+def _line_costs(plan: Plan, x0: float, y0: float,
+                ends: list[tuple[float, float]]) -> np.ndarray:
+    """:func:`line_cost` from (x0, y0) to each of ``ends`` (m), in one batch (the same
+    samples and the same arithmetic, so the same values)."""
+    ns = [_sample_count(plan, x0, y0, x1, y1) for x1, y1 in ends]
+    t = np.concatenate([_samples(n) for n in ns])
+    e = np.array(ends)
+    ii = np.floor((y0 + t * np.repeat(e[:, 1] - y0, ns) - plan.y0) / plan.cell).astype(int)
+    jj = np.floor((x0 + t * np.repeat(e[:, 0] - x0, ns) - plan.x0) / plan.cell).astype(int)
+    n0, n1 = plan.cost.shape
+    outside = (ii < 0) | (jj < 0) | (ii >= n0) | (jj >= n1)
+    starts = np.cumsum([0, *ns[:-1]])
+    worst = np.maximum.reduceat(
+        plan.cost[np.clip(ii, 0, n0 - 1), np.clip(jj, 0, n1 - 1)], starts)
+    worst[np.logical_or.reduceat(outside, starts)] = math.inf
+    return worst
 
 
 class PlannerController:
