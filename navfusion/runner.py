@@ -37,7 +37,7 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -95,13 +95,16 @@ many cycles: the first SIP of a run normally comes before any sonar has fired. T
 class RunResult:
     """How a run ended: ``outcome`` (``goal_reached``, ``timeout``, ``collision``, ``stall``,
     ``estop``, ``blind``, ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the
-    summary figures and the log path (None if no file was written)."""
+    summary figures and the log path (None if no file was written). ``records``: the log's
+    records as the file holds them (each line's JSON read back), so that a caller that wants
+    them (the sweep) need not parse the file again."""
 
     outcome: str
     reason: str | None
     summary: dict[str, Any] | None
     log_path: str | None
     cycles: int = 0
+    records: list[dict[str, Any]] | None = field(default=None, repr=False, compare=False)
 
 
 def to_world(state: RobotState, x0: float, y0: float, th0: float) -> RobotState:
@@ -509,7 +512,8 @@ def run_loop(
         writer.close()
     if failure is not None:
         raise failure
-    return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles)
+    return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles,
+                     writer.records if writer.keep else None)
 
 
 def _map_route(mission: Mission, params: Any, log_event: Callable[..., None],

@@ -151,13 +151,16 @@ def execute(spec: RunSpec) -> dict[str, Any]:
             if time.perf_counter() > deadline:
                 raise WallCapExceeded
 
+        records = None
         try:
-            outcome = simulate(m, progress=progress).outcome
+            res = simulate(m, progress=progress)
+            outcome, records = res.outcome, res.records
         except WallCapExceeded:
             outcome = "wall_cap"
         if outcome == "interrupted":  # Ctrl-C of an in-process sweep: not a result, stop
             raise KeyboardInterrupt("SIGINT")
-        records = read_log(log).records
+        if records is None:  # cut short by the wall cap: what the file holds
+            records = read_log(log).records
         row = row_from_records(spec, records, outcome, m.limits.max_speed_m_s)
         if outcome != "goal_reached":
             trace = _trace(records)
