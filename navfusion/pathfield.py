@@ -117,12 +117,15 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     big = 2.0 * (float(cf[~bf].sum()) * math.sqrt(2.0) + top) + 1.0  # > any spread in a segment
     offsets: list[np.ndarray] = []
     blocked_at: list[np.ndarray] = []
-    for o, s, st in zip(ln.orders, ln.starts, ln.steps, strict=True):
+    for k in range(0, len(ln.orders), 2):
+        o = ln.orders[k]
         b = bf[o]
-        c = cf[o] * st
+        c = cf[o] * ln.steps[k]
         c[b] = 0.0
-        offsets.append(np.cumsum(c) + np.cumsum(b | s) * big)
-        blocked_at.append(np.nonzero(b)[0])
+        # the backward order is the forward one reversed: its cells' costs are these reversed
+        for bb, cc, s in ((b, c, ln.starts[k]), (b[::-1], c[::-1], ln.starts[k + 1])):
+            offsets.append(np.cumsum(cc) + np.cumsum(bb | s) * big)
+            blocked_at.append(np.nonzero(bb)[0])
     return Prepared(ln, tuple(offsets), tuple(blocked_at), 0.5 * big)
 
 
@@ -242,17 +245,29 @@ def dilate_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
     return _disc_reduce(a, radius_cells, np.maximum)
 
 
+def _pool(a: np.ndarray, k: int, op: np.ufunc) -> np.ndarray:
+    """Blocks of k x k cells -> ``op`` (order-free: minimum, logical_and) over each block,
+    as k^2 - 1 operations on strided views (a reduction over two axes of a reshaped array
+    costs ~25x more here)."""
+    n0, n1 = a.shape
+    v = a[: n0 - n0 % k, : n1 - n1 % k]
+    out = v[0::k, 0::k].copy()
+    for di in range(k):
+        for dj in range(k):
+            if di or dj:
+                op(out, v[di::k, dj::k], out=out)
+    return out
+
+
 def pool_min(a: np.ndarray, k: int) -> np.ndarray:
     """Blocks of k x k cells -> their smallest value (optimistic, as :func:`pool_all`)."""
-    n0, n1 = a.shape
-    return a[: n0 - n0 % k, : n1 - n1 % k].reshape(n0 // k, k, n1 // k, k).min(axis=(1, 3))
+    return _pool(a, k, np.minimum)
 
 
 def pool_all(mask: np.ndarray, k: int) -> np.ndarray:
     """Blocks of k x k cells -> one cell, True only where the whole block is (a coarse cell
     is passable if any of its fine cells is: optimistic, so a narrow door stays open)."""
-    n0, n1 = mask.shape
-    return mask[: n0 - n0 % k, : n1 - n1 % k].reshape(n0 // k, k, n1 // k, k).all(axis=(1, 3))
+    return _pool(mask, k, np.logical_and)
 
 
 def pool_mean(a: np.ndarray, k: int) -> np.ndarray:

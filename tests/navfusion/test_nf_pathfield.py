@@ -105,3 +105,60 @@ def test_dilation_and_pooling():
     assert pf.pool_all(grown, 2).sum() == 1  # only the block wholly inside the disc
     assert pf.pool_min(pf.dilate_max(a, 1.5), 2)[2, 2] == 2.0
     assert pf.pool_mean(a, 2)[2, 2] == 0.5
+
+
+# -- the fast forms equal the plain ones (same values, bit for bit) ---------------------------
+
+def _dilate_ref(a: np.ndarray, radius: float, op) -> np.ndarray:
+    """One shifted op per offset of the disc (the plain form)."""
+    r = int(math.floor(radius))
+    out = a.copy()
+    n0, n1 = a.shape
+    for di in range(-r, r + 1):
+        for dj in range(-r, r + 1):
+            if (di or dj) and di * di + dj * dj <= radius * radius:
+                src = a[max(-di, 0):n0 - max(di, 0), max(-dj, 0):n1 - max(dj, 0)]
+                dst = out[max(di, 0):n0 - max(-di, 0), max(dj, 0):n1 - max(-dj, 0)]
+                op(dst, src, out=dst)
+    return out
+
+
+@pytest.mark.parametrize("radius", [0.0, 1.0, 1.5, 2.9, 3.0, 3.7, 5.2])
+def test_disc_dilations_equal_the_offset_by_offset_form(radius):
+    rng = np.random.default_rng(int(radius * 10))
+    a = (rng.random((40, 33)) * 8 - 4).astype(np.float32)
+    m = rng.random((40, 33)) < 0.05
+    assert np.array_equal(pf.dilate_max(a, radius), _dilate_ref(a, radius, np.maximum))
+    assert np.array_equal(pf.dilate(m, radius), _dilate_ref(m, radius, np.logical_or))
+    assert pf.dilate(m, radius).sum() >= m.sum()
+
+
+@pytest.mark.parametrize("k", [2, 3])
+def test_pooling_equals_the_block_reduction(k):
+    rng = np.random.default_rng(k)
+    a = rng.random((31, 26))
+    m = rng.random((31, 26)) < 0.7
+    n0, n1 = 31 - 31 % k, 26 - 26 % k
+    blocks = a[:n0, :n1].reshape(n0 // k, k, n1 // k, k)
+    assert np.array_equal(pf.pool_min(a, k), blocks.min(axis=(1, 3)))
+    mb = m[:n0, :n1].reshape(n0 // k, k, n1 // k, k)
+    assert np.array_equal(pf.pool_all(m, k), mb.all(axis=(1, 3)))
+
+
+def test_a_round_equals_eight_single_sweeps():
+    rng = np.random.default_rng(5)
+    shape = (23, 31)
+    cost = 1.0 + 3.0 * rng.random(shape)
+    blocked = rng.random(shape) < 0.2
+    d0 = np.full(shape, np.inf)
+    d0[4, 7] = 0.0
+    blocked[4, 7] = False
+    ln = pf.lines(shape)
+    prep = pf.prepare(cost, blocked, d0, ln)
+    fast, plain = d0.copy(), d0.copy().reshape(-1)
+    for _ in range(3):
+        pf.relax(fast, prep, 1)
+        for o, off, b in zip(ln.orders, prep.offsets, prep.blocked_at, strict=True):
+            pf.sweep(plain, o, off, b, prep.limit)
+        assert np.array_equal(fast.reshape(-1), plain)
+    assert np.isfinite(fast).sum() > 1
