@@ -114,18 +114,33 @@ def test_an_interrupt_at_any_call_of_close_still_stops_and_closes(after):
     assert nth > 4  # four closing packets and the port's close were each interrupted
 
 
-def _ctrl_c_after(delay_s: float) -> threading.Thread:
-    """A real SIGINT to this process ``delay_s`` s from now (what a Ctrl-C delivers)."""
-    main = threading.main_thread()
+class _CtrlC:
+    """A real SIGINT to this process ``delay_s`` s from now (what a Ctrl-C delivers).
 
-    def fire():
+    :meth:`settle` waits for it and then disarms it under the same lock the kill is sent
+    under, so a firing thread starved past the wait (a loaded machine) can never deliver its
+    SIGINT later, outside the test's ``try``, and stop the whole pytest run.
+    """
+
+    def __init__(self, delay_s: float) -> None:
+        self._lock = threading.Lock()
+        self._armed = True
+        self.sent = False
+        self._thread = threading.Thread(target=self._fire, args=(delay_s,), daemon=True)
+        self._thread.start()
+
+    def _fire(self, delay_s: float) -> None:
         time.sleep(delay_s)  # the timing being swept, not a wait for a result
-        if main.is_alive():
-            os.kill(os.getpid(), signal.SIGINT)
+        with self._lock:
+            if self._armed:
+                self.sent = True
+                os.kill(os.getpid(), signal.SIGINT)
 
-    t = threading.Thread(target=fire, daemon=True)
-    t.start()
-    return t
+    def settle(self, timeout_s: float = 10.0) -> None:
+        """Wait (bounded) for the SIGINT to be sent, then disarm it."""
+        self._thread.join(timeout_s)
+        with self._lock:
+            self._armed = False
 
 
 @pytest.mark.slow
@@ -142,15 +157,16 @@ def test_a_ctrl_c_at_any_moment_of_close_still_stops_and_closes():
         r.enable_motors()
         r.set_velocity(0.2, 0.0)
         r.wait_sip()
-        fired = _ctrl_c_after(k * 0.004)  # 0..44 ms: close() joins the reader (50 ms slices)
+        ctrl_c = _CtrlC(k * 0.004)  # 0..44 ms: close() joins the reader (50 ms slices)
         try:
             try:
                 r.close()
             finally:
-                fired.join(2.0)  # the SIGINT lands now at the latest
+                ctrl_c.settle()  # the SIGINT lands now at the latest (or never)
                 time.sleep(0)  # ... and is handled at this bytecode boundary
         except KeyboardInterrupt:
             interrupted += 1
+        assert ctrl_c.sent, f"the SIGINT thread never ran (sweep {k})"
         close_all_at_exit()
         wait_for(lambda bot=bot: _tail(bot) == CLOSING, 3.0, f"closing packets (sweep {k})")
         wait_for(lambda bot=bot: not bot.motors_enabled and not bot.is_open, 3.0, "mock closed")
