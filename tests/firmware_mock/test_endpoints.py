@@ -40,8 +40,15 @@ def pty_mock():
     robot = MockRobot("paper")
     ep = PtyEndpoint(robot)
     stop = threading.Event()
-    th = threading.Thread(target=ep.serve, args=(stop,), daemon=True)
+    closed = threading.Event()  # set by the serving thread when a session closes
+
+    def on_event(kind, detail):
+        if kind == "close":
+            closed.set()
+
+    th = threading.Thread(target=ep.serve, args=(stop, on_event), daemon=True)
     th.start()
+    ep.closed = closed
     yield ep, robot
     stop.set()
     th.join(5)
@@ -52,22 +59,24 @@ def pty_mock():
 def test_pty_handshake_sips_and_reopen(pty_mock):
     ep, robot = pty_mock
     for _ in range(2):  # the client closes and reopens the tty
+        ep.closed.clear()
         with serial.Serial(ep.path, 9600, timeout=0.05) as s:
             s.write(H("FA FB 03 00 00 00"))
-            assert _read_packets(lambda s=s: s.read(64), {0x00})[0] == b"\x00"
+            # bytes of the last session's SIP still in the paced UART may come first, as on a
+            # real wire: the echo must arrive, not necessarily be the first packet
+            assert b"\x00" in _read_packets(lambda s=s: s.read(64), {0x00}, 10.0)
             s.write(H("FA FB 03 01 00 01"))
-            _read_packets(lambda s=s: s.read(64), {0x01})
+            _read_packets(lambda s=s: s.read(64), {0x01}, 10.0)
             s.write(H("FA FB 03 02 00 02"))
-            _read_packets(lambda s=s: s.read(64), {0x02})
+            _read_packets(lambda s=s: s.read(64), {0x02}, 10.0)
             s.write(H("FA FB 06 01 3B 01 00 02 3B"))  # OPEN int 1
-            sips = _read_packets(lambda s=s: s.read(256), {0x32})
+            sips = _read_packets(lambda s=s: s.read(256), {0x32}, 10.0)
             assert parse_sip(next(b for b in sips if b[0] == 0x32)).sonar
             s.write(H("FA FB 06 02 3B 01 00 03 3B"))  # CLOSE int 1
             s.flush()
-        end = time.monotonic() + 2
-        while robot.is_open and time.monotonic() < end:
-            time.sleep(0.01)
+        assert ep.closed.wait(10.0), "the mock never closed the session"
         assert not robot.is_open
+        wait_for(lambda: robot.uart.queued == 0, 10.0, "the mock's UART to drain")
 
 
 @pytest.mark.pty

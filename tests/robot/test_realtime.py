@@ -16,6 +16,7 @@ from firmware_mock import Faults
 from p2dx.errors import LinkLost, SyncError, TransportError
 from p2dx.robot import Robot
 from p2dx.transport import open_transport
+from tests.helpers import wait_for
 
 
 def _names(bot):
@@ -89,15 +90,18 @@ def test_pty_link_cut_reconnects_with_motors_off(pty_mock):
     with Robot.connect(path, link_timeout_s=0.6, backoff_s=(0.1, 0.5), sync_timeout_s=0.3) as r:
         r.on_event(lambda e: (events.append(e.kind), e.kind == "reconnected" and back.set()))
         _drive(r, bot)
-        t = bot.now + 0.05
-        bot.faults.add("drop", t, duration_s=2.6, direction="r2c")
-        bot.faults.add("drop", t, duration_s=2.6, direction="c2r")
+        # The cable is cut until the firmware watchdog has tripped, then mended: the test
+        # follows the events (link lost, watchdog, reconnected), not a guessed duration.
+        cut = [bot.faults.add("drop", bot.now, duration_s=600.0, direction=d)
+               for d in ("r2c", "c2r")]
         with pytest.raises(LinkLost):
             for _ in range(50):
                 r.set_velocity(0.3, 0.0)
                 r.wait_sip(2.0)
-        assert back.wait(15.0)
-        assert bot.counters.watchdog_trips >= 1  # firmware watchdog stopped the wheels
+        wait_for(lambda: bot.counters.watchdog_trips >= 1, 15.0, "the firmware watchdog")
+        for f in cut:
+            f.count = 0  # the cable is back: the fault hits nothing more
+        assert back.wait(30.0)
         assert not r.motors_enabled and not bot.motors_enabled
         assert bot.wheel_speeds == (0.0, 0.0)
         assert "link_lost" in events
