@@ -78,6 +78,8 @@ class FilterParams:
             (:func:`replacement_cost`; 0: nearest the fused command only).
         probe: the points every candidate is first tested against (the nearest now; a
             refusal by them is final, an admission is checked against every point).
+        probe_fused: the points the refused fused command's sweep came nearest, added to the
+            probe (the binding one among them).
         max_eval: at most this many candidates are tried per cycle (the nearest); none of them
             admissible -> (0, 0) and ``admissible`` False (skipping candidates never admits a
             bad one: it only costs optimality).
@@ -99,6 +101,7 @@ class FilterParams:
     chunk: int = 2
     max_eval: int = 64
     probe: int = 24
+    probe_fused: int = 8
     smooth: float = 0.0
 
 
@@ -521,6 +524,17 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     point farther than rho_c + r_max + (thr_j + infl_c) / h_ratio from m_c has h >= thr_j +
     infl_c at every pose of c; only the other (candidate, point) pairs are tested.
     :func:`evaluate_reference` is the same test without culling (the tests compare them)."""
+    ok, clear, bad_c, _, _ = _evaluate(sw, fp, pts, thr, worst)
+    return ok, clear, bad_c
+
+
+def _evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: bool,
+              refuters: bool = False,
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`evaluate`, also returning the tested point indices ``cols`` (n,) and the
+    clearances ``m`` (C, n) beyond the margin (inf for a culled pair; None with no point).
+    With ``refuters`` the third result is, per candidate, a point that refuses it (-1: none)
+    instead of the worst one."""
     n_c, n_k = sw.x.shape
     mx = np.add.reduce(sw.x, axis=1) / n_k  # = mean(axis=1), without its Python layer
     my = np.add.reduce(sw.y, axis=1) / n_k
@@ -540,7 +554,7 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     near = dxc < lim  # (C, N)
     cols = np.logical_or.reduce(near, axis=0).nonzero()[0]
     if not len(cols):
-        return np.ones(n_c, dtype=bool), np.full(n_c, math.inf), np.full(n_c, -1)
+        return np.ones(n_c, dtype=bool), np.full(n_c, math.inf), np.full(n_c, -1), cols, None
     bad_c = np.full(n_c, -1)
     # dense over the points some candidate may reach: (C, K, n), few numpy calls
     q = pts[cols]
@@ -566,10 +580,13 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     # and no later checked pose comes closer (moving away is allowed)
     refused = m < 0.0
     if not refused.any():
-        return np.ones(n_c, dtype=bool), clear, bad_c
+        return np.ones(n_c, dtype=bool), clear, bad_c, cols, m
     refused &= ~((h0 < need) & (hmin >= h0))
     ok = ~np.logical_or.reduce(refused, axis=1)
-    return ok, clear, bad_c
+    if refuters:  # a point that refuses each candidate (its worst unexcused one), -1: none
+        j = np.where(refused, m, math.inf).argmin(axis=1)
+        bad_c = np.where(ok, -1, cols[j])
+    return ok, clear, bad_c, cols, m
 
 
 def evaluate_reference(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray,
@@ -624,6 +641,20 @@ def _halfspace_pairs(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray
     lx = c * dx + s * dy
     ly = c * dy - s * dx
     return _edges(fp, lx, ly)
+
+
+def _refute(sw: Sweep, alive: np.ndarray, fp: Footprint, q: np.ndarray, q_thr: np.ndarray,
+            ) -> np.ndarray:
+    """The candidates ``alive`` (indices into ``sw``, order kept) that the points ``q``
+    (thresholds ``q_thr``) do not refuse: first at a few of the checked poses (pose 0 among
+    them: a refusal there is a refusal at all of them, since the minimum over more poses is
+    lower and :func:`evaluate`'s excuse needs it at pose 0), then the survivors at every pose."""
+    ok, _, _ = evaluate(_at_poses(_take(sw, alive), PROBE_POSES), fp, q, q_thr, worst=False)
+    alive = alive[ok]
+    if len(alive):
+        ok, _, _ = evaluate(_take(sw, alive), fp, q, q_thr, worst=False)
+        alive = alive[ok]
+    return alive
 
 
 def reach(vel: tuple[float, float], prev: Sequence[tuple[float, float]], v_cap: float,
@@ -683,7 +714,8 @@ def admit(
     a = committed(vel[0], vel[1], prev, fp, p)
     ha = halfspace(fp, a.x, a.y, a.th, pts)
     committed_clear = float((ha.min(axis=0) - a.infl - thr).min()) + p.margin_m
-    ok, clear, worst = evaluate(sweep(a, np.array([[f_v, f_w]]), fp, p), fp, pts, thr)
+    ok, clear, worst, cols, m0 = _evaluate(sweep(a, np.array([[f_v, f_w]]), fp, p), fp, pts,
+                                           thr, True)
     if ok[0]:
         return Verdict(f_v, f_w, True, unchanged, float(clear[0]) + p.margin_m, None, None,
                        committed_clear, 1)
@@ -699,43 +731,45 @@ def admit(
                        n_eval)
     sw = sweep(a, rest, fp, p)
     # Refuting is cheap, admitting is not: a candidate refused by a subset of the points is
-    # refused (admissible = every point clear), so every candidate is first tested against
-    # the points nearest the robot now plus the binding one, and only the survivors, nearest
-    # first, against all of them.
+    # refused (admissible = every point clear), so the candidates still alive are first tested
+    # against a few *refuters*, the points nearest the robot now plus those the refused fused
+    # sweep came nearest, and only the survivors, nearest first, against all of them, a batch
+    # at a time. Each point that refuses a candidate of a batch joins the refuters for the
+    # rest (an obstacle ahead refutes most of the grid, not only the candidate it bound).
+    alive = np.arange(len(rest))
+    known: np.ndarray | None = None
     if len(pts) > p.probe:
         near_a = ha.min(axis=0) - thr
-        probe = np.argpartition(near_a, p.probe - 1)[: p.probe]
-        w0 = int(worst[0])
-        if w0 >= 0 and not (probe == w0).any():  # the order of the points is immaterial
-            probe = np.concatenate((probe, [w0]))
-        q, q_thr = pts[probe], thr[probe]
-        # first at a few of the checked poses (pose 0 among them): a refusal there is a
-        # refusal at all of them (the minimum over more poses is lower, :func:`evaluate`'s
-        # excuse needs it at pose 0), so only the survivors are tested at every pose
-        ok_p, _, _ = evaluate(_at_poses(sw, PROBE_POSES), fp, q, q_thr, worst=False)
-        alive = ok_p.nonzero()[0]
-        if len(alive):
-            ok_p, _, _ = evaluate(_take(sw, alive), fp, q, q_thr, worst=False)
-            alive = alive[ok_p]
-    else:
-        alive = np.arange(len(rest))
-    k, size = 0, p.chunk
-    while k < len(alive):
-        sel = alive[k: k + size]
-        k += size
+        known = np.argpartition(near_a, p.probe - 1)[: p.probe]
+        if m0 is not None:
+            row = m0[0]
+            k_f = max(1, min(p.probe_fused, len(row)))
+            top = cols[np.argpartition(row, k_f - 1)[:k_f]] if k_f < len(row) else cols
+            known = np.union1d(known, top)  # the order of the points is immaterial
+    size = p.chunk
+    while len(alive):
+        if known is not None and len(known):
+            alive = _refute(sw, alive, fp, pts[known], thr[known])
+            if not len(alive):
+                break
+        sel, alive = alive[:size], alive[size:]
         size *= 2
+        found: list[np.ndarray] = []
         if len(sel) > 1:  # refute at a few poses first (as the probe), then check in full
-            ok, _, _ = evaluate(_at_poses(_take(sw, sel), PROBE_POSES), fp, pts, thr,
-                                worst=False)
+            ok, _, ref, _, _ = _evaluate(_at_poses(_take(sw, sel), PROBE_POSES), fp, pts, thr,
+                                         False, refuters=True)
+            found.append(ref[~ok])
             sel = sel[ok]
-            if not len(sel):
-                continue
-        ok, clear, _ = evaluate(_take(sw, sel), fp, pts, thr, worst=False)
-        hit = ok.nonzero()[0]
-        if len(hit):
-            j = int(hit[0])
-            c = rest[sel[j]]
-            return Verdict(float(c[0]), float(c[1]), True, False,
-                           float(clear[j]) + p.margin_m, binding, b_clear, committed_clear,
-                           n_eval)
+        if len(sel):
+            ok, clear, ref, _, _ = _evaluate(_take(sw, sel), fp, pts, thr, False,
+                                             refuters=True)
+            hit = ok.nonzero()[0]
+            if len(hit):
+                j = int(hit[0])
+                c = rest[sel[j]]
+                return Verdict(float(c[0]), float(c[1]), True, False,
+                               float(clear[j]) + p.margin_m, binding, b_clear,
+                               committed_clear, n_eval)
+            found.append(ref)
+        known = np.unique(np.concatenate(found)) if found and len(alive) else None
     return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear, n_eval)
