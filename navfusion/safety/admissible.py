@@ -83,6 +83,8 @@ class FilterParams:
         max_eval: at most this many candidates are tried per cycle (the nearest); none of them
             admissible -> (0, 0) and ``admissible`` False (skipping candidates never admits a
             bad one: it only costs optimality).
+        compiled: run the sweep and the point test as compiled loops
+            (:mod:`navfusion.safety.compiled`, the ``fast`` extra; the same verdicts).
     """
 
     margin_m: float = 0.05
@@ -103,6 +105,7 @@ class FilterParams:
     probe: int = 24
     probe_fused: int = 8
     smooth: float = 0.0
+    compiled: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -383,6 +386,8 @@ def sweep(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sw
     cs = np.empty((2, n_c, n))
     np.cos(th, out=cs[0])
     np.sin(th, out=cs[1])
+    k = slice(None, None, _SUB)
+    cs_k = cs[:, :, k].copy()  # cos, sin at the checked poses (not computed twice)
     cs *= vw[0]
     step = cs[:, :, 1:] + cs[:, :, :-1]
     step *= 0.5
@@ -398,9 +403,7 @@ def sweep(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sw
     da *= dt  # abs(ds), abs(dth) per step
     sw = _swing_per_interval(da[0], da[1], fp.r_max)
     infl = 0.5 * sw.max(axis=1) + p.integration_slack_m
-    k = slice(None, None, _SUB)
-    th = th[:, k]
-    return Sweep(xy[0][:, k], xy[1][:, k], th, np.cos(th), np.sin(th), infl)
+    return Sweep(xy[0][:, k], xy[1][:, k], th[:, k], cs_k[0], cs_k[1], infl)
 
 
 def halfspace(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
@@ -643,6 +646,31 @@ def _halfspace_pairs(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray
     return _edges(fp, lx, ly)
 
 
+def _with_phase_a(sw: Sweep, a: Committed) -> Sweep:
+    """A one-candidate sweep with phase A's poses as a second row (both padded to the same
+    length by repeating their last pose, which changes neither minimum nor pose 0)."""
+    k_b, k_a = sw.x.shape[1], len(a.x)
+    k = max(k_b, k_a)
+    rows = []
+    for arr_b, arr_a in ((sw.x[0], a.x), (sw.y[0], a.y), (sw.th[0], a.th)):
+        out = np.empty((2, k))
+        out[0, :k_b] = arr_b
+        out[0, k_b:] = arr_b[-1]
+        out[1, :k_a] = arr_a
+        out[1, k_a:] = arr_a[-1]
+        rows.append(out)
+    th = rows[2]
+    cos = np.empty((2, k))
+    sin = np.empty((2, k))
+    cos[0, :k_b] = sw.cos[0]
+    sin[0, :k_b] = sw.sin[0]
+    np.cos(th[1], out=cos[1])
+    np.sin(th[1], out=sin[1])
+    cos[0, k_b:] = sw.cos[0, -1]
+    sin[0, k_b:] = sw.sin[0, -1]
+    return Sweep(rows[0], rows[1], th, cos, sin, np.array([sw.infl[0], a.infl]))
+
+
 def _refute(sw: Sweep, alive: np.ndarray, fp: Footprint, q: np.ndarray, q_thr: np.ndarray,
             ) -> np.ndarray:
     """The candidates ``alive`` (indices into ``sw``, order kept) that the points ``q``
@@ -712,10 +740,14 @@ def admit(
     if not len(pts):
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
     a = committed(vel[0], vel[1], prev, fp, p)
-    ha = halfspace(fp, a.x, a.y, a.th, pts)
-    committed_clear = float((ha.min(axis=0) - a.infl - thr).min()) + p.margin_m
-    ok, clear, worst, cols, m0 = _evaluate(sweep(a, np.array([[f_v, f_w]]), fp, p), fp, pts,
-                                           thr, True)
+    if p.compiled:
+        return _admit_compiled((f_v, f_w), unchanged, (vc, wc), fused, info, prev, a, pts,
+                               thr, idx, fp, p)
+    # the fused command's sweep and phase A in one test: row 0 decides, row 1 is the phase's
+    # clearance (its excuse is not used)
+    ok, clear, worst, cols, m0 = _evaluate(_with_phase_a(sweep(a, np.array([[f_v, f_w]]), fp,
+                                                                  p), a), fp, pts, thr, True)
+    committed_clear = float(clear[1]) + p.margin_m
     if ok[0]:
         return Verdict(f_v, f_w, True, unchanged, float(clear[0]) + p.margin_m, None, None,
                        committed_clear, 1)
@@ -738,14 +770,14 @@ def admit(
     # rest (an obstacle ahead refutes most of the grid, not only the candidate it bound).
     alive = np.arange(len(rest))
     known: np.ndarray | None = None
-    if len(pts) > p.probe:
-        near_a = ha.min(axis=0) - thr
-        known = np.argpartition(near_a, p.probe - 1)[: p.probe]
-        if m0 is not None:
-            row = m0[0]
-            k_f = max(1, min(p.probe_fused, len(row)))
-            top = cols[np.argpartition(row, k_f - 1)[:k_f]] if k_f < len(row) else cols
-            known = np.union1d(known, top)  # the order of the points is immaterial
+    if len(pts) > p.probe and m0 is not None:
+        # the points nearest the footprint during phase A (row 1; a culled point is farther
+        # than any tested one) and those the fused sweep came nearest (row 0)
+        k_a = min(p.probe, len(cols))
+        near_a = cols[np.argpartition(m0[1], k_a - 1)[:k_a]] if k_a < len(cols) else cols
+        k_f = max(1, min(p.probe_fused, len(cols)))
+        top = cols[np.argpartition(m0[0], k_f - 1)[:k_f]] if k_f < len(cols) else cols
+        known = np.union1d(near_a, top)  # the order of the points is immaterial
     size = p.chunk
     while len(alive):
         if known is not None and len(known):
@@ -773,3 +805,80 @@ def admit(
             found.append(ref)
         known = np.unique(np.concatenate(found)) if found and len(alive) else None
     return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear, n_eval)
+
+
+def _sweep_compiled(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sweep:
+    """:func:`sweep` by the compiled kernels: the same numbers (the headings' cos and sin by
+    the same numpy calls, between the two kernels)."""
+    from navfusion.safety import compiled as nb
+
+    dyn = p.dyn
+    pl = plan(p)
+    x1, y1, th1, v1, w1 = a.end
+    vw, t, th = nb.sweep_nodes(v1, w1, th1, cands, pl.tb[0], pl.uc[0], p.hold_s, dyn.accel_v,
+                               dyn.decel_v, dyn.accel_w, dyn.decel_w)
+    cos = np.cos(th)
+    sin = np.sin(th)
+    x, y, infl = nb.sweep_poses(vw, t, cos, sin, x1, y1, fp.r_max, p.integration_slack_m, _SUB)
+    k = slice(None, None, _SUB)
+    return Sweep(x, y, th[:, k], cos[:, k], sin[:, k], infl)
+
+
+_EDGE_ARRAYS: dict[int, tuple[Footprint, np.ndarray]] = {}
+
+
+def _edge_array(fp: Footprint) -> np.ndarray:
+    got = _EDGE_ARRAYS.get(id(fp))
+    if got is None or got[0] is not fp:
+        got = _EDGE_ARRAYS[id(fp)] = (fp, np.array(_edge_list(fp), dtype=float).reshape(-1, 3))
+    return got[1]
+
+
+def _admit_compiled(f: tuple[float, float], unchanged: bool, caps: tuple[float, float],
+                    fused: tuple[float, float], info: tuple[float, float],
+                    prev: list[tuple[float, float]], a: Committed, pts: np.ndarray,
+                    thr: np.ndarray, idx: np.ndarray, fp: Footprint, p: FilterParams,
+                    ) -> Verdict:
+    """:func:`admit` after the reach cull, by the compiled kernels: the same candidates in the
+    same order, each admitted iff no point refuses it (the same test)."""
+    from navfusion.safety import compiled as nb
+
+    edges = _edge_array(fp)
+    sym = bool(fp.symmetric)
+    pts = np.ascontiguousarray(pts)
+    ok, clear, worst = nb.test_dense(*_rows(_sweep_compiled(a, np.array([f]), fp, p)), pts,
+                                     thr, edges, sym, fp.r_max, fp.h_ratio)
+    ca = np.cos(a.th)[None, :]
+    sa = np.sin(a.th)[None, :]
+    _, clear_a, _ = nb.test_dense(a.x[None, :], a.y[None, :], ca, sa, np.array([a.infl]), pts,
+                                  thr, edges, sym, fp.r_max, fp.h_ratio)
+    committed_clear = float(clear_a[0]) + p.margin_m
+    if ok[0]:
+        return Verdict(f[0], f[1], True, unchanged, float(clear[0]) + p.margin_m, None, None,
+                       committed_clear, 1)
+    binding = int(idx[worst[0]])
+    b_clear = float(clear[0]) + p.margin_m
+    vc, wc = caps
+    yv, yw = _metric(info[0], info[1], vc, wc)
+    rest = candidates(fused[0], fused[1], p, vc, wc)[1:]
+    cost = replacement_cost(rest, f, prev[0] if prev else (0.0, 0.0), yv, yw, p)
+    rest = rest[np.argsort(cost, kind="stable")][: max(p.max_eval - 1, 0)]
+    n_eval = 1 + len(rest)
+    if not len(rest):
+        return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,
+                       n_eval)
+    # points nearest the axle first: the likeliest to refuse, so most refusals end early
+    order = np.argsort(pts[:, 0] * pts[:, 0] + pts[:, 1] * pts[:, 1])
+    j, c_clear = nb.first_admissible(*_rows(_sweep_compiled(a, rest, fp, p)), pts, thr, order,
+                                     edges, sym, fp.r_max, fp.h_ratio)
+    if j < 0:
+        return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,
+                       n_eval)
+    c = rest[j]
+    return Verdict(float(c[0]), float(c[1]), True, False, float(c_clear) + p.margin_m, binding,
+                   b_clear, committed_clear, n_eval)
+
+
+def _rows(sw: Sweep) -> tuple[np.ndarray, ...]:
+    return (np.ascontiguousarray(sw.x), np.ascontiguousarray(sw.y),
+            np.ascontiguousarray(sw.cos), np.ascontiguousarray(sw.sin), sw.infl)

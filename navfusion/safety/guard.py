@@ -26,6 +26,7 @@ CAN board of :mod:`navfusion.sources.can_range`): each group gets its own :class
 from __future__ import annotations
 
 import math
+import os
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -34,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from navfusion.config import FusionSpec
+from navfusion.safety import compiled as kernels
 from navfusion.safety.admissible import Dynamics, FilterParams, Verdict, admit
 from navfusion.safety.echoes import EchoConfig, EchoMemory
 from p2dx.conventions import SIP_CYCLE_S
@@ -129,10 +131,18 @@ class SafetyGuard:
         params: the robot model (sonar poses, footprint).
         baud: the link's baud (bits/s); default the slowest, 9600.
         echo_config: sensor limits and memory bounds (default: the P2DX's ring).
+        compiled: run the filter's compiled kernels (:mod:`navfusion.safety.compiled`, the
+            ``fast`` extra; the same verdicts). None: only when numba is installed and the
+            environment says ``NAVFUSION_SAFETY_KERNEL=numba``; the numpy path is the default.
     """
 
     def __init__(self, spec: FusionSpec, params: ModelParams, baud: int = DEFAULT_BAUD,
-                 echo_config: EchoConfig | None = None) -> None:
+                 echo_config: EchoConfig | None = None, compiled: bool | None = None) -> None:
+        if compiled is None:
+            compiled = (os.environ.get("NAVFUSION_SAFETY_KERNEL", "numpy") == "numba"
+                        and kernels.AVAILABLE)
+        elif compiled and not kernels.AVAILABLE:
+            raise RuntimeError("compiled safety kernels need numba: pip install -e '.[fast]'")
         lim = spec.limits
         self.baud = int(baud)
         self.fp: Footprint = footprint(params)
@@ -149,6 +159,7 @@ class SafetyGuard:
             v_max=min(lim.max_speed_m_s, params.max_velocity_m_s),
             w_max=min(lim.max_turn_rate_rad_s, params.max_rot_velocity_rad_s),
             allow_reverse=lim.allow_reverse,
+            compiled=bool(compiled),
         )
         self.interventions = 0
         self._sent: deque[tuple[float, float]] = deque(maxlen=HISTORY)

@@ -1,0 +1,275 @@
+"""Compiled kernels for the admissible-command filter (optional: the ``fast`` extra, numba).
+
+The filter's cost per cycle in numpy is a few hundred calls on arrays of tens of elements, so
+it is set by the per-call overhead, not by arithmetic (docs/benchmarks.md). These kernels run
+the same sweep and the same point test of :mod:`navfusion.safety.admissible` as loops.
+
+**Same verdicts, bit for bit.** Every floating-point operation is the numpy path's, in its
+order: the ramps, the trapezoids and their running sums (numpy's ``cumsum`` adds in sequence),
+the halfspace distance with the same products left out, the same comparisons; numba compiles
+without ``fastmath`` (no reassociation, no fused multiply-add), and the only transcendental
+functions (the headings' cos and sin) are computed by the very numpy calls the numpy path makes,
+between two kernels. So the checked poses are the same numbers and every (candidate, pose,
+point) test the same comparison of the same numbers; the culling of far points is exact in
+both (a culled point is clear by a bound), so it changes the cost, never a verdict.
+``tests/safety/test_compiled.py`` checks poses bit for bit and answers against the numpy path.
+
+What may differ: ``clearance_m`` of an admitted command (>= 0 in both; each reports the least
+over the points it did not cull) and the committed phase's clearance when it is >= the margin.
+
+Import :data:`AVAILABLE` to know whether numba is installed; the numpy path is the default.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:  # the extra: pip install -e '.[fast]'
+    from numba import njit
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    AVAILABLE = False
+
+    def njit(*args, **kwargs):  # type: ignore[no-redef]
+        def wrap(f):
+            return f
+        return wrap if not args or not callable(args[0]) else args[0]
+
+
+@njit(cache=True)
+def _sign(x: float) -> float:
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return x  # 0.0 (np.sign keeps the zero)
+
+
+@njit(cache=True)
+def _ramp_from(a: float, b: float, t: float, up: float, dn: float) -> float:
+    """admissible._ramp_from for one (target, time), the same operations."""
+    if a == 0.0:
+        return _sign(b) * min(up * t, abs(b))
+    d = b - a
+    ab = abs(b)
+    rate = up if ab > abs(a) else dn
+    out = a + _sign(d) * min(rate * t, abs(d))
+    if b * a < 0.0:
+        t0 = abs(a) / dn
+        if t < t0:
+            return a - math.copysign(dn, a) * min(t, t0)
+        return _sign(b) * min(up * max(t - t0, 0.0), ab)
+    return out
+
+
+@njit(cache=True)
+def sweep_nodes(v1: float, w1: float, th1: float, cands: np.ndarray, tb: np.ndarray,
+                uc: np.ndarray, hold_s: float, accel_v: float, decel_v: float,
+                accel_w: float, decel_w: float):
+    """Phase B + C node velocities ``vw`` (2, C, n), times ``t`` (C, n), headings ``th``
+    (C, n) of every candidate (admissible.sweep's first half)."""
+    n_c = cands.shape[0]
+    nb = tb.shape[0]
+    n = nb + uc.shape[0] - 1
+    vw = np.empty((2, n_c, n))
+    t = np.empty((n_c, n))
+    th = np.empty((n_c, n))
+    for c in range(n_c):
+        for k in range(nb):
+            vw[0, c, k] = _ramp_from(v1, cands[c, 0], tb[k], accel_v, decel_v)
+            vw[1, c, k] = _ramp_from(w1, cands[c, 1], tb[k], accel_w, decel_w)
+            t[c, k] = tb[k]
+        ev = vw[0, c, nb - 1]
+        ew = vw[1, c, nb - 1]
+        aev = abs(ev)
+        aew = abs(ew)
+        t_stop = max(aev / decel_v, aew / decel_w)
+        sv = _sign(ev)
+        sw_ = _sign(ew)
+        for k in range(1, uc.shape[0]):
+            tc = t_stop * uc[k]
+            bv = max(aev - decel_v * tc, 0.0)
+            bw = max(aew - decel_w * tc, 0.0)
+            vw[0, c, nb + k - 1] = sv * bv
+            vw[1, c, nb + k - 1] = sw_ * bw
+            t[c, nb + k - 1] = hold_s + tc
+        th[c, 0] = th1
+        acc = 0.0
+        for k in range(1, n):
+            dt = t[c, k] - t[c, k - 1]
+            acc += (vw[1, c, k] + vw[1, c, k - 1]) * 0.5 * dt
+            th[c, k] = th1 + acc
+    return vw, t, th
+
+
+@njit(cache=True)
+def sweep_poses(vw: np.ndarray, t: np.ndarray, cos: np.ndarray, sin: np.ndarray, x1: float,
+                y1: float, r_max: float, slack: float, sub: int):
+    """Checked poses ``x, y`` (C, K) and inflation (C,) from the nodes and the headings' cos,
+    sin (admissible.sweep's second half)."""
+    n_c, n = t.shape
+    n_k = (n - 1) // sub + 1
+    x = np.empty((n_c, n_k))
+    y = np.empty((n_c, n_k))
+    infl = np.empty(n_c)
+    for c in range(n_c):
+        ax = 0.0
+        ay = 0.0
+        x[c, 0] = x1
+        y[c, 0] = y1
+        top = -math.inf
+        part = 0.0
+        for k in range(1, n):
+            dt = t[c, k] - t[c, k - 1]
+            ax += (cos[c, k] * vw[0, c, k] + cos[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
+            ay += (sin[c, k] * vw[0, c, k] + sin[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
+            if k % sub == 0:
+                x[c, k // sub] = x1 + ax
+                y[c, k // sub] = y1 + ay
+            ds = (abs(vw[0, c, k]) + abs(vw[0, c, k - 1])) * 0.5 * dt
+            dth = (abs(vw[1, c, k]) + abs(vw[1, c, k - 1])) * 0.5 * dt
+            s = ds + r_max * dth
+            j = (k - 1) % sub
+            part = s if j == 0 else part + s
+            if j == sub - 1:
+                top = max(top, part)
+        infl[c] = 0.5 * top + slack
+    return x, y, infl
+
+
+@njit(cache=True)
+def _h(edges: np.ndarray, symmetric: bool, lx: float, ly: float) -> float:
+    """admissible._edges for one point, the same operations."""
+    if symmetric:
+        ly = abs(ly)
+    h = -math.inf
+    for i in range(edges.shape[0]):
+        nx = edges[i, 0]
+        ny = edges[i, 1]
+        di = edges[i, 2]
+        if nx == 0.0 or ny == 0.0:
+            if nx == 0.0:
+                k = ny
+                a = ly
+            else:
+                k = nx
+                a = lx
+            e = a - di if k == 1.0 else a * k - di
+        else:
+            e = (lx * nx + ny * ly) - di
+        if i == 0 or e > h:
+            h = e
+    return h
+
+
+@njit(cache=True)
+def _point(px: float, py: float, need: float, x: np.ndarray, y: np.ndarray, cos: np.ndarray,
+           sin: np.ndarray, c: int, edges: np.ndarray, symmetric: bool):
+    """(min over poses of h - need, refused) of one point against candidate row ``c``."""
+    h0 = 0.0
+    hmin = math.inf
+    for k in range(x.shape[1]):
+        dx = px - x[c, k]
+        dy = py - y[c, k]
+        co = cos[c, k]
+        si = sin[c, k]
+        h = _h(edges, symmetric, co * dx + si * dy, dy * co - dx * si)
+        if k == 0:
+            h0 = h
+        if h < hmin:
+            hmin = h
+    m = hmin - need
+    refused = m < 0.0 and not (h0 < need and hmin >= h0)
+    return m, refused
+
+
+@njit(cache=True)
+def _near(px: float, py: float, lim_base: float, thr_j: float, infl_c: float, mx: float,
+          my: float, h_ratio: float) -> bool:
+    """The exact cull of admissible.evaluate (False: the point is clear by a bound)."""
+    lim = lim_base + (thr_j + infl_c) / h_ratio
+    dx = px - mx
+    dy = py - my
+    return dx * dx + dy * dy < lim * lim
+
+
+@njit(cache=True)
+def _bound(x: np.ndarray, y: np.ndarray, c: int, r_max: float):
+    n_k = x.shape[1]
+    mx = 0.0
+    my = 0.0
+    for k in range(n_k):
+        mx += x[c, k]
+        my += y[c, k]
+    mx /= n_k
+    my /= n_k
+    rho2 = 0.0
+    for k in range(n_k):
+        ex = x[c, k] - mx
+        ey = y[c, k] - my
+        rho2 = max(rho2, ex * ex + ey * ey)
+    # the cull radius grown by 1e-9 m: its sum differs from numpy's in the last bits
+    return mx, my, math.sqrt(rho2) + r_max + 1e-9
+
+
+@njit(cache=True)
+def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+               infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, edges: np.ndarray,
+               symmetric: bool, r_max: float, h_ratio: float):
+    """Every candidate row against every point it may reach: admissible (C,), clearance (C,;
+    inf when no point is near) and the worst point (C,; -1 when none)."""
+    n_c = x.shape[0]
+    ok = np.ones(n_c, dtype=np.bool_)
+    clear = np.full(n_c, math.inf)
+    worst = np.full(n_c, -1)
+    for c in range(n_c):
+        mx, my, base = _bound(x, y, c, r_max)
+        for j in range(pts.shape[0]):
+            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
+                continue
+            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
+                                edges, symmetric)
+            if m < clear[c]:
+                clear[c] = m
+                worst[c] = j
+            if refused:
+                ok[c] = False
+    return ok, clear, worst
+
+
+@njit(cache=True)
+def first_admissible(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+                     infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
+                     edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float):
+    """The first candidate row (in row order) no point refuses, and its clearance; (-1, -inf)
+    if none. Points are tried in ``order`` (nearest first), after the last refuting point:
+    a refusal ends a candidate's test, an admission needs every point."""
+    n_c = x.shape[0]
+    last = -1
+    for c in range(n_c):
+        mx, my, base = _bound(x, y, c, r_max)
+        if last >= 0 and _near(pts[last, 0], pts[last, 1], base, thr[last], infl[c], mx, my,
+                               h_ratio):
+            _, refused = _point(pts[last, 0], pts[last, 1], thr[last] + infl[c], x, y, cos,
+                                sin, c, edges, symmetric)
+            if refused:
+                continue
+        best = math.inf
+        good = True
+        for q in range(order.shape[0]):
+            j = order[q]
+            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
+                continue
+            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
+                                edges, symmetric)
+            if refused:
+                good = False
+                last = j
+                break
+            best = min(best, m)
+        if good:
+            return c, best
+    return -1, -math.inf

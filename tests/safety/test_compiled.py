@@ -1,0 +1,87 @@
+"""The compiled kernels (the ``fast`` extra) answer as the numpy path, bit for bit.
+
+The checked poses and inflations are the same numbers (same operations in the same order, the
+headings' cos and sin from the same numpy calls), and on memory-sized echo clouds around the
+robot :func:`admit` with ``compiled=True`` sends the command, the admissibility and the binding
+echo the numpy path sends.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+from test_filter_fast_paths import _cloud
+
+from navfusion.safety import compiled
+from navfusion.safety.admissible import (
+    FilterParams,
+    _sweep_compiled,
+    admit,
+    candidates,
+    committed,
+    sweep,
+)
+from p2dx.footprint import footprint
+from p2dx.params import model_params
+
+pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba (the fast extra)")
+
+FP = footprint(model_params("p2dx"))
+P = FilterParams()
+PC = dataclasses.replace(P, compiled=True)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(v0=st.floats(-0.5, 0.5), w0=st.floats(-1.7, 1.7), pv=st.floats(-0.5, 0.5),
+       pw=st.floats(-1.7, 1.7), fv=st.floats(-0.5, 0.5), fw=st.floats(-1.7, 1.7))
+def test_compiled_sweep_is_the_numpy_sweep_bit_for_bit(v0, w0, pv, pw, fv, fw):
+    a = committed(v0, w0, [(pv, pw)], FP, P)
+    cands = candidates(fv, fw, dataclasses.replace(P, allow_reverse=True), P.v_max, P.w_max)
+    want = sweep(a, cands, FP, P)
+    got = _sweep_compiled(a, cands, FP, P)
+    for name in ("x", "y", "th", "cos", "sin", "infl"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n_walls=st.integers(1, 6), gap=st.floats(0.3, 0.6),
+       v0=st.floats(0.0, 0.5), w0=st.floats(-1.0, 1.0), pv=st.floats(0.0, 0.5),
+       pw=st.floats(-1.0, 1.0), fv=st.floats(0.0, 0.5), fw=st.floats(-1.7, 1.7),
+       yv=st.floats(0.1, 1e3), yw=st.floats(0.1, 1e3), slack=st.floats(0.0, 0.08))
+def test_compiled_admit_answers_as_the_numpy_path(seed, n_walls, gap, v0, w0, pv, pw, fv, fw,
+                                                   yv, yw, slack):
+    xy = _cloud(seed, n_walls, gap)
+    sl = np.full(len(xy), slack)
+    args = ((fv, fw), (yv, yw), (v0, w0), [(pv, pw), (v0, w0)], xy, sl, FP)
+    want = admit(*args, P)
+    got = admit(*args, PC)
+    event("fused admitted" if want.fused_ok else "replaced" if want.admissible else "none")
+    assert (got.v, got.w, got.admissible, got.fused_ok) == (want.v, want.w, want.admissible,
+                                                            want.fused_ok)
+    assert got.binding == want.binding
+    assert got.evaluated == want.evaluated
+    if want.binding is not None:
+        assert got.binding_clearance_m == want.binding_clearance_m
+    assert (got.committed_clearance_m < P.margin_m) == (want.committed_clearance_m < P.margin_m)
+    # an admitted command's clearance is the least over the points not culled (each culls
+    # by its own exact bound, so the figures may differ), but whether it keeps the margin is
+    # the same: a point nearer than that is never culled
+    assert (got.clearance_m >= P.margin_m) == (want.clearance_m >= P.margin_m)
+
+
+def test_compiled_admit_brakes_for_a_wall_ahead_as_the_numpy_path():
+    u = np.arange(-1.0, 1.0, 0.04)
+    wall = np.stack([np.full_like(u, 0.45), u], axis=1)
+    sl = np.full(len(wall), 0.03)
+    args = ((0.5, 0.0), (50.0, 20.0), (0.4, 0.0), [(0.4, 0.0)], wall, sl, FP)
+    want = admit(*args, P)
+    got = admit(*args, PC)
+    assert not want.fused_ok
+    assert (got.v, got.w, got.admissible) == (want.v, want.w, want.admissible)
+    assert got.binding == want.binding
+    assert math.isfinite(got.binding_clearance_m)
