@@ -7,7 +7,10 @@ The loop includes the safety filter (on by default); ``fusion only`` rows switch
 The safety section times :meth:`navfusion.safety.guard.SafetyGuard.filter` alone (echo memory
 update + admissible-command filter) in a 1.2 m corridor with a box ahead every 4 m, all 16
 sonars reading every cycle and the echo memory full (its capacity), split into cycles where
-the fused command was admitted and cycles where the filter replaced it.
+the fused command was admitted and cycles where the filter replaced it, for three kernels side
+by side in one run, each fed every cycle in turn: ``legacy`` (the filter before the refuter
+search, kept in tests/safety/legacy_admissible.py), ``numpy`` (the default) and ``compiled``
+(the ``fast`` extra, numba; skipped when it is not installed).
 
 ``python bench/fusion.py --safety-only --compare DIR [--rounds R] [cycles]`` times the safety
 section on this tree and on another source tree (e.g. the revision before an optimisation,
@@ -126,9 +129,85 @@ def _corridor_states(n: int) -> list[RobotState]:
 
 
 def bench_safety(n: int) -> None:
-    """Print the safety filter's cost per cycle on this tree."""
-    r = measure_safety(n)
-    _print_safety(r)
+    """Print the safety filter's cost per cycle on this tree: the legacy filter, the numpy
+    path and the compiled kernels side by side, fed the same cycles in turn."""
+    _print_side_by_side(measure_kernels(n))
+
+
+KERNELS = ("legacy", "numpy", "compiled")
+"""legacy: the filter before the refuter search (tests/safety/legacy_admissible.py, numpy);
+numpy: this tree's default; compiled: this tree with the ``fast`` extra (numba)."""
+
+
+def measure_kernels(n: int) -> dict[str, dict]:
+    """:func:`measure_safety` for every kernel at once: one guard each, every cycle fed to each
+    in turn (so that a change of the machine's load hits all alike), process CPU time per
+    cycle of the whole ``filter`` (memory update + filter) and of ``admit`` alone."""
+    import navfusion.safety.guard as guard_mod
+    from navfusion.safety import compiled
+    from navfusion.safety.guard import SafetyGuard
+
+    sys.path.insert(0, os.path.join(ROOT, "tests", "safety"))
+    import legacy_admissible
+
+    kernels = [k for k in KERNELS if k != "compiled" or compiled.AVAILABLE]
+    spec = preset("default")
+    params = model_params("p2dx")
+    guards = {k: SafetyGuard(spec, params, compiled=(k == "compiled")) for k in kernels}
+    admits = {k: (legacy_admissible.admit if k == "legacy" else guard_mod.admit)
+              for k in kernels}
+    new_admit = guard_mod.admit
+    spent = [0.0]
+
+    def timed(fn):
+        def run(*a, **kw):
+            c0 = time.thread_time()
+            r = fn(*a, **kw)
+            spent[0] += time.thread_time() - c0
+            return r
+        return run
+
+    states = _corridor_states(n)
+    out = {k: {"cpu": [], "admit": [], "ok": [], "cut": []} for k in kernels}
+    try:
+        for i, st in enumerate(states):
+            k_cyc = i - 200
+            fused = (0.4, 0.0) if k_cyc < 0 else (0.4, 0.6 * math.sin(0.3 * k_cyc))
+            for k in kernels:
+                guard_mod.admit = timed(admits[k])
+                spent[0] = 0.0
+                c0 = time.thread_time()
+                rec = guards[k].filter(st, fused, (50.0, 20.0), (0.4, 0.0))
+                dt = time.thread_time() - c0
+                if k_cyc < 0:  # filling the memory
+                    continue
+                r = out[k]
+                r["cpu"].append(dt)
+                r["admit"].append(spent[0])
+                (r["cut"] if rec.evaluated > 1 else r["ok"]).append(dt)
+    finally:
+        guard_mod.admit = new_admit
+    g = guards[kernels[0]]
+    out["_meta"] = {"full": len(g.memory), "cap": g.memory.config.capacity,
+                    "cycles": len(states) - 200}
+    return out
+
+
+def _print_side_by_side(r: dict[str, dict]) -> None:
+    meta = r.pop("_meta")
+    names = list(r)
+    print(f"safety filter alone: memory {meta['full']}/{meta['cap']} points, 16 sonars/cycle, "
+          f"{meta['cycles']} cycles, each fed to every kernel in turn; thread CPU time, us "
+          f"p50 / p99")
+    print(f"{'':<34}" + "".join(f"{nm:>20}" for nm in names))
+    rows = (("cpu", "  filter (memory + admit)"), ("admit", "  admit alone"),
+            ("ok", "  fused admitted"), ("cut", "  replaced (grid search)"))
+    for key, label in rows:
+        cells = [f"{_q(r[nm][key], .5):7.0f} / {_q(r[nm][key], .99):6.0f}" for nm in names]
+        print(f"{label:<34}" + "".join(f"{c:>20}" for c in cells))
+    base = _q(r[names[0]]["cpu"], .99)
+    print("  p99 speed-up over legacy:       " + "".join(
+        f"{base / _q(r[nm]['cpu'], .99):19.1f}x" for nm in names))
 
 
 def measure_safety(n: int) -> dict:

@@ -817,11 +817,9 @@ def _sweep_compiled(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterPar
     x1, y1, th1, v1, w1 = a.end
     vw, t, th = nb.sweep_nodes(v1, w1, th1, cands, pl.tb[0], pl.uc[0], p.hold_s, dyn.accel_v,
                                dyn.decel_v, dyn.accel_w, dyn.decel_w)
-    cos = np.cos(th)
-    sin = np.sin(th)
-    x, y, infl = nb.sweep_poses(vw, t, cos, sin, x1, y1, fp.r_max, p.integration_slack_m, _SUB)
-    k = slice(None, None, _SUB)
-    return Sweep(x, y, th[:, k], cos[:, k], sin[:, k], infl)
+    x, y, th_k, cos_k, sin_k, infl = nb.sweep_poses(vw, t, th, np.cos(th), np.sin(th), x1, y1,
+                                                    fp.r_max, p.integration_slack_m, _SUB)
+    return Sweep(x, y, th_k, cos_k, sin_k, infl)
 
 
 _EDGE_ARRAYS: dict[int, tuple[Footprint, np.ndarray]] = {}
@@ -880,5 +878,4 @@ def _admit_compiled(f: tuple[float, float], unchanged: bool, caps: tuple[float, 
 
 
 def _rows(sw: Sweep) -> tuple[np.ndarray, ...]:
-    return (np.ascontiguousarray(sw.x), np.ascontiguousarray(sw.y),
-            np.ascontiguousarray(sw.cos), np.ascontiguousarray(sw.sin), sw.infl)
+    return sw.x, sw.y, sw.cos, sw.sin, sw.infl

@@ -106,16 +106,23 @@ def sweep_nodes(v1: float, w1: float, th1: float, cands: np.ndarray, tb: np.ndar
 
 
 @njit(cache=True)
-def sweep_poses(vw: np.ndarray, t: np.ndarray, cos: np.ndarray, sin: np.ndarray, x1: float,
-                y1: float, r_max: float, slack: float, sub: int):
-    """Checked poses ``x, y`` (C, K) and inflation (C,) from the nodes and the headings' cos,
-    sin (admissible.sweep's second half)."""
+def sweep_poses(vw: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
+                sin: np.ndarray, x1: float, y1: float, r_max: float, slack: float, sub: int):
+    """Checked poses ``x, y, th`` and their ``cos, sin`` (C, K), inflation (C,), from the nodes
+    and the headings' cos, sin at every node (admissible.sweep's second half)."""
     n_c, n = t.shape
     n_k = (n - 1) // sub + 1
     x = np.empty((n_c, n_k))
     y = np.empty((n_c, n_k))
+    th_k = np.empty((n_c, n_k))
+    cos_k = np.empty((n_c, n_k))
+    sin_k = np.empty((n_c, n_k))
     infl = np.empty(n_c)
     for c in range(n_c):
+        for k in range(n_k):
+            th_k[c, k] = th[c, k * sub]
+            cos_k[c, k] = cos[c, k * sub]
+            sin_k[c, k] = sin[c, k * sub]
         ax = 0.0
         ay = 0.0
         x[c, 0] = x1
@@ -137,7 +144,7 @@ def sweep_poses(vw: np.ndarray, t: np.ndarray, cos: np.ndarray, sin: np.ndarray,
             if j == sub - 1:
                 top = max(top, part)
         infl[c] = 0.5 * top + slack
-    return x, y, infl
+    return x, y, th_k, cos_k, sin_k, infl
 
 
 @njit(cache=True)
@@ -273,3 +280,33 @@ def first_admissible(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndar
         if good:
             return c, best
     return -1, -math.inf
+
+
+@njit(cache=True)
+def carve(px: np.ndarray, py: np.ndarray, age: np.ndarray, wx: np.ndarray, wy: np.ndarray,
+          cos_h: np.ndarray, sin_h: np.ndarray, rng: np.ndarray, x: float, y: float,
+          r_top: float, min_range: float, tol: float, cos_core: float, cos_cone: float,
+          stale_s: float) -> np.ndarray:
+    """EchoMemory._carve's test, the same operations: which remembered points (px, py, m;
+    ``age`` s since last seen) a new reading (transducer at wx, wy heading cos_h, sin_h, range
+    rng, m) sees through; robot at (x, y), only points nearer than ``r_top`` (m) tested."""
+    n = px.shape[0]
+    gone = np.zeros(n, dtype=np.bool_)
+    r2 = r_top * r_top
+    for j in range(n):
+        ex = px[j] - x
+        ey = py[j] - y
+        if not ex * ex + ey * ey < r2:
+            continue
+        stale = age[j] >= stale_s
+        for i in range(wx.shape[0]):
+            dx = px[j] - wx[i]
+            dy = py[j] - wy[i]
+            dist = math.sqrt(dx * dx + dy * dy)
+            if not (dist >= min_range and dist + tol <= rng[i]):
+                continue
+            along = dx * cos_h[i] + dy * sin_h[i]
+            if along >= dist * cos_core or (along >= dist * cos_cone and stale):
+                gone[j] = True
+                break
+    return gone

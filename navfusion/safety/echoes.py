@@ -82,7 +82,11 @@ def arc_points(
 class EchoMemory:
     """Recent echo points in the odometry frame; :meth:`update` once per SIP."""
 
-    def __init__(self, poses: Sequence[SonarPose], config: EchoConfig | None = None) -> None:
+    def __init__(self, poses: Sequence[SonarPose], config: EchoConfig | None = None,
+                 compiled: bool = False) -> None:
+        self.compiled = compiled
+        """Carve by the compiled kernel (:func:`navfusion.safety.compiled.carve`: the same
+        test, the same points removed)."""
         self.poses = tuple(poses)
         self.config = config if config is not None else EchoConfig()
         cap = self.config.capacity
@@ -106,7 +110,7 @@ class EchoMemory:
 
     def reset(self) -> None:
         """Forget every echo."""
-        self.__init__(self.poses, self.config)  # type: ignore[misc]
+        self.__init__(self.poses, self.config, self.compiled)  # type: ignore[misc]
 
     def __len__(self) -> int:
         return int(np.count_nonzero(self._used))
@@ -194,6 +198,18 @@ class EchoMemory:
         # cheap first: only points nearer than the longest new range can be seen through
         r_top = float(rng.max()) - cfg.carve_tol_m
         r_top += self._reach  # transducer offset from the axle
+        if self.compiled:
+            from navfusion.safety.compiled import carve
+
+            hit1 = carve(px, py, self._t_now - self._t[k], wx, wy, np.cos(wh), np.sin(wh), rng,
+                         x, y, r_top, cfg.min_range_m, cfg.carve_tol_m,
+                         math.cos(cfg.carve_half_angle_rad), math.cos(cfg.cone_half_angle_rad),
+                         cfg.stale_carve_s)
+            gone = k[hit1]
+            if len(gone):
+                self._used[gone] = False
+                self.carved += len(gone)
+            return
         cand = ((px - x) ** 2 + (py - y) ** 2 < r_top * r_top).nonzero()[0]
         if not len(cand):
             return

@@ -146,7 +146,7 @@ class SafetyGuard:
         lim = spec.limits
         self.baud = int(baud)
         self.fp: Footprint = footprint(params)
-        self.memory = EchoMemory(params.sonar_poses, echo_config)
+        self.memory = EchoMemory(params.sonar_poses, echo_config, compiled=bool(compiled))
         self.host_s = lim.safety_latency_s
         self.silent_s = lim.safety_silent_s
         self.blind_speed = lim.blind_speed_m_s
@@ -231,7 +231,8 @@ class SafetyGuard:
             for g in extra:
                 gm = self.extra_memories.get(g.name)
                 if gm is None:
-                    gm = self.extra_memories[g.name] = EchoMemory(g.mounts, g.config)
+                    gm = self.extra_memories[g.name] = EchoMemory(g.mounts, g.config,
+                                                                  self.params.compiled)
                 gm.update(state.t, pose, vel, g.ranges, g.times)
                 parts.append(gm.points())
                 groups.append((g.name, len(parts[-1][0])))

@@ -85,3 +85,32 @@ def test_compiled_admit_brakes_for_a_wall_ahead_as_the_numpy_path():
     assert (got.v, got.w, got.admissible) == (want.v, want.w, want.admissible)
     assert got.binding == want.binding
     assert math.isfinite(got.binding_clearance_m)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), p_none=st.floats(0.0, 0.5))
+def test_compiled_carving_keeps_the_same_memory(seed, p_none):
+    """Two memories fed the same readings (echoes, blanked, no echo, silent) by the numpy and
+    the compiled carving hold the same points after every cycle, full and evicting."""
+    from navfusion.safety.echoes import EchoMemory
+
+    poses = model_params("p2dx").sonar_poses
+    rng = np.random.default_rng(seed)
+    a, b = EchoMemory(poses), EchoMemory(poses, compiled=True)
+    x = y = th = 0.0
+    for k in range(120):
+        t = 0.1 * k
+        v, w = rng.uniform(0.0, 0.4), rng.uniform(-1.0, 1.0)
+        th += w * 0.1
+        x += v * 0.1 * math.cos(th)
+        y += v * 0.1 * math.sin(th)
+        r = rng.choice([0.05, 5.0, 0.0], size=16, p=[0.05, 0.15, 0.8])
+        r = np.where(r == 0.0, rng.uniform(0.15, 2.6, 16), r)
+        times = [t if rng.random() > p_none else None for _ in range(16)]
+        for m in (a, b):
+            m.update(t, (x, y, th), (v, w), list(r), times)
+        pa, pb = a.points(), b.points()
+        for u, z in zip(pa, pb, strict=True):
+            assert np.array_equal(u, z)
+        assert a.carved == b.carved
+    assert a.carved > 0  # the carving ran
