@@ -12,6 +12,9 @@ Failure modes, checked in this order (the first that holds wins):
 * ``collision``: a ``collision`` event (simulation) or the run was aborted for one.
 * any other abort that is not a timeout (``stall``, ``blind``, ``link_lost``, ``estop``,
   ``interrupted``, ``error``): that reason, as the runner logged it.
+* ``escape_failed`` (held by the safety filter although it tried to escape): as
+  ``safety_stop`` below, and the safety escape (docs/safety.md "Escape") started at least once
+  in the window: backing off and turning toward the plan did not open a way.
 * ``safety_stop`` (stopped short by the safety filter): over the window the robot moved at
   under :data:`STILL_SPEED_M_S` on average while the filter changed at least
   :data:`SAFETY_SHARE` of the commands.
@@ -151,6 +154,11 @@ def diagnose(records: Iterable[dict[str, Any]]) -> Diagnosis:
     where = (f"over the last {span_s:.0f} s: {path:.1f} m of path, {progress:+.2f} m toward "
              f"the goal, {rho(pts[-1]):.1f} m from it at the end")
 
+    escapes = sum(1 for c in win if (c.get("safety") or {}).get("recovery_event") == "recovery")
+    if speed < STILL_SPEED_M_S and share >= SAFETY_SHARE and escapes:
+        return Diagnosis("escape_failed", f"held by the safety filter ({100 * share:.0f}% of "
+                                          f"the commands changed) after {escapes} escape(s) "
+                                          f"{where}")
     if speed < STILL_SPEED_M_S and share >= SAFETY_SHARE:
         return Diagnosis("safety_stop", f"stopped short by the safety filter ({100 * share:.0f}%"
                                         f" of the commands changed) {where}")

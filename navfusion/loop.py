@@ -155,7 +155,8 @@ class FusedLoop:
             obs = obs._replace(context=self._context.update(state, obs, self._goal))
         props: list[Proposal] = [c.propose(state, obs) for c in self._ctrls]
         fused, strengths = self._fuser.fuse(props, dt)
-        cmd, active, reached, safety_rec = self._command(fused.u, fused.info, obs, state)
+        cmd, active, reached, safety_rec = self._command(fused.u, fused.info, obs, state,
+                                                         _aim(props, self._goal))
         self._fuser.sent(cmd)
         self._sent_prev = cmd
 
@@ -227,7 +228,7 @@ class FusedLoop:
 
     def _command(
         self, u: tuple[float, float], info: tuple[float, float], obs: Observations,
-        state: RobotState,
+        state: RobotState, aim: tuple[float, float] | None = None,
     ) -> tuple[Twist, tuple[str, ...], bool, SafetyRecord | None]:
         """The one place the final command is formed from the fused ``u`` (v m/s, omega
         rad/s) and its information ``info`` ((m/s)^-2, (rad/s)^-2): hard limits, the safety
@@ -244,8 +245,11 @@ class FusedLoop:
             # other range-sensor groups (the CAN board) feed the guard their echoes
             extra = tuple(e for o in obs.items.values()
                           if (e := getattr(o, "echoes", None)) is not None)
-            safety_rec = self.safety.filter(state, (v, omega), info, self._sent_prev, extra)
+            safety_rec = self.safety.filter(state, (v, omega), info, self._sent_prev, extra,
+                                            aim)
             v, omega = safety_rec.cmd
+            if safety_rec.recovery not in (None, "idle"):
+                active = (*active, "recovery")
             if safety_rec.changed:
                 active = (*active, "safety")
         reached = self.goal_reached(state)
@@ -253,6 +257,16 @@ class FusedLoop:
             v, omega = 0.0, 0.0
             active = (*active, "goal_reached")
         return Twist(v, omega), active, reached, safety_rec
+
+
+def _aim(props: list[Proposal], goal: tuple[float, float]) -> tuple[float, float]:
+    """Where the plan leads next (m): a controller's ``carrot`` (the planner's), else the
+    goal; the safety escape turns toward it (docs/safety.md "Escape")."""
+    for p in props:
+        c = (p.detail or {}).get("carrot")
+        if c is not None:
+            return float(c[0]), float(c[1])
+    return goal
 
 
 def build_loop(

@@ -18,6 +18,7 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
   (``sonar``: the transducers sit on the body's edge, so a range is a clearance).
 * ``safety_interventions``: cycles where the safety filter changed the command;
   ``safety_no_admissible``: cycles where it found no admissible command and braked;
+  ``safety_recoveries``: escapes started (the filter held the robot, docs/safety.md "Escape");
   ``safety``: ``on``, ``off`` (switched off explicitly) or None (a log without the filter).
 * smoothness on the commands sent: ``rms_angular_accel_rad_s2`` = RMS of Δω/Δt,
   ``rms_linear_accel_m_s2`` = RMS of Δv/Δt and ``rms_linear_jerk_m_s3`` = RMS of the second
@@ -43,7 +44,7 @@ SUMMARY_KEYS = (
     "clearance_source", "collisions", "rms_angular_accel_rad_s2", "rms_linear_accel_m_s2",
     "rms_linear_jerk_m_s3", "aol_rad_m", "mean_speed_m_s", "final_distance_to_goal_m", "cycles",
     "missed_sips", "overruns", "safety", "safety_interventions", "safety_no_admissible",
-    "failure", "failure_detail",
+    "safety_recoveries", "failure", "failure_detail",
 )
 
 
@@ -247,6 +248,8 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "safety": safety_state,
         "safety_interventions": sum(1 for r in safety_recs if r and r.get("changed")),
         "safety_no_admissible": sum(1 for r in safety_recs if r and not r.get("admissible", True)),
+        "safety_recoveries": sum(1 for r in safety_recs
+                                 if r and r.get("recovery_event") == "recovery"),
         "failure": why.reason if why else None,
         "failure_detail": why.detail if why else None,
     }
@@ -258,8 +261,10 @@ def _safety_line(s: dict[str, Any]) -> str:
         return "-"
     if state == "off":
         return "OFF (switched off explicitly: no collision guarantee)"
+    rec = s.get("safety_recoveries") or 0
     return (f"on, {s.get('safety_interventions', 0)} interventions"
-            f" ({s.get('safety_no_admissible', 0)} cycles braking, nothing admissible)")
+            f" ({s.get('safety_no_admissible', 0)} cycles braking, nothing admissible)"
+            + (f", {rec} escape(s)" if rec else ""))
 
 
 def footprint_clearance(

@@ -24,8 +24,9 @@ from navfusion.mission import (
     StartPose,
     Waypoint,
 )
+from navfusion.presets import preset
 from navfusion.sources.can_config import can_to_data
-from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec, LimitsSpec
+from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec
 
 
 def _out(v: Any) -> Any:
@@ -106,11 +107,13 @@ def _type_text(f: Field) -> str:
 
 def reference_rows() -> list[str]:
     """The reference table rows of docs/missions.md for the field-table keys (key, type, unit
-    and range, default, meaning), generated from the tables and the dataclasses' defaults."""
+    and range, default, meaning), generated from the tables and the dataclasses' defaults
+    (the hard limits: the ``default`` preset's, what a mission gets without ``preset:``)."""
     rows = []
     for prefix, fields, default in (
         ("robot", ROBOT_FIELDS, RobotSettings()), ("start", START_FIELDS, StartPose()),
-        ("goal", GOAL_FIELDS, Waypoint(0.0, 0.0)), ("limits", LIMIT_FIELDS, LimitsSpec()),
+        ("goal", GOAL_FIELDS, Waypoint(0.0, 0.0)),
+        ("limits", LIMIT_FIELDS, preset("default").limits),
         ("limits", MISSION_LIMIT_FIELDS, MissionLimits()), ("fusion", FUSION_FIELDS, FusionSpec()),
     ):
         for f in fields:

@@ -193,9 +193,16 @@ def _waypoints(src: ProblemLog, data: dict, places: Places | None) -> tuple[Wayp
                  if (w := _waypoint(src, ("waypoints", i), x, places)))
 
 
-def _limits(src: ProblemLog, d: Any) -> MissionLimits:
+def _preset_limits(fusion: Any) -> LimitsSpec:
+    """The fusion preset's hard limits: what a mission's ``limits:`` keys override (the
+    default preset's for a missing or unknown name; :func:`_fusion` reports the latter)."""
+    name = fusion.get("preset", "default") if isinstance(fusion, dict) else "default"
+    return preset_spec(name if isinstance(name, str) and name in PRESETS else "default").limits
+
+
+def _limits(src: ProblemLog, d: Any, base: LimitsSpec) -> MissionLimits:
     m = mapping_of(src, ("limits",), d, "limits", _keys(_ALL_LIMIT_FIELDS)) or {}
-    hard = LimitsSpec(**fill(src, ("limits",), m, LIMIT_FIELDS, check=False))
+    hard = replace(base, **fill(src, ("limits",), m, LIMIT_FIELDS, check=False))
     return MissionLimits(hard, **fill(src, ("limits",), m, MISSION_LIMIT_FIELDS))
 
 
@@ -400,7 +407,7 @@ def mission_from_doc(
     if data.get("map") is not None and amap is None:
         places = _UNCHECKED  # a broken map: its problem is reported, names are not checked
     waypoints = _waypoints(src, data, places)
-    limits = _limits(src, data.get("limits"))
+    limits = _limits(src, data.get("limits"), _preset_limits(data.get("fusion")))
     fusion, pname = _fusion(src, data.get("fusion"), limits.hard)
     # a broken fusion section still gets its hard limits checked
     checked = fusion or replace(preset_spec("default"), limits=limits.hard)

@@ -39,7 +39,8 @@ def _default() -> FusionSpec:
                                                               "sigma_w_floor": 0.05})),
             ControllerSpec("planner", LawSpec("plan", {})),
         ),
-        limits=LimitsSpec(),
+        # reversing out of a spot the safety filter holds it in (docs/safety.md "Escape")
+        limits=LimitsSpec(allow_reverse=True, recovery=True),
         prior="random_walk",
         accel_w_rad_s2=0.8,  # a stiffer prior on omega: the planner's carrot moves in steps
     )

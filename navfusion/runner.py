@@ -420,6 +420,8 @@ def run_loop(
                 extra["true_pose"] = tr["true_pose"]
             rec_json = rec.to_json()
             writer.cycle(rec_json, **extra)
+            if rec.safety is not None and rec.safety.recovery_event is not None:
+                _recovery_event(log_event, t, rec.safety)
             cycles += 1
             if stats_fn is not None and rel(raw.t) >= link_next:
                 link_next = rel(raw.t) + LINK_CHECK_S
@@ -510,6 +512,16 @@ def run_loop(
     if failure is not None:
         raise failure
     return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles)
+
+
+def _recovery_event(log_event: Callable[..., None], t: float, rec: Any) -> None:
+    """A ``recovery`` event when the safety escape starts, ``recovered`` when it ends
+    (docs/safety.md "Escape")."""
+    if rec.recovery_event == "recovery":
+        log_event("recovery", t, f"held by the safety filter: escaping ({rec.recovery})",
+                  state=rec.recovery)
+    else:
+        log_event("recovered", t, "the escape ended: the fusion drives again")
 
 
 def _map_route(mission: Mission, params: Any, log_event: Callable[..., None],

@@ -77,6 +77,10 @@ class LimitsSpec:
             filter assumes for braking (m/s^2, rad/s^2); must not exceed the robot's.
         safety_silent_s: a transducer without a reading for this long (s) leaves its cone
             unguarded: the filter says so and slows to ``blind_speed_m_s``.
+        recovery: the escape (:mod:`navfusion.safety.recovery`, docs/safety.md "Escape"):
+            held by the filter for ``recovery_after_s`` (s), the robot backs off
+            ``recovery_backoff_m`` (m) along its path at ``recovery_speed_m_s`` (m/s; only with
+            ``allow_reverse``), then turns toward the plan; every command still filtered.
     """
 
     max_speed_m_s: float = 0.5
@@ -92,6 +96,10 @@ class LimitsSpec:
     safety_decel_m_s2: float = 0.3
     safety_rot_decel_rad_s2: float = math.radians(100.0)
     safety_silent_s: float = 1.0
+    recovery: bool = False
+    recovery_after_s: float = 3.0
+    recovery_backoff_m: float = 0.3
+    recovery_speed_m_s: float = 0.15
 
 
 _DEG = math.pi / 180.0
@@ -122,6 +130,14 @@ LIMIT_FIELDS: tuple[Field, ...] = (
           "rotational deceleration the filter assumes for braking", scale=_DEG),
     Field("safety_silent", "safety_silent_s", "s", 0.05, 60.0,
           "a sonar silent this long leaves its cone unguarded: the filter slows down"),
+    Field("recovery", "recovery", kind="bool",
+          doc="escape when the safety filter holds the robot: back off, turn to the plan"),
+    Field("recovery_after", "recovery_after_s", "s", 0.1, 60.0,
+          "time held by the safety filter (standing) that starts the escape"),
+    Field("recovery_backoff", "recovery_backoff_m", "m", 0.05, 2.0,
+          "path the escape backs off along (with allow_reverse)"),
+    Field("recovery_speed", "recovery_speed_m_s", "m/s", 0.01, 0.5,
+          "the escape's reverse speed", lo_open=False),
 )
 """The ``limits:`` keys of a mission file that fill :class:`LimitsSpec` (file units)."""
 

@@ -36,6 +36,8 @@ import numpy as np
 from navfusion.config import FusionSpec
 from navfusion.safety.admissible import Dynamics, FilterParams, Verdict, admit
 from navfusion.safety.echoes import EchoConfig, EchoMemory
+from navfusion.safety.recovery import IDLE, RecoveryInput, RecoveryMemory, RecoveryParams
+from navfusion.safety.recovery import step as recovery_step
 from p2dx.conventions import SIP_CYCLE_S
 from p2dx.footprint import Footprint, footprint
 from p2dx.params import ModelParams, SonarPose
@@ -85,6 +87,11 @@ class SafetyRecord:
         flags: where it could not guarantee anything (``blind:i,j``, ``bumper``, ``stall``,
             ``no_admissible``, ``committed``: the command already sent may touch an echo).
         latency_s: the latency it assumed; echoes: points in memory; evaluated: candidates.
+        recovery: the escape's state (:mod:`navfusion.safety.recovery`: ``idle``,
+            ``back_off``, ``rotate``; None when it is off); when not ``idle``, ``fused`` is the
+            escape's proposal, not the fusion's.
+        recovery_event: ``recovery`` (one started this cycle), ``recovered`` (one ended) or
+            None.
     """
 
     fused: tuple[float, float]
@@ -98,6 +105,8 @@ class SafetyRecord:
     latency_s: float
     echoes: int
     evaluated: int
+    recovery: str | None = None
+    recovery_event: str | None = None
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready dict (non-finite numbers become None)."""
@@ -109,7 +118,8 @@ class SafetyRecord:
             "delta": list(self.delta), "admissible": self.admissible,
             "clearance_m": f(self.clearance_m), "binding": self.binding,
             "flags": list(self.flags), "latency_s": self.latency_s, "echoes": self.echoes,
-            "evaluated": self.evaluated,
+            "evaluated": self.evaluated, "recovery": self.recovery,
+            "recovery_event": self.recovery_event,
         }
 
 
@@ -150,6 +160,15 @@ class SafetyGuard:
             w_max=min(lim.max_turn_rate_rad_s, params.max_rot_velocity_rad_s),
             allow_reverse=lim.allow_reverse,
         )
+        self.recovery_params: RecoveryParams | None = (
+            RecoveryParams(allow_reverse=lim.allow_reverse, after_s=lim.recovery_after_s,
+                           backoff_m=lim.recovery_backoff_m, speed=lim.recovery_speed_m_s,
+                           max_backoff_m=3.0 * lim.recovery_backoff_m)
+            if lim.recovery else None
+        )
+        self.recovery = RecoveryMemory()
+        self._held = False
+        self._one = FilterParams(**{**_fields(self.params), "max_eval": 1})
         self.interventions = 0
         self._sent: deque[tuple[float, float]] = deque(maxlen=HISTORY)
         self.extra_memories: dict[str, EchoMemory] = {}
@@ -162,16 +181,21 @@ class SafetyGuard:
         self.extra_memories.clear()
         self._sent.clear()
         self.interventions = 0
+        self.recovery = RecoveryMemory()
+        self._held = False
 
     def filter(self, state: RobotState, fused: tuple[float, float],
                info: tuple[float, float], prev: tuple[float, float],
-               extra: Sequence[RangeEchoes] = ()) -> SafetyRecord:
+               extra: Sequence[RangeEchoes] = (),
+               aim: tuple[float, float] | None = None) -> SafetyRecord:
         """One cycle: remember the new echoes, then admit or replace ``fused`` (m/s, rad/s).
 
         ``info`` is the fused information (Yv, Yw) (the metric); ``prev`` the command sent
         last cycle. The guard keeps the ones before it: with a latency longer than a cycle,
         more than one command is still in flight. ``extra``: other range-sensor groups
-        (:class:`RangeEchoes`), remembered and checked like the sonar's echoes."""
+        (:class:`RangeEchoes`), remembered and checked like the sonar's echoes. ``aim``: the
+        point (m, odometry frame) the plan leads to next, the escape's rotation target
+        (:mod:`navfusion.safety.recovery`; None: straight ahead)."""
         mem = self.memory
         pose = (state.x, state.y, state.theta)
         mem.update(state.t, pose, (state.v, state.omega), state.sonar_range, state.sonar_time)
@@ -203,14 +227,9 @@ class SafetyGuard:
                 extra_blind = True
         if silent or state.stalled or extra_blind:
             v_cap, w_cap = self.blind_speed, slow_w
-        f_v, f_w = fused
         if state.bumpers_front or state.bumpers_rear:
             flags.append("bumper")
             v_cap, w_cap = self.blind_speed, slow_w
-            if state.bumpers_front and f_v > 0.0:
-                f_v = 0.0
-            if state.bumpers_rear and f_v < 0.0:
-                f_v = 0.0
         xy, slack, t_pts, sonar = mem.points()
         n_sonar = len(xy)
         groups: list[tuple[str, int]] = []  # (group, points) after the sonar's
@@ -231,8 +250,17 @@ class SafetyGuard:
         np.add(c * dx, s * dy, out=local[:, 0])
         np.add(-s * dx, c * dy, out=local[:, 1])
         self._sent.appendleft((float(prev[0]), float(prev[1])))
-        verdict: Verdict = admit((f_v, f_w), info, (state.v, state.omega), list(self._sent),
-                                 local, slack, self.fp, p, v_cap, w_cap)
+        sent = list(self._sent)
+        vel = (state.v, state.omega)
+        ask, event = self._escape(state, fused, info, sent, local, slack, p, v_cap, w_cap, aim)
+        f_v, f_w = ask
+        if state.bumpers_front and f_v > 0.0:
+            f_v = 0.0
+        if state.bumpers_rear and f_v < 0.0:
+            f_v = 0.0
+        verdict: Verdict = admit((f_v, f_w), info, vel, sent, local, slack, self.fp, p,
+                                 v_cap, w_cap)
+        self._held = (verdict.v, verdict.w) != (float(ask[0]), float(ask[1]))  # next cycle's
         if not verdict.admissible:
             flags.append("no_admissible")
         if verdict.committed_clearance_m < p.margin_m:
@@ -253,14 +281,43 @@ class SafetyGuard:
                         break
                     k += n
         cmd = (verdict.v, verdict.w)
-        changed = cmd != (float(fused[0]), float(fused[1]))
+        asked = (float(ask[0]), float(ask[1]))
+        changed = cmd != asked
         self.interventions += int(changed)
         return SafetyRecord(
-            fused=(float(fused[0]), float(fused[1])), cmd=cmd, changed=changed,
-            delta=(cmd[0] - fused[0], cmd[1] - fused[1]), admissible=verdict.admissible,
+            fused=asked, cmd=cmd, changed=changed, delta=(cmd[0] - asked[0], cmd[1] - asked[1]),
+            admissible=verdict.admissible,
             clearance_m=verdict.clearance_m, binding=binding, flags=tuple(flags),
             latency_s=p.latency_s, echoes=len(xy), evaluated=verdict.evaluated,
+            recovery=self.recovery.state if self.recovery_params is not None else None,
+            recovery_event=event,
         )
+
+    def _escape(self, state: RobotState, fused: tuple[float, float],
+                info: tuple[float, float], sent: list[tuple[float, float]],
+                local: np.ndarray, slack: np.ndarray, p: FilterParams,
+                v_cap: float | None, w_cap: float | None,
+                aim: tuple[float, float] | None) -> tuple[tuple[float, float], str | None]:
+        """The command to ask the filter for (the fused one, or the escape's proposal) and
+        the escape's event; advances :attr:`recovery` (:func:`navfusion.safety.recovery.step`).
+        """
+        rp = self.recovery_params
+        if rp is None:
+            return fused, None
+        fwd_ok = False
+        if self.recovery.state != IDLE and fused[0] > rp.still_v:
+            # is the plan's way open? the fused command alone, no replacement search
+            one = self._one if self._one.latency_s == p.latency_s else FilterParams(
+                **{**_fields(p), "max_eval": 1})
+            self._one = one
+            fwd_ok = admit(fused, info, (state.v, state.omega), sent, local, slack, self.fp,
+                           one, v_cap, w_cap).fused_ok
+        if aim is None:
+            aim = (state.x + math.cos(state.theta), state.y + math.sin(state.theta))
+        inp = RecoveryInput(state.t, (state.x, state.y, state.theta), (state.v, state.omega),
+                            self._held, fwd_ok, aim)
+        self.recovery, proposal, event = recovery_step(self.recovery, inp, rp)
+        return (proposal if proposal is not None else fused), event
 
 
 def _fields(p: FilterParams) -> dict[str, Any]:
