@@ -70,6 +70,25 @@ def test_standing_while_the_safety_filter_changes_the_commands_is_a_safety_stop(
     assert diagnose(log(still)).reason == "trapped"
 
 
+def test_held_again_after_an_escape_is_escape_failed_and_the_summary_counts_escapes():
+    recs = log(still, changed_at=lambda t: True)
+    for r in recs:  # an escape started at t = 40 s (and ended), then held again
+        if r.get("type") == "cycle" and abs(r["t"] - 40.0) < 1e-9:
+            r["safety"]["recovery_event"] = "recovery"
+    d = diagnose(recs)
+    assert d.reason == "escape_failed"
+    assert "after 1 escape(s)" in d.detail
+    s = summarize(recs)
+    assert s["safety_recoveries"] == 1
+    assert "1 escape(s)" in format_summary(s)
+    # an escape before the judged window does not count: the last 30 s are a plain stop
+    for r in recs:
+        if r.get("type") == "cycle" and r["safety"].get("recovery_event"):
+            r["safety"]["recovery_event"] = None
+    recs[50]["safety"]["recovery_event"] = "recovery"  # t = 4.9 s
+    assert diagnose(recs).reason == "safety_stop"
+
+
 def test_steering_back_and_forth_without_progress_is_oscillating():
     def wiggle(t):
         return (2.0 + 0.05 * math.sin(t), 0.0, 0.3 * math.sin(2.0 * t))
