@@ -288,6 +288,8 @@ def run_loop(
                 extra["true_pose"] = tr["true_pose"]
             rec_json = rec.to_json()
             writer.cycle(rec_json, **extra)
+            if rec.safety is not None and rec.safety.recovery_event is not None:
+                _recovery_event(log_event, t, rec.safety)
             cycles += 1
             link = watch.check(rel(raw.t))
             if link is not None:
@@ -373,6 +375,16 @@ def run_loop(
         raise failure
     return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles,
                      writer.records if writer.keep else None)
+
+
+def _recovery_event(log_event: Callable[..., None], t: float, rec: Any) -> None:
+    """A ``recovery`` event when the safety escape starts, ``recovered`` when it ends
+    (docs/safety.md "Escape")."""
+    if rec.recovery_event == "recovery":
+        log_event("recovery", t, f"held by the safety filter: escaping ({rec.recovery})",
+                  state=rec.recovery)
+    else:
+        log_event("recovered", t, "the escape ended: the fusion drives again")
 
 
 def run_mission(
