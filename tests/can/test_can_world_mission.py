@@ -119,5 +119,9 @@ def test_the_board_does_not_pin_the_robot_in_the_obstacle_field():
     # with the sonar's memory rule (near points kept while near) one phantom arc end of a
     # side sensor held the robot beside an obstacle until this mission timed out
     can = load_mission(DATA / "kerb_can.yaml").can
-    res = simulate(dataclasses.replace(load_mission("obstacles"), can=can))
+    m = load_mission("obstacles")
+    # without the board this mission arrives in ~49 s; twice that is time enough for a fix to
+    # show (XPASS), and the pinned robot is not simulated for the file's full 200 s
+    m = dataclasses.replace(m, can=can, limits=dataclasses.replace(m.limits, timeout_s=100.0))
+    res = simulate(m)
     assert res.outcome == "goal_reached", res.reason

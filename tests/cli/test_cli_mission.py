@@ -16,6 +16,7 @@ from navfusion.laws import LAWS
 from navfusion.plot import png_size
 
 ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "navfusion" / "data" / "missions" / "paper.yaml"  # the built-in `paper`
 
 
 def invoke(*args: str):
@@ -133,8 +134,12 @@ def test_sim_exit_codes_and_log(tmp_path):
     lines = log.read_text().splitlines()
     assert json.loads(lines[0])["type"] == "header"
     assert json.loads(lines[-1])["type"] == "summary"
-    # the goal is behind the corridor wall: timeout, exit 5 with the reason
-    r = invoke("sim", "paper", "--goal", "3,3")
+    # the goal is behind the corridor wall: timeout, exit 5 with the reason (the paper
+    # mission with a 30 s timeout: its 240 s would only simulate the same wait longer)
+    short = tmp_path / "short.yaml"
+    short.write_text(PAPER.read_text().replace("timeout_s: 240", "timeout_s: 30"))
+    assert "timeout_s: 30" in short.read_text()
+    r = invoke("sim", str(short), "--goal", "3,3")
     assert r.exit_code == 5
     assert "timeout" in r.output
 

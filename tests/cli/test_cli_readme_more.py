@@ -1,6 +1,8 @@
 """The README's "More" commands, in the order written, against one `navfusion mock --pty` (and
 the `--tcp ... --profile mobilesim` mock its next line starts): every one exits 0 and the paper
 mission still reaches its goal after the drives and the teleop before it (issue 14, "Done when").
+The lines that touch neither the served mocks nor the run's files (the simulator, the offline
+tools) run beside them on one worker, in their order: the wall time is the real-time lines'.
 
 Only what a test machine lacks is substituted, and said so in SUBSTITUTIONS: the robot's
 /dev/ttyUSB0 is the mock's pty, MobileSim's 8101 a free port, the CAN bus python-can's virtual
@@ -11,6 +13,7 @@ from __future__ import annotations
 import shlex
 import signal
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -42,7 +45,28 @@ def _start(args: list[str], cwd: Path) -> tuple[subprocess.Popen, str]:
     return p, first[-1]
 
 
-@pytest.mark.timeout(400)  # real time: the paper mission and the mocks, ~2 min alone
+def _run(args: list[str], cwd: Path, line: str) -> str:
+    r = subprocess.run([*NAVFUSION, *args], cwd=cwd, env=env(), capture_output=True, text=True,
+                       timeout=400)
+    assert r.returncode == 0, (line, r.stdout[-2000:], r.stderr[-2000:])
+    if args[0] == "run":
+        assert "goal_reached" in r.stdout, r.stdout[-2000:]
+    return args[0]
+
+
+RUN_OUTPUTS = ("run.jsonl", "capture.p2w", "run.png")
+"""What the README's `run` line writes and later lines read."""
+
+
+def needs_the_robot(line: str, args: list[str], tty: str, hostport: str) -> bool:
+    """True for a line that talks to the served mocks, serves one, or reads what `run` wrote:
+    those run one after the other in the README's order (the robot's state carries over);
+    the others (the simulator, offline tools, the in-process mock) run beside them, in order."""
+    return (args[0] in ("mock", "teleop", "run") or tty in line or hostport in line
+            or any(name in line for name in RUN_OUTPUTS))
+
+
+@pytest.mark.timeout(400)  # real time: the paper mission and the mocks, ~1.5 min alone
 def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp_path):
     cmds = more_commands()
     assert cmds[0] == "navfusion mock --pty"
@@ -56,12 +80,18 @@ def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp
         tmp_path)
     ran = []
     servers = [pty_mock, tcp_mock]
+    # one worker: the offline lines keep their order too, beside the real-time robot lines
+    offline = ThreadPoolExecutor(max_workers=1)
+    beside = []
     try:
         for line in cmds[2:]:
             line = line.replace("/dev/ttyUSB0", tty).replace("127.0.0.1:8101", hostport)
             for a, b in SUBSTITUTIONS:
                 line = line.replace(a, b)
             args = shlex.split(line)[1:]
+            if not needs_the_robot(line, args, tty, hostport):
+                beside.append(offline.submit(_run, args, tmp_path, line))
+                continue
             if args[0] == "mock":  # another mock (on a map): a server, it runs till the end
                 servers.append(_start(args, tmp_path)[0])
                 ran.append(args[0])
@@ -76,17 +106,14 @@ def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp
                     s.close()
                 ran.append(args[0])
                 continue
-            r = subprocess.run([*NAVFUSION, *args], cwd=tmp_path, env=env(),
-                               capture_output=True, text=True, timeout=400)
-            assert r.returncode == 0, (line, r.stdout[-2000:], r.stderr[-2000:])
-            if args[0] == "run":
-                assert "goal_reached" in r.stdout, r.stdout[-2000:]
-            ran.append(args[0])
+            ran.append(_run(args, tmp_path, line))
+        ran += [f.result() for f in beside]  # an offline line's failure is raised here
         assert (tmp_path / "run.png").stat().st_size > 10_000
         assert ran.count("drive") == 2
         assert {"info", "teleop", "validate", "run", "sim", "laws", "plot", "decode", "worlds",
-                "sweep", "can-monitor"} <= set(ran)
+                "sweep", "can-monitor", "map"} <= set(ran)
     finally:
+        offline.shutdown(wait=True, cancel_futures=True)
         for p in servers:
             p.send_signal(signal.SIGTERM)
             try:
@@ -94,3 +121,17 @@ def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait(5)
+
+
+def test_the_robot_lines_are_told_from_the_offline_ones():
+    tty, hostport = "/dev/pts/9", "127.0.0.1:4242"
+    robot, beside = [], []
+    for line in more_commands()[2:]:
+        line = line.replace("/dev/ttyUSB0", tty).replace("127.0.0.1:8101", hostport)
+        args = shlex.split(line)[1:]
+        (robot if needs_the_robot(line, args, tty, hostport) else beside).append(args[0])
+    assert robot[:4] == ["info", "drive", "teleop", "run"]  # the mission after drive, teleop
+    assert {"plot", "mock"} <= set(robot)  # plot reads run.jsonl; the map mock serves
+    assert "decode" in robot  # capture.p2w, which run wrote
+    assert "decode" in beside  # the shipped capture
+    assert {"sim", "sweep", "worlds", "validate", "laws", "can-monitor"} <= set(beside)

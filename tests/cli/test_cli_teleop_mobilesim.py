@@ -1,6 +1,6 @@
 """docs/mobilesim.md's walk-through without MobileSim (issue 14, "Done when"): the mock's
 mobilesim profile on MobileSim's TCP port, driven by hand with `teleop` in a pty, then the
-paper mission to its goal from where the operator left the robot."""
+paper mission (to a nearer goal, 4 m ahead) from where the operator left the robot."""
 
 from __future__ import annotations
 
@@ -55,7 +55,10 @@ def test_teleop_then_the_paper_mission_on_the_mobilesim_profile(tmp_path):
         assert s.attrs_now() == s.attrs_before
 
         log = tmp_path / "ms.jsonl"
-        run = subprocess.run([*NAVFUSION, "run", "paper", "--port", port, "--log", str(log)],
+        # docs/mobilesim.md's run line to a nearer goal (4, 0; ~19 s): the paper
+        # mission's full 16 m in real time is the README test's (test_cli_readme_more.py)
+        run = subprocess.run([*NAVFUSION, "run", "paper", "--port", port, "--goal", "4,0",
+                              "--log", str(log)],
                              cwd=tmp_path, env=env(), capture_output=True, text=True,
                              timeout=300)
         assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]

@@ -39,7 +39,7 @@ def test_kf_gives_the_same_command_as_dif(channels, prior):
     dif = build_loop(_spec(channels=channels, prior=prior), P, (3.0, 1.0), 0.1)
     kf = build_loop(_spec(method="kf", channels=channels, prior=prior), P, (3.0, 1.0), 0.1)
     ref = build_loop(_spec(prior=prior), P, (3.0, 1.0), 0.1)
-    for st in _random_states(200):
+    for st in _random_states(50):  # 50 cycles: the random-walk prior carries over 49 times
         a, b, c = dif.step(st), kf.step(st), ref.step(st)
         assert a.cmd == pytest.approx(b.cmd, rel=1e-9, abs=1e-9)
         assert a.cmd == pytest.approx(c.cmd, rel=1e-9, abs=1e-9)  # joint == independent
