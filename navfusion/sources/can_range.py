@@ -7,12 +7,8 @@ layout (:class:`p2dx.can_range.RangeLayout`) and hands the loop one
 :class:`CanRangeObservation`: per sensor its last range (m), status, capture time and the robot
 pose at capture, its mounting pose, and whether it is stale.
 
-Time stamps come from the bus (``msg.timestamp``, the adapter's or the kernel's clock). They are
-mapped onto the robot clock by the tightest offset seen: a frame polled at robot time t_poll
-with bus stamp ts arrived at or before t_poll, so ts - t_poll is a lower bound of the offset,
-and the largest such bound is kept. A reading's age is then underestimated by at most the
-smallest arrival-to-poll wait seen (at 50 frames/s against 10 SIPs/s: under 20 ms), which
-``stale_s`` must cover. A bus that gives no stamps reads as "arrived at the poll".
+Time stamps come from the bus and are mapped onto the robot clock by
+:class:`navfusion.sources.can_clock.BusClock`.
 
 Faults are facts, not crashes. Each is counted (:class:`CanCounters`), reported as an event
 (:meth:`CanRangeSource.events`; the runner logs them) when it starts and when it ends, and
@@ -38,15 +34,24 @@ that hears no echo.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 from navfusion.observations import Pose2
 from navfusion.safety.echoes import EchoConfig
 from navfusion.safety.guard import RangeEchoes
+from navfusion.sources.can_clock import BusClock, pose_between
 from navfusion.sources.can_config import CanSensor, CanSettings
-from navfusion.spec import LawSpec
+from navfusion.sources.can_records import (
+    CAN,
+    CanCounters,
+    CanEvent,
+    CanRangeObservation,
+    CanReading,
+    reading_fault,
+    status_name,
+)
 from p2dx.can_range import (
     ERR_BUSOFF,
     ERR_RESTARTED,
@@ -59,9 +64,6 @@ from p2dx.can_range import (
 )
 from p2dx.params import SonarPose
 from p2dx.state import RobotState
-
-CAN = "can"
-"""The board's source name in an :class:`~navfusion.observations.Observations` bundle."""
 
 EVENT_REPEAT_S = 1.0
 """A fault that repeats (error frames, bad frames) is logged at most once per this (s)."""
@@ -81,96 +83,6 @@ def open_bus(settings: CanSettings) -> Any:
     import can
 
     return can.Bus(**settings.bus_kwargs())
-
-
-@dataclass(frozen=True, slots=True)
-class CanReading:
-    """One sensor's last reading at a cycle.
-
-    Attributes:
-        sensor: its number; mount: its pose on the body and ranges.
-        range_m: the range (m) if it measured one (a saturated reading: the minimum range),
-            None if no target or no usable reading.
-        status: ``valid``, ``out_of_range`` (no target), ``saturated``, ``sigma_fail``,
-            ``signal_fail``, ``hardware_fail``, ``implausible`` (valid status, range outside
-            the sensor's) or ``none`` (never heard).
-        signal_kcps: the return's signal rate (kcps).
-        t: capture time (s, robot clock), None if never heard; robot_pose: odometry at capture.
-        age_s: cycle time minus ``t``; stale: older than ``stale_s`` or the sensor is blind.
-    """
-
-    sensor: int
-    mount: CanSensor
-    range_m: float | None
-    status: str
-    signal_kcps: int
-    t: float | None
-    robot_pose: Pose2 | None
-    age_s: float
-    stale: bool
-
-
-class CanRangeObservation(NamedTuple):
-    """The board at one control cycle (an :class:`~navfusion.observations.Observation`).
-
-    Attributes:
-        source, t, pose, age_s, stale: as for every observation (newest reading; stale: no
-            sensor has a fresh usable reading).
-        now: the cycle time (s).
-        readings: one per configured sensor, in the mission's order.
-        blind: sensors the board cannot vouch for now (``"0"``, ``"1"``...; all when the bus
-            or the heartbeat is gone).
-        bus_ok: the bus is open and not bus-off.
-        law: the group's covariance law (the avoid controller binds it).
-        echoes: the cycle's feed for the safety guard.
-    """
-
-    source: str
-    t: float
-    pose: Pose2 | None
-    age_s: float
-    stale: bool
-    now: float
-    readings: tuple[CanReading, ...]
-    blind: tuple[str, ...]
-    bus_ok: bool
-    law: LawSpec
-    echoes: RangeEchoes
-
-    def fresh_ranges(self) -> Iterator[tuple[CanSensor, float]]:
-        """(mount, range m) of every fresh reading that measured a range."""
-        for r in self.readings:
-            if not r.stale and r.range_m is not None:
-                yield r.mount, r.range_m
-
-
-@dataclass
-class CanCounters:
-    """Everything the source saw (frames and fault episodes)."""
-
-    frames: int = 0
-    range_frames: int = 0
-    heartbeats: int = 0
-    unknown_ids: int = 0
-    frame_errors: int = 0
-    lost_frames: int = 0
-    error_frames: int = 0
-    bus_off: int = 0
-    reading_faults: int = 0
-    silent: int = 0
-    heartbeat_missed: int = 0
-    bus_lost: int = 0
-    reconnects: int = 0
-
-
-@dataclass(frozen=True, slots=True)
-class CanEvent:
-    """A fault or recovery: ``kind``, robot time ``t`` (s), a sentence, and fields."""
-
-    kind: str
-    t: float
-    detail: str
-    fields: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -222,7 +134,7 @@ class CanRangeSource:
     def reset(self) -> None:
         """Forget readings, clock offset and fault episodes (the bus stays as it is)."""
         self._last = {s.id: _Last() for s in self.sensors}
-        self._offset: float | None = None
+        self._bus_clock = BusClock()
         self._t_start: float | None = None
         self._hb_t: float | None = None
         self._hb_missed = False
@@ -278,7 +190,7 @@ class CanRangeSource:
                             f"{self.settings.interface}:{self.settings.channel}: {exc}; retrying "
                             f"every {self.settings.reconnect_s:g} s", error=str(exc))
             return
-        self._offset = None
+        self._bus_clock.reset()
         self._retry_at = None
         # silence is counted from the (re)opening: what was missed while the bus was gone
         # is the bus's fault, already reported
@@ -309,28 +221,8 @@ class CanRangeSource:
             self.counters.frames += 1
             self._frame(msg, now, pose)
 
-    def _stamp(self, msg: Any, now: float) -> float:
-        ts = getattr(msg, "timestamp", None)
-        if not ts:
-            return now
-        lower = ts - now
-        if self._offset is None or lower > self._offset:
-            self._offset = lower
-        return min(now, ts - self._offset)
-
-    def _pose_at(self, t: float, now: float, pose: Pose2) -> Pose2:
-        """Odometry at ``t``, interpolated between the last cycle and this one."""
-        if self._prev is None or t >= now:
-            return pose
-        t0, p0 = self._prev
-        if t <= t0 or now <= t0:
-            return p0
-        a = (t - t0) / (now - t0)
-        dth = math.remainder(pose[2] - p0[2], math.tau)
-        return (p0[0] + a * (pose[0] - p0[0]), p0[1] + a * (pose[1] - p0[1]), p0[2] + a * dth)
-
     def _frame(self, msg: Any, now: float, pose: Pose2) -> None:
-        t = self._stamp(msg, now)
+        t = self._bus_clock.robot_time(getattr(msg, "timestamp", None), now)
         if msg.is_error_frame:
             self._error_frame(int(msg.arbitration_id), t)
             return
@@ -364,8 +256,8 @@ class CanRangeSource:
         last.counter = f.counter
         if last.t is not None and t < last.t:
             return  # older than what we have (a delayed frame overtaken)
-        last.frame, last.t, last.pose = f, t, self._pose_at(t, now, pose)
-        fault = _reading_fault(f, self._mount(f.sensor))
+        last.frame, last.t, last.pose = f, t, pose_between(self._prev, t, now, pose)
+        fault = reading_fault(f, self._mount(f.sensor))
         if fault != last.faulty:
             if fault is not None:
                 self.counters.reading_faults += 1
@@ -465,7 +357,7 @@ class CanRangeSource:
             rng: float | None = None
             status = "none"
             if f is not None:
-                status = last.faulty or _status_name(f.status)
+                status = last.faulty or status_name(f.status)
                 if f.status == Status.VALID and last.faulty is None:
                     rng = f.range_mm / 1000.0
                 elif f.status == Status.SATURATED:
@@ -494,19 +386,3 @@ class CanRangeSource:
 
     def _event(self, kind: str, t: float, detail: str, **fields: Any) -> None:
         self._events.append(CanEvent(kind, t, detail, fields))
-
-
-def _status_name(st: Status | int) -> str:
-    return st.name.lower() if isinstance(st, Status) else f"status_{int(st)}"
-
-
-def _reading_fault(f: RangeFrame, s: CanSensor) -> str | None:
-    """Why a reading is not usable as it stands, or None (valid, or no target)."""
-    if f.status == Status.OUT_OF_RANGE:
-        return None
-    if f.status != Status.VALID:
-        return _status_name(f.status)
-    r = f.range_mm / 1000.0
-    if r < s.min_range_m or r > s.max_range_m:
-        return "implausible"
-    return None

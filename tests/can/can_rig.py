@@ -10,7 +10,8 @@ import can
 from firmware_mock.can_board import SensorMount, SimCanBoard
 from firmware_mock.world import World, load_world_text
 from navfusion.sources.can_config import CanSensor, CanSettings
-from navfusion.sources.can_range import CanRangeObservation, CanRangeSource
+from navfusion.sources.can_range import CanRangeSource
+from navfusion.sources.can_records import CanRangeObservation
 from p2dx.state import RobotState
 
 _ids = itertools.count()

@@ -10,7 +10,7 @@ import pytest
 
 from navfusion.presets import preset
 from navfusion.safety.guard import SafetyGuard
-from navfusion.sources.can_range import CanRangeObservation
+from navfusion.sources.can_records import CanRangeObservation
 from p2dx.can_range import RangeLayout, Status
 from p2dx.params import model_params
 from tests.can.can_rig import Rig, state
