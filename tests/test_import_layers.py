@@ -175,7 +175,7 @@ def test_reading_the_world_format_loads_no_simulator() -> None:
 def test_reading_the_map_format_loads_no_simulator() -> None:
     assert _modules_loaded_by(
         "firmware_mock.aria_map",
-        "m.startswith('firmware_mock.') and m != 'firmware_mock.aria_map'",
+        "m.startswith('firmware_mock.') and m.split('.')[1] != 'aria_map'",
     ) == ""
 
 
