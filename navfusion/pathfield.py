@@ -155,6 +155,7 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
     Returns (rounds run, converged: the last round lowered no cell by more than TOL_M)."""
     flat = d.reshape(-1)
     ln = prep.lines
+    reached = np.count_nonzero(np.isfinite(flat))
     for r in range(max_rounds):
         before = flat.copy()
         # each direction's two ways in turn, as :func:`sweep` would do them one by one; the
@@ -165,11 +166,12 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
             x = _relaxed(flat[fwd], prep.offsets[k], prep.blocked_at[k], prep.limit)
             x = _relaxed(x[::-1], prep.offsets[k + 1], prep.blocked_at[k + 1], prep.limit)
             flat[fwd] = x[::-1]
-        fin = np.isfinite(flat)
-        if np.array_equal(fin, np.isfinite(before)) and (
-            not fin.any() or float(np.max(before[fin] - flat[fin])) <= TOL_M
-        ):
-            return r + 1, True
+        # a sweep never raises a cell, so the reached cells are the same set iff as many, and
+        # inf - inf (a cell still unreached) is NaN, which is not > TOL_M
+        was, reached = reached, np.count_nonzero(np.isfinite(flat))
+        with np.errstate(invalid="ignore"):
+            if reached == was and not (before - flat > TOL_M).any():
+                return r + 1, True
     return max_rounds, False
 
 
