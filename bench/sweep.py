@@ -15,6 +15,11 @@ methods fail costs more per run), so compare the ways on the same N, not across 
 
     python bench/sweep.py [--families corridor,offset,...] [--count 1] [--jobs 2]
 
+``--breakdown`` measures only the in-process way and splits its CPU time per control cycle by
+part (planner, safety filter, mock firmware, telemetry writing, metrics, the rest: client,
+loop, other controllers), each part's own time (a part called inside another counts for the
+inner one).
+
 ``--compare DIR`` (another source tree, e.g. the revision before an optimisation unpacked with
 ``git archive REV | tar -x -C DIR``) measures only the in-process way, on this tree and on DIR in
 subprocesses, alternating ``--rounds`` times so that load changes hit both alike, and prints
@@ -69,6 +74,72 @@ def _in_process(fams: list[str], count: int) -> dict:
     return {"n": len(specs), "cpu": cpu, "wall": wall, "rows": len(rows) - 1}
 
 
+PARTS = (
+    ("planner", "navfusion.controllers.planner", "PlannerController", "propose"),
+    ("safety filter", "navfusion.safety.guard", "SafetyGuard", "filter"),
+    ("mock firmware", "firmware_mock.controller", "MockRobot", "advance_to"),
+    ("mock firmware", "firmware_mock.controller", "MockRobot", "receive"),
+    ("telemetry writing", "navfusion.telemetry", "TelemetryWriter", "write"),
+    ("metrics", "navfusion.runner", None, "summarize"),
+    ("metrics", "navfusion.sweep.worker", None, "row_from_records"),
+)
+"""(part, module, class or None, function) timed by ``--breakdown``."""
+
+
+def _instrument() -> tuple[dict[str, float], list[str]]:
+    """Wrap the functions of :data:`PARTS` so that process CPU time is charged to the
+    innermost part running; returns the totals (s) by part and the part stack."""
+    import functools
+    import importlib
+
+    totals: dict[str, float] = {"rest (client, loop, controllers, fusion)": 0.0}
+    stack = ["rest (client, loop, controllers, fusion)"]
+    mark = [time.process_time()]
+
+    def wrap(part: str, fn):  # noqa: ANN001, ANN202
+        @functools.wraps(fn)
+        def timed(*a, **k):  # noqa: ANN002, ANN003, ANN202
+            now = time.process_time()
+            totals[stack[-1]] += now - mark[0]
+            mark[0] = now
+            stack.append(part)
+            try:
+                return fn(*a, **k)
+            finally:
+                now = time.process_time()
+                totals[stack.pop()] += now - mark[0]
+                mark[0] = now
+        return timed
+
+    for part, mod, cls, name in PARTS:
+        totals.setdefault(part, 0.0)
+        owner = importlib.import_module(mod)
+        owner = getattr(owner, cls) if cls else owner
+        setattr(owner, name, wrap(part, getattr(owner, name)))
+    return totals, stack
+
+
+def breakdown(fams: list[str], count: int) -> None:
+    """CPU per control cycle by part, in-process, over the runs."""
+    import csv
+
+    totals, _ = _instrument()
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        specs = expand(fams, methods=METHODS, seeds=1, worlds_dir=tmp / "worlds", count=count)
+        c0 = time.process_time()
+        run_sweep(specs, tmp / "inproc", jobs=1)
+        cpu = time.process_time() - c0
+        with open(tmp / "inproc" / "results.csv", newline="") as f:
+            cycles = sum(int(r["cycles"] or 0) for r in csv.DictReader(f))
+    print(f"{len(specs)} runs, {cycles} control cycles, in-process: CPU {cpu / len(specs):.3f} "
+          f"s/run, {1e3 * cpu / max(cycles, 1):.2f} ms/cycle (sweep set-up and world "
+          "generation included in the rest)")
+    print(f"{'part':<42} {'ms/cycle':>9} {'share':>6}")
+    for part, sec in sorted(totals.items(), key=lambda kv: -kv[1]):
+        print(f"{part:<42} {1e3 * sec / max(cycles, 1):9.3f} {100 * sec / cpu:5.1f}%")
+
+
 def compare(other: str, fams: list[str], count: int, rounds: int, jobs: int) -> None:
     """The in-process way on this tree and on ``other``, alternating, side by side."""
     trees = {"this tree": ROOT, f"compare {other}": os.path.abspath(other)}
@@ -101,6 +172,7 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=1, help="worlds per family (x 5 methods)")
     ap.add_argument("--jobs", type=int, default=default_jobs())
     ap.add_argument("--compare", metavar="DIR", help="CPU per run of this tree and of DIR")
+    ap.add_argument("--breakdown", action="store_true", help="CPU per cycle by part, in-process")
     ap.add_argument("--rounds", type=int, default=2, help="alternating rounds for --compare")
     ap.add_argument("--root", help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
@@ -109,6 +181,9 @@ def main() -> None:
         print(json.dumps(_in_process(a.families.split(","), a.count)))
         return
     print(f"machine: {machine_info()}; load average {os.getloadavg()[0]:.2f}")
+    if a.breakdown:
+        breakdown(a.families.split(","), a.count)
+        return
     if a.compare:
         compare(a.compare, a.families.split(","), a.count, a.rounds, a.jobs)
         return
