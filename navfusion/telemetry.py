@@ -67,12 +67,16 @@ def _clean(v: Any) -> Any:
     return v
 
 
+_ENCODER = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
+"""What ``json.dumps(..., allow_nan=False, separators=(",", ":"))`` builds on every call."""
+
+
 def dumps(record: dict[str, Any]) -> str:
     """One record as a line of strict JSON (no newline)."""
     try:
-        return json.dumps(record, allow_nan=False, separators=(",", ":"))
+        return _ENCODER.encode(record)
     except (ValueError, TypeError):
-        return json.dumps(_clean(record), allow_nan=False, separators=(",", ":"))
+        return _ENCODER.encode(_clean(record))
 
 
 class TelemetryWriter:
