@@ -310,3 +310,89 @@ def carve(px: np.ndarray, py: np.ndarray, age: np.ndarray, wx: np.ndarray, wy: n
                 gone[j] = True
                 break
     return gone
+
+
+@njit(cache=True)
+def insert_known(wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, sonar: np.ndarray,
+                 q: float, keys: np.ndarray, used: np.ndarray, t_mem: np.ndarray,
+                 s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
+                 travel: float):
+    """EchoMemory._insert up to the new cells, the same operations: snap to the grid, keep
+    per cell the largest slack (the first such point), refresh the cells already remembered;
+    returns the new cells (ascending key) with their slack and sonar, and the free slots."""
+    n = wx.shape[0]
+    key = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        ix = np.int64(math.floor(wx[i] / q))
+        iy = np.int64(math.floor(wy[i] / q))
+        key[i] = (ix << 32) + (iy & 0xFFFFFFFF)
+    order = np.argsort(key, kind="mergesort")  # stable: equal keys in the points' order
+    ukey = np.empty(n, dtype=np.int64)
+    uslack = np.empty(n)
+    usonar = np.empty(n, dtype=sonar.dtype)
+    m = 0
+    i = 0
+    while i < n:
+        kk = key[order[i]]
+        best = order[i]
+        j = i + 1
+        while j < n and key[order[j]] == kk:
+            if slack[order[j]] > slack[best]:
+                best = order[j]
+            j += 1
+        ukey[m] = kk
+        uslack[m] = slack[best]
+        usonar[m] = sonar[best]
+        m += 1
+        i = j
+    n_used = 0
+    for s in range(used.shape[0]):
+        if used[s]:
+            n_used += 1
+    slots = np.empty(n_used, dtype=np.int64)
+    c = 0
+    for s in range(used.shape[0]):
+        if used[s]:
+            slots[c] = s
+            c += 1
+    ks = keys[slots]
+    o = np.argsort(ks)
+    ks = ks[o]
+    new = np.ones(m, dtype=np.bool_)
+    for u in range(m):
+        if n_used == 0:
+            break
+        pos = min(np.searchsorted(ks, ukey[u]), n_used - 1)
+        if ks[pos] == ukey[u]:
+            new[u] = False
+            sl = slots[o[pos]]
+            t_mem[sl] = t
+            s_mem[sl] = travel
+            sonar_mem[sl] = usonar[u]
+            slack_mem[sl] = max(slack_mem[sl], uslack[u])
+    return ukey[:m][new[:m]], uslack[:m][new[:m]], usonar[:m][new[:m]], used.shape[0] - n_used
+
+
+@njit(cache=True)
+def insert_new(nk: np.ndarray, slack: np.ndarray, sonar: np.ndarray, q: float,
+               keys: np.ndarray, used: np.ndarray, xy: np.ndarray, t_mem: np.ndarray,
+               s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
+               travel: float) -> int:
+    """EchoMemory._insert's last step: the new cells into the free slots, lowest first."""
+    c = 0
+    for s in range(used.shape[0]):
+        if c >= nk.shape[0]:
+            break
+        if used[s]:
+            continue
+        k = nk[c]
+        keys[s] = k
+        xy[s, 0] = (float(k >> 32) + 0.5) * q
+        xy[s, 1] = (float(((k & 0xFFFFFFFF) ^ 0x80000000) - 0x80000000) + 0.5) * q
+        slack_mem[s] = slack[c]
+        t_mem[s] = t
+        s_mem[s] = travel
+        sonar_mem[s] = sonar[c]
+        used[s] = True
+        c += 1
+    return c

@@ -242,6 +242,8 @@ class EchoMemory:
         """Snap to the grid; refresh known cells (time, larger slack), take free slots (or the
         oldest) for new ones. Vectorised over every point of the cycle."""
         q = self.config.cell_m
+        if self.compiled:
+            return self._insert_compiled(wx, wy, slack, t, sonar)
         ix = np.floor(wx / q).astype(np.int64)
         iy = np.floor(wy / q).astype(np.int64)
         key = (ix << 32) + (iy & 0xFFFFFFFF)
@@ -289,6 +291,29 @@ class EchoMemory:
         self._sonar[k] = sonar[new][: len(k)]
         used[k] = True
         return len(k)
+
+    def _insert_compiled(self, wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, t: float,
+                         sonar: np.ndarray) -> int:
+        """:meth:`_insert` by the compiled kernels; the eviction (memory full) is the numpy
+        path's own call, so the same points go."""
+        from navfusion.safety import compiled as nb
+
+        q = self.config.cell_m
+        used = self._used
+        nk, sl, so, n_free = nb.insert_known(wx, wy, slack, sonar, q, self._keys, used,
+                                             self._t, self._s, self._sonar, self._slack, t,
+                                             self._travel)
+        n = len(nk)
+        if n == 0:
+            return 0
+        if n_free < n:
+            need = min(n - n_free, len(used))
+            age = np.where(used, self._t, np.inf)
+            old = np.argpartition(age, need - 1)[:need] if need < len(age) else np.arange(need)
+            self.evicted += int(np.count_nonzero(t - self._t[old] <= self.config.keep_s))
+            used[old] = False
+        return nb.insert_new(nk, sl, so, q, self._keys, used, self._xy, self._t, self._s,
+                             self._sonar, self._slack, t, self._travel)
 
     def _forget(self, t: float, x: float, y: float) -> None:
         cfg = self.config

@@ -88,15 +88,18 @@ def test_compiled_admit_brakes_for_a_wall_ahead_as_the_numpy_path():
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 10_000), p_none=st.floats(0.0, 0.5))
-def test_compiled_carving_keeps_the_same_memory(seed, p_none):
-    """Two memories fed the same readings (echoes, blanked, no echo, silent) by the numpy and
-    the compiled carving hold the same points after every cycle, full and evicting."""
-    from navfusion.safety.echoes import EchoMemory
+@given(seed=st.integers(0, 10_000), p_none=st.floats(0.0, 0.5),
+       capacity=st.sampled_from([96, 512]))
+def test_compiled_memory_keeps_the_same_points(seed, p_none, capacity):
+    """Two memories fed the same readings (echoes, blanked, no echo, silent), one carving and
+    inserting in numpy and one by the compiled kernels, hold the same points after every
+    cycle, filling and evicting."""
+    from navfusion.safety.echoes import EchoConfig, EchoMemory
 
     poses = model_params("p2dx").sonar_poses
     rng = np.random.default_rng(seed)
-    a, b = EchoMemory(poses), EchoMemory(poses, compiled=True)
+    cfg = EchoConfig(capacity=capacity)
+    a, b = EchoMemory(poses, cfg), EchoMemory(poses, cfg, compiled=True)
     x = y = th = 0.0
     for k in range(120):
         t = 0.1 * k
@@ -113,4 +116,7 @@ def test_compiled_carving_keeps_the_same_memory(seed, p_none):
         for u, z in zip(pa, pb, strict=True):
             assert np.array_equal(u, z)
         assert a.carved == b.carved
+        assert a.evicted == b.evicted
     assert a.carved > 0  # the carving ran
+    if capacity < 100:
+        assert a.evicted > 0  # and the eviction
