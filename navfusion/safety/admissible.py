@@ -328,6 +328,24 @@ def committed(v0: float, w0: float, prev: Sequence[tuple[float, float]], fp: Foo
     return Committed(np.array(xs), np.array(ys), np.array(ths), infl, (x, y, th, v, w))
 
 
+def committed_compiled(v0: float, w0: float, prev: Sequence[tuple[float, float]],
+                       fp: Footprint, p: FilterParams) -> Committed:
+    """:func:`committed` with its integration loop compiled (the same numbers)."""
+    from navfusion.safety import compiled as nb
+
+    dyn = p.dyn
+    sched = schedule(prev, p)
+    n = p.n_latency * _SUB
+    nodes = sorted({p.latency_s * k / n for k in range(n + 1)} |
+                   {t for t, _ in sched if 0.0 < t < p.latency_s})
+    xs, ys, ths, sw_max, v, w = nb.committed_loop(
+        np.array(nodes), np.array([t for t, _ in sched]), np.array([u[0] for _, u in sched]),
+        np.array([u[1] for _, u in sched]), float(v0), float(w0), dyn.accel_v, dyn.decel_v,
+        dyn.accel_w, dyn.decel_w, fp.r_max)
+    infl = 0.5 * sw_max + p.integration_slack_m
+    return Committed(xs, ys, ths, infl, (float(xs[-1]), float(ys[-1]), float(ths[-1]), v, w))
+
+
 def _ramp_from(a: float, b: np.ndarray, t: np.ndarray, up: float, dn: float) -> np.ndarray:
     """:func:`ramp` from one start value ``a`` to targets ``b`` (C, 1) at times ``t`` (1, K)."""
     if a == 0.0:
@@ -739,7 +757,7 @@ def admit(
         pts, thr = pts[idx], thr_all[idx]
     if not len(pts):
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
-    a = committed(vel[0], vel[1], prev, fp, p)
+    a = (committed_compiled if p.compiled else committed)(vel[0], vel[1], prev, fp, p)
     if p.compiled:
         return _admit_compiled((f_v, f_w), unchanged, (vc, wc), fused, info, prev, a, pts,
                                thr, idx, fp, p)
@@ -858,9 +876,11 @@ def _admit_compiled(f: tuple[float, float], unchanged: bool, caps: tuple[float, 
     b_clear = float(clear[0]) + p.margin_m
     vc, wc = caps
     yv, yw = _metric(info[0], info[1], vc, wc)
-    rest = candidates(fused[0], fused[1], p, vc, wc)[1:]
-    cost = replacement_cost(rest, f, prev[0] if prev else (0.0, 0.0), yv, yw, p)
-    rest = rest[np.argsort(cost, kind="stable")][: max(p.max_eval - 1, 0)]
+    pl = plan(p)
+    last = prev[0] if prev else (0.0, 0.0)
+    rest = nb.ordered_candidates(f[0], f[1], -vc if p.allow_reverse else 0.0, vc, wc,
+                                 pl.unit_v, pl.unit_w, _SCALES, float(last[0]),
+                                 float(last[1]), yv, yw, p.smooth, max(p.max_eval - 1, 0))
     n_eval = 1 + len(rest)
     if not len(rest):
         return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,

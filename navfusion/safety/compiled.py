@@ -396,3 +396,91 @@ def insert_new(nk: np.ndarray, slack: np.ndarray, sonar: np.ndarray, q: float,
         used[s] = True
         c += 1
     return c
+
+
+@njit(cache=True)
+def _ramp1(a: float, b: float, t: float, up: float, dn: float) -> float:
+    """admissible.ramp1, the same operations."""
+    if a * b < 0.0:
+        t0 = abs(a) / dn
+        if t < t0:
+            return a - math.copysign(dn * t, a)
+        return math.copysign(min(up * (t - t0), abs(b)), b)
+    rate = up if abs(b) > abs(a) else dn
+    d = b - a
+    return a + math.copysign(min(rate * t, abs(d)), d) if d else a
+
+
+@njit(cache=True)
+def committed_loop(nodes: np.ndarray, sched_t: np.ndarray, sched_v: np.ndarray,
+                   sched_w: np.ndarray, v0: float, w0: float, accel_v: float, decel_v: float,
+                   accel_w: float, decel_w: float, r_max: float):
+    """admissible.committed's integration loop, the same operations (math.cos and math.sin
+    are the C library's in both): poses at the nodes, the largest step swing, end v, w."""
+    n = nodes.shape[0]
+    xs = np.zeros(n)
+    ys = np.zeros(n)
+    ths = np.zeros(n)
+    x = 0.0
+    y = 0.0
+    th = 0.0
+    v = v0
+    w = w0
+    sw_max = 0.0
+    k_set = 0
+    for i in range(n - 1):
+        t0 = nodes[i]
+        t1 = nodes[i + 1]
+        while k_set + 1 < sched_t.shape[0] and sched_t[k_set + 1] <= t0 + 1e-12:
+            k_set += 1
+        dt = t1 - t0
+        v2 = _ramp1(v, sched_v[k_set], dt, accel_v, decel_v)
+        w2 = _ramp1(w, sched_w[k_set], dt, accel_w, decel_w)
+        th2 = th + 0.5 * (w + w2) * dt
+        x += 0.5 * (v * math.cos(th) + v2 * math.cos(th2)) * dt
+        y += 0.5 * (v * math.sin(th) + v2 * math.sin(th2)) * dt
+        sw_max = max(sw_max, 0.5 * (abs(v) + abs(v2)) * dt + r_max * 0.5 * (abs(w) + abs(w2))
+                     * dt)
+        th = th2
+        v = v2
+        w = w2
+        xs[i + 1] = x
+        ys[i + 1] = y
+        ths[i + 1] = th
+    return xs, ys, ths, sw_max, v, w
+
+
+@njit(cache=True)
+def ordered_candidates(vf: float, wf: float, v_lo: float, v_cap: float, w_cap: float,
+                       unit_v: np.ndarray, unit_w: np.ndarray, scales: np.ndarray,
+                       last_v: float, last_w: float, yv: float, yw: float, smooth: float,
+                       n_max: int) -> np.ndarray:
+    """admissible.candidates without its first row, in the order of replacement_cost (a
+    stable sort), the first ``n_max``; the same numbers."""
+    n_v = unit_v.shape[0]
+    n_w = unit_w.shape[0]
+    ns = scales.shape[0]
+    out = np.empty((3 * ns + n_v * n_w, 2))
+    for i in range(ns):
+        out[i, 0] = vf * scales[i]
+        out[i, 1] = wf
+        out[ns + i, 0] = vf
+        out[ns + i, 1] = wf * scales[i]
+        out[2 * ns + i, 0] = vf * scales[i]
+        out[2 * ns + i, 1] = wf * scales[i]
+    r = 3 * ns
+    for i in range(n_v):
+        gv = v_lo + (v_cap - v_lo) * unit_v[i]
+        for j in range(n_w):
+            out[r, 0] = gv
+            out[r, 1] = w_cap * unit_w[j]
+            r += 1
+    cost = np.empty(out.shape[0])
+    for i in range(out.shape[0]):
+        dv = out[i, 0] - vf
+        dw = out[i, 1] - wf
+        ev = out[i, 0] - last_v
+        ew = out[i, 1] - last_w
+        cost[i] = yv * (dv * dv + smooth * ev * ev) + yw * (dw * dw + smooth * ew * ew)
+    order = np.argsort(cost, kind="mergesort")
+    return out[order[:n_max]]

@@ -120,3 +120,40 @@ def test_compiled_memory_keeps_the_same_points(seed, p_none, capacity):
     assert a.carved > 0  # the carving ran
     if capacity < 100:
         assert a.evicted > 0  # and the eviction
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(v0=st.floats(-0.5, 0.5), w0=st.floats(-1.7, 1.7),
+       prev=st.lists(st.tuples(st.floats(-0.5, 0.5), st.floats(-1.7, 1.7)), min_size=0,
+                     max_size=4),
+       latency=st.floats(0.05, 0.45))
+def test_compiled_phase_a_is_the_python_phase_a_bit_for_bit(v0, w0, prev, latency):
+    from navfusion.safety.admissible import committed_compiled
+
+    p = dataclasses.replace(P, latency_s=latency)
+    want = committed(v0, w0, prev, FP, p)
+    got = committed_compiled(v0, w0, prev, FP, p)
+    for name in ("x", "y", "th"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    assert got.infl == want.infl
+    assert got.end == want.end
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(fv=st.floats(-0.5, 0.5), fw=st.floats(-1.7, 1.7), lv=st.floats(-0.5, 0.5),
+       lw=st.floats(-1.7, 1.7), yv=st.floats(1e-3, 1e4), yw=st.floats(1e-3, 1e4),
+       smooth=st.sampled_from([0.0, 0.1]), reverse=st.booleans())
+def test_compiled_candidate_order_is_the_numpy_order(fv, fw, lv, lw, yv, yw, smooth, reverse):
+    from navfusion.safety.admissible import _SCALES, plan, replacement_cost
+
+    p = dataclasses.replace(P, smooth=smooth, allow_reverse=reverse)
+    vf = min(max(fv, -p.v_max if reverse else 0.0), p.v_max)
+    wf = min(max(fw, -p.w_max), p.w_max)
+    rest = candidates(fv, fw, p, p.v_max, p.w_max)[1:]
+    cost = replacement_cost(rest, (vf, wf), (lv, lw), yv, yw, p)
+    want = rest[np.argsort(cost, kind="stable")][: p.max_eval - 1]
+    pl = plan(p)
+    got = compiled.ordered_candidates(vf, wf, -p.v_max if reverse else 0.0, p.v_max, p.w_max,
+                                      pl.unit_v, pl.unit_w, _SCALES, lv, lw, yv, yw, p.smooth,
+                                      p.max_eval - 1)
+    assert np.array_equal(got, want)
