@@ -159,6 +159,8 @@ class EchoMemory:
                 rows.append((i, 0.5 * cfg.min_range_m, 0.5 * cfg.min_range_m))
             else:
                 rows.append((i, float(r), 0.0))
+        if self.compiled:
+            return self._update_compiled(t, pose, lag_turn, slack0, rows, seen)
         if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
             self._t_now = t
             self._carve(pose, seen)
@@ -179,6 +181,40 @@ class EchoMemory:
             added = self._insert(x + c * lx - s * ly, y + s * lx + c * ly,
                                  slack0 + extra[rep], t, idx[rep])
         self._forget(t, x, y)
+        return added
+
+    def _update_compiled(self, t: float, pose: tuple[float, float, float], lag_turn: float,
+                         slack0: float, rows: list[tuple[int, float, float]],
+                         seen: list[tuple[int, float]]) -> int:
+        """The rest of :meth:`update` by the compiled kernels (the same carving, arcs,
+        insertion and forgetting; the cos and sin of the angles by the same numpy calls)."""
+        from navfusion.safety import compiled as nb
+
+        cfg = self.config
+        x, y, th = pose
+        c, s = math.cos(th), math.sin(th)
+        sx, sy, sh = self._pose_arrays()
+        if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
+            self._t_now = t
+            idx = np.array([i for i, _ in seen])
+            wh = th + sh[idx]
+            self.carved += nb.carve_all(
+                self._xy, self._used, self._t, t, sx, sy, idx,
+                np.array([r for _, r in seen], dtype=float), np.cos(wh), np.sin(wh), x, y, c,
+                s, self._reach, cfg.min_range_m, cfg.carve_tol_m,
+                math.cos(cfg.carve_half_angle_rad), math.cos(cfg.cone_half_angle_rad),
+                cfg.stale_carve_s)
+        added = 0
+        if rows:
+            idx = np.array([r[0] for r in rows])
+            rad = np.array([r[1] for r in rows])
+            rep, a = nb.arc_angles(sh, idx, rad, cfg.cone_half_angle_rad + lag_turn,
+                                   cfg.arc_step_m)
+            wx, wy, sl, so = nb.arc_points(rep, np.cos(a), np.sin(a), sx, sy, idx, rad,
+                                           np.array([r[2] for r in rows]), slack0, x, y, c, s)
+            added = self._insert_compiled(wx, wy, sl, t, so)
+        nb.forget(self._xy, self._used, self._t, self._s, t, x, y, self._travel, cfg.keep_m,
+                  cfg.keep_s, cfg.near_m, cfg.keep_travel_m)
         return added
 
     def _carve(self, pose: tuple[float, float, float], seen: list[tuple[int, float]]) -> None:
@@ -326,6 +362,10 @@ class EchoMemory:
 
     def points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(xy (n, 2) m odometry frame, slack (n,) m, time (n,) s, sonar index (n,))."""
+        if self.compiled:
+            from navfusion.safety.compiled import gather
+
+            return gather(self._used, self._xy, self._slack, self._t, self._sonar)
         k = self._used.nonzero()[0]
         return self._xy[k], self._slack[k], self._t[k], self._sonar[k]
 

@@ -257,10 +257,13 @@ class SafetyGuard:
                 groups.append((g.name, len(parts[-1][0])))
             xy, slack, t_pts, sonar = (np.concatenate(a) for a in zip(*parts, strict=True))
         c, s = math.cos(state.theta), math.sin(state.theta)
-        dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
-        local = np.empty((len(dx), 2))
-        np.add(c * dx, s * dy, out=local[:, 0])
-        np.add(-s * dx, c * dy, out=local[:, 1])
+        if self.params.compiled:
+            local = kernels.to_robot(xy, state.x, state.y, c, s)
+        else:
+            dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
+            local = np.empty((len(dx), 2))
+            np.add(c * dx, s * dy, out=local[:, 0])
+            np.add(-s * dx, c * dy, out=local[:, 1])
         self._sent.appendleft((float(prev[0]), float(prev[1])))
         sent = list(self._sent)
         vel = (state.v, state.omega)

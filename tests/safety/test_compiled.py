@@ -157,3 +157,35 @@ def test_compiled_candidate_order_is_the_numpy_order(fv, fw, lv, lw, yv, yw, smo
                                       pl.unit_v, pl.unit_w, _SCALES, lv, lw, yv, yw, p.smooth,
                                       p.max_eval - 1)
     assert np.array_equal(got, want)
+
+
+def test_compiled_guard_records_are_the_numpy_guards():
+    """Two guards, numpy and compiled, fed the same 150 cycles of a robot weaving past walls:
+    the same record every cycle (command, clearance sign, binding echo, flags, echoes)."""
+    from sf_helpers import state
+
+    from navfusion import preset
+    from navfusion.safety.guard import SafetyGuard
+
+    spec = preset("default")
+    params = model_params("p2dx")
+    ga, gb = SafetyGuard(spec, params), SafetyGuard(spec, params, compiled=True)
+    rng = np.random.default_rng(7)
+    x = y = th = 0.0
+    for k in range(150):
+        t = 0.1 * k
+        v, w = 0.3, 0.6 * math.sin(0.2 * k)
+        th += w * 0.1
+        x += v * 0.1 * math.cos(th)
+        y += v * 0.1 * math.sin(th)
+        ranges = rng.uniform(0.3, 2.0, 16)
+        st_ = state(x=x, y=y, theta=th, v=v, w=w, t=t, ranges=ranges, new=range(16))
+        fused = (0.45, 0.8 * math.sin(0.3 * k))
+        ra = ga.filter(st_, fused, (50.0, 20.0), (v, w))
+        rb = gb.filter(st_, fused, (50.0, 20.0), (v, w))
+        assert (rb.cmd, rb.admissible, rb.flags, rb.echoes, rb.evaluated) == (
+            ra.cmd, ra.admissible, ra.flags, ra.echoes, ra.evaluated)
+        assert rb.binding == ra.binding
+        assert (rb.clearance_m >= 0.05) == (ra.clearance_m >= 0.05)
+    assert ga.interventions > 0  # the search ran
+    assert ga.interventions == gb.interventions
