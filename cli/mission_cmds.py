@@ -25,7 +25,7 @@ from cli.common import (
     handle_errors,
     stop_on_signals,
 )
-from cli.params import GOAL, LAW, finite
+from cli.params import GOAL, LAW, POSE, finite
 from cli.progress import progress_line, terminal_width
 from navfusion.fusers import FUSION_METHODS
 from p2dx.params import known_models
@@ -57,6 +57,17 @@ _model_opt = click.option(
     help="Robot model (conversion factors, sonar poses): auto = the subclass the robot reports "
     "(ARIA's rule, the default), or force one. Overrides robot.model; a forced model the robot "
     "contradicts is warned about in the output and the log.",
+)
+_localise_opt = click.option(
+    "--localise", type=click.Choice(["mcl", "odometry"]),
+    help="The pose the controllers, the planner and the goal test use: mcl (Monte Carlo "
+    "localisation on the mission's map, the default with a map) or odometry (the only choice "
+    "without a map). Overrides localise: (docs/localisation.md).",
+)
+_pose_opt = click.option(
+    "--pose", type=POSE, metavar="X,Y,THETA_DEG",
+    help="Start pose in m, m, degrees (world frame): where the robot stands (sim: where the mock "
+    "puts it) and the localiser's first guess. Replaces start: and the map's home.",
 )
 _print_opt = click.option(
     "--print-mission", is_flag=True,
@@ -169,6 +180,7 @@ def _describe(m, sim: bool = False) -> str:
         f"{m.limits.max_turn_rate_deg_s:g} deg/s, timeout {m.limits.timeout_s:g} s"
         + "".join(f"; {k} {v}" for k, v in (("log", m.log), ("capture", m.capture)) if v)
         + _describe_can(m, sim)
+        + (f"; localise {m.localise}" if getattr(m, "map", None) else "")
     )
 
 
@@ -329,6 +341,8 @@ def _port_source(mission: str, port: str | None) -> str:
 @_law_opt
 @_preset_opt
 @_model_opt
+@_localise_opt
+@_pose_opt
 @_print_opt
 @_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress line, no summary.")
@@ -336,7 +350,7 @@ def _port_source(mission: str, port: str | None) -> str:
 def run(
     mission: str, port: str | None, log_path: str | None, no_log: bool, capture: str | None,
     force: bool, fusion: str | None, goals: list, laws: list, preset: str | None,
-    model: str | None,
+    model: str | None, localise: str | None, pose: Any,
     print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Run MISSION on a robot in real time until the goal, the timeout, an abort or Ctrl-C.
@@ -369,7 +383,8 @@ def run(
         fail("give --log or --no-log, not both", EXIT_USAGE)
     port_source = _port_source(mission, port)
     m = _load(mission, no_safety, port=port, goals=goals, laws=laws, fusion_method=fusion,
-              log=log_path, capture=capture, preset=preset, model=_lower(model))
+              log=log_path, capture=capture, preset=preset, model=_lower(model),
+              localise=localise, pose=pose)
     if print_mission:
         click.echo(f"# robot.port {m.robot.port}: from {port_source}")
         click.echo(mission_yaml(m), nl=False)
@@ -417,6 +432,13 @@ def run(
 @_law_opt
 @_preset_opt
 @_model_opt
+@_localise_opt
+@_pose_opt
+@click.option("--odometry-error", "odo_error", metavar="KEY=V[,KEY=V]",
+              help="Odometry drift of the simulated robot (overrides the world's "
+              "odometry_error): distance_scale, rotation_scale (relative), distance_sigma (m "
+              "after 1 m), rotation_sigma (rad after 1 rad), e.g. distance_scale=0.03,"
+              "rotation_scale=-0.04,distance_sigma=0.02,rotation_sigma=0.04.")
 @_print_opt
 @_no_safety_opt
 @click.option("-q", "--quiet", "quiet_run", is_flag=True, help="No progress lines, no summary.")
@@ -424,8 +446,8 @@ def run(
 def sim(
     mission: str, fusion: str | None, seed: int | None, log_path: str | None,
     sonar_noise: float, plot_path: str | None, force: bool, goals: list, laws: list,
-    preset: str | None, model: str | None, print_mission: bool, no_safety: bool,
-    quiet_run: bool,
+    preset: str | None, model: str | None, localise: str | None, pose: Any,
+    odo_error: str | None, print_mission: bool, no_safety: bool, quiet_run: bool,
 ) -> None:
     """Simulate MISSION: the same loop, client and mock robot on a simulated clock, as fast as
     the machine allows. The log has the true pose, collisions and the summary (outcome, time,
@@ -443,8 +465,16 @@ def sim(
     from navfusion.mission_loader import mission_yaml
 
     _refuse_empty(log=log_path, plot=plot_path)
+    mock_opts: dict[str, Any] = {"sonar_noise_m": sonar_noise}
+    if odo_error is not None:
+        from cli.mock_cmd import parse_odometry_error
+
+        try:
+            mock_opts["odometry_noise"] = parse_odometry_error(odo_error)
+        except ValueError as exc:
+            fail(f"--odometry-error: {exc}", EXIT_USAGE)
     m = _load(mission, no_safety, goals=goals, laws=laws, fusion_method=fusion, seed=seed,
-              log=log_path, preset=preset, model=_lower(model))
+              log=log_path, preset=preset, model=_lower(model), localise=localise, pose=pose)
     if print_mission:
         click.echo(mission_yaml(m), nl=False)
         return
@@ -454,12 +484,12 @@ def sim(
         from dataclasses import replace
 
         with tempfile.TemporaryDirectory(prefix="navfusion-") as tmp:  # the plot reads a log
-            _sim(replace(m, log=str(Path(tmp) / "sim.jsonl")), sonar_noise, plot_path,
+            _sim(replace(m, log=str(Path(tmp) / "sim.jsonl")), mock_opts, plot_path,
                  quiet_run, keep_log=False)
-    _sim(m, sonar_noise, plot_path, quiet_run)
+    _sim(m, mock_opts, plot_path, quiet_run)
 
 
-def _sim(m, sonar_noise: float, plot_path: str | None, quiet_run: bool,
+def _sim(m, mock_opts: dict[str, Any], plot_path: str | None, quiet_run: bool,
          keep_log: bool = True) -> None:
     from dataclasses import replace
 
@@ -471,8 +501,7 @@ def _sim(m, sonar_noise: float, plot_path: str | None, quiet_run: bool,
     if not quiet_run:
         click.echo(f"sim: {_describe(m, sim=True)}")
     with stop_on_signals() as signals:
-        result = simulate(m, progress=None, on_event=prog.event,
-                          mock_options={"sonar_noise_m": sonar_noise})
+        result = simulate(m, progress=None, on_event=prog.event, mock_options=mock_opts)
     if plot_path and result.log_path:
         _plot_or_hint(result.log_path, plot_path)
     if not keep_log:

@@ -10,7 +10,7 @@ from typing import Any
 
 import click
 
-from navfusion.overrides import parse_goal, parse_law
+from navfusion.overrides import parse_goal, parse_law, parse_pose
 
 
 class OverrideType(click.ParamType):
@@ -68,6 +68,9 @@ def finite(
 GOAL = OverrideType("X,Y[,TOL]|NAME", parse_goal)
 """``--goal``: ``X,Y`` or ``X,Y,TOL`` in metres, or a place name of the mission's map
 (``NAME[,TOL]``) -> :class:`navfusion.overrides.GoalOption`."""
+POSE = OverrideType("X,Y,THETA_DEG", parse_pose)
+"""``--pose``: the start pose ``X,Y,THETA_DEG`` (m, m, degrees, world frame) ->
+:class:`navfusion.overrides.PoseOption`."""
 LAW = OverrideType("CONTROLLER=LAW[:P=V,...]", parse_law)
 """``--law``: ``CONTROLLER=LAW[:PARAM=VALUE,...]`` -> :class:`navfusion.overrides.LawOption`."""
 SIZE = SizeType()

@@ -27,6 +27,8 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
 * ``failure``, ``failure_detail``: why a run that did not reach its goal failed (``trapped``,
   ``oscillating``, ``blocked_door``, ``safety_stop``, ``timeout``, ``collision``, ...) and the
   numbers behind it, from :func:`navfusion.diagnose.diagnose`; None for a reached goal.
+* ``pose_error_mean_m`` / ``_max_m``, ``heading_error_mean_rad`` / ``_max_rad``: the pose
+  the loop used against the true pose (:mod:`navfusion.localise.figures`); None without truth.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ SUMMARY_KEYS = (
     "clearance_source", "collisions", "rms_angular_accel_rad_s2", "rms_linear_accel_m_s2",
     "rms_linear_jerk_m_s3", "aol_rad_m", "mean_speed_m_s", "final_distance_to_goal_m", "cycles",
     "missed_sips", "overruns", "safety", "safety_interventions", "safety_no_admissible",
-    "failure", "failure_detail",
+    "failure", "failure_detail", "pose_error_mean_m", "pose_error_max_m",
+    "heading_error_mean_rad", "heading_error_max_rad",
 )
 
 
@@ -220,6 +223,7 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     from navfusion.diagnose import diagnose  # it uses this module's figures
 
     why = diagnose([header, *cycles, *events]) if outcome != "goal_reached" else None
+    from navfusion.localise.figures import localisation_error
 
     return {
         "outcome": outcome,
@@ -249,6 +253,7 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "safety_no_admissible": sum(1 for r in safety_recs if r and not r.get("admissible", True)),
         "failure": why.reason if why else None,
         "failure_detail": why.detail if why else None,
+        **localisation_error(cycles),  # the pose the loop used vs the truth (docs/localisation.md)
     }
 
 
@@ -312,6 +317,11 @@ def format_summary(s: dict[str, Any]) -> str:
         f"mean speed:       {f(s['mean_speed_m_s'])} m/s",
         f"final distance:   {f(s['final_distance_to_goal_m'])} m to the goal",
     ]
+    if s.get("pose_error_max_m") is not None:  # the truth is known (simulation)
+        out.append(f"pose error:       mean {s['pose_error_mean_m']:.3f} m, max "
+                   f"{s['pose_error_max_m']:.3f} m; heading mean "
+                   f"{math.degrees(s['heading_error_mean_rad']):.1f} deg, max "
+                   f"{math.degrees(s['heading_error_max_rad']):.1f} deg (vs the true pose)")
     return "\n".join(out)
 
 

@@ -142,6 +142,10 @@ class Mission:
             the robot knows (named goals are its places, the global planner
             :mod:`navfusion.planner` drives the route). ``world`` is the same file unless the
             mission names a world too (what the mock simulates, e.g. with unmapped obstacles).
+        localise: the pose the controllers, the planner and the goal test use: ``mcl`` (Monte
+            Carlo localisation on the map, :mod:`navfusion.run_localise`; the default with a
+            map) or ``odometry`` (the start pose composed with odometry; the only choice
+            without a map). docs/localisation.md, "In the loop".
     """
 
     name: str
@@ -160,6 +164,7 @@ class Mission:
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     can: CanSettings | None = None
     map: str | None = None
+    localise: str = "odometry"
 
     @property
     def goal(self) -> Waypoint:
@@ -196,6 +201,9 @@ GOAL_FIELDS: tuple[Field, ...] = (
     Field("tolerance", "tolerance_m", "m", 0.0, 10.0,
           "reached when the robot centre is within this distance", lo_open=True),
 )
+LOCALISE_CHOICES: tuple[str, ...] = ("mcl", "odometry")
+"""The values of the mission's ``localise:`` (``--localise``); default ``mcl`` with a map."""
+
 MISSION_LIMIT_FIELDS: tuple[Field, ...] = (
     Field("timeout_s", "timeout_s", "s", 0.0, 86400.0,
           "the mission fails if the last goal is not reached in time", lo_open=True),

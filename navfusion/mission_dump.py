@@ -77,6 +77,8 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         **_section_data(fs, FUSION_FIELDS), "controllers": ctrls,
     }
     out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
+    if m.map is not None:  # only a mission with a map has a choice
+        out["localise"] = m.localise
     if m.can is not None:
         out["can"] = _out_tree(can_to_data(m.can))
     return out

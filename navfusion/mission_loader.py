@@ -38,6 +38,7 @@ from navfusion.laws import LAWS
 from navfusion.mission import (
     AUTO_MODEL,
     GOAL_FIELDS,
+    LOCALISE_CHOICES,
     MISSION_LIMIT_FIELDS,
     ROBOT_FIELDS,
     START_FIELDS,
@@ -50,7 +51,14 @@ from navfusion.mission import (
 )
 from navfusion.mission_dump import mission_to_data, mission_yaml, reference_rows
 from navfusion.mission_errors import MissionError, ProblemLog, fill, mapping_of
-from navfusion.overrides import GoalOption, LawOption, apply_overrides, parse_goal, parse_law
+from navfusion.overrides import (
+    GoalOption,
+    LawOption,
+    PoseOption,
+    apply_overrides,
+    parse_goal,
+    parse_law,
+)
 from navfusion.presets import PRESETS
 from navfusion.presets import preset as preset_spec
 from navfusion.sources.can_config import check_can_law, check_can_layout, parse_can
@@ -86,7 +94,7 @@ BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles", "office")
 
 _TOP_KEYS = (
     "mission", "robot", "world", "map", "start", "goal", "waypoints", "limits", "fusion", "log",
-    "capture", "seed", "can",
+    "capture", "seed", "can", "localise",
     "meta",  # free-form provenance, not used to run (`navfusion worlds`: family, shortest_path_m)
 )
 _ALL_LIMIT_FIELDS = LIMIT_FIELDS + MISSION_LIMIT_FIELDS
@@ -341,6 +349,21 @@ def _map(src: ProblemLog, ref: Any, base_dir: Path) -> tuple[str | None, Any]:
     return str(p), amap
 
 
+def _localise(src: ProblemLog, value: Any, has_map: bool) -> str:
+    """The mission's ``localise:`` checked: ``mcl`` needs a map; default ``mcl`` with a map
+    (the pose drifts without it), ``odometry`` without."""
+    if value is None:
+        return "mcl" if has_map else "odometry"
+    if value not in LOCALISE_CHOICES:
+        src.err(("localise",), f"must be one of {', '.join(LOCALISE_CHOICES)}, got "
+                f"{describe(value)}")
+        return "odometry"
+    if value == "mcl" and not has_map:
+        src.err(("localise",), "mcl needs the mission's map to localise on "
+                "(add map: FILE.map, or localise: odometry)")
+    return str(value)
+
+
 def mission_from_doc(
     doc: YamlDoc,
     *,
@@ -354,6 +377,8 @@ def mission_from_doc(
     capture: str | None = None,
     preset: str | None = None,
     model: str | None = None,
+    localise: str | None = None,
+    pose: PoseOption | None = None,
 ) -> Mission:
     """Validate a parsed mission document (plus command-line overrides) into a Mission.
 
@@ -361,8 +386,9 @@ def mission_from_doc(
         doc: the parsed file (:func:`p2dx.yamlsource.load_yaml`).
         base_dir: directory that relative world, ``log:`` and ``capture:`` paths are relative
             to (default: the file's for the world; the current directory for the outputs).
-        port, goals, laws, fusion_method, seed, log, capture, preset, model: command-line
-            overrides (``preset`` replaces the file's controller list by the preset's).
+        port, goals, laws, fusion_method, seed, log, capture, preset, model, localise, pose:
+            command-line overrides (``preset`` replaces the file's controller list by the
+            preset's; ``pose`` the whole ``start:``).
 
     Raises:
         MissionError: every problem found, each ``file:line: message`` (or ``--option: ...``).
@@ -376,7 +402,7 @@ def mission_from_doc(
     data = copy.deepcopy(doc.data)
     applied = apply_overrides(
         src, data, port=port, goals=goals, laws=laws, fusion_method=fusion_method, seed=seed,
-        log=log, capture=capture, preset=preset, model=model,
+        log=log, capture=capture, preset=preset, model=model, localise=localise, pose=pose,
     )
     mapping_of(src, (), data, "the mission", _TOP_KEYS)
     if data.get("meta") is not None and not isinstance(data["meta"], dict):  # provenance only
@@ -425,13 +451,15 @@ def mission_from_doc(
         if not src.errors:
             check_can_layout(src, can)
 
+    localise = _localise(src, data.get("localise"), data.get("map") is not None)
+
     if src.errors:
         raise MissionError(src.errors)
     assert fusion is not None
     m = Mission(
         **{"name": Path(doc.file).stem, **top}, robot=robot, world=world, start=start,
         waypoints=waypoints, limits=limits, fusion=fusion, preset=pname, source=doc.file,
-        overrides=tuple(applied), can=can, map=map_file,
+        overrides=tuple(applied), can=can, map=map_file, localise=localise,
     )
     return replace(m, data=mission_to_data(m))
 

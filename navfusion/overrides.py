@@ -34,6 +34,16 @@ class GoalOption:
 
 
 @dataclass(frozen=True, slots=True)
+class PoseOption:
+    """A parsed ``--pose X,Y,THETA_DEG``: the start pose (x, y m, heading deg, world frame)."""
+
+    x: float
+    y: float
+    heading_deg: float
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
 class LawOption:
     """A parsed ``--law CONTROLLER=LAW[:PARAM=VALUE,...]``."""
 
@@ -84,6 +94,17 @@ def parse_goal(text: str) -> GoalOption:
     return GoalOption(x, y, tol, text)
 
 
+def parse_pose(text: str) -> PoseOption:
+    """Parse ``X,Y,THETA_DEG`` (m, m, degrees). Raises ValueError with what is wrong."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 3 or any(p == "" for p in parts):
+        raise ValueError(f"expected X,Y,THETA_DEG (m, m, degrees; e.g. 2,7,90), got {text!r}")
+    x, y, th = (_parse_float(p, w) for p, w in zip(parts, ("X", "Y", "THETA_DEG"), strict=True))
+    if not -360.0 <= th <= 360.0:
+        raise ValueError(f"THETA_DEG must be in -360..360 degrees, got {parts[2]!r}")
+    return PoseOption(x, y, th, text)
+
+
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -126,6 +147,8 @@ def apply_overrides(
     capture: str | None,
     preset: str | None = None,
     model: str | None = None,
+    localise: str | None = None,
+    pose: PoseOption | None = None,
 ) -> list[str]:
     """Merge command-line values into ``data`` (in place); return the option texts applied.
     A section that is not a mapping is left alone, for the validator to report."""
@@ -177,7 +200,14 @@ def apply_overrides(
         same = isinstance(cov, dict) and cov.get("law") == lo.law  # same law: merge
         cov = {**cov, **lo.params} if same else {"law": lo.law, **lo.params}
         put(ctrls[lo.controller], (*path, "covariance"), cov, opt)
-    for key, value in (("seed", seed), ("log", log), ("capture", capture)):
+    if pose is not None:  # the whole start pose: the file's (or the map's home) is replaced
+        opt = f"--pose {pose.text}"
+        data["start"] = {"x": pose.x, "y": pose.y, "heading_deg": pose.heading_deg}
+        for path in (("start",), ("start", "x"), ("start", "y"), ("start", "heading_deg")):
+            src.options[path] = opt
+        applied.append(opt)
+    for key, value in (("seed", seed), ("log", log), ("capture", capture),
+                       ("localise", localise)):
         if value is not None:
             put(data, (key,), value, f"--{key} {value}")
     return applied

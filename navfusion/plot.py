@@ -300,7 +300,9 @@ def plot_log(
     if true:
         ax.plot([p[0] for p in true], [p[1] for p in true], color="tab:blue", lw=1.8,
                 label="true path", zorder=3)
-    if odo:
+    from navfusion.plot_localise import draw_localisation
+
+    if not draw_localisation(ax, cycles) and odo:  # with MCL: odometry, estimate, ellipses
         ax.plot([p[0] for p in odo], [p[1] for p in odo], color="k", lw=1.0, ls="--",
                 label="odometry", zorder=4)
     start = (header.get("start") or {})

@@ -27,9 +27,13 @@ def map_route(mission: Mission, params: Any, log_event: Callable[..., None],
     return route_for_map(mission.map, params.robot_width_m / 2.0, on_event=on_event)
 
 
-def reached(loop: Any, route: Route | None, state: RobotState, w: Any) -> bool:
+def reached(loop: Any, route: Route | None, state: RobotState, w: Any,
+            tolerance: Callable[[float], float] | None = None) -> bool:
     """An intermediate waypoint reached: the loop's goal test, or with a route (whose carrot
-    is the loop's goal) the robot within the waypoint's tolerance (m) of it."""
+    is the loop's goal) the robot within the waypoint's tolerance (m) of it; ``tolerance``
+    narrows that radius for an uncertain pose (:meth:`navfusion.run_localise.Localisation.
+    tolerance`)."""
     if route is None:
         return bool(loop.goal_reached(state))
-    return math.hypot(w.x - state.x, w.y - state.y) <= w.tolerance_m
+    tol = tolerance(w.tolerance_m) if tolerance is not None else w.tolerance_m
+    return math.hypot(w.x - state.x, w.y - state.y) <= tol

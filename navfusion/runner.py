@@ -66,6 +66,7 @@ from navfusion.run_io import (
     with_simstat,
 )
 from navfusion.run_link import LINK_CHECK_S, Continuity, LinkWatch, link_errors
+from navfusion.run_localise import Localisation
 from navfusion.run_route import map_route, reached
 from navfusion.run_sources import CanStage
 from navfusion.start_pose import StartHook, place_at_start
@@ -214,6 +215,9 @@ def run_loop(
     try:
         unsubscribe = robot.on_event(robot_event)
         placed = place(robot, mission.start) if place is not None else {}
+        loc = Localisation(mission, robot.params) if mission.localise == "mcl" else None
+        if mission.map is not None:  # the pose the loop uses (docs/localisation.md)
+            placed["localise"] = loc.header() if loc is not None else {"method": "odometry"}
         header = header_record(mission, robot, {**(header_extra or {}), **placed})
         writer.header(**header)
         if header.get("model_warning"):
@@ -259,31 +263,45 @@ def run_loop(
                                 f"the goal after the reconnect (tolerance {g.tolerance_m:g} m): "
                                 "aborted rather than claim the goal on an unknown pose")
             state = to_world(raw, x0, y0, th0)
-            cont.last_world = state
+            cont.last_world = state  # odometry: what the next reconnect continues from
+            # the belief: the MCL estimate (map frame) for the route and the goal tests; the
+            # loop itself runs on the odometry pose, its goal carried into that frame
+            belief = loc.locate(state) if loc is not None else state
             if route is not None and route.goal is None:
-                route.set_goal(wps[0].x, wps[0].y, wps[0].tolerance_m, (state.x, state.y))
+                route.set_goal(wps[0].x, wps[0].y, wps[0].tolerance_m, (belief.x, belief.y))
             # waypoint switching: an intermediate waypoint counts as reached before the step
-            while wp < len(wps) - 1 and reached(loop, route, state, wps[wp]):
+            while wp < len(wps) - 1 and reached(loop, route, belief, wps[wp],
+                                                 loc.tolerance if loc is not None else None):
                 log_event("goal_reached", rel(raw.t), f"waypoint {wp + 1} of {len(wps)}",
                           index=wp, final=False, x=wps[wp].x, y=wps[wp].y)
                 wp += 1
                 loop.set_goal(wps[wp].x, wps[wp].y, wps[wp].tolerance_m)
                 if route is not None:
                     route.set_goal(wps[wp].x, wps[wp].y, wps[wp].tolerance_m,
-                                   (state.x, state.y), t)
+                                   (belief.x, belief.y), t)
+            carrot = None
             if route is not None:  # the goal controller steers to the carrot on the path
-                loop.set_goal(*route.target(state.x, state.y))
+                carrot = route.target(belief.x, belief.y)
+                cx, cy, ctol = carrot
+                if loc is not None:
+                    cx, cy, ctol = *loc.to_odom(cx, cy), loc.tolerance(ctol)
+                loop.set_goal(cx, cy, ctol)
             rec = loop.step(state)
             if route is not None:
-                route.observe(state.x, state.y, rec.t, echo_points(rec.observations))
+                echoes = echo_points(rec.observations)
+                route.observe(belief.x, belief.y, rec.t,
+                              loc.to_map(echoes) if loc is not None else echoes)
             t = rec.t
             robot.set_velocity(*rec.cmd)
             cont.last_cmd = (rec.cmd.v, rec.cmd.omega)
-            extra: dict[str, Any] = {"waypoint": wp, **can.cycle(rec, log_event, rel)}
+            extra: dict[str, Any] = {"waypoint": wp, **can.cycle(rec, log_event, rel),
+                                     **(loc.fields() if loc is not None else {})}
             tr = truth() if truth is not None else None
             if tr is not None and "true_pose" in tr:
                 extra["true_pose"] = tr["true_pose"]
             rec_json = rec.to_json()
+            if loc is not None and carrot is not None:  # the log's pose: the belief, map frame
+                rec_json.update(pose=[belief.x, belief.y, belief.theta], goal=list(carrot[:2]))
             writer.cycle(rec_json, **extra)
             cycles += 1
             link = watch.check(rel(raw.t))
@@ -293,7 +311,7 @@ def run_loop(
                 g = wps[wp]
                 progress({
                     "t": t, "waypoint": wp, "waypoints": len(wps),
-                    "distance_m": math.hypot(g.x - state.x, g.y - state.y),
+                    "distance_m": math.hypot(g.x - belief.x, g.y - belief.y),
                     "v": rec.cmd.v, "omega": rec.cmd.omega, "shares": info_shares(rec_json),
                 })
             if rec.goal_reached:

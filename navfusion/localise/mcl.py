@@ -56,7 +56,8 @@ class MclConfig:
     the spread (m, rad) of the particles injected about the estimate, and the mean likelihood
     per reading (0..1) of a well-localised cloud (measured on the office map: 0.8 to 0.97);
     ``kld`` and the four after it: the adaptive count (module doc); ``particles`` is then the
-    initial count."""
+    initial count; ``cluster_m``: the radius (m) of the cloud the estimate is taken over
+    (:meth:`MonteCarloLocaliser.estimate`)."""
 
     particles: int = 500
     update_min_m: float = 0.1
@@ -74,6 +75,7 @@ class MclConfig:
     kld_epsilon: float = 0.05
     kld_bin_m: float = 0.5
     kld_bin_rad: float = math.radians(10.0)
+    cluster_m: float = 2.5
 
 
 class MonteCarloLocaliser:
@@ -203,16 +205,32 @@ class MonteCarloLocaliser:
         self.weights = np.full(len(self.weights), 1.0 / len(self.weights))
 
     def estimate(self) -> Estimate:
-        """Weighted mean pose (circular mean of theta) and the weighted covariance."""
+        """Weighted mean pose (circular mean of theta) and the weighted covariance of the main
+        cloud: the particles within ``cluster_m`` of the mean, the mean refined twice over
+        them, when they hold at least half the weight. Particles injected anywhere on the map
+        (re-localisation) would otherwise pull the mean off the cloud: 15 % of them spread
+        over the office map moved it 0.44 m on a first correction."""
         w, p = self.weights, self.particles
-        x, y = float(w @ p[:, 0]), float(w @ p[:, 1])
-        th = math.atan2(float(w @ np.sin(p[:, 2])), float(w @ np.cos(p[:, 2])))
+        x, y, th = _mean(w, p)
+        for _ in range(2):
+            near = np.hypot(p[:, 0] - x, p[:, 1] - y) <= self.config.cluster_m
+            mass = float(w[near].sum())
+            if mass < 0.5 or near.all():
+                break
+            w, p = w[near] / mass, p[near]
+            x, y, th = _mean(w, p)
         d = np.column_stack((p[:, 0] - x, p[:, 1] - y,
                              np.remainder(p[:, 2] - th + math.pi, math.tau) - math.pi))
         cov = (d * w[:, None]).T @ d
         lost = self._w_slow > 0.0 and (self._w_fast < 0.5 * self._w_slow
                                        or self._w_fast < 0.6 * self.config.good_likelihood)
         return Estimate(x, y, th, cov, lost)
+
+
+def _mean(w: np.ndarray, p: np.ndarray) -> tuple[float, float, float]:
+    """Weighted mean x, y (m) and circular mean theta (rad) of particles ``p`` (N, 3)."""
+    return (float(w @ p[:, 0]), float(w @ p[:, 1]),
+            math.atan2(float(w @ np.sin(p[:, 2])), float(w @ np.cos(p[:, 2]))))
 
 
 KLD_Z = 2.326
