@@ -47,7 +47,7 @@ _law_opt = click.option(
     "(SI units; see `navfusion laws`). Repeatable.",
 )
 _preset_opt = click.option(
-    "--preset", type=click.Choice(["default", "seed"]),
+    "--preset", type=click.Choice(["default", "seed", "flow", "flow_corridor"]),
     help="Use a fusion preset's controllers and covariance laws instead of the file's: "
     "`default` (tuned) or `seed` (the paper's laws: variance = distance, no prior). "
     "--law still applies on top.",

@@ -16,7 +16,7 @@ from cli.common import EXIT_INTERRUPTED, EXIT_USAGE, handle_errors, stop_on_sign
 from cli.params import finite
 from navfusion.config import FUSION_METHODS
 
-FAMILY_NAMES = ("corridor", "offset", "room", "turn", "door", "trap", "paper")
+FAMILY_NAMES = ("corridor", "offset", "room", "turn", "door", "trap", "paper", "textured")
 """The world families (navfusion.worldgen.FAMILIES; listed here so --help needs no import)."""
 
 
@@ -94,7 +94,8 @@ def _variants(ctx: click.Context, param: click.Parameter, values: tuple[str, ...
               help="Fusion methods, comma separated.")
 @click.option("--seeds", type=click.IntRange(1, 1000), default=1, show_default=True,
               help="Simulator seeds 0..K-1 per mission and method.")
-@click.option("--preset", "presets", multiple=True, type=click.Choice(["file", "default", "seed"]),
+@click.option("--preset", "presets", multiple=True,
+              type=click.Choice(["file", "default", "seed", "flow", "flow_corridor"]),
               help="Fusion preset(s); `file` = the mission file's own fusion section. Repeat "
               "for a side-by-side table. [default: file]")
 @click.option("--law", "laws", multiple=True, callback=_variants,

@@ -11,6 +11,10 @@ File format (docs/design.md, "Files a user writes")::
     start:   {x: 0, y: 0, heading_deg: 0}              # optional true start pose
     goal:    {x: 15, y: 5}                             # optional, informative only
     map:     office.map                                # optional ARIA map (docs/maps.md)
+    texture: {seed: 3, scale_m: 0.1, contrast: 1.0}    # optional: what the simulated camera
+    # sees on every wall, box and circle (firmware_mock/camera.py); a wall may be written
+    # {from: [x1, y1], to: [x2, y2], texture: {...}} and a box or circle may carry its own
+    # texture (null: blank)
 
 ``map:`` is relative to the world file; the map's lines, points and boxes join the obstacles,
 and the start defaults to the map's home.
@@ -40,7 +44,11 @@ from p2dx.yamlsource import YamlDoc, YamlSourceError, load_yaml, load_yaml_text,
 
 BUILTIN_WORLDS = ("empty", "paper", "corridor", "obstacles")
 
-_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal", "map", "odometry_error"}
+_TOP_KEYS = {"world", "walls", "boxes", "circles", "start", "goal", "map", "odometry_error",
+             "texture"}
+_TEXTURE_KEYS = {"seed", "scale_m", "contrast"}
+BLANK = (-1.0, 0.0, 0.0)
+"""A blank (untextured) surface in :attr:`World.seg_textures` / :attr:`World.circle_textures`."""
 
 
 @dataclass(frozen=True)
@@ -74,12 +82,19 @@ class World:
     odometry_error: dict[str, float] | None = None
     """The world file's ``odometry_error:`` (keys: physics.ODOMETRY_ERROR_KEYS), or None: the
     mock's odometry then drifts as that says unless the caller gives its own noise model."""
+    seg_textures: np.ndarray | None = None
+    """(N, 3) per segment: texture seed, cell size (m), contrast (0..1); seed -1 = blank.
+    None: every surface blank (what the simulated camera sees, firmware_mock/camera.py)."""
+    circle_textures: np.ndarray | None = None
+    """(M, 3) per circle, as :attr:`seg_textures`."""
 
     def __post_init__(self) -> None:
         self.segments = np.asarray(self.segments, dtype=float).reshape(-1, 4)
         self.circles = np.asarray(self.circles, dtype=float).reshape(-1, 3)
         self.low_segments = _mask(self.low_segments, len(self.segments))
         self.low_circles = _mask(self.low_circles, len(self.circles))
+        self.seg_textures = _textures(self.seg_textures, len(self.segments))
+        self.circle_textures = _textures(self.circle_textures, len(self.circles))
         # the sonars' view: what stands above the sonar plane
         tall_s = self.segments[~self.low_segments]
         tall_c = self.circles[~self.low_circles]
@@ -280,6 +295,13 @@ def _mask(m: np.ndarray | None, n: int) -> np.ndarray:
     return np.zeros(n, dtype=bool) if m is None else np.asarray(m, dtype=bool).reshape(n)
 
 
+def _textures(t: np.ndarray | None, n: int) -> np.ndarray:
+    """An (n, 3) texture table; None = all blank."""
+    if t is None:
+        return np.tile(np.array(BLANK), (n, 1))
+    return np.asarray(t, dtype=float).reshape(n, 3)
+
+
 def _seg_dist(
     x: float, y: float, x1: float, y1: float, x2: float, y2: float
 ) -> tuple[float, float, float]:
@@ -398,19 +420,33 @@ def world_from_doc(doc: YamlDoc) -> World:
     segs: list[tuple[float, float, float, float]] = []
     low_s: list[bool] = []  # per segment: below the sonar plane
     low_c: list[bool] = []
+    tex = _texture(doc, ("texture",), d.get("texture"), BLANK)
+    tex_s: list[tuple[float, float, float]] = []  # per segment, per circle: seed, scale, contrast
+    tex_c: list[tuple[float, float, float]] = []
     for i, w in enumerate(_list(doc, ("walls",), d.get("walls"), "walls")):
         p = ("walls", i)
-        if not isinstance(w, list) or len(w) != 2:
-            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]], got {_shape(w)}")
-        a = _point(doc, (*p, 0), w[0], "wall start")
-        b = _point(doc, (*p, 1), w[1], "wall end")
+        wt = tex
+        if isinstance(w, dict):
+            _mapping(doc, p, w, "wall", {"from", "to", "texture"}, {"from", "to"})
+            wt = _texture(doc, (*p, "texture"), w.get("texture", "inherit"), tex)
+            w, p0 = [w["from"], w["to"]], p
+            a = _point(doc, (*p0, "from"), w[0], "wall start")
+            b = _point(doc, (*p0, "to"), w[1], "wall end")
+        elif not isinstance(w, list) or len(w) != 2:
+            raise doc.error(p, f"wall must be a segment [[x1, y1], [x2, y2]] or {{from, to, "
+                            f"texture}}, got {_shape(w)}")
+        else:
+            a = _point(doc, (*p, 0), w[0], "wall start")
+            b = _point(doc, (*p, 1), w[1], "wall end")
         if a == b:
             raise doc.error(p, "wall has zero length")
         segs.append((*a, *b))
         low_s.append(False)
+        tex_s.append(_element_texture(wt, i))
     for i, bx in enumerate(_list(doc, ("boxes",), d.get("boxes"), "boxes")):
         p = ("boxes", i)
-        _mapping(doc, p, bx, "box", {"center", "size", "heading_deg", "low"}, {"center", "size"})
+        _mapping(doc, p, bx, "box", {"center", "size", "heading_deg", "low", "texture"},
+                 {"center", "size"})
         c = _point(doc, (*p, "center"), bx["center"], "box center")
         size = bx["size"]
         if not isinstance(size, list) or len(size) != 2:
@@ -423,16 +459,21 @@ def world_from_doc(doc: YamlDoc) -> World:
         h = _num(doc, (*p, "heading_deg"), bx.get("heading_deg", 0.0), "box heading_deg")
         segs.extend(box_segments(c[0], c[1], ln, wd, math.radians(h)))
         low_s.extend([_flag(doc, (*p, "low"), bx.get("low", False))] * 4)
+        bt = _texture(doc, (*p, "texture"), bx.get("texture", "inherit"), tex)
+        tex_s.extend(_element_texture(bt, 1000 + 4 * i + k) for k in range(4))
     circles: list[tuple[float, float, float]] = []
     for i, cc in enumerate(_list(doc, ("circles",), d.get("circles"), "circles")):
         p = ("circles", i)
-        _mapping(doc, p, cc, "circle", {"center", "radius", "low"}, {"center", "radius"})
+        _mapping(doc, p, cc, "circle", {"center", "radius", "low", "texture"},
+                 {"center", "radius"})
         c = _point(doc, (*p, "center"), cc["center"], "circle center")
         r = _num(doc, (*p, "radius"), cc["radius"], "circle radius")
         if r <= 0:
             raise doc.error((*p, "radius"), f"circle radius must be positive, got {r}")
         circles.append((*c, r))
         low_c.append(_flag(doc, (*p, "low"), cc.get("low", False)))
+        ct = _texture(doc, (*p, "texture"), cc.get("texture", "inherit"), tex)
+        tex_c.append(_element_texture(ct, 100000 + i))
     start = Pose()
     if "start" in d:
         s = _mapping(doc, ("start",), d["start"], "start", {"x", "y", "heading_deg"}, set())
@@ -447,18 +488,50 @@ def world_from_doc(doc: YamlDoc) -> World:
         goal = (_num(doc, ("goal", "x"), g["x"], "goal x"), _num(doc, ("goal", "y"), g["y"], "y"))
     seg_a, circ_a, amap = np.array(segs, float).reshape(-1, 4), np.array(circles, float), None
     low_sa, low_ca = np.array(low_s, bool), np.array(low_c, bool)
+    tex_sa = np.array(tex_s, float).reshape(-1, 3)
+    tex_ca = np.array(tex_c, float).reshape(-1, 3)
     if d.get("map") is not None:
         mw = _map_world(doc, d["map"])
         seg_a = np.concatenate((mw.segments, seg_a))
         circ_a = np.concatenate((mw.circles, circ_a.reshape(-1, 3)))
         low_sa = np.concatenate((np.zeros(len(mw.segments), bool), low_sa))
         low_ca = np.concatenate((np.zeros(len(mw.circles), bool), low_ca))
+        tex_sa = np.concatenate((np.tile(np.array(BLANK), (len(mw.segments), 1)), tex_sa))
+        tex_ca = np.concatenate((np.tile(np.array(BLANK), (len(mw.circles), 1)), tex_ca))
         amap = mw.aria_map
         if "start" not in d:
             start = mw.start
     odo = _odometry_error(doc, d["odometry_error"]) if "odometry_error" in d else None
     return World(name, seg_a, circ_a, start, goal, doc.file, low_sa, low_ca, aria_map=amap,
-                 odometry_error=odo)
+                 odometry_error=odo, seg_textures=tex_sa, circle_textures=tex_ca)
+
+
+def _texture(doc: YamlDoc, path: tuple, v: Any,
+             inherit: tuple[float, float, float]) -> tuple[float, float, float]:
+    """A ``texture:`` mapping as (seed, scale m, contrast); null = blank; absent = ``inherit``."""
+    if isinstance(v, str) and v == "inherit":
+        return inherit
+    if v is None:
+        return BLANK
+    m = _mapping(doc, path, v, "texture", _TEXTURE_KEYS, {"seed"})
+    seed = m["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
+        raise doc.error((*path, "seed"), f"texture seed must be an integer 0..2^31-1, got "
+                        f"{_shape(seed)}")
+    scale = _num(doc, (*path, "scale_m"), m.get("scale_m", 0.1), "texture scale_m")
+    if not 0.005 <= scale <= 10.0:
+        raise doc.error((*path, "scale_m"), f"texture scale_m must be 0.005..10 m, got {scale:g}")
+    con = _num(doc, (*path, "contrast"), m.get("contrast", 1.0), "texture contrast")
+    if not 0.0 <= con <= 1.0:
+        raise doc.error((*path, "contrast"), f"texture contrast must be 0..1, got {con:g}")
+    return float(seed), scale, con
+
+
+def _element_texture(t: tuple[float, float, float], k: int) -> tuple[float, float, float]:
+    """The texture of element ``k``: its own seed (walls must not look alike), blank stays."""
+    if t[0] < 0:
+        return BLANK
+    return float((int(t[0]) * 1_000_003 + k) % 2**31), t[1], t[2]
 
 
 def _odometry_error(doc: YamlDoc, v: Any) -> dict[str, float]:

@@ -231,6 +231,10 @@ LAWS.register(GOAL_BEARING)
 LAWS.register(GOAL_AWARE)
 LAWS.register(FUZZY)
 
+from navfusion.flow_law import FLOW_QUALITY  # noqa: E402 (after LAWS)
+
+LAWS.register(FLOW_QUALITY)
+
 
 def describe_laws() -> str:
     """Human-readable table of every law and its parameters (for ``navfusion laws``)."""

@@ -351,6 +351,56 @@ def min_footprint_clearance(records: Iterable[dict[str, Any]]) -> float | None:
     return footprint_clearance(vertices, poses, segs, circs)
 
 
+CENTRING_RAY_M = 5.0
+"""A side with no wall within this (m) across the corridor: the cycle is not in a corridor."""
+
+
+def _ray_hits(ox: float, oy: float, dx: float, dy: float, segs: Any) -> float:
+    """Distance (m) along the ray from (ox, oy) in direction (dx, dy) to the first segment
+    [x1, y1, x2, y2] (inf if none)."""
+    import numpy as np
+
+    s = np.asarray(segs, float).reshape(-1, 4)
+    ex, ey = s[:, 2] - s[:, 0], s[:, 3] - s[:, 1]
+    qx, qy = s[:, 0] - ox, s[:, 1] - oy
+    den = dx * ey - dy * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (qx * ey - qy * ex) / den
+        u = (qx * dy - qy * dx) / den
+    ok = (np.abs(den) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+    return float(t[ok].min()) if ok.any() else math.inf
+
+
+def centring_offset_rms(records: Iterable[dict[str, Any]]) -> float | None:
+    """RMS (m) of the true position's lateral offset from the corridor's centre line: per
+    cycle, half the difference of the distances to the walls across the corridor axis (the
+    line from the header's start to its last waypoint), over the cycles with a wall on both
+    sides within :data:`CENTRING_RAY_M`. None without true poses, walls, or such cycles."""
+    header: dict[str, Any] = {}
+    pts = []
+    for r in records:
+        if r.get("type") == "header":
+            header = r
+        elif r.get("type") == "cycle" and r.get("true_pose"):
+            pts.append(r["true_pose"])
+    segs = (header.get("world_geometry") or {}).get("segments") or []
+    start, wps = header.get("start") or {}, header.get("waypoints") or []
+    if not pts or not segs or not wps or "x" not in start:
+        return None
+    ax, ay = wps[-1]["x"] - start["x"], wps[-1]["y"] - start["y"]
+    n = math.hypot(ax, ay)
+    if n <= 0.0:
+        return None
+    nx, ny = -ay / n, ax / n  # the axis's left normal
+    offs = []
+    for p in pts:
+        dl = _ray_hits(p[0], p[1], nx, ny, segs)
+        dr = _ray_hits(p[0], p[1], -nx, -ny, segs)
+        if dl <= CENTRING_RAY_M and dr <= CENTRING_RAY_M:
+            offs.append(0.5 * (dr - dl))
+    return _rms(offs)
+
+
 def rms_measured_angular_accel(records: Iterable[dict[str, Any]]) -> float | None:
     """RMS of the measured Δω/Δt (rad/s^2): omega from the SIP (cycle ``vel[1]``), Δt floored
     at :data:`MIN_DT_S` as for the commanded figure."""

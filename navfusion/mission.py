@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from navfusion.fields import Field
+from navfusion.sources.camera_config import CameraSettings
 from navfusion.sources.can_config import CanSettings
 from navfusion.spec import FusionSpec, LimitsSpec
 
@@ -138,6 +139,7 @@ class Mission:
         data: the mission as plain data in the file format, all defaults filled in
             (``--print-mission`` and the log header).
         can: the CAN range-sensor board (``can:``, docs/can.md), or None.
+        camera: the camera (``camera:``, docs/flow.md), or None.
         map: absolute path of the mission's ARIA map (``map:``, docs/maps.md) or None: what
             the robot knows (named goals are its places, the global planner
             :mod:`navfusion.planner` drives the route). ``world`` is the same file unless the
@@ -160,6 +162,7 @@ class Mission:
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     can: CanSettings | None = None
     map: str | None = None
+    camera: CameraSettings | None = None
 
     @property
     def goal(self) -> Waypoint:

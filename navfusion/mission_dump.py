@@ -24,6 +24,7 @@ from navfusion.mission import (
     StartPose,
     Waypoint,
 )
+from navfusion.sources.camera_config import camera_to_data
 from navfusion.sources.can_config import can_to_data
 from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec, LimitsSpec
 
@@ -79,6 +80,8 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
     out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
     if m.can is not None:
         out["can"] = _out_tree(can_to_data(m.can))
+    if m.camera is not None:
+        out["camera"] = _out_tree(camera_to_data(m.camera))
     return out
 
 

@@ -53,6 +53,7 @@ from navfusion.mission_errors import MissionError, ProblemLog, fill, mapping_of
 from navfusion.overrides import GoalOption, LawOption, apply_overrides, parse_goal, parse_law
 from navfusion.presets import PRESETS
 from navfusion.presets import preset as preset_spec
+from navfusion.sources.camera_config import check_camera, parse_camera
 from navfusion.sources.can_config import check_can_law, check_can_layout, parse_can
 from navfusion.spec import (
     FUSION_FIELDS,
@@ -86,7 +87,7 @@ BUILTIN_MISSIONS: tuple[str, ...] = ("paper", "corridor", "obstacles", "office")
 
 _TOP_KEYS = (
     "mission", "robot", "world", "map", "start", "goal", "waypoints", "limits", "fusion", "log",
-    "capture", "seed", "can",
+    "capture", "seed", "can", "camera",
     "meta",  # free-form provenance, not used to run (`navfusion worlds`: family, shortest_path_m)
 )
 _ALL_LIMIT_FIELDS = LIMIT_FIELDS + MISSION_LIMIT_FIELDS
@@ -425,13 +426,17 @@ def mission_from_doc(
         if not src.errors:
             check_can_layout(src, can)
 
+    camera = parse_camera(src, data.get("camera"))
+    if fusion is not None:
+        check_camera(src, camera, any(c.name == "flow" and c.enabled for c in fusion.controllers))
+
     if src.errors:
         raise MissionError(src.errors)
     assert fusion is not None
     m = Mission(
         **{"name": Path(doc.file).stem, **top}, robot=robot, world=world, start=start,
         waypoints=waypoints, limits=limits, fusion=fusion, preset=pname, source=doc.file,
-        overrides=tuple(applied), can=can, map=map_file,
+        overrides=tuple(applied), can=can, map=map_file, camera=camera,
     )
     return replace(m, data=mission_to_data(m))
 

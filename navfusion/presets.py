@@ -1,13 +1,17 @@
 """Named configurations: ``default`` (tuned, docs/fusion.md §12) and ``seed`` (as close to
-the seed paper as its text allows; see docs/fusion.md for what had to be assumed)."""
+the seed paper as its text allows; see docs/fusion.md for what had to be assumed); ``flow``
+(``default`` with the camera's flow controller instead of the sonar corridor controller) and
+``flow_corridor`` (``default`` plus the flow controller), which need a ``camera:`` section
+(docs/flow.md)."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from navfusion.spec import ControllerSpec, FusionSpec, LawSpec, LimitsSpec
 
-PRESETS: tuple[str, ...] = ("default", "seed")
+PRESETS: tuple[str, ...] = ("default", "seed", "flow", "flow_corridor")
 
 SEED_GOAL_VARIANCE = 1000.0
 """Goal controller variance in the seed's units, (mm/s)^2 and (deg/s)^2. NOT stated in the seed
@@ -66,10 +70,19 @@ def _seed() -> FusionSpec:
     )
 
 
+def _flow(with_corridor: bool) -> FusionSpec:
+    base = _default()
+    flow = ControllerSpec("flow", LawSpec("flow_quality", {}))
+    ctrls = tuple(c for c in base.controllers if with_corridor or c.name != "corridor")
+    return replace(base, controllers=(*ctrls, flow))
+
+
 def preset(name: str) -> FusionSpec:
-    """The named preset (``default`` or ``seed``); ValueError for any other name."""
+    """The named preset (one of :data:`PRESETS`); ValueError for any other name."""
     if name == "default":
         return _default()
     if name == "seed":
         return _seed()
+    if name in ("flow", "flow_corridor"):
+        return _flow(name == "flow_corridor")
     raise ValueError(f"unknown fusion preset {name!r}; known: {', '.join(PRESETS)}")

@@ -300,6 +300,7 @@ def run_loop(
 
     unsubscribe: Callable[[], None] = lambda: None  # noqa: E731
     can_src: Any = None  # the CAN range board's source (docs/can.md), if the mission has one
+    cam_src: Any = None  # the camera's source (docs/flow.md), if the mission has one
     outcome, reason = "error", "the run did not start"
     cycles = 0
     first, t = True, 0.0  # bound before the header is written: a full disk fails there
@@ -323,12 +324,21 @@ def run_loop(
         if header.get("model_warning"):
             log_event("model_mismatch", 0.0, header["model_warning"])
         sources = None
+        more: list[Any] = []
         if mission.can is not None:
             from navfusion.sources.can_range import CanRangeSource
 
             can_src = CanRangeSource(mission.can)
+            more.append(can_src)
+        if mission.camera is not None:
+            from navfusion.sources.camera import CameraSource, open_feed
+
+            cam_src = CameraSource(mission.camera, open_feed(mission.camera, clock.now),
+                                   mission.robot.baud)
+            more.append(cam_src)
+        if more:
             sources = (SonarSource(SonarRing.from_params(robot.params),
-                                   mission.fusion.stale_sonar_s), can_src)
+                                   mission.fusion.stale_sonar_s), *more)
         loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m,
                           baud=mission.robot.baud, sources=sources)
         route = _map_route(mission, robot.params, log_event, lambda: t)
@@ -415,6 +425,11 @@ def run_loop(
                 co = rec.observations.get("can")
                 if co is not None:  # per sensor: the fresh range (m) or None (plot: the hits)
                     extra["can"] = [None if r.stale else r.range_m for r in co.readings]
+            if cam_src is not None:
+                cam = rec.observations.get("camera")
+                if cam is not None:  # the frame used: its number, age (s) and drops so far
+                    extra["camera"] = {"seq": cam.seq, "age_s": round(cam.age_s, 3),
+                                       "dropped": cam.dropped}
             tr = truth() if truth is not None else None
             if tr is not None and "true_pose" in tr:
                 extra["true_pose"] = tr["true_pose"]
@@ -496,6 +511,8 @@ def run_loop(
         unsubscribe()
         if can_src is not None:
             can_src.close()
+        if cam_src is not None:
+            cam_src.close()
     try:
         drain()
         if outcome != "goal_reached":

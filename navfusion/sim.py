@@ -73,7 +73,8 @@ def simulate(
 
     A mission with a ``can:`` section gets the simulated board (:func:`attach_can_board`) on
     a private ``virtual`` bus, whatever interface the file names; ``can_faults``
-    (:class:`firmware_mock.can_board.CanFault`) are injected into it.
+    (:class:`firmware_mock.can_board.CanFault`) are injected into it. A mission with a
+    ``camera:`` section gets the simulated camera (:func:`attach_camera`).
     """
     from firmware_mock import SimLink
     from p2dx.clock import SimClock
@@ -84,6 +85,9 @@ def simulate(
     board_bus = None
     if mission.can is not None:
         mission, board_bus = attach_can_board(mission, mock, can_faults)
+    camera_name = None
+    if mission.camera is not None:
+        mission, camera_name = attach_camera(mission, mock)
     clock = SimClock(mock.now)
     link = SimLink(mock, clock, baud=mission.robot.baud)
     robot = Robot.connect(
@@ -104,6 +108,10 @@ def simulate(
     finally:
         if board_bus is not None:
             board_bus.shutdown()
+        if camera_name is not None:
+            from navfusion.sources.camera import unregister_sim_feed
+
+            unregister_sim_feed(camera_name)
 
 
 def attach_can_board(
@@ -131,8 +139,33 @@ def attach_can_board(
     return replace(mission, can=cs), bus
 
 
+SIM_CAMERA_SEED_OFFSET = 3
+"""The simulated camera's noise seed is the mission's seed plus this (the sonar, the CAN board
+and the camera draw independent noise)."""
+
+
+def attach_camera(mission: Mission, mock: Any) -> tuple[Mission, str]:
+    """Put the mission's camera on ``mock``: a :class:`firmware_mock.camera.SimCamera`
+    rendering the mock's (textured) world from the true pose at the section's rate, latency
+    and noise, its frames handed over in process as the device ``sim://NAME``. Returns the
+    mission re-pointed at that device, and NAME (unregister it after the run)."""
+    from firmware_mock.camera import CameraModel, SimCamera
+    from navfusion.sources.camera import register_sim_feed
+
+    assert mission.camera is not None
+    cs = mission.camera
+    model = CameraModel(cs.width, cs.height, cs.hfov_rad, cs.x_m)
+    cam = SimCamera(mock.world, model, rate_hz=cs.rate_hz, latency_s=cs.latency_s,
+                    noise=cs.noise, seed=mission.seed + SIM_CAMERA_SEED_OFFSET)
+    mock.peripherals.append(cam)
+    name = uuid.uuid4().hex
+    register_sim_feed(name, cam)
+    return replace(mission, camera=replace(cs, device=f"sim://{name}")), name
+
+
 __all__ = [
     "BUILTIN_WORLDS",
+    "attach_camera",
     "attach_can_board",
     "check_world",
     "make_mock",

@@ -22,6 +22,7 @@ MEDIANS: tuple[tuple[str, str], ...] = (
     ("rms_ang_accel_cmd_rad_s2", "ang. acc. cmd rad/s²"),
     ("rms_jerk_m_s3", "jerk m/s³"),
     ("omega_reversals_per_min", "ω rev./min"),
+    ("centring_rms_m", "centring RMS m"),
 )
 """Columns whose median the tables show (time and path ratio over reached goals only)."""
 

@@ -22,7 +22,8 @@ COLUMNS: tuple[str, ...] = (
     "collisions", "time_s", "time_to_goal_s", "shortest_path_m", "time_ratio",
     "path_length_m", "path_ratio", "min_clearance_m", "min_footprint_clearance_m",
     "mean_speed_m_s", "rms_ang_accel_meas_rad_s2", "rms_ang_accel_cmd_rad_s2", "rms_jerk_m_s3",
-    "omega_reversals_per_min", "final_distance_m", "cycles", "wall_s", "error",
+    "omega_reversals_per_min", "centring_rms_m", "final_distance_m", "cycles", "wall_s",
+    "error",
 )
 """The columns, in order (units in the names: s, m, m/s, rad/s^2, m/s^3, 1/min)."""
 

@@ -108,6 +108,7 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
         "rms_ang_accel_cmd_rad_s2": s["rms_angular_accel_rad_s2"],
         "rms_jerk_m_s3": s["rms_linear_jerk_m_s3"],
         "omega_reversals_per_min": metrics.cmd_sign_reversals_per_min(records),
+        "centring_rms_m": metrics.centring_offset_rms(records),
         "final_distance_m": s["final_distance_to_goal_m"],
         "cycles": s["cycles"],
     }

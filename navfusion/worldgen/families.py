@@ -38,6 +38,9 @@ class Layout:
     goal: Point = (0.0, 0.0)
     bounds: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     notes: str = ""
+    texture: tuple[int, float] | None = None
+    """(seed, cell size m) of the world's wall texture (the simulated camera's view), or None:
+    blank walls. A textured world's mission gets a ``camera:`` section (docs/flow.md)."""
 
     def wall(self, x1: float, y1: float, x2: float, y2: float) -> None:
         self.walls.append((_r(x1), _r(y1), _r(x2), _r(y2)))
@@ -199,6 +202,21 @@ def trap(rng: np.random.Generator) -> Layout:
     return lay
 
 
+def textured(rng: np.random.Generator) -> Layout:
+    """A straight corridor 2.2-3.2 m wide, 12-16 m long, its walls textured (seeded, cells
+    0.08-0.2 m) for the camera, no obstacles; the robot starts 0.3-0.6 m off the centre line
+    (either side), heading up to 10 deg off the axis, the goal on the centre line at the far
+    end: how fast and how well a controller centres the robot (docs/flow.md)."""
+    w, length = _u(rng, 2.2, 3.2), _u(rng, 12.0, 16.0)
+    off = _u(rng, 0.3, 0.6) * (1 if rng.random() < 0.5 else -1)
+    lay = Layout(notes=f"textured corridor {w:.2f} m wide, {length:.1f} m long, start "
+                 f"{off:+.2f} m off centre")
+    lay.rect(-1.0, -w / 2, length + 1.0, w / 2)
+    lay.texture = (int(rng.integers(0, 2**31 - 1)), _r(_u(rng, 0.08, 0.2)))
+    lay.place((0.0, off, _u(rng, -10, 10)), (length, 0.0))
+    return lay
+
+
 def paper(rng: np.random.Generator) -> Layout:
     """The seed paper's layout (the built-in world ``paper``), each obstacle moved up to
     0.3 m, the goal up to 0.5 m."""
@@ -228,5 +246,6 @@ FAMILIES: dict[str, Callable[[np.random.Generator], Layout]] = {
     "door": door,
     "trap": trap,
     "paper": paper,
+    "textured": textured,
 }
 """Family name -> generator, in the order docs/worlds.md describes them."""

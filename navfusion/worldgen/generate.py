@@ -94,6 +94,8 @@ def world_yaml(name: str, lay: Layout, origin: str) -> str:
             for x, y, ln, w, h in lay.boxes]
     out.append("circles:" if lay.circles else "circles: []")
     out += [f"  - {{center: [{_n(x)}, {_n(y)}], radius: {_n(r)}}}" for x, y, r in lay.circles]
+    if lay.texture is not None:
+        out.append(f"texture: {{seed: {lay.texture[0]}, scale_m: {_n(lay.texture[1])}}}")
     return "\n".join(out) + "\n"
 
 
@@ -115,6 +117,7 @@ def mission_yaml(name: str, family: str, seed: int, index: int, lay: Layout,
         f"limits: {{max_speed: {MAX_SPEED_M_S}, max_turn_rate_deg: {TURN_RATE_DEG_S}, "
         f"timeout_s: {timeout}}}",
         "fusion: {preset: default, method: dif}",
+        *(["camera: {}"] if lay.texture is not None else []),
         f"seed: {seed}",
         f"meta: {{family: {family}, index: {index}, world_seed: {seed}, "
         f"shortest_path_m: {_n(chk.length_m)}, pass_radius_m: {_n(pass_r)}, "

@@ -139,7 +139,8 @@ CASES = [
     (11, "    avoid:    {enabled: 1}", "fusion.controllers.avoid.enabled must be true or false"),
     (12, "    corridorr: {covariance: {law: estimator}}",
      "unknown controller 'corridorr'; did you mean 'corridor'"),
-    (12, "    flow: {covariance: {law: estimator}}", "fusion.controllers.flow: the optical-flow"),
+    (12, "    flow: {covariance: {law: estimator}}",
+     "fusion.controllers.flow: the flow controller needs a"),
     (1, "mision: test", "unknown key 'mision' in the mission; did you mean 'mission'"),
     (1, "on: test", "'on' is read by YAML 1.1 as a boolean"),
     (6, "limits: {max_speed: 0.5, timeout_s: 1:30}", "'1:30' is read by YAML 1.1 as a base-60"),
@@ -351,7 +352,7 @@ def test_each_problem_is_reported_once_in_the_keys_own_unit(tmp_path):
         "limits.max_turn_rate_deg: 1000 deg/s is outside the valid range [0, 504.203] deg/s",
         "fusion.controllers.goal.covariance.law: unknown covariance law 'constantt'; "
         "did you mean 'constant'? (known: constant, distance, inverse_distance, estimator, "
-        "goal_bearing, goal_aware, fuzzy, plan)",
+        "goal_bearing, goal_aware, fuzzy, flow_quality, plan)",
         "fusion.controllers.goal.priority must be an integer, got float 1.5",
     ]
     for e in errs:

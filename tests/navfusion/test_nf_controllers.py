@@ -164,10 +164,13 @@ def test_corridor_law_lyapunov_sign():
     assert corridor_law(-0.3, 0.0, 0.3, 1.0, 2.5) > 0.0
 
 
-def test_flow_is_documented_future_work():
-    with pytest.raises(NotImplementedError, match="future work"):
-        FlowController()
-    w, iw = flow_law(0.5, 0.3, 0.4)
-    assert w < 0.0  # more flow on the left (closer wall) -> turn right
-    assert iw > 0.0
-    assert flow_law(0.5, 0.3, 0.0) == (0.0, 0.0)
+def test_flow_law_steers_away_from_the_nearer_wall():
+    w, var = flow_law(0.5, 0.3, 0.01, 0.01)
+    assert w == pytest.approx(-0.25)  # -k (F_L - F_R) / (F_L + F_R): left nearer -> turn right
+    assert flow_law(0.3, 0.5, 0.01, 0.01)[0] == pytest.approx(0.25)
+    # worse flow, or a de-rotation error, means a larger variance
+    assert flow_law(0.5, 0.3, 0.05, 0.05)[1] > var
+    assert flow_law(0.5, 0.3, 0.01, 0.01, sigma_rot=0.05)[1] > var
+    assert flow_law(0.02, 0.02, 0.01, 0.01) is None  # too little flow: silent
+    assert flow_law(0.5, 0.3, math.inf, 0.01) is None  # one side unmeasured (blank wall)
+    assert FlowController.name == "flow"

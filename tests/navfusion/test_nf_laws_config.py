@@ -23,6 +23,7 @@ from navfusion import (
     preset,
     validate_spec,
 )
+from navfusion.registry import ControllerInfo
 
 
 def test_registry_has_the_required_laws_with_units_and_ranges():
@@ -47,7 +48,8 @@ def test_methods_and_controllers_registries():
         c = CONTROLLERS[name]
         assert c.default_law in c.allowed_laws
         assert all(a in LAWS for a in c.allowed_laws)
-    assert not CONTROLLERS["flow"].available
+    assert CONTROLLERS["flow"].available
+    assert CONTROLLERS["flow"].default_law == "flow_quality"
 
 
 def test_constant_law():
@@ -176,19 +178,26 @@ def test_validation_of_method_limits_and_flow():
     assert validate_spec(bad) == [
         (("limits", "slow_distance"), "0.5 m must be above stop_distance 1 m")
     ]
+    # a documented controller that cannot run yet is refused with its reason
+    CONTROLLERS.register(ControllerInfo(
+        "lidar_test", "a controller without its sensor (test)", (), default_law="constant",
+        allowed_laws=("constant",), available=False,
+        unavailable_reason="future work: no lidar input"))
+    try:
+        lidar = dataclasses.replace(spec, controllers=(
+            *spec.controllers, ControllerSpec("lidar_test", LawSpec("constant"))))
+        msgs = validate_spec(lidar)
+        assert msgs == [(("fusion", "controllers", "lidar_test"),
+                         "future work: no lidar input")]
+        disabled = dataclasses.replace(spec, controllers=(
+            *spec.controllers, ControllerSpec("lidar_test", LawSpec("constant"), enabled=False)))
+        assert validate_spec(disabled) == []
+        with pytest.raises(ValueError, match="fusion.controllers.lidar_test"):
+            build_loop(lidar, None, (0, 0), 0.1)  # type: ignore[arg-type]
+    finally:
+        CONTROLLERS.unregister("lidar_test")
     flow = dataclasses.replace(
-        spec, controllers=(*spec.controllers, ControllerSpec("flow", LawSpec("estimator")))
-    )
-    msgs = validate_spec(flow)
-    assert msgs == [(("fusion", "controllers", "flow"), CONTROLLERS["flow"].unavailable_reason)]
-    assert "future work" in msgs[0].message
-    disabled = dataclasses.replace(
-        spec,
-        controllers=(*spec.controllers,
-                     ControllerSpec("flow", LawSpec("estimator"), enabled=False)),
-    )
-    assert validate_spec(disabled) == []
-    with pytest.raises(ValueError, match="fusion.controllers.flow"):
-        build_loop(flow, None, (0, 0), 0.1)  # type: ignore[arg-type]
+        spec, controllers=(*spec.controllers, ControllerSpec("flow", LawSpec("flow_quality"))))
+    assert validate_spec(flow) == []
     none = dataclasses.replace(spec, controllers=())
     assert validate_spec(none) == [(("fusion", "controllers"), "no controller given")]
