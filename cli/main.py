@@ -7,6 +7,7 @@ import click
 from cli import (
     can_cmd,
     decode_cmd,
+    flow_cmd,
     map_cmds,
     mission_cmds,
     mock_cmd,
@@ -51,5 +52,6 @@ for _cmd in (
     sweep_cmds.sweep,
     can_cmd.can_monitor,
     map_cmds.map_group,
+    flow_cmd.flow,
 ):
     cli.add_command(_cmd)

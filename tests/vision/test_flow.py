@@ -1,0 +1,148 @@
+"""Flow on synthetic image pairs with known motion, blank walls, late frames, the source."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cv2")
+
+from navfusion.controllers.flow import FlowController  # noqa: E402
+from navfusion.flow import FlowRegions, measure_flow  # noqa: E402
+from navfusion.laws import make_law  # noqa: E402
+from navfusion.observations import Observations  # noqa: E402
+from navfusion.sources.camera import (  # noqa: E402
+    CAMERA,
+    CameraError,
+    CameraObservation,
+    CameraSource,
+    Frame,
+    open_capture,
+)
+from navfusion.sources.camera_config import CameraSettings  # noqa: E402
+from navfusion.spec import ControllerSpec, LawSpec  # noqa: E402
+from tests.navfusion.nf_helpers import make_state  # noqa: E402
+from tests.vision.vision_rig import CAM, HALF_W, corridor, frame  # noqa: E402
+
+REG = FlowRegions(math.radians(30.0), math.radians(58.0))
+V, DT = 0.5, 0.1
+
+
+@pytest.mark.parametrize("y", [0.4, 0.0, -0.3])
+def test_known_translation_gives_each_walls_nearness(y):
+    w = corridor()
+    a, b = frame(w, 1.0, y, 0.0, seed=1), frame(w, 1.0 + V * DT, y, 0.0, seed=2)
+    m = measure_flow(a, b, DT, 0.0, CAM.hfov_rad, REG)
+    assert m.left.f == pytest.approx(V / (HALF_W - y), rel=0.08)
+    assert m.right.f == pytest.approx(V / (HALF_W + y), rel=0.08)
+    assert m.left.n >= 20
+    assert m.right.n >= 20
+    assert 0.0 < m.left.sigma < 0.05
+    assert 0.0 < m.right.sigma < 0.05
+
+
+def test_rotation_is_taken_out_with_the_measured_turn():
+    w = corridor()
+    th = 0.04  # the robot turned 0.04 rad (0.4 rad/s) between the frames
+    x0, y0 = 1.0, 0.3
+    a = frame(w, x0, y0, 0.0, seed=1)
+    b = frame(w, x0 + V * DT, y0, th, seed=2)
+    ds = V * DT
+    # the camera, 0.2 m ahead of the axle, slid sideways by 0.2 sin(th) while turning
+    m = measure_flow(a, b, DT, th, CAM.hfov_rad, REG, slip=CAM.x_m * th / ds)
+    raw = measure_flow(a, b, DT, 0.0, CAM.hfov_rad, REG)
+    want_l, want_r = V / (HALF_W - y0), V / (HALF_W + y0)
+    assert m.left.f == pytest.approx(want_l, rel=0.2)
+    assert m.right.f == pytest.approx(want_r, rel=0.2)
+    # not de-rotated, the turn swamps the signal: the left reads far less than it is
+    assert abs(raw.left.f - want_l) > 3 * abs(m.left.f - want_l)
+
+
+def test_blank_walls_give_no_points_and_a_silent_controller():
+    w = corridor("texture: null")
+    a, b = frame(w, 1.0, 0.2, 0.0, seed=1), frame(w, 1.05, 0.2, 0.0, seed=2)
+    m = measure_flow(a, b, DT, 0.0, CAM.hfov_rad, REG)
+    assert m.left.n == 0
+    assert m.right.n == 0
+    assert math.isinf(m.left.sigma)
+    assert math.isinf(m.right.sigma)
+    ctl = FlowController(ControllerSpec("flow", LawSpec("flow_quality")))
+    props = _drive(ctl, w, ages=[0.05] * 4)
+    assert all(p.info_omega == 0.0 for p in props)
+
+
+def _cam_obs(img, t, seq, pose, age, stale=False):
+    return CameraObservation(CAMERA, t, pose, age, stale, seq, img, CAM.hfov_rad, CAM.x_m,
+                             seq + 1, 0)
+
+
+def _drive(ctl, world, ages, y=0.3, stale_after=None):
+    """Frames 0.1 s apart along the corridor at V, each seen at the given age (s)."""
+    out = []
+    for k, age in enumerate(ages):
+        t = k * DT
+        pose = (V * t, y, 0.0)
+        img = frame(world, *pose, seed=k)
+        now = t + age
+        st = make_state(x=V * now, y=y, v=V, t=now)
+        stale = stale_after is not None and age > stale_after
+        out.append(ctl.propose(st, Observations(now, {CAMERA: _cam_obs(img, t, k, pose, age,
+                                                                       stale)})))
+    return out
+
+
+def test_late_frames_carry_less_information():
+    w = corridor()
+    infos = []
+    for age in (0.0, 0.1, 0.2, 0.4):
+        ctl = FlowController(ControllerSpec("flow", LawSpec("flow_quality")))
+        p = _drive(ctl, w, ages=[age] * 3)[-1]
+        assert p.omega < 0.0  # left wall nearer: turn right
+        infos.append(p.info_omega)
+    assert infos == sorted(infos, reverse=True)
+    assert infos[-1] < 0.5 * infos[0]
+    ctl = FlowController(ControllerSpec("flow", LawSpec("flow_quality")))
+    assert _drive(ctl, w, ages=[0.6] * 3, stale_after=0.5)[-1].info_omega == 0.0
+    law = make_law(LawSpec("flow_quality", {"sigma_w_floor": 0.05, "sigma_w_age": 1.0}))
+    assert law(0.0, None, 0.01)[1] == pytest.approx(1.0 / (0.01 + 0.05 ** 2))
+    assert law(0.3, None, 0.01)[1] == pytest.approx(1.0 / (0.01 + 0.05 ** 2 + 0.09))
+    assert law(0.0, None, None) == (0.0, 0.0)
+
+
+class _Feed:
+    def __init__(self):
+        self.queue, self.dropped = [], 0
+
+    def poll(self):
+        out, self.queue = self.queue, []
+        return out
+
+    def close(self):
+        pass
+
+
+def test_source_keeps_the_newest_frame_counts_drops_and_marks_stale():
+    feed = _Feed()
+    src = CameraSource(CameraSettings(stale_s=0.3), feed, baud=9600)
+    img = np.zeros((120, 160), np.uint8)
+    assert src.observe(make_state(t=0.0)) is None  # nothing yet
+    src.observe(make_state(t=0.1, x=0.05))
+    feed.queue = [Frame(0.05, 0, img), Frame(0.12, 1, img)]
+    o = src.observe(make_state(t=0.2, x=0.1))
+    assert (o.seq, o.t, o.stale, src.dropped) == (1, 0.12, False, 1)
+    assert o.age_s == pytest.approx(0.08)
+    # the pose at capture: the states' poses are one SIP wire time old (40 bytes at 9600
+    # baud: 41.7 ms), and 0.12 s lies between the poses of t = 0.2 and t = 0.1
+    wire = 40 * 10 / 9600
+    assert o.pose[0] == pytest.approx(0.05 + 0.05 * (0.12 - (0.1 - wire)) / 0.1)
+    feed.queue = [Frame(0.10, 2, img)]  # older than what it has: dropped, not used
+    o = src.observe(make_state(t=0.3))
+    assert (o.seq, src.dropped) == (1, 2)
+    assert src.observe(make_state(t=0.5)).stale  # 0.38 s old
+
+
+def test_a_camera_that_does_not_open_is_a_clear_error(tmp_path):
+    with pytest.raises(CameraError, match="cannot open the camera"):
+        open_capture(str(tmp_path / "none.avi"))
