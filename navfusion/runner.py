@@ -68,7 +68,7 @@ from navfusion.run_io import (
 from navfusion.run_link import LINK_CHECK_S, Continuity, LinkWatch, link_errors
 from navfusion.run_localise import Localisation
 from navfusion.run_route import map_route, reached
-from navfusion.run_sources import CanStage
+from navfusion.run_sources import CameraStage, CanStage, loop_sources
 from navfusion.start_pose import StartHook, place_at_start
 from navfusion.telemetry import TelemetryWriter
 from p2dx.conventions import wrap_angle
@@ -206,6 +206,7 @@ def run_loop(
 
     unsubscribe: Callable[[], None] = lambda: None  # noqa: E731
     can: CanStage | None = None  # the CAN range board (docs/can.md), if the mission has one
+    cam: CameraStage | None = None  # the camera (docs/flow.md), if the mission has one
     outcome, reason = "error", "the run did not start"
     cycles = 0
     failure: Exception | None = None
@@ -226,8 +227,10 @@ def run_loop(
         if header.get("model_warning"):
             log_event("model_mismatch", 0.0, header["model_warning"])
         can = CanStage(mission, robot.params)
+        cam = CameraStage(mission, clock)
         loop = build_loop(mission.fusion, robot.params, (wps[0].x, wps[0].y), wps[0].tolerance_m,
-                          baud=mission.robot.baud, sources=can.sources)
+                          baud=mission.robot.baud,
+                          sources=loop_sources(mission, robot.params, can, cam))
         route = map_route(mission, robot.params, log_event, lambda: t)
         robot.enable_motors()
         wp = 0
@@ -298,7 +301,8 @@ def run_loop(
             robot.set_velocity(*rec.cmd)
             cont.last_cmd = (rec.cmd.v, rec.cmd.omega)
             extra: dict[str, Any] = {"waypoint": wp, **can.cycle(rec, log_event, rel),
-                                     **(loc.fields() if loc is not None else {})}
+                                     **(loc.fields() if loc is not None else {}),
+                                     **cam.cycle(rec)}
             tr = truth() if truth is not None else None
             if tr is not None and "true_pose" in tr:
                 extra["true_pose"] = tr["true_pose"]
@@ -378,6 +382,8 @@ def run_loop(
         unsubscribe()
         if can is not None:
             can.close()
+        if cam is not None:
+            cam.close()
     try:
         drain()
         if outcome != "goal_reached":
