@@ -34,7 +34,17 @@ from cli.params import finite
 @handle_errors
 def flow(video: str, hfov_deg: float, speed: float, turn_rate: float, x_m: float,
          max_frames: int | None, as_json: bool) -> None:
-    """Print the flow controller's proposal (v, omega, sigmas) for each frame of VIDEO."""
+    """Print the flow controller's proposal (v, omega, sigmas) for each frame of VIDEO.
+
+    VIDEO is any file OpenCV reads (the `vision` extra). No robot is involved: the speed and
+    turn rate say how the camera moved, since a video carries no odometry (docs/flow.md).
+
+    \b
+    Examples:
+      navfusion flow corridor.avi
+      navfusion flow corridor.avi --speed 0.3 --hfov-deg 90 --max-frames 50
+      navfusion flow corridor.avi --json
+    """
     from navfusion.flow import VisionUnavailable
     from navfusion.flow_video import video_proposals
     from navfusion.sources.camera import CameraError
