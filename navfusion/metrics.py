@@ -18,6 +18,7 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
   (``sonar``: the transducers sit on the body's edge, so a range is a clearance).
 * ``safety_interventions``: cycles where the safety filter changed the command;
   ``safety_no_admissible``: cycles where it found no admissible command and braked;
+  ``safety_recoveries``: escapes started (the filter held the robot, docs/safety.md "Escape");
   ``safety``: ``on``, ``off`` (switched off explicitly) or None (a log without the filter).
 * smoothness on the commands sent: ``rms_angular_accel_rad_s2`` = RMS of Δω/Δt,
   ``rms_linear_accel_m_s2`` = RMS of Δv/Δt and ``rms_linear_jerk_m_s3`` = RMS of the second
@@ -27,6 +28,8 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
 * ``failure``, ``failure_detail``: why a run that did not reach its goal failed (``trapped``,
   ``oscillating``, ``blocked_door``, ``safety_stop``, ``timeout``, ``collision``, ...) and the
   numbers behind it, from :func:`navfusion.diagnose.diagnose`; None for a reached goal.
+* ``pose_error_mean_m`` / ``_max_m``, ``heading_error_mean_rad`` / ``_max_rad``: the pose
+  the loop used against the true pose (:mod:`navfusion.localise.figures`); None without truth.
 """
 
 from __future__ import annotations
@@ -43,7 +46,8 @@ SUMMARY_KEYS = (
     "clearance_source", "collisions", "rms_angular_accel_rad_s2", "rms_linear_accel_m_s2",
     "rms_linear_jerk_m_s3", "aol_rad_m", "mean_speed_m_s", "final_distance_to_goal_m", "cycles",
     "missed_sips", "overruns", "safety", "safety_interventions", "safety_no_admissible",
-    "failure", "failure_detail",
+    "safety_recoveries", "failure", "failure_detail", "pose_error_mean_m", "pose_error_max_m",
+    "heading_error_mean_rad", "heading_error_max_rad",
 )
 
 
@@ -220,6 +224,7 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     from navfusion.diagnose import diagnose  # it uses this module's figures
 
     why = diagnose([header, *cycles, *events]) if outcome != "goal_reached" else None
+    from navfusion.localise.figures import localisation_error
 
     return {
         "outcome": outcome,
@@ -247,8 +252,11 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "safety": safety_state,
         "safety_interventions": sum(1 for r in safety_recs if r and r.get("changed")),
         "safety_no_admissible": sum(1 for r in safety_recs if r and not r.get("admissible", True)),
+        "safety_recoveries": sum(1 for r in safety_recs
+                                 if r and r.get("recovery_event") == "recovery"),
         "failure": why.reason if why else None,
         "failure_detail": why.detail if why else None,
+        **localisation_error(cycles),  # the pose the loop used vs the truth (docs/localisation.md)
     }
 
 
@@ -258,8 +266,10 @@ def _safety_line(s: dict[str, Any]) -> str:
         return "-"
     if state == "off":
         return "OFF (switched off explicitly: no collision guarantee)"
+    rec = s.get("safety_recoveries") or 0
     return (f"on, {s.get('safety_interventions', 0)} interventions"
-            f" ({s.get('safety_no_admissible', 0)} cycles braking, nothing admissible)")
+            f" ({s.get('safety_no_admissible', 0)} cycles braking, nothing admissible)"
+            + (f", {rec} escape(s)" if rec else ""))
 
 
 def footprint_clearance(
@@ -312,6 +322,11 @@ def format_summary(s: dict[str, Any]) -> str:
         f"mean speed:       {f(s['mean_speed_m_s'])} m/s",
         f"final distance:   {f(s['final_distance_to_goal_m'])} m to the goal",
     ]
+    if s.get("pose_error_max_m") is not None:  # the truth is known (simulation)
+        out.append(f"pose error:       mean {s['pose_error_mean_m']:.3f} m, max "
+                   f"{s['pose_error_max_m']:.3f} m; heading mean "
+                   f"{math.degrees(s['heading_error_mean_rad']):.1f} deg, max "
+                   f"{math.degrees(s['heading_error_max_rad']):.1f} deg (vs the true pose)")
     return "\n".join(out)
 
 
@@ -349,6 +364,56 @@ def min_footprint_clearance(records: Iterable[dict[str, Any]]) -> float | None:
 
         vertices = footprint(model_params(params.get("model") or "p2dx")).to_list()
     return footprint_clearance(vertices, poses, segs, circs)
+
+
+CENTRING_RAY_M = 5.0
+"""A side with no wall within this (m) across the corridor: the cycle is not in a corridor."""
+
+
+def _ray_hits(ox: float, oy: float, dx: float, dy: float, segs: Any) -> float:
+    """Distance (m) along the ray from (ox, oy) in direction (dx, dy) to the first segment
+    [x1, y1, x2, y2] (inf if none)."""
+    import numpy as np
+
+    s = np.asarray(segs, float).reshape(-1, 4)
+    ex, ey = s[:, 2] - s[:, 0], s[:, 3] - s[:, 1]
+    qx, qy = s[:, 0] - ox, s[:, 1] - oy
+    den = dx * ey - dy * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (qx * ey - qy * ex) / den
+        u = (qx * dy - qy * dx) / den
+    ok = (np.abs(den) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+    return float(t[ok].min()) if ok.any() else math.inf
+
+
+def centring_offset_rms(records: Iterable[dict[str, Any]]) -> float | None:
+    """RMS (m) of the true position's lateral offset from the corridor's centre line: per
+    cycle, half the difference of the distances to the walls across the corridor axis (the
+    line from the header's start to its last waypoint), over the cycles with a wall on both
+    sides within :data:`CENTRING_RAY_M`. None without true poses, walls, or such cycles."""
+    header: dict[str, Any] = {}
+    pts = []
+    for r in records:
+        if r.get("type") == "header":
+            header = r
+        elif r.get("type") == "cycle" and r.get("true_pose"):
+            pts.append(r["true_pose"])
+    segs = (header.get("world_geometry") or {}).get("segments") or []
+    start, wps = header.get("start") or {}, header.get("waypoints") or []
+    if not pts or not segs or not wps or "x" not in start:
+        return None
+    ax, ay = wps[-1]["x"] - start["x"], wps[-1]["y"] - start["y"]
+    n = math.hypot(ax, ay)
+    if n <= 0.0:
+        return None
+    nx, ny = -ay / n, ax / n  # the axis's left normal
+    offs = []
+    for p in pts:
+        dl = _ray_hits(p[0], p[1], nx, ny, segs)
+        dr = _ray_hits(p[0], p[1], -nx, -ny, segs)
+        if dl <= CENTRING_RAY_M and dr <= CENTRING_RAY_M:
+            offs.append(0.5 * (dr - dl))
+    return _rms(offs)
 
 
 def rms_measured_angular_accel(records: Iterable[dict[str, Any]]) -> float | None:

@@ -24,8 +24,10 @@ from navfusion.mission import (
     StartPose,
     Waypoint,
 )
+from navfusion.presets import preset
+from navfusion.sources.camera_config import camera_to_data
 from navfusion.sources.can_config import can_to_data
-from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec, LimitsSpec
+from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec
 
 
 def _out(v: Any) -> Any:
@@ -77,8 +79,12 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         **_section_data(fs, FUSION_FIELDS), "controllers": ctrls,
     }
     out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
+    if m.map is not None:  # only a mission with a map has a choice
+        out["localise"] = m.localise
     if m.can is not None:
         out["can"] = _out_tree(can_to_data(m.can))
+    if m.camera is not None:
+        out["camera"] = _out_tree(camera_to_data(m.camera))
     return out
 
 
@@ -106,11 +112,13 @@ def _type_text(f: Field) -> str:
 
 def reference_rows() -> list[str]:
     """The reference table rows of docs/missions.md for the field-table keys (key, type, unit
-    and range, default, meaning), generated from the tables and the dataclasses' defaults."""
+    and range, default, meaning), generated from the tables and the dataclasses' defaults
+    (the hard limits: the ``default`` preset's, what a mission gets without ``preset:``)."""
     rows = []
     for prefix, fields, default in (
         ("robot", ROBOT_FIELDS, RobotSettings()), ("start", START_FIELDS, StartPose()),
-        ("goal", GOAL_FIELDS, Waypoint(0.0, 0.0)), ("limits", LIMIT_FIELDS, LimitsSpec()),
+        ("goal", GOAL_FIELDS, Waypoint(0.0, 0.0)),
+        ("limits", LIMIT_FIELDS, preset("default").limits),
         ("limits", MISSION_LIMIT_FIELDS, MissionLimits()), ("fusion", FUSION_FIELDS, FusionSpec()),
     ):
         for f in fields:

@@ -41,7 +41,8 @@ class Lines:
     """The 8 sweep orders of an (n_rows, n_cols) grid, precomputed once per shape.
 
     Attributes:
-        orders: flat cell indices, line after line, one array per sweep (4 directions x 2 ways).
+        orders: flat cell indices, line after line, one array per sweep (4 directions x 2 ways:
+            ``orders[2 k + 1]`` is ``orders[2 k]`` reversed).
         starts: bool per position of ``orders[k]``: the first cell of a line.
         steps: the step length (cells) of each sweep: 1 along rows and columns, sqrt(2) along
             diagonals.
@@ -116,12 +117,15 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     big = 2.0 * (float(cf[~bf].sum()) * math.sqrt(2.0) + top) + 1.0  # > any spread in a segment
     offsets: list[np.ndarray] = []
     blocked_at: list[np.ndarray] = []
-    for o, s, st in zip(ln.orders, ln.starts, ln.steps, strict=True):
+    for k in range(0, len(ln.orders), 2):
+        o = ln.orders[k]
         b = bf[o]
-        c = cf[o] * st
+        c = cf[o] * ln.steps[k]
         c[b] = 0.0
-        offsets.append(np.cumsum(c) + np.cumsum(b | s) * big)
-        blocked_at.append(np.nonzero(b)[0])
+        # the backward order is the forward one reversed: its cells' costs are these reversed
+        for bb, cc, s in ((b, c, ln.starts[k]), (b[::-1], c[::-1], ln.starts[k + 1])):
+            offsets.append(np.cumsum(cc) + np.cumsum(bb | s) * big)
+            blocked_at.append(np.nonzero(bb)[0])
     return Prepared(ln, tuple(offsets), tuple(blocked_at), 0.5 * big)
 
 
@@ -130,14 +134,20 @@ def sweep(d: np.ndarray, order: np.ndarray, offset: np.ndarray, blocked_at: np.n
     """Relax the flat field ``d`` (m) in place along one sweep (see the module doc): every
     cell takes the best of itself and its predecessor on the line plus its step cost. Closed
     cells keep their value and pass nothing on."""
-    dv = d[order]
+    d[order] = _relaxed(d[order], offset, blocked_at, limit)
+
+
+def _relaxed(dv: np.ndarray, offset: np.ndarray, blocked_at: np.ndarray,
+             limit: float) -> np.ndarray:
+    """One sweep on ``dv``, the field already gathered in the sweep's order (m): the relaxed
+    values, in that order (``dv`` is left as it was)."""
     x = dv - offset
     x[blocked_at] = np.inf
     np.minimum.accumulate(x, out=x)
     x += offset
     x[x > limit] = np.inf  # carried over from an earlier segment: not reached
     np.minimum(x, dv, out=x)
-    d[order] = x
+    return x
 
 
 def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
@@ -145,15 +155,23 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
     Returns (rounds run, converged: the last round lowered no cell by more than TOL_M)."""
     flat = d.reshape(-1)
     ln = prep.lines
+    reached = np.count_nonzero(np.isfinite(flat))
     for r in range(max_rounds):
         before = flat.copy()
-        for o, off, b in zip(ln.orders, prep.offsets, prep.blocked_at, strict=True):
-            sweep(flat, o, off, b, prep.limit)
-        fin = np.isfinite(flat)
-        if np.array_equal(fin, np.isfinite(before)) and (
-            not fin.any() or float(np.max(before[fin] - flat[fin])) <= TOL_M
-        ):
-            return r + 1, True
+        # each direction's two ways in turn, as :func:`sweep` would do them one by one; the
+        # backward order is the forward one reversed, so the field stays gathered in between
+        # (one gather and one scatter per direction instead of two each)
+        for k in range(0, len(ln.orders), 2):
+            fwd = ln.orders[k]
+            x = _relaxed(flat[fwd], prep.offsets[k], prep.blocked_at[k], prep.limit)
+            x = _relaxed(x[::-1], prep.offsets[k + 1], prep.blocked_at[k + 1], prep.limit)
+            flat[fwd] = x[::-1]
+        # a sweep never raises a cell, so the reached cells are the same set iff as many, and
+        # inf - inf (a cell still unreached) is NaN, which is not > TOL_M
+        was, reached = reached, np.count_nonzero(np.isfinite(flat))
+        with np.errstate(invalid="ignore"):
+            if reached == was and not (before - flat > TOL_M).any():
+                return r + 1, True
     return max_rounds, False
 
 
@@ -180,44 +198,78 @@ def seeds(shape: tuple[int, int], cell_m: float, x0: float, y0: float,
     return d
 
 
+def _disc_rows(radius_cells: float) -> list[tuple[int, int]]:
+    """The disc of ``radius_cells`` as rows: (row offset di, half-width w) with the offsets
+    (di, dj), abs(dj) <= w, exactly those with di^2 + dj^2 <= radius^2."""
+    r = int(math.floor(radius_cells))
+    rr = radius_cells * radius_cells
+    rows = []
+    for di in range(-r, r + 1):
+        w = -1
+        while w < r and di * di + (w + 1) * (w + 1) <= rr:
+            w += 1
+        if w >= 0:
+            rows.append((di, w))
+    return rows
+
+
+def _disc_reduce(a: np.ndarray, radius_cells: float, op: np.ufunc) -> np.ndarray:
+    """Each cell takes ``op`` (maximum or logical_or: order-free, so exact) over the cells of
+    ``a`` within ``radius_cells``: running ``op`` along the rows over each half-width the
+    disc needs, then one shifted ``op`` per row of the disc (2 r + 1 + 2 r calls instead of
+    one per cell of the disc)."""
+    rows = _disc_rows(radius_cells)
+    n0, n1 = a.shape
+    wide = [a]  # wide[w][i, j] = op over a[i, j - w .. j + w]
+    for w in range(1, max((w for _, w in rows), default=0) + 1):
+        h = wide[-1].copy()
+        if w < n1:
+            op(h[:, w:], a[:, :n1 - w], out=h[:, w:])
+            op(h[:, :n1 - w], a[:, w:], out=h[:, :n1 - w])
+        wide.append(h)
+    out = a.copy()
+    for di, w in rows:
+        if abs(di) >= n0:
+            continue
+        src = wide[w][max(-di, 0):n0 - max(di, 0)]
+        dst = out[max(di, 0):n0 - max(-di, 0)]
+        op(dst, src, out=dst)
+    return out
+
+
 def dilate(mask: np.ndarray, radius_cells: float) -> np.ndarray:
     """``mask`` grown by a disc of ``radius_cells`` (cells, centre to centre)."""
-    r = int(math.floor(radius_cells))
-    out = mask.copy()
-    n0, n1 = mask.shape
-    for di in range(-r, r + 1):
-        for dj in range(-r, r + 1):
-            if (di or dj) and di * di + dj * dj <= radius_cells * radius_cells:
-                src = mask[max(-di, 0):n0 - max(di, 0), max(-dj, 0):n1 - max(dj, 0)]
-                out[max(di, 0):n0 - max(-di, 0), max(dj, 0):n1 - max(-dj, 0)] |= src
-    return out
+    return _disc_reduce(mask, radius_cells, np.logical_or)
 
 
 def dilate_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
     """Grey dilation: each cell takes the largest value of ``a`` within ``radius_cells``."""
-    r = int(math.floor(radius_cells))
-    out = a.copy()
+    return _disc_reduce(a, radius_cells, np.maximum)
+
+
+def _pool(a: np.ndarray, k: int, op: np.ufunc) -> np.ndarray:
+    """Blocks of k x k cells -> ``op`` (order-free: minimum, logical_and) over each block,
+    as k^2 - 1 operations on strided views (a reduction over two axes of a reshaped array
+    costs ~25x more here)."""
     n0, n1 = a.shape
-    for di in range(-r, r + 1):
-        for dj in range(-r, r + 1):
-            if (di or dj) and di * di + dj * dj <= radius_cells * radius_cells:
-                src = a[max(-di, 0):n0 - max(di, 0), max(-dj, 0):n1 - max(dj, 0)]
-                dst = out[max(di, 0):n0 - max(-di, 0), max(dj, 0):n1 - max(-dj, 0)]
-                np.maximum(dst, src, out=dst)
+    v = a[: n0 - n0 % k, : n1 - n1 % k]
+    out = v[0::k, 0::k].copy()
+    for di in range(k):
+        for dj in range(k):
+            if di or dj:
+                op(out, v[di::k, dj::k], out=out)
     return out
 
 
 def pool_min(a: np.ndarray, k: int) -> np.ndarray:
     """Blocks of k x k cells -> their smallest value (optimistic, as :func:`pool_all`)."""
-    n0, n1 = a.shape
-    return a[: n0 - n0 % k, : n1 - n1 % k].reshape(n0 // k, k, n1 // k, k).min(axis=(1, 3))
+    return _pool(a, k, np.minimum)
 
 
 def pool_all(mask: np.ndarray, k: int) -> np.ndarray:
     """Blocks of k x k cells -> one cell, True only where the whole block is (a coarse cell
     is passable if any of its fine cells is: optimistic, so a narrow door stays open)."""
-    n0, n1 = mask.shape
-    return mask[: n0 - n0 % k, : n1 - n1 % k].reshape(n0 // k, k, n1 // k, k).all(axis=(1, 3))
+    return _pool(mask, k, np.logical_and)
 
 
 def pool_mean(a: np.ndarray, k: int) -> np.ndarray:

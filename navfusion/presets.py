@@ -1,13 +1,17 @@
 """Named configurations: ``default`` (tuned, docs/fusion.md §12) and ``seed`` (as close to
-the seed paper as its text allows; see docs/fusion.md for what had to be assumed)."""
+the seed paper as its text allows; see docs/fusion.md for what had to be assumed); ``flow``
+(``default`` with the camera's flow controller instead of the sonar corridor controller) and
+``flow_corridor`` (``default`` plus the flow controller), which need a ``camera:`` section
+(docs/flow.md)."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from navfusion.spec import ControllerSpec, FusionSpec, LawSpec, LimitsSpec
 
-PRESETS: tuple[str, ...] = ("default", "seed")
+PRESETS: tuple[str, ...] = ("default", "seed", "flow", "flow_corridor")
 
 SEED_GOAL_VARIANCE = 1000.0
 """Goal controller variance in the seed's units, (mm/s)^2 and (deg/s)^2. NOT stated in the seed
@@ -39,7 +43,8 @@ def _default() -> FusionSpec:
                                                               "sigma_w_floor": 0.05})),
             ControllerSpec("planner", LawSpec("plan", {})),
         ),
-        limits=LimitsSpec(),
+        # reversing out of a spot the safety filter holds it in (docs/safety.md "Escape")
+        limits=LimitsSpec(allow_reverse=True, recovery=True),
         prior="random_walk",
         accel_w_rad_s2=0.8,  # a stiffer prior on omega: the planner's carrot moves in steps
         # and a hard bound on how fast omega moves: the robot's measured angular acceleration
@@ -69,10 +74,19 @@ def _seed() -> FusionSpec:
     )
 
 
+def _flow(with_corridor: bool) -> FusionSpec:
+    base = _default()
+    flow = ControllerSpec("flow", LawSpec("flow_quality", {}))
+    ctrls = tuple(c for c in base.controllers if with_corridor or c.name != "corridor")
+    return replace(base, controllers=(*ctrls, flow))
+
+
 def preset(name: str) -> FusionSpec:
-    """The named preset (``default`` or ``seed``); ValueError for any other name."""
+    """The named preset (one of :data:`PRESETS`); ValueError for any other name."""
     if name == "default":
         return _default()
     if name == "seed":
         return _seed()
+    if name in ("flow", "flow_corridor"):
+        return _flow(name == "flow_corridor")
     raise ValueError(f"unknown fusion preset {name!r}; known: {', '.join(PRESETS)}")

@@ -1,0 +1,622 @@
+"""Compiled kernels for the admissible-command filter (optional: the ``fast`` extra, numba).
+
+The filter's cost per cycle in numpy is a few hundred calls on arrays of tens of elements, so
+it is set by the per-call overhead, not by arithmetic (docs/benchmarks.md). These kernels run
+the same sweep and the same point test of :mod:`navfusion.safety.admissible` as loops.
+
+**Same verdicts, bit for bit.** Every floating-point operation is the numpy path's, in its
+order: the ramps, the trapezoids and their running sums (numpy's ``cumsum`` adds in sequence),
+the halfspace distance with the same products left out, the same comparisons; numba compiles
+without ``fastmath`` (no reassociation, no fused multiply-add), and the only transcendental
+functions (the headings' cos and sin) are computed by the very numpy calls the numpy path makes,
+between two kernels. So the checked poses are the same numbers and every (candidate, pose,
+point) test the same comparison of the same numbers; the culling of far points is exact in
+both (a culled point is clear by a bound), so it changes the cost, never a verdict.
+``tests/safety/test_compiled.py`` checks poses bit for bit and answers against the numpy path.
+
+What may differ: ``clearance_m`` of an admitted command (>= 0 in both; each reports the least
+over the points it did not cull) and the committed phase's clearance when it is >= the margin.
+
+Import :data:`AVAILABLE` to know whether numba is installed; the numpy path is the default.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:  # the extra: pip install -e '.[fast]'
+    from numba import njit
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    AVAILABLE = False
+
+    def njit(*args, **kwargs):  # type: ignore[no-redef]
+        def wrap(f):
+            return f
+        return wrap if not args or not callable(args[0]) else args[0]
+
+
+@njit(cache=True)
+def _sign(x: float) -> float:
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return x  # 0.0 (np.sign keeps the zero)
+
+
+@njit(cache=True)
+def _ramp_from(a: float, b: float, t: float, up: float, dn: float) -> float:
+    """admissible._ramp_from for one (target, time), the same operations."""
+    if a == 0.0:
+        return _sign(b) * min(up * t, abs(b))
+    d = b - a
+    ab = abs(b)
+    rate = up if ab > abs(a) else dn
+    out = a + _sign(d) * min(rate * t, abs(d))
+    if b * a < 0.0:
+        t0 = abs(a) / dn
+        if t < t0:
+            return a - math.copysign(dn, a) * min(t, t0)
+        return _sign(b) * min(up * max(t - t0, 0.0), ab)
+    return out
+
+
+@njit(cache=True)
+def sweep_nodes(v1: float, w1: float, th1: float, cands: np.ndarray, tb: np.ndarray,
+                uc: np.ndarray, hold_s: float, accel_v: float, decel_v: float,
+                accel_w: float, decel_w: float):
+    """Phase B + C node velocities ``vw`` (2, C, n), times ``t`` (C, n), headings ``th``
+    (C, n) of every candidate (admissible.sweep's first half)."""
+    n_c = cands.shape[0]
+    nb = tb.shape[0]
+    n = nb + uc.shape[0] - 1
+    vw = np.empty((2, n_c, n))
+    t = np.empty((n_c, n))
+    th = np.empty((n_c, n))
+    for c in range(n_c):
+        for k in range(nb):
+            vw[0, c, k] = _ramp_from(v1, cands[c, 0], tb[k], accel_v, decel_v)
+            vw[1, c, k] = _ramp_from(w1, cands[c, 1], tb[k], accel_w, decel_w)
+            t[c, k] = tb[k]
+        ev = vw[0, c, nb - 1]
+        ew = vw[1, c, nb - 1]
+        aev = abs(ev)
+        aew = abs(ew)
+        t_stop = max(aev / decel_v, aew / decel_w)
+        sv = _sign(ev)
+        sw_ = _sign(ew)
+        for k in range(1, uc.shape[0]):
+            tc = t_stop * uc[k]
+            bv = max(aev - decel_v * tc, 0.0)
+            bw = max(aew - decel_w * tc, 0.0)
+            vw[0, c, nb + k - 1] = sv * bv
+            vw[1, c, nb + k - 1] = sw_ * bw
+            t[c, nb + k - 1] = hold_s + tc
+        th[c, 0] = th1
+        acc = 0.0
+        for k in range(1, n):
+            dt = t[c, k] - t[c, k - 1]
+            acc += (vw[1, c, k] + vw[1, c, k - 1]) * 0.5 * dt
+            th[c, k] = th1 + acc
+    return vw, t, th
+
+
+@njit(cache=True)
+def sweep_poses(vw: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
+                sin: np.ndarray, x1: float, y1: float, r_max: float, slack: float, sub: int):
+    """Checked poses ``x, y, th`` and their ``cos, sin`` (C, K), inflation (C,), from the nodes
+    and the headings' cos, sin at every node (admissible.sweep's second half)."""
+    n_c, n = t.shape
+    n_k = (n - 1) // sub + 1
+    x = np.empty((n_c, n_k))
+    y = np.empty((n_c, n_k))
+    th_k = np.empty((n_c, n_k))
+    cos_k = np.empty((n_c, n_k))
+    sin_k = np.empty((n_c, n_k))
+    infl = np.empty(n_c)
+    for c in range(n_c):
+        for k in range(n_k):
+            th_k[c, k] = th[c, k * sub]
+            cos_k[c, k] = cos[c, k * sub]
+            sin_k[c, k] = sin[c, k * sub]
+        ax = 0.0
+        ay = 0.0
+        x[c, 0] = x1
+        y[c, 0] = y1
+        top = -math.inf
+        part = 0.0
+        for k in range(1, n):
+            dt = t[c, k] - t[c, k - 1]
+            ax += (cos[c, k] * vw[0, c, k] + cos[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
+            ay += (sin[c, k] * vw[0, c, k] + sin[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
+            if k % sub == 0:
+                x[c, k // sub] = x1 + ax
+                y[c, k // sub] = y1 + ay
+            ds = (abs(vw[0, c, k]) + abs(vw[0, c, k - 1])) * 0.5 * dt
+            dth = (abs(vw[1, c, k]) + abs(vw[1, c, k - 1])) * 0.5 * dt
+            s = ds + r_max * dth
+            j = (k - 1) % sub
+            part = s if j == 0 else part + s
+            if j == sub - 1:
+                top = max(top, part)
+        infl[c] = 0.5 * top + slack
+    return x, y, th_k, cos_k, sin_k, infl
+
+
+@njit(cache=True)
+def _h(edges: np.ndarray, symmetric: bool, lx: float, ly: float) -> float:
+    """admissible._edges for one point, the same operations."""
+    if symmetric:
+        ly = abs(ly)
+    h = -math.inf
+    for i in range(edges.shape[0]):
+        nx = edges[i, 0]
+        ny = edges[i, 1]
+        di = edges[i, 2]
+        if nx == 0.0 or ny == 0.0:
+            if nx == 0.0:
+                k = ny
+                a = ly
+            else:
+                k = nx
+                a = lx
+            e = a - di if k == 1.0 else a * k - di
+        else:
+            e = (lx * nx + ny * ly) - di
+        if i == 0 or e > h:
+            h = e
+    return h
+
+
+@njit(cache=True)
+def _point(px: float, py: float, need: float, x: np.ndarray, y: np.ndarray, cos: np.ndarray,
+           sin: np.ndarray, c: int, edges: np.ndarray, symmetric: bool):
+    """(min over poses of h - need, refused) of one point against candidate row ``c``."""
+    h0 = 0.0
+    hmin = math.inf
+    for k in range(x.shape[1]):
+        dx = px - x[c, k]
+        dy = py - y[c, k]
+        co = cos[c, k]
+        si = sin[c, k]
+        h = _h(edges, symmetric, co * dx + si * dy, dy * co - dx * si)
+        if k == 0:
+            h0 = h
+        if h < hmin:
+            hmin = h
+    m = hmin - need
+    refused = m < 0.0 and not (h0 < need and hmin >= h0)
+    return m, refused
+
+
+@njit(cache=True)
+def _near(px: float, py: float, lim_base: float, thr_j: float, infl_c: float, mx: float,
+          my: float, h_ratio: float) -> bool:
+    """The exact cull of admissible.evaluate (False: the point is clear by a bound)."""
+    lim = lim_base + (thr_j + infl_c) / h_ratio
+    dx = px - mx
+    dy = py - my
+    return dx * dx + dy * dy < lim * lim
+
+
+@njit(cache=True)
+def _bound(x: np.ndarray, y: np.ndarray, c: int, r_max: float):
+    n_k = x.shape[1]
+    mx = 0.0
+    my = 0.0
+    for k in range(n_k):
+        mx += x[c, k]
+        my += y[c, k]
+    mx /= n_k
+    my /= n_k
+    rho2 = 0.0
+    for k in range(n_k):
+        ex = x[c, k] - mx
+        ey = y[c, k] - my
+        rho2 = max(rho2, ex * ex + ey * ey)
+    # the cull radius grown by 1e-9 m: its sum differs from numpy's in the last bits
+    return mx, my, math.sqrt(rho2) + r_max + 1e-9
+
+
+@njit(cache=True)
+def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+               infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, edges: np.ndarray,
+               symmetric: bool, r_max: float, h_ratio: float):
+    """Every candidate row against every point it may reach: admissible (C,), clearance (C,;
+    inf when no point is near) and the worst point (C,; -1 when none)."""
+    n_c = x.shape[0]
+    ok = np.ones(n_c, dtype=np.bool_)
+    clear = np.full(n_c, math.inf)
+    worst = np.full(n_c, -1)
+    for c in range(n_c):
+        mx, my, base = _bound(x, y, c, r_max)
+        for j in range(pts.shape[0]):
+            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
+                continue
+            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
+                                edges, symmetric)
+            if m < clear[c]:
+                clear[c] = m
+                worst[c] = j
+            if refused:
+                ok[c] = False
+    return ok, clear, worst
+
+
+@njit(cache=True)
+def first_admissible(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+                     infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
+                     edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float):
+    """The first candidate row (in row order) no point refuses, and its clearance; (-1, -inf)
+    if none. Points are tried in ``order`` (nearest first), after the last refuting point:
+    a refusal ends a candidate's test, an admission needs every point."""
+    n_c = x.shape[0]
+    last = -1
+    for c in range(n_c):
+        mx, my, base = _bound(x, y, c, r_max)
+        if last >= 0 and _near(pts[last, 0], pts[last, 1], base, thr[last], infl[c], mx, my,
+                               h_ratio):
+            _, refused = _point(pts[last, 0], pts[last, 1], thr[last] + infl[c], x, y, cos,
+                                sin, c, edges, symmetric)
+            if refused:
+                continue
+        best = math.inf
+        good = True
+        for q in range(order.shape[0]):
+            j = order[q]
+            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
+                continue
+            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
+                                edges, symmetric)
+            if refused:
+                good = False
+                last = j
+                break
+            best = min(best, m)
+        if good:
+            return c, best
+    return -1, -math.inf
+
+
+@njit(cache=True)
+def carve(px: np.ndarray, py: np.ndarray, age: np.ndarray, wx: np.ndarray, wy: np.ndarray,
+          cos_h: np.ndarray, sin_h: np.ndarray, rng: np.ndarray, x: float, y: float,
+          r_top: float, min_range: float, tol: float, cos_core: float, cos_cone: float,
+          stale_s: float) -> np.ndarray:
+    """EchoMemory._carve's test, the same operations: which remembered points (px, py, m;
+    ``age`` s since last seen) a new reading (transducer at wx, wy heading cos_h, sin_h, range
+    rng, m) sees through; robot at (x, y), only points nearer than ``r_top`` (m) tested."""
+    n = px.shape[0]
+    gone = np.zeros(n, dtype=np.bool_)
+    r2 = r_top * r_top
+    for j in range(n):
+        ex = px[j] - x
+        ey = py[j] - y
+        if not ex * ex + ey * ey < r2:
+            continue
+        stale = age[j] >= stale_s
+        for i in range(wx.shape[0]):
+            dx = px[j] - wx[i]
+            dy = py[j] - wy[i]
+            dist = math.sqrt(dx * dx + dy * dy)
+            if not (dist >= min_range and dist + tol <= rng[i]):
+                continue
+            along = dx * cos_h[i] + dy * sin_h[i]
+            if along >= dist * cos_core or (along >= dist * cos_cone and stale):
+                gone[j] = True
+                break
+    return gone
+
+
+@njit(cache=True)
+def insert_known(wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, sonar: np.ndarray,
+                 q: float, keys: np.ndarray, used: np.ndarray, t_mem: np.ndarray,
+                 s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
+                 travel: float):
+    """EchoMemory._insert up to the new cells, the same operations: snap to the grid, keep
+    per cell the largest slack (the first such point), refresh the cells already remembered;
+    returns the new cells (ascending key) with their slack and sonar, and the free slots."""
+    n = wx.shape[0]
+    key = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        ix = np.int64(math.floor(wx[i] / q))
+        iy = np.int64(math.floor(wy[i] / q))
+        key[i] = (ix << 32) + (iy & 0xFFFFFFFF)
+    order = np.argsort(key, kind="mergesort")  # stable: equal keys in the points' order
+    ukey = np.empty(n, dtype=np.int64)
+    uslack = np.empty(n)
+    usonar = np.empty(n, dtype=sonar.dtype)
+    m = 0
+    i = 0
+    while i < n:
+        kk = key[order[i]]
+        best = order[i]
+        j = i + 1
+        while j < n and key[order[j]] == kk:
+            if slack[order[j]] > slack[best]:
+                best = order[j]
+            j += 1
+        ukey[m] = kk
+        uslack[m] = slack[best]
+        usonar[m] = sonar[best]
+        m += 1
+        i = j
+    n_used = 0
+    for s in range(used.shape[0]):
+        if used[s]:
+            n_used += 1
+    slots = np.empty(n_used, dtype=np.int64)
+    c = 0
+    for s in range(used.shape[0]):
+        if used[s]:
+            slots[c] = s
+            c += 1
+    ks = keys[slots]
+    o = np.argsort(ks)
+    ks = ks[o]
+    new = np.ones(m, dtype=np.bool_)
+    for u in range(m):
+        if n_used == 0:
+            break
+        pos = min(np.searchsorted(ks, ukey[u]), n_used - 1)
+        if ks[pos] == ukey[u]:
+            new[u] = False
+            sl = slots[o[pos]]
+            t_mem[sl] = t
+            s_mem[sl] = travel
+            sonar_mem[sl] = usonar[u]
+            slack_mem[sl] = max(slack_mem[sl], uslack[u])
+    return ukey[:m][new[:m]], uslack[:m][new[:m]], usonar[:m][new[:m]], used.shape[0] - n_used
+
+
+@njit(cache=True)
+def insert_new(nk: np.ndarray, slack: np.ndarray, sonar: np.ndarray, q: float,
+               keys: np.ndarray, used: np.ndarray, xy: np.ndarray, t_mem: np.ndarray,
+               s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
+               travel: float) -> int:
+    """EchoMemory._insert's last step: the new cells into the free slots, lowest first."""
+    c = 0
+    for s in range(used.shape[0]):
+        if c >= nk.shape[0]:
+            break
+        if used[s]:
+            continue
+        k = nk[c]
+        keys[s] = k
+        xy[s, 0] = (float(k >> 32) + 0.5) * q
+        xy[s, 1] = (float(((k & 0xFFFFFFFF) ^ 0x80000000) - 0x80000000) + 0.5) * q
+        slack_mem[s] = slack[c]
+        t_mem[s] = t
+        s_mem[s] = travel
+        sonar_mem[s] = sonar[c]
+        used[s] = True
+        c += 1
+    return c
+
+
+@njit(cache=True)
+def _ramp1(a: float, b: float, t: float, up: float, dn: float) -> float:
+    """admissible.ramp1, the same operations."""
+    if a * b < 0.0:
+        t0 = abs(a) / dn
+        if t < t0:
+            return a - math.copysign(dn * t, a)
+        return math.copysign(min(up * (t - t0), abs(b)), b)
+    rate = up if abs(b) > abs(a) else dn
+    d = b - a
+    return a + math.copysign(min(rate * t, abs(d)), d) if d else a
+
+
+@njit(cache=True)
+def committed_loop(nodes: np.ndarray, sched_t: np.ndarray, sched_v: np.ndarray,
+                   sched_w: np.ndarray, v0: float, w0: float, accel_v: float, decel_v: float,
+                   accel_w: float, decel_w: float, r_max: float):
+    """admissible.committed's integration loop, the same operations (math.cos and math.sin
+    are the C library's in both): poses at the nodes, the largest step swing, end v, w."""
+    n = nodes.shape[0]
+    xs = np.zeros(n)
+    ys = np.zeros(n)
+    ths = np.zeros(n)
+    x = 0.0
+    y = 0.0
+    th = 0.0
+    v = v0
+    w = w0
+    sw_max = 0.0
+    k_set = 0
+    for i in range(n - 1):
+        t0 = nodes[i]
+        t1 = nodes[i + 1]
+        while k_set + 1 < sched_t.shape[0] and sched_t[k_set + 1] <= t0 + 1e-12:
+            k_set += 1
+        dt = t1 - t0
+        v2 = _ramp1(v, sched_v[k_set], dt, accel_v, decel_v)
+        w2 = _ramp1(w, sched_w[k_set], dt, accel_w, decel_w)
+        th2 = th + 0.5 * (w + w2) * dt
+        x += 0.5 * (v * math.cos(th) + v2 * math.cos(th2)) * dt
+        y += 0.5 * (v * math.sin(th) + v2 * math.sin(th2)) * dt
+        sw_max = max(sw_max, 0.5 * (abs(v) + abs(v2)) * dt + r_max * 0.5 * (abs(w) + abs(w2))
+                     * dt)
+        th = th2
+        v = v2
+        w = w2
+        xs[i + 1] = x
+        ys[i + 1] = y
+        ths[i + 1] = th
+    return xs, ys, ths, sw_max, v, w
+
+
+@njit(cache=True)
+def ordered_candidates(vf: float, wf: float, v_lo: float, v_cap: float, w_cap: float,
+                       unit_v: np.ndarray, unit_w: np.ndarray, scales: np.ndarray,
+                       last_v: float, last_w: float, yv: float, yw: float, smooth: float,
+                       n_max: int) -> np.ndarray:
+    """admissible.candidates without its first row, in the order of replacement_cost (a
+    stable sort), the first ``n_max``; the same numbers."""
+    n_v = unit_v.shape[0]
+    n_w = unit_w.shape[0]
+    ns = scales.shape[0]
+    out = np.empty((3 * ns + n_v * n_w, 2))
+    for i in range(ns):
+        out[i, 0] = vf * scales[i]
+        out[i, 1] = wf
+        out[ns + i, 0] = vf
+        out[ns + i, 1] = wf * scales[i]
+        out[2 * ns + i, 0] = vf * scales[i]
+        out[2 * ns + i, 1] = wf * scales[i]
+    r = 3 * ns
+    for i in range(n_v):
+        gv = v_lo + (v_cap - v_lo) * unit_v[i]
+        for j in range(n_w):
+            out[r, 0] = gv
+            out[r, 1] = w_cap * unit_w[j]
+            r += 1
+    cost = np.empty(out.shape[0])
+    for i in range(out.shape[0]):
+        dv = out[i, 0] - vf
+        dw = out[i, 1] - wf
+        ev = out[i, 0] - last_v
+        ew = out[i, 1] - last_w
+        cost[i] = yv * (dv * dv + smooth * ev * ev) + yw * (dw * dw + smooth * ew * ew)
+    order = np.argsort(cost, kind="mergesort")
+    return out[order[:n_max]]
+
+
+@njit(cache=True)
+def carve_all(xy: np.ndarray, used: np.ndarray, t_mem: np.ndarray, t_now: float,
+              sx: np.ndarray, sy: np.ndarray, idx: np.ndarray, rng: np.ndarray,
+              cos_h: np.ndarray, sin_h: np.ndarray, x: float, y: float, c: float, s: float,
+              reach: float, min_range: float, tol: float, cos_core: float, cos_cone: float,
+              stale_s: float) -> int:
+    """EchoMemory._carve whole, the same operations: the transducers' positions, the test of
+    :func:`carve`, the points removed (``used`` cleared in place); returns how many."""
+    n_s = idx.shape[0]
+    wx = np.empty(n_s)
+    wy = np.empty(n_s)
+    r_top = -math.inf
+    for i in range(n_s):
+        wx[i] = x + c * sx[idx[i]] - s * sy[idx[i]]
+        wy[i] = y + s * sx[idx[i]] + c * sy[idx[i]]
+        r_top = max(r_top, rng[i])
+    r_top = r_top - tol
+    r_top += reach
+    r2 = r_top * r_top
+    gone = 0
+    for j in range(used.shape[0]):
+        if not used[j]:
+            continue
+        ex = xy[j, 0] - x
+        ey = xy[j, 1] - y
+        if not ex * ex + ey * ey < r2:
+            continue
+        stale = (t_now - t_mem[j]) >= stale_s
+        for i in range(n_s):
+            dx = xy[j, 0] - wx[i]
+            dy = xy[j, 1] - wy[i]
+            dist = math.sqrt(dx * dx + dy * dy)
+            if not (dist >= min_range and dist + tol <= rng[i]):
+                continue
+            along = dx * cos_h[i] + dy * sin_h[i]
+            if along >= dist * cos_core or (along >= dist * cos_cone and stale):
+                used[j] = False
+                gone += 1
+                break
+    return gone
+
+
+@njit(cache=True)
+def arc_angles(sh: np.ndarray, idx: np.ndarray, rad: np.ndarray, half: float,
+               step: float):
+    """EchoMemory.update's arc sampling up to the angles, the same operations: per point its
+    row (``rep``) and its angle (rad, robot frame)."""
+    n_r = idx.shape[0]
+    cnt = np.empty(n_r, dtype=np.int64)
+    total = 0
+    for r in range(n_r):
+        cnt[r] = max(2, np.int64(math.ceil(2.0 * half * rad[r] / step)) + 1)
+        total += cnt[r]
+    rep = np.empty(total, dtype=np.int64)
+    a = np.empty(total)
+    k = 0
+    for r in range(n_r):
+        for i in range(cnt[r]):
+            rep[k] = r
+            a[k] = sh[idx[r]] + half * (2.0 * i / (cnt[r] - 1) - 1.0)
+            k += 1
+    return rep, a
+
+
+@njit(cache=True)
+def arc_points(rep: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, sx: np.ndarray,
+               sy: np.ndarray, idx: np.ndarray, rad: np.ndarray, extra: np.ndarray,
+               slack0: float, x: float, y: float, c: float, s: float):
+    """The arc points in the odometry frame (m), their slack (m) and sonar, the same
+    operations as EchoMemory.update."""
+    n = rep.shape[0]
+    wx = np.empty(n)
+    wy = np.empty(n)
+    sl = np.empty(n)
+    so = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        r = rep[k]
+        lx = sx[idx[r]] + rad[r] * cos_a[k]
+        ly = sy[idx[r]] + rad[r] * sin_a[k]
+        wx[k] = x + c * lx - s * ly
+        wy[k] = y + s * lx + c * ly
+        sl[k] = slack0 + extra[r]
+        so[k] = idx[r]
+    return wx, wy, sl, so
+
+
+@njit(cache=True)
+def forget(xy: np.ndarray, used: np.ndarray, t_mem: np.ndarray, s_mem: np.ndarray, t: float,
+           x: float, y: float, travel: float, keep_m: float, keep_s: float, near_m: float,
+           keep_travel_m: float) -> None:
+    """EchoMemory._forget, the same test (``used`` cleared in place)."""
+    for j in range(used.shape[0]):
+        d = np.hypot(xy[j, 0] - x, xy[j, 1] - y)
+        if (d > keep_m) or ((t - t_mem[j] > keep_s) and (d > near_m)) or (
+                travel - s_mem[j] > keep_travel_m):
+            used[j] = False
+
+
+@njit(cache=True)
+def gather(used: np.ndarray, xy: np.ndarray, slack: np.ndarray, t_mem: np.ndarray,
+           sonar: np.ndarray):
+    """EchoMemory.points: the used slots' points, slack, time and sonar, in slot order."""
+    n = 0
+    for j in range(used.shape[0]):
+        if used[j]:
+            n += 1
+    pxy = np.empty((n, 2))
+    psl = np.empty(n)
+    pt = np.empty(n)
+    pso = np.empty(n, dtype=sonar.dtype)
+    k = 0
+    for j in range(used.shape[0]):
+        if used[j]:
+            pxy[k, 0] = xy[j, 0]
+            pxy[k, 1] = xy[j, 1]
+            psl[k] = slack[j]
+            pt[k] = t_mem[j]
+            pso[k] = sonar[j]
+            k += 1
+    return pxy, psl, pt, pso
+
+
+@njit(cache=True)
+def to_robot(xy: np.ndarray, x: float, y: float, c: float, s: float) -> np.ndarray:
+    """Odometry points (N, 2) into the robot frame at (x, y, heading cos c, sin s), the same
+    operations as SafetyGuard.filter."""
+    n = xy.shape[0]
+    out = np.empty((n, 2))
+    for j in range(n):
+        dx = xy[j, 0] - x
+        dy = xy[j, 1] - y
+        out[j, 0] = c * dx + s * dy
+        out[j, 1] = -s * dx + c * dy
+    return out
