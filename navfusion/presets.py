@@ -49,7 +49,7 @@ def _default() -> FusionSpec:
         accel_w_rad_s2=0.8,  # a stiffer prior on omega: the planner's carrot moves in steps
         # and a hard bound on how fast omega moves: the robot's measured angular acceleration
         # half of switching's (issue 12; docs/results.md)
-        slew_w_rad_s2=math.radians(35.0),
+        slew_w_rad_s2=math.radians(40.0),
     )
 
 

@@ -112,7 +112,7 @@ def test_wall_ahead_slows_and_turns():
         b = free.step(make_state(theta=0.05, t=0.1 * k, seq=k + 1, v=0.3))
         turn = max(turn, abs(a.cmd.omega))
     assert a.cmd.v < 0.5 * b.cmd.v
-    # omega grows by at most the slew bound per cycle (35 deg/s^2 x 0.1 s = 0.061 rad/s)
+    # omega grows by at most the slew bound per cycle (40 deg/s^2 x 0.1 s = 0.070 rad/s)
     assert turn > 0.35
     assert abs(b.cmd.omega) < 0.1
     # the avoid controller (v_i = 0.04 m/s for sonars 3, 4) slowed it, not only the limiter
