@@ -11,6 +11,7 @@ import json
 import math
 import sys
 from collections.abc import Iterator
+from typing import BinaryIO
 
 import click
 
@@ -22,8 +23,8 @@ from p2dx.capture import (
     CaptureError,
     CaptureRecord,
     detect_format,
-    read_capture,
-    read_capture_bytes,
+    read_capture_stream,
+    read_head,
 )
 from p2dx.decode_stream import C2R, R2C, decode_records, parse_hex
 from p2dx.params import known_models
@@ -43,21 +44,25 @@ def _records_for(file: str | None, hex_text: str | None, direction: str) -> Iter
         return
     assert file is not None
     if file == "-":
-        data = sys.stdin.buffer.read()
-        if detect_format(data[:64]) == "raw":
-            yield _untimed(code, data)
-            return
-        _, recs = read_capture_bytes(data, "<stdin>")
-    else:
-        with open(file, "rb") as f:
-            head = f.read(64)
-        if detect_format(head) == "raw":
-            with open(file, "rb") as f:
-                while chunk := f.read(1 << 16):
-                    yield _untimed(code, chunk)
-            return
-        _, recs = read_capture(file)
-    yield from recs
+        yield from _stream_records(sys.stdin.buffer, "<stdin>", code)
+        return
+    with open(file, "rb") as f:
+        yield from _stream_records(f, file, code)
+
+
+def _stream_records(f: BinaryIO, name: str, code: int) -> Iterator[CaptureRecord]:
+    """Records of a file, stdin or a FIFO, read once from the start and decoded as they come:
+    memory is bounded (64 KiB raw chunks, one capture record at a time) however long the
+    stream is. Time is not: like ``cat``, it reads until the writer closes (Ctrl-C ends it),
+    since a stream that pauses is not a stream that has ended."""
+    head = read_head(f)
+    if detect_format(head) != "raw":
+        yield from read_capture_stream(f, name, head)[1]
+        return
+    if head:
+        yield _untimed(code, head)
+    while chunk := f.read1(1 << 16):
+        yield _untimed(code, chunk)
 
 
 def _untimed(code: int, data: bytes) -> CaptureRecord:

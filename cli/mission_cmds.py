@@ -502,10 +502,13 @@ def _plot_or_hint(log_file: str | Path, png: str | Path) -> bool:
               help="Seed of the simulated sonar noise: the same seed gives the same run.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=".",
               show_default=True, help="Directory for demo.jsonl and demo.png.")
+@click.option("--force", is_flag=True,
+              help="Overwrite the demo.jsonl of an earlier demo (or any file of that name).")
 @handle_errors
-def demo(fusion: str, seed: int, out_dir: str) -> None:
+def demo(fusion: str, seed: int, out_dir: str, force: bool) -> None:
     """The seed paper's experiment on the mock: start (0, 0), goal (15 m, 5 m), a corridor and
-    obstacles, in simulated time. Writes demo.jsonl and demo.png and prints the summary.
+    obstacles, in simulated time. Writes demo.jsonl and demo.png and prints the summary; an
+    earlier demo.jsonl is kept unless --force (demo.png is redrawn: it holds no data).
 
     \b
     Examples:
@@ -513,12 +516,17 @@ def demo(fusion: str, seed: int, out_dir: str) -> None:
       navfusion demo --fusion kf --seed 3 --out demo-kf
     """
     from navfusion.metrics import format_summary
+    from navfusion.outputs import Output, OutputRefused, check_out_dir, check_outputs
     from navfusion.sim import simulate
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    log_file = out / "demo.jsonl"
-    png = out / "demo.png"
+    try:
+        check_out_dir(out_dir)
+        log_file = Path(out_dir) / "demo.jsonl"
+        png = Path(out_dir) / "demo.png"
+        check_outputs([Output("log", str(log_file), "demo's log"),
+                       Output("plot", str(png), "demo's plot")], force=force)
+    except OutputRefused as exc:
+        fail(str(exc), EXIT_USAGE)
     m = _load("paper", fusion_method=fusion, seed=seed, log=str(log_file))
     click.echo(f"demo: {_describe(m, sim=True)}")
     result = simulate(m, progress=None, on_event=None)

@@ -12,12 +12,23 @@ from pathlib import Path
 
 import click
 
-from cli.common import EXIT_INTERRUPTED, EXIT_USAGE, handle_errors, stop_on_signals
+from cli.common import EXIT_INTERRUPTED, EXIT_USAGE, fail, handle_errors, stop_on_signals
 from cli.params import finite
 from navfusion.config import FUSION_METHODS
 
 FAMILY_NAMES = ("corridor", "offset", "room", "turn", "door", "trap", "paper")
 """The world families (navfusion.worldgen.FAMILIES; listed here so --help needs no import)."""
+
+
+def _out_dir(out_dir: str) -> Path:
+    """``--out`` checked and made (navfusion.outputs.check_out_dir), or exit 2 saying why."""
+    from navfusion.outputs import OutputRefused, check_out_dir
+
+    try:
+        return check_out_dir(out_dir)
+    except OutputRefused as exc:
+        fail(str(exc), EXIT_USAGE)
+        raise  # unreachable: fail exits
 
 
 @click.command()
@@ -46,6 +57,7 @@ def worlds(family: str, count: int, seed: int, out_dir: str, picture: str | None
     """
     from navfusion.worldgen import generate
 
+    _out_dir(out_dir)
     fams = FAMILY_NAMES if family == "all" else (family,)
     firsts = []
     for f in fams:
@@ -143,7 +155,7 @@ def sweep(
     from navfusion.sweep.report import contact_sheet, write_results_md
     from navfusion.sweep.run import Progress, load_traces
 
-    out = Path(out_dir)
+    out = _out_dir(out_dir)  # an existing folder is resumed in (results.csv is appended)
     try:
         specs = expand(targets, methods=methods, seeds=seeds, presets=presets or ("file",),
                        law_variants=laws, sim_cap_s=sim_cap, wall_cap_s=wall_cap,

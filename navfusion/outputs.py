@@ -9,6 +9,7 @@ way), the mission file itself, and two outputs naming the same file. Refused wit
 already a PNG is redrawn without ``force``: a picture holds no data a rerun cannot give back.
 
 :func:`default_log_path` is where ``run`` logs when no log is given (``./runs/``).
+:func:`check_out_dir` is the same check for a folder a command writes into (``--out``).
 """
 
 from __future__ import annotations
@@ -134,6 +135,30 @@ def check_outputs(
                 raise OutputRefused(f"{a.source} and {b.source} name the same file "
                                     f"{shown_name(a.path)}; give each its own")
     return paths
+
+
+def check_out_dir(name: str, source: str = "--out") -> Path:
+    """The folder ``name`` a command writes into, made if missing (with its parents), or
+    :class:`OutputRefused` saying why not: an empty or bad name, something there that is not
+    a folder (a file, a FIFO, a device, a link to one), a folder that cannot be made or is not
+    writable. An existing folder is accepted as it is (``sweep --out`` resumes in it)."""
+    label = f"{source} {shown_name(name)}" if name else source
+    if not name or not name.strip():
+        raise OutputRefused(f"{source}: give a folder name (the name is empty)")
+    bad = name_problem(name)
+    if bad:
+        raise OutputRefused(f"{label}: {bad}")
+    p = Path(name).expanduser()
+    if p.exists() and not p.is_dir():
+        kind = _kind(os.stat(p).st_mode)
+        raise OutputRefused(f"{label}: is {kind or 'a file'}, not a folder; give a folder name")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputRefused(f"{label}: cannot make the folder: {exc.strerror or exc}") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise OutputRefused(f"{label}: the folder is not writable")
+    return Path(os.path.abspath(p))
 
 
 def default_log_path(mission_name: str, now: float | None = None, folder: str = RUNS_DIR) -> str:

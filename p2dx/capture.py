@@ -267,6 +267,56 @@ def read_capture_bytes(
     return _open(name, fmt, io.BytesIO(data), stop_at_truncation, report)
 
 
+def read_head(f: BinaryIO, n: int = 64) -> bytes:
+    """The first ``n`` bytes of a stream (fewer only at its end): a pipe or FIFO may deliver
+    them in pieces, so this reads until it has them."""
+    head = b""
+    while len(head) < n:
+        more = f.read1(n - len(head)) if hasattr(f, "read1") else f.read(n - len(head))
+        if not more:
+            break
+        head += more
+    return head
+
+
+class _Prefixed(io.RawIOBase):
+    """``head``, then the rest of ``f``: a stream that can be read only once (stdin, a FIFO)
+    after its first bytes were looked at."""
+
+    def __init__(self, head: bytes, f: BinaryIO) -> None:
+        self._head = head
+        self._f = f
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, b: Any) -> int:
+        if self._head:
+            data, self._head = self._head[: len(b)], self._head[len(b):]
+        else:
+            data = self._f.read1(len(b)) if hasattr(self._f, "read1") else self._f.read(len(b))
+        b[: len(data)] = data
+        return len(data)
+
+
+def read_capture_stream(
+    f: BinaryIO,
+    name: str = "<stdin>",
+    head: bytes = b"",
+    *,
+    stop_at_truncation: bool = False,
+    report: ReadReport | None = None,
+) -> tuple[dict[str, Any], Iterator[CaptureRecord]]:
+    """:func:`read_capture` for a stream read once, from the start (stdin, a FIFO), whose
+    first bytes ``head`` were already taken (:func:`read_head`): records are decoded as they
+    arrive, so memory stays bounded however long the stream runs."""
+    head = head + read_head(f, max(0, 64 - len(head)))
+    fmt = detect_format(head)
+    if fmt == "raw":
+        raise CaptureError(f"{name}: byte 0: neither a P2W capture nor JSON lines")
+    return _open(name, fmt, io.BufferedReader(_Prefixed(head, f)), stop_at_truncation, report)
+
+
 def _open(
     name: str, fmt: str, f: BinaryIO, stop_at_truncation: bool, report: ReadReport | None
 ) -> tuple[dict[str, Any], Iterator[CaptureRecord]]:
@@ -299,6 +349,8 @@ __all__ = [
     "ReadReport",
     "detect_format",
     "read_capture",
+    "read_capture_stream",
+    "read_head",
     "read_capture_bytes",
     "read_jsonl_capture",
 ]
