@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from navfusion.fields import Field
+from navfusion.sources.camera_config import CameraSettings
 from navfusion.sources.can_config import CanSettings
 from navfusion.spec import FusionSpec, LimitsSpec
 
@@ -138,10 +139,15 @@ class Mission:
         data: the mission as plain data in the file format, all defaults filled in
             (``--print-mission`` and the log header).
         can: the CAN range-sensor board (``can:``, docs/can.md), or None.
+        camera: the camera (``camera:``, docs/flow.md), or None.
         map: absolute path of the mission's ARIA map (``map:``, docs/maps.md) or None: what
             the robot knows (named goals are its places, the global planner
             :mod:`navfusion.planner` drives the route). ``world`` is the same file unless the
             mission names a world too (what the mock simulates, e.g. with unmapped obstacles).
+        localise: the pose the controllers, the planner and the goal test use: ``mcl`` (Monte
+            Carlo localisation on the map, :mod:`navfusion.run_localise`; the default with a
+            map) or ``odometry`` (the start pose composed with odometry; the only choice
+            without a map). docs/localisation.md, "In the loop".
     """
 
     name: str
@@ -160,6 +166,8 @@ class Mission:
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     can: CanSettings | None = None
     map: str | None = None
+    localise: str = "odometry"
+    camera: CameraSettings | None = None
 
     @property
     def goal(self) -> Waypoint:
@@ -196,6 +204,9 @@ GOAL_FIELDS: tuple[Field, ...] = (
     Field("tolerance", "tolerance_m", "m", 0.0, 10.0,
           "reached when the robot centre is within this distance", lo_open=True),
 )
+LOCALISE_CHOICES: tuple[str, ...] = ("mcl", "odometry")
+"""The values of the mission's ``localise:`` (``--localise``); default ``mcl`` with a map."""
+
 MISSION_LIMIT_FIELDS: tuple[Field, ...] = (
     Field("timeout_s", "timeout_s", "s", 0.0, 86400.0,
           "the mission fails if the last goal is not reached in time", lo_open=True),

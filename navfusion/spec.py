@@ -77,6 +77,10 @@ class LimitsSpec:
             filter assumes for braking (m/s^2, rad/s^2); must not exceed the robot's.
         safety_silent_s: a transducer without a reading for this long (s) leaves its cone
             unguarded: the filter says so and slows to ``blind_speed_m_s``.
+        recovery: the escape (:mod:`navfusion.safety.recovery`, docs/safety.md "Escape"):
+            held by the filter for ``recovery_after_s`` (s), the robot backs off
+            ``recovery_backoff_m`` (m) along its path at ``recovery_speed_m_s`` (m/s; only with
+            ``allow_reverse``), then turns toward the plan; every command still filtered.
     """
 
     max_speed_m_s: float = 0.5
@@ -92,6 +96,10 @@ class LimitsSpec:
     safety_decel_m_s2: float = 0.3
     safety_rot_decel_rad_s2: float = math.radians(100.0)
     safety_silent_s: float = 1.0
+    recovery: bool = False
+    recovery_after_s: float = 3.0
+    recovery_backoff_m: float = 0.3
+    recovery_speed_m_s: float = 0.15
 
 
 _DEG = math.pi / 180.0
@@ -122,6 +130,14 @@ LIMIT_FIELDS: tuple[Field, ...] = (
           "rotational deceleration the filter assumes for braking", scale=_DEG),
     Field("safety_silent", "safety_silent_s", "s", 0.05, 60.0,
           "a sonar silent this long leaves its cone unguarded: the filter slows down"),
+    Field("recovery", "recovery", kind="bool",
+          doc="escape when the safety filter holds the robot: back off, turn to the plan"),
+    Field("recovery_after", "recovery_after_s", "s", 0.1, 60.0,
+          "time held by the safety filter (standing) that starts the escape"),
+    Field("recovery_backoff", "recovery_backoff_m", "m", 0.05, 2.0,
+          "path the escape backs off along (with allow_reverse)"),
+    Field("recovery_speed", "recovery_speed_m_s", "m/s", 0.01, 0.5,
+          "the escape's reverse speed", lo_open=False),
 )
 """The ``limits:`` keys of a mission file that fill :class:`LimitsSpec` (file units)."""
 
@@ -143,6 +159,9 @@ class FusionSpec:
         accel_v_m_s2: translational acceleration a_max (m/s^2); process noise
             Q_v = (a_max dt)^2.
         accel_w_rad_s2: rotational acceleration alpha_max (rad/s^2); Q_w = (alpha_max dt)^2.
+        slew_w_rad_s2: with the random-walk prior (``dif``, ``kf``), the fused omega moves at
+            most this far (rad/s^2 x dt) from the last command sent; None = no bound
+            (docs/fusion.md §1).
         channels: ``independent`` (two scalar filters, plain floats) or ``joint`` (one 2x2
             information filter, numpy, solve not inv). Identical results for diagonal
             information.
@@ -157,6 +176,7 @@ class FusionSpec:
     prior: str = "random_walk"
     accel_v_m_s2: float = 0.3
     accel_w_rad_s2: float = math.radians(100.0)
+    slew_w_rad_s2: float | None = None
     channels: str = "independent"
     cycle_s: float = 0.1
     stale_sonar_s: float = 1.0
@@ -168,6 +188,9 @@ FUSION_FIELDS: tuple[Field, ...] = (
           "process noise of the random-walk prior on v"),
     Field("accel_w_deg", "accel_w_rad_s2", "deg/s^2", math.degrees(1e-3), math.degrees(50.0),
           "process noise of the random-walk prior on omega", scale=_DEG),
+    Field("slew_w_deg", "slew_w_rad_s2", "deg/s^2", 1.0, 2000.0,
+          "the fused omega changes at most this fast (dif, kf with the prior); null = no bound",
+          scale=_DEG, nullable=True),
     Field("stale_sonar_s", "stale_sonar_s", "s", 0.05, 10.0, "older sonar readings are not used"),
 )
 """The numeric ``fusion:`` keys of a mission file that fill :class:`FusionSpec` (file units)."""

@@ -82,7 +82,11 @@ def arc_points(
 class EchoMemory:
     """Recent echo points in the odometry frame; :meth:`update` once per SIP."""
 
-    def __init__(self, poses: Sequence[SonarPose], config: EchoConfig | None = None) -> None:
+    def __init__(self, poses: Sequence[SonarPose], config: EchoConfig | None = None,
+                 compiled: bool = False) -> None:
+        self.compiled = compiled
+        """Carve by the compiled kernel (:func:`navfusion.safety.compiled.carve`: the same
+        test, the same points removed)."""
         self.poses = tuple(poses)
         self.config = config if config is not None else EchoConfig()
         cap = self.config.capacity
@@ -106,7 +110,7 @@ class EchoMemory:
 
     def reset(self) -> None:
         """Forget every echo."""
-        self.__init__(self.poses, self.config)  # type: ignore[misc]
+        self.__init__(self.poses, self.config, self.compiled)  # type: ignore[misc]
 
     def __len__(self) -> int:
         return int(np.count_nonzero(self._used))
@@ -155,6 +159,8 @@ class EchoMemory:
                 rows.append((i, 0.5 * cfg.min_range_m, 0.5 * cfg.min_range_m))
             else:
                 rows.append((i, float(r), 0.0))
+        if self.compiled:
+            return self._update_compiled(t, pose, lag_turn, slack0, rows, seen)
         if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
             self._t_now = t
             self._carve(pose, seen)
@@ -177,6 +183,40 @@ class EchoMemory:
         self._forget(t, x, y)
         return added
 
+    def _update_compiled(self, t: float, pose: tuple[float, float, float], lag_turn: float,
+                         slack0: float, rows: list[tuple[int, float, float]],
+                         seen: list[tuple[int, float]]) -> int:
+        """The rest of :meth:`update` by the compiled kernels (the same carving, arcs,
+        insertion and forgetting; the cos and sin of the angles by the same numpy calls)."""
+        from navfusion.safety import compiled as nb
+
+        cfg = self.config
+        x, y, th = pose
+        c, s = math.cos(th), math.sin(th)
+        sx, sy, sh = self._pose_arrays()
+        if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
+            self._t_now = t
+            idx = np.array([i for i, _ in seen])
+            wh = th + sh[idx]
+            self.carved += nb.carve_all(
+                self._xy, self._used, self._t, t, sx, sy, idx,
+                np.array([r for _, r in seen], dtype=float), np.cos(wh), np.sin(wh), x, y, c,
+                s, self._reach, cfg.min_range_m, cfg.carve_tol_m,
+                math.cos(cfg.carve_half_angle_rad), math.cos(cfg.cone_half_angle_rad),
+                cfg.stale_carve_s)
+        added = 0
+        if rows:
+            idx = np.array([r[0] for r in rows])
+            rad = np.array([r[1] for r in rows])
+            rep, a = nb.arc_angles(sh, idx, rad, cfg.cone_half_angle_rad + lag_turn,
+                                   cfg.arc_step_m)
+            wx, wy, sl, so = nb.arc_points(rep, np.cos(a), np.sin(a), sx, sy, idx, rad,
+                                           np.array([r[2] for r in rows]), slack0, x, y, c, s)
+            added = self._insert_compiled(wx, wy, sl, t, so)
+        nb.forget(self._xy, self._used, self._t, self._s, t, x, y, self._travel, cfg.keep_m,
+                  cfg.keep_s, cfg.near_m, cfg.keep_travel_m)
+        return added
+
     def _carve(self, pose: tuple[float, float, float], seen: list[tuple[int, float]]) -> None:
         """Drop remembered points that a new reading sees through (see the module docstring)."""
         cfg = self.config
@@ -194,6 +234,18 @@ class EchoMemory:
         # cheap first: only points nearer than the longest new range can be seen through
         r_top = float(rng.max()) - cfg.carve_tol_m
         r_top += self._reach  # transducer offset from the axle
+        if self.compiled:
+            from navfusion.safety.compiled import carve
+
+            hit1 = carve(px, py, self._t_now - self._t[k], wx, wy, np.cos(wh), np.sin(wh), rng,
+                         x, y, r_top, cfg.min_range_m, cfg.carve_tol_m,
+                         math.cos(cfg.carve_half_angle_rad), math.cos(cfg.cone_half_angle_rad),
+                         cfg.stale_carve_s)
+            gone = k[hit1]
+            if len(gone):
+                self._used[gone] = False
+                self.carved += len(gone)
+            return
         cand = ((px - x) ** 2 + (py - y) ** 2 < r_top * r_top).nonzero()[0]
         if not len(cand):
             return
@@ -226,6 +278,8 @@ class EchoMemory:
         """Snap to the grid; refresh known cells (time, larger slack), take free slots (or the
         oldest) for new ones. Vectorised over every point of the cycle."""
         q = self.config.cell_m
+        if self.compiled:
+            return self._insert_compiled(wx, wy, slack, t, sonar)
         ix = np.floor(wx / q).astype(np.int64)
         iy = np.floor(wy / q).astype(np.int64)
         key = (ix << 32) + (iy & 0xFFFFFFFF)
@@ -274,6 +328,29 @@ class EchoMemory:
         used[k] = True
         return len(k)
 
+    def _insert_compiled(self, wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, t: float,
+                         sonar: np.ndarray) -> int:
+        """:meth:`_insert` by the compiled kernels; the eviction (memory full) is the numpy
+        path's own call, so the same points go."""
+        from navfusion.safety import compiled as nb
+
+        q = self.config.cell_m
+        used = self._used
+        nk, sl, so, n_free = nb.insert_known(wx, wy, slack, sonar, q, self._keys, used,
+                                             self._t, self._s, self._sonar, self._slack, t,
+                                             self._travel)
+        n = len(nk)
+        if n == 0:
+            return 0
+        if n_free < n:
+            need = min(n - n_free, len(used))
+            age = np.where(used, self._t, np.inf)
+            old = np.argpartition(age, need - 1)[:need] if need < len(age) else np.arange(need)
+            self.evicted += int(np.count_nonzero(t - self._t[old] <= self.config.keep_s))
+            used[old] = False
+        return nb.insert_new(nk, sl, so, q, self._keys, used, self._xy, self._t, self._s,
+                             self._sonar, self._slack, t, self._travel)
+
     def _forget(self, t: float, x: float, y: float) -> None:
         cfg = self.config
         d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
@@ -285,6 +362,10 @@ class EchoMemory:
 
     def points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(xy (n, 2) m odometry frame, slack (n,) m, time (n,) s, sonar index (n,))."""
+        if self.compiled:
+            from navfusion.safety.compiled import gather
+
+            return gather(self._used, self._xy, self._slack, self._t, self._sonar)
         k = self._used.nonzero()[0]
         return self._xy[k], self._slack[k], self._t[k], self._sonar[k]
 

@@ -108,6 +108,7 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
         "rms_ang_accel_cmd_rad_s2": s["rms_angular_accel_rad_s2"],
         "rms_jerk_m_s3": s["rms_linear_jerk_m_s3"],
         "omega_reversals_per_min": metrics.cmd_sign_reversals_per_min(records),
+        "centring_rms_m": metrics.centring_offset_rms(records),
         "final_distance_m": s["final_distance_to_goal_m"],
         "cycles": s["cycles"],
     }
@@ -151,13 +152,16 @@ def execute(spec: RunSpec) -> dict[str, Any]:
             if time.perf_counter() > deadline:
                 raise WallCapExceeded
 
+        records = None
         try:
-            outcome = simulate(m, progress=progress).outcome
+            res = simulate(m, progress=progress)
+            outcome, records = res.outcome, res.records
         except WallCapExceeded:
             outcome = "wall_cap"
         if outcome == "interrupted":  # Ctrl-C of an in-process sweep: not a result, stop
             raise KeyboardInterrupt("SIGINT")
-        records = read_log(log).records
+        if records is None:  # cut short by the wall cap: what the file holds
+            records = read_log(log).records
         row = row_from_records(spec, records, outcome, m.limits.max_speed_m_s)
         if outcome != "goal_reached":
             trace = _trace(records)
