@@ -6,7 +6,8 @@ tools) run beside them on one worker, in their order: the wall time is the real-
 
 Only what a test machine lacks is substituted, and said so in SUBSTITUTIONS: the robot's
 /dev/ttyUSB0 is the mock's pty, MobileSim's 8101 a free port, the CAN bus python-can's virtual
-one, and the sweep one world and one method (the full line is 600 runs; tests/sweep runs it)."""
+one, the sweep one world and one method (the full line is 600 runs; tests/sweep runs it), and
+the video `flow` reads a few rendered frames."""
 
 from __future__ import annotations
 
@@ -27,7 +28,23 @@ README = (ROOT / "README.md").read_text(encoding="utf-8")
 SUBSTITUTIONS = (
     ("--interface socketcan --channel can0", "--interface virtual --channel readme-test"),
     ("--seeds 3 --out sw", "--seeds 1 --count 1 --methods dif --jobs 1 --out sw"),
+    ("flow drive.mp4", "flow drive.avi"),  # the user's video: 8 rendered frames (_video)
 )
+
+
+def _video(path: Path) -> None:
+    """A short corridor drive as the camera sees it (the mock's renderer), for `flow`."""
+    import cv2
+    import numpy as np
+
+    from firmware_mock.camera import render
+    from tests.vision.vision_rig import CAM, corridor
+
+    w = corridor()
+    vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10, (160, 120), False)
+    for k in range(8):  # 0.4 m/s
+        vw.write(np.clip(render(w, 0.04 * k, 0.4, 0.0, CAM), 0, 255).astype(np.uint8))
+    vw.release()
 
 
 def more_commands() -> list[str]:
@@ -74,6 +91,7 @@ def test_the_readme_more_commands_run_in_order_and_the_paper_mission_arrives(tmp
     # the README's relative paths are from the source tree: the same names in a scratch dir
     for name in ("missions", "tests"):
         (tmp_path / name).symlink_to(ROOT / name)
+    _video(tmp_path / "drive.avi")
     pty_mock, tty = _start(shlex.split(cmds[0])[1:], tmp_path)
     tcp_mock, hostport = _start(
         [a if a != "127.0.0.1:8101" else "127.0.0.1:0" for a in shlex.split(cmds[1])[1:]],
