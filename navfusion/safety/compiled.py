@@ -2,20 +2,24 @@
 
 The filter's cost per cycle in numpy is a few hundred calls on arrays of tens of elements, so
 it is set by the per-call overhead, not by arithmetic (docs/benchmarks.md). These kernels run
-the same sweep and the same point test of :mod:`navfusion.safety.admissible` as loops.
+phase A, the sweeps, the point test with the candidate search and the candidate order of
+:mod:`navfusion.safety.admissible` as loops (the echo memory's are in
+:mod:`navfusion.safety.compiled_echoes`).
 
 **Same verdicts, bit for bit.** Every floating-point operation is the numpy path's, in its
 order: the ramps, the trapezoids and their running sums (numpy's ``cumsum`` adds in sequence),
 the halfspace distance with the same products left out, the same comparisons; numba compiles
 without ``fastmath`` (no reassociation, no fused multiply-add), and the only transcendental
 functions (the headings' cos and sin) are computed by the very numpy calls the numpy path makes,
-between two kernels. So the checked poses are the same numbers and every (candidate, pose,
+between two kernels (phase A's by the C library's ``cos``/``sin``, as Python's ``math`` in the
+numpy path). So the checked poses are the same numbers and every (candidate, pose,
 point) test the same comparison of the same numbers; the culling of far points is exact in
 both (a culled point is clear by a bound), so it changes the cost, never a verdict.
 ``tests/safety/test_compiled.py`` checks poses bit for bit and answers against the numpy path.
 
-What may differ: ``clearance_m`` of an admitted command (>= 0 in both; each reports the least
-over the points it did not cull) and the committed phase's clearance when it is >= the margin.
+What may differ: ``clearance_m`` of an admitted command (each reports the least over the
+points it did not cull; whether it keeps the margin is the same) and the committed phase's
+clearance when it is >= the margin.
 
 Import :data:`AVAILABLE` to know whether numba is installed; the numpy path is the default.
 """
@@ -283,122 +287,6 @@ def first_admissible(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndar
 
 
 @njit(cache=True)
-def carve(px: np.ndarray, py: np.ndarray, age: np.ndarray, wx: np.ndarray, wy: np.ndarray,
-          cos_h: np.ndarray, sin_h: np.ndarray, rng: np.ndarray, x: float, y: float,
-          r_top: float, min_range: float, tol: float, cos_core: float, cos_cone: float,
-          stale_s: float) -> np.ndarray:
-    """EchoMemory._carve's test, the same operations: which remembered points (px, py, m;
-    ``age`` s since last seen) a new reading (transducer at wx, wy heading cos_h, sin_h, range
-    rng, m) sees through; robot at (x, y), only points nearer than ``r_top`` (m) tested."""
-    n = px.shape[0]
-    gone = np.zeros(n, dtype=np.bool_)
-    r2 = r_top * r_top
-    for j in range(n):
-        ex = px[j] - x
-        ey = py[j] - y
-        if not ex * ex + ey * ey < r2:
-            continue
-        stale = age[j] >= stale_s
-        for i in range(wx.shape[0]):
-            dx = px[j] - wx[i]
-            dy = py[j] - wy[i]
-            dist = math.sqrt(dx * dx + dy * dy)
-            if not (dist >= min_range and dist + tol <= rng[i]):
-                continue
-            along = dx * cos_h[i] + dy * sin_h[i]
-            if along >= dist * cos_core or (along >= dist * cos_cone and stale):
-                gone[j] = True
-                break
-    return gone
-
-
-@njit(cache=True)
-def insert_known(wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, sonar: np.ndarray,
-                 q: float, keys: np.ndarray, used: np.ndarray, t_mem: np.ndarray,
-                 s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
-                 travel: float):
-    """EchoMemory._insert up to the new cells, the same operations: snap to the grid, keep
-    per cell the largest slack (the first such point), refresh the cells already remembered;
-    returns the new cells (ascending key) with their slack and sonar, and the free slots."""
-    n = wx.shape[0]
-    key = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        ix = np.int64(math.floor(wx[i] / q))
-        iy = np.int64(math.floor(wy[i] / q))
-        key[i] = (ix << 32) + (iy & 0xFFFFFFFF)
-    order = np.argsort(key, kind="mergesort")  # stable: equal keys in the points' order
-    ukey = np.empty(n, dtype=np.int64)
-    uslack = np.empty(n)
-    usonar = np.empty(n, dtype=sonar.dtype)
-    m = 0
-    i = 0
-    while i < n:
-        kk = key[order[i]]
-        best = order[i]
-        j = i + 1
-        while j < n and key[order[j]] == kk:
-            if slack[order[j]] > slack[best]:
-                best = order[j]
-            j += 1
-        ukey[m] = kk
-        uslack[m] = slack[best]
-        usonar[m] = sonar[best]
-        m += 1
-        i = j
-    n_used = 0
-    for s in range(used.shape[0]):
-        if used[s]:
-            n_used += 1
-    slots = np.empty(n_used, dtype=np.int64)
-    c = 0
-    for s in range(used.shape[0]):
-        if used[s]:
-            slots[c] = s
-            c += 1
-    ks = keys[slots]
-    o = np.argsort(ks)
-    ks = ks[o]
-    new = np.ones(m, dtype=np.bool_)
-    for u in range(m):
-        if n_used == 0:
-            break
-        pos = min(np.searchsorted(ks, ukey[u]), n_used - 1)
-        if ks[pos] == ukey[u]:
-            new[u] = False
-            sl = slots[o[pos]]
-            t_mem[sl] = t
-            s_mem[sl] = travel
-            sonar_mem[sl] = usonar[u]
-            slack_mem[sl] = max(slack_mem[sl], uslack[u])
-    return ukey[:m][new[:m]], uslack[:m][new[:m]], usonar[:m][new[:m]], used.shape[0] - n_used
-
-
-@njit(cache=True)
-def insert_new(nk: np.ndarray, slack: np.ndarray, sonar: np.ndarray, q: float,
-               keys: np.ndarray, used: np.ndarray, xy: np.ndarray, t_mem: np.ndarray,
-               s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
-               travel: float) -> int:
-    """EchoMemory._insert's last step: the new cells into the free slots, lowest first."""
-    c = 0
-    for s in range(used.shape[0]):
-        if c >= nk.shape[0]:
-            break
-        if used[s]:
-            continue
-        k = nk[c]
-        keys[s] = k
-        xy[s, 0] = (float(k >> 32) + 0.5) * q
-        xy[s, 1] = (float(((k & 0xFFFFFFFF) ^ 0x80000000) - 0x80000000) + 0.5) * q
-        slack_mem[s] = slack[c]
-        t_mem[s] = t
-        s_mem[s] = travel
-        sonar_mem[s] = sonar[c]
-        used[s] = True
-        c += 1
-    return c
-
-
-@njit(cache=True)
 def _ramp1(a: float, b: float, t: float, up: float, dn: float) -> float:
     """admissible.ramp1, the same operations."""
     if a * b < 0.0:
@@ -484,139 +372,3 @@ def ordered_candidates(vf: float, wf: float, v_lo: float, v_cap: float, w_cap: f
         cost[i] = yv * (dv * dv + smooth * ev * ev) + yw * (dw * dw + smooth * ew * ew)
     order = np.argsort(cost, kind="mergesort")
     return out[order[:n_max]]
-
-
-@njit(cache=True)
-def carve_all(xy: np.ndarray, used: np.ndarray, t_mem: np.ndarray, t_now: float,
-              sx: np.ndarray, sy: np.ndarray, idx: np.ndarray, rng: np.ndarray,
-              cos_h: np.ndarray, sin_h: np.ndarray, x: float, y: float, c: float, s: float,
-              reach: float, min_range: float, tol: float, cos_core: float, cos_cone: float,
-              stale_s: float) -> int:
-    """EchoMemory._carve whole, the same operations: the transducers' positions, the test of
-    :func:`carve`, the points removed (``used`` cleared in place); returns how many."""
-    n_s = idx.shape[0]
-    wx = np.empty(n_s)
-    wy = np.empty(n_s)
-    r_top = -math.inf
-    for i in range(n_s):
-        wx[i] = x + c * sx[idx[i]] - s * sy[idx[i]]
-        wy[i] = y + s * sx[idx[i]] + c * sy[idx[i]]
-        r_top = max(r_top, rng[i])
-    r_top = r_top - tol
-    r_top += reach
-    r2 = r_top * r_top
-    gone = 0
-    for j in range(used.shape[0]):
-        if not used[j]:
-            continue
-        ex = xy[j, 0] - x
-        ey = xy[j, 1] - y
-        if not ex * ex + ey * ey < r2:
-            continue
-        stale = (t_now - t_mem[j]) >= stale_s
-        for i in range(n_s):
-            dx = xy[j, 0] - wx[i]
-            dy = xy[j, 1] - wy[i]
-            dist = math.sqrt(dx * dx + dy * dy)
-            if not (dist >= min_range and dist + tol <= rng[i]):
-                continue
-            along = dx * cos_h[i] + dy * sin_h[i]
-            if along >= dist * cos_core or (along >= dist * cos_cone and stale):
-                used[j] = False
-                gone += 1
-                break
-    return gone
-
-
-@njit(cache=True)
-def arc_angles(sh: np.ndarray, idx: np.ndarray, rad: np.ndarray, half: float,
-               step: float):
-    """EchoMemory.update's arc sampling up to the angles, the same operations: per point its
-    row (``rep``) and its angle (rad, robot frame)."""
-    n_r = idx.shape[0]
-    cnt = np.empty(n_r, dtype=np.int64)
-    total = 0
-    for r in range(n_r):
-        cnt[r] = max(2, np.int64(math.ceil(2.0 * half * rad[r] / step)) + 1)
-        total += cnt[r]
-    rep = np.empty(total, dtype=np.int64)
-    a = np.empty(total)
-    k = 0
-    for r in range(n_r):
-        for i in range(cnt[r]):
-            rep[k] = r
-            a[k] = sh[idx[r]] + half * (2.0 * i / (cnt[r] - 1) - 1.0)
-            k += 1
-    return rep, a
-
-
-@njit(cache=True)
-def arc_points(rep: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, sx: np.ndarray,
-               sy: np.ndarray, idx: np.ndarray, rad: np.ndarray, extra: np.ndarray,
-               slack0: float, x: float, y: float, c: float, s: float):
-    """The arc points in the odometry frame (m), their slack (m) and sonar, the same
-    operations as EchoMemory.update."""
-    n = rep.shape[0]
-    wx = np.empty(n)
-    wy = np.empty(n)
-    sl = np.empty(n)
-    so = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        r = rep[k]
-        lx = sx[idx[r]] + rad[r] * cos_a[k]
-        ly = sy[idx[r]] + rad[r] * sin_a[k]
-        wx[k] = x + c * lx - s * ly
-        wy[k] = y + s * lx + c * ly
-        sl[k] = slack0 + extra[r]
-        so[k] = idx[r]
-    return wx, wy, sl, so
-
-
-@njit(cache=True)
-def forget(xy: np.ndarray, used: np.ndarray, t_mem: np.ndarray, s_mem: np.ndarray, t: float,
-           x: float, y: float, travel: float, keep_m: float, keep_s: float, near_m: float,
-           keep_travel_m: float) -> None:
-    """EchoMemory._forget, the same test (``used`` cleared in place)."""
-    for j in range(used.shape[0]):
-        d = np.hypot(xy[j, 0] - x, xy[j, 1] - y)
-        if (d > keep_m) or ((t - t_mem[j] > keep_s) and (d > near_m)) or (
-                travel - s_mem[j] > keep_travel_m):
-            used[j] = False
-
-
-@njit(cache=True)
-def gather(used: np.ndarray, xy: np.ndarray, slack: np.ndarray, t_mem: np.ndarray,
-           sonar: np.ndarray):
-    """EchoMemory.points: the used slots' points, slack, time and sonar, in slot order."""
-    n = 0
-    for j in range(used.shape[0]):
-        if used[j]:
-            n += 1
-    pxy = np.empty((n, 2))
-    psl = np.empty(n)
-    pt = np.empty(n)
-    pso = np.empty(n, dtype=sonar.dtype)
-    k = 0
-    for j in range(used.shape[0]):
-        if used[j]:
-            pxy[k, 0] = xy[j, 0]
-            pxy[k, 1] = xy[j, 1]
-            psl[k] = slack[j]
-            pt[k] = t_mem[j]
-            pso[k] = sonar[j]
-            k += 1
-    return pxy, psl, pt, pso
-
-
-@njit(cache=True)
-def to_robot(xy: np.ndarray, x: float, y: float, c: float, s: float) -> np.ndarray:
-    """Odometry points (N, 2) into the robot frame at (x, y, heading cos c, sin s), the same
-    operations as SafetyGuard.filter."""
-    n = xy.shape[0]
-    out = np.empty((n, 2))
-    for j in range(n):
-        dx = xy[j, 0] - x
-        dy = xy[j, 1] - y
-        out[j, 0] = c * dx + s * dy
-        out[j, 1] = -s * dx + c * dy
-    return out

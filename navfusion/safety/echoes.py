@@ -85,8 +85,8 @@ class EchoMemory:
     def __init__(self, poses: Sequence[SonarPose], config: EchoConfig | None = None,
                  compiled: bool = False) -> None:
         self.compiled = compiled
-        """Carve by the compiled kernel (:func:`navfusion.safety.compiled.carve`: the same
-        test, the same points removed)."""
+        """Update and gather by the compiled kernels (:mod:`navfusion.safety.compiled_echoes`:
+        the same points)."""
         self.poses = tuple(poses)
         self.config = config if config is not None else EchoConfig()
         cap = self.config.capacity
@@ -188,7 +188,7 @@ class EchoMemory:
                          seen: list[tuple[int, float]]) -> int:
         """The rest of :meth:`update` by the compiled kernels (the same carving, arcs,
         insertion and forgetting; the cos and sin of the angles by the same numpy calls)."""
-        from navfusion.safety import compiled as nb
+        from navfusion.safety import compiled_echoes as nb
 
         cfg = self.config
         x, y, th = pose
@@ -234,18 +234,6 @@ class EchoMemory:
         # cheap first: only points nearer than the longest new range can be seen through
         r_top = float(rng.max()) - cfg.carve_tol_m
         r_top += self._reach  # transducer offset from the axle
-        if self.compiled:
-            from navfusion.safety.compiled import carve
-
-            hit1 = carve(px, py, self._t_now - self._t[k], wx, wy, np.cos(wh), np.sin(wh), rng,
-                         x, y, r_top, cfg.min_range_m, cfg.carve_tol_m,
-                         math.cos(cfg.carve_half_angle_rad), math.cos(cfg.cone_half_angle_rad),
-                         cfg.stale_carve_s)
-            gone = k[hit1]
-            if len(gone):
-                self._used[gone] = False
-                self.carved += len(gone)
-            return
         cand = ((px - x) ** 2 + (py - y) ** 2 < r_top * r_top).nonzero()[0]
         if not len(cand):
             return
@@ -278,8 +266,6 @@ class EchoMemory:
         """Snap to the grid; refresh known cells (time, larger slack), take free slots (or the
         oldest) for new ones. Vectorised over every point of the cycle."""
         q = self.config.cell_m
-        if self.compiled:
-            return self._insert_compiled(wx, wy, slack, t, sonar)
         ix = np.floor(wx / q).astype(np.int64)
         iy = np.floor(wy / q).astype(np.int64)
         key = (ix << 32) + (iy & 0xFFFFFFFF)
@@ -332,7 +318,7 @@ class EchoMemory:
                          sonar: np.ndarray) -> int:
         """:meth:`_insert` by the compiled kernels; the eviction (memory full) is the numpy
         path's own call, so the same points go."""
-        from navfusion.safety import compiled as nb
+        from navfusion.safety import compiled_echoes as nb
 
         q = self.config.cell_m
         used = self._used
@@ -363,7 +349,7 @@ class EchoMemory:
     def points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(xy (n, 2) m odometry frame, slack (n,) m, time (n,) s, sonar index (n,))."""
         if self.compiled:
-            from navfusion.safety.compiled import gather
+            from navfusion.safety.compiled_echoes import gather
 
             return gather(self._used, self._xy, self._slack, self._t, self._sonar)
         k = self._used.nonzero()[0]

@@ -258,7 +258,9 @@ class SafetyGuard:
             xy, slack, t_pts, sonar = (np.concatenate(a) for a in zip(*parts, strict=True))
         c, s = math.cos(state.theta), math.sin(state.theta)
         if self.params.compiled:
-            local = kernels.to_robot(xy, state.x, state.y, c, s)
+            from navfusion.safety.compiled_echoes import to_robot
+
+            local = to_robot(xy, state.x, state.y, c, s)
         else:
             dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
             local = np.empty((len(dx), 2))
