@@ -35,6 +35,8 @@ is, the answer is (0, 0) (brake as hard as the firmware allows) and ``admissible
 Longer than ~400 lines on purpose: the motion model, the exact culling and point test and the
 candidate search are one argument (the guarantee in docs/safety.md) over shared private
 structures (:class:`Plan`, :class:`Committed`, :class:`Sweep`); split, the proof would be too.
+The compiled path (``compiled=True``: :func:`committed_compiled`, :func:`_admit_compiled`)
+is the same argument run by :mod:`navfusion.safety.compiled`, next to the numpy code it mirrors.
 """
 
 from __future__ import annotations
