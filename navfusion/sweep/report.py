@@ -62,7 +62,7 @@ def summary_table(rows: Sequence[dict[str, Any]], methods: Sequence[str]) -> lis
                 err = sum(r["outcome"] in ("error", "wall_cap") for r in sel)
                 cells = [f"**{fam}**" if fam == "all" else fam, m, str(n),
                          f"{ok} ({100 * ok / n:.0f}%)", str(coll), str(err),
-                         *(_f(median(r[k] for r in sel)) for k, _ in MEDIANS)]
+                         *(_f(median(r.get(k) for r in sel)) for k, _ in MEDIANS)]
                 out.append("| " + " | ".join(cells) + " |")
         out.append("")
     return out

@@ -214,7 +214,7 @@ def test_folder_targets_take_sub_folders_and_skip_world_files(tmp_path):
     assert r.exit_code == 0, r.output
     specs = expand([str(tmp_path / "w")], methods=["dif"], seeds=1)
     assert sorted(s.family for s in specs) == sorted(
-        ["corridor", "offset", "room", "turn", "door", "trap", "paper"])
+        ["corridor", "offset", "room", "turn", "door", "trap", "paper", "textured"])
     assert all(s.shortest_path_m for s in specs)
     (tmp_path / "empty").mkdir()
     with pytest.raises(ValueError, match="no mission files"):
