@@ -2,7 +2,9 @@
 
 :func:`extra_sources` builds the loop's sources when the mission has a ``can:`` section;
 :meth:`CanStage.cycle` hands the board's events to the log and gives the cycle record's ``can``
-field (per sensor: the fresh range in m, or None).
+field (per sensor: the fresh range in m, or None). :class:`CameraStage` is the camera's
+(docs/flow.md): its source, and the cycle record's ``camera`` field (the frame used: number,
+age in s, frames dropped so far). :func:`loop_sources` joins them to the sonar ring.
 """
 
 from __future__ import annotations
@@ -45,3 +47,40 @@ class CanStage:
         """Close the board's bus (nothing without a board)."""
         if self.source is not None:
             self.source.close()
+
+
+class CameraStage:
+    """The camera's source of a run (``source`` None without a ``camera:`` section); frames are
+    stamped on ``clock`` (the robot's). Opening the device may raise
+    :class:`~navfusion.sources.camera.CameraError`."""
+
+    def __init__(self, mission: Mission, clock: Any) -> None:
+        self.source: Any = None
+        if mission.camera is not None:
+            from navfusion.sources.camera import CameraSource, open_feed
+
+            self.source = CameraSource(mission.camera, open_feed(mission.camera, clock.now),
+                                       mission.robot.baud)
+
+    def cycle(self, rec: Any) -> dict[str, Any]:
+        """The cycle record's ``camera`` field: the frame used (number, age s, drops so far)."""
+        if self.source is None:
+            return {}
+        o = rec.observations.get("camera")
+        if o is None:
+            return {}
+        return {"camera": {"seq": o.seq, "age_s": round(o.age_s, 3), "dropped": o.dropped}}
+
+    def close(self) -> None:
+        """Release the camera (nothing without one)."""
+        if self.source is not None:
+            self.source.close()
+
+
+def loop_sources(mission: Mission, params: Any, *stages: Any) -> tuple[Any, ...] | None:
+    """The loop's sources: the sonar ring and every stage's source, or None (the loop's
+    default, the sonar ring alone) when no stage has one."""
+    extra = [s.source for s in stages if s.source is not None]
+    if not extra:
+        return None
+    return (SonarSource(SonarRing.from_params(params), mission.fusion.stale_sonar_s), *extra)
