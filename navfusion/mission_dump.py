@@ -25,6 +25,7 @@ from navfusion.mission import (
     Waypoint,
 )
 from navfusion.presets import preset
+from navfusion.sources.camera_config import camera_to_data
 from navfusion.sources.can_config import can_to_data
 from navfusion.spec import FUSION_FIELDS, LIMIT_FIELDS, FusionSpec
 
@@ -78,8 +79,12 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         **_section_data(fs, FUSION_FIELDS), "controllers": ctrls,
     }
     out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
+    if m.map is not None:  # only a mission with a map has a choice
+        out["localise"] = m.localise
     if m.can is not None:
         out["can"] = _out_tree(can_to_data(m.can))
+    if m.camera is not None:
+        out["camera"] = _out_tree(camera_to_data(m.camera))
     return out
 
 
@@ -120,6 +125,8 @@ def reference_rows() -> list[str]:
             d = _out(f.from_attr(getattr(default, f.attr)))
             if prefix == "goal" and f.key in ("x", "y"):
                 d = "required"
+            elif d is None:
+                d = "null"
             elif isinstance(d, (bool, str)):
                 d = str(d).lower() if isinstance(d, bool) else f"`{d}`"
             rows.append(f"| `{prefix}.{f.key}` | {_type_text(f)} | {d} | {f.doc} |")
