@@ -46,12 +46,15 @@ class Lines:
         starts: bool per position of ``orders[k]``: the first cell of a line.
         steps: the step length (cells) of each sweep: 1 along rows and columns, sqrt(2) along
             diagonals.
+        layouts: per direction, how its forward order lies in the flat grid (``rows``: the
+            grid itself, ``columns``: its transpose, ``gather``: any other), see :func:`relax`.
     """
 
     shape: tuple[int, int]
     orders: tuple[np.ndarray, ...]
     starts: tuple[np.ndarray, ...]
     steps: tuple[float, ...]
+    layouts: tuple[str, ...] = ()
 
 
 def lines(shape: tuple[int, int]) -> Lines:
@@ -84,7 +87,8 @@ def lines(shape: tuple[int, int]) -> Lines:
             orders.append(o)
             starts.append(s)
             steps.append(step)
-    return Lines((n0, n1), tuple(orders), tuple(starts), tuple(steps))
+    layouts = tuple(_layout(orders[k], (n0, n1)) for k in range(0, len(orders), 2))
+    return Lines((n0, n1), tuple(orders), tuple(starts), tuple(steps), layouts)
 
 
 def _starts_reversed(start: np.ndarray) -> np.ndarray:
@@ -150,6 +154,18 @@ def _relaxed(dv: np.ndarray, offset: np.ndarray, blocked_at: np.ndarray,
     return x
 
 
+def _layout(order: np.ndarray, shape: tuple[int, int]) -> str:
+    """``rows`` if ``order`` is the flat grid itself, ``columns`` if it is its transpose (a
+    strided copy then replaces the gather and the scatter), else ``gather``."""
+    n0, n1 = shape
+    flat = np.arange(n0 * n1)
+    if np.array_equal(order, flat):
+        return "rows"
+    if np.array_equal(order, flat.reshape(shape).T.ravel()):
+        return "columns"
+    return "gather"
+
+
 def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
     """Up to ``max_rounds`` rounds of 8 sweeps on the (rows, cols) field ``d`` (m), in place.
     Returns (rounds run, converged: the last round lowered no cell by more than TOL_M)."""
@@ -163,9 +179,21 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
         # (one gather and one scatter per direction instead of two each)
         for k in range(0, len(ln.orders), 2):
             fwd = ln.orders[k]
-            x = _relaxed(flat[fwd], prep.offsets[k], prep.blocked_at[k], prep.limit)
+            kind = ln.layouts[k // 2] if ln.layouts else "gather"
+            if kind == "rows":  # the order is the grid's own: no gather
+                dv = flat
+            elif kind == "columns":
+                dv = flat.reshape(ln.shape).T.ravel()
+            else:
+                dv = flat[fwd]
+            x = _relaxed(dv, prep.offsets[k], prep.blocked_at[k], prep.limit)
             x = _relaxed(x[::-1], prep.offsets[k + 1], prep.blocked_at[k + 1], prep.limit)
-            flat[fwd] = x[::-1]
+            if kind == "rows":
+                flat[:] = x[::-1]
+            elif kind == "columns":
+                flat.reshape(ln.shape)[...] = x[::-1].reshape(ln.shape[::-1]).T
+            else:
+                flat[fwd] = x[::-1]
         # a sweep never raises a cell, so the reached cells are the same set iff as many, and
         # inf - inf (a cell still unreached) is NaN, which is not > TOL_M
         was, reached = reached, np.count_nonzero(np.isfinite(flat))
