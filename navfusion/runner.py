@@ -39,7 +39,7 @@ import contextlib
 import math
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -103,13 +103,16 @@ many cycles: the first SIP of a run normally comes before any sonar has fired. T
 class RunResult:
     """How a run ended: ``outcome`` (``goal_reached``, ``timeout``, ``collision``, ``stall``,
     ``estop``, ``blind``, ``link_lost``, ``interrupted``, ``error``), a ``reason`` sentence, the
-    summary figures and the log path (None if no file was written)."""
+    summary figures and the log path (None if no file was written). ``records``: the log's
+    records as the file holds them (each line's JSON read back), so that a caller that wants
+    them (the sweep) need not parse the file again."""
 
     outcome: str
     reason: str | None
     summary: dict[str, Any] | None
     log_path: str | None
     cycles: int = 0
+    records: list[dict[str, Any]] | None = field(default=None, repr=False, compare=False)
 
 
 def to_world(state: RobotState, x0: float, y0: float, th0: float) -> RobotState:
@@ -303,6 +306,8 @@ def run_loop(
             if loc is not None and carrot is not None:  # the log's pose: the belief, map frame
                 rec_json.update(pose=[belief.x, belief.y, belief.theta], goal=list(carrot[:2]))
             writer.cycle(rec_json, **extra)
+            if rec.safety is not None and rec.safety.recovery_event is not None:
+                _recovery_event(log_event, t, rec.safety)
             cycles += 1
             link = watch.check(rel(raw.t))
             if link is not None:
@@ -386,7 +391,18 @@ def run_loop(
         writer.close()
     if failure is not None:
         raise failure
-    return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles)
+    return RunResult(outcome, reason, summary, str(writer.path) if writer.path else None, cycles,
+                     writer.records if writer.keep else None)
+
+
+def _recovery_event(log_event: Callable[..., None], t: float, rec: Any) -> None:
+    """A ``recovery`` event when the safety escape starts, ``recovered`` when it ends
+    (docs/safety.md "Escape")."""
+    if rec.recovery_event == "recovery":
+        log_event("recovery", t, f"held by the safety filter: escaping ({rec.recovery})",
+                  state=rec.recovery)
+    else:
+        log_event("recovered", t, "the escape ended: the fusion drives again")
 
 
 def run_mission(

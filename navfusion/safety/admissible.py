@@ -78,9 +78,13 @@ class FilterParams:
             (:func:`replacement_cost`; 0: nearest the fused command only).
         probe: the points every candidate is first tested against (the nearest now; a
             refusal by them is final, an admission is checked against every point).
+        probe_fused: the points the refused fused command's sweep came nearest, added to the
+            probe (the binding one among them).
         max_eval: at most this many candidates are tried per cycle (the nearest); none of them
             admissible -> (0, 0) and ``admissible`` False (skipping candidates never admits a
             bad one: it only costs optimality).
+        compiled: run the sweep and the point test as compiled loops
+            (:mod:`navfusion.safety.compiled`, the ``fast`` extra; the same verdicts).
     """
 
     margin_m: float = 0.05
@@ -99,7 +103,9 @@ class FilterParams:
     chunk: int = 2
     max_eval: int = 64
     probe: int = 24
+    probe_fused: int = 8
     smooth: float = 0.0
+    compiled: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -380,6 +386,8 @@ def sweep(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sw
     cs = np.empty((2, n_c, n))
     np.cos(th, out=cs[0])
     np.sin(th, out=cs[1])
+    k = slice(None, None, _SUB)
+    cs_k = cs[:, :, k].copy()  # cos, sin at the checked poses (not computed twice)
     cs *= vw[0]
     step = cs[:, :, 1:] + cs[:, :, :-1]
     step *= 0.5
@@ -395,9 +403,7 @@ def sweep(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sw
     da *= dt  # abs(ds), abs(dth) per step
     sw = _swing_per_interval(da[0], da[1], fp.r_max)
     infl = 0.5 * sw.max(axis=1) + p.integration_slack_m
-    k = slice(None, None, _SUB)
-    th = th[:, k]
-    return Sweep(xy[0][:, k], xy[1][:, k], th, np.cos(th), np.sin(th), infl)
+    return Sweep(xy[0][:, k], xy[1][:, k], th[:, k], cs_k[0], cs_k[1], infl)
 
 
 def halfspace(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray,
@@ -521,6 +527,17 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     point farther than rho_c + r_max + (thr_j + infl_c) / h_ratio from m_c has h >= thr_j +
     infl_c at every pose of c; only the other (candidate, point) pairs are tested.
     :func:`evaluate_reference` is the same test without culling (the tests compare them)."""
+    ok, clear, bad_c, _, _ = _evaluate(sw, fp, pts, thr, worst)
+    return ok, clear, bad_c
+
+
+def _evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: bool,
+              refuters: bool = False,
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """:func:`evaluate`, also returning the tested point indices ``cols`` (n,) and the
+    clearances ``m`` (C, n) beyond the margin (inf for a culled pair; None with no point).
+    With ``refuters`` the third result is, per candidate, a point that refuses it (-1: none)
+    instead of the worst one."""
     n_c, n_k = sw.x.shape
     mx = np.add.reduce(sw.x, axis=1) / n_k  # = mean(axis=1), without its Python layer
     my = np.add.reduce(sw.y, axis=1) / n_k
@@ -540,7 +557,7 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     near = dxc < lim  # (C, N)
     cols = np.logical_or.reduce(near, axis=0).nonzero()[0]
     if not len(cols):
-        return np.ones(n_c, dtype=bool), np.full(n_c, math.inf), np.full(n_c, -1)
+        return np.ones(n_c, dtype=bool), np.full(n_c, math.inf), np.full(n_c, -1), cols, None
     bad_c = np.full(n_c, -1)
     # dense over the points some candidate may reach: (C, K, n), few numpy calls
     q = pts[cols]
@@ -566,10 +583,13 @@ def evaluate(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray, worst: 
     # and no later checked pose comes closer (moving away is allowed)
     refused = m < 0.0
     if not refused.any():
-        return np.ones(n_c, dtype=bool), clear, bad_c
+        return np.ones(n_c, dtype=bool), clear, bad_c, cols, m
     refused &= ~((h0 < need) & (hmin >= h0))
     ok = ~np.logical_or.reduce(refused, axis=1)
-    return ok, clear, bad_c
+    if refuters:  # a point that refuses each candidate (its worst unexcused one), -1: none
+        j = np.where(refused, m, math.inf).argmin(axis=1)
+        bad_c = np.where(ok, -1, cols[j])
+    return ok, clear, bad_c, cols, m
 
 
 def evaluate_reference(sw: Sweep, fp: Footprint, pts: np.ndarray, thr: np.ndarray,
@@ -624,6 +644,45 @@ def _halfspace_pairs(fp: Footprint, x: np.ndarray, y: np.ndarray, th: np.ndarray
     lx = c * dx + s * dy
     ly = c * dy - s * dx
     return _edges(fp, lx, ly)
+
+
+def _with_phase_a(sw: Sweep, a: Committed) -> Sweep:
+    """A one-candidate sweep with phase A's poses as a second row (both padded to the same
+    length by repeating their last pose, which changes neither minimum nor pose 0)."""
+    k_b, k_a = sw.x.shape[1], len(a.x)
+    k = max(k_b, k_a)
+    rows = []
+    for arr_b, arr_a in ((sw.x[0], a.x), (sw.y[0], a.y), (sw.th[0], a.th)):
+        out = np.empty((2, k))
+        out[0, :k_b] = arr_b
+        out[0, k_b:] = arr_b[-1]
+        out[1, :k_a] = arr_a
+        out[1, k_a:] = arr_a[-1]
+        rows.append(out)
+    th = rows[2]
+    cos = np.empty((2, k))
+    sin = np.empty((2, k))
+    cos[0, :k_b] = sw.cos[0]
+    sin[0, :k_b] = sw.sin[0]
+    np.cos(th[1], out=cos[1])
+    np.sin(th[1], out=sin[1])
+    cos[0, k_b:] = sw.cos[0, -1]
+    sin[0, k_b:] = sw.sin[0, -1]
+    return Sweep(rows[0], rows[1], th, cos, sin, np.array([sw.infl[0], a.infl]))
+
+
+def _refute(sw: Sweep, alive: np.ndarray, fp: Footprint, q: np.ndarray, q_thr: np.ndarray,
+            ) -> np.ndarray:
+    """The candidates ``alive`` (indices into ``sw``, order kept) that the points ``q``
+    (thresholds ``q_thr``) do not refuse: first at a few of the checked poses (pose 0 among
+    them: a refusal there is a refusal at all of them, since the minimum over more poses is
+    lower and :func:`evaluate`'s excuse needs it at pose 0), then the survivors at every pose."""
+    ok, _, _ = evaluate(_at_poses(_take(sw, alive), PROBE_POSES), fp, q, q_thr, worst=False)
+    alive = alive[ok]
+    if len(alive):
+        ok, _, _ = evaluate(_take(sw, alive), fp, q, q_thr, worst=False)
+        alive = alive[ok]
+    return alive
 
 
 def reach(vel: tuple[float, float], prev: Sequence[tuple[float, float]], v_cap: float,
@@ -681,9 +740,14 @@ def admit(
     if not len(pts):
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
     a = committed(vel[0], vel[1], prev, fp, p)
-    ha = halfspace(fp, a.x, a.y, a.th, pts)
-    committed_clear = float((ha.min(axis=0) - a.infl - thr).min()) + p.margin_m
-    ok, clear, worst = evaluate(sweep(a, np.array([[f_v, f_w]]), fp, p), fp, pts, thr)
+    if p.compiled:
+        return _admit_compiled((f_v, f_w), unchanged, (vc, wc), fused, info, prev, a, pts,
+                               thr, idx, fp, p)
+    # the fused command's sweep and phase A in one test: row 0 decides, row 1 is the phase's
+    # clearance (its excuse is not used)
+    ok, clear, worst, cols, m0 = _evaluate(_with_phase_a(sweep(a, np.array([[f_v, f_w]]), fp,
+                                                                  p), a), fp, pts, thr, True)
+    committed_clear = float(clear[1]) + p.margin_m
     if ok[0]:
         return Verdict(f_v, f_w, True, unchanged, float(clear[0]) + p.margin_m, None, None,
                        committed_clear, 1)
@@ -699,43 +763,119 @@ def admit(
                        n_eval)
     sw = sweep(a, rest, fp, p)
     # Refuting is cheap, admitting is not: a candidate refused by a subset of the points is
-    # refused (admissible = every point clear), so every candidate is first tested against
-    # the points nearest the robot now plus the binding one, and only the survivors, nearest
-    # first, against all of them.
-    if len(pts) > p.probe:
-        near_a = ha.min(axis=0) - thr
-        probe = np.argpartition(near_a, p.probe - 1)[: p.probe]
-        w0 = int(worst[0])
-        if w0 >= 0 and not (probe == w0).any():  # the order of the points is immaterial
-            probe = np.concatenate((probe, [w0]))
-        q, q_thr = pts[probe], thr[probe]
-        # first at a few of the checked poses (pose 0 among them): a refusal there is a
-        # refusal at all of them (the minimum over more poses is lower, :func:`evaluate`'s
-        # excuse needs it at pose 0), so only the survivors are tested at every pose
-        ok_p, _, _ = evaluate(_at_poses(sw, PROBE_POSES), fp, q, q_thr, worst=False)
-        alive = ok_p.nonzero()[0]
-        if len(alive):
-            ok_p, _, _ = evaluate(_take(sw, alive), fp, q, q_thr, worst=False)
-            alive = alive[ok_p]
-    else:
-        alive = np.arange(len(rest))
-    k, size = 0, p.chunk
-    while k < len(alive):
-        sel = alive[k: k + size]
-        k += size
+    # refused (admissible = every point clear), so the candidates still alive are first tested
+    # against a few *refuters*, the points nearest the robot now plus those the refused fused
+    # sweep came nearest, and only the survivors, nearest first, against all of them, a batch
+    # at a time. Each point that refuses a candidate of a batch joins the refuters for the
+    # rest (an obstacle ahead refutes most of the grid, not only the candidate it bound).
+    alive = np.arange(len(rest))
+    known: np.ndarray | None = None
+    if len(pts) > p.probe and m0 is not None:
+        # the points nearest the footprint during phase A (row 1; a culled point is farther
+        # than any tested one) and those the fused sweep came nearest (row 0)
+        k_a = min(p.probe, len(cols))
+        near_a = cols[np.argpartition(m0[1], k_a - 1)[:k_a]] if k_a < len(cols) else cols
+        k_f = max(1, min(p.probe_fused, len(cols)))
+        top = cols[np.argpartition(m0[0], k_f - 1)[:k_f]] if k_f < len(cols) else cols
+        known = np.union1d(near_a, top)  # the order of the points is immaterial
+    size = p.chunk
+    while len(alive):
+        if known is not None and len(known):
+            alive = _refute(sw, alive, fp, pts[known], thr[known])
+            if not len(alive):
+                break
+        sel, alive = alive[:size], alive[size:]
         size *= 2
+        found: list[np.ndarray] = []
         if len(sel) > 1:  # refute at a few poses first (as the probe), then check in full
-            ok, _, _ = evaluate(_at_poses(_take(sw, sel), PROBE_POSES), fp, pts, thr,
-                                worst=False)
+            ok, _, ref, _, _ = _evaluate(_at_poses(_take(sw, sel), PROBE_POSES), fp, pts, thr,
+                                         False, refuters=True)
+            found.append(ref[~ok])
             sel = sel[ok]
-            if not len(sel):
-                continue
-        ok, clear, _ = evaluate(_take(sw, sel), fp, pts, thr, worst=False)
-        hit = ok.nonzero()[0]
-        if len(hit):
-            j = int(hit[0])
-            c = rest[sel[j]]
-            return Verdict(float(c[0]), float(c[1]), True, False,
-                           float(clear[j]) + p.margin_m, binding, b_clear, committed_clear,
-                           n_eval)
+        if len(sel):
+            ok, clear, ref, _, _ = _evaluate(_take(sw, sel), fp, pts, thr, False,
+                                             refuters=True)
+            hit = ok.nonzero()[0]
+            if len(hit):
+                j = int(hit[0])
+                c = rest[sel[j]]
+                return Verdict(float(c[0]), float(c[1]), True, False,
+                               float(clear[j]) + p.margin_m, binding, b_clear,
+                               committed_clear, n_eval)
+            found.append(ref)
+        known = np.unique(np.concatenate(found)) if found and len(alive) else None
     return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear, n_eval)
+
+
+def _sweep_compiled(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sweep:
+    """:func:`sweep` by the compiled kernels: the same numbers (the headings' cos and sin by
+    the same numpy calls, between the two kernels)."""
+    from navfusion.safety import compiled as nb
+
+    dyn = p.dyn
+    pl = plan(p)
+    x1, y1, th1, v1, w1 = a.end
+    vw, t, th = nb.sweep_nodes(v1, w1, th1, cands, pl.tb[0], pl.uc[0], p.hold_s, dyn.accel_v,
+                               dyn.decel_v, dyn.accel_w, dyn.decel_w)
+    x, y, th_k, cos_k, sin_k, infl = nb.sweep_poses(vw, t, th, np.cos(th), np.sin(th), x1, y1,
+                                                    fp.r_max, p.integration_slack_m, _SUB)
+    return Sweep(x, y, th_k, cos_k, sin_k, infl)
+
+
+_EDGE_ARRAYS: dict[int, tuple[Footprint, np.ndarray]] = {}
+
+
+def _edge_array(fp: Footprint) -> np.ndarray:
+    got = _EDGE_ARRAYS.get(id(fp))
+    if got is None or got[0] is not fp:
+        got = _EDGE_ARRAYS[id(fp)] = (fp, np.array(_edge_list(fp), dtype=float).reshape(-1, 3))
+    return got[1]
+
+
+def _admit_compiled(f: tuple[float, float], unchanged: bool, caps: tuple[float, float],
+                    fused: tuple[float, float], info: tuple[float, float],
+                    prev: list[tuple[float, float]], a: Committed, pts: np.ndarray,
+                    thr: np.ndarray, idx: np.ndarray, fp: Footprint, p: FilterParams,
+                    ) -> Verdict:
+    """:func:`admit` after the reach cull, by the compiled kernels: the same candidates in the
+    same order, each admitted iff no point refuses it (the same test)."""
+    from navfusion.safety import compiled as nb
+
+    edges = _edge_array(fp)
+    sym = bool(fp.symmetric)
+    pts = np.ascontiguousarray(pts)
+    ok, clear, worst = nb.test_dense(*_rows(_sweep_compiled(a, np.array([f]), fp, p)), pts,
+                                     thr, edges, sym, fp.r_max, fp.h_ratio)
+    ca = np.cos(a.th)[None, :]
+    sa = np.sin(a.th)[None, :]
+    _, clear_a, _ = nb.test_dense(a.x[None, :], a.y[None, :], ca, sa, np.array([a.infl]), pts,
+                                  thr, edges, sym, fp.r_max, fp.h_ratio)
+    committed_clear = float(clear_a[0]) + p.margin_m
+    if ok[0]:
+        return Verdict(f[0], f[1], True, unchanged, float(clear[0]) + p.margin_m, None, None,
+                       committed_clear, 1)
+    binding = int(idx[worst[0]])
+    b_clear = float(clear[0]) + p.margin_m
+    vc, wc = caps
+    yv, yw = _metric(info[0], info[1], vc, wc)
+    rest = candidates(fused[0], fused[1], p, vc, wc)[1:]
+    cost = replacement_cost(rest, f, prev[0] if prev else (0.0, 0.0), yv, yw, p)
+    rest = rest[np.argsort(cost, kind="stable")][: max(p.max_eval - 1, 0)]
+    n_eval = 1 + len(rest)
+    if not len(rest):
+        return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,
+                       n_eval)
+    # points nearest the axle first: the likeliest to refuse, so most refusals end early
+    order = np.argsort(pts[:, 0] * pts[:, 0] + pts[:, 1] * pts[:, 1])
+    j, c_clear = nb.first_admissible(*_rows(_sweep_compiled(a, rest, fp, p)), pts, thr, order,
+                                     edges, sym, fp.r_max, fp.h_ratio)
+    if j < 0:
+        return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,
+                       n_eval)
+    c = rest[j]
+    return Verdict(float(c[0]), float(c[1]), True, False, float(c_clear) + p.margin_m, binding,
+                   b_clear, committed_clear, n_eval)
+
+
+def _rows(sw: Sweep) -> tuple[np.ndarray, ...]:
+    return sw.x, sw.y, sw.cos, sw.sin, sw.infl
