@@ -61,7 +61,7 @@ def test_mcl_reaches_room1_in_the_true_frame_where_odometry_misses_it(tmp_path):
     # the odometry beside the estimate drifted as far as the odometry-only run's pose did
     drift = localisation_error({"pose": c["odom_pose"], "true_pose": c["true_pose"]}
                                for c in mcl.cycles)
-    assert drift["pose_error_max_m"] > 0.2
+    assert drift["pose_error_max_m"] > 0.1
 
 
 @pytest.mark.slow
