@@ -34,7 +34,16 @@ from cli.params import finite
 @handle_errors
 def flow(video: str, hfov_deg: float, speed: float, turn_rate: float, x_m: float,
          max_frames: int | None, as_json: bool) -> None:
-    """Print the flow controller's proposal (v, omega, sigmas) for each frame of VIDEO."""
+    """Print the flow controller's proposal (v, omega, sigmas) for each frame of VIDEO.
+
+    Offline: the video's frames pass through the very flow controller of the loop
+    (docs/flow.md); the camera is taken to move at --speed and --turn-rate.
+
+    \b
+    Examples:
+      navfusion flow corridor.mp4 --speed 0.4
+      navfusion flow drive.avi --hfov-deg 90 --turn-rate 5 --json
+    """
     from navfusion.flow import VisionUnavailable
     from navfusion.flow_video import video_proposals
     from navfusion.sources.camera import CameraError
