@@ -25,8 +25,8 @@ on one segment array and one circle array (numpy, vectorised over rays x obstacl
 Low obstacles are in those arrays too (collisions, metrics and plots see every obstacle);
 ``low_segments`` / ``low_circles`` mark them, and :meth:`World.raycast` (the sonars) skips them
 unless asked with ``low=True`` (the CAN board's sensors, mounted low: docs/can.md).
-Just over 400 lines: the format's checks stay beside the type they build, one module for the
-world file.
+About 600 lines: the format's checks (walls, boxes, circles, textures) stay beside the type
+they build, one module for the world file.
 """
 
 from __future__ import annotations

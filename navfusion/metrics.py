@@ -28,6 +28,11 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
 * ``failure``, ``failure_detail``: why a run that did not reach its goal failed (``trapped``,
   ``oscillating``, ``blocked_door``, ``safety_stop``, ``timeout``, ``collision``, ...) and the
   numbers behind it, from :func:`navfusion.diagnose.diagnose`; None for a reached goal.
+* ``centring_offset_rms`` (:func:`centring_offset_rms`, a sweep column): RMS of the true
+  lateral offset from the corridor's centre line (docs/flow.md).
+
+Over 400 lines: every figure of a run computed from its log stays in this one module, so the
+summary, the sweep's columns and the tests cannot disagree on a definition.
 """
 
 from __future__ import annotations
