@@ -28,6 +28,8 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
 * ``failure``, ``failure_detail``: why a run that did not reach its goal failed (``trapped``,
   ``oscillating``, ``blocked_door``, ``safety_stop``, ``timeout``, ``collision``, ...) and the
   numbers behind it, from :func:`navfusion.diagnose.diagnose`; None for a reached goal.
+* ``pose_error_mean_m`` / ``_max_m``, ``heading_error_mean_rad`` / ``_max_rad``: the pose
+  the loop used against the true pose (:mod:`navfusion.localise.figures`); None without truth.
 * ``centring_offset_rms`` (:func:`centring_offset_rms`, a sweep column): RMS of the true
   lateral offset from the corridor's centre line (docs/flow.md).
 
@@ -49,7 +51,8 @@ SUMMARY_KEYS = (
     "clearance_source", "collisions", "rms_angular_accel_rad_s2", "rms_linear_accel_m_s2",
     "rms_linear_jerk_m_s3", "aol_rad_m", "mean_speed_m_s", "final_distance_to_goal_m", "cycles",
     "missed_sips", "overruns", "safety", "safety_interventions", "safety_no_admissible",
-    "safety_recoveries", "failure", "failure_detail",
+    "safety_recoveries", "failure", "failure_detail", "pose_error_mean_m", "pose_error_max_m",
+    "heading_error_mean_rad", "heading_error_max_rad",
 )
 
 
@@ -226,6 +229,7 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
     from navfusion.diagnose import diagnose  # it uses this module's figures
 
     why = diagnose([header, *cycles, *events]) if outcome != "goal_reached" else None
+    from navfusion.localise.figures import localisation_error
 
     return {
         "outcome": outcome,
@@ -257,6 +261,7 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
                                  if r and r.get("recovery_event") == "recovery"),
         "failure": why.reason if why else None,
         "failure_detail": why.detail if why else None,
+        **localisation_error(cycles),  # the pose the loop used vs the truth (docs/localisation.md)
     }
 
 
@@ -322,6 +327,11 @@ def format_summary(s: dict[str, Any]) -> str:
         f"mean speed:       {f(s['mean_speed_m_s'])} m/s",
         f"final distance:   {f(s['final_distance_to_goal_m'])} m to the goal",
     ]
+    if s.get("pose_error_max_m") is not None:  # the truth is known (simulation)
+        out.append(f"pose error:       mean {s['pose_error_mean_m']:.3f} m, max "
+                   f"{s['pose_error_max_m']:.3f} m; heading mean "
+                   f"{math.degrees(s['heading_error_mean_rad']):.1f} deg, max "
+                   f"{math.degrees(s['heading_error_max_rad']):.1f} deg (vs the true pose)")
     return "\n".join(out)
 
 

@@ -79,6 +79,8 @@ def mission_to_data(m: Mission) -> dict[str, Any]:
         **_section_data(fs, FUSION_FIELDS), "controllers": ctrls,
     }
     out |= {f.key: getattr(m, f.attr) for f in TOP_FIELDS[1:]}
+    if m.map is not None:  # only a mission with a map has a choice
+        out["localise"] = m.localise
     if m.can is not None:
         out["can"] = _out_tree(can_to_data(m.can))
     if m.camera is not None:
@@ -123,6 +125,8 @@ def reference_rows() -> list[str]:
             d = _out(f.from_attr(getattr(default, f.attr)))
             if prefix == "goal" and f.key in ("x", "y"):
                 d = "required"
+            elif d is None:
+                d = "null"
             elif isinstance(d, (bool, str)):
                 d = str(d).lower() if isinstance(d, bool) else f"`{d}`"
             rows.append(f"| `{prefix}.{f.key}` | {_type_text(f)} | {d} | {f.doc} |")

@@ -88,15 +88,18 @@ def test_compiled_admit_brakes_for_a_wall_ahead_as_the_numpy_path():
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 10_000), p_none=st.floats(0.0, 0.5))
-def test_compiled_carving_keeps_the_same_memory(seed, p_none):
-    """Two memories fed the same readings (echoes, blanked, no echo, silent) by the numpy and
-    the compiled carving hold the same points after every cycle, full and evicting."""
-    from navfusion.safety.echoes import EchoMemory
+@given(seed=st.integers(0, 10_000), p_none=st.floats(0.0, 0.5),
+       capacity=st.sampled_from([96, 512]))
+def test_compiled_memory_keeps_the_same_points(seed, p_none, capacity):
+    """Two memories fed the same readings (echoes, blanked, no echo, silent), one carving and
+    inserting in numpy and one by the compiled kernels, hold the same points after every
+    cycle, filling and evicting."""
+    from navfusion.safety.echoes import EchoConfig, EchoMemory
 
     poses = model_params("p2dx").sonar_poses
     rng = np.random.default_rng(seed)
-    a, b = EchoMemory(poses), EchoMemory(poses, compiled=True)
+    cfg = EchoConfig(capacity=capacity)
+    a, b = EchoMemory(poses, cfg), EchoMemory(poses, cfg, compiled=True)
     x = y = th = 0.0
     for k in range(120):
         t = 0.1 * k
@@ -113,4 +116,76 @@ def test_compiled_carving_keeps_the_same_memory(seed, p_none):
         for u, z in zip(pa, pb, strict=True):
             assert np.array_equal(u, z)
         assert a.carved == b.carved
+        assert a.evicted == b.evicted
     assert a.carved > 0  # the carving ran
+    if capacity < 100:
+        assert a.evicted > 0  # and the eviction
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(v0=st.floats(-0.5, 0.5), w0=st.floats(-1.7, 1.7),
+       prev=st.lists(st.tuples(st.floats(-0.5, 0.5), st.floats(-1.7, 1.7)), min_size=0,
+                     max_size=4),
+       latency=st.floats(0.05, 0.45))
+def test_compiled_phase_a_is_the_python_phase_a_bit_for_bit(v0, w0, prev, latency):
+    from navfusion.safety.admissible import committed_compiled
+
+    p = dataclasses.replace(P, latency_s=latency)
+    want = committed(v0, w0, prev, FP, p)
+    got = committed_compiled(v0, w0, prev, FP, p)
+    for name in ("x", "y", "th"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    assert got.infl == want.infl
+    assert got.end == want.end
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(fv=st.floats(-0.5, 0.5), fw=st.floats(-1.7, 1.7), lv=st.floats(-0.5, 0.5),
+       lw=st.floats(-1.7, 1.7), yv=st.floats(1e-3, 1e4), yw=st.floats(1e-3, 1e4),
+       smooth=st.sampled_from([0.0, 0.1]), reverse=st.booleans())
+def test_compiled_candidate_order_is_the_numpy_order(fv, fw, lv, lw, yv, yw, smooth, reverse):
+    from navfusion.safety.admissible import _SCALES, plan, replacement_cost
+
+    p = dataclasses.replace(P, smooth=smooth, allow_reverse=reverse)
+    vf = min(max(fv, -p.v_max if reverse else 0.0), p.v_max)
+    wf = min(max(fw, -p.w_max), p.w_max)
+    rest = candidates(fv, fw, p, p.v_max, p.w_max)[1:]
+    cost = replacement_cost(rest, (vf, wf), (lv, lw), yv, yw, p)
+    want = rest[np.argsort(cost, kind="stable")][: p.max_eval - 1]
+    pl = plan(p)
+    got = compiled.ordered_candidates(vf, wf, -p.v_max if reverse else 0.0, p.v_max, p.w_max,
+                                      pl.unit_v, pl.unit_w, _SCALES, lv, lw, yv, yw, p.smooth,
+                                      p.max_eval - 1)
+    assert np.array_equal(got, want)
+
+
+def test_compiled_guard_records_are_the_numpy_guards():
+    """Two guards, numpy and compiled, fed the same 150 cycles of a robot weaving past walls:
+    the same record every cycle (command, clearance sign, binding echo, flags, echoes)."""
+    from sf_helpers import state
+
+    from navfusion import preset
+    from navfusion.safety.guard import SafetyGuard
+
+    spec = preset("default")
+    params = model_params("p2dx")
+    ga, gb = SafetyGuard(spec, params), SafetyGuard(spec, params, compiled=True)
+    rng = np.random.default_rng(7)
+    x = y = th = 0.0
+    for k in range(150):
+        t = 0.1 * k
+        v, w = 0.3, 0.6 * math.sin(0.2 * k)
+        th += w * 0.1
+        x += v * 0.1 * math.cos(th)
+        y += v * 0.1 * math.sin(th)
+        ranges = rng.uniform(0.3, 2.0, 16)
+        st_ = state(x=x, y=y, theta=th, v=v, w=w, t=t, ranges=ranges, new=range(16))
+        fused = (0.45, 0.8 * math.sin(0.3 * k))
+        ra = ga.filter(st_, fused, (50.0, 20.0), (v, w))
+        rb = gb.filter(st_, fused, (50.0, 20.0), (v, w))
+        assert (rb.cmd, rb.admissible, rb.flags, rb.echoes, rb.evaluated) == (
+            ra.cmd, ra.admissible, ra.flags, ra.echoes, ra.evaluated)
+        assert rb.binding == ra.binding
+        assert (rb.clearance_m >= 0.05) == (ra.clearance_m >= 0.05)
+    assert ga.interventions > 0  # the search ran
+    assert ga.interventions == gb.interventions
