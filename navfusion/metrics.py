@@ -30,6 +30,11 @@ numbers. Definitions (docs/fusion.md §14, with its two pitfalls fixed):
   numbers behind it, from :func:`navfusion.diagnose.diagnose`; None for a reached goal.
 * ``pose_error_mean_m`` / ``_max_m``, ``heading_error_mean_rad`` / ``_max_rad``: the pose
   the loop used against the true pose (:mod:`navfusion.localise.figures`); None without truth.
+* ``centring_offset_rms`` (:func:`centring_offset_rms`, a sweep column): RMS of the true
+  lateral offset from the corridor's centre line (docs/flow.md).
+
+Over 400 lines: every figure of a run computed from its log stays in this one module, so the
+summary, the sweep's columns and the tests cannot disagree on a definition.
 """
 
 from __future__ import annotations
