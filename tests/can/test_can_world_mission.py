@@ -111,13 +111,11 @@ def test_a_silent_board_in_the_run_is_logged_and_slows_the_robot(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="since the planner joined the obstacles mission: 0.09 m "
-                   "from a post, the board's side sensors give avoid more turn information (134) "
-                   "than the planner (100) and they turn opposite ways, the fused turn cancels, "
-                   "the limits stop v: no collision, a timeout (issue 12)")
 def test_the_board_does_not_pin_the_robot_in_the_obstacle_field():
     # with the sonar's memory rule (near points kept while near) one phantom arc end of a
-    # side sensor held the robot beside an obstacle until this mission timed out
+    # side sensor held the robot beside an obstacle until this mission timed out; later, 0.09 m
+    # from a post, the side sensors' avoid and the planner turned opposite ways and cancelled
+    # (a timeout) until the default's omega slew bound kept the turn it had (issue 12)
     can = load_mission(DATA / "kerb_can.yaml").can
     m = load_mission("obstacles")
     # without the board this mission arrives in ~49 s; twice that is time enough for a fix to
