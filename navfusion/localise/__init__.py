@@ -3,10 +3,9 @@ localisation (docs/localisation.md)."""
 
 from __future__ import annotations
 
-from navfusion.localise.corrected import CorrectedOdometry
 from navfusion.localise.field import LikelihoodField
 from navfusion.localise.mcl import Estimate, MclConfig, MonteCarloLocaliser
 from navfusion.localise.models import BeamModel, MotionNoise, odometry_step, sample_motion
 
-__all__ = ["BeamModel", "CorrectedOdometry", "Estimate", "LikelihoodField", "MclConfig",
+__all__ = ["BeamModel", "Estimate", "LikelihoodField", "MclConfig",
            "MonteCarloLocaliser", "MotionNoise", "odometry_step", "sample_motion"]
