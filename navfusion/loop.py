@@ -245,8 +245,12 @@ class FusedLoop:
             # other range-sensor groups (the CAN board) feed the guard their echoes
             extra = tuple(e for o in obs.items.values()
                           if (e := getattr(o, "echoes", None)) is not None)
+            # the stop distance holding a robot that wants forward is a hold like a refusal:
+            # without this the escape never starts where avoid and planner cancel in front
+            # of a wall (docs/safety.md "Escape")
+            stopped = "stop" in active and u[0] > 0.0
             safety_rec = self.safety.filter(state, (v, omega), info, self._sent_prev, extra,
-                                            aim)
+                                            aim, stopped)
             v, omega = safety_rec.cmd
             if safety_rec.recovery not in (None, "idle"):
                 active = (*active, "recovery")

@@ -198,7 +198,7 @@ class SafetyGuard:
     def filter(self, state: RobotState, fused: tuple[float, float],
                info: tuple[float, float], prev: tuple[float, float],
                extra: Sequence[RangeEchoes] = (),
-               aim: tuple[float, float] | None = None) -> SafetyRecord:
+               aim: tuple[float, float] | None = None, stopped: bool = False) -> SafetyRecord:
         """One cycle: remember the new echoes, then admit or replace ``fused`` (m/s, rad/s).
 
         ``info`` is the fused information (Yv, Yw) (the metric); ``prev`` the command sent
@@ -206,7 +206,10 @@ class SafetyGuard:
         more than one command is still in flight. ``extra``: other range-sensor groups
         (:class:`RangeEchoes`), remembered and checked like the sonar's echoes. ``aim``: the
         point (m, odometry frame) the plan leads to next, the escape's rotation target
-        (:mod:`navfusion.safety.recovery`; None: straight ahead)."""
+        (:mod:`navfusion.safety.recovery`; None: straight ahead). ``stopped``: the loop's hard
+        limits zeroed the fused forward speed this cycle (a front sonar inside the stop
+        distance); like a refusal by the filter, it holds the robot, so it counts toward the
+        escape's hold."""
         mem = self.memory
         pose = (state.x, state.y, state.theta)
         mem.update(state.t, pose, (state.v, state.omega), state.sonar_range, state.sonar_time)
@@ -269,7 +272,8 @@ class SafetyGuard:
         self._sent.appendleft((float(prev[0]), float(prev[1])))
         sent = list(self._sent)
         vel = (state.v, state.omega)
-        ask, event = self._escape(state, fused, info, sent, local, slack, p, v_cap, w_cap, aim)
+        ask, event = self._escape(state, fused, info, sent, local, slack, p, v_cap, w_cap, aim,
+                                  stopped)
         f_v, f_w = ask
         if state.bumpers_front and f_v > 0.0:
             f_v = 0.0
@@ -314,7 +318,8 @@ class SafetyGuard:
                 info: tuple[float, float], sent: list[tuple[float, float]],
                 local: np.ndarray, slack: np.ndarray, p: FilterParams,
                 v_cap: float | None, w_cap: float | None,
-                aim: tuple[float, float] | None) -> tuple[tuple[float, float], str | None]:
+                aim: tuple[float, float] | None,
+                stopped: bool = False) -> tuple[tuple[float, float], str | None]:
         """The command to ask the filter for (the fused one, or the escape's proposal) and
         the escape's event; advances :attr:`recovery` (:func:`navfusion.safety.recovery.step`).
         """
@@ -332,7 +337,7 @@ class SafetyGuard:
         if aim is None:
             aim = (state.x + math.cos(state.theta), state.y + math.sin(state.theta))
         inp = RecoveryInput(state.t, (state.x, state.y, state.theta), (state.v, state.omega),
-                            self._held, fwd_ok, aim)
+                            self._held or stopped, fwd_ok, aim)
         self.recovery, proposal, event = recovery_step(self.recovery, inp, rp)
         return (proposal if proposal is not None else fused), event
 

@@ -10,9 +10,10 @@ docs/safety.md: it only changes what the filter is asked.
 
 States (docs/safety.md "Escape"):
 
-* ``idle``: the fusion drives. Each cycle the filter *held* the robot (it changed the command
-  and the robot stands: measured abs(v) < :attr:`RecoveryParams.still_v`, abs(w) <
-  :attr:`RecoveryParams.still_w`) extends a hold; after ``after_s`` of it -> ``back_off``
+* ``idle``: the fusion drives. Each cycle the robot is *held* (the filter changed the command,
+  or the loop's stop distance zeroed a forward fused speed, and the robot stands: measured
+  abs(v) < :attr:`RecoveryParams.still_v`, abs(w) < :attr:`RecoveryParams.still_w`) extends a
+  hold; after ``after_s`` of it -> ``back_off``
   (the event ``recovery``).
 * ``back_off``: reverse at ``speed`` along the recorded path (the rear steered toward the
   trail point ``backoff_m`` of path behind), until ``backoff_m`` from where it started, or the

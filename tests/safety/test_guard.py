@@ -142,3 +142,38 @@ def test_mission_limits_for_the_filter_are_validated_with_file_and_line(tmp_path
     assert m.fusion.limits.safety is False
     assert m.fusion.limits.safety_margin_m == 0.1
 
+
+
+@pytest.mark.parametrize("stopped", [True, False])
+def test_the_stop_distance_holding_the_robot_starts_the_escape_like_a_refusal(stopped):
+    # in front of a wall the hard limits zero v (fused (0, 0) reaches the filter, which has
+    # nothing to change): only the loop's word that it stopped the robot starts the escape
+    g = _guard(recovery=True, allow_reverse=True)
+    events = [g.filter(state(t=0.1 * k), (0.0, 0.0), (1.0, 1.0), (0.0, 0.0), aim=(0.0, 1.0),
+                       stopped=stopped).recovery_event for k in range(45)]
+    if stopped:
+        assert "recovery" in events
+        assert g.recovery.state != "idle"
+    else:
+        assert "recovery" not in events
+        assert g.recovery.state == "idle"
+
+
+def test_the_loop_tells_the_filter_when_the_stop_distance_holds_the_robot():
+    # a wall 0.3 m ahead (every front sonar): the limits stop the goal's forward command
+    loop = build_loop(SPEC, PARAMS, (5.0, 0.0), 0.3)
+    seen = []
+    real = loop.safety.filter
+
+    def spy(*a, **k):
+        seen.append(a[6] if len(a) > 6 else k.get("stopped", False))
+        return real(*a, **k)
+
+    loop.safety.filter = spy
+    ranges = [5.0] * 16
+    for i in range(2, 6):
+        ranges[i] = 0.3
+    for k in range(3):
+        rec = loop.step(state(t=0.1 * k, ranges=ranges, new=range(16)))
+        assert "stop" in rec.limits
+    assert seen and all(seen)
