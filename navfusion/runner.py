@@ -405,7 +405,8 @@ def _recovery_event(log_event: Callable[..., None], t: float, rec: Any) -> None:
     """A ``recovery`` event when the safety escape starts, ``recovered`` when it ends
     (docs/safety.md "Escape")."""
     if rec.recovery_event == "recovery":
-        log_event("recovery", t, f"held by the safety filter or the stop distance: escaping ({rec.recovery})",
+        log_event("recovery", t,
+                  f"held by the safety filter or the stop distance: escaping ({rec.recovery})",
                   state=rec.recovery)
     else:
         log_event("recovered", t, "the escape ended: the fusion drives again")
