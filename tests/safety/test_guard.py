@@ -176,4 +176,5 @@ def test_the_loop_tells_the_filter_when_the_stop_distance_holds_the_robot():
     for k in range(3):
         rec = loop.step(state(t=0.1 * k, ranges=ranges, new=range(16)))
         assert "stop" in rec.limits
-    assert seen and all(seen)
+    assert seen
+    assert all(seen)
