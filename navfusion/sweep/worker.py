@@ -10,6 +10,7 @@ it ended) for the contact sheet.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
@@ -29,12 +30,27 @@ class WallCapExceeded(Exception):
     """The run's wall-clock cap passed (raised from the progress callback, between cycles)."""
 
 
+_current_log: str | None = None
+"""The temporary log of the run this worker process is executing (removed on SIGTERM)."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    # The parent terminates its workers when the sweep is interrupted: the run in flight is
+    # discarded (it runs again on resume), so only its temporary log needs removing.
+    if _current_log:
+        with contextlib.suppress(OSError):
+            os.unlink(_current_log)
+    os._exit(128 + signum)
+
+
 def init_worker() -> None:
     """Pool initializer: import the project once per worker and leave SIGINT to the parent
-    (which stops handing out runs; a run in flight finishes and is discarded)."""
+    (which stops handing out runs and terminates the workers: a run in flight is discarded);
+    SIGTERM removes the run's temporary log and exits at once."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_sigterm)
     import navfusion.mission_loader  # noqa: F401
     import navfusion.sim  # noqa: F401
     import p2dx.robot  # noqa: F401
@@ -138,8 +154,10 @@ def execute(spec: RunSpec) -> dict[str, Any]:
     from navfusion.telemetry import read_log
 
     t0 = time.perf_counter()
+    global _current_log
     fd, log = tempfile.mkstemp(prefix="nf-sweep-", suffix=".jsonl", dir=LOG_DIR)
     os.close(fd)
+    _current_log = log
     row: dict[str, Any]
     trace = None
     try:
@@ -170,9 +188,8 @@ def execute(spec: RunSpec) -> dict[str, Any]:
                "error": f"{type(exc).__name__}: {exc}".replace("\n", " ")[:300]}
         trace = {"traceback": traceback.format_exc()}
     finally:
-        try:
+        _current_log = None
+        with contextlib.suppress(OSError):
             os.unlink(log)
-        except OSError:
-            pass
     row["wall_s"] = time.perf_counter() - t0
     return {"row": row, "trace": trace}

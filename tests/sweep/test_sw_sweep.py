@@ -209,6 +209,28 @@ def test_a_worker_that_dies_is_an_error_row_and_the_others_still_run():
         assert got[s.run_id]["outcome"] == want, s.run_id
 
 
+def _stalls_after_seed_0(spec):
+    """A run function whose runs other than seed 0 stall far longer than the test may last."""
+    if spec.seed != 0:
+        time.sleep(600)  # a stand-in for a long run, which the interrupt must not wait for
+    return {"row": {"run_id": spec.run_id, "outcome": "goal_reached"}, "trace": None}
+
+
+@pytest.mark.slow
+def test_sigint_terminates_the_workers_and_is_raised_again_between_steps():
+    from navfusion.sweep.run import _local
+
+    specs = sorted(expand([TINY], methods=METHODS[:2], seeds=2), key=lambda s: s.seed)
+    before = signal.getsignal(signal.SIGINT)
+    rows = _local(specs, 2, _stalls_after_seed_0)
+    first = next(rows)
+    assert first["row"]["outcome"] == "goal_reached"
+    signal.raise_signal(signal.SIGINT)  # while the consumer holds a row: only noted
+    with pytest.raises(KeyboardInterrupt):
+        next(rows)  # returns without waiting for the 600 s runs in flight
+    assert signal.getsignal(signal.SIGINT) is before
+
+
 def test_folder_targets_take_sub_folders_and_skip_world_files(tmp_path):
     r = CliRunner().invoke(cli, ["worlds", "all", "--count", "1", "--out", str(tmp_path / "w")])
     assert r.exit_code == 0, r.output
