@@ -26,7 +26,6 @@ CAN board of :mod:`navfusion.sources.can_range`): each group gets its own :class
 from __future__ import annotations
 
 import math
-import os
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from navfusion.config import FusionSpec
-from navfusion.safety import compiled as kernels
+from navfusion.kernels import use_compiled
 from navfusion.safety.admissible import Dynamics, FilterParams, Verdict, admit
 from navfusion.safety.echoes import EchoConfig, EchoMemory
 from navfusion.safety.recovery import IDLE, RecoveryInput, RecoveryMemory, RecoveryParams
@@ -142,17 +141,13 @@ class SafetyGuard:
         baud: the link's baud (bits/s); default the slowest, 9600.
         echo_config: sensor limits and memory bounds (default: the P2DX's ring).
         compiled: run the filter's compiled kernels (:mod:`navfusion.safety.compiled`, the
-            ``fast`` extra; the same verdicts). None: only when numba is installed and the
-            environment says ``NAVFUSION_SAFETY_KERNEL=numba``; the numpy path is the default.
+            ``fast`` extra; the same verdicts). None: as ``NAVFUSION_KERNELS`` says
+            (:mod:`navfusion.kernels`).
     """
 
     def __init__(self, spec: FusionSpec, params: ModelParams, baud: int = DEFAULT_BAUD,
                  echo_config: EchoConfig | None = None, compiled: bool | None = None) -> None:
-        if compiled is None:
-            compiled = (os.environ.get("NAVFUSION_SAFETY_KERNEL", "numpy") == "numba"
-                        and kernels.AVAILABLE)
-        elif compiled and not kernels.AVAILABLE:
-            raise RuntimeError("compiled safety kernels need numba: pip install -e '.[fast]'")
+        compiled = use_compiled(compiled)
         lim = spec.limits
         self.baud = int(baud)
         self.fp: Footprint = footprint(params)
