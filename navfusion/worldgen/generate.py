@@ -25,13 +25,31 @@ MARGIN_M = 0.05
 """Margin (m) added to the footprint's half width (passage) and circumscribed radius (start,
 goal) in the check."""
 
+def filter_clearance_m() -> float:
+    """The clearance (m) a side the safety filter (docs/safety.md) needs beyond the footprint to
+    admit driving past an echo, for a robot at rest, perfectly placed: its margin
+    (``limits.safety_margin``, 0.05 m), the slack every stored echo point carries (half the
+    arc step, half the echo grid's diagonal, the range tolerance: 0.063 m), the path
+    integration's 3 mm, and the free-space carving's tolerance (0.05 m: an arc point of a wall
+    or post seen obliquely lies up to that much nearer than the surface and is never carved).
+    0.166 m with the defaults: a gap narrower than 0.425 + 2 x 0.166 = 0.758 m is one the
+    filter may, rightly, never let a P2DX through (docs/sweep.md "Passable for the filter")."""
+    from navfusion.safety.admissible import FilterParams
+    from navfusion.safety.echoes import EchoConfig
+    from navfusion.spec import LimitsSpec
+
+    echo = EchoConfig()
+    return (LimitsSpec().safety_margin_m + echo.base_slack_m
+            + FilterParams().integration_slack_m + echo.carve_tol_m)
+
+
 MAX_ATTEMPTS = 200
 """Redraws of a layout before giving up (a family that needs more is a bug in it)."""
 
 MAX_SPEED_M_S = 0.5
 TURN_RATE_DEG_S = 100
 GOAL_TOLERANCE_M = 0.3
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 """Bumped whenever a family's drawing changes, so old and new files are told apart."""
 
 
@@ -55,6 +73,25 @@ def radii(model: str = "p2dx") -> tuple[float, float]:
     return hw + MARGIN_M, math.hypot(max(front, rear), hw) + MARGIN_M
 
 
+def check_layout(lay: Layout, model: str = "p2dx") -> PathCheck:
+    """What a drawn layout must pass (docs/worlds.md "What every world passes"): the start and
+    goal clear for a pivot, a passage for the footprint (half width + :data:`MARGIN_M`), whose
+    A* length is the shortest path, and a passage the safety filter admits (half width +
+    :func:`filter_clearance_m`; the length stays the footprint band's, so every world's time
+    bound is what it was before this check existed)."""
+    pass_r, turn_r = radii(model)
+    chk = check_passage(lay.segments(), lay.circle_array(), lay.start[:2], lay.goal,
+                        pass_radius=pass_r, turn_radius=turn_r, bounds=lay.bounds)
+    if not chk.ok:
+        return chk
+    filter_r = pass_r - MARGIN_M + filter_clearance_m()
+    wide = check_passage(lay.segments(), lay.circle_array(), lay.start[:2], lay.goal,
+                         pass_radius=filter_r, turn_radius=turn_r, bounds=lay.bounds)
+    if wide.ok:
+        return chk
+    return PathCheck(False, f"{wide.problem}: none the safety filter admits", None)
+
+
 def draw(family: str, seed: int, index: int, model: str = "p2dx") -> tuple[Layout, PathCheck]:
     """The checked layout ``index`` of ``family`` for ``seed``.
 
@@ -64,12 +101,10 @@ def draw(family: str, seed: int, index: int, model: str = "p2dx") -> tuple[Layou
     if family not in FAMILIES:
         raise ValueError(f"unknown world family {family!r}; known: {', '.join(FAMILIES)}")
     rng = np.random.default_rng((seed, zlib.crc32(family.encode()), index))
-    pass_r, turn_r = radii(model)
     last = None
     for _ in range(MAX_ATTEMPTS):
         lay = FAMILIES[family](rng)
-        chk = check_passage(lay.segments(), lay.circle_array(), lay.start[:2], lay.goal,
-                            pass_radius=pass_r, turn_radius=turn_r, bounds=lay.bounds)
+        chk = check_layout(lay, model)
         if chk.ok:
             return lay, chk
         last = chk.problem
