@@ -35,8 +35,8 @@ is, the answer is (0, 0) (brake as hard as the firmware allows) and ``admissible
 Longer than ~400 lines on purpose: the motion model, the exact culling and point test and the
 candidate search are one argument (the guarantee in docs/safety.md) over shared private
 structures (:class:`Plan`, :class:`Committed`, :class:`Sweep`); split, the proof would be too.
-The compiled path (``compiled=True``: :func:`committed_compiled`, :func:`_admit_compiled`)
-is the same argument run by :mod:`navfusion.safety.compiled`, next to the numpy code it mirrors.
+The compiled path (``compiled=True``: :func:`_admit_compiled`, one call of
+:func:`navfusion.safety.compiled.admit_all`) is the same argument run as loops.
 """
 
 from __future__ import annotations
@@ -328,24 +328,6 @@ def committed(v0: float, w0: float, prev: Sequence[tuple[float, float]], fp: Foo
         ths.append(th)
     infl = 0.5 * sw_max + p.integration_slack_m
     return Committed(np.array(xs), np.array(ys), np.array(ths), infl, (x, y, th, v, w))
-
-
-def committed_compiled(v0: float, w0: float, prev: Sequence[tuple[float, float]],
-                       fp: Footprint, p: FilterParams) -> Committed:
-    """:func:`committed` with its integration loop compiled (the same numbers)."""
-    from navfusion.safety import compiled as nb
-
-    dyn = p.dyn
-    sched = schedule(prev, p)
-    n = p.n_latency * _SUB
-    nodes = sorted({p.latency_s * k / n for k in range(n + 1)} |
-                   {t for t, _ in sched if 0.0 < t < p.latency_s})
-    xs, ys, ths, sw_max, v, w = nb.committed_loop(
-        np.array(nodes), np.array([t for t, _ in sched]), np.array([u[0] for _, u in sched]),
-        np.array([u[1] for _, u in sched]), float(v0), float(w0), dyn.accel_v, dyn.decel_v,
-        dyn.accel_w, dyn.decel_w, fp.r_max)
-    infl = 0.5 * sw_max + p.integration_slack_m
-    return Committed(xs, ys, ths, infl, (float(xs[-1]), float(ys[-1]), float(ths[-1]), v, w))
 
 
 def _ramp_from(a: float, b: np.ndarray, t: np.ndarray, up: float, dn: float) -> np.ndarray:
@@ -751,6 +733,9 @@ def admit(
     f_v = float(min(max(fused[0], -vc if p.allow_reverse else 0.0), vc))
     f_w = float(min(max(fused[1], -wc), wc))
     unchanged = f_v == fused[0] and f_w == fused[1]
+    if p.compiled:
+        return _admit_compiled(f_v, f_w, unchanged, vc, wc, info, vel, prev, pts, slack, fp,
+                               p)
     thr_all = p.margin_m + slack
     if len(pts):
         r = reach(vel, prev, vc, wc, fp, p)
@@ -759,10 +744,7 @@ def admit(
         pts, thr = pts[idx], thr_all[idx]
     if not len(pts):
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
-    a = (committed_compiled if p.compiled else committed)(vel[0], vel[1], prev, fp, p)
-    if p.compiled:
-        return _admit_compiled((f_v, f_w), unchanged, (vc, wc), fused, info, prev, a, pts,
-                               thr, idx, fp, p)
+    a = committed(vel[0], vel[1], prev, fp, p)
     # the fused command's sweep and phase A in one test: row 0 decides, row 1 is the phase's
     # clearance (its excuse is not used)
     ok, clear, worst, cols, m0 = _evaluate(_with_phase_a(sweep(a, np.array([[f_v, f_w]]), fp,
@@ -827,21 +809,6 @@ def admit(
     return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear, n_eval)
 
 
-def _sweep_compiled(a: Committed, cands: np.ndarray, fp: Footprint, p: FilterParams) -> Sweep:
-    """:func:`sweep` by the compiled kernels: the same numbers (the headings' cos and sin by
-    the same numpy calls, between the two kernels)."""
-    from navfusion.safety import compiled as nb
-
-    dyn = p.dyn
-    pl = plan(p)
-    x1, y1, th1, v1, w1 = a.end
-    vw, t, th = nb.sweep_nodes(v1, w1, th1, cands, pl.tb[0], pl.uc[0], p.hold_s, dyn.accel_v,
-                               dyn.decel_v, dyn.accel_w, dyn.decel_w)
-    x, y, th_k, cos_k, sin_k, infl = nb.sweep_poses(vw, t, th, np.cos(th), np.sin(th), x1, y1,
-                                                    fp.r_max, p.integration_slack_m, _SUB)
-    return Sweep(x, y, th_k, cos_k, sin_k, infl)
-
-
 _EDGE_ARRAYS: dict[int, tuple[Footprint, np.ndarray]] = {}
 
 
@@ -852,52 +819,43 @@ def _edge_array(fp: Footprint) -> np.ndarray:
     return got[1]
 
 
-def _admit_compiled(f: tuple[float, float], unchanged: bool, caps: tuple[float, float],
-                    fused: tuple[float, float], info: tuple[float, float],
-                    prev: list[tuple[float, float]], a: Committed, pts: np.ndarray,
-                    thr: np.ndarray, idx: np.ndarray, fp: Footprint, p: FilterParams,
-                    ) -> Verdict:
-    """:func:`admit` after the reach cull, by the compiled kernels: the same candidates in the
-    same order, each admitted iff no point refuses it (the same test)."""
-    from navfusion.safety import compiled as nb
+def _admit_compiled(f_v: float, f_w: float, unchanged: bool, vc: float, wc: float,
+                    info: tuple[float, float], vel: tuple[float, float],
+                    prev: list[tuple[float, float]], pts: np.ndarray, slack: np.ndarray,
+                    fp: Footprint, p: FilterParams) -> Verdict:
+    """:func:`admit` from the capped fused command on, by one compiled call
+    (:func:`navfusion.safety.compiled.admit_all`): the same cull, phase A, fused test,
+    candidates in the same order, each admitted iff no point refuses it (the same test)."""
+    from navfusion.safety.compiled import admit_all
 
-    edges = _edge_array(fp)
-    sym = bool(fp.symmetric)
-    pts = np.ascontiguousarray(pts)
-    ok, clear, worst = nb.test_dense(*_rows(_sweep_compiled(a, np.array([f]), fp, p)), pts,
-                                     thr, edges, sym, fp.r_max, fp.h_ratio)
-    ca = np.cos(a.th)[None, :]
-    sa = np.sin(a.th)[None, :]
-    _, clear_a, _ = nb.test_dense(a.x[None, :], a.y[None, :], ca, sa, np.array([a.infl]), pts,
-                                  thr, edges, sym, fp.r_max, fp.h_ratio)
-    committed_clear = float(clear_a[0]) + p.margin_m
-    if ok[0]:
-        return Verdict(f[0], f[1], True, unchanged, float(clear[0]) + p.margin_m, None, None,
-                       committed_clear, 1)
-    binding = int(idx[worst[0]])
-    b_clear = float(clear[0]) + p.margin_m
-    vc, wc = caps
-    yv, yw = _metric(info[0], info[1], vc, wc)
     pl = plan(p)
-    last = prev[0] if prev else (0.0, 0.0)
-    rest = nb.ordered_candidates(f[0], f[1], -vc if p.allow_reverse else 0.0, vc, wc,
-                                 pl.unit_v, pl.unit_w, _SCALES, float(last[0]),
-                                 float(last[1]), yv, yw, p.smooth, max(p.max_eval - 1, 0))
-    n_eval = 1 + len(rest)
-    if not len(rest):
-        return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,
-                       n_eval)
-    # points nearest the axle first: the likeliest to refuse, so most refusals end early
-    order = np.argsort(pts[:, 0] * pts[:, 0] + pts[:, 1] * pts[:, 1])
-    j, c_clear = nb.first_admissible(*_rows(_sweep_compiled(a, rest, fp, p)), pts, thr, order,
-                                     edges, sym, fp.r_max, fp.h_ratio)
-    if j < 0:
-        return Verdict(0.0, 0.0, False, False, -math.inf, binding, b_clear, committed_clear,
-                       n_eval)
-    c = rest[j]
-    return Verdict(float(c[0]), float(c[1]), True, False, float(c_clear) + p.margin_m, binding,
-                   b_clear, committed_clear, n_eval)
+    yv, yw = _metric(info[0], info[1], vc, wc)
+    kind, v, w, clear, b, b_clear, c_clear, n_eval = admit_all(
+        pts, slack, f_v, f_w, float(vel[0]), float(vel[1]),
+        np.array(prev, dtype=float).reshape(-1, 2), _packed(p), -vc if p.allow_reverse else 0.0,
+        vc, wc, yv, yw, pl.tb[0], pl.uc[0], pl.unit_v, pl.unit_w, _SCALES, _edge_array(fp),
+        bool(fp.symmetric), fp.r_max, fp.h_ratio)
+    if kind == 0:
+        return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
+    if kind == 1:
+        return Verdict(f_v, f_w, True, unchanged, clear, None, None, c_clear, 1)
+    return Verdict(v, w, kind == 2, False, clear, b, b_clear, c_clear, n_eval)
 
 
-def _rows(sw: Sweep) -> tuple[np.ndarray, ...]:
-    return sw.x, sw.y, sw.cos, sw.sin, sw.infl
+_PACKED: dict[int, tuple[FilterParams, np.ndarray]] = {}
+
+
+def _packed(p: FilterParams) -> np.ndarray:
+    """The parameters as :func:`navfusion.safety.compiled.admit_all` reads them (its indices;
+    cached by identity, as :func:`plan`)."""
+    got = _PACKED.get(id(p))
+    if got is not None and got[0] is p:
+        return got[1]
+    d = p.dyn
+    arr = np.array([p.margin_m, p.latency_s, p.hold_s, d.accel_v, d.decel_v, d.accel_w,
+                    d.decel_w, p.integration_slack_m, p.smooth, p.max_eval,
+                    p.n_latency * _SUB, _SUB], dtype=float)
+    if len(_PACKED) > 64:
+        _PACKED.clear()
+    _PACKED[id(p)] = (p, arr)
+    return arr

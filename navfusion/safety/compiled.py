@@ -43,6 +43,21 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
         return wrap if not args or not callable(args[0]) else args[0]
 
 
+def _libm_trig() -> bool:
+    """numpy's float64 cos and sin are the C library's here (numpy's baseline loops; they
+    differ in the last bit where numpy dispatches them to SIMD code, e.g. AVX512_SKX)."""
+    x = np.concatenate([np.linspace(-8.0, 8.0, 4001), np.random.default_rng(0).uniform(
+        -40.0, 40.0, 4000)])
+    return bool(np.array_equal(np.cos(x), [math.cos(v) for v in x]) and np.array_equal(
+        np.sin(x), [math.sin(v) for v in x]))
+
+
+LIBM_TRIG = _libm_trig()
+"""The kernels take cos and sin from the C library (as Python's ``math`` and numba do); the
+numpy path takes them from numpy's loops. Where those are the C library's (this flag) the two
+paths compute the same numbers; ``tests/safety/test_compiled.py`` requires it."""
+
+
 @njit(cache=True)
 def _sign(x: float) -> float:
     if x > 0.0:
@@ -372,3 +387,183 @@ def ordered_candidates(vf: float, wf: float, v_lo: float, v_cap: float, w_cap: f
         cost[i] = yv * (dv * dv + smooth * ev * ev) + yw * (dw * dw + smooth * ew * ew)
     order = np.argsort(cost, kind="mergesort")
     return out[order[:n_max]]
+
+
+# the packed parameters of admit_all (admissible._packed): indices
+MARGIN, LATENCY, HOLD, ACCEL_V, DECEL_V, ACCEL_W, DECEL_W, INT_SLACK, SMOOTH, MAX_EVAL, \
+    N_LAT, SUB = range(12)
+
+
+@njit(cache=True)
+def _trig(th: np.ndarray):
+    """cos and sin of every heading (the C library's, as numpy's float64 loops on
+    :data:`LIBM_TRIG` machines)."""
+    c = np.empty(th.shape)
+    s = np.empty(th.shape)
+    for i in range(th.shape[0]):
+        for k in range(th.shape[1]):
+            c[i, k] = math.cos(th[i, k])
+            s[i, k] = math.sin(th[i, k])
+    return c, s
+
+
+@njit(cache=True)
+def _sweep(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
+           tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, r_max: float):
+    """admissible.sweep: the checked poses x, y, cos, sin (C, K) and the inflation (C,)."""
+    vw, t, th = sweep_nodes(v1, w1, th1, cands, tb, uc, prm[HOLD], prm[ACCEL_V], prm[DECEL_V],
+                            prm[ACCEL_W], prm[DECEL_W])
+    cos, sin = _trig(th)
+    x, y, _, cos_k, sin_k, infl = sweep_poses(vw, t, th, cos, sin, x1, y1, r_max,
+                                              prm[INT_SLACK], np.int64(prm[SUB]))
+    return x, y, cos_k, sin_k, infl
+
+
+@njit(cache=True)
+def _committed(v0: float, w0: float, prev: np.ndarray, prm: np.ndarray, r_max: float):
+    """admissible.schedule and admissible.committed (phase A), the same numbers: the checked
+    poses x, y, th, the inflation and the end state (x, y, th, v, w)."""
+    lat = prm[LATENCY]
+    hold = prm[HOLD]
+    n_h = prev.shape[0]
+    # the schedule, newest acting last: (time, v, w), ascending time, the start at 0
+    st = np.empty(n_h + 1)
+    sv = np.empty(n_h + 1)
+    sw = np.empty(n_h + 1)
+    m = 0
+    start_v = 0.0
+    start_w = 0.0
+    broke = False
+    for j in range(1, n_h + 1):
+        tj = lat - j * hold
+        if tj <= 0.0:
+            start_v = prev[j - 1, 0]
+            start_w = prev[j - 1, 1]
+            broke = True
+            break
+        st[m] = tj
+        sv[m] = prev[j - 1, 0]
+        sw[m] = prev[j - 1, 1]
+        m += 1
+    if not broke and n_h > 0 and lat - n_h * hold > 0.0:
+        start_v = prev[n_h - 1, 0]  # history too short: the oldest known
+        start_w = prev[n_h - 1, 1]
+    sched_t = np.empty(m + 1)
+    sched_v = np.empty(m + 1)
+    sched_w = np.empty(m + 1)
+    sched_t[0] = 0.0
+    sched_v[0] = start_v
+    sched_w[0] = start_w
+    for i in range(m):  # the times fall with j: reversed, they ascend
+        sched_t[i + 1] = st[m - 1 - i]
+        sched_v[i + 1] = sv[m - 1 - i]
+        sched_w[i + 1] = sw[m - 1 - i]
+    n = np.int64(prm[N_LAT])
+    raw = np.empty(n + 1 + m)
+    for k in range(n + 1):
+        raw[k] = lat * k / n
+    k = n + 1
+    for i in range(m):
+        if 0.0 < st[i] < lat:
+            raw[k] = st[i]
+            k += 1
+    raw = np.sort(raw[:k])
+    nodes = np.empty(k)
+    c = 0
+    for i in range(k):
+        if c == 0 or raw[i] != nodes[c - 1]:
+            nodes[c] = raw[i]
+            c += 1
+    xs, ys, ths, sw_max, v, w = committed_loop(nodes[:c], sched_t, sched_v, sched_w, v0, w0,
+                                               prm[ACCEL_V], prm[DECEL_V], prm[ACCEL_W],
+                                               prm[DECEL_W], r_max)
+    infl = 0.5 * sw_max + prm[INT_SLACK]
+    return xs, ys, ths, infl, v, w
+
+
+@njit(cache=True)
+def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: float,
+              w0: float, prev: np.ndarray, prm: np.ndarray, v_lo: float, vc: float, wc: float,
+              yv: float, yw: float, tb: np.ndarray, uc: np.ndarray, unit_v: np.ndarray,
+              unit_w: np.ndarray, scales: np.ndarray, edges: np.ndarray, symmetric: bool,
+              r_max: float, h_ratio: float):
+    """admissible.admit from the capped fused command (f_v m/s, f_w rad/s) on, whole: the
+    reach cull, phase A, the fused command's test, the candidate order and the search, one
+    call. Returns (kind, v, w, clearance, binding, binding clearance, committed clearance,
+    evaluated): kind 0 no point in reach, 1 the fused command admitted, 2 a replacement,
+    3 none admissible; binding -1 = none."""
+    margin = prm[MARGIN]
+    lat = prm[LATENCY]
+    hold = prm[HOLD]
+    # the reach cull (admissible.reach, the same numbers)
+    t_c = lat + hold
+    v_top = max(abs(v0), vc)
+    w_top = max(abs(w0), wc)
+    for i in range(prev.shape[0]):
+        v_top = max(v_top, abs(prev[i, 0]))
+        w_top = max(w_top, abs(prev[i, 1]))
+    dist = v_top * t_c + v_top * v_top / (2.0 * prm[DECEL_V])
+    turn = w_top * t_c + w_top * w_top / (2.0 * prm[DECEL_W])
+    r = r_max + dist + 0.5 * (dist + r_max * turn) + prm[INT_SLACK]
+    n_all = pts.shape[0]
+    idx = np.empty(n_all, dtype=np.int64)
+    n = 0
+    for j in range(n_all):
+        lim = r + (margin + slack[j])
+        d2 = pts[j, 0] * pts[j, 0] + pts[j, 1] * pts[j, 1]
+        # hypot only where the square cannot decide (a 1e-9 relative margin, far above the
+        # rounding of either)
+        if d2 < lim * lim * (1.0 - 1e-9) or (d2 <= lim * lim * (1.0 + 1e-9) and
+                                              math.hypot(pts[j, 0], pts[j, 1]) <= lim):
+            idx[n] = j
+            n += 1
+    if n == 0:
+        return 0, f_v, f_w, math.inf, -1, math.nan, math.inf, 1
+    q = np.empty((n, 2))
+    thr = np.empty(n)
+    for i in range(n):
+        q[i, 0] = pts[idx[i], 0]
+        q[i, 1] = pts[idx[i], 1]
+        thr[i] = margin + slack[idx[i]]
+    xs, ys, ths, a_infl, v1, w1 = _committed(v0, w0, prev, prm, r_max)
+    k_a = xs.shape[0]
+    x1 = xs[k_a - 1]
+    y1 = ys[k_a - 1]
+    th1 = ths[k_a - 1]
+    cands = np.empty((1, 2))
+    cands[0, 0] = f_v
+    cands[0, 1] = f_w
+    x, y, co, si, infl = _sweep(v1, w1, th1, x1, y1, cands, tb, uc, prm, r_max)
+    ok, clear, worst = test_dense(x, y, co, si, infl, q, thr, edges, symmetric, r_max,
+                                  h_ratio)
+    ax = xs.reshape(1, k_a)
+    ay = ys.reshape(1, k_a)
+    ac, as_ = _trig(ths.reshape(1, k_a))
+    a_inf = np.empty(1)
+    a_inf[0] = a_infl
+    _, clear_a, _ = test_dense(ax, ay, ac, as_, a_inf, q, thr, edges, symmetric, r_max,
+                               h_ratio)
+    committed_clear = clear_a[0] + margin
+    if ok[0]:
+        return 1, f_v, f_w, clear[0] + margin, -1, math.nan, committed_clear, 1
+    binding = idx[worst[0]]
+    b_clear = clear[0] + margin
+    last_v = prev[0, 0] if prev.shape[0] else 0.0
+    last_w = prev[0, 1] if prev.shape[0] else 0.0
+    rest = ordered_candidates(f_v, f_w, v_lo, vc, wc, unit_v, unit_w, scales, last_v, last_w,
+                              yv, yw, prm[SMOOTH], max(np.int64(prm[MAX_EVAL]) - 1, 0))
+    n_eval = 1 + rest.shape[0]
+    if rest.shape[0] == 0:
+        return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
+    # points nearest the axle first: the likeliest to refuse, so most refusals end early
+    # (the order changes no verdict: an admission needs every point)
+    d2 = np.empty(n)
+    for i in range(n):
+        d2[i] = q[i, 0] * q[i, 0] + q[i, 1] * q[i, 1]
+    order = np.argsort(d2)
+    x, y, co, si, infl = _sweep(v1, w1, th1, x1, y1, rest, tb, uc, prm, r_max)
+    j, c_clear = first_admissible(x, y, co, si, infl, q, thr, order, edges, symmetric, r_max,
+                                  h_ratio)
+    if j < 0:
+        return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
+    return 2, rest[j, 0], rest[j, 1], c_clear + margin, binding, b_clear, committed_clear, n_eval

@@ -1,13 +1,17 @@
-"""Compiled kernels for the echo memory (optional: the ``fast`` extra, numba; m, s, rad).
+"""The echo memory's compiled kernel (optional: the ``fast`` extra, numba; m, s, rad).
 
-:class:`navfusion.safety.echoes.EchoMemory` with ``compiled=True`` carves, samples the arcs,
-inserts, forgets and gathers its points by these loops instead of a few dozen numpy calls
-a cycle. They are the numpy path's operations in its order (see
-:mod:`navfusion.safety.compiled` for why that makes the same numbers): the arcs' cos and sin
-and the transducers' headings' come from the same numpy calls, between two kernels, and the
-eviction of the oldest points when the memory is full stays numpy's own ``argpartition`` (its
-choice among points of the same age is numpy's). ``tests/safety/test_compiled.py`` checks
-the memory's points after every cycle against the numpy path's, filling and evicting.
+:class:`navfusion.safety.echoes.EchoMemory` with ``compiled=True`` runs a whole
+:meth:`~navfusion.safety.echoes.EchoMemory.update` (new readings, carving, arcs, insertion,
+eviction, forgetting) and the gathering of the points, in the odometry and in the robot frame,
+as one call of :func:`update` over the memory's preallocated arrays, instead of a few dozen
+numpy calls a cycle.
+
+It is the numpy path's operations in its order (see :mod:`navfusion.safety.compiled` for why
+that makes the same numbers). The arcs' and the transducers' cos and sin are the C library's
+(:data:`navfusion.safety.compiled.LIBM_TRIG`). The eviction, when the memory is full, takes the
+oldest points, the lowest slot first among equally old ones, in both paths (a stable sort by
+age), so the same points go. ``tests/safety/test_compiled.py`` checks the memory's points after
+every cycle against the numpy path's, filling and evicting.
 """
 
 from __future__ import annotations
@@ -18,16 +22,68 @@ import numpy as np
 
 from navfusion.safety.compiled import njit
 
+# the packed configuration (EchoMemory.cfg_array): indices
+CONE_HALF, MIN_RANGE, NO_ECHO, KEEP_S, KEEP_M, KEEP_TRAVEL, NEAR, CELL, ARC_STEP, LAG, \
+    CARVE_HALF, CARVE_TOL, STALE_S, BASE_SLACK, COS_CORE, COS_CONE = range(16)
+# the counters (EchoMemory's int64 array): indices
+ADDED, CARVED, EVICTED, N_POINTS = range(4)
+
 
 @njit(cache=True)
-def insert_known(wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, sonar: np.ndarray,
-                 q: float, keys: np.ndarray, used: np.ndarray, t_mem: np.ndarray,
-                 s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
-                 travel: float):
-    """EchoMemory._insert up to the new cells, the same operations: snap to the grid, keep
-    per cell the largest slack (the first such point), refresh the cells already remembered;
-    returns the new cells (ascending key) with their slack and sonar, and the free slots."""
-    n = wx.shape[0]
+def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, n_s, x, y, reach, cfg):
+    """EchoMemory._carve, the same test (``used`` cleared in place); returns how many."""
+    r_top = -math.inf
+    for i in range(n_s):
+        r_top = max(r_top, rng[i])
+    r_top = r_top - cfg[CARVE_TOL]
+    r_top += reach
+    r2 = r_top * r_top
+    tol = cfg[CARVE_TOL]
+    min_range = cfg[MIN_RANGE]
+    cone2 = cfg[COS_CONE] * cfg[COS_CONE]  # the wider of the two cones
+    gone = 0
+    for j in range(used.shape[0]):
+        if not used[j]:
+            continue
+        ex = xy[j, 0] - x
+        ey = xy[j, 1] - y
+        if not ex * ex + ey * ey < r2:
+            continue
+        stale = (t_now - t_mem[j]) >= cfg[STALE_S]
+        for i in range(n_s):
+            dx = xy[j, 0] - wx[i]
+            dy = xy[j, 1] - wy[i]
+            along = dx * cos_h[i] + dy * sin_h[i]
+            # exact pre-tests (no square root): the test below fails for a point behind the
+            # transducer (dist >= min_range > 0 and the cosines > 0), outside the cone, or
+            # beyond the range; each squared form has a margin (1e-9 relative) far above the
+            # rounding of either, so it skips only points the test itself refuses
+            if along <= 0.0:
+                continue
+            d2 = dx * dx + dy * dy
+            if along * along < d2 * cone2 * (1.0 - 1e-9):
+                continue
+            lim = rng[i] - tol
+            if lim < 0.0 or d2 > lim * lim * (1.0 + 1e-9):
+                continue
+            dist = math.sqrt(d2)
+            if not (dist >= min_range and dist + tol <= rng[i]):
+                continue
+            if along >= dist * cfg[COS_CORE] or (along >= dist * cfg[COS_CONE] and stale):
+                used[j] = False
+                gone += 1
+                break
+    return gone
+
+
+@njit(cache=True)
+def _insert(wx, wy, slack, sonar, n, t, travel, cfg, keys, used, xy, t_mem, s_mem,
+            sonar_mem, slack_mem, counts):
+    """EchoMemory._insert, the same operations: snap to the grid, keep per cell the largest
+    slack (the first such point), refresh the cells already remembered, evict the oldest if
+    full (stable: the lowest slot first among equally old), new cells into the free slots,
+    lowest first, in ascending key order. Returns the number of new cells stored."""
+    q = cfg[CELL]
     key = np.empty(n, dtype=np.int64)
     for i in range(n):
         ix = np.int64(math.floor(wx[i] / q))
@@ -36,7 +92,7 @@ def insert_known(wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, sonar: np.nd
     order = np.argsort(key, kind="mergesort")  # stable: equal keys in the points' order
     ukey = np.empty(n, dtype=np.int64)
     uslack = np.empty(n)
-    usonar = np.empty(n, dtype=sonar.dtype)
+    usonar = np.empty(n, dtype=np.int64)
     m = 0
     i = 0
     while i < n:
@@ -52,179 +108,200 @@ def insert_known(wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, sonar: np.nd
         usonar[m] = sonar[best]
         m += 1
         i = j
+    cap = used.shape[0]
     n_used = 0
-    for s in range(used.shape[0]):
+    for s in range(cap):
         if used[s]:
             n_used += 1
     slots = np.empty(n_used, dtype=np.int64)
     c = 0
-    for s in range(used.shape[0]):
+    for s in range(cap):
         if used[s]:
             slots[c] = s
             c += 1
     ks = keys[slots]
-    o = np.argsort(ks)
+    o = np.argsort(ks)  # the remembered cells' keys are distinct: any sort
     ks = ks[o]
     new = np.ones(m, dtype=np.bool_)
-    for u in range(m):
-        if n_used == 0:
-            break
-        pos = min(np.searchsorted(ks, ukey[u]), n_used - 1)
-        if ks[pos] == ukey[u]:
-            new[u] = False
-            sl = slots[o[pos]]
-            t_mem[sl] = t
-            s_mem[sl] = travel
-            sonar_mem[sl] = usonar[u]
-            slack_mem[sl] = max(slack_mem[sl], uslack[u])
-    return ukey[:m][new[:m]], uslack[:m][new[:m]], usonar[:m][new[:m]], used.shape[0] - n_used
-
-
-@njit(cache=True)
-def insert_new(nk: np.ndarray, slack: np.ndarray, sonar: np.ndarray, q: float,
-               keys: np.ndarray, used: np.ndarray, xy: np.ndarray, t_mem: np.ndarray,
-               s_mem: np.ndarray, sonar_mem: np.ndarray, slack_mem: np.ndarray, t: float,
-               travel: float) -> int:
-    """EchoMemory._insert's last step: the new cells into the free slots, lowest first."""
+    n_new = m
+    if n_used:
+        for u in range(m):
+            pos = min(np.searchsorted(ks, ukey[u]), n_used - 1)
+            if ks[pos] == ukey[u]:
+                new[u] = False
+                n_new -= 1
+                sl = slots[o[pos]]
+                t_mem[sl] = t
+                s_mem[sl] = travel
+                sonar_mem[sl] = usonar[u]
+                slack_mem[sl] = max(slack_mem[sl], uslack[u])
+    if n_new == 0:
+        return 0
+    n_free = cap - n_used
+    if n_free < n_new:
+        need = min(n_new - n_free, cap)
+        age = np.empty(cap)
+        for s in range(cap):
+            age[s] = t_mem[s] if used[s] else math.inf
+        # the first `need` of a stable sort by age, without the sort: every slot younger than
+        # the need-th smallest age, then the slots of that age, lowest first
+        kth = np.partition(age, need - 1)[need - 1]
+        taken = 0
+        for s in range(cap):
+            if age[s] < kth:
+                taken += 1
+        left = need - taken
+        for s in range(cap):
+            a = age[s]
+            if a < kth or (a == kth and left > 0):
+                if a == kth:
+                    left -= 1
+                if t - t_mem[s] <= cfg[KEEP_S]:
+                    counts[EVICTED] += 1
+                used[s] = False
     c = 0
-    for s in range(used.shape[0]):
-        if c >= nk.shape[0]:
-            break
+    u = 0
+    for s in range(cap):
         if used[s]:
             continue
-        k = nk[c]
+        while u < m and not new[u]:
+            u += 1
+        if u >= m:
+            break
+        k = ukey[u]
         keys[s] = k
         xy[s, 0] = (float(k >> 32) + 0.5) * q
         xy[s, 1] = (float(((k & 0xFFFFFFFF) ^ 0x80000000) - 0x80000000) + 0.5) * q
-        slack_mem[s] = slack[c]
+        slack_mem[s] = uslack[u]
         t_mem[s] = t
         s_mem[s] = travel
-        sonar_mem[s] = sonar[c]
+        sonar_mem[s] = usonar[u]
         used[s] = True
         c += 1
+        u += 1
     return c
 
 
 @njit(cache=True)
-def carve_all(xy: np.ndarray, used: np.ndarray, t_mem: np.ndarray, t_now: float,
-              sx: np.ndarray, sy: np.ndarray, idx: np.ndarray, rng: np.ndarray,
-              cos_h: np.ndarray, sin_h: np.ndarray, x: float, y: float, c: float, s: float,
-              reach: float, min_range: float, tol: float, cos_core: float, cos_cone: float,
-              stale_s: float) -> int:
-    """EchoMemory._carve whole, the same operations: the transducers' positions, the test of
-    :func:`carve`, the points removed (``used`` cleared in place); returns how many."""
-    n_s = idx.shape[0]
-    wx = np.empty(n_s)
-    wy = np.empty(n_s)
-    r_top = -math.inf
+def update(xy, slack_mem, t_mem, sonar_mem, used, keys, s_mem, last_time, sx, sy, sh, ranges,
+           times, cfg, t, x, y, th, v, w, travel, reach, out_xy, out_local, out_slack, out_t,
+           out_sonar, counts) -> None:
+    """EchoMemory.update whole, then EchoMemory.points, in the odometry frame (``out_xy``) and
+    in the robot frame at this pose (``out_local``), into the ``out_*`` buffers.
+
+    ``ranges``, ``times``: per transducer (m, s), NaN = None; ``last_time``: each transducer's
+    last reading time (s, NaN = never), advanced in place. ``counts``: added this cycle,
+    carved and evicted (running), points gathered."""
+    n_s = sx.shape[0]
+    c = math.cos(th)
+    s = math.sin(th)
+    lag_turn = abs(w) * cfg[LAG]
+    slack0 = cfg[BASE_SLACK] + abs(v) * cfg[LAG]
+    seen = np.empty(n_s, dtype=np.int64)
+    seen_r = np.empty(n_s)
+    rows = np.empty(n_s, dtype=np.int64)
+    rad = np.empty(n_s)
+    extra = np.empty(n_s)
+    n_seen = 0
+    n_rows = 0
     for i in range(n_s):
-        wx[i] = x + c * sx[idx[i]] - s * sy[idx[i]]
-        wy[i] = y + s * sx[idx[i]] + c * sy[idx[i]]
-        r_top = max(r_top, rng[i])
-    r_top = r_top - tol
-    r_top += reach
-    r2 = r_top * r_top
-    gone = 0
+        r = ranges[i]
+        ts = times[i]
+        if math.isnan(r) or math.isnan(ts) or ts == last_time[i]:
+            continue
+        last_time[i] = ts
+        seen[n_seen] = i
+        seen_r[n_seen] = r
+        n_seen += 1
+        if r >= cfg[NO_ECHO] or r > cfg[KEEP_M]:
+            continue  # no echo, or too far to matter before the next reading
+        rows[n_rows] = i
+        if r <= cfg[MIN_RANGE]:
+            rad[n_rows] = 0.5 * cfg[MIN_RANGE]
+            extra[n_rows] = 0.5 * cfg[MIN_RANGE]
+        else:
+            rad[n_rows] = r
+            extra[n_rows] = 0.0
+        n_rows += 1
+    any_used = False
+    for j in range(used.shape[0]):
+        if used[j]:
+            any_used = True
+            break
+    if n_seen and cfg[CARVE_HALF] > 0.0 and any_used:
+        wx = np.empty(n_seen)
+        wy = np.empty(n_seen)
+        ch = np.empty(n_seen)
+        shh = np.empty(n_seen)
+        for k in range(n_seen):
+            i = seen[k]
+            wx[k] = x + c * sx[i] - s * sy[i]
+            wy[k] = y + s * sx[i] + c * sy[i]
+            wh = th + sh[i]
+            ch[k] = math.cos(wh)
+            shh[k] = math.sin(wh)
+        counts[CARVED] += _carve(xy, used, t_mem, t, wx, wy, ch, shh, seen_r, n_seen, x, y,
+                                 reach, cfg)
+    counts[ADDED] = 0
+    if n_rows:
+        half = cfg[CONE_HALF] + lag_turn
+        cnt = np.empty(n_rows, dtype=np.int64)
+        total = 0
+        for r in range(n_rows):
+            cnt[r] = max(2, np.int64(math.ceil(2.0 * half * rad[r] / cfg[ARC_STEP])) + 1)
+            total += cnt[r]
+        px = np.empty(total)
+        py = np.empty(total)
+        psl = np.empty(total)
+        pso = np.empty(total, dtype=np.int64)
+        k = 0
+        for r in range(n_rows):
+            i = rows[r]
+            for m in range(cnt[r]):
+                a = sh[i] + half * (2.0 * m / (cnt[r] - 1) - 1.0)
+                lx = sx[i] + rad[r] * math.cos(a)
+                ly = sy[i] + rad[r] * math.sin(a)
+                px[k] = x + c * lx - s * ly
+                py[k] = y + s * lx + c * ly
+                psl[k] = slack0 + extra[r]
+                pso[k] = i
+                k += 1
+        counts[ADDED] = _insert(px, py, psl, pso, total, t, travel, cfg, keys, used, xy, t_mem,
+                                s_mem, sonar_mem, slack_mem, counts)
+    n = 0
+    keep2 = cfg[KEEP_M] * cfg[KEEP_M]
+    near2 = cfg[NEAR] * cfg[NEAR]
     for j in range(used.shape[0]):
         if not used[j]:
             continue
         ex = xy[j, 0] - x
         ey = xy[j, 1] - y
-        if not ex * ex + ey * ey < r2:
-            continue
-        stale = (t_now - t_mem[j]) >= stale_s
-        for i in range(n_s):
-            dx = xy[j, 0] - wx[i]
-            dy = xy[j, 1] - wy[i]
-            dist = math.sqrt(dx * dx + dy * dy)
-            if not (dist >= min_range and dist + tol <= rng[i]):
-                continue
-            along = dx * cos_h[i] + dy * sin_h[i]
-            if along >= dist * cos_core or (along >= dist * cos_cone and stale):
-                used[j] = False
-                gone += 1
-                break
-    return gone
-
-
-@njit(cache=True)
-def arc_angles(sh: np.ndarray, idx: np.ndarray, rad: np.ndarray, half: float,
-               step: float):
-    """EchoMemory.update's arc sampling up to the angles, the same operations: per point its
-    row (``rep``) and its angle (rad, robot frame)."""
-    n_r = idx.shape[0]
-    cnt = np.empty(n_r, dtype=np.int64)
-    total = 0
-    for r in range(n_r):
-        cnt[r] = max(2, np.int64(math.ceil(2.0 * half * rad[r] / step)) + 1)
-        total += cnt[r]
-    rep = np.empty(total, dtype=np.int64)
-    a = np.empty(total)
-    k = 0
-    for r in range(n_r):
-        for i in range(cnt[r]):
-            rep[k] = r
-            a[k] = sh[idx[r]] + half * (2.0 * i / (cnt[r] - 1) - 1.0)
-            k += 1
-    return rep, a
-
-
-@njit(cache=True)
-def arc_points(rep: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, sx: np.ndarray,
-               sy: np.ndarray, idx: np.ndarray, rad: np.ndarray, extra: np.ndarray,
-               slack0: float, x: float, y: float, c: float, s: float):
-    """The arc points in the odometry frame (m), their slack (m) and sonar, the same
-    operations as EchoMemory.update."""
-    n = rep.shape[0]
-    wx = np.empty(n)
-    wy = np.empty(n)
-    sl = np.empty(n)
-    so = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        r = rep[k]
-        lx = sx[idx[r]] + rad[r] * cos_a[k]
-        ly = sy[idx[r]] + rad[r] * sin_a[k]
-        wx[k] = x + c * lx - s * ly
-        wy[k] = y + s * lx + c * ly
-        sl[k] = slack0 + extra[r]
-        so[k] = idx[r]
-    return wx, wy, sl, so
-
-
-@njit(cache=True)
-def forget(xy: np.ndarray, used: np.ndarray, t_mem: np.ndarray, s_mem: np.ndarray, t: float,
-           x: float, y: float, travel: float, keep_m: float, keep_s: float, near_m: float,
-           keep_travel_m: float) -> None:
-    """EchoMemory._forget, the same test (``used`` cleared in place)."""
-    for j in range(used.shape[0]):
-        d = np.hypot(xy[j, 0] - x, xy[j, 1] - y)
-        if (d > keep_m) or ((t - t_mem[j] > keep_s) and (d > near_m)) or (
-                travel - s_mem[j] > keep_travel_m):
+        # the distance's comparisons decided by its square where that is exact (a margin of
+        # 1e-9 relative, far above the rounding of either), hypot only near a bound
+        d2 = ex * ex + ey * ey
+        if d2 > keep2 * (1.0 + 1e-9):
+            far = True
+        elif near2 * (1.0 + 1e-9) < d2 < keep2 * (1.0 - 1e-9):
+            far = t - t_mem[j] > cfg[KEEP_S]
+        elif d2 < near2 * (1.0 - 1e-9) and d2 < keep2 * (1.0 - 1e-9):
+            far = False
+        else:
+            d = np.hypot(ex, ey)
+            far = (d > cfg[KEEP_M]) or ((t - t_mem[j] > cfg[KEEP_S]) and (d > cfg[NEAR]))
+        if far or travel - s_mem[j] > cfg[KEEP_TRAVEL]:
             used[j] = False
-
-
-@njit(cache=True)
-def gather(used: np.ndarray, xy: np.ndarray, slack: np.ndarray, t_mem: np.ndarray,
-           sonar: np.ndarray):
-    """EchoMemory.points: the used slots' points, slack, time and sonar, in slot order."""
-    n = 0
-    for j in range(used.shape[0]):
         if used[j]:
+            out_xy[n, 0] = xy[j, 0]
+            out_xy[n, 1] = xy[j, 1]
+            dx = xy[j, 0] - x
+            dy = xy[j, 1] - y
+            out_local[n, 0] = c * dx + s * dy
+            out_local[n, 1] = -s * dx + c * dy
+            out_slack[n] = slack_mem[j]
+            out_t[n] = t_mem[j]
+            out_sonar[n] = sonar_mem[j]
             n += 1
-    pxy = np.empty((n, 2))
-    psl = np.empty(n)
-    pt = np.empty(n)
-    pso = np.empty(n, dtype=sonar.dtype)
-    k = 0
-    for j in range(used.shape[0]):
-        if used[j]:
-            pxy[k, 0] = xy[j, 0]
-            pxy[k, 1] = xy[j, 1]
-            psl[k] = slack[j]
-            pt[k] = t_mem[j]
-            pso[k] = sonar[j]
-            k += 1
-    return pxy, psl, pt, pso
+    counts[N_POINTS] = n
 
 
 @njit(cache=True)

@@ -107,6 +107,14 @@ class EchoMemory:
         """Points evicted younger than ``keep_s`` because the memory was full."""
         self.carved = 0
         """Points removed because a newer reading saw free space through them."""
+        if compiled:  # the kernel's preallocated state and output (compiled_echoes.update)
+            n_s = len(self.poses)
+            self._last_arr = np.full(n_s, math.nan)  # _last_time, NaN = never
+            self._cfg_arr = _cfg_array(self.config)
+            self._counts = np.zeros(4, dtype=np.int64)
+            self._out = (np.zeros((cap, 2)), np.zeros((cap, 2)), np.zeros(cap), np.zeros(cap),
+                         np.zeros(cap, dtype=int))
+            self._in = (np.full(n_s, math.nan), np.full(n_s, math.nan))
 
     def reset(self) -> None:
         """Forget every echo."""
@@ -142,6 +150,8 @@ class EchoMemory:
             self._travel += math.hypot(x - lx0, y - ly0) + TURN_WEIGHT_M * abs(
                 math.remainder(th - lt0, math.tau))
         self._last_pose = (x, y, th)
+        if self.compiled:
+            return self._update_compiled(t, pose, vel, ranges, times)
         lag_turn = abs(vel[1]) * cfg.lag_s
         slack0 = cfg.base_slack_m + abs(vel[0]) * cfg.lag_s
         rows: list[tuple[int, float, float]] = []  # (sonar, radius, extra slack)
@@ -159,8 +169,6 @@ class EchoMemory:
                 rows.append((i, 0.5 * cfg.min_range_m, 0.5 * cfg.min_range_m))
             else:
                 rows.append((i, float(r), 0.0))
-        if self.compiled:
-            return self._update_compiled(t, pose, lag_turn, slack0, rows, seen)
         if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
             self._t_now = t
             self._carve(pose, seen)
@@ -183,39 +191,32 @@ class EchoMemory:
         self._forget(t, x, y)
         return added
 
-    def _update_compiled(self, t: float, pose: tuple[float, float, float], lag_turn: float,
-                         slack0: float, rows: list[tuple[int, float, float]],
-                         seen: list[tuple[int, float]]) -> int:
-        """The rest of :meth:`update` by the compiled kernels (the same carving, arcs,
-        insertion and forgetting; the cos and sin of the angles by the same numpy calls)."""
-        from navfusion.safety import compiled_echoes as nb
+    def _update_compiled(self, t: float, pose: tuple[float, float, float],
+                         vel: tuple[float, float], ranges: Sequence[float | None],
+                         times: Sequence[float | None]) -> int:
+        """The rest of :meth:`update`, and the gathering of :meth:`points`, as one call of
+        :func:`navfusion.safety.compiled_echoes.update` (the same points)."""
+        from navfusion.safety.compiled_echoes import CARVED, EVICTED, update
 
-        cfg = self.config
-        x, y, th = pose
-        c, s = math.cos(th), math.sin(th)
         sx, sy, sh = self._pose_arrays()
-        if seen and cfg.carve_half_angle_rad > 0.0 and self._used.any():
-            self._t_now = t
-            idx = np.array([i for i, _ in seen])
-            wh = th + sh[idx]
-            self.carved += nb.carve_all(
-                self._xy, self._used, self._t, t, sx, sy, idx,
-                np.array([r for _, r in seen], dtype=float), np.cos(wh), np.sin(wh), x, y, c,
-                s, self._reach, cfg.min_range_m, cfg.carve_tol_m,
-                math.cos(cfg.carve_half_angle_rad), math.cos(cfg.cone_half_angle_rad),
-                cfg.stale_carve_s)
-        added = 0
-        if rows:
-            idx = np.array([r[0] for r in rows])
-            rad = np.array([r[1] for r in rows])
-            rep, a = nb.arc_angles(sh, idx, rad, cfg.cone_half_angle_rad + lag_turn,
-                                   cfg.arc_step_m)
-            wx, wy, sl, so = nb.arc_points(rep, np.cos(a), np.sin(a), sx, sy, idx, rad,
-                                           np.array([r[2] for r in rows]), slack0, x, y, c, s)
-            added = self._insert_compiled(wx, wy, sl, t, so)
-        nb.forget(self._xy, self._used, self._t, self._s, t, x, y, self._travel, cfg.keep_m,
-                  cfg.keep_s, cfg.near_m, cfg.keep_travel_m)
-        return added
+        rng, tms = self._in
+        n_s = len(self.poses)
+        if len(ranges) == n_s and len(times) == n_s:
+            rng[:] = ranges  # None -> NaN
+            tms[:] = times
+        else:
+            rng.fill(math.nan)
+            tms.fill(math.nan)
+            m = min(n_s, len(ranges), len(times))
+            rng[:m] = ranges[:m]
+            tms[:m] = times[:m]
+        counts = self._counts
+        update(self._xy, self._slack, self._t, self._sonar, self._used, self._keys, self._s,
+               self._last_arr, sx, sy, sh, rng, tms, self._cfg_arr, t, pose[0], pose[1],
+               pose[2], vel[0], vel[1], self._travel, self._reach, *self._out, counts)
+        self.carved = int(counts[CARVED])
+        self.evicted = int(counts[EVICTED])
+        return int(counts[0])
 
     def _carve(self, pose: tuple[float, float, float], seen: list[tuple[int, float]]) -> None:
         """Drop remembered points that a new reading sees through (see the module docstring)."""
@@ -298,7 +299,9 @@ class EchoMemory:
         if len(free) < n:
             need = min(n - len(free), len(used))
             age = np.where(used, self._t, np.inf)
-            old = np.argpartition(age, need - 1)[:need] if need < len(age) else np.arange(need)
+            # the oldest, the lowest slot first among equally old ones (a stable sort: the
+            # compiled kernel takes the same points)
+            old = np.argsort(age, kind="stable")[:need]
             self.evicted += int(np.count_nonzero(t - self._t[old] <= self.config.keep_s))
             used[old] = False
             free = (~used).nonzero()[0]
@@ -314,29 +317,6 @@ class EchoMemory:
         used[k] = True
         return len(k)
 
-    def _insert_compiled(self, wx: np.ndarray, wy: np.ndarray, slack: np.ndarray, t: float,
-                         sonar: np.ndarray) -> int:
-        """:meth:`_insert` by the compiled kernels; the eviction (memory full) is the numpy
-        path's own call, so the same points go."""
-        from navfusion.safety import compiled_echoes as nb
-
-        q = self.config.cell_m
-        used = self._used
-        nk, sl, so, n_free = nb.insert_known(wx, wy, slack, sonar, q, self._keys, used,
-                                             self._t, self._s, self._sonar, self._slack, t,
-                                             self._travel)
-        n = len(nk)
-        if n == 0:
-            return 0
-        if n_free < n:
-            need = min(n - n_free, len(used))
-            age = np.where(used, self._t, np.inf)
-            old = np.argpartition(age, need - 1)[:need] if need < len(age) else np.arange(need)
-            self.evicted += int(np.count_nonzero(t - self._t[old] <= self.config.keep_s))
-            used[old] = False
-        return nb.insert_new(nk, sl, so, q, self._keys, used, self._xy, self._t, self._s,
-                             self._sonar, self._slack, t, self._travel)
-
     def _forget(self, t: float, x: float, y: float) -> None:
         cfg = self.config
         d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
@@ -348,15 +328,34 @@ class EchoMemory:
 
     def points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(xy (n, 2) m odometry frame, slack (n,) m, time (n,) s, sonar index (n,))."""
-        if self.compiled:
-            from navfusion.safety.compiled_echoes import gather
-
-            return gather(self._used, self._xy, self._slack, self._t, self._sonar)
+        if self.compiled:  # gathered by the last update (views, valid until the next)
+            n = int(self._counts[3])
+            o_xy, _, o_slack, o_t, o_sonar = self._out
+            return o_xy[:n], o_slack[:n], o_t[:n], o_sonar[:n]
         k = self._used.nonzero()[0]
         return self._xy[k], self._slack[k], self._t[k], self._sonar[k]
 
+    def local_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Compiled path only: (xy (n, 2) m in the robot frame at the last update's pose, slack
+        (n,) m), the points of :meth:`points` in its order (views, valid until the next)."""
+        n = int(self._counts[3])
+        return self._out[1][:n], self._out[2][:n]
+
     def silent(self, t: float, max_age_s: float) -> tuple[int, ...]:
         """Transducers with no reading for more than ``max_age_s`` (s) at time ``t`` (or never)."""
+        if self.compiled:  # NaN (never) compares False: silent
+            return tuple(np.flatnonzero(~(t - self._last_arr <= max_age_s)).tolist())
         return tuple(
             i for i, ts in enumerate(self._last_time) if ts is None or t - ts > max_age_s
         )
+
+
+def _cfg_array(cfg: EchoConfig) -> np.ndarray:
+    """The configuration as :mod:`navfusion.safety.compiled_echoes` reads it (its indices),
+    each value computed as the numpy path computes it."""
+    return np.array([
+        cfg.cone_half_angle_rad, cfg.min_range_m, cfg.max_range_m - cfg.no_echo_tol_m,
+        cfg.keep_s, cfg.keep_m, cfg.keep_travel_m, cfg.near_m, cfg.cell_m, cfg.arc_step_m,
+        cfg.lag_s, cfg.carve_half_angle_rad, cfg.carve_tol_m, cfg.stale_carve_s,
+        cfg.base_slack_m, math.cos(cfg.carve_half_angle_rad), math.cos(cfg.cone_half_angle_rad),
+    ])

@@ -20,16 +20,23 @@ from test_filter_fast_paths import _cloud
 from navfusion.safety import compiled
 from navfusion.safety.admissible import (
     FilterParams,
-    _sweep_compiled,
+    _packed,
     admit,
     candidates,
     committed,
+    plan,
     sweep,
 )
 from p2dx.footprint import footprint
 from p2dx.params import model_params
 
 pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba (the fast extra)")
+
+
+def test_numpy_trig_is_the_c_librarys_here():
+    """The kernels' cos and sin are the C library's; the bit-for-bit contract needs numpy's to
+    be the same on this machine (docs/safety.md, "Compiled kernels")."""
+    assert compiled.LIBM_TRIG
 
 FP = footprint(model_params("p2dx"))
 P = FilterParams()
@@ -43,9 +50,11 @@ def test_compiled_sweep_is_the_numpy_sweep_bit_for_bit(v0, w0, pv, pw, fv, fw):
     a = committed(v0, w0, [(pv, pw)], FP, P)
     cands = candidates(fv, fw, dataclasses.replace(P, allow_reverse=True), P.v_max, P.w_max)
     want = sweep(a, cands, FP, P)
-    got = _sweep_compiled(a, cands, FP, P)
-    for name in ("x", "y", "th", "cos", "sin", "infl"):
-        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    pl = plan(P)
+    x1, y1, th1, v1, w1 = a.end
+    got = compiled._sweep(v1, w1, th1, x1, y1, cands, pl.tb[0], pl.uc[0], _packed(P), FP.r_max)
+    for name, arr in zip(("x", "y", "cos", "sin", "infl"), got, strict=True):
+        assert np.array_equal(arr, getattr(want, name)), name
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -128,15 +137,14 @@ def test_compiled_memory_keeps_the_same_points(seed, p_none, capacity):
                      max_size=4),
        latency=st.floats(0.05, 0.45))
 def test_compiled_phase_a_is_the_python_phase_a_bit_for_bit(v0, w0, prev, latency):
-    from navfusion.safety.admissible import committed_compiled
-
     p = dataclasses.replace(P, latency_s=latency)
     want = committed(v0, w0, prev, FP, p)
-    got = committed_compiled(v0, w0, prev, FP, p)
-    for name in ("x", "y", "th"):
-        assert np.array_equal(getattr(got, name), getattr(want, name)), name
-    assert got.infl == want.infl
-    assert got.end == want.end
+    xs, ys, ths, infl, v, w = compiled._committed(
+        v0, w0, np.array(prev, dtype=float).reshape(-1, 2), _packed(p), FP.r_max)
+    for name, arr in zip(("x", "y", "th"), (xs, ys, ths), strict=True):
+        assert np.array_equal(arr, getattr(want, name)), name
+    assert infl == want.infl
+    assert (xs[-1], ys[-1], ths[-1], v, w) == want.end
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
