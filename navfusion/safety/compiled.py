@@ -85,85 +85,97 @@ def _ramp_from(a: float, b: float, t: float, up: float, dn: float) -> float:
 
 
 @njit(cache=True)
-def sweep_nodes(v1: float, w1: float, th1: float, cands: np.ndarray, tb: np.ndarray,
-                uc: np.ndarray, hold_s: float, accel_v: float, decel_v: float,
-                accel_w: float, decel_w: float):
-    """Phase B + C node velocities ``vw`` (2, C, n), times ``t`` (C, n), headings ``th``
-    (C, n) of every candidate (admissible.sweep's first half)."""
-    n_c = cands.shape[0]
+def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.ndarray,
+               uc: np.ndarray, prm: np.ndarray, v: np.ndarray, w: np.ndarray, t: np.ndarray,
+               th: np.ndarray) -> None:
+    """Phase B + C of one candidate (cv m/s, cw rad/s), admissible.sweep's first half: the
+    node velocities ``v``, ``w``, times ``t`` and headings ``th`` (n,), written in place."""
     nb = tb.shape[0]
-    n = nb + uc.shape[0] - 1
-    vw = np.empty((2, n_c, n))
-    t = np.empty((n_c, n))
-    th = np.empty((n_c, n))
-    for c in range(n_c):
-        for k in range(nb):
-            vw[0, c, k] = _ramp_from(v1, cands[c, 0], tb[k], accel_v, decel_v)
-            vw[1, c, k] = _ramp_from(w1, cands[c, 1], tb[k], accel_w, decel_w)
-            t[c, k] = tb[k]
-        ev = vw[0, c, nb - 1]
-        ew = vw[1, c, nb - 1]
-        aev = abs(ev)
-        aew = abs(ew)
-        t_stop = max(aev / decel_v, aew / decel_w)
-        sv = _sign(ev)
-        sw_ = _sign(ew)
-        for k in range(1, uc.shape[0]):
-            tc = t_stop * uc[k]
-            bv = max(aev - decel_v * tc, 0.0)
-            bw = max(aew - decel_w * tc, 0.0)
-            vw[0, c, nb + k - 1] = sv * bv
-            vw[1, c, nb + k - 1] = sw_ * bw
-            t[c, nb + k - 1] = hold_s + tc
-        th[c, 0] = th1
-        acc = 0.0
-        for k in range(1, n):
-            dt = t[c, k] - t[c, k - 1]
-            acc += (vw[1, c, k] + vw[1, c, k - 1]) * 0.5 * dt
-            th[c, k] = th1 + acc
-    return vw, t, th
+    n = t.shape[0]
+    hold_s = prm[HOLD]
+    decel_v = prm[DECEL_V]
+    decel_w = prm[DECEL_W]
+    for k in range(nb):
+        v[k] = _ramp_from(v1, cv, tb[k], prm[ACCEL_V], decel_v)
+        w[k] = _ramp_from(w1, cw, tb[k], prm[ACCEL_W], decel_w)
+        t[k] = tb[k]
+    ev = v[nb - 1]
+    ew = w[nb - 1]
+    aev = abs(ev)
+    aew = abs(ew)
+    t_stop = max(aev / decel_v, aew / decel_w)
+    sv = _sign(ev)
+    sw_ = _sign(ew)
+    for k in range(1, uc.shape[0]):
+        tc = t_stop * uc[k]
+        v[nb + k - 1] = sv * max(aev - decel_v * tc, 0.0)
+        w[nb + k - 1] = sw_ * max(aew - decel_w * tc, 0.0)
+        t[nb + k - 1] = hold_s + tc
+    th[0] = th1
+    acc = 0.0
+    for k in range(1, n):
+        dt = t[k] - t[k - 1]
+        acc += (w[k] + w[k - 1]) * 0.5 * dt
+        th[k] = th1 + acc
 
 
 @njit(cache=True)
-def sweep_poses(vw: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
-                sin: np.ndarray, x1: float, y1: float, r_max: float, slack: float, sub: int):
-    """Checked poses ``x, y, th`` and their ``cos, sin`` (C, K), inflation (C,), from the nodes
-    and the headings' cos, sin at every node (admissible.sweep's second half)."""
-    n_c, n = t.shape
-    n_k = (n - 1) // sub + 1
-    x = np.empty((n_c, n_k))
-    y = np.empty((n_c, n_k))
-    th_k = np.empty((n_c, n_k))
-    cos_k = np.empty((n_c, n_k))
-    sin_k = np.empty((n_c, n_k))
-    infl = np.empty(n_c)
-    for c in range(n_c):
-        for k in range(n_k):
-            th_k[c, k] = th[c, k * sub]
-            cos_k[c, k] = cos[c, k * sub]
-            sin_k[c, k] = sin[c, k * sub]
-        ax = 0.0
-        ay = 0.0
-        x[c, 0] = x1
-        y[c, 0] = y1
-        top = -math.inf
-        part = 0.0
-        for k in range(1, n):
-            dt = t[c, k] - t[c, k - 1]
-            ax += (cos[c, k] * vw[0, c, k] + cos[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
-            ay += (sin[c, k] * vw[0, c, k] + sin[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
-            if k % sub == 0:
-                x[c, k // sub] = x1 + ax
-                y[c, k // sub] = y1 + ay
-            ds = (abs(vw[0, c, k]) + abs(vw[0, c, k - 1])) * 0.5 * dt
-            dth = (abs(vw[1, c, k]) + abs(vw[1, c, k - 1])) * 0.5 * dt
-            s = ds + r_max * dth
-            j = (k - 1) % sub
-            part = s if j == 0 else part + s
-            if j == sub - 1:
-                top = max(top, part)
-        infl[c] = 0.5 * top + slack
-    return x, y, th_k, cos_k, sin_k, infl
+def _row_infl(v: np.ndarray, w: np.ndarray, t: np.ndarray, r_max: float, slack: float,
+              sub: int) -> float:
+    """The inflation (m) of one candidate's sweep: half its largest checked interval's swing
+    plus the integration slack (admissible.sweep, _swing_per_interval)."""
+    top = -math.inf
+    part = 0.0
+    for k in range(1, t.shape[0]):
+        dt = t[k] - t[k - 1]
+        ds = (abs(v[k]) + abs(v[k - 1])) * 0.5 * dt
+        dth = (abs(w[k]) + abs(w[k - 1])) * 0.5 * dt
+        s = ds + r_max * dth
+        j = (k - 1) % sub
+        part = s if j == 0 else part + s
+        if j == sub - 1:
+            top = max(top, part)
+    return 0.5 * top + slack
+
+
+@njit(cache=True)
+def _row_poses(v: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
+               sin: np.ndarray, x: np.ndarray, y: np.ndarray, acc: np.ndarray, x1: float,
+               y1: float, sub: int, k_from: int, k_to: int) -> None:
+    """Checked poses ``k_from`` .. ``k_to`` - 1 of one candidate: x, y (m) and the heading's
+    cos, sin, integrating the trapezoids on from node ``k_from * sub`` (``acc`` carries the
+    running sums: the same additions in the same order however the range is split)."""
+    if k_from == 0:
+        cos[0] = math.cos(th[0])
+        sin[0] = math.sin(th[0])
+        x[0] = x1
+        y[0] = y1
+        acc[0] = 0.0
+        acc[1] = 0.0
+        acc[2] = math.cos(th[0])  # cos and sin at the last node integrated
+        acc[3] = math.sin(th[0])
+        k_from = 1
+    ax = acc[0]
+    ay = acc[1]
+    c_prev = acc[2]
+    s_prev = acc[3]
+    for kp in range(k_from, k_to):
+        for k in range((kp - 1) * sub + 1, kp * sub + 1):
+            dt = t[k] - t[k - 1]
+            ck = math.cos(th[k])
+            sk = math.sin(th[k])
+            ax += (ck * v[k] + c_prev * v[k - 1]) * 0.5 * dt
+            ay += (sk * v[k] + s_prev * v[k - 1]) * 0.5 * dt
+            c_prev = ck
+            s_prev = sk
+        x[kp] = x1 + ax
+        y[kp] = y1 + ay
+        cos[kp] = c_prev
+        sin[kp] = s_prev
+    acc[0] = ax
+    acc[1] = ay
+    acc[2] = c_prev
+    acc[3] = s_prev
 
 
 @njit(cache=True)
@@ -267,29 +279,70 @@ def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
 
 
 @njit(cache=True)
-def first_admissible(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
-                     infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
-                     edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float):
-    """The first candidate row (in row order) no point refuses, and its clearance; (-1, -inf)
-    if none. Points are tried in ``order`` (nearest first), after the last refuting point:
-    a refusal ends a candidate's test, an admission needs every point."""
-    n_c = x.shape[0]
+def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
+            tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, pts: np.ndarray, thr: np.ndarray,
+            order: np.ndarray, edges: np.ndarray, symmetric: bool, r_max: float,
+            h_ratio: float):
+    """The first candidate (in row order) no point refuses, and its clearance; (-1, -inf) if
+    none. Each candidate is first tested against the last point that refused one, its poses
+    integrated only as far as that test needs (refusing is cheap, admitting is not: a pose
+    where the point is refused settles it, the poses after it cannot excuse it); if it
+    survives, its whole sweep against every point it may reach, in ``order`` (nearest first),
+    a refusal ending the test. The same verdicts as a full sweep and test of every candidate:
+    the poses are the same numbers (:func:`_row_poses`) and the refusal the same test."""
+    n_c = cands.shape[0]
+    sub = np.int64(prm[SUB])
+    n = tb.shape[0] + uc.shape[0] - 1
+    n_k = (n - 1) // sub + 1
+    v = np.empty(n)
+    w = np.empty(n)
+    t = np.empty(n)
+    th = np.empty(n)
+    acc = np.empty(4)
+    x = np.empty((1, n_k))
+    y = np.empty((1, n_k))
+    co = np.empty((1, n_k))
+    si = np.empty((1, n_k))
     last = -1
     for c in range(n_c):
-        mx, my, base = _bound(x, y, c, r_max)
-        if last >= 0 and _near(pts[last, 0], pts[last, 1], base, thr[last], infl[c], mx, my,
-                               h_ratio):
-            _, refused = _point(pts[last, 0], pts[last, 1], thr[last] + infl[c], x, y, cos,
-                                sin, c, edges, symmetric)
+        _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
+        infl = _row_infl(v, w, t, r_max, prm[INT_SLACK], sub)
+        done = 0  # checked poses integrated
+        if last >= 0:
+            px = pts[last, 0]
+            py = pts[last, 1]
+            need = thr[last] + infl
+            h0 = 0.0
+            hmin = math.inf
+            refused = False
+            for kp in range(n_k):
+                _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, kp, kp + 1)
+                done = kp + 1
+                dx = px - x[0, kp]
+                dy = py - y[0, kp]
+                h = _h(edges, symmetric, co[0, kp] * dx + si[0, kp] * dy,
+                       dy * co[0, kp] - dx * si[0, kp])
+                if kp == 0:
+                    h0 = h
+                if h < hmin:
+                    hmin = h
+                # _point's refusal, settled: hmin only falls, so it stays below need, and
+                # below h0 (or h0 stays >= need): no later pose excuses it
+                if hmin - need < 0.0 and (h0 >= need or hmin < h0):
+                    refused = True
+                    break
             if refused:
                 continue
+        if done < n_k:
+            _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, done, n_k)
+        mx, my, base = _bound(x, y, 0, r_max)
         best = math.inf
         good = True
         for q in range(order.shape[0]):
             j = order[q]
-            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
+            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl, mx, my, h_ratio):
                 continue
-            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
+            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl, x, y, co, si, 0,
                                 edges, symmetric)
             if refused:
                 good = False
@@ -411,12 +464,25 @@ def _trig(th: np.ndarray):
 def _sweep(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
            tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, r_max: float):
     """admissible.sweep: the checked poses x, y, cos, sin (C, K) and the inflation (C,)."""
-    vw, t, th = sweep_nodes(v1, w1, th1, cands, tb, uc, prm[HOLD], prm[ACCEL_V], prm[DECEL_V],
-                            prm[ACCEL_W], prm[DECEL_W])
-    cos, sin = _trig(th)
-    x, y, _, cos_k, sin_k, infl = sweep_poses(vw, t, th, cos, sin, x1, y1, r_max,
-                                              prm[INT_SLACK], np.int64(prm[SUB]))
-    return x, y, cos_k, sin_k, infl
+    n_c = cands.shape[0]
+    sub = np.int64(prm[SUB])
+    n = tb.shape[0] + uc.shape[0] - 1
+    n_k = (n - 1) // sub + 1
+    v = np.empty(n)
+    w = np.empty(n)
+    t = np.empty(n)
+    th = np.empty(n)
+    acc = np.empty(4)
+    x = np.empty((n_c, n_k))
+    y = np.empty((n_c, n_k))
+    co = np.empty((n_c, n_k))
+    si = np.empty((n_c, n_k))
+    infl = np.empty(n_c)
+    for c in range(n_c):
+        _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
+        infl[c] = _row_infl(v, w, t, r_max, prm[INT_SLACK], sub)
+        _row_poses(v, t, th, co[c], si[c], x[c], y[c], acc, x1, y1, sub, 0, n_k)
+    return x, y, co, si, infl
 
 
 @njit(cache=True)
@@ -561,9 +627,8 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     for i in range(n):
         d2[i] = q[i, 0] * q[i, 0] + q[i, 1] * q[i, 1]
     order = np.argsort(d2)
-    x, y, co, si, infl = _sweep(v1, w1, th1, x1, y1, rest, tb, uc, prm, r_max)
-    j, c_clear = first_admissible(x, y, co, si, infl, q, thr, order, edges, symmetric, r_max,
-                                  h_ratio)
+    j, c_clear = _search(v1, w1, th1, x1, y1, rest, tb, uc, prm, q, thr, order, edges,
+                         symmetric, r_max, h_ratio)
     if j < 0:
         return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
     return 2, rest[j, 0], rest[j, 1], c_clear + margin, binding, b_clear, committed_clear, n_eval
