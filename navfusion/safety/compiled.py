@@ -278,18 +278,23 @@ def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
     return ok, clear, worst
 
 
+N_REFUTERS = 8
+"""Points that refused earlier candidates, tried first on each next one (:func:`_search`)."""
+
+
 @njit(cache=True)
 def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
             tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, pts: np.ndarray, thr: np.ndarray,
             order: np.ndarray, edges: np.ndarray, symmetric: bool, r_max: float,
             h_ratio: float):
     """The first candidate (in row order) no point refuses, and its clearance; (-1, -inf) if
-    none. Each candidate is first tested against the last point that refused one, its poses
-    integrated only as far as that test needs (refusing is cheap, admitting is not: a pose
-    where the point is refused settles it, the poses after it cannot excuse it); if it
-    survives, its whole sweep against every point it may reach, in ``order`` (nearest first),
-    a refusal ending the test. The same verdicts as a full sweep and test of every candidate:
-    the poses are the same numbers (:func:`_row_poses`) and the refusal the same test."""
+    none. Each candidate is first tested against the (up to :data:`N_REFUTERS`) latest points
+    that refused one, its poses integrated only as far as that test needs (refusing is cheap,
+    admitting is not: a pose where a point is refused settles it, the poses after it cannot
+    excuse it); if it survives, its whole sweep against every point it may reach, in
+    ``order`` (nearest first), a refusal ending the test. The same verdicts as a full sweep
+    and test of every candidate: the poses are the same numbers (:func:`_row_poses`) and the
+    refusal the same test."""
     n_c = cands.shape[0]
     sub = np.int64(prm[SUB])
     n = tb.shape[0] + uc.shape[0] - 1
@@ -303,36 +308,39 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
     y = np.empty((1, n_k))
     co = np.empty((1, n_k))
     si = np.empty((1, n_k))
-    last = -1
+    refs = np.empty(N_REFUTERS, dtype=np.int64)  # the latest refuting points, newest first
+    n_refs = 0
+    h0 = np.empty(N_REFUTERS)
+    hmin = np.empty(N_REFUTERS)
     for c in range(n_c):
         _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
         infl = _row_infl(v, w, t, r_max, prm[INT_SLACK], sub)
         done = 0  # checked poses integrated
-        if last >= 0:
-            px = pts[last, 0]
-            py = pts[last, 1]
-            need = thr[last] + infl
-            h0 = 0.0
-            hmin = math.inf
-            refused = False
-            for kp in range(n_k):
-                _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, kp, kp + 1)
-                done = kp + 1
-                dx = px - x[0, kp]
-                dy = py - y[0, kp]
+        refused = False
+        for kp in range(n_k if n_refs else 0):
+            _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, kp, kp + 1)
+            done = kp + 1
+            for r in range(n_refs):
+                j = refs[r]
+                dx = pts[j, 0] - x[0, kp]
+                dy = pts[j, 1] - y[0, kp]
                 h = _h(edges, symmetric, co[0, kp] * dx + si[0, kp] * dy,
                        dy * co[0, kp] - dx * si[0, kp])
                 if kp == 0:
-                    h0 = h
-                if h < hmin:
-                    hmin = h
+                    h0[r] = h
+                    hmin[r] = h
+                elif h < hmin[r]:
+                    hmin[r] = h
+                need = thr[j] + infl
                 # _point's refusal, settled: hmin only falls, so it stays below need, and
                 # below h0 (or h0 stays >= need): no later pose excuses it
-                if hmin - need < 0.0 and (h0 >= need or hmin < h0):
+                if hmin[r] - need < 0.0 and (h0[r] >= need or hmin[r] < h0[r]):
                     refused = True
                     break
             if refused:
-                continue
+                break
+        if refused:
+            continue
         if done < n_k:
             _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, done, n_k)
         mx, my, base = _bound(x, y, 0, r_max)
@@ -342,11 +350,15 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
             j = order[q]
             if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl, mx, my, h_ratio):
                 continue
-            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl, x, y, co, si, 0,
-                                edges, symmetric)
-            if refused:
+            m, bad = _point(pts[j, 0], pts[j, 1], thr[j] + infl, x, y, co, si, 0, edges,
+                            symmetric)
+            if bad:
                 good = False
-                last = j
+                # j joins the refuters (the oldest goes when they are full)
+                n_refs = min(n_refs + 1, N_REFUTERS)
+                for r in range(n_refs - 1, 0, -1):
+                    refs[r] = refs[r - 1]
+                refs[0] = j
                 break
             best = min(best, m)
         if good:

@@ -76,65 +76,75 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, n_s, x, y, reach, 
     return gone
 
 
+_HASH_MUL = -7046029254386353131  # 2^64 / golden ratio, as int64 (Fibonacci hashing)
+
+
+@njit(cache=True)
+def _find(tkeys: np.ndarray, tvals: np.ndarray, key: int, bits: int) -> int:
+    """The table position of ``key`` (linear probing), or of the empty cell it would take
+    (``tvals`` -1 there)."""
+    mask = (1 << bits) - 1
+    h = ((key * _HASH_MUL) >> (64 - bits)) & mask
+    while tvals[h] >= 0 and tkeys[h] != key:
+        h = (h + 1) & mask
+    return h
+
+
 @njit(cache=True)
 def _insert(wx, wy, slack, sonar, n, t, travel, cfg, keys, used, xy, t_mem, s_mem,
             sonar_mem, slack_mem, counts):
-    """EchoMemory._insert, the same operations: snap to the grid, keep per cell the largest
-    slack (the first such point), refresh the cells already remembered, evict the oldest if
-    full (stable: the lowest slot first among equally old), new cells into the free slots,
-    lowest first, in ascending key order. Returns the number of new cells stored."""
+    """EchoMemory._insert, the same result: snap to the grid, keep per cell the largest slack
+    (the first such point), refresh the cells already remembered, evict the oldest if full
+    (stable: the lowest slot first among equally old), new cells into the free slots, lowest
+    first, in ascending key order. Cells are matched by hash tables instead of sorts (each key
+    maps to one cell either way). Returns the number of new cells stored."""
     q = cfg[CELL]
-    key = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        ix = np.int64(math.floor(wx[i] / q))
-        iy = np.int64(math.floor(wy[i] / q))
-        key[i] = (ix << 32) + (iy & 0xFFFFFFFF)
-    order = np.argsort(key, kind="mergesort")  # stable: equal keys in the points' order
+    cap = used.shape[0]
+    bits = 1
+    while (1 << bits) < 2 * max(n, cap):
+        bits += 1
+    tkeys = np.empty(1 << bits, dtype=np.int64)
+    tvals = np.full(1 << bits, -1, dtype=np.int64)
     ukey = np.empty(n, dtype=np.int64)
     uslack = np.empty(n)
     usonar = np.empty(n, dtype=np.int64)
     m = 0
-    i = 0
-    while i < n:
-        kk = key[order[i]]
-        best = order[i]
-        j = i + 1
-        while j < n and key[order[j]] == kk:
-            if slack[order[j]] > slack[best]:
-                best = order[j]
-            j += 1
-        ukey[m] = kk
-        uslack[m] = slack[best]
-        usonar[m] = sonar[best]
-        m += 1
-        i = j
-    cap = used.shape[0]
+    for i in range(n):  # the points' cells, in the points' order
+        ix = np.int64(math.floor(wx[i] / q))
+        iy = np.int64(math.floor(wy[i] / q))
+        key = (ix << 32) + (iy & 0xFFFFFFFF)
+        h = _find(tkeys, tvals, key, bits)
+        u = tvals[h]
+        if u < 0:
+            tkeys[h] = key
+            tvals[h] = m
+            ukey[m] = key
+            uslack[m] = slack[i]
+            usonar[m] = sonar[i]
+            m += 1
+        elif slack[i] > uslack[u]:  # strictly: the first of equal slacks stays
+            uslack[u] = slack[i]
+            usonar[u] = sonar[i]
+    tvals.fill(-1)
     n_used = 0
-    for s in range(cap):
+    for s in range(cap):  # the remembered cells (their keys are distinct)
         if used[s]:
             n_used += 1
-    slots = np.empty(n_used, dtype=np.int64)
-    c = 0
-    for s in range(cap):
-        if used[s]:
-            slots[c] = s
-            c += 1
-    ks = keys[slots]
-    o = np.argsort(ks)  # the remembered cells' keys are distinct: any sort
-    ks = ks[o]
-    new = np.ones(m, dtype=np.bool_)
-    n_new = m
-    if n_used:
-        for u in range(m):
-            pos = min(np.searchsorted(ks, ukey[u]), n_used - 1)
-            if ks[pos] == ukey[u]:
-                new[u] = False
-                n_new -= 1
-                sl = slots[o[pos]]
-                t_mem[sl] = t
-                s_mem[sl] = travel
-                sonar_mem[sl] = usonar[u]
-                slack_mem[sl] = max(slack_mem[sl], uslack[u])
+            h = _find(tkeys, tvals, keys[s], bits)
+            tkeys[h] = keys[s]
+            tvals[h] = s
+    newk = np.empty(m, dtype=np.int64)
+    n_new = 0
+    for u in range(m):
+        sl = tvals[_find(tkeys, tvals, ukey[u], bits)]
+        if sl >= 0:
+            t_mem[sl] = t
+            s_mem[sl] = travel
+            sonar_mem[sl] = usonar[u]
+            slack_mem[sl] = max(slack_mem[sl], uslack[u])
+        else:
+            newk[n_new] = u
+            n_new += 1
     if n_new == 0:
         return 0
     n_free = cap - n_used
@@ -159,15 +169,18 @@ def _insert(wx, wy, slack, sonar, n, t, travel, cfg, keys, used, xy, t_mem, s_me
                 if t - t_mem[s] <= cfg[KEEP_S]:
                     counts[EVICTED] += 1
                 used[s] = False
+    newk = newk[:n_new]
+    by_key = np.empty(n_new, dtype=np.int64)
+    for i in range(n_new):
+        by_key[i] = ukey[newk[i]]
+    newk = newk[np.argsort(by_key)]  # ascending key (distinct keys: any sort)
     c = 0
-    u = 0
     for s in range(cap):
+        if c >= n_new:
+            break
         if used[s]:
             continue
-        while u < m and not new[u]:
-            u += 1
-        if u >= m:
-            break
+        u = newk[c]
         k = ukey[u]
         keys[s] = k
         xy[s, 0] = (float(k >> 32) + 0.5) * q
@@ -178,7 +191,6 @@ def _insert(wx, wy, slack, sonar, n, t, travel, cfg, keys, used, xy, t_mem, s_me
         sonar_mem[s] = usonar[u]
         used[s] = True
         c += 1
-        u += 1
     return c
 
 
