@@ -830,11 +830,11 @@ def _admit_compiled(f_v: float, f_w: float, unchanged: bool, vc: float, wc: floa
 
     pl = plan(p)
     yv, yw = _metric(info[0], info[1], vc, wc)
+    hist = np.array(prev, dtype=float) if prev else np.zeros((0, 2))
     kind, v, w, clear, b, b_clear, c_clear, n_eval = admit_all(
-        pts, slack, f_v, f_w, float(vel[0]), float(vel[1]),
-        np.array(prev, dtype=float).reshape(-1, 2), _packed(p), -vc if p.allow_reverse else 0.0,
-        vc, wc, yv, yw, pl.tb[0], pl.uc[0], pl.unit_v, pl.unit_w, _SCALES, _edge_array(fp),
-        bool(fp.symmetric), fp.r_max, fp.h_ratio)
+        pts, slack, f_v, f_w, float(vel[0]), float(vel[1]), hist, _packed(p),
+        -vc if p.allow_reverse else 0.0, vc, wc, yv, yw, pl.tb[0], pl.uc[0], pl.unit_v,
+        pl.unit_w, _SCALES, _edge_array(fp), fp.symmetric, fp.r_max, fp.h_ratio)
     if kind == 0:
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
     if kind == 1:

@@ -196,7 +196,7 @@ class EchoMemory:
                          times: Sequence[float | None]) -> int:
         """The rest of :meth:`update`, and the gathering of :meth:`points`, as one call of
         :func:`navfusion.safety.compiled_echoes.update` (the same points)."""
-        from navfusion.safety.compiled_echoes import CARVED, EVICTED, update
+        from navfusion.safety.compiled_echoes import update
 
         sx, sy, sh = self._pose_arrays()
         rng, tms = self._in
@@ -214,8 +214,7 @@ class EchoMemory:
         update(self._xy, self._slack, self._t, self._sonar, self._used, self._keys, self._s,
                self._last_arr, sx, sy, sh, rng, tms, self._cfg_arr, t, pose[0], pose[1],
                pose[2], vel[0], vel[1], self._travel, self._reach, *self._out, counts)
-        self.carved = int(counts[CARVED])
-        self.evicted = int(counts[EVICTED])
+        _, self.carved, self.evicted, _ = counts.tolist()  # compiled_echoes: ADDED, ...
         return int(counts[0])
 
     def _carve(self, pose: tuple[float, float, float], seen: list[tuple[int, float]]) -> None:
@@ -344,7 +343,8 @@ class EchoMemory:
     def silent(self, t: float, max_age_s: float) -> tuple[int, ...]:
         """Transducers with no reading for more than ``max_age_s`` (s) at time ``t`` (or never)."""
         if self.compiled:  # NaN (never) compares False: silent
-            return tuple(np.flatnonzero(~(t - self._last_arr <= max_age_s)).tolist())
+            return tuple(i for i, ts in enumerate(self._last_arr.tolist())
+                         if not t - ts <= max_age_s)
         return tuple(
             i for i, ts in enumerate(self._last_time) if ts is None or t - ts > max_age_s
         )

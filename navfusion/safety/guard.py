@@ -255,7 +255,9 @@ class SafetyGuard:
                 groups.append((g.name, len(parts[-1][0])))
             xy, slack, t_pts, sonar = (np.concatenate(a) for a in zip(*parts, strict=True))
         c, s = math.cos(state.theta), math.sin(state.theta)
-        if self.params.compiled:
+        if self.params.compiled and not extra:
+            local = mem.local_points()[0]  # the memory kernel's, at this pose
+        elif self.params.compiled:
             from navfusion.safety.compiled_echoes import to_robot
 
             local = to_robot(xy, state.x, state.y, c, s)

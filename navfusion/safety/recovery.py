@@ -178,6 +178,8 @@ def step(mem: RecoveryMemory, inp: RecoveryInput, p: RecoveryParams
     if mem.state == IDLE:
         trail = record_trail(mem.trail, xy, p)
         if not (inp.held and standing):
+            if trail is mem.trail and mem.hold_since is None:
+                return mem, None, None  # unchanged (the common cycle: no copy)
             return replace(mem, trail=trail, hold_since=None), None, None
         hold_since = mem.hold_since if mem.hold_since is not None else inp.t
         if inp.t - hold_since < p.after_s:
