@@ -58,6 +58,73 @@ numpy path takes them from numpy's loops. Where those are the C library's (this 
 paths compute the same numbers; ``tests/safety/test_compiled.py`` requires it."""
 
 
+# Sorting by hand: numba's np.sort, np.argsort and np.partition are generic implementations
+# that take seconds each to compile; these few loops compile in a fraction of that.
+
+@njit(cache=True)
+def argsort_stable(a: np.ndarray) -> np.ndarray:
+    """Indices that sort ``a`` ascending, equal values in their order (a bottom-up merge
+    sort: the order of numpy's stable sort, for values without NaN)."""
+    n = a.shape[0]
+    idx = np.arange(n)
+    tmp = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i = lo
+            j = mid
+            k = lo
+            while i < mid and j < hi:
+                if a[idx[j]] < a[idx[i]]:  # strictly: the left one first among equals
+                    tmp[k] = idx[j]
+                    j += 1
+                else:
+                    tmp[k] = idx[i]
+                    i += 1
+                k += 1
+            while i < mid:
+                tmp[k] = idx[i]
+                i += 1
+                k += 1
+            while j < hi:
+                tmp[k] = idx[j]
+                j += 1
+                k += 1
+        idx, tmp = tmp, idx
+        width *= 2
+    return idx
+
+
+@njit(cache=True)
+def kth_smallest(a: np.ndarray, k: int) -> float:
+    """The value that would be at index ``k`` of ``a`` sorted (a quickselect on a copy)."""
+    b = a.copy()
+    lo = 0
+    hi = b.shape[0] - 1
+    while lo < hi:
+        pivot = b[(lo + hi) // 2]
+        i = lo
+        j = hi
+        while i <= j:
+            while b[i] < pivot:
+                i += 1
+            while b[j] > pivot:
+                j -= 1
+            if i <= j:
+                b[i], b[j] = b[j], b[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return b[k]
+    return b[k]
+
+
 @njit(cache=True)
 def _sign(x: float) -> float:
     if x > 0.0:
@@ -450,7 +517,7 @@ def ordered_candidates(vf: float, wf: float, v_lo: float, v_cap: float, w_cap: f
         ev = out[i, 0] - last_v
         ew = out[i, 1] - last_w
         cost[i] = yv * (dv * dv + smooth * ev * ev) + yw * (dw * dw + smooth * ew * ew)
-    order = np.argsort(cost, kind="mergesort")
+    order = argsort_stable(cost)
     return out[order[:n_max]]
 
 
@@ -545,7 +612,7 @@ def _committed(v0: float, w0: float, prev: np.ndarray, prm: np.ndarray, r_max: f
         if 0.0 < st[i] < lat:
             raw[k] = st[i]
             k += 1
-    raw = np.sort(raw[:k])
+    raw = raw[:k][argsort_stable(raw[:k])]
     nodes = np.empty(k)
     c = 0
     for i in range(k):
@@ -638,7 +705,7 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     d2 = np.empty(n)
     for i in range(n):
         d2[i] = q[i, 0] * q[i, 0] + q[i, 1] * q[i, 1]
-    order = np.argsort(d2)
+    order = argsort_stable(d2)
     j, c_clear = _search(v1, w1, th1, x1, y1, rest, tb, uc, prm, q, thr, order, edges,
                          symmetric, r_max, h_ratio)
     if j < 0:

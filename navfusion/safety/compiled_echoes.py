@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from navfusion.safety.compiled import njit
+from navfusion.safety.compiled import argsort_stable, kth_smallest, njit
 
 # the packed configuration (EchoMemory.cfg_array): indices
 CONE_HALF, MIN_RANGE, NO_ECHO, KEEP_S, KEEP_M, KEEP_TRAVEL, NEAR, CELL, ARC_STEP, LAG, \
@@ -30,8 +30,9 @@ ADDED, CARVED, EVICTED, N_POINTS = range(4)
 
 
 @njit(cache=True)
-def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, n_s, x, y, reach, cfg):
+def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
     """EchoMemory._carve, the same test (``used`` cleared in place); returns how many."""
+    n_s = wx.shape[0]
     r_top = -math.inf
     for i in range(n_s):
         r_top = max(r_top, rng[i])
@@ -91,14 +92,15 @@ def _find(tkeys: np.ndarray, tvals: np.ndarray, key: int, bits: int) -> int:
 
 
 @njit(cache=True)
-def _insert(wx, wy, slack, sonar, n, t, travel, cfg, keys, used, xy, t_mem, s_mem,
-            sonar_mem, slack_mem, counts):
+def _insert(wx, wy, slack, sonar, t, travel, cfg, keys, used, xy, t_mem, s_mem, sonar_mem,
+            slack_mem, counts):
     """EchoMemory._insert, the same result: snap to the grid, keep per cell the largest slack
     (the first such point), refresh the cells already remembered, evict the oldest if full
     (stable: the lowest slot first among equally old), new cells into the free slots, lowest
     first, in ascending key order. Cells are matched by hash tables instead of sorts (each key
     maps to one cell either way). Returns the number of new cells stored."""
     q = cfg[CELL]
+    n = wx.shape[0]
     cap = used.shape[0]
     bits = 1
     while (1 << bits) < 2 * max(n, cap):
@@ -155,7 +157,7 @@ def _insert(wx, wy, slack, sonar, n, t, travel, cfg, keys, used, xy, t_mem, s_me
             age[s] = t_mem[s] if used[s] else math.inf
         # the first `need` of a stable sort by age, without the sort: every slot younger than
         # the need-th smallest age, then the slots of that age, lowest first
-        kth = np.partition(age, need - 1)[need - 1]
+        kth = kth_smallest(age, need - 1)
         taken = 0
         for s in range(cap):
             if age[s] < kth:
@@ -173,7 +175,7 @@ def _insert(wx, wy, slack, sonar, n, t, travel, cfg, keys, used, xy, t_mem, s_me
     by_key = np.empty(n_new, dtype=np.int64)
     for i in range(n_new):
         by_key[i] = ukey[newk[i]]
-    newk = newk[np.argsort(by_key)]  # ascending key (distinct keys: any sort)
+    newk = newk[argsort_stable(by_key)]  # ascending key
     c = 0
     for s in range(cap):
         if c >= n_new:
@@ -252,7 +254,7 @@ def update(xy, slack_mem, t_mem, sonar_mem, used, keys, s_mem, last_time, sx, sy
             wh = th + sh[i]
             ch[k] = math.cos(wh)
             shh[k] = math.sin(wh)
-        counts[CARVED] += _carve(xy, used, t_mem, t, wx, wy, ch, shh, seen_r, n_seen, x, y,
+        counts[CARVED] += _carve(xy, used, t_mem, t, wx, wy, ch, shh, seen_r[:n_seen], x, y,
                                  reach, cfg)
     counts[ADDED] = 0
     if n_rows:
@@ -278,8 +280,8 @@ def update(xy, slack_mem, t_mem, sonar_mem, used, keys, s_mem, last_time, sx, sy
                 psl[k] = slack0 + extra[r]
                 pso[k] = i
                 k += 1
-        counts[ADDED] = _insert(px, py, psl, pso, total, t, travel, cfg, keys, used, xy, t_mem,
-                                s_mem, sonar_mem, slack_mem, counts)
+        counts[ADDED] = _insert(px, py, psl, pso, t, travel, cfg, keys, used, xy, t_mem, s_mem,
+                                sonar_mem, slack_mem, counts)
     n = 0
     keep2 = cfg[KEEP_M] * cfg[KEEP_M]
     near2 = cfg[NEAR] * cfg[NEAR]

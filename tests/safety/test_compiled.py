@@ -197,3 +197,15 @@ def test_compiled_guard_records_are_the_numpy_guards():
         assert (rb.clearance_m >= 0.05) == (ra.clearance_m >= 0.05)
     assert ga.interventions > 0  # the search ran
     assert ga.interventions == gb.interventions
+
+
+@settings(max_examples=80, deadline=None)
+@given(xs=st.lists(st.sampled_from([0.0, 0.1, 0.5, 1.0, 2.0, math.inf, -1.5]) | st.floats(
+    -10.0, 10.0), min_size=1, max_size=200), k=st.integers(0, 199))
+def test_the_kernels_sorts_are_numpys(xs, k):
+    """The hand-written sorts (numba's np.sort family is slow to compile): a stable argsort in
+    numpy's stable order (ties included) and the k-th smallest value."""
+    a = np.array(xs)
+    assert np.array_equal(compiled.argsort_stable(a), np.argsort(a, kind="stable"))
+    k = min(k, len(a) - 1)
+    assert compiled.kth_smallest(a, k) == np.sort(a)[k]
