@@ -9,8 +9,8 @@ update + admissible-command filter) in a 1.2 m corridor with a box ahead every 4
 sonars reading every cycle and the echo memory full (its capacity), split into cycles where
 the fused command was admitted and cycles where the filter replaced it, for three kernels side
 by side in one run, each fed every cycle in turn: ``legacy`` (the filter before the refuter
-search, kept in tests/safety/legacy_admissible.py), ``numpy`` (the default) and ``compiled``
-(the ``fast`` extra, numba; skipped when it is not installed).
+search, kept in tests/safety/legacy_admissible.py), ``numpy`` and ``compiled`` (the ``fast``
+extra, numba, the default where it is installed; skipped when it is not).
 
 ``python bench/fusion.py --safety-only --compare DIR [--rounds R] [cycles]`` times the safety
 section on this tree and on another source tree (e.g. the revision before an optimisation,
@@ -136,7 +136,8 @@ def bench_safety(n: int) -> None:
 
 KERNELS = ("legacy", "numpy", "compiled")
 """legacy: the filter before the refuter search (tests/safety/legacy_admissible.py, numpy);
-numpy: this tree's default; compiled: this tree with the ``fast`` extra (numba)."""
+numpy: this tree's numpy path; compiled: this tree with the ``fast`` extra (numba), the
+default where it is installed (navfusion/kernels.py)."""
 
 
 def measure_kernels(n: int) -> dict[str, dict]:

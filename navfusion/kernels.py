@@ -4,9 +4,13 @@ The compiled kernels (the ``fast`` extra, numba) give the same answers as the nu
 only run faster. One switch picks them for every module that has them (the safety filter, and
 any other module that grows a compiled path): the environment variable ``NAVFUSION_KERNELS``,
 
-- ``numpy``: the numpy path everywhere (the default today);
+- ``numpy``: the numpy path everywhere;
 - ``numba``: the compiled path; an error where numba is not installed;
-- ``auto``: the compiled path where numba is installed, numpy otherwise.
+- ``auto`` (the default): the compiled path where numba is installed, numpy otherwise.
+
+The compiled kernels are cached on disk (numba ``cache=True``, in ``__pycache__`` beside the
+modules): the first use after an install or a change of their source compiles them (the
+safety filter's: see docs/safety.md, "Compiled kernels"), later processes load them.
 
 A module asks :func:`use_compiled` once, when its object is built, so a test can set the
 variable with ``monkeypatch.setenv`` before building.
@@ -20,7 +24,7 @@ import os
 ENV = "NAVFUSION_KERNELS"
 """The environment variable that picks the kernels."""
 
-DEFAULT = "numpy"
+DEFAULT = "auto"
 """The choice when :data:`ENV` is unset."""
 
 CHOICES = ("numpy", "numba", "auto")

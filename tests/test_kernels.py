@@ -7,7 +7,7 @@ from navfusion import kernels
 
 def test_the_environment_picks_and_an_explicit_choice_wins(monkeypatch):
     monkeypatch.delenv(kernels.ENV, raising=False)
-    assert kernels.use_compiled() is False  # numpy by default
+    assert kernels.use_compiled() is kernels.numba_installed()  # auto by default
     monkeypatch.setenv(kernels.ENV, "numpy")
     assert kernels.use_compiled() is False
     assert kernels.use_compiled(False) is False
@@ -36,6 +36,9 @@ def test_the_guard_follows_the_switch(monkeypatch):
     from p2dx.params import model_params
 
     spec, params = preset("default"), model_params("p2dx")
+    monkeypatch.delenv(kernels.ENV, raising=False)
+    assert SafetyGuard(spec, params).params.compiled is True  # auto, numba installed
+    assert SafetyGuard(spec, params).memory.compiled is True
     monkeypatch.setenv(kernels.ENV, "numba")
     assert SafetyGuard(spec, params).params.compiled is True
     monkeypatch.setenv(kernels.ENV, "numpy")

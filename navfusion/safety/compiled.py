@@ -21,7 +21,8 @@ What may differ: ``clearance_m`` of an admitted command (each reports the least 
 points it did not cull; whether it keeps the margin is the same) and the committed phase's
 clearance when it is >= the margin.
 
-Import :data:`AVAILABLE` to know whether numba is installed; the numpy path is the default.
+Import :data:`AVAILABLE` to know whether numba is installed; :mod:`navfusion.kernels` picks
+the path (compiled where numba is installed, by default).
 """
 
 from __future__ import annotations

@@ -177,7 +177,7 @@ def test_compiled_guard_records_are_the_numpy_guards():
 
     spec = preset("default")
     params = model_params("p2dx")
-    ga, gb = SafetyGuard(spec, params), SafetyGuard(spec, params, compiled=True)
+    ga, gb = SafetyGuard(spec, params, compiled=False), SafetyGuard(spec, params, compiled=True)
     rng = np.random.default_rng(7)
     x = y = th = 0.0
     for k in range(150):
