@@ -128,10 +128,24 @@ def _corridor_states(n: int) -> list[RobotState]:
     return out
 
 
-def bench_safety(n: int) -> None:
+def bench_safety(n: int, passes: int = 1) -> None:
     """Print the safety filter's cost per cycle on this tree: the legacy filter, the numpy
-    path and the compiled kernels side by side, fed the same cycles in turn."""
-    _print_side_by_side(measure_kernels(n))
+    path and the compiled kernels side by side, fed the same cycles in turn. With ``passes``
+    > 1 the whole sequence runs that many times (fresh guards each time) and each cycle's
+    time is the least over the passes: the work itself, without the interference of a
+    shared machine (which only ever adds time)."""
+    runs = [measure_kernels(n) for _ in range(max(1, passes))]
+    r = runs[0]
+    for k, v in r.items():
+        if k == "_meta":
+            v["passes"] = len(runs)
+            continue
+        for key in ("cpu", "admit"):
+            v[key] = [min(xs) for xs in zip(*(run[k][key] for run in runs), strict=True)]
+        # the split by work done is the same every pass (the same inputs, the same answers)
+        v["ok"] = [c for c, o in zip(v["cpu"], r[k]["_is_ok"], strict=True) if o]
+        v["cut"] = [c for c, o in zip(v["cpu"], r[k]["_is_ok"], strict=True) if not o]
+    _print_side_by_side(r)
 
 
 KERNELS = ("legacy", "numpy", "compiled")
@@ -169,7 +183,7 @@ def measure_kernels(n: int) -> dict[str, dict]:
         return run
 
     states = _corridor_states(n)
-    out = {k: {"cpu": [], "admit": [], "ok": [], "cut": []} for k in kernels}
+    out = {k: {"cpu": [], "admit": [], "ok": [], "cut": [], "_is_ok": []} for k in kernels}
     try:
         for i, st in enumerate(states):
             k_cyc = i - 200
@@ -186,6 +200,7 @@ def measure_kernels(n: int) -> dict[str, dict]:
                 r["cpu"].append(dt)
                 r["admit"].append(spent[0])
                 (r["cut"] if rec.evaluated > 1 else r["ok"]).append(dt)
+                r["_is_ok"].append(rec.evaluated <= 1)
     finally:
         guard_mod.admit = new_admit
     g = guards[kernels[0]]
@@ -197,9 +212,11 @@ def measure_kernels(n: int) -> dict[str, dict]:
 def _print_side_by_side(r: dict[str, dict]) -> None:
     meta = r.pop("_meta")
     names = list(r)
+    least = (f", the least of {meta['passes']} passes per cycle"
+             if meta.get("passes", 1) > 1 else "")
     print(f"safety filter alone: memory {meta['full']}/{meta['cap']} points, 16 sonars/cycle, "
-          f"{meta['cycles']} cycles, each fed to every kernel in turn; thread CPU time, us "
-          f"p50 / p99")
+          f"{meta['cycles']} cycles, each fed to every kernel in turn; thread CPU time{least}, "
+          f"us p50 / p99")
     print(f"{'':<34}" + "".join(f"{nm:>20}" for nm in names))
     rows = (("cpu", "  filter (memory + admit)"), ("admit", "  admit alone"),
             ("ok", "  fused admitted"), ("cut", "  replaced (grid search)"))
@@ -320,6 +337,8 @@ def main() -> None:
     ap.add_argument("--safety-only", action="store_true", help="only the safety section")
     ap.add_argument("--compare", metavar="DIR", help="also time the safety filter of DIR")
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds for --compare")
+    ap.add_argument("--passes", type=int, default=1,
+                    help="safety section: run it N times, each cycle's least time")
     ap.add_argument("--root", help=argparse.SUPPRESS)
     ap.add_argument("--json-safety", type=int, help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -333,7 +352,7 @@ def main() -> None:
         if a.safety_only:
             return
     elif a.safety_only:
-        bench_safety(min(n, 3000))
+        bench_safety(min(n, 3000), a.passes)
         return
     states = _states(n)
     base = preset("default")
@@ -350,7 +369,7 @@ def main() -> None:
     bench_json(states[:5000])
     bench_planner(states[:3000])
     if not a.compare:
-        bench_safety(min(n, 3000))
+        bench_safety(min(n, 3000), a.passes)
 
 
 if __name__ == "__main__":
