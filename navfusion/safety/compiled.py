@@ -627,6 +627,31 @@ def _committed(v0: float, w0: float, prev: np.ndarray, prm: np.ndarray, r_max: f
     return xs, ys, ths, infl, v, w
 
 
+N_RINGS = 32
+"""Distance rings of the search's point order (:func:`_by_rings`)."""
+
+
+@njit(cache=True)
+def _by_rings(q: np.ndarray, r: float) -> np.ndarray:
+    """Indices of the points ``q`` (n, 2), nearer rings of the squared distance first (up to
+    ``r`` m: :data:`N_RINGS` rings), the points' order within a ring."""
+    n = q.shape[0]
+    ring = np.empty(n, dtype=np.int64)
+    start = np.zeros(N_RINGS + 1, dtype=np.int64)
+    scale = N_RINGS / (r * r) if r > 0.0 else 0.0
+    for i in range(n):
+        k = min(np.int64((q[i, 0] * q[i, 0] + q[i, 1] * q[i, 1]) * scale), N_RINGS - 1)
+        ring[i] = k
+        start[k + 1] += 1
+    for k in range(N_RINGS):
+        start[k + 1] += start[k]
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[start[ring[i]]] = i
+        start[ring[i]] += 1
+    return order
+
+
 @njit(cache=True)
 def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: float,
               w0: float, prev: np.ndarray, prm: np.ndarray, v_lo: float, vc: float, wc: float,
@@ -701,12 +726,10 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     n_eval = 1 + rest.shape[0]
     if rest.shape[0] == 0:
         return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
-    # points nearest the axle first: the likeliest to refuse, so most refusals end early
-    # (the order changes no verdict: an admission needs every point)
-    d2 = np.empty(n)
-    for i in range(n):
-        d2[i] = q[i, 0] * q[i, 0] + q[i, 1] * q[i, 1]
-    order = argsort_stable(d2)
+    # points nearest the axle first (by rings: a counting sort, no comparison sort): the
+    # likeliest to refuse, so most refusals end early (the order changes no verdict: an
+    # admission needs every point)
+    order = _by_rings(q, r)
     j, c_clear = _search(v1, w1, th1, x1, y1, rest, tb, uc, prm, q, thr, order, edges,
                          symmetric, r_max, h_ratio)
     if j < 0:
