@@ -31,7 +31,12 @@ ADDED, CARVED, EVICTED, N_POINTS = range(4)
 
 @njit(cache=True)
 def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
-    """EchoMemory._carve, the same test (``used`` cleared in place); returns how many."""
+    """EchoMemory._carve, the same test (``used`` cleared in place); returns how many.
+
+    Cheap exact pre-tests first (no square root), each skipping only pairs the test itself
+    refuses, with margins (1e-9 m, 1e-9 relative) far above the rounding of either: a point
+    farther from the robot than the reading's range plus the transducers' reach, behind the
+    transducer, or outside the wider of the two cones."""
     n_s = wx.shape[0]
     r_top = -math.inf
     for i in range(n_s):
@@ -41,31 +46,34 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
     r2 = r_top * r_top
     tol = cfg[CARVE_TOL]
     min_range = cfg[MIN_RANGE]
-    cone2 = cfg[COS_CONE] * cfg[COS_CONE]  # the wider of the two cones
+    wide = min(cfg[COS_CORE], cfg[COS_CONE])
+    pre = wide > 0.0 and min_range > 0.0  # the pre-tests' premises
+    cone2 = wide * wide * (1.0 - 1e-9)
+    bnd2 = np.empty(n_s)  # per reading, squared: beyond this from the robot it cannot carve
+    lim2 = np.empty(n_s)  # and beyond this from the transducer
+    for i in range(n_s):
+        b = rng[i] - tol + reach + 1e-9
+        bnd2[i] = b * b if b > 0.0 else -1.0
+        b = rng[i] - tol + 1e-9
+        lim2[i] = b * b if b > 0.0 else -1.0
     gone = 0
     for j in range(used.shape[0]):
         if not used[j]:
             continue
         ex = xy[j, 0] - x
         ey = xy[j, 1] - y
-        if not ex * ex + ey * ey < r2:
+        d2r = ex * ex + ey * ey
+        if not d2r < r2:
             continue
         stale = (t_now - t_mem[j]) >= cfg[STALE_S]
         for i in range(n_s):
+            if pre and d2r > bnd2[i]:
+                continue
             dx = xy[j, 0] - wx[i]
             dy = xy[j, 1] - wy[i]
             along = dx * cos_h[i] + dy * sin_h[i]
-            # exact pre-tests (no square root): the test below fails for a point behind the
-            # transducer (dist >= min_range > 0 and the cosines > 0), outside the cone, or
-            # beyond the range; each squared form has a margin (1e-9 relative) far above the
-            # rounding of either, so it skips only points the test itself refuses
-            if along <= 0.0:
-                continue
             d2 = dx * dx + dy * dy
-            if along * along < d2 * cone2 * (1.0 - 1e-9):
-                continue
-            lim = rng[i] - tol
-            if lim < 0.0 or d2 > lim * lim * (1.0 + 1e-9):
+            if pre and (along <= 0.0 or d2 > lim2[i] or along * along < d2 * cone2):
                 continue
             dist = math.sqrt(d2)
             if not (dist >= min_range and dist + tol <= rng[i]):
