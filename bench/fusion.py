@@ -128,13 +128,13 @@ def _corridor_states(n: int) -> list[RobotState]:
     return out
 
 
-def bench_safety(n: int, passes: int = 1) -> None:
+def bench_safety(n: int, passes: int = 1, kernels: tuple[str, ...] = ()) -> None:
     """Print the safety filter's cost per cycle on this tree: the legacy filter, the numpy
     path and the compiled kernels side by side, fed the same cycles in turn. With ``passes``
     > 1 the whole sequence runs that many times (fresh guards each time) and each cycle's
     time is the least over the passes: the work itself, without the interference of a
     shared machine (which only ever adds time)."""
-    runs = [measure_kernels(n) for _ in range(max(1, passes))]
+    runs = [measure_kernels(n, kernels) for _ in range(max(1, passes))]
     r = runs[0]
     for k, v in r.items():
         if k == "_meta":
@@ -154,10 +154,11 @@ numpy: this tree's numpy path; compiled: this tree with the ``fast`` extra (numb
 default where it is installed (navfusion/kernels.py)."""
 
 
-def measure_kernels(n: int) -> dict[str, dict]:
-    """:func:`measure_safety` for every kernel at once: one guard each, every cycle fed to each
-    in turn (so that a change of the machine's load hits all alike), process CPU time per
-    cycle of the whole ``filter`` (memory update + filter) and of ``admit`` alone."""
+def measure_kernels(n: int, only: tuple[str, ...] = ()) -> dict[str, dict]:
+    """:func:`measure_safety` for every kernel at once (or those in ``only``): one guard each,
+    every cycle fed to each in turn (so that a change of the machine's load hits all alike;
+    each also finds the caches as the others left them), process CPU time per cycle of the
+    whole ``filter`` (memory update + filter) and of ``admit`` alone."""
     import navfusion.safety.guard as guard_mod
     from navfusion.safety import compiled
     from navfusion.safety.guard import SafetyGuard
@@ -165,7 +166,8 @@ def measure_kernels(n: int) -> dict[str, dict]:
     sys.path.insert(0, os.path.join(ROOT, "tests", "safety"))
     import legacy_admissible
 
-    kernels = [k for k in KERNELS if k != "compiled" or compiled.AVAILABLE]
+    kernels = [k for k in KERNELS if (k != "compiled" or compiled.AVAILABLE) and (
+        not only or k in only)]
     spec = preset("default")
     params = model_params("p2dx")
     guards = {k: SafetyGuard(spec, params, compiled=(k == "compiled")) for k in kernels}
@@ -223,9 +225,10 @@ def _print_side_by_side(r: dict[str, dict]) -> None:
     for key, label in rows:
         cells = [f"{_q(r[nm][key], .5):7.0f} / {_q(r[nm][key], .99):6.0f}" for nm in names]
         print(f"{label:<34}" + "".join(f"{c:>20}" for c in cells))
-    base = _q(r[names[0]]["cpu"], .99)
-    print("  p99 speed-up over legacy:       " + "".join(
-        f"{base / _q(r[nm]['cpu'], .99):19.1f}x" for nm in names))
+    if names[0] == "legacy" and len(names) > 1:
+        base = _q(r[names[0]]["cpu"], .99)
+        print("  p99 speed-up over legacy:       " + "".join(
+            f"{base / _q(r[nm]['cpu'], .99):19.1f}x" for nm in names))
 
 
 def measure_safety(n: int) -> dict:
@@ -339,6 +342,8 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds for --compare")
     ap.add_argument("--passes", type=int, default=1,
                     help="safety section: run it N times, each cycle's least time")
+    ap.add_argument("--kernels", default="",
+                    help="safety section: only these, comma separated (legacy,numpy,compiled)")
     ap.add_argument("--root", help=argparse.SUPPRESS)
     ap.add_argument("--json-safety", type=int, help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -352,7 +357,7 @@ def main() -> None:
         if a.safety_only:
             return
     elif a.safety_only:
-        bench_safety(min(n, 3000), a.passes)
+        bench_safety(min(n, 3000), a.passes, tuple(filter(None, a.kernels.split(","))))
         return
     states = _states(n)
     base = preset("default")
@@ -369,7 +374,7 @@ def main() -> None:
     bench_json(states[:5000])
     bench_planner(states[:3000])
     if not a.compare:
-        bench_safety(min(n, 3000), a.passes)
+        bench_safety(min(n, 3000), a.passes, tuple(filter(None, a.kernels.split(","))))
 
 
 if __name__ == "__main__":
