@@ -1,25 +1,32 @@
 """Compiled kernels for the admissible-command filter (optional: the ``fast`` extra, numba).
 
 The filter's cost per cycle in numpy is a few hundred calls on arrays of tens of elements, so
-it is set by the per-call overhead, not by arithmetic (docs/benchmarks.md). These kernels run
-phase A, the sweeps, the point test with the candidate search and the candidate order of
-:mod:`navfusion.safety.admissible` as loops (the echo memory's are in
-:mod:`navfusion.safety.compiled_echoes`).
+it is set by the per-call overhead, not by arithmetic (docs/benchmarks.md). :func:`admit_all`
+runs :func:`navfusion.safety.admissible.admit` from the capped fused command on as one call:
+the reach cull, phase A, the fused command's sweep and test, the candidate order and the
+search (the echo memory's kernel is :mod:`navfusion.safety.compiled_echoes`).
 
 **Same verdicts, bit for bit.** Every floating-point operation is the numpy path's, in its
 order: the ramps, the trapezoids and their running sums (numpy's ``cumsum`` adds in sequence),
 the halfspace distance with the same products left out, the same comparisons; numba compiles
-without ``fastmath`` (no reassociation, no fused multiply-add), and the only transcendental
-functions (the headings' cos and sin) are computed by the very numpy calls the numpy path makes,
-between two kernels (phase A's by the C library's ``cos``/``sin``, as Python's ``math`` in the
-numpy path). So the checked poses are the same numbers and every (candidate, pose,
-point) test the same comparison of the same numbers; the culling of far points is exact in
-both (a culled point is clear by a bound), so it changes the cost, never a verdict.
-``tests/safety/test_compiled.py`` checks poses bit for bit and answers against the numpy path.
+without ``fastmath`` (no reassociation, no fused multiply-add). The only transcendental
+functions, cos and sin, are the C library's here as in Python's ``math`` (phase A) and, where
+:data:`LIBM_TRIG` holds, in numpy's float64 loops (the sweeps). So the checked poses are the
+same numbers and every (candidate, pose, point) test the same comparison of the same numbers;
+the culling of far points is exact in both (a culled point is clear by a bound), and the order
+in which points and poses are tried decides when a refusal is found, never whether, so they
+change the cost, never a verdict. ``tests/safety/test_compiled.py`` checks poses bit for bit
+and answers against the numpy path.
 
 What may differ: ``clearance_m`` of an admitted command (each reports the least over the
 points it did not cull; whether it keeps the margin is the same) and the committed phase's
 clearance when it is >= the margin.
+
+Longer than ~400 lines on purpose: these loops mirror :mod:`navfusion.safety.admissible`'s
+one argument (the motion model, the exact cull and point test, the search) step by step, and
+the bit-for-bit claim is checked against that module as a whole; the sorts by hand
+(:func:`argsort_stable`, :func:`kth_smallest`: numba's own take seconds each to compile) are
+shared with the echo memory's kernel.
 
 Import :data:`AVAILABLE` to know whether numba is installed; :mod:`navfusion.kernels` picks
 the path (compiled where numba is installed, by default).
