@@ -180,6 +180,18 @@ class SafetyGuard:
         self.extra_memories: dict[str, EchoMemory] = {}
         """One memory per :class:`RangeEchoes` group seen (made at its first cycle)."""
         self._by_latency: dict[float, FilterParams] = {}
+        if compiled:
+            self._load_kernels(params)
+
+    def _load_kernels(self, params: ModelParams) -> None:
+        """Call each compiled kernel once, on empty input of the real calls' types, so that
+        numba loads them (from its cache, or compiles them) now, not in the first control
+        cycle: loading takes ~1 s a process, which in real time would drop SIPs."""
+        n = len(params.sonar_poses)
+        EchoMemory(params.sonar_poses, self.memory.config, compiled=True).update(
+            0.0, (0.0, 0.0, 0.0), (0.0, 0.0), [None] * n, [None] * n)
+        admit((0.0, 0.0), (1.0, 1.0), (0.0, 0.0), [(0.0, 0.0)], np.zeros((0, 2)), np.zeros(0),
+              self.fp, self.params)
 
     def reset(self) -> None:
         """Forget the echoes, the commands sent and the intervention count."""

@@ -209,3 +209,24 @@ def test_the_kernels_sorts_are_numpys(xs, k):
     assert np.array_equal(compiled.argsort_stable(a), np.argsort(a, kind="stable"))
     k = min(k, len(a) - 1)
     assert compiled.kth_smallest(a, k) == np.sort(a)[k]
+
+
+def test_a_compiled_guard_loads_its_kernels_when_built_not_in_the_first_cycle():
+    """The guard calls each kernel once when built, with the real calls' types: the control
+    loop's cycles then use the loaded code (no new specialisation, no load: a real-time loop
+    would drop SIPs for the ~1 s it takes)."""
+    from sf_helpers import state
+
+    from navfusion import preset
+    from navfusion.safety import compiled_echoes
+    from navfusion.safety.guard import SafetyGuard
+
+    g = SafetyGuard(preset("default"), model_params("p2dx"), compiled=True)
+    kernels = (compiled.admit_all, compiled_echoes.update)
+    loaded = [list(k.signatures) for k in kernels]
+    assert all(loaded)
+    for k in range(5):
+        st_ = state(x=0.04 * k, t=0.1 * k, v=0.4, ranges=[0.6 + 0.1 * i for i in range(16)],
+                    new=range(16))
+        g.filter(st_, (0.4, 0.3), (50.0, 20.0), (0.4, 0.0))
+    assert [list(k.signatures) for k in kernels] == loaded
