@@ -24,6 +24,10 @@ many times becomes occupied after a few echoes, and back). The window is robot-c
 bounded memory: ``size`` x ``size`` cells of ``cell_m``; once the robot is more than
 ``shift_m`` from the window's centre the grid is shifted by whole cells (what leaves is
 forgotten, what enters is unknown, 0).
+
+The cones' cells are evaluated by numpy, or by a compiled kernel giving the same grid bit for
+bit (:mod:`navfusion.localmap_compiled`, the ``fast`` extra), as the one switch
+:func:`navfusion.kernels.use_compiled` says when the map is built.
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from navfusion.kernels import use_compiled
 from p2dx.conventions import SONAR_MAX_RANGE_M, SONAR_MIN_RANGE_M
 from p2dx.params import SonarPose
 
@@ -62,8 +67,11 @@ class LocalMap:
     """The rolling log-odds grid. ``logodds[i, j]`` is cell row i (y), column j (x), whose
     lower-left corner is at (x0 + j cell, y0 + i cell) in the odometry frame (m)."""
 
-    def __init__(self, config: MapConfig | None = None) -> None:
+    def __init__(self, config: MapConfig | None = None, compiled: bool | None = None) -> None:
         self.config = config if config is not None else MapConfig()
+        self.compiled = use_compiled(compiled)
+        """Cones evaluated by the compiled kernel (None: the switch decides)."""
+        self._k32: np.ndarray | None = None
         n = self.config.size
         self.logodds = np.zeros((n, n), dtype=np.float32)
         self.x0 = -0.5 * n * self.config.cell_m
@@ -153,6 +161,8 @@ class LocalMap:
             params.append((sx, sy, math.cos(sh), math.sin(sh), r, reach, 1.0 if echo else 0.0))
         if not boxes:
             return False
+        if self.compiled:
+            return self._add_compiled(boxes, params)
         # the cells of every cone's bounding box, box after box, row-major within a box, as
         # (row, column) inside the union of the boxes (the only part of the grid that changes)
         bi0 = min(b[0] for b in boxes)
@@ -187,6 +197,26 @@ class LocalMap:
         total = np.bincount(flat, weights=upd, minlength=local.size).reshape(local.shape)
         win = self.logodds[bi0:bi1, bj0:bj1]
         np.clip(win + total, -c.l_clamp, c.l_clamp, out=win)
+        self.version += 1
+        return True
+
+    def _add_compiled(self, boxes: list[tuple[int, int, int, int]],
+                      params: list[tuple[float, ...]]) -> bool:
+        """The rest of :meth:`add_readings` by :func:`navfusion.localmap_compiled.add_cones`
+        (the same cells, the same float32 numbers)."""
+        from navfusion.localmap_compiled import add_cones
+
+        c = self.config
+        if self._k32 is None:  # the Python constants as numpy rounds them (to float32)
+            half = c.cone_half_angle_rad
+            self._k32 = np.array([1e-6, 1.0 / math.tan(half), c.band_m, c.l_free, c.l_occ,
+                                  1.0 - c.edge_weight, c.arc_ref_m, 2.0 * half],
+                                 dtype=np.float32)
+        b = np.array(boxes, dtype=np.int64)
+        union = np.array([b[:, 0].min(), b[:, 1].max(), b[:, 2].min(), b[:, 3].max()])
+        if not add_cones(self.logodds, b, np.array(params, dtype=np.float32), self.x0,
+                         self.y0, c.cell_m, union, self._k32, c.l_clamp):
+            return False
         self.version += 1
         return True
 

@@ -20,14 +20,23 @@ Python over 4 096 cells costs tens of ms; this module computes the same kind of 
 The result is a shortest-path field for 8-connected moves (axis step one cell, diagonal step
 sqrt(2) cells) weighted by a per-cell cost multiplier (>= 1): exactly what Dijkstra gives on
 the same graph once converged (a test checks it against a heap Dijkstra).
+
+The sweeps, their constants, the dilations and the pooling have compiled twins
+(:mod:`navfusion.pathfield_compiled`, the ``fast`` extra) giving the same fields bit for bit,
+picked by the one switch :func:`navfusion.kernels.use_compiled`: when :func:`lines` builds
+the sweep orders (they carry the choice to :func:`prepare` and :func:`relax`) and on each
+call of the dilations and poolings.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from navfusion.kernels import use_compiled
 
 TOL_M = 1e-6
 """A round that lowers no cell by more than this (m) has converged (floating-point noise)."""
@@ -48,6 +57,8 @@ class Lines:
             diagonals.
         layouts: per direction, how its forward order lies in the flat grid (``rows``: the
             grid itself, ``columns``: its transpose, ``gather``: any other), see :func:`relax`.
+        compiled: :func:`prepare` and :func:`relax` run the compiled kernels.
+        packed: (orders, starts, steps) as (sweeps, cells) arrays for the kernels (compiled).
     """
 
     shape: tuple[int, int]
@@ -55,10 +66,13 @@ class Lines:
     starts: tuple[np.ndarray, ...]
     steps: tuple[float, ...]
     layouts: tuple[str, ...] = ()
+    compiled: bool = False
+    packed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
 
-def lines(shape: tuple[int, int]) -> Lines:
-    """The sweep orders of a grid of ``shape`` (rows, columns)."""
+def lines(shape: tuple[int, int], compiled: bool | None = None) -> Lines:
+    """The sweep orders of a grid of ``shape`` (rows, columns). ``compiled``: run the
+    compiled kernels on them (None: :func:`navfusion.kernels.use_compiled` decides)."""
     n0, n1 = shape
     ii, jj = np.mgrid[0:n0, 0:n1]
     flat = (ii * n1 + jj).ravel()
@@ -88,7 +102,9 @@ def lines(shape: tuple[int, int]) -> Lines:
             starts.append(s)
             steps.append(step)
     layouts = tuple(_layout(orders[k], (n0, n1)) for k in range(0, len(orders), 2))
-    return Lines((n0, n1), tuple(orders), tuple(starts), tuple(steps), layouts)
+    fast = use_compiled(compiled)
+    packed = (np.stack(orders), np.stack(starts), np.array(steps)) if fast else None
+    return Lines((n0, n1), tuple(orders), tuple(starts), tuple(steps), layouts, fast, packed)
 
 
 def _starts_reversed(start: np.ndarray) -> np.ndarray:
@@ -103,12 +119,15 @@ def _starts_reversed(start: np.ndarray) -> np.ndarray:
 class Prepared:
     """One plan's per-sweep constants: for sweep k, ``offsets[k]`` = cumulative step cost
     plus the segment offset along its order (m), ``blocked_at[k]`` the positions of closed
-    cells in it, and ``limit`` (m): a value above it came across a closed cell."""
+    cells in it, and ``limit`` (m): a value above it came across a closed cell; for the
+    compiled kernels also ``packed`` = (the offsets as one (sweeps, cells) array, the flat
+    closed mask)."""
 
     lines: Lines
     offsets: tuple[np.ndarray, ...]
     blocked_at: tuple[np.ndarray, ...]
     limit: float
+    packed: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) -> Prepared:
@@ -119,6 +138,15 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     fin = d0[np.isfinite(d0)]
     top = float(fin.max()) if fin.size else 0.0
     big = 2.0 * (float(cf[~bf].sum()) * math.sqrt(2.0) + top) + 1.0  # > any spread in a segment
+    if ln.packed is not None:
+        from navfusion import pathfield_compiled as nb
+
+        orders, starts, steps = ln.packed
+        bc = np.ascontiguousarray(bf)
+        cc = np.ascontiguousarray(cf)
+        offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big)
+        return Prepared(ln, tuple(offs), tuple(np.nonzero(bc[o])[0] for o in ln.orders),
+                        0.5 * big, (offs, bc))
     offsets: list[np.ndarray] = []
     blocked_at: list[np.ndarray] = []
     for k in range(0, len(ln.orders), 2):
@@ -171,6 +199,14 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
     Returns (rounds run, converged: the last round lowered no cell by more than TOL_M)."""
     flat = d.reshape(-1)
     ln = prep.lines
+    if prep.packed is not None and ln.packed is not None:
+        from navfusion import pathfield_compiled as nb
+
+        if not d.flags.c_contiguous:  # reshape would copy: the field would not change
+            raise ValueError("relax: the field must be C-contiguous")
+        n, conv = nb.relax(flat, ln.packed[0], prep.packed[0], prep.packed[1], prep.limit,
+                           int(max_rounds), TOL_M)
+        return int(n), bool(conv)
     reached = np.count_nonzero(np.isfinite(flat))
     for r in range(max_rounds):
         before = flat.copy()
@@ -265,13 +301,34 @@ def _disc_reduce(a: np.ndarray, radius_cells: float, op: np.ufunc) -> np.ndarray
     return out
 
 
-def dilate(mask: np.ndarray, radius_cells: float) -> np.ndarray:
-    """``mask`` grown by a disc of ``radius_cells`` (cells, centre to centre)."""
+@functools.lru_cache(maxsize=64)
+def _disc_table(radius_cells: float) -> np.ndarray:
+    """:func:`_disc_rows` as an (rows, 2) int64 array for the compiled kernel (read-only)."""
+    t = np.array(_disc_rows(radius_cells), dtype=np.int64).reshape(-1, 2)
+    t.flags.writeable = False
+    return t
+
+
+def _compiled_disc_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
+    from navfusion import pathfield_compiled as nb
+
+    return nb.disc_max(np.ascontiguousarray(a), _disc_table(float(radius_cells)))
+
+
+def dilate(mask: np.ndarray, radius_cells: float, compiled: bool | None = None) -> np.ndarray:
+    """``mask`` grown by a disc of ``radius_cells`` (cells, centre to centre). ``compiled``:
+    the compiled kernel (None: :func:`navfusion.kernels.use_compiled` decides)."""
+    if use_compiled(compiled):
+        u8 = np.ascontiguousarray(mask, dtype=bool).view(np.uint8)
+        return _compiled_disc_max(u8, radius_cells).view(bool)
     return _disc_reduce(mask, radius_cells, np.logical_or)
 
 
-def dilate_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
-    """Grey dilation: each cell takes the largest value of ``a`` within ``radius_cells``."""
+def dilate_max(a: np.ndarray, radius_cells: float, compiled: bool | None = None) -> np.ndarray:
+    """Grey dilation: each cell takes the largest value of ``a`` within ``radius_cells``
+    (``compiled`` as for :func:`dilate`)."""
+    if use_compiled(compiled):
+        return _compiled_disc_max(a, radius_cells)
     return _disc_reduce(a, radius_cells, np.maximum)
 
 
@@ -289,14 +346,25 @@ def _pool(a: np.ndarray, k: int, op: np.ufunc) -> np.ndarray:
     return out
 
 
-def pool_min(a: np.ndarray, k: int) -> np.ndarray:
-    """Blocks of k x k cells -> their smallest value (optimistic, as :func:`pool_all`)."""
+def pool_min(a: np.ndarray, k: int, compiled: bool | None = None) -> np.ndarray:
+    """Blocks of k x k cells -> their smallest value (optimistic, as :func:`pool_all`;
+    ``compiled`` as for :func:`dilate`)."""
+    if use_compiled(compiled):
+        from navfusion import pathfield_compiled as nb
+
+        return nb.block_min(np.ascontiguousarray(a), int(k))
     return _pool(a, k, np.minimum)
 
 
-def pool_all(mask: np.ndarray, k: int) -> np.ndarray:
+def pool_all(mask: np.ndarray, k: int, compiled: bool | None = None) -> np.ndarray:
     """Blocks of k x k cells -> one cell, True only where the whole block is (a coarse cell
-    is passable if any of its fine cells is: optimistic, so a narrow door stays open)."""
+    is passable if any of its fine cells is: optimistic, so a narrow door stays open;
+    ``compiled`` as for :func:`dilate`)."""
+    if use_compiled(compiled):
+        from navfusion import pathfield_compiled as nb
+
+        u8 = np.ascontiguousarray(mask, dtype=bool).view(np.uint8)
+        return nb.block_min(u8, int(k)).view(bool)
     return _pool(mask, k, np.logical_and)
 
 

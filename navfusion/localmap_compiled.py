@@ -1,0 +1,109 @@
+"""Compiled kernel for :meth:`navfusion.localmap.LocalMap.add_readings` (optional: the
+``fast`` extra, numba).
+
+The numpy update evaluates every cone on the union of the cycle's bounding boxes in a few
+dozen array calls on float32 temporaries (~0.3 ms per cycle, docs/benchmarks.md); this kernel
+walks the same cells of the same boxes once, selected by the one switch
+:func:`navfusion.kernels.use_compiled`. The cones' geometry (boxes, sensor poses) is still
+worked out by the numpy path's Python, so both read the same numbers.
+
+**Same grid, bit for bit.** Each cell's update is the numpy path's float32 arithmetic in its
+order, with each Python constant rounded to float32 where numpy rounds it (numpy 2 casts a
+Python float to the array's float32 in arithmetic and in comparisons); the updates of a cell
+are summed in float64 in the readings' order, as ``np.bincount`` does, added to the float32
+log-odds in float64, clipped, and stored as float32. numba compiles without ``fastmath`` (no
+reassociation, no fused multiply-add). ``tests/navfusion/test_nf_localmap_compiled.py``
+replays runs' readings through both and compares the grids.
+
+Import :data:`AVAILABLE` to know whether numba is installed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:  # the extra: pip install -e '.[fast]'
+    from numba import njit
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    AVAILABLE = False
+
+    def njit(*args, **kwargs):  # type: ignore[no-redef]
+        def wrap(f):
+            return f
+        return wrap if not args or not callable(args[0]) else args[0]
+
+
+@njit(cache=True)
+def add_cones(logodds: np.ndarray, boxes: np.ndarray, params: np.ndarray, x0: float,
+              y0: float, cell: float, union: np.ndarray, k32: np.ndarray,
+              l_clamp: float) -> bool:
+    """Fold the cones into ``logodds`` (float32, rows y, columns x) in place.
+
+    Args:
+        boxes: (cones, 4) int64 (i0, i1, j0, j1), each cone's bounding box (cells).
+        params: (cones, 7) float32 (sensor x m, y m, cos and sin of its heading, range m,
+            reach m, 1 for an echo else 0), as the numpy path's array.
+        x0, y0, cell: the window's origin and cell (m).
+        union: (bi0, bi1, bj0, bj1), the union of the boxes.
+        k32: float32 constants (min along m, 1 / tan(half angle), band m, l_free, l_occ,
+            1 - edge_weight, arc_ref m, 2 x half angle rad).
+        l_clamp: the log-odds clamp.
+
+    Returns:
+        True if any cell got a non-zero update (the grid changed).
+    """
+    bi0, bi1, bj0, bj1 = union[0], union[1], union[2], union[3]
+    bw = bj1 - bj0
+    total = np.zeros((bi1 - bi0, bw))
+    xc = np.empty(bw, dtype=np.float32)
+    for j in range(bw):
+        xc[j] = np.float32(x0 + (bj0 + j + 0.5) * cell)
+    yc = np.empty(bi1 - bi0, dtype=np.float32)
+    for i in range(bi1 - bi0):
+        yc[i] = np.float32(y0 + (bi0 + i + 0.5) * cell)
+    min_along, inv_tan, band = k32[0], k32[1], k32[2]
+    l_free, l_occ, slope, arc_ref, two_half = k32[3], k32[4], k32[5], k32[6], k32[7]
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    changed = False
+    for q in range(boxes.shape[0]):
+        sx, sy, cs, sn = params[q, 0], params[q, 1], params[q, 2], params[q, 3]
+        r, reach, echo = params[q, 4], params[q, 5], params[q, 6]
+        free_to = reach - band
+        share = arc_ref / (two_half * r)
+        if one < share:
+            share = one
+        gain = l_occ * share
+        for i in range(boxes[q, 0], boxes[q, 1]):
+            dy = yc[i - bi0] - sy
+            for j in range(boxes[q, 2], boxes[q, 3]):
+                dx = xc[j - bj0] - sx
+                along = dx * cs + dy * sn
+                if not along > zero:
+                    continue
+                across = np.abs(dy * cs - dx * sn)
+                spread = across / (along if along > min_along else min_along) * inv_tan
+                if not spread <= one:
+                    continue
+                d = np.sqrt(dx * dx + dy * dy)
+                upd = zero
+                if d < free_to:
+                    upd = l_free
+                if echo > zero and np.abs(d - r) <= band:
+                    upd = gain * (one - slope * spread)
+                if upd != zero:
+                    total[i - bi0, j - bj0] += np.float64(upd)
+                    changed = True
+    if not changed:
+        return False
+    for i in range(bi1 - bi0):
+        for j in range(bw):
+            v = np.float64(logodds[bi0 + i, bj0 + j]) + total[i, j]
+            if v < -l_clamp:
+                v = -l_clamp
+            elif v > l_clamp:
+                v = l_clamp
+            logodds[bi0 + i, bj0 + j] = np.float32(v)
+    return True

@@ -1,0 +1,72 @@
+"""The compiled map update (navfusion/localmap_compiled.py) gives the numpy path's grid bit for
+bit: a robot wandering among echoes of every kind (near, far, beyond the use range, no echo,
+blanked), the window following it, every cycle's grid and answer compared."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navfusion.localmap import LocalMap, MapConfig
+from p2dx.params import model_params
+
+pytest.importorskip("numba")
+
+MOUNTS = model_params("p2dx").sonar_poses
+
+
+def _cycles(seed: int, n: int):
+    rng = np.random.default_rng(seed)
+    x = y = 0.0
+    th = float(rng.uniform(-math.pi, math.pi))
+    for _ in range(n):
+        x += 0.08 * math.cos(th)
+        y += 0.08 * math.sin(th)
+        th += float(rng.normal(0.0, 0.2))
+        batch = []
+        for k in rng.choice(len(MOUNTS), size=int(rng.integers(0, 9)), replace=False):
+            kind = rng.random()
+            if kind < 0.15:
+                r = 5.0  # no echo
+            elif kind < 0.2:
+                r = float(rng.uniform(0.0, 0.1))  # blanked
+            elif kind < 0.3:
+                r = float(rng.uniform(3.0, 4.99))  # beyond the use range
+            else:
+                r = float(rng.uniform(0.1, 3.0))
+            pose = (x + float(rng.normal(0, 0.01)), y, th - float(rng.normal(0, 0.02)))
+            batch.append((pose, MOUNTS[int(k)], r))
+        yield (x, y), batch
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_every_cycle_gives_the_same_grid(seed):
+    slow, fast = LocalMap(compiled=False), LocalMap(compiled=True)
+    assert fast.compiled
+    assert not slow.compiled
+    changed = 0
+    for (x, y), batch in _cycles(seed, 300):
+        slow.follow(x, y)
+        fast.follow(x, y)
+        a, b = slow.add_readings(batch), fast.add_readings(batch)
+        assert a == b
+        changed += a
+        assert slow.version == fast.version
+        assert np.array_equal(slow.logodds, fast.logodds)
+        assert (slow.x0, slow.y0) == (fast.x0, fast.y0)
+    assert changed > 200
+    assert (fast.logodds > 0.3).any()
+    assert (fast.logodds < -1.0).any()
+
+
+def test_a_small_window_and_other_constants_give_the_same_grid():
+    cfg = MapConfig(cell_m=0.07, size=40, cone_half_angle_rad=math.radians(12.0), band_m=0.13,
+                    l_occ=1.3, l_free=-0.25, edge_weight=0.45, arc_ref_m=0.3, l_clamp=2.5)
+    slow, fast = LocalMap(cfg, compiled=False), LocalMap(cfg, compiled=True)
+    for (x, y), batch in _cycles(9, 200):
+        slow.follow(x, y)
+        fast.follow(x, y)
+        assert slow.add_readings(batch) == fast.add_readings(batch)
+        assert np.array_equal(slow.logodds, fast.logodds)

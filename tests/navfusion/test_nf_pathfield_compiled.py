@@ -1,0 +1,100 @@
+"""The compiled path-field kernels (navfusion/pathfield_compiled.py) give the numpy path's
+fields bit for bit: the sweep constants, every round of sweeps (converged or cut short), the
+disc dilations and the block pooling, on random grids and on the planner's own shapes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from navfusion import pathfield as pf
+
+pytest.importorskip("numba")
+
+
+def _problem(seed: int, shape: tuple[int, int] | None = None):
+    rng = np.random.default_rng(seed)
+    if shape is None:
+        shape = (int(rng.integers(3, 70)), int(rng.integers(3, 70)))
+    blocked = rng.random(shape) < rng.uniform(0.0, 0.4)
+    cost = 0.2 * (1.0 + 40.0 * rng.random(shape) ** 4)  # m per cell, a few dear cells
+    if seed % 3 == 0:  # the planner's costs come from float32 log-odds
+        cost = cost.astype(np.float32)
+    if seed % 2:
+        d0 = pf.seeds(shape, 0.2, 0.0, 0.0, (50.0, -3.0), blocked)  # goal beyond the window
+    else:
+        d0 = np.full(shape, np.inf)
+        i, j = int(rng.integers(shape[0])), int(rng.integers(shape[1]))
+        d0[i, j] = 0.0
+        blocked[i, j] = False
+    return cost, blocked, d0
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_sweep_constants_are_the_same_numbers(seed):
+    cost, blocked, d0 = _problem(seed)
+    slow = pf.prepare(cost, blocked, d0, pf.lines(cost.shape, compiled=False))
+    fast = pf.prepare(cost, blocked, d0, pf.lines(cost.shape, compiled=True))
+    assert fast.packed is not None
+    assert slow.packed is None
+    assert fast.limit == slow.limit
+    for a, b in zip(slow.offsets, fast.offsets, strict=True):
+        assert np.array_equal(a, b)
+    for a, b in zip(slow.blocked_at, fast.blocked_at, strict=True):
+        assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_every_round_gives_the_same_field(seed):
+    cost, blocked, d0 = _problem(seed, (64, 64) if seed < 4 else None)
+    slow_p = pf.prepare(cost, blocked, d0, pf.lines(cost.shape, compiled=False))
+    fast_p = pf.prepare(cost, blocked, d0, pf.lines(cost.shape, compiled=True))
+    slow, fast = d0.copy(), d0.copy()
+    for _ in range(40):  # one round at a time, as the planner runs them
+        rs = pf.relax(slow, slow_p, 1)
+        rf = pf.relax(fast, fast_p, 1)
+        assert rs == rf
+        assert np.array_equal(slow, fast)
+        if rs[1]:
+            break
+    else:
+        pytest.fail("no convergence in 40 rounds")
+    # several rounds in one call stop at the same round
+    slow, fast = d0.copy(), d0.copy()
+    assert pf.relax(slow, slow_p, 50) == pf.relax(fast, fast_p, 50)
+    assert np.array_equal(slow, fast)
+    assert np.isfinite(fast).sum() > 1
+
+
+def test_a_field_that_is_not_contiguous_is_refused():
+    cost, blocked, d0 = _problem(3, (20, 20))
+    prep = pf.prepare(cost, blocked, d0, pf.lines(cost.shape, compiled=True))
+    with pytest.raises(ValueError, match="contiguous"):
+        pf.relax(np.asfortranarray(d0), prep, 1)
+
+
+@pytest.mark.parametrize("radius", [0.0, 0.7, 1.0, 1.5, 3.125, 3.7, 6.0])
+def test_dilations_and_pooling_are_the_same(radius):
+    rng = np.random.default_rng(int(radius * 10))
+    logodds = rng.uniform(-4.0, 4.0, (128, 128)).astype(np.float32)
+    logodds[rng.random(logodds.shape) < 0.5] = 0.0
+    mask = rng.random((64, 64)) < 0.05
+    for a, fn in ((logodds, pf.dilate_max), (mask, pf.dilate)):
+        slow, fast = fn(a, radius, compiled=False), fn(a, radius, compiled=True)
+        assert fast.dtype == slow.dtype
+        assert np.array_equal(fast, slow)
+    for k in (1, 2, 3):
+        odd = logodds[:127, :125]
+        assert np.array_equal(pf.pool_min(odd, k, compiled=True),
+                              pf.pool_min(odd, k, compiled=False))
+        m = rng.random((31, 26)) < 0.7
+        fast = pf.pool_all(m, k, compiled=True)
+        assert fast.dtype == bool
+        assert np.array_equal(fast, pf.pool_all(m, k, compiled=False))
+
+
+def test_the_switch_picks_the_kernels(monkeypatch):
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numba")
+    assert pf.lines((8, 8)).compiled
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numpy")
+    assert not pf.lines((8, 8)).compiled
