@@ -21,6 +21,10 @@
   :meth:`firmware_mock.world.World.cast_rows`).
 * Noise: optional seeded Gaussian range noise (std in m) and a dropout probability (a
   missed, specular echo reads max range). Off by default.
+* Compiled: with :attr:`SonarRing.compiled` set (the simulator sets it when the compiled
+  kernels are switched on) the casting and the edge echoes run as one numba kernel
+  (:mod:`firmware_mock.sonar_compiled`: the same ranges to ~1e-12 m; the noise is drawn here,
+  from the same generator, in the same order).
 """
 
 from __future__ import annotations
@@ -56,7 +60,10 @@ class SonarRing:
         noise_sigma_m: float = 0.0,
         dropout: float = 0.0,
         seed: int | None = None,
+        compiled: bool = False,
     ) -> None:
+        self.compiled = compiled
+        """Cast by :func:`firmware_mock.sonar_compiled.cast_firings` (numba must be installed)."""
         self.poses = tuple(poses)
         self.count = len(self.poses)
         self.max_range_m = max_range_m
@@ -141,6 +148,8 @@ class SonarRing:
             return np.zeros(0)
         if world is None or (len(world.segments) == 0 and len(world.circles) == 0):
             d = np.full(n, math.inf)
+        elif self.compiled:
+            d = self._cast_compiled(world, groups, n)
         else:
             parts = [self._pose_matrix(x, y, th) @ self._rays(idx) for idx, x, y, th in groups]
             rows = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
@@ -159,6 +168,32 @@ class SonarRing:
             d = np.where(self.rng.random(n) < self.dropout, math.inf, d)
         d = np.where(d > self.max_range_m, self.max_range_m, d)
         return np.maximum(d, self.min_range_m)
+
+    def _cast_compiled(
+        self, world: World, groups: Sequence[tuple[tuple[int, ...], float, float, float]], n: int
+    ) -> np.ndarray:
+        """The nearest echo of each firing (m, inf if none) by the compiled kernel, against
+        the same obstacles and edge points as the numpy path."""
+        from firmware_mock.sonar_compiled import cast_firings
+
+        poses = np.empty((n, 3))
+        sonar = np.empty(n, dtype=np.int64)
+        k = 0
+        for idx, x, y, th in groups:
+            for i in idx:
+                poses[k] = (x, y, th)
+                sonar[k] = i
+                k += 1
+        x0, y0 = groups[0][1], groups[0][2]
+        cell = world.cell(x0, y0)
+        radius = self.max_range_m + self.reach_m
+        if all(world.cell(g[1], g[2]) == cell for g in groups[1:]):
+            ks, kc = world.near(x0, y0, radius)
+            pts = world.near_edges(x0, y0, radius)
+        else:
+            ks, kc, pts = world._k_seg, world._k_circ, world.edge_points
+        return cast_firings(poses, sonar, self._px, self._py, self._ph, self._offsets, ks, kc,
+                            pts, self.max_range_m, self.beam_width_rad / 2, EDGE_CANDIDATES)
 
     def _edge_echoes(
         self, world: World, groups: Sequence[tuple[tuple[int, ...], float, float, float]],

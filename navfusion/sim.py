@@ -23,6 +23,7 @@ from typing import Any
 
 from firmware_mock.transport import SCHEME, mock_robot
 from firmware_mock.world import BUILTIN_WORLDS, load_world, world_geometry
+from navfusion.kernels import use_compiled
 from navfusion.mission import Mission
 from navfusion.runner import (
     EventFn,
@@ -51,8 +52,12 @@ def check_world(name_or_path: str) -> None:
 
 
 def make_mock(mission: Mission, **kw: Any) -> Any:
-    """A MockRobot in the mission's world, at the mission's start pose (true pose)."""
-    return mock_robot(SCHEME, mission.robot.baud, {**transport_options(mission), **kw})
+    """A MockRobot in the mission's world, at the mission's start pose (true pose); its sonar
+    ring casts with the compiled kernel when :func:`navfusion.kernels.use_compiled` says so
+    (the mock does not read the switch itself: firmware_mock imports nothing of navfusion)."""
+    mock = mock_robot(SCHEME, mission.robot.baud, {**transport_options(mission), **kw})
+    mock.sonar.compiled = use_compiled()
+    return mock
 
 
 def simulate(
