@@ -79,6 +79,57 @@ def dumps(record: dict[str, Any]) -> str:
         return _ENCODER.encode(_clean(record))
 
 
+def _key(k: Any) -> str:
+    """A dict key as the JSON encoder writes it (then read back: always a str)."""
+    if isinstance(k, str):
+        return str(k)
+    if k is True or k is False or k is None:
+        return {True: "true", False: "false", None: "null"}[k]
+    if isinstance(k, int):
+        return int.__repr__(k)
+    if isinstance(k, float) and math.isfinite(k):
+        return float.__repr__(k)
+    raise TypeError(f"keys must be str, int, float, bool or None, not {type(k).__name__}")
+
+
+def _back(v: Any) -> Any:
+    """``json.loads(_ENCODER.encode(v))`` without the text: the same values (a finite float
+    read back from its repr is the same float), lists for tuples, str keys; ValueError or
+    TypeError where the encoder raises them (a non-finite float, a type it cannot write)."""
+    t = type(v)
+    if t is float:
+        if v - v == 0.0:  # finite: inf - inf and nan - nan are nan
+            return v
+        raise ValueError("non-finite float")
+    if t is str or t is int or t is bool or v is None:
+        return v
+    if t is dict:
+        return {k if type(k) is str else _key(k): _back(x) for k, x in v.items()}
+    if t is list or t is tuple:
+        return [_back(x) for x in v]
+    if isinstance(v, str):  # subclasses, as the encoder writes them
+        return str(v)
+    if isinstance(v, int):
+        return int(int.__repr__(v))
+    if isinstance(v, float):
+        return _back(float(v))
+    if isinstance(v, dict):
+        return {_key(k): _back(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_back(x) for x in v]
+    raise TypeError(f"Object of type {type(v).__name__} is not JSON serializable")
+
+
+def read_back(record: dict[str, Any]) -> dict[str, Any]:
+    """``json.loads(dumps(record))``, the record as its log line holds it, computed without
+    writing and parsing the text (a cycle's ~130 floats cost ~1 µs each to print and again
+    to parse here). Raises what :func:`dumps` raises."""
+    try:
+        return _back(record)
+    except (ValueError, TypeError):
+        return _back(_clean(record))
+
+
 class TelemetryWriter:
     """Write a run's records, one flushed line each.
 
@@ -109,6 +160,11 @@ class TelemetryWriter:
             raise ValueError(
                 f"record type must be one of {RECORD_TYPES}, got {record.get('type')!r}"
             )
+        if self._f is None:  # nothing to write: the record as the line would read back
+            stored = read_back(record) if self.keep else record
+            if self.keep:
+                self.records.append(stored)
+            return stored
         line = dumps(record)
         if self._f is not None:
             try:
@@ -124,7 +180,7 @@ class TelemetryWriter:
                     pass  # the buffered line fails again on close: already reported
                 assert self.path is not None
                 raise _write_failure(self.path, exc) from None
-        stored = json.loads(line) if self.keep else record
+        stored = read_back(record) if self.keep else record
         if self.keep:
             self.records.append(stored)
         return stored
