@@ -31,7 +31,7 @@ AWKWARD = [
     {"type": "cycle", "x": math.inf, "y": [1.0, math.nan], "z": "s"},  # the _clean path
     {"type": "cycle", "a": np.float64(0.25), "b": [np.float64(1.5)]},  # float subclasses
     {"type": "cycle", "n": np.int64(7), "m": np.bool_(True)},  # not JSON: the _clean path
-    {"type": "event", 1: "one", 2.5: "x", True: "t", None: "n", "k": {False: [()]}},
+    {"type": "event", 7: "seven", 2.5: "x", True: "t", None: "n", "k": {False: [()]}},
     {"type": "event", "mode": Mode.FAST, Name("key"): Name("value"), "big": 10**30},
     {"type": "summary", "nested": [[1, [2.0, (3, {"d": None})]], []], "e": ""},
 ]
