@@ -20,6 +20,12 @@ part (planner, safety filter, mock firmware, telemetry writing, metrics, the res
 loop, other controllers), each part's own time (a part called inside another counts for the
 inner one).
 
+``--kernels numpy,numba`` runs the same runs through the local pool (``--jobs``) once per
+kernel choice (``NAVFUSION_KERNELS``, navfusion/kernels.py: the workers inherit it),
+alternating ``--rounds`` times, and prints wall-clock runs/min and the CPU per run (pool
+workers included) of each side by side, and whether the rows (every column but ``wall_s``)
+are the same. The first round of a choice compiles numba's cache if it is cold.
+
 ``--compare DIR`` (another source tree, e.g. the revision before an optimisation unpacked with
 ``git archive REV | tar -x -C DIR``) measures only the in-process way, on this tree and on DIR in
 subprocesses, alternating ``--rounds`` times so that load changes hit both alike, and prints
@@ -140,6 +146,66 @@ def breakdown(fams: list[str], count: int) -> None:
         print(f"{part:<42} {1e3 * sec / max(cycles, 1):9.3f} {100 * sec / cpu:5.1f}%")
 
 
+def _rows(path: Path) -> list[dict]:
+    import csv
+
+    with open(path, newline="") as f:
+        return sorted(({k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)),
+                      key=lambda r: r["run_id"])
+
+
+def kernels(choices: list[str], fams: list[str], count: int, rounds: int, jobs: int) -> None:
+    """The pool way once per kernel choice, alternating, side by side."""
+    import resource
+
+    from navfusion.kernels import ENV
+
+    res: dict[str, list[tuple[float, float]]] = {c: [] for c in choices}
+    rows: dict[str, list[dict]] = {}
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        specs = expand(fams, methods=METHODS, seeds=1, worlds_dir=tmp / "worlds", count=count)
+        n = len(specs)
+        before = os.environ.get(ENV)
+        try:
+            for r in range(rounds):
+                for c in choices:
+                    os.environ[ENV] = c
+                    out = tmp / f"{c}-{r}"
+                    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    me0 = time.process_time()
+                    t0 = time.perf_counter()
+                    run_sweep(specs, out, jobs=jobs)
+                    wall = time.perf_counter() - t0
+                    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                    cpu = (ru1.ru_utime + ru1.ru_stime - ru0.ru_utime - ru0.ru_stime
+                           + time.process_time() - me0)
+                    res[c].append((wall, cpu))
+                    rows.setdefault(c, _rows(out / "results.csv"))
+                    print(f"  round {r + 1} {c}: {wall:.1f} s wall, load average "
+                          f"{os.getloadavg()[0]:.2f}", flush=True)
+        finally:
+            if before is None:
+                os.environ.pop(ENV, None)
+            else:
+                os.environ[ENV] = before
+    print(f"{n} runs ({len(fams)} families x {count} worlds x {len(METHODS)} methods x 1 seed), "
+          f"pool of {jobs} jobs, {rounds} alternating rounds; best (median) round")
+    print(f"{'kernels':<10} {'wall s':>16} {'runs/min':>9} {'CPU s/run':>16} {'1800 runs':>10}")
+    for c in choices:
+        wall = sorted(w for w, _ in res[c])
+        cpu = sorted(x / n for _, x in res[c])
+        print(f"{c:<10} {wall[0]:7.1f} ({statistics.median(wall):6.1f}) "
+              f"{60 * n / wall[0]:9.0f} {cpu[0]:7.3f} ({statistics.median(cpu):6.3f}) "
+              f"{1800 * wall[0] / n / 60:7.1f} min")
+    same = all(rows[c] == rows[choices[0]] for c in choices)
+    print(f"rows (every column but wall_s) the same for every choice: {same}")
+    oc = {c: sum(r["outcome"] == "goal_reached" for r in rows[c]) for c in choices}
+    col = {c: sum(int(r["collisions"] or 0) > 0 for r in rows[c]) for c in choices}
+    print("goals reached: " + ", ".join(f"{c} {oc[c]}/{n}" for c in choices)
+          + "; runs with a collision: " + ", ".join(f"{c} {col[c]}" for c in choices))
+
+
 def compare(other: str, fams: list[str], count: int, rounds: int, jobs: int) -> None:
     """The in-process way on this tree and on ``other``, alternating, side by side."""
     trees = {"this tree": ROOT, f"compare {other}": os.path.abspath(other)}
@@ -173,7 +239,10 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=default_jobs())
     ap.add_argument("--compare", metavar="DIR", help="CPU per run of this tree and of DIR")
     ap.add_argument("--breakdown", action="store_true", help="CPU per cycle by part, in-process")
-    ap.add_argument("--rounds", type=int, default=2, help="alternating rounds for --compare")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="alternating rounds for --compare and --kernels")
+    ap.add_argument("--kernels", metavar="A,B",
+                    help="the pool way once per NAVFUSION_KERNELS choice, e.g. numpy,numba")
     ap.add_argument("--root", help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -183,6 +252,9 @@ def main() -> None:
     print(f"machine: {machine_info()}; load average {os.getloadavg()[0]:.2f}")
     if a.breakdown:
         breakdown(a.families.split(","), a.count)
+        return
+    if a.kernels:
+        kernels(a.kernels.split(","), a.families.split(","), a.count, a.rounds, a.jobs)
         return
     if a.compare:
         compare(a.compare, a.families.split(","), a.count, a.rounds, a.jobs)
