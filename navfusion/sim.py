@@ -67,6 +67,7 @@ def simulate(
     on_event: EventFn | None = None,
     mock_options: dict[str, Any] | None = None,
     can_faults: Sequence[Any] = (),
+    kept: list[dict[str, Any]] | None = None,
 ) -> RunResult:
     """Run ``mission`` against the mock on a simulated clock (as fast as possible).
 
@@ -80,6 +81,10 @@ def simulate(
     a private ``virtual`` bus, whatever interface the file names; ``can_faults``
     (:class:`firmware_mock.can_board.CanFault`) are injected into it. A mission with a
     ``camera:`` section gets the simulated camera (:func:`attach_camera`).
+
+    ``kept``: a list that receives the run's records as they are written (each as its log
+    line reads back), so that a caller still has them when the run raises (the sweep's
+    wall-clock cap, raised from ``progress``); :attr:`RunResult.records` is that list.
     """
     from firmware_mock import SimLink
     from p2dx.clock import SimClock
@@ -104,6 +109,9 @@ def simulate(
     except BaseException:
         robot.close()
         raise
+    if kept is not None:
+        kept.extend(writer.records)
+        writer.records = kept
     truth, extra = simulation_fields(robot)
     try:
         return run_loop(

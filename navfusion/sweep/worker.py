@@ -2,19 +2,18 @@
 
 The run is ``navfusion sim``'s: the mission is loaded with the same overrides
 (:func:`navfusion.mission_loader.load_mission`), simulated by :func:`navfusion.sim.simulate`
-with the same defaults, and summarised by :func:`navfusion.metrics.summarize` from the log it
-wrote, plus the sweep's figures from the same log (navfusion.metrics). The log goes to a
-temporary file and is deleted; a failed run returns a small trace (the path, the world, where
-it ended) for the contact sheet.
+with the same defaults, and summarised by :func:`navfusion.metrics.summarize` from the log's
+records, plus the sweep's figures from the same records (navfusion.metrics). The log is kept
+in memory only: each record as its line would read back (:func:`navfusion.telemetry.read_back`),
+so nothing is printed to JSON and parsed again for a file nobody reads; a failed run returns a
+small trace (the path, the world, where it ended) for the contact sheet.
 """
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
 import os
-import tempfile
 import time
 import traceback
 from dataclasses import replace
@@ -30,23 +29,16 @@ class WallCapExceeded(Exception):
     """The run's wall-clock cap passed (raised from the progress callback, between cycles)."""
 
 
-_current_log: str | None = None
-"""The temporary log of the run this worker process is executing (removed on SIGTERM)."""
-
-
 def _on_sigterm(signum: int, frame: Any) -> None:
     # The parent terminates its workers when the sweep is interrupted: the run in flight is
-    # discarded (it runs again on resume), so only its temporary log needs removing.
-    if _current_log:
-        with contextlib.suppress(OSError):
-            os.unlink(_current_log)
+    # discarded (it runs again on resume) and writes no file, so there is nothing to clean.
     os._exit(128 + signum)
 
 
 def init_worker() -> None:
     """Pool initializer: import the project once per worker and leave SIGINT to the parent
     (which stops handing out runs and terminates the workers: a run in flight is discarded);
-    SIGTERM removes the run's temporary log and exits at once."""
+    SIGTERM exits at once."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -54,11 +46,6 @@ def init_worker() -> None:
     import navfusion.mission_loader  # noqa: F401
     import navfusion.sim  # noqa: F401
     import p2dx.robot  # noqa: F401
-
-
-LOG_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None
-"""Where the temporary run logs go: memory-backed where there is one (the log is flushed per
-cycle; on a disk that is a syscall to a real file for nothing)."""
 
 
 @functools.lru_cache(maxsize=512)
@@ -151,17 +138,13 @@ def execute(spec: RunSpec) -> dict[str, Any]:
     """Run ``spec``; return ``{"row": {...}, "trace": {...} or None}``. Never raises: a run
     that crashes is a row with outcome ``error`` and the exception in ``error``."""
     from navfusion.sim import simulate
-    from navfusion.telemetry import read_log
 
     t0 = time.perf_counter()
-    global _current_log
-    fd, log = tempfile.mkstemp(prefix="nf-sweep-", suffix=".jsonl", dir=LOG_DIR)
-    os.close(fd)
-    _current_log = log
     row: dict[str, Any]
     trace = None
+    kept: list[dict[str, Any]] = []
     try:
-        m = load_run_mission(spec, log)
+        m = load_run_mission(spec, None)
         if spec.sim_cap_s < m.limits.timeout_s:
             m = replace(m, limits=replace(m.limits, timeout_s=spec.sim_cap_s))
         deadline = t0 + spec.wall_cap_s
@@ -172,14 +155,14 @@ def execute(spec: RunSpec) -> dict[str, Any]:
 
         records = None
         try:
-            res = simulate(m, progress=progress)
+            res = simulate(m, progress=progress, kept=kept)
             outcome, records = res.outcome, res.records
         except WallCapExceeded:
             outcome = "wall_cap"
         if outcome == "interrupted":  # Ctrl-C of an in-process sweep: not a result, stop
             raise KeyboardInterrupt("SIGINT")
-        if records is None:  # cut short by the wall cap: what the file holds
-            records = read_log(log).records
+        if records is None:  # cut short by the wall cap: what was written up to the cap
+            records = kept
         row = row_from_records(spec, records, outcome, m.limits.max_speed_m_s)
         if outcome != "goal_reached":
             trace = _trace(records)
@@ -187,9 +170,5 @@ def execute(spec: RunSpec) -> dict[str, Any]:
         row = {**_base(spec), "outcome": "error",
                "error": f"{type(exc).__name__}: {exc}".replace("\n", " ")[:300]}
         trace = {"traceback": traceback.format_exc()}
-    finally:
-        _current_log = None
-        with contextlib.suppress(OSError):
-            os.unlink(log)
     row["wall_s"] = time.perf_counter() - t0
     return {"row": row, "trace": trace}

@@ -75,3 +75,34 @@ def test_real_cycle_records_read_back_the_same(tmp_path):
     # the records the writer kept are the lines' JSON; writing them again reads back the same
     for r in recs:
         assert _same(read_back(r), json.loads(dumps(r)))
+
+
+WALL_CLOCK = {"compute_s", "overrun", "overruns", "wall_s"}
+HEADER_DIFFERS = {"overrides", "mission_data", "wall_time"}
+
+
+def _strip(v):
+    if isinstance(v, dict):
+        return {k: _strip(x) for k, x in v.items() if k not in WALL_CLOCK}
+    if isinstance(v, list):
+        return [_strip(x) for x in v]
+    return v
+
+
+def test_a_run_kept_in_memory_has_the_records_its_log_file_holds(tmp_path):
+    from navfusion.mission_loader import load_mission
+    from navfusion.sim import simulate
+    from navfusion.telemetry import read_log
+
+    log = tmp_path / "run.jsonl"
+    on_file = simulate(load_mission("navfusion/data/missions/paper.yaml", seed=2, log=str(log)))
+    assert on_file.log_path == str(log)
+    kept: list = []
+    memory = simulate(load_mission("navfusion/data/missions/paper.yaml", seed=2), kept=kept)
+    assert memory.records is kept
+    file_recs = read_log(log).records
+    assert len(file_recs) == len(kept) > 100
+    for a, b in zip(file_recs, kept, strict=True):
+        if a["type"] == "header":  # the log's path (an override) and the start time differ
+            a, b = ({k: v for k, v in r.items() if k not in HEADER_DIFFERS} for r in (a, b))
+        assert repr(_strip(a)) == repr(_strip(b))
