@@ -375,20 +375,29 @@ CENTRING_RAY_M = 5.0
 """A side with no wall within this (m) across the corridor: the cycle is not in a corridor."""
 
 
-def _ray_hits(ox: float, oy: float, dx: float, dy: float, segs: Any) -> float:
-    """Distance (m) along the ray from (ox, oy) in direction (dx, dy) to the first segment
-    [x1, y1, x2, y2] (inf if none)."""
+_RAY_BATCH = 512
+"""Poses per batch of :func:`_ray_hits_batch` (bounds the (poses, segments) temporaries)."""
+
+
+def _ray_hits_batch(ox: Any, oy: Any, dx: float, dy: float, segs: Any) -> Any:
+    """Distance (m) along the ray from each origin (``ox``, ``oy``: arrays, m) in direction
+    (``dx``, ``dy``) to the first segment [x1, y1, x2, y2] (inf if none), in batches of
+    origins: each (origin, segment) pair the same arithmetic as one ray at a time."""
     import numpy as np
 
     s = np.asarray(segs, float).reshape(-1, 4)
     ex, ey = s[:, 2] - s[:, 0], s[:, 3] - s[:, 1]
-    qx, qy = s[:, 0] - ox, s[:, 1] - oy
     den = dx * ey - dy * ex
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (qx * ey - qy * ex) / den
-        u = (qx * dy - qy * dx) / den
-    ok = (np.abs(den) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
-    return float(t[ok].min()) if ok.any() else math.inf
+    out = np.full(len(ox), math.inf)
+    for k in range(0, len(ox), _RAY_BATCH):
+        qx = s[None, :, 0] - ox[k:k + _RAY_BATCH, None]
+        qy = s[None, :, 1] - oy[k:k + _RAY_BATCH, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (qx * ey - qy * ex) / den
+            u = (qx * dy - qy * dx) / den
+        ok = (np.abs(den) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+        out[k:k + _RAY_BATCH] = np.where(ok, t, math.inf).min(axis=1)
+    return out
 
 
 def centring_offset_rms(records: Iterable[dict[str, Any]]) -> float | None:
@@ -412,12 +421,14 @@ def centring_offset_rms(records: Iterable[dict[str, Any]]) -> float | None:
     if n <= 0.0:
         return None
     nx, ny = -ay / n, ax / n  # the axis's left normal
-    offs = []
-    for p in pts:
-        dl = _ray_hits(p[0], p[1], nx, ny, segs)
-        dr = _ray_hits(p[0], p[1], -nx, -ny, segs)
-        if dl <= CENTRING_RAY_M and dr <= CENTRING_RAY_M:
-            offs.append(0.5 * (dr - dl))
+    import numpy as np
+
+    xy = np.array([p[:2] for p in pts], dtype=float)
+    # every pose's two rays at once (~2 numpy calls per cycle of a run otherwise)
+    dls = _ray_hits_batch(xy[:, 0], xy[:, 1], nx, ny, segs).tolist()
+    drs = _ray_hits_batch(xy[:, 0], xy[:, 1], -nx, -ny, segs).tolist()
+    offs = [0.5 * (dr - dl) for dl, dr in zip(dls, drs, strict=True)
+            if dl <= CENTRING_RAY_M and dr <= CENTRING_RAY_M]
     return _rms(offs)
 
 
