@@ -67,3 +67,14 @@ def test_noise_is_drawn_the_same_and_an_empty_world_reads_max_range():
         g = [(tuple(range(t % 8, 16, 4)), 0.3 * t, 0.1 * t, 0.2 * t)]
         np.testing.assert_allclose(fast.ranges(w, g), plain.ranges(w, g), rtol=0, atol=1e-9)
     assert fast.ranges(World(), [((0, 1), 0.0, 0.0, 0.0)]).tolist() == [5.0, 5.0]
+
+
+def test_the_simulator_sets_the_ring_from_the_switch(monkeypatch):
+    from navfusion.mission_loader import load_mission
+    from navfusion.sim import make_mock
+
+    m = load_mission("navfusion/data/missions/paper.yaml")
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numba")
+    assert make_mock(m).sonar.compiled
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numpy")
+    assert not make_mock(m).sonar.compiled

@@ -70,3 +70,11 @@ def test_a_small_window_and_other_constants_give_the_same_grid():
         fast.follow(x, y)
         assert slow.add_readings(batch) == fast.add_readings(batch)
         assert np.array_equal(slow.logodds, fast.logodds)
+
+
+def test_the_switch_picks_the_kernel(monkeypatch):
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numba")
+    assert LocalMap().compiled
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numpy")
+    assert not LocalMap().compiled
+    assert LocalMap(compiled=True).compiled
