@@ -176,14 +176,8 @@ class SonarRing:
         the same obstacles and edge points as the numpy path."""
         from firmware_mock.sonar_compiled import cast_firings
 
-        poses = np.empty((n, 3))
-        sonar = np.empty(n, dtype=np.int64)
-        k = 0
-        for idx, x, y, th in groups:
-            for i in idx:
-                poses[k] = (x, y, th)
-                sonar[k] = i
-                k += 1
+        poses = np.array([(x, y, th) for idx, x, y, th in groups for _ in idx], dtype=float)
+        sonar = np.array([i for idx, *_ in groups for i in idx], dtype=np.int64)
         x0, y0 = groups[0][1], groups[0][2]
         cell = world.cell(x0, y0)
         radius = self.max_range_m + self.reach_m

@@ -101,6 +101,9 @@ def cast_firings(poses: np.ndarray, sonar: np.ndarray, px: np.ndarray, py: np.nd
     nf = poses.shape[0]
     out = np.empty(nf)
     row = np.empty(8)
+    nk = pts.shape[0]
+    rs = np.empty(nk)
+    angs = np.empty(nk)
     for f in range(nf):
         x, y, th = poses[f, 0], poses[f, 1], poses[f, 2]
         c, s = math.cos(th), math.sin(th)
@@ -119,9 +122,6 @@ def cast_firings(poses: np.ndarray, sonar: np.ndarray, px: np.ndarray, py: np.nd
             best = np.inf
         # edge echoes: the nearest few end points and circles inside the cone, if in sight
         head = th + ph[i]
-        nk = pts.shape[0]
-        rs = np.empty(nk)
-        angs = np.empty(nk)
         nc = 0
         for e in range(nk):
             dx = pts[e, 0] - ox
@@ -133,16 +133,21 @@ def cast_firings(poses: np.ndarray, sonar: np.ndarray, px: np.ndarray, py: np.nd
                 rs[nc] = r
                 angs[nc] = math.atan2(dy, dx)
                 nc += 1
-        if nc > 0:
-            order = np.argsort(rs[:nc])
-            for q in range(min(nc, edge_candidates)):
-                e = order[q]
-                r = rs[e]
-                _row(ox, oy, math.cos(angs[e]), math.sin(angs[e]), row)
-                hit = _cast(row, ks, kc)
-                if hit > max_range:
-                    hit = np.inf
-                if hit >= r - 1e-3 and r < best:
-                    best = r
+        for q in range(min(nc, edge_candidates)):
+            # the q-th nearest candidate, swapped to position q (a partial selection sort:
+            # the same candidates as a full sort, unless two lie at exactly the same range)
+            e = q
+            for z in range(q + 1, nc):
+                if rs[z] < rs[e]:
+                    e = z
+            rs[q], rs[e] = rs[e], rs[q]
+            angs[q], angs[e] = angs[e], angs[q]
+            r = rs[q]
+            _row(ox, oy, math.cos(angs[q]), math.sin(angs[q]), row)
+            hit = _cast(row, ks, kc)
+            if hit > max_range:
+                hit = np.inf
+            if hit >= r - 1e-3 and r < best:
+                best = r
         out[f] = best
     return out
