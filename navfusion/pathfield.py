@@ -138,7 +138,7 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     fin = d0[np.isfinite(d0)]
     top = float(fin.max()) if fin.size else 0.0
     big = 2.0 * (float(cf[~bf].sum()) * math.sqrt(2.0) + top) + 1.0  # > any spread in a segment
-    if ln.packed is not None:
+    if ln.packed is not None and cf.dtype in (np.float32, np.float64):
         from navfusion import pathfield_compiled as nb
 
         orders, starts, steps = ln.packed

@@ -98,3 +98,13 @@ def test_the_switch_picks_the_kernels(monkeypatch):
     assert pf.lines((8, 8)).compiled
     monkeypatch.setenv("NAVFUSION_KERNELS", "numpy")
     assert not pf.lines((8, 8)).compiled
+
+
+def test_costs_of_another_dtype_take_the_numpy_path():
+    cost, blocked, d0 = _problem(5, (16, 16))
+    icost = np.ceil(cost * 10).astype(np.int64)
+    slow = pf.prepare(icost, blocked, d0, pf.lines(cost.shape, compiled=False))
+    fast = pf.prepare(icost, blocked, d0, pf.lines(cost.shape, compiled=True))
+    assert fast.packed is None
+    for a, b in zip(slow.offsets, fast.offsets, strict=True):
+        assert np.array_equal(a, b)
