@@ -23,6 +23,7 @@ from typing import Any
 
 from firmware_mock.transport import SCHEME, mock_robot
 from firmware_mock.world import BUILTIN_WORLDS, load_world, world_geometry
+from navfusion.kernels import use_compiled
 from navfusion.mission import Mission
 from navfusion.runner import (
     EventFn,
@@ -51,8 +52,12 @@ def check_world(name_or_path: str) -> None:
 
 
 def make_mock(mission: Mission, **kw: Any) -> Any:
-    """A MockRobot in the mission's world, at the mission's start pose (true pose)."""
-    return mock_robot(SCHEME, mission.robot.baud, {**transport_options(mission), **kw})
+    """A MockRobot in the mission's world, at the mission's start pose (true pose); its sonar
+    ring casts with the compiled kernel when :func:`navfusion.kernels.use_compiled` says so
+    (the mock does not read the switch itself: firmware_mock imports nothing of navfusion)."""
+    mock = mock_robot(SCHEME, mission.robot.baud, {**transport_options(mission), **kw})
+    mock.sonar.compiled = use_compiled()
+    return mock
 
 
 def simulate(
@@ -62,6 +67,7 @@ def simulate(
     on_event: EventFn | None = None,
     mock_options: dict[str, Any] | None = None,
     can_faults: Sequence[Any] = (),
+    kept: list[dict[str, Any]] | None = None,
 ) -> RunResult:
     """Run ``mission`` against the mock on a simulated clock (as fast as possible).
 
@@ -75,6 +81,10 @@ def simulate(
     a private ``virtual`` bus, whatever interface the file names; ``can_faults``
     (:class:`firmware_mock.can_board.CanFault`) are injected into it. A mission with a
     ``camera:`` section gets the simulated camera (:func:`attach_camera`).
+
+    ``kept``: a list that receives the run's records as they are written (each as its log
+    line reads back), so that a caller still has them when the run raises (the sweep's
+    wall-clock cap, raised from ``progress``); :attr:`RunResult.records` is that list.
     """
     from firmware_mock import SimLink
     from p2dx.clock import SimClock
@@ -99,6 +109,9 @@ def simulate(
     except BaseException:
         robot.close()
         raise
+    if kept is not None:
+        kept.extend(writer.records)
+        writer.records = kept
     truth, extra = simulation_fields(robot)
     try:
         return run_loop(
