@@ -30,13 +30,23 @@ from navfusion.safety.admissible import (
 from p2dx.footprint import footprint
 from p2dx.params import model_params
 
-pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba (the fast extra)")
+# The kernels' cos and sin are the C library's; the bit-for-bit contract needs numpy's to be
+# the same (docs/safety.md, "Compiled kernels"). Where numpy dispatches them to SIMD code
+# (AVX512) they differ in the last bit: both paths stay safe, but not equal, so these
+# comparisons do not apply there (on this project's CI they run: the flag holds).
+pytestmark = [
+    pytest.mark.skipif(not compiled.AVAILABLE, reason="numba (the fast extra)"),
+    pytest.mark.skipif(not compiled.LIBM_TRIG,
+                       reason="numpy's float64 cos/sin are not the C library's on this CPU"),
+]
 
 
-def test_numpy_trig_is_the_c_librarys_here():
-    """The kernels' cos and sin are the C library's; the bit-for-bit contract needs numpy's to
-    be the same on this machine (docs/safety.md, "Compiled kernels")."""
-    assert compiled.LIBM_TRIG
+def test_the_trig_check_tells_equal_from_unequal_loops(monkeypatch):
+    assert compiled._libm_trig() is compiled.LIBM_TRIG
+    one_ulp_up = np.array([np.nextafter(math.cos(v), np.inf) for v in np.linspace(-8, 8, 4001)])
+    monkeypatch.setattr(compiled.np, "cos", lambda x: np.concatenate(
+        [one_ulp_up, [math.cos(v) for v in x[4001:]]]))
+    assert compiled._libm_trig() is False
 
 FP = footprint(model_params("p2dx"))
 P = FilterParams()
