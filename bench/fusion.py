@@ -9,8 +9,8 @@ update + admissible-command filter) in a 1.2 m corridor with a box ahead every 4
 sonars reading every cycle and the echo memory full (its capacity), split into cycles where
 the fused command was admitted and cycles where the filter replaced it, for three kernels side
 by side in one run, each fed every cycle in turn: ``legacy`` (the filter before the refuter
-search, kept in tests/safety/legacy_admissible.py), ``numpy`` (the default) and ``compiled``
-(the ``fast`` extra, numba; skipped when it is not installed).
+search, kept in tests/safety/legacy_admissible.py), ``numpy`` and ``compiled`` (the ``fast``
+extra, numba, the default where it is installed; skipped when it is not).
 
 ``python bench/fusion.py --safety-only --compare DIR [--rounds R] [cycles]`` times the safety
 section on this tree and on another source tree (e.g. the revision before an optimisation,
@@ -128,21 +128,37 @@ def _corridor_states(n: int) -> list[RobotState]:
     return out
 
 
-def bench_safety(n: int) -> None:
+def bench_safety(n: int, passes: int = 1, kernels: tuple[str, ...] = ()) -> None:
     """Print the safety filter's cost per cycle on this tree: the legacy filter, the numpy
-    path and the compiled kernels side by side, fed the same cycles in turn."""
-    _print_side_by_side(measure_kernels(n))
+    path and the compiled kernels side by side, fed the same cycles in turn. With ``passes``
+    > 1 the whole sequence runs that many times (fresh guards each time) and each cycle's
+    time is the least over the passes: the work itself, without the interference of a
+    shared machine (which only ever adds time)."""
+    runs = [measure_kernels(n, kernels) for _ in range(max(1, passes))]
+    r = runs[0]
+    for k, v in r.items():
+        if k == "_meta":
+            v["passes"] = len(runs)
+            continue
+        for key in ("cpu", "admit"):
+            v[key] = [min(xs) for xs in zip(*(run[k][key] for run in runs), strict=True)]
+        # the split by work done is the same every pass (the same inputs, the same answers)
+        v["ok"] = [c for c, o in zip(v["cpu"], r[k]["_is_ok"], strict=True) if o]
+        v["cut"] = [c for c, o in zip(v["cpu"], r[k]["_is_ok"], strict=True) if not o]
+    _print_side_by_side(r)
 
 
 KERNELS = ("legacy", "numpy", "compiled")
 """legacy: the filter before the refuter search (tests/safety/legacy_admissible.py, numpy);
-numpy: this tree's default; compiled: this tree with the ``fast`` extra (numba)."""
+numpy: this tree's numpy path; compiled: this tree with the ``fast`` extra (numba), the
+default where it is installed (navfusion/kernels.py)."""
 
 
-def measure_kernels(n: int) -> dict[str, dict]:
-    """:func:`measure_safety` for every kernel at once: one guard each, every cycle fed to each
-    in turn (so that a change of the machine's load hits all alike), process CPU time per
-    cycle of the whole ``filter`` (memory update + filter) and of ``admit`` alone."""
+def measure_kernels(n: int, only: tuple[str, ...] = ()) -> dict[str, dict]:
+    """:func:`measure_safety` for every kernel at once (or those in ``only``): one guard each,
+    every cycle fed to each in turn (so that a change of the machine's load hits all alike;
+    each also finds the caches as the others left them), process CPU time per cycle of the
+    whole ``filter`` (memory update + filter) and of ``admit`` alone."""
     import navfusion.safety.guard as guard_mod
     from navfusion.safety import compiled
     from navfusion.safety.guard import SafetyGuard
@@ -150,7 +166,8 @@ def measure_kernels(n: int) -> dict[str, dict]:
     sys.path.insert(0, os.path.join(ROOT, "tests", "safety"))
     import legacy_admissible
 
-    kernels = [k for k in KERNELS if k != "compiled" or compiled.AVAILABLE]
+    kernels = [k for k in KERNELS if (k != "compiled" or compiled.AVAILABLE) and (
+        not only or k in only)]
     spec = preset("default")
     params = model_params("p2dx")
     guards = {k: SafetyGuard(spec, params, compiled=(k == "compiled")) for k in kernels}
@@ -168,7 +185,7 @@ def measure_kernels(n: int) -> dict[str, dict]:
         return run
 
     states = _corridor_states(n)
-    out = {k: {"cpu": [], "admit": [], "ok": [], "cut": []} for k in kernels}
+    out = {k: {"cpu": [], "admit": [], "ok": [], "cut": [], "_is_ok": []} for k in kernels}
     try:
         for i, st in enumerate(states):
             k_cyc = i - 200
@@ -185,6 +202,7 @@ def measure_kernels(n: int) -> dict[str, dict]:
                 r["cpu"].append(dt)
                 r["admit"].append(spent[0])
                 (r["cut"] if rec.evaluated > 1 else r["ok"]).append(dt)
+                r["_is_ok"].append(rec.evaluated <= 1)
     finally:
         guard_mod.admit = new_admit
     g = guards[kernels[0]]
@@ -196,18 +214,21 @@ def measure_kernels(n: int) -> dict[str, dict]:
 def _print_side_by_side(r: dict[str, dict]) -> None:
     meta = r.pop("_meta")
     names = list(r)
+    least = (f", the least of {meta['passes']} passes per cycle"
+             if meta.get("passes", 1) > 1 else "")
     print(f"safety filter alone: memory {meta['full']}/{meta['cap']} points, 16 sonars/cycle, "
-          f"{meta['cycles']} cycles, each fed to every kernel in turn; thread CPU time, us "
-          f"p50 / p99")
+          f"{meta['cycles']} cycles, each fed to every kernel in turn; thread CPU time{least}, "
+          f"us p50 / p99")
     print(f"{'':<34}" + "".join(f"{nm:>20}" for nm in names))
     rows = (("cpu", "  filter (memory + admit)"), ("admit", "  admit alone"),
             ("ok", "  fused admitted"), ("cut", "  replaced (grid search)"))
     for key, label in rows:
         cells = [f"{_q(r[nm][key], .5):7.0f} / {_q(r[nm][key], .99):6.0f}" for nm in names]
         print(f"{label:<34}" + "".join(f"{c:>20}" for c in cells))
-    base = _q(r[names[0]]["cpu"], .99)
-    print("  p99 speed-up over legacy:       " + "".join(
-        f"{base / _q(r[nm]['cpu'], .99):19.1f}x" for nm in names))
+    if names[0] == "legacy" and len(names) > 1:
+        base = _q(r[names[0]]["cpu"], .99)
+        print("  p99 speed-up over legacy:       " + "".join(
+            f"{base / _q(r[nm]['cpu'], .99):19.1f}x" for nm in names))
 
 
 def measure_safety(n: int) -> dict:
@@ -319,6 +340,10 @@ def main() -> None:
     ap.add_argument("--safety-only", action="store_true", help="only the safety section")
     ap.add_argument("--compare", metavar="DIR", help="also time the safety filter of DIR")
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds for --compare")
+    ap.add_argument("--passes", type=int, default=1,
+                    help="safety section: run it N times, each cycle's least time")
+    ap.add_argument("--kernels", default="",
+                    help="safety section: only these, comma separated (legacy,numpy,compiled)")
     ap.add_argument("--root", help=argparse.SUPPRESS)
     ap.add_argument("--json-safety", type=int, help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -332,7 +357,7 @@ def main() -> None:
         if a.safety_only:
             return
     elif a.safety_only:
-        bench_safety(min(n, 3000))
+        bench_safety(min(n, 3000), a.passes, tuple(filter(None, a.kernels.split(","))))
         return
     states = _states(n)
     base = preset("default")
@@ -349,7 +374,7 @@ def main() -> None:
     bench_json(states[:5000])
     bench_planner(states[:3000])
     if not a.compare:
-        bench_safety(min(n, 3000))
+        bench_safety(min(n, 3000), a.passes, tuple(filter(None, a.kernels.split(","))))
 
 
 if __name__ == "__main__":

@@ -1,27 +1,35 @@
 """Compiled kernels for the admissible-command filter (optional: the ``fast`` extra, numba).
 
 The filter's cost per cycle in numpy is a few hundred calls on arrays of tens of elements, so
-it is set by the per-call overhead, not by arithmetic (docs/benchmarks.md). These kernels run
-phase A, the sweeps, the point test with the candidate search and the candidate order of
-:mod:`navfusion.safety.admissible` as loops (the echo memory's are in
-:mod:`navfusion.safety.compiled_echoes`).
+it is set by the per-call overhead, not by arithmetic (docs/benchmarks.md). :func:`admit_all`
+runs :func:`navfusion.safety.admissible.admit` from the capped fused command on as one call:
+the reach cull, phase A, the fused command's sweep and test, the candidate order and the
+search (the echo memory's kernel is :mod:`navfusion.safety.compiled_echoes`).
 
 **Same verdicts, bit for bit.** Every floating-point operation is the numpy path's, in its
 order: the ramps, the trapezoids and their running sums (numpy's ``cumsum`` adds in sequence),
 the halfspace distance with the same products left out, the same comparisons; numba compiles
-without ``fastmath`` (no reassociation, no fused multiply-add), and the only transcendental
-functions (the headings' cos and sin) are computed by the very numpy calls the numpy path makes,
-between two kernels (phase A's by the C library's ``cos``/``sin``, as Python's ``math`` in the
-numpy path). So the checked poses are the same numbers and every (candidate, pose,
-point) test the same comparison of the same numbers; the culling of far points is exact in
-both (a culled point is clear by a bound), so it changes the cost, never a verdict.
-``tests/safety/test_compiled.py`` checks poses bit for bit and answers against the numpy path.
+without ``fastmath`` (no reassociation, no fused multiply-add). The only transcendental
+functions, cos and sin, are the C library's here as in Python's ``math`` (phase A) and, where
+:data:`LIBM_TRIG` holds, in numpy's float64 loops (the sweeps). So the checked poses are the
+same numbers and every (candidate, pose, point) test the same comparison of the same numbers;
+the culling of far points is exact in both (a culled point is clear by a bound), and the order
+in which points and poses are tried decides when a refusal is found, never whether, so they
+change the cost, never a verdict. ``tests/safety/test_compiled.py`` checks poses bit for bit
+and answers against the numpy path.
 
 What may differ: ``clearance_m`` of an admitted command (each reports the least over the
 points it did not cull; whether it keeps the margin is the same) and the committed phase's
 clearance when it is >= the margin.
 
-Import :data:`AVAILABLE` to know whether numba is installed; the numpy path is the default.
+Longer than ~400 lines on purpose: these loops mirror :mod:`navfusion.safety.admissible`'s
+one argument (the motion model, the exact cull and point test, the search) step by step, and
+the bit-for-bit claim is checked against that module as a whole; the sorts by hand
+(:func:`argsort_stable`, :func:`kth_smallest`: numba's own take seconds each to compile) are
+shared with the echo memory's kernel.
+
+Import :data:`AVAILABLE` to know whether numba is installed; :mod:`navfusion.kernels` picks
+the path (compiled where numba is installed, by default).
 """
 
 from __future__ import annotations
@@ -41,6 +49,88 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
         def wrap(f):
             return f
         return wrap if not args or not callable(args[0]) else args[0]
+
+
+def _libm_trig() -> bool:
+    """numpy's float64 cos and sin are the C library's here (numpy's baseline loops; they
+    differ in the last bit where numpy dispatches them to SIMD code, e.g. AVX512_SKX)."""
+    x = np.concatenate([np.linspace(-8.0, 8.0, 4001), np.random.default_rng(0).uniform(
+        -40.0, 40.0, 4000)])
+    return bool(np.array_equal(np.cos(x), [math.cos(v) for v in x]) and np.array_equal(
+        np.sin(x), [math.sin(v) for v in x]))
+
+
+LIBM_TRIG = _libm_trig()
+"""The kernels take cos and sin from the C library (as Python's ``math`` and numba do); the
+numpy path takes them from numpy's loops. Where those are the C library's (this flag) the two
+paths compute the same numbers; ``tests/safety/test_compiled.py`` requires it."""
+
+
+# Sorting by hand: numba's np.sort, np.argsort and np.partition are generic implementations
+# that take seconds each to compile; these few loops compile in a fraction of that.
+
+@njit(cache=True)
+def argsort_stable(a: np.ndarray) -> np.ndarray:
+    """Indices that sort ``a`` ascending, equal values in their order (a bottom-up merge
+    sort: the order of numpy's stable sort, for values without NaN)."""
+    n = a.shape[0]
+    idx = np.arange(n)
+    tmp = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i = lo
+            j = mid
+            k = lo
+            while i < mid and j < hi:
+                if a[idx[j]] < a[idx[i]]:  # strictly: the left one first among equals
+                    tmp[k] = idx[j]
+                    j += 1
+                else:
+                    tmp[k] = idx[i]
+                    i += 1
+                k += 1
+            while i < mid:
+                tmp[k] = idx[i]
+                i += 1
+                k += 1
+            while j < hi:
+                tmp[k] = idx[j]
+                j += 1
+                k += 1
+        idx, tmp = tmp, idx
+        width *= 2
+    return idx
+
+
+@njit(cache=True)
+def kth_smallest(a: np.ndarray, k: int) -> float:
+    """The value that would be at index ``k`` of ``a`` sorted (a quickselect on a copy)."""
+    b = a.copy()
+    lo = 0
+    hi = b.shape[0] - 1
+    while lo < hi:
+        pivot = b[(lo + hi) // 2]
+        i = lo
+        j = hi
+        while i <= j:
+            while b[i] < pivot:
+                i += 1
+            while b[j] > pivot:
+                j -= 1
+            if i <= j:
+                b[i], b[j] = b[j], b[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return b[k]
+    return b[k]
 
 
 @njit(cache=True)
@@ -70,85 +160,97 @@ def _ramp_from(a: float, b: float, t: float, up: float, dn: float) -> float:
 
 
 @njit(cache=True)
-def sweep_nodes(v1: float, w1: float, th1: float, cands: np.ndarray, tb: np.ndarray,
-                uc: np.ndarray, hold_s: float, accel_v: float, decel_v: float,
-                accel_w: float, decel_w: float):
-    """Phase B + C node velocities ``vw`` (2, C, n), times ``t`` (C, n), headings ``th``
-    (C, n) of every candidate (admissible.sweep's first half)."""
-    n_c = cands.shape[0]
+def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.ndarray,
+               uc: np.ndarray, prm: np.ndarray, v: np.ndarray, w: np.ndarray, t: np.ndarray,
+               th: np.ndarray) -> None:
+    """Phase B + C of one candidate (cv m/s, cw rad/s), admissible.sweep's first half: the
+    node velocities ``v``, ``w``, times ``t`` and headings ``th`` (n,), written in place."""
     nb = tb.shape[0]
-    n = nb + uc.shape[0] - 1
-    vw = np.empty((2, n_c, n))
-    t = np.empty((n_c, n))
-    th = np.empty((n_c, n))
-    for c in range(n_c):
-        for k in range(nb):
-            vw[0, c, k] = _ramp_from(v1, cands[c, 0], tb[k], accel_v, decel_v)
-            vw[1, c, k] = _ramp_from(w1, cands[c, 1], tb[k], accel_w, decel_w)
-            t[c, k] = tb[k]
-        ev = vw[0, c, nb - 1]
-        ew = vw[1, c, nb - 1]
-        aev = abs(ev)
-        aew = abs(ew)
-        t_stop = max(aev / decel_v, aew / decel_w)
-        sv = _sign(ev)
-        sw_ = _sign(ew)
-        for k in range(1, uc.shape[0]):
-            tc = t_stop * uc[k]
-            bv = max(aev - decel_v * tc, 0.0)
-            bw = max(aew - decel_w * tc, 0.0)
-            vw[0, c, nb + k - 1] = sv * bv
-            vw[1, c, nb + k - 1] = sw_ * bw
-            t[c, nb + k - 1] = hold_s + tc
-        th[c, 0] = th1
-        acc = 0.0
-        for k in range(1, n):
-            dt = t[c, k] - t[c, k - 1]
-            acc += (vw[1, c, k] + vw[1, c, k - 1]) * 0.5 * dt
-            th[c, k] = th1 + acc
-    return vw, t, th
+    n = t.shape[0]
+    hold_s = prm[HOLD]
+    decel_v = prm[DECEL_V]
+    decel_w = prm[DECEL_W]
+    for k in range(nb):
+        v[k] = _ramp_from(v1, cv, tb[k], prm[ACCEL_V], decel_v)
+        w[k] = _ramp_from(w1, cw, tb[k], prm[ACCEL_W], decel_w)
+        t[k] = tb[k]
+    ev = v[nb - 1]
+    ew = w[nb - 1]
+    aev = abs(ev)
+    aew = abs(ew)
+    t_stop = max(aev / decel_v, aew / decel_w)
+    sv = _sign(ev)
+    sw_ = _sign(ew)
+    for k in range(1, uc.shape[0]):
+        tc = t_stop * uc[k]
+        v[nb + k - 1] = sv * max(aev - decel_v * tc, 0.0)
+        w[nb + k - 1] = sw_ * max(aew - decel_w * tc, 0.0)
+        t[nb + k - 1] = hold_s + tc
+    th[0] = th1
+    acc = 0.0
+    for k in range(1, n):
+        dt = t[k] - t[k - 1]
+        acc += (w[k] + w[k - 1]) * 0.5 * dt
+        th[k] = th1 + acc
 
 
 @njit(cache=True)
-def sweep_poses(vw: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
-                sin: np.ndarray, x1: float, y1: float, r_max: float, slack: float, sub: int):
-    """Checked poses ``x, y, th`` and their ``cos, sin`` (C, K), inflation (C,), from the nodes
-    and the headings' cos, sin at every node (admissible.sweep's second half)."""
-    n_c, n = t.shape
-    n_k = (n - 1) // sub + 1
-    x = np.empty((n_c, n_k))
-    y = np.empty((n_c, n_k))
-    th_k = np.empty((n_c, n_k))
-    cos_k = np.empty((n_c, n_k))
-    sin_k = np.empty((n_c, n_k))
-    infl = np.empty(n_c)
-    for c in range(n_c):
-        for k in range(n_k):
-            th_k[c, k] = th[c, k * sub]
-            cos_k[c, k] = cos[c, k * sub]
-            sin_k[c, k] = sin[c, k * sub]
-        ax = 0.0
-        ay = 0.0
-        x[c, 0] = x1
-        y[c, 0] = y1
-        top = -math.inf
-        part = 0.0
-        for k in range(1, n):
-            dt = t[c, k] - t[c, k - 1]
-            ax += (cos[c, k] * vw[0, c, k] + cos[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
-            ay += (sin[c, k] * vw[0, c, k] + sin[c, k - 1] * vw[0, c, k - 1]) * 0.5 * dt
-            if k % sub == 0:
-                x[c, k // sub] = x1 + ax
-                y[c, k // sub] = y1 + ay
-            ds = (abs(vw[0, c, k]) + abs(vw[0, c, k - 1])) * 0.5 * dt
-            dth = (abs(vw[1, c, k]) + abs(vw[1, c, k - 1])) * 0.5 * dt
-            s = ds + r_max * dth
-            j = (k - 1) % sub
-            part = s if j == 0 else part + s
-            if j == sub - 1:
-                top = max(top, part)
-        infl[c] = 0.5 * top + slack
-    return x, y, th_k, cos_k, sin_k, infl
+def _row_infl(v: np.ndarray, w: np.ndarray, t: np.ndarray, r_max: float, slack: float,
+              sub: int) -> float:
+    """The inflation (m) of one candidate's sweep: half its largest checked interval's swing
+    plus the integration slack (admissible.sweep, _swing_per_interval)."""
+    top = -math.inf
+    part = 0.0
+    for k in range(1, t.shape[0]):
+        dt = t[k] - t[k - 1]
+        ds = (abs(v[k]) + abs(v[k - 1])) * 0.5 * dt
+        dth = (abs(w[k]) + abs(w[k - 1])) * 0.5 * dt
+        s = ds + r_max * dth
+        j = (k - 1) % sub
+        part = s if j == 0 else part + s
+        if j == sub - 1:
+            top = max(top, part)
+    return 0.5 * top + slack
+
+
+@njit(cache=True)
+def _row_poses(v: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
+               sin: np.ndarray, x: np.ndarray, y: np.ndarray, acc: np.ndarray, x1: float,
+               y1: float, sub: int, k_from: int, k_to: int) -> None:
+    """Checked poses ``k_from`` .. ``k_to`` - 1 of one candidate: x, y (m) and the heading's
+    cos, sin, integrating the trapezoids on from node ``k_from * sub`` (``acc`` carries the
+    running sums: the same additions in the same order however the range is split)."""
+    if k_from == 0:
+        cos[0] = math.cos(th[0])
+        sin[0] = math.sin(th[0])
+        x[0] = x1
+        y[0] = y1
+        acc[0] = 0.0
+        acc[1] = 0.0
+        acc[2] = math.cos(th[0])  # cos and sin at the last node integrated
+        acc[3] = math.sin(th[0])
+        k_from = 1
+    ax = acc[0]
+    ay = acc[1]
+    c_prev = acc[2]
+    s_prev = acc[3]
+    for kp in range(k_from, k_to):
+        for k in range((kp - 1) * sub + 1, kp * sub + 1):
+            dt = t[k] - t[k - 1]
+            ck = math.cos(th[k])
+            sk = math.sin(th[k])
+            ax += (ck * v[k] + c_prev * v[k - 1]) * 0.5 * dt
+            ay += (sk * v[k] + s_prev * v[k - 1]) * 0.5 * dt
+            c_prev = ck
+            s_prev = sk
+        x[kp] = x1 + ax
+        y[kp] = y1 + ay
+        cos[kp] = c_prev
+        sin[kp] = s_prev
+    acc[0] = ax
+    acc[1] = ay
+    acc[2] = c_prev
+    acc[3] = s_prev
 
 
 @njit(cache=True)
@@ -251,34 +353,87 @@ def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
     return ok, clear, worst
 
 
+N_REFUTERS = 8
+"""Points that refused earlier candidates, tried first on each next one (:func:`_search`)."""
+
+
 @njit(cache=True)
-def first_admissible(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
-                     infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
-                     edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float):
-    """The first candidate row (in row order) no point refuses, and its clearance; (-1, -inf)
-    if none. Points are tried in ``order`` (nearest first), after the last refuting point:
-    a refusal ends a candidate's test, an admission needs every point."""
-    n_c = x.shape[0]
-    last = -1
+def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
+            tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, pts: np.ndarray, thr: np.ndarray,
+            order: np.ndarray, edges: np.ndarray, symmetric: bool, r_max: float,
+            h_ratio: float):
+    """The first candidate (in row order) no point refuses, and its clearance; (-1, -inf) if
+    none. Each candidate is first tested against the (up to :data:`N_REFUTERS`) latest points
+    that refused one, its poses integrated only as far as that test needs (refusing is cheap,
+    admitting is not: a pose where a point is refused settles it, the poses after it cannot
+    excuse it); if it survives, its whole sweep against every point it may reach, in
+    ``order`` (nearest first), a refusal ending the test. The same verdicts as a full sweep
+    and test of every candidate: the poses are the same numbers (:func:`_row_poses`) and the
+    refusal the same test."""
+    n_c = cands.shape[0]
+    sub = np.int64(prm[SUB])
+    n = tb.shape[0] + uc.shape[0] - 1
+    n_k = (n - 1) // sub + 1
+    v = np.empty(n)
+    w = np.empty(n)
+    t = np.empty(n)
+    th = np.empty(n)
+    acc = np.empty(4)
+    x = np.empty((1, n_k))
+    y = np.empty((1, n_k))
+    co = np.empty((1, n_k))
+    si = np.empty((1, n_k))
+    refs = np.empty(N_REFUTERS, dtype=np.int64)  # the latest refuting points, newest first
+    n_refs = 0
+    h0 = np.empty(N_REFUTERS)
+    hmin = np.empty(N_REFUTERS)
     for c in range(n_c):
-        mx, my, base = _bound(x, y, c, r_max)
-        if last >= 0 and _near(pts[last, 0], pts[last, 1], base, thr[last], infl[c], mx, my,
-                               h_ratio):
-            _, refused = _point(pts[last, 0], pts[last, 1], thr[last] + infl[c], x, y, cos,
-                                sin, c, edges, symmetric)
+        _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
+        infl = _row_infl(v, w, t, r_max, prm[INT_SLACK], sub)
+        done = 0  # checked poses integrated
+        refused = False
+        for kp in range(n_k if n_refs else 0):
+            _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, kp, kp + 1)
+            done = kp + 1
+            for r in range(n_refs):
+                j = refs[r]
+                dx = pts[j, 0] - x[0, kp]
+                dy = pts[j, 1] - y[0, kp]
+                h = _h(edges, symmetric, co[0, kp] * dx + si[0, kp] * dy,
+                       dy * co[0, kp] - dx * si[0, kp])
+                if kp == 0:
+                    h0[r] = h
+                    hmin[r] = h
+                elif h < hmin[r]:
+                    hmin[r] = h
+                need = thr[j] + infl
+                # _point's refusal, settled: hmin only falls, so it stays below need, and
+                # below h0 (or h0 stays >= need): no later pose excuses it
+                if hmin[r] - need < 0.0 and (h0[r] >= need or hmin[r] < h0[r]):
+                    refused = True
+                    break
             if refused:
-                continue
+                break
+        if refused:
+            continue
+        if done < n_k:
+            _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, done, n_k)
+        mx, my, base = _bound(x, y, 0, r_max)
         best = math.inf
         good = True
         for q in range(order.shape[0]):
             j = order[q]
-            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
+            if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl, mx, my, h_ratio):
                 continue
-            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
-                                edges, symmetric)
-            if refused:
+            m, bad = _point(pts[j, 0], pts[j, 1], thr[j] + infl, x, y, co, si, 0, edges,
+                            symmetric)
+            if bad:
                 good = False
-                last = j
+                # j joins the refuters (the oldest goes when they are full)
+                n_refs = min(n_refs + 1, N_REFUTERS)
+                for r in range(n_refs - 1, 0, -1):
+                    refs[r] = refs[r - 1]
+                refs[0] = j
                 break
             best = min(best, m)
         if good:
@@ -370,5 +525,220 @@ def ordered_candidates(vf: float, wf: float, v_lo: float, v_cap: float, w_cap: f
         ev = out[i, 0] - last_v
         ew = out[i, 1] - last_w
         cost[i] = yv * (dv * dv + smooth * ev * ev) + yw * (dw * dw + smooth * ew * ew)
-    order = np.argsort(cost, kind="mergesort")
+    order = argsort_stable(cost)
     return out[order[:n_max]]
+
+
+# the packed parameters of admit_all (admissible._packed): indices
+MARGIN, LATENCY, HOLD, ACCEL_V, DECEL_V, ACCEL_W, DECEL_W, INT_SLACK, SMOOTH, MAX_EVAL, \
+    N_LAT, SUB = range(12)
+
+
+@njit(cache=True)
+def _trig(th: np.ndarray):
+    """cos and sin of every heading (the C library's, as numpy's float64 loops on
+    :data:`LIBM_TRIG` machines)."""
+    c = np.empty(th.shape)
+    s = np.empty(th.shape)
+    for i in range(th.shape[0]):
+        for k in range(th.shape[1]):
+            c[i, k] = math.cos(th[i, k])
+            s[i, k] = math.sin(th[i, k])
+    return c, s
+
+
+@njit(cache=True)
+def _sweep(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
+           tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, r_max: float):
+    """admissible.sweep: the checked poses x, y, cos, sin (C, K) and the inflation (C,)."""
+    n_c = cands.shape[0]
+    sub = np.int64(prm[SUB])
+    n = tb.shape[0] + uc.shape[0] - 1
+    n_k = (n - 1) // sub + 1
+    v = np.empty(n)
+    w = np.empty(n)
+    t = np.empty(n)
+    th = np.empty(n)
+    acc = np.empty(4)
+    x = np.empty((n_c, n_k))
+    y = np.empty((n_c, n_k))
+    co = np.empty((n_c, n_k))
+    si = np.empty((n_c, n_k))
+    infl = np.empty(n_c)
+    for c in range(n_c):
+        _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
+        infl[c] = _row_infl(v, w, t, r_max, prm[INT_SLACK], sub)
+        _row_poses(v, t, th, co[c], si[c], x[c], y[c], acc, x1, y1, sub, 0, n_k)
+    return x, y, co, si, infl
+
+
+@njit(cache=True)
+def _committed(v0: float, w0: float, prev: np.ndarray, prm: np.ndarray, r_max: float):
+    """admissible.schedule and admissible.committed (phase A), the same numbers: the checked
+    poses x, y, th, the inflation and the end state (x, y, th, v, w)."""
+    lat = prm[LATENCY]
+    hold = prm[HOLD]
+    n_h = prev.shape[0]
+    # the schedule, newest acting last: (time, v, w), ascending time, the start at 0
+    st = np.empty(n_h + 1)
+    sv = np.empty(n_h + 1)
+    sw = np.empty(n_h + 1)
+    m = 0
+    start_v = 0.0
+    start_w = 0.0
+    broke = False
+    for j in range(1, n_h + 1):
+        tj = lat - j * hold
+        if tj <= 0.0:
+            start_v = prev[j - 1, 0]
+            start_w = prev[j - 1, 1]
+            broke = True
+            break
+        st[m] = tj
+        sv[m] = prev[j - 1, 0]
+        sw[m] = prev[j - 1, 1]
+        m += 1
+    if not broke and n_h > 0 and lat - n_h * hold > 0.0:
+        start_v = prev[n_h - 1, 0]  # history too short: the oldest known
+        start_w = prev[n_h - 1, 1]
+    sched_t = np.empty(m + 1)
+    sched_v = np.empty(m + 1)
+    sched_w = np.empty(m + 1)
+    sched_t[0] = 0.0
+    sched_v[0] = start_v
+    sched_w[0] = start_w
+    for i in range(m):  # the times fall with j: reversed, they ascend
+        sched_t[i + 1] = st[m - 1 - i]
+        sched_v[i + 1] = sv[m - 1 - i]
+        sched_w[i + 1] = sw[m - 1 - i]
+    n = np.int64(prm[N_LAT])
+    raw = np.empty(n + 1 + m)
+    for k in range(n + 1):
+        raw[k] = lat * k / n
+    k = n + 1
+    for i in range(m):
+        if 0.0 < st[i] < lat:
+            raw[k] = st[i]
+            k += 1
+    raw = raw[:k][argsort_stable(raw[:k])]
+    nodes = np.empty(k)
+    c = 0
+    for i in range(k):
+        if c == 0 or raw[i] != nodes[c - 1]:
+            nodes[c] = raw[i]
+            c += 1
+    xs, ys, ths, sw_max, v, w = committed_loop(nodes[:c], sched_t, sched_v, sched_w, v0, w0,
+                                               prm[ACCEL_V], prm[DECEL_V], prm[ACCEL_W],
+                                               prm[DECEL_W], r_max)
+    infl = 0.5 * sw_max + prm[INT_SLACK]
+    return xs, ys, ths, infl, v, w
+
+
+N_RINGS = 32
+"""Distance rings of the search's point order (:func:`_by_rings`)."""
+
+
+@njit(cache=True)
+def _by_rings(q: np.ndarray, r: float) -> np.ndarray:
+    """Indices of the points ``q`` (n, 2), nearer rings of the squared distance first (up to
+    ``r`` m: :data:`N_RINGS` rings), the points' order within a ring."""
+    n = q.shape[0]
+    ring = np.empty(n, dtype=np.int64)
+    start = np.zeros(N_RINGS + 1, dtype=np.int64)
+    scale = N_RINGS / (r * r) if r > 0.0 else 0.0
+    for i in range(n):
+        k = min(np.int64((q[i, 0] * q[i, 0] + q[i, 1] * q[i, 1]) * scale), N_RINGS - 1)
+        ring[i] = k
+        start[k + 1] += 1
+    for k in range(N_RINGS):
+        start[k + 1] += start[k]
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[start[ring[i]]] = i
+        start[ring[i]] += 1
+    return order
+
+
+@njit(cache=True)
+def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: float,
+              w0: float, prev: np.ndarray, prm: np.ndarray, v_lo: float, vc: float, wc: float,
+              yv: float, yw: float, tb: np.ndarray, uc: np.ndarray, unit_v: np.ndarray,
+              unit_w: np.ndarray, scales: np.ndarray, edges: np.ndarray, symmetric: bool,
+              r_max: float, h_ratio: float):
+    """admissible.admit from the capped fused command (f_v m/s, f_w rad/s) on, whole: the
+    reach cull, phase A, the fused command's test, the candidate order and the search, one
+    call. Returns (kind, v, w, clearance, binding, binding clearance, committed clearance,
+    evaluated): kind 0 no point in reach, 1 the fused command admitted, 2 a replacement,
+    3 none admissible; binding -1 = none."""
+    margin = prm[MARGIN]
+    lat = prm[LATENCY]
+    hold = prm[HOLD]
+    # the reach cull (admissible.reach, the same numbers)
+    t_c = lat + hold
+    v_top = max(abs(v0), vc)
+    w_top = max(abs(w0), wc)
+    for i in range(prev.shape[0]):
+        v_top = max(v_top, abs(prev[i, 0]))
+        w_top = max(w_top, abs(prev[i, 1]))
+    dist = v_top * t_c + v_top * v_top / (2.0 * prm[DECEL_V])
+    turn = w_top * t_c + w_top * w_top / (2.0 * prm[DECEL_W])
+    r = r_max + dist + 0.5 * (dist + r_max * turn) + prm[INT_SLACK]
+    n_all = pts.shape[0]
+    idx = np.empty(n_all, dtype=np.int64)
+    n = 0
+    for j in range(n_all):
+        lim = r + (margin + slack[j])
+        d2 = pts[j, 0] * pts[j, 0] + pts[j, 1] * pts[j, 1]
+        # hypot only where the square cannot decide (a 1e-9 relative margin, far above the
+        # rounding of either)
+        if d2 < lim * lim * (1.0 - 1e-9) or (d2 <= lim * lim * (1.0 + 1e-9) and
+                                              math.hypot(pts[j, 0], pts[j, 1]) <= lim):
+            idx[n] = j
+            n += 1
+    if n == 0:
+        return 0, f_v, f_w, math.inf, -1, math.nan, math.inf, 1
+    q = np.empty((n, 2))
+    thr = np.empty(n)
+    for i in range(n):
+        q[i, 0] = pts[idx[i], 0]
+        q[i, 1] = pts[idx[i], 1]
+        thr[i] = margin + slack[idx[i]]
+    xs, ys, ths, a_infl, v1, w1 = _committed(v0, w0, prev, prm, r_max)
+    k_a = xs.shape[0]
+    x1 = xs[k_a - 1]
+    y1 = ys[k_a - 1]
+    th1 = ths[k_a - 1]
+    cands = np.empty((1, 2))
+    cands[0, 0] = f_v
+    cands[0, 1] = f_w
+    x, y, co, si, infl = _sweep(v1, w1, th1, x1, y1, cands, tb, uc, prm, r_max)
+    ok, clear, worst = test_dense(x, y, co, si, infl, q, thr, edges, symmetric, r_max,
+                                  h_ratio)
+    ax = xs.reshape(1, k_a)
+    ay = ys.reshape(1, k_a)
+    ac, as_ = _trig(ths.reshape(1, k_a))
+    a_inf = np.empty(1)
+    a_inf[0] = a_infl
+    _, clear_a, _ = test_dense(ax, ay, ac, as_, a_inf, q, thr, edges, symmetric, r_max,
+                               h_ratio)
+    committed_clear = clear_a[0] + margin
+    if ok[0]:
+        return 1, f_v, f_w, clear[0] + margin, -1, math.nan, committed_clear, 1
+    binding = idx[worst[0]]
+    b_clear = clear[0] + margin
+    last_v = prev[0, 0] if prev.shape[0] else 0.0
+    last_w = prev[0, 1] if prev.shape[0] else 0.0
+    rest = ordered_candidates(f_v, f_w, v_lo, vc, wc, unit_v, unit_w, scales, last_v, last_w,
+                              yv, yw, prm[SMOOTH], max(np.int64(prm[MAX_EVAL]) - 1, 0))
+    n_eval = 1 + rest.shape[0]
+    if rest.shape[0] == 0:
+        return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
+    # points nearest the axle first (by rings: a counting sort, no comparison sort): the
+    # likeliest to refuse, so most refusals end early (the order changes no verdict: an
+    # admission needs every point)
+    order = _by_rings(q, r)
+    j, c_clear = _search(v1, w1, th1, x1, y1, rest, tb, uc, prm, q, thr, order, edges,
+                         symmetric, r_max, h_ratio)
+    if j < 0:
+        return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
+    return 2, rest[j, 0], rest[j, 1], c_clear + margin, binding, b_clear, committed_clear, n_eval

@@ -20,16 +20,33 @@ from test_filter_fast_paths import _cloud
 from navfusion.safety import compiled
 from navfusion.safety.admissible import (
     FilterParams,
-    _sweep_compiled,
+    _packed,
     admit,
     candidates,
     committed,
+    plan,
     sweep,
 )
 from p2dx.footprint import footprint
 from p2dx.params import model_params
 
-pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba (the fast extra)")
+# The kernels' cos and sin are the C library's; the bit-for-bit contract needs numpy's to be
+# the same (docs/safety.md, "Compiled kernels"). Where numpy dispatches them to SIMD code
+# (AVX512) they differ in the last bit: both paths stay safe, but not equal, so these
+# comparisons do not apply there (on this project's CI they run: the flag holds).
+pytestmark = [
+    pytest.mark.skipif(not compiled.AVAILABLE, reason="numba (the fast extra)"),
+    pytest.mark.skipif(not compiled.LIBM_TRIG,
+                       reason="numpy's float64 cos/sin are not the C library's on this CPU"),
+]
+
+
+def test_the_trig_check_tells_equal_from_unequal_loops(monkeypatch):
+    assert compiled._libm_trig() is compiled.LIBM_TRIG
+    one_ulp_up = np.array([np.nextafter(math.cos(v), np.inf) for v in np.linspace(-8, 8, 4001)])
+    monkeypatch.setattr(compiled.np, "cos", lambda x: np.concatenate(
+        [one_ulp_up, [math.cos(v) for v in x[4001:]]]))
+    assert compiled._libm_trig() is False
 
 FP = footprint(model_params("p2dx"))
 P = FilterParams()
@@ -43,9 +60,11 @@ def test_compiled_sweep_is_the_numpy_sweep_bit_for_bit(v0, w0, pv, pw, fv, fw):
     a = committed(v0, w0, [(pv, pw)], FP, P)
     cands = candidates(fv, fw, dataclasses.replace(P, allow_reverse=True), P.v_max, P.w_max)
     want = sweep(a, cands, FP, P)
-    got = _sweep_compiled(a, cands, FP, P)
-    for name in ("x", "y", "th", "cos", "sin", "infl"):
-        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    pl = plan(P)
+    x1, y1, th1, v1, w1 = a.end
+    got = compiled._sweep(v1, w1, th1, x1, y1, cands, pl.tb[0], pl.uc[0], _packed(P), FP.r_max)
+    for name, arr in zip(("x", "y", "cos", "sin", "infl"), got, strict=True):
+        assert np.array_equal(arr, getattr(want, name)), name
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -128,15 +147,14 @@ def test_compiled_memory_keeps_the_same_points(seed, p_none, capacity):
                      max_size=4),
        latency=st.floats(0.05, 0.45))
 def test_compiled_phase_a_is_the_python_phase_a_bit_for_bit(v0, w0, prev, latency):
-    from navfusion.safety.admissible import committed_compiled
-
     p = dataclasses.replace(P, latency_s=latency)
     want = committed(v0, w0, prev, FP, p)
-    got = committed_compiled(v0, w0, prev, FP, p)
-    for name in ("x", "y", "th"):
-        assert np.array_equal(getattr(got, name), getattr(want, name)), name
-    assert got.infl == want.infl
-    assert got.end == want.end
+    xs, ys, ths, infl, v, w = compiled._committed(
+        v0, w0, np.array(prev, dtype=float).reshape(-1, 2), _packed(p), FP.r_max)
+    for name, arr in zip(("x", "y", "th"), (xs, ys, ths), strict=True):
+        assert np.array_equal(arr, getattr(want, name)), name
+    assert infl == want.infl
+    assert (xs[-1], ys[-1], ths[-1], v, w) == want.end
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -169,7 +187,7 @@ def test_compiled_guard_records_are_the_numpy_guards():
 
     spec = preset("default")
     params = model_params("p2dx")
-    ga, gb = SafetyGuard(spec, params), SafetyGuard(spec, params, compiled=True)
+    ga, gb = SafetyGuard(spec, params, compiled=False), SafetyGuard(spec, params, compiled=True)
     rng = np.random.default_rng(7)
     x = y = th = 0.0
     for k in range(150):
@@ -189,3 +207,36 @@ def test_compiled_guard_records_are_the_numpy_guards():
         assert (rb.clearance_m >= 0.05) == (ra.clearance_m >= 0.05)
     assert ga.interventions > 0  # the search ran
     assert ga.interventions == gb.interventions
+
+
+@settings(max_examples=80, deadline=None)
+@given(xs=st.lists(st.sampled_from([0.0, 0.1, 0.5, 1.0, 2.0, math.inf, -1.5]) | st.floats(
+    -10.0, 10.0), min_size=1, max_size=200), k=st.integers(0, 199))
+def test_the_kernels_sorts_are_numpys(xs, k):
+    """The hand-written sorts (numba's np.sort family is slow to compile): a stable argsort in
+    numpy's stable order (ties included) and the k-th smallest value."""
+    a = np.array(xs)
+    assert np.array_equal(compiled.argsort_stable(a), np.argsort(a, kind="stable"))
+    k = min(k, len(a) - 1)
+    assert compiled.kth_smallest(a, k) == np.sort(a)[k]
+
+
+def test_a_compiled_guard_loads_its_kernels_when_built_not_in_the_first_cycle():
+    """The guard calls each kernel once when built, with the real calls' types: the control
+    loop's cycles then use the loaded code (no new specialisation, no load: a real-time loop
+    would drop SIPs for the ~1 s it takes)."""
+    from sf_helpers import state
+
+    from navfusion import preset
+    from navfusion.safety import compiled_echoes
+    from navfusion.safety.guard import SafetyGuard
+
+    g = SafetyGuard(preset("default"), model_params("p2dx"), compiled=True)
+    kernels = (compiled.admit_all, compiled_echoes.update)
+    loaded = [list(k.signatures) for k in kernels]
+    assert all(loaded)
+    for k in range(5):
+        st_ = state(x=0.04 * k, t=0.1 * k, v=0.4, ranges=[0.6 + 0.1 * i for i in range(16)],
+                    new=range(16))
+        g.filter(st_, (0.4, 0.3), (50.0, 20.0), (0.4, 0.0))
+    assert [list(k.signatures) for k in kernels] == loaded
