@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+# the same stand-in as navfusion/jit.py, kept here: firmware_mock imports p2dx only
 try:  # the extra: pip install -e '.[fast]'
     from numba import njit
 

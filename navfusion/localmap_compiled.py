@@ -22,17 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-try:  # the extra: pip install -e '.[fast]'
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        def wrap(f):
-            return f
-        return wrap if not args or not callable(args[0]) else args[0]
+from navfusion.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 
 
 @njit(cache=True)
