@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import functools
 import math
-import os
 import time
 import traceback
 from dataclasses import replace
@@ -29,20 +28,13 @@ class WallCapExceeded(Exception):
     """The run's wall-clock cap passed (raised from the progress callback, between cycles)."""
 
 
-def _on_sigterm(signum: int, frame: Any) -> None:
-    # The parent terminates its workers when the sweep is interrupted: the run in flight is
-    # discarded (it runs again on resume) and writes no file, so there is nothing to clean.
-    os._exit(128 + signum)
-
-
 def init_worker() -> None:
     """Pool initializer: import the project once per worker and leave SIGINT to the parent
-    (which stops handing out runs and terminates the workers: a run in flight is discarded);
-    SIGTERM exits at once."""
+    (which stops handing out runs and terminates the workers: a run in flight is discarded
+    and writes no file, so SIGTERM's default, exit at once, is right)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _on_sigterm)
     import navfusion.mission_loader  # noqa: F401
     import navfusion.sim  # noqa: F401
     import p2dx.robot  # noqa: F401
