@@ -131,6 +131,23 @@ def cycle_latency(baud: int, sonar_readings: int, host_s: float) -> float:
     return wire + SIP_CYCLE_S + host_s
 
 
+def filter_clearance_m() -> float:
+    """The clearance (m) a side the safety filter (docs/safety.md) needs beyond the footprint to
+    admit driving past an echo, for a robot at rest, perfectly placed: its margin
+    (``limits.safety_margin``, 0.05 m), the slack every stored echo point carries (half the
+    arc step, half the echo grid's diagonal, the range tolerance: 0.063 m), the path
+    integration's 3 mm, and the free-space carving's tolerance (0.05 m: an arc point of a wall
+    or post seen obliquely lies up to that much nearer than the surface and is never carved).
+    0.166 m with the defaults: a gap narrower than 0.425 + 2 x 0.166 = 0.758 m is one the
+    filter may, rightly, never let a P2DX through (docs/sweep.md "Passable for the filter"; the
+    world generator's check 3, docs/worlds.md, asks for it)."""
+    from navfusion.spec import LimitsSpec
+
+    echo = EchoConfig()
+    return (LimitsSpec().safety_margin_m + echo.base_slack_m
+            + FilterParams().integration_slack_m + echo.carve_tol_m)
+
+
 class SafetyGuard:
     """Echo memory and admissible-command filter for one loop.
 

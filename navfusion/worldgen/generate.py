@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navfusion.safety.guard import filter_clearance_m
 from navfusion.worldgen.families import FAMILIES, Layout
 from navfusion.worldgen.grid import CELL_M, PathCheck, check_passage
 from p2dx.params import model_params
@@ -24,24 +25,6 @@ from p2dx.params import model_params
 MARGIN_M = 0.05
 """Margin (m) added to the footprint's half width (passage) and circumscribed radius (start,
 goal) in the check."""
-
-def filter_clearance_m() -> float:
-    """The clearance (m) a side the safety filter (docs/safety.md) needs beyond the footprint to
-    admit driving past an echo, for a robot at rest, perfectly placed: its margin
-    (``limits.safety_margin``, 0.05 m), the slack every stored echo point carries (half the
-    arc step, half the echo grid's diagonal, the range tolerance: 0.063 m), the path
-    integration's 3 mm, and the free-space carving's tolerance (0.05 m: an arc point of a wall
-    or post seen obliquely lies up to that much nearer than the surface and is never carved).
-    0.166 m with the defaults: a gap narrower than 0.425 + 2 x 0.166 = 0.758 m is one the
-    filter may, rightly, never let a P2DX through (docs/sweep.md "Passable for the filter")."""
-    from navfusion.safety.admissible import FilterParams
-    from navfusion.safety.echoes import EchoConfig
-    from navfusion.spec import LimitsSpec
-
-    echo = EchoConfig()
-    return (LimitsSpec().safety_margin_m + echo.base_slack_m
-            + FilterParams().integration_slack_m + echo.carve_tol_m)
-
 
 MAX_ATTEMPTS = 200
 """Redraws of a layout before giving up (a family that needs more is a bug in it)."""

@@ -10,10 +10,11 @@ from pathlib import Path
 import pytest
 
 from navfusion.mission_loader import load_mission
+from navfusion.safety.guard import filter_clearance_m
 from navfusion.sim import simulate
 from navfusion.worldgen import generate
 from navfusion.worldgen.families import Layout
-from navfusion.worldgen.generate import check_layout, filter_clearance_m, radii
+from navfusion.worldgen.generate import check_layout, radii
 from navfusion.worldgen.grid import check_passage
 from p2dx.params import model_params
 
