@@ -348,6 +348,18 @@ N_REFUTERS = 8
 
 
 @njit(cache=True)
+def _row_buffers(rows: int, tb: np.ndarray, uc: np.ndarray, sub: int):
+    """Scratch for integrating candidate rows: the checked-pose count n_k, the nodes' v, w, t,
+    th (one per ramp node), the ramp accumulator (4,) and the poses x, y, cos, sin
+    (rows, n_k)."""
+    n = tb.shape[0] + uc.shape[0] - 1
+    n_k = (n - 1) // sub + 1
+    return (n_k, np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(4),
+            np.empty((rows, n_k)), np.empty((rows, n_k)), np.empty((rows, n_k)),
+            np.empty((rows, n_k)))
+
+
+@njit(cache=True)
 def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
             tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, pts: np.ndarray, thr: np.ndarray,
             order: np.ndarray, edges: np.ndarray, symmetric: bool, r_max: float,
@@ -362,17 +374,7 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
     refusal the same test."""
     n_c = cands.shape[0]
     sub = np.int64(prm[SUB])
-    n = tb.shape[0] + uc.shape[0] - 1
-    n_k = (n - 1) // sub + 1
-    v = np.empty(n)
-    w = np.empty(n)
-    t = np.empty(n)
-    th = np.empty(n)
-    acc = np.empty(4)
-    x = np.empty((1, n_k))
-    y = np.empty((1, n_k))
-    co = np.empty((1, n_k))
-    si = np.empty((1, n_k))
+    n_k, v, w, t, th, acc, x, y, co, si = _row_buffers(1, tb, uc, sub)
     refs = np.empty(N_REFUTERS, dtype=np.int64)  # the latest refuting points, newest first
     n_refs = 0
     h0 = np.empty(N_REFUTERS)
@@ -543,17 +545,7 @@ def _sweep(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nda
     """admissible.sweep: the checked poses x, y, cos, sin (C, K) and the inflation (C,)."""
     n_c = cands.shape[0]
     sub = np.int64(prm[SUB])
-    n = tb.shape[0] + uc.shape[0] - 1
-    n_k = (n - 1) // sub + 1
-    v = np.empty(n)
-    w = np.empty(n)
-    t = np.empty(n)
-    th = np.empty(n)
-    acc = np.empty(4)
-    x = np.empty((n_c, n_k))
-    y = np.empty((n_c, n_k))
-    co = np.empty((n_c, n_k))
-    si = np.empty((n_c, n_k))
+    n_k, v, w, t, th, acc, x, y, co, si = _row_buffers(n_c, tb, uc, sub)
     infl = np.empty(n_c)
     for c in range(n_c):
         _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
