@@ -712,6 +712,7 @@ def admit(
     p: FilterParams,
     v_cap: float | None = None,
     w_cap: float | None = None,
+    work: np.ndarray | None = None,
 ) -> Verdict:
     """Filter one fused command (pure).
 
@@ -723,6 +724,9 @@ def admit(
             latency: :func:`schedule`); a single (v, w) pair means the last one only.
         pts: (N, 2) echo points in the robot frame at the SIP (m); slack: (N,) m.
         fp: footprint; p: parameters; v_cap, w_cap: tighter caps (blind, bumper), m/s, rad/s.
+        work: compiled path only, counters added to (int64,
+            :data:`navfusion.safety.compiled.WORK_FIELDS`: a load-independent measure of the
+            cycle's cost); the answer does not depend on it.
     """
     if len(prev) == 2 and not isinstance(prev[0], (tuple, list)):
         prev = [(float(prev[0]), float(prev[1]))]  # type: ignore[index]
@@ -735,7 +739,7 @@ def admit(
     unchanged = f_v == fused[0] and f_w == fused[1]
     if p.compiled:
         return _admit_compiled(f_v, f_w, unchanged, vc, wc, info, vel, prev, pts, slack, fp,
-                               p)
+                               p, work)
     thr_all = p.margin_m + slack
     if len(pts):
         r = reach(vel, prev, vc, wc, fp, p)
@@ -822,11 +826,11 @@ def _edge_array(fp: Footprint) -> np.ndarray:
 def _admit_compiled(f_v: float, f_w: float, unchanged: bool, vc: float, wc: float,
                     info: tuple[float, float], vel: tuple[float, float],
                     prev: list[tuple[float, float]], pts: np.ndarray, slack: np.ndarray,
-                    fp: Footprint, p: FilterParams) -> Verdict:
+                    fp: Footprint, p: FilterParams, work: np.ndarray | None = None) -> Verdict:
     """:func:`admit` from the capped fused command on, by one compiled call
     (:func:`navfusion.safety.compiled.admit_all`): the same cull, phase A, fused test,
     candidates in the same order, each admitted iff no point refuses it (the same test)."""
-    from navfusion.safety.compiled import admit_all
+    from navfusion.safety.compiled import WORK_FIELDS, admit_all
 
     pl = plan(p)
     yv, yw = _metric(info[0], info[1], vc, wc)
@@ -834,7 +838,8 @@ def _admit_compiled(f_v: float, f_w: float, unchanged: bool, vc: float, wc: floa
     kind, v, w, clear, b, b_clear, c_clear, n_eval = admit_all(
         pts, slack, f_v, f_w, float(vel[0]), float(vel[1]), hist, _packed(p),
         -vc if p.allow_reverse else 0.0, vc, wc, yv, yw, pl.tb[0], pl.uc[0], pl.unit_v,
-        pl.unit_w, _SCALES, _edge_array(fp), fp.symmetric, fp.r_max, fp.h_ratio)
+        pl.unit_w, _SCALES, _edge_array(fp), fp.symmetric, fp.r_max, fp.h_ratio,
+        np.zeros(len(WORK_FIELDS), dtype=np.int64) if work is None else work)
     if kind == 0:
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
     if kind == 1:

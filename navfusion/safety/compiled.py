@@ -150,20 +150,28 @@ def _ramp_from(a: float, b: float, t: float, up: float, dn: float) -> float:
 
 
 @njit(cache=True)
-def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.ndarray,
-               uc: np.ndarray, prm: np.ndarray, v: np.ndarray, w: np.ndarray, t: np.ndarray,
-               th: np.ndarray) -> None:
-    """Phase B + C of one candidate (cv m/s, cw rad/s), admissible.sweep's first half: the
-    node velocities ``v``, ``w``, times ``t`` and headings ``th`` (n,), written in place."""
-    nb = tb.shape[0]
+def _row_hold(v1: float, w1: float, cv: float, cw: float, tb: np.ndarray, prm: np.ndarray,
+              v: np.ndarray, w: np.ndarray, t: np.ndarray) -> None:
+    """Phase B of one candidate (cv m/s, cw rad/s): the ramp nodes' v, w and t while it
+    holds (the first ``tb.shape[0]``), written in place (admissible.sweep)."""
+    decel_v = prm[DECEL_V]
+    decel_w = prm[DECEL_W]
+    for k in range(tb.shape[0]):
+        v[k] = _ramp_from(v1, cv, tb[k], prm[ACCEL_V], decel_v)
+        w[k] = _ramp_from(w1, cw, tb[k], prm[ACCEL_W], decel_w)
+        t[k] = tb[k]
+
+
+@njit(cache=True)
+def _row_brake(th1: float, nb: int, uc: np.ndarray, prm: np.ndarray, v: np.ndarray,
+               w: np.ndarray, t: np.ndarray, th: np.ndarray) -> None:
+    """Phase C after :func:`_row_hold`'s ``nb`` nodes: the braking nodes' v, w, t and every
+    node's heading ``th`` (from ``th1``), written in place. A function of phase B's nodes
+    alone: candidates whose hold ramps are the same numbers have the same sweep."""
     n = t.shape[0]
     hold_s = prm[HOLD]
     decel_v = prm[DECEL_V]
     decel_w = prm[DECEL_W]
-    for k in range(nb):
-        v[k] = _ramp_from(v1, cv, tb[k], prm[ACCEL_V], decel_v)
-        w[k] = _ramp_from(w1, cw, tb[k], prm[ACCEL_W], decel_w)
-        t[k] = tb[k]
     ev = v[nb - 1]
     ew = w[nb - 1]
     aev = abs(ev)
@@ -185,21 +193,41 @@ def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.nd
 
 
 @njit(cache=True)
+def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.ndarray,
+               uc: np.ndarray, prm: np.ndarray, v: np.ndarray, w: np.ndarray, t: np.ndarray,
+               th: np.ndarray) -> None:
+    """Phase B + C of one candidate (cv m/s, cw rad/s), admissible.sweep's first half: the
+    node velocities ``v``, ``w``, times ``t`` and headings ``th`` (n,), written in place."""
+    _row_hold(v1, w1, cv, cw, tb, prm, v, w, t)
+    _row_brake(th1, tb.shape[0], uc, prm, v, w, t, th)
+
+
+@njit(cache=True)
+def _same(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same double (0.0 and -0.0 told apart: their sines differ, and
+    so may a product's sign)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
+@njit(cache=True)
 def _row_infl(v: np.ndarray, w: np.ndarray, t: np.ndarray, r_max: float, slack: float,
               sub: int) -> float:
     """The inflation (m) of one candidate's sweep: half its largest checked interval's swing
     plus the integration slack (admissible.sweep, _swing_per_interval)."""
     top = -math.inf
     part = 0.0
+    j = 0  # the step's place in its checked interval: (k - 1) % sub, without a division
     for k in range(1, t.shape[0]):
         dt = t[k] - t[k - 1]
         ds = (abs(v[k]) + abs(v[k - 1])) * 0.5 * dt
         dth = (abs(w[k]) + abs(w[k - 1])) * 0.5 * dt
         s = ds + r_max * dth
-        j = (k - 1) % sub
         part = s if j == 0 else part + s
         if j == sub - 1:
             top = max(top, part)
+            j = 0
+        else:
+            j += 1
     return 0.5 * top + slack
 
 
@@ -209,16 +237,20 @@ def _row_poses(v: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
                y1: float, sub: int, k_from: int, k_to: int) -> None:
     """Checked poses ``k_from`` .. ``k_to`` - 1 of one candidate: x, y (m) and the heading's
     cos, sin, integrating the trapezoids on from node ``k_from * sub`` (``acc`` carries the
-    running sums: the same additions in the same order however the range is split)."""
+    running sums: the same additions in the same order however the range is split). A node
+    whose heading is the previous node's (w at rest while v still brakes) reuses its cos and
+    sin: the same double, the same numbers, without the C library's call."""
     if k_from == 0:
-        cos[0] = math.cos(th[0])
-        sin[0] = math.sin(th[0])
+        c0 = math.cos(th[0])
+        s0 = math.sin(th[0])
+        cos[0] = c0
+        sin[0] = s0
         x[0] = x1
         y[0] = y1
         acc[0] = 0.0
         acc[1] = 0.0
-        acc[2] = math.cos(th[0])  # cos and sin at the last node integrated
-        acc[3] = math.sin(th[0])
+        acc[2] = c0  # cos and sin at the last node integrated
+        acc[3] = s0
         k_from = 1
     ax = acc[0]
     ay = acc[1]
@@ -227,8 +259,12 @@ def _row_poses(v: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
     for kp in range(k_from, k_to):
         for k in range((kp - 1) * sub + 1, kp * sub + 1):
             dt = t[k] - t[k - 1]
-            ck = math.cos(th[k])
-            sk = math.sin(th[k])
+            if _same(th[k], th[k - 1]):
+                ck = c_prev
+                sk = s_prev
+            else:
+                ck = math.cos(th[k])
+                sk = math.sin(th[k])
             ax += (ck * v[k] + c_prev * v[k - 1]) * 0.5 * dt
             ay += (sk * v[k] + s_prev * v[k - 1]) * 0.5 * dt
             c_prev = ck
@@ -321,9 +357,10 @@ def _bound(x: np.ndarray, y: np.ndarray, c: int, r_max: float):
 @njit(cache=True)
 def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
                infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, edges: np.ndarray,
-               symmetric: bool, r_max: float, h_ratio: float):
+               symmetric: bool, r_max: float, h_ratio: float, work: np.ndarray):
     """Every candidate row against every point it may reach: admissible (C,), clearance (C,;
-    inf when no point is near) and the worst point (C,; -1 when none)."""
+    inf when no point is near) and the worst point (C,; -1 when none). ``work``: as
+    :func:`_search`'s."""
     n_c = x.shape[0]
     ok = np.ones(n_c, dtype=np.bool_)
     clear = np.full(n_c, math.inf)
@@ -335,6 +372,7 @@ def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
                 continue
             m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
                                 edges, symmetric)
+            work[W_H] += x.shape[1]
             if m < clear[c]:
                 clear[c] = m
                 worst[c] = j
@@ -345,6 +383,37 @@ def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
 
 N_REFUTERS = 8
 """Points that refused earlier candidates, tried first on each next one (:func:`_search`)."""
+
+WORK_FIELDS = ("same_sweep", "swept", "fully_tested", "poses", "halfspace")
+"""What :func:`admit_all`'s ``work`` counts (int64, added to; a load-independent measure of
+a cycle's cost, printed by bench/fusion.py): candidates skipped because a refused sweep had
+their hold ramps, candidates swept, candidates tested against every point, checked poses
+integrated by the search, and halfspace distances (point x pose) evaluated in all."""
+W_SAME, W_SWEPT, W_FULL, W_POSES, W_H = range(5)
+
+
+@njit(cache=True)
+def _seen(v: np.ndarray, w: np.ndarray, nb: int, seen_v: np.ndarray, seen_w: np.ndarray,
+          n_seen: int) -> bool:
+    """The hold ramps ``v[:nb]``, ``w[:nb]`` are, double for double, one of the first
+    ``n_seen`` rows (the end values first: they differ soonest)."""
+    for r in range(n_seen):
+        if not (_same(v[nb - 1], seen_v[r, nb - 1]) and _same(w[nb - 1], seen_w[r, nb - 1])):
+            continue
+        k = 0
+        while k < nb - 1 and _same(v[k], seen_v[r, k]) and _same(w[k], seen_w[r, k]):
+            k += 1
+        if k == nb - 1:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _remember(v: np.ndarray, w: np.ndarray, nb: int, seen_v: np.ndarray, seen_w: np.ndarray,
+              row: int) -> None:
+    for k in range(nb):
+        seen_v[row, k] = v[k]
+        seen_w[row, k] = w[k]
 
 
 @njit(cache=True)
@@ -361,9 +430,9 @@ def _row_buffers(rows: int, tb: np.ndarray, uc: np.ndarray, sub: int):
 
 @njit(cache=True)
 def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
-            tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, pts: np.ndarray, thr: np.ndarray,
-            order: np.ndarray, edges: np.ndarray, symmetric: bool, r_max: float,
-            h_ratio: float):
+            f_v: float, f_w: float, tb: np.ndarray, uc: np.ndarray, prm: np.ndarray,
+            pts: np.ndarray, thr: np.ndarray, order: np.ndarray, edges: np.ndarray,
+            symmetric: bool, r_max: float, h_ratio: float, work: np.ndarray):
     """The first candidate (in row order) no point refuses, and its clearance; (-1, -inf) if
     none. Each candidate is first tested against the (up to :data:`N_REFUTERS`) latest points
     that refused one, its poses integrated only as far as that test needs (refusing is cheap,
@@ -371,7 +440,16 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
     excuse it); if it survives, its whole sweep against every point it may reach, in
     ``order`` (nearest first), a refusal ending the test. The same verdicts as a full sweep
     and test of every candidate: the poses are the same numbers (:func:`_row_poses`) and the
-    refusal the same test."""
+    refusal the same test.
+
+    Most candidates are never integrated: a candidate's whole sweep (poses, inflation) is a
+    function of its hold ramps (:func:`_row_brake`), and the ramps saturate (in one hold
+    the firmware changes v by at most ``accel_v hold_s``, 0.03 m/s, and w by ``accel_w
+    hold_s``, 0.08 rad/s, less than the grid's steps), so every target beyond that reach on
+    the same side gives the same numbers. A candidate whose hold ramps are, double for
+    double, those of one already refused (the fused command ``(f_v, f_w)``, refused before
+    the search is called, or an earlier candidate) has that sweep and is refused by the same
+    point: it is skipped. ``work`` (:data:`WORK_FIELDS`) counts what was done."""
     n_c = cands.shape[0]
     sub = np.int64(prm[SUB])
     n_k, v, w, t, th, acc, x, y, co, si = _row_buffers(1, tb, uc, sub)
@@ -379,14 +457,28 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
     n_refs = 0
     h0 = np.empty(N_REFUTERS)
     hmin = np.empty(N_REFUTERS)
+    nb = tb.shape[0]
+    seen_v = np.empty((n_c + 1, nb))  # the hold ramps of the refused sweeps, one row each
+    seen_w = np.empty((n_c + 1, nb))
+    _row_hold(v1, w1, f_v, f_w, tb, prm, v, w, t)
+    seen_v[0] = v[:nb]
+    seen_w[0] = w[:nb]
+    n_seen = 1
     for c in range(n_c):
-        _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
+        _row_hold(v1, w1, cands[c, 0], cands[c, 1], tb, prm, v, w, t)
+        if _seen(v, w, nb, seen_v, seen_w, n_seen):
+            work[W_SAME] += 1
+            continue
+        _row_brake(th1, nb, uc, prm, v, w, t, th)
+        work[W_SWEPT] += 1
         infl = _row_infl(v, w, t, r_max, prm[INT_SLACK], sub)
         done = 0  # checked poses integrated
         refused = False
         for kp in range(n_k if n_refs else 0):
             _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, kp, kp + 1)
             done = kp + 1
+            work[W_POSES] += 1
+            work[W_H] += n_refs
             for r in range(n_refs):
                 j = refs[r]
                 dx = pts[j, 0] - x[0, kp]
@@ -407,9 +499,13 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
             if refused:
                 break
         if refused:
+            _remember(v, w, nb, seen_v, seen_w, n_seen)
+            n_seen += 1
             continue
         if done < n_k:
             _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, done, n_k)
+            work[W_POSES] += n_k - done
+        work[W_FULL] += 1
         mx, my, base = _bound(x, y, 0, r_max)
         best = math.inf
         good = True
@@ -419,8 +515,11 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
                 continue
             m, bad = _point(pts[j, 0], pts[j, 1], thr[j] + infl, x, y, co, si, 0, edges,
                             symmetric)
+            work[W_H] += n_k
             if bad:
                 good = False
+                _remember(v, w, nb, seen_v, seen_w, n_seen)
+                n_seen += 1
                 # j joins the refuters (the oldest goes when they are full)
                 n_refs = min(n_refs + 1, N_REFUTERS)
                 for r in range(n_refs - 1, 0, -1):
@@ -646,12 +745,13 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
               w0: float, prev: np.ndarray, prm: np.ndarray, v_lo: float, vc: float, wc: float,
               yv: float, yw: float, tb: np.ndarray, uc: np.ndarray, unit_v: np.ndarray,
               unit_w: np.ndarray, scales: np.ndarray, edges: np.ndarray, symmetric: bool,
-              r_max: float, h_ratio: float):
+              r_max: float, h_ratio: float, work: np.ndarray):
     """admissible.admit from the capped fused command (f_v m/s, f_w rad/s) on, whole: the
     reach cull, phase A, the fused command's test, the candidate order and the search, one
     call. Returns (kind, v, w, clearance, binding, binding clearance, committed clearance,
     evaluated): kind 0 no point in reach, 1 the fused command admitted, 2 a replacement,
-    3 none admissible; binding -1 = none."""
+    3 none admissible; binding -1 = none. ``work`` (int64, :data:`WORK_FIELDS`) is added
+    to."""
     margin = prm[MARGIN]
     lat = prm[LATENCY]
     hold = prm[HOLD]
@@ -695,14 +795,14 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     cands[0, 1] = f_w
     x, y, co, si, infl = _sweep(v1, w1, th1, x1, y1, cands, tb, uc, prm, r_max)
     ok, clear, worst = test_dense(x, y, co, si, infl, q, thr, edges, symmetric, r_max,
-                                  h_ratio)
+                                  h_ratio, work)
     ax = xs.reshape(1, k_a)
     ay = ys.reshape(1, k_a)
     ac, as_ = _trig(ths.reshape(1, k_a))
     a_inf = np.empty(1)
     a_inf[0] = a_infl
     _, clear_a, _ = test_dense(ax, ay, ac, as_, a_inf, q, thr, edges, symmetric, r_max,
-                               h_ratio)
+                               h_ratio, work)
     committed_clear = clear_a[0] + margin
     if ok[0]:
         return 1, f_v, f_w, clear[0] + margin, -1, math.nan, committed_clear, 1
@@ -719,8 +819,8 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     # likeliest to refuse, so most refusals end early (the order changes no verdict: an
     # admission needs every point)
     order = _by_rings(q, r)
-    j, c_clear = _search(v1, w1, th1, x1, y1, rest, tb, uc, prm, q, thr, order, edges,
-                         symmetric, r_max, h_ratio)
+    j, c_clear = _search(v1, w1, th1, x1, y1, rest, f_v, f_w, tb, uc, prm, q, thr, order,
+                         edges, symmetric, r_max, h_ratio, work)
     if j < 0:
         return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
     return 2, rest[j, 0], rest[j, 1], c_clear + margin, binding, b_clear, committed_clear, n_eval

@@ -20,6 +20,7 @@ from test_filter_fast_paths import _cloud
 from navfusion.safety import compiled
 from navfusion.safety.admissible import (
     FilterParams,
+    _edge_array,
     _packed,
     admit,
     candidates,
@@ -240,3 +241,80 @@ def test_a_compiled_guard_loads_its_kernels_when_built_not_in_the_first_cycle():
                     new=range(16))
         g.filter(st_, (0.4, 0.3), (50.0, 20.0), (0.4, 0.0))
     assert [list(k.signatures) for k in kernels] == loaded
+
+
+def _hold_ramps(v1, w1, cands, p):
+    pl = plan(p)
+    n = pl.tb.shape[1] + pl.uc.shape[1] - 1
+    out = []
+    for cv, cw in cands:
+        v, w, t = np.empty(n), np.empty(n), np.empty(n)
+        compiled._row_hold(v1, w1, cv, cw, pl.tb[0], _packed(p), v, w, t)
+        nb = pl.tb.shape[1]
+        out.append((tuple(v[:nb].tolist()), tuple(w[:nb].tolist())))
+    return out
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(v0=st.floats(-0.5, 0.5), w0=st.floats(-1.7, 1.7), pv=st.floats(-0.5, 0.5),
+       pw=st.floats(-1.7, 1.7), fv=st.floats(-0.5, 0.5), fw=st.floats(-1.7, 1.7))
+def test_candidates_with_the_same_hold_ramps_have_the_same_sweep(v0, w0, pv, pw, fv, fw):
+    """What lets the search skip a candidate: its sweep is a function of its hold ramps (and
+    the ramps saturate, so most of the grid shares a few)."""
+    p = dataclasses.replace(P, allow_reverse=True)
+    a = committed(v0, w0, [(pv, pw)], FP, p)
+    cands = candidates(fv, fw, p, p.v_max, p.w_max)
+    x1, y1, th1, v1, w1 = a.end
+    pl = plan(p)
+    rows = compiled._sweep(v1, w1, th1, x1, y1, cands, pl.tb[0], pl.uc[0], _packed(p), FP.r_max)
+    first: dict = {}
+    for c, key in enumerate(_hold_ramps(v1, w1, cands, p)):
+        c0 = first.setdefault(key, c)
+        for arr in rows:
+            assert np.array_equal(arr[c], arr[c0])
+    assert len(first) < len(cands) / 2  # the grid's targets share a few ramps
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n_walls=st.integers(1, 6), gap=st.floats(0.2, 0.5),
+       v0=st.floats(0.0, 0.5), w0=st.floats(-1.0, 1.0), fv=st.floats(0.0, 0.5),
+       fw=st.floats(-1.7, 1.7), slack=st.floats(0.0, 0.08))
+def test_the_search_skipping_refused_sweeps_picks_the_first_admissible_candidate(
+        seed, n_walls, gap, v0, w0, fv, fw, slack):
+    """The search (refuters, skipped sweeps, early ends) answers as testing every candidate's
+    whole sweep against every point, and skips candidates only when the fused command is
+    refused or an earlier one was."""
+    xy = _cloud(seed, n_walls, gap)
+    thr = np.full(len(xy), P.margin_m + slack)
+    a = committed(v0, w0, [(v0, w0)], FP, P)
+    x1, y1, th1, v1, w1 = a.end
+    pl = plan(P)
+    prm = _packed(P)
+    rest = candidates(fv, fw, P, P.v_max, P.w_max)[1:][: P.max_eval - 1]
+    fused = np.array([[fv, fw]])
+    work = np.zeros(len(compiled.WORK_FIELDS), dtype=np.int64)
+    fx = compiled._sweep(v1, w1, th1, x1, y1, fused, pl.tb[0], pl.uc[0], prm, FP.r_max)
+    edges = _edge_array(FP)
+    f_ok = compiled.test_dense(*fx, xy, thr, edges, FP.symmetric, FP.r_max, FP.h_ratio,
+                               work)[0][0]
+    if f_ok:
+        return  # the search runs only for a refused fused command
+    order = np.arange(len(xy))
+    got, _ = compiled._search(v1, w1, th1, x1, y1, rest, fv, fw, pl.tb[0], pl.uc[0], prm, xy,
+                              thr, order, edges, FP.symmetric, FP.r_max, FP.h_ratio, work)
+    rows = compiled._sweep(v1, w1, th1, x1, y1, rest, pl.tb[0], pl.uc[0], prm, FP.r_max)
+    ok = compiled.test_dense(*rows, xy, thr, edges, FP.symmetric, FP.r_max, FP.h_ratio,
+                             work)[0]
+    want = int(ok.argmax()) if ok.any() else -1
+    assert got == want
+    same, swept = work[compiled.W_SAME], work[compiled.W_SWEPT]
+    assert same + swept == (want + 1 if want >= 0 else len(rest))
+    event("skipped some" if same else "skipped none")
+
+
+def test_a_heading_is_reused_only_when_it_is_the_same_double():
+    assert compiled._same(0.25, 0.25)
+    assert not compiled._same(0.25, np.nextafter(0.25, 1.0))
+    assert not compiled._same(0.0, -0.0)  # their sines differ in sign
+    assert compiled._same(-0.0, -0.0)
+    assert not compiled._same(math.nan, math.nan)
