@@ -185,7 +185,8 @@ def measure_kernels(n: int, only: tuple[str, ...] = ()) -> dict[str, dict]:
         return run
 
     states = _corridor_states(n)
-    out = {k: {"cpu": [], "admit": [], "ok": [], "cut": [], "_is_ok": []} for k in kernels}
+    out = {k: {"cpu": [], "admit": [], "ok": [], "cut": [], "_is_ok": [], "work": []}
+           for k in kernels}
     try:
         for i, st in enumerate(states):
             k_cyc = i - 200
@@ -193,6 +194,8 @@ def measure_kernels(n: int, only: tuple[str, ...] = ()) -> dict[str, dict]:
             for k in kernels:
                 guard_mod.admit = timed(admits[k])
                 spent[0] = 0.0
+                w = guards[k].work
+                w0 = None if w is None else w.copy()
                 c0 = time.thread_time()
                 rec = guards[k].filter(st, fused, (50.0, 20.0), (0.4, 0.0))
                 dt = time.thread_time() - c0
@@ -203,6 +206,8 @@ def measure_kernels(n: int, only: tuple[str, ...] = ()) -> dict[str, dict]:
                 r["admit"].append(spent[0])
                 (r["cut"] if rec.evaluated > 1 else r["ok"]).append(dt)
                 r["_is_ok"].append(rec.evaluated <= 1)
+                if w is not None:
+                    r["work"].append((w - w0).tolist())
     finally:
         guard_mod.admit = new_admit
     g = guards[kernels[0]]
@@ -225,6 +230,15 @@ def _print_side_by_side(r: dict[str, dict]) -> None:
     for key, label in rows:
         cells = [f"{_q(r[nm][key], .5):7.0f} / {_q(r[nm][key], .99):6.0f}" for nm in names]
         print(f"{label:<34}" + "".join(f"{c:>20}" for c in cells))
+    for nm in names:
+        work = r[nm].get("work")
+        if work:
+            from navfusion.safety.compiled import WORK_FIELDS
+
+            cols = list(zip(*work, strict=True))
+            print(f"  {nm} work per cycle p50 / p99 (counted, load-independent): " + ", ".join(
+                f"{f} {_q(c, .5) / 1e6:.0f} / {_q(c, .99) / 1e6:.0f}"
+                for f, c in zip(WORK_FIELDS, cols, strict=True)))
     if names[0] == "legacy" and len(names) > 1:
         base = _q(r[names[0]]["cpu"], .99)
         print("  p99 speed-up over legacy:       " + "".join(

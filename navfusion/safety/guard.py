@@ -197,8 +197,15 @@ class SafetyGuard:
         self.extra_memories: dict[str, EchoMemory] = {}
         """One memory per :class:`RangeEchoes` group seen (made at its first cycle)."""
         self._by_latency: dict[float, FilterParams] = {}
+        self.work: np.ndarray | None = None
+        """Compiled path: running totals of the filter's work
+        (:data:`navfusion.safety.compiled.WORK_FIELDS`; bench/fusion.py prints them per
+        cycle, a measure of cost that no load on the machine changes)."""
         if compiled:
+            from navfusion.safety.compiled import WORK_FIELDS
+
             self._load_kernels(params)
+            self.work = np.zeros(len(WORK_FIELDS), dtype=np.int64)
 
     def _load_kernels(self, params: ModelParams) -> None:
         """Call each compiled kernel once, on empty input of the real calls' types, so that
@@ -306,7 +313,7 @@ class SafetyGuard:
         if state.bumpers_rear and f_v < 0.0:
             f_v = 0.0
         verdict: Verdict = admit((f_v, f_w), info, vel, sent, local, slack, self.fp, p,
-                                 v_cap, w_cap)
+                                 v_cap, w_cap, self.work)
         self._held = (verdict.v, verdict.w) != (float(ask[0]), float(ask[1]))  # next cycle's
         if not verdict.admissible:
             flags.append("no_admissible")
@@ -359,7 +366,7 @@ class SafetyGuard:
                 **{**_fields(p), "max_eval": 1})
             self._one = one
             fwd_ok = admit(fused, info, (state.v, state.omega), sent, local, slack, self.fp,
-                           one, v_cap, w_cap).fused_ok
+                           one, v_cap, w_cap, self.work).fused_ok
         if aim is None:
             aim = (state.x + math.cos(state.theta), state.y + math.sin(state.theta))
         inp = RecoveryInput(state.t, (state.x, state.y, state.theta), (state.v, state.omega),
