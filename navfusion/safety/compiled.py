@@ -306,13 +306,20 @@ def _h(edges: np.ndarray, symmetric: bool, lx: float, ly: float) -> float:
 
 @njit(cache=True)
 def _point(px: float, py: float, need: float, x: np.ndarray, y: np.ndarray, cos: np.ndarray,
-           sin: np.ndarray, c: int, edges: np.ndarray, symmetric: bool):
-    """(min over poses of h - need, refused) of one point against candidate row ``c``."""
-    h0 = 0.0
+           sin: np.ndarray, c: int, edges: np.ndarray, symmetric: bool, skip2: float):
+    """(min over poses of h - need, refused, poses tested) of one point against candidate
+    row ``c``, skipping the poses farther than ``sqrt(skip2)`` (m) from the point, where h
+    exceeds the caller's bound (:func:`_skip2`): both answers are exact whenever the minimum
+    is below that bound (a skipped pose 0 is one the point is not within the margin of)."""
+    h0 = math.inf
     hmin = math.inf
+    n_h = 0
     for k in range(x.shape[1]):
         dx = px - x[c, k]
         dy = py - y[c, k]
+        if dx * dx + dy * dy > skip2:
+            continue
+        n_h += 1
         co = cos[c, k]
         si = sin[c, k]
         h = _h(edges, symmetric, co * dx + si * dy, dy * co - dx * si)
@@ -322,7 +329,19 @@ def _point(px: float, py: float, need: float, x: np.ndarray, y: np.ndarray, cos:
             hmin = h
     m = hmin - need
     refused = m < 0.0 and not (h0 < need and hmin >= h0)
-    return m, refused
+    return m, refused, n_h
+
+
+@njit(cache=True)
+def _skip2(bound: float, r_max: float, h_ratio: float) -> float:
+    """The squared distance (m^2) from a pose's axle centre beyond which a point's halfspace
+    distance h exceeds ``bound`` (m; inf: none): h >= h_ratio x (Euclidean distance) >=
+    h_ratio x (d - r_max) for a point outside the circle of radius r_max (so outside the
+    footprint), grown by 1e-9 m, far above the rounding of either."""
+    if bound == math.inf:
+        return math.inf
+    r = r_max + max(bound, 0.0) / h_ratio + 1e-9
+    return r * r
 
 
 @njit(cache=True)
@@ -356,24 +375,36 @@ def _bound(x: np.ndarray, y: np.ndarray, c: int, r_max: float):
 
 @njit(cache=True)
 def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
-               infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, edges: np.ndarray,
-               symmetric: bool, r_max: float, h_ratio: float, work: np.ndarray):
+               infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
+               edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float,
+               work: np.ndarray):
     """Every candidate row against every point it may reach: admissible (C,), clearance (C,;
-    inf when no point is near) and the worst point (C,; -1 when none). ``work``: as
-    :func:`_search`'s."""
+    inf when no point is near) and the worst point (C,; -1 when none; the lowest index
+    among equally near ones). ``work``: as :func:`_search`'s.
+
+    The points are tried in ``order`` (a permutation; nearest the robot first, so the worst
+    is met early), and a point's poses only where its halfspace distance may be below
+    ``need + clear`` (:func:`_point`, :func:`_skip2`): a point whose every pose is above
+    cannot lower the clearance, and while no point has refused and the clearance is >= 0,
+    cannot refuse either (above ``need``). With a clearance < 0 from an excused point and
+    no refusal yet, nothing is skipped. So ``ok``, ``clear`` and ``worst`` are the numbers a
+    test of every pose gives; only the work falls."""
     n_c = x.shape[0]
     ok = np.ones(n_c, dtype=np.bool_)
     clear = np.full(n_c, math.inf)
     worst = np.full(n_c, -1)
     for c in range(n_c):
         mx, my, base = _bound(x, y, c, r_max)
-        for j in range(pts.shape[0]):
+        for i in range(order.shape[0]):
+            j = order[i]
             if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
                 continue
-            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
-                                edges, symmetric)
-            work[W_H] += x.shape[1]
-            if m < clear[c]:
+            need = thr[j] + infl[c]
+            bound = need + clear[c] if (not ok[c] or clear[c] >= 0.0) else math.inf
+            m, refused, n_h = _point(pts[j, 0], pts[j, 1], need, x, y, cos, sin, c, edges,
+                                     symmetric, _skip2(bound, r_max, h_ratio))
+            work[W_H] += n_h
+            if m < clear[c] or (m == clear[c] and j < worst[c]):
                 clear[c] = m
                 worst[c] = j
             if refused:
@@ -513,9 +544,13 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
             j = order[q]
             if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl, mx, my, h_ratio):
                 continue
-            m, bad = _point(pts[j, 0], pts[j, 1], thr[j] + infl, x, y, co, si, 0, edges,
-                            symmetric)
-            work[W_H] += n_k
+            need = thr[j] + infl
+            # as test_dense: the poses where h may be below need + best (no point has
+            # refused this candidate yet; with best < 0, from an excused point, all of them)
+            m, bad, n_h = _point(pts[j, 0], pts[j, 1], need, x, y, co, si, 0, edges,
+                                 symmetric, _skip2(need + best if best >= 0.0 else math.inf,
+                                                   r_max, h_ratio))
+            work[W_H] += n_h
             if bad:
                 good = False
                 _remember(v, w, nb, seen_v, seen_w, n_seen)
@@ -794,15 +829,19 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     cands[0, 0] = f_v
     cands[0, 1] = f_w
     x, y, co, si, infl = _sweep(v1, w1, th1, x1, y1, cands, tb, uc, prm, r_max)
-    ok, clear, worst = test_dense(x, y, co, si, infl, q, thr, edges, symmetric, r_max,
+    # points nearest the axle first (by rings: a counting sort, no comparison sort): the
+    # likeliest to refuse and to bind, so most refusals end early and the dense tests meet
+    # their worst point soon (the order changes no answer: see test_dense)
+    order = _by_rings(q, r)
+    ok, clear, worst = test_dense(x, y, co, si, infl, q, thr, order, edges, symmetric, r_max,
                                   h_ratio, work)
     ax = xs.reshape(1, k_a)
     ay = ys.reshape(1, k_a)
     ac, as_ = _trig(ths.reshape(1, k_a))
     a_inf = np.empty(1)
     a_inf[0] = a_infl
-    _, clear_a, _ = test_dense(ax, ay, ac, as_, a_inf, q, thr, edges, symmetric, r_max,
-                               h_ratio, work)
+    _, clear_a, _ = test_dense(ax, ay, ac, as_, a_inf, q, thr, order, edges, symmetric,
+                               r_max, h_ratio, work)
     committed_clear = clear_a[0] + margin
     if ok[0]:
         return 1, f_v, f_w, clear[0] + margin, -1, math.nan, committed_clear, 1
@@ -815,10 +854,6 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     n_eval = 1 + rest.shape[0]
     if rest.shape[0] == 0:
         return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
-    # points nearest the axle first (by rings: a counting sort, no comparison sort): the
-    # likeliest to refuse, so most refusals end early (the order changes no verdict: an
-    # admission needs every point)
-    order = _by_rings(q, r)
     j, c_clear = _search(v1, w1, th1, x1, y1, rest, f_v, f_w, tb, uc, prm, q, thr, order,
                          edges, symmetric, r_max, h_ratio, work)
     if j < 0:

@@ -295,16 +295,16 @@ def test_the_search_skipping_refused_sweeps_picks_the_first_admissible_candidate
     work = np.zeros(len(compiled.WORK_FIELDS), dtype=np.int64)
     fx = compiled._sweep(v1, w1, th1, x1, y1, fused, pl.tb[0], pl.uc[0], prm, FP.r_max)
     edges = _edge_array(FP)
-    f_ok = compiled.test_dense(*fx, xy, thr, edges, FP.symmetric, FP.r_max, FP.h_ratio,
-                               work)[0][0]
+    order = np.arange(len(xy))
+    f_ok = compiled.test_dense(*fx, xy, thr, order, edges, FP.symmetric, FP.r_max,
+                               FP.h_ratio, work)[0][0]
     if f_ok:
         return  # the search runs only for a refused fused command
-    order = np.arange(len(xy))
     got, _ = compiled._search(v1, w1, th1, x1, y1, rest, fv, fw, pl.tb[0], pl.uc[0], prm, xy,
                               thr, order, edges, FP.symmetric, FP.r_max, FP.h_ratio, work)
     rows = compiled._sweep(v1, w1, th1, x1, y1, rest, pl.tb[0], pl.uc[0], prm, FP.r_max)
-    ok = compiled.test_dense(*rows, xy, thr, edges, FP.symmetric, FP.r_max, FP.h_ratio,
-                             work)[0]
+    ok = compiled.test_dense(*rows, xy, thr, order, edges, FP.symmetric, FP.r_max,
+                             FP.h_ratio, work)[0]
     want = int(ok.argmax()) if ok.any() else -1
     assert got == want
     same, swept = work[compiled.W_SAME], work[compiled.W_SWEPT]
