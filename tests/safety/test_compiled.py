@@ -318,3 +318,42 @@ def test_a_heading_is_reused_only_when_it_is_the_same_double():
     assert not compiled._same(0.0, -0.0)  # their sines differ in sign
     assert compiled._same(-0.0, -0.0)
     assert not compiled._same(math.nan, math.nan)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n_walls=st.integers(1, 6), gap=st.floats(0.1, 0.5),
+       v0=st.floats(0.0, 0.5), w0=st.floats(-1.0, 1.0), fv=st.floats(-0.5, 0.5),
+       fw=st.floats(-1.7, 1.7), slack=st.floats(0.0, 0.08), shuffle=st.booleans())
+def test_the_dense_test_skipping_poses_gives_every_poses_answer(seed, n_walls, gap, v0, w0, fv,
+                                                                  fw, slack, shuffle):
+    """test_dense (points in any order, poses skipped where they cannot matter) gives the
+    admissibility, clearance and worst point (the lowest index among equals) of testing
+    every pose of every near point in index order."""
+    xy = _cloud(seed, n_walls, gap)
+    rng = np.random.default_rng(seed)
+    thr = P.margin_m + rng.uniform(0.0, slack, len(xy))
+    a = committed(v0, w0, [(v0, w0)], FP, P)
+    x1, y1, th1, v1, w1 = a.end
+    pl = plan(P)
+    cands = candidates(fv, fw, dataclasses.replace(P, allow_reverse=True), P.v_max,
+                       P.w_max)[:12]
+    x, y, co, si, infl = compiled._sweep(v1, w1, th1, x1, y1, cands, pl.tb[0], pl.uc[0],
+                                         _packed(P), FP.r_max)
+    edges = _edge_array(FP)
+    order = rng.permutation(len(xy)) if shuffle else compiled._by_rings(xy, 1.5)
+    work = np.zeros(len(compiled.WORK_FIELDS), dtype=np.int64)
+    ok, clear, worst = compiled.test_dense(x, y, co, si, infl, xy, thr, order, edges,
+                                           FP.symmetric, FP.r_max, FP.h_ratio, work)
+    for c in range(len(cands)):
+        mx, my, base = compiled._bound(x, y, c, FP.r_max)
+        want_ok, want_clear, want_worst = True, math.inf, -1
+        for j in range(len(xy)):
+            if not compiled._near(xy[j, 0], xy[j, 1], base, thr[j], infl[c], mx, my,
+                                  FP.h_ratio):
+                continue
+            m, refused, _ = compiled._point(xy[j, 0], xy[j, 1], thr[j] + infl[c], x, y, co,
+                                            si, c, edges, FP.symmetric, math.inf)
+            if m < want_clear:
+                want_clear, want_worst = m, j
+            want_ok = want_ok and not refused
+        assert (ok[c], clear[c], worst[c]) == (want_ok, want_clear, want_worst)
