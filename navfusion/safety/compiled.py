@@ -412,6 +412,30 @@ def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
     return ok, clear, worst
 
 
+@njit(cache=True)
+def committed_clearance(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+                        infl: float, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
+                        edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float,
+                        work: np.ndarray) -> float:
+    """Phase A's clearance (m, beyond the margin) over its poses (1, K): test_dense's
+    clearance where it is below 0 (the ``committed`` flag; the same number), and where it is
+    not, the least over the poses tested, >= 0 (what it is above 0 was never promised:
+    docs/safety.md). So a pose is tested only where h may be below ``need + min(clear, 0)``,
+    which after the first points tested skips most of them."""
+    mx, my, base = _bound(x, y, 0, r_max)
+    clear = math.inf
+    for i in range(order.shape[0]):
+        j = order[i]
+        if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl, mx, my, h_ratio):
+            continue
+        need = thr[j] + infl
+        m, _, n_h = _point(pts[j, 0], pts[j, 1], need, x, y, cos, sin, 0, edges, symmetric,
+                           _skip2(need + min(clear, 0.0), r_max, h_ratio))
+        work[W_H] += n_h
+        clear = min(clear, m)
+    return clear
+
+
 N_REFUTERS = 8
 """Points that refused earlier candidates, tried first on each next one (:func:`_search`)."""
 
@@ -838,11 +862,8 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     ax = xs.reshape(1, k_a)
     ay = ys.reshape(1, k_a)
     ac, as_ = _trig(ths.reshape(1, k_a))
-    a_inf = np.empty(1)
-    a_inf[0] = a_infl
-    _, clear_a, _ = test_dense(ax, ay, ac, as_, a_inf, q, thr, order, edges, symmetric,
-                               r_max, h_ratio, work)
-    committed_clear = clear_a[0] + margin
+    committed_clear = committed_clearance(ax, ay, ac, as_, a_infl, q, thr, order, edges,
+                                          symmetric, r_max, h_ratio, work) + margin
     if ok[0]:
         return 1, f_v, f_w, clear[0] + margin, -1, math.nan, committed_clear, 1
     binding = idx[worst[0]]

@@ -357,3 +357,28 @@ def test_the_dense_test_skipping_poses_gives_every_poses_answer(seed, n_walls, g
                 want_clear, want_worst = m, j
             want_ok = want_ok and not refused
         assert (ok[c], clear[c], worst[c]) == (want_ok, want_clear, want_worst)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n_walls=st.integers(1, 6), gap=st.floats(0.1, 0.5),
+       v0=st.floats(-0.5, 0.5), w0=st.floats(-1.7, 1.7), slack=st.floats(0.0, 0.08))
+def test_the_committed_clearance_is_the_dense_tests_within_the_margin(seed, n_walls, gap, v0,
+                                                                       w0, slack):
+    """Phase A's clearance: the number every pose gives where it is below 0 (the committed
+    flag), >= 0 where that is."""
+    xy = _cloud(seed, n_walls, gap)
+    rng = np.random.default_rng(seed)
+    thr = P.margin_m + rng.uniform(0.0, slack, len(xy))
+    a = committed(v0, w0, [(v0, w0)], FP, P)
+    k = len(a.x)
+    x, y = a.x.reshape(1, k), a.y.reshape(1, k)
+    co, si = np.cos(a.th).reshape(1, k), np.sin(a.th).reshape(1, k)
+    edges = _edge_array(FP)
+    order = compiled._by_rings(xy, 1.5)
+    work = np.zeros(len(compiled.WORK_FIELDS), dtype=np.int64)
+    want = compiled.test_dense(x, y, co, si, np.array([a.infl]), xy, thr, order, edges,
+                               FP.symmetric, FP.r_max, FP.h_ratio, work)[1][0]
+    got = compiled.committed_clearance(x, y, co, si, a.infl, xy, thr, order, edges,
+                                       FP.symmetric, FP.r_max, FP.h_ratio, work)
+    assert got == want if want < 0.0 else got >= 0.0
+    event("within the margin" if want < 0.0 else "clear")
