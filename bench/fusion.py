@@ -171,8 +171,10 @@ def measure_kernels(n: int, only: tuple[str, ...] = ()) -> dict[str, dict]:
     spec = preset("default")
     params = model_params("p2dx")
     guards = {k: SafetyGuard(spec, params, compiled=(k == "compiled")) for k in kernels}
-    admits = {k: (legacy_admissible.admit if k == "legacy" else guard_mod.admit)
-              for k in kernels}
+    def legacy_admit(*a, work=None, **kw):  # the legacy filter counts no work
+        return legacy_admissible.admit(*a, **kw)
+
+    admits = {k: (legacy_admit if k == "legacy" else guard_mod.admit) for k in kernels}
     new_admit = guard_mod.admit
     spent = [0.0]
 

@@ -313,7 +313,7 @@ class SafetyGuard:
         if state.bumpers_rear and f_v < 0.0:
             f_v = 0.0
         verdict: Verdict = admit((f_v, f_w), info, vel, sent, local, slack, self.fp, p,
-                                 v_cap, w_cap, self.work)
+                                 v_cap, w_cap, work=self.work)
         self._held = (verdict.v, verdict.w) != (float(ask[0]), float(ask[1]))  # next cycle's
         if not verdict.admissible:
             flags.append("no_admissible")
@@ -366,7 +366,7 @@ class SafetyGuard:
                 **{**_fields(p), "max_eval": 1})
             self._one = one
             fwd_ok = admit(fused, info, (state.v, state.omega), sent, local, slack, self.fp,
-                           one, v_cap, w_cap, self.work).fused_ok
+                           one, v_cap, w_cap, work=self.work).fused_ok
         if aim is None:
             aim = (state.x + math.cos(state.theta), state.y + math.sin(state.theta))
         inp = RecoveryInput(state.t, (state.x, state.y, state.theta), (state.v, state.omega),
