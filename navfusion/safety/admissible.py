@@ -830,21 +830,40 @@ def _admit_compiled(f_v: float, f_w: float, unchanged: bool, vc: float, wc: floa
     """:func:`admit` from the capped fused command on, by one compiled call
     (:func:`navfusion.safety.compiled.admit_all`): the same cull, phase A, fused test,
     candidates in the same order, each admitted iff no point refuses it (the same test)."""
-    from navfusion.safety.compiled import WORK_FIELDS, admit_all
-
-    pl = plan(p)
+    admit_all, n_work, (prm, tb, uc, unit_v, unit_w, edges) = _compiled_args(p, fp)
     yv, yw = _metric(info[0], info[1], vc, wc)
     hist = np.array(prev, dtype=float) if prev else np.zeros((0, 2))
     kind, v, w, clear, b, b_clear, c_clear, n_eval = admit_all(
-        pts, slack, f_v, f_w, float(vel[0]), float(vel[1]), hist, _packed(p),
-        -vc if p.allow_reverse else 0.0, vc, wc, yv, yw, pl.tb[0], pl.uc[0], pl.unit_v,
-        pl.unit_w, _SCALES, _edge_array(fp), fp.symmetric, fp.r_max, fp.h_ratio,
-        np.zeros(len(WORK_FIELDS), dtype=np.int64) if work is None else work)
+        pts, slack, f_v, f_w, float(vel[0]), float(vel[1]), hist, prm,
+        -vc if p.allow_reverse else 0.0, vc, wc, yv, yw, tb, uc, unit_v, unit_w, _SCALES,
+        edges, fp.symmetric, fp.r_max, fp.h_ratio,
+        np.zeros(n_work, dtype=np.int64) if work is None else work)
     if kind == 0:
         return Verdict(f_v, f_w, True, unchanged, math.inf, None, None, math.inf, 1)
     if kind == 1:
         return Verdict(f_v, f_w, True, unchanged, clear, None, None, c_clear, 1)
     return Verdict(v, w, kind == 2, False, clear, b, b_clear, c_clear, n_eval)
+
+
+_COMPILED_ARGS: dict[tuple[int, int], tuple[FilterParams, Footprint, tuple]] = {}
+
+
+def _compiled_args(p: FilterParams, fp: Footprint) -> tuple:
+    """The kernel (:func:`navfusion.safety.compiled.admit_all`, imported on first use: it
+    imports numba), its work counters' length and its arguments fixed by ``p`` and ``fp``,
+    looked up by identity (as :func:`plan`): a cycle spends no time building them."""
+    got = _COMPILED_ARGS.get((id(p), id(fp)))
+    if got is not None and got[0] is p and got[1] is fp:
+        return got[2]
+    from navfusion.safety.compiled import WORK_FIELDS, admit_all
+
+    pl = plan(p)
+    args = (admit_all, len(WORK_FIELDS),
+            (_packed(p), pl.tb[0], pl.uc[0], pl.unit_v, pl.unit_w, _edge_array(fp)))
+    if len(_COMPILED_ARGS) > 64:
+        _COMPILED_ARGS.clear()
+    _COMPILED_ARGS[(id(p), id(fp))] = (p, fp, args)
+    return args
 
 
 _PACKED: dict[int, tuple[FilterParams, np.ndarray]] = {}

@@ -108,6 +108,9 @@ class EchoMemory:
         self.carved = 0
         """Points removed because a newer reading saw free space through them."""
         if compiled:  # the kernel's preallocated state and output (compiled_echoes.update)
+            from navfusion.safety.compiled_echoes import update
+
+            self._kernel = update  # looked up once, not at every cycle (it imports numba)
             n_s = len(self.poses)
             self._last_arr = np.full(n_s, math.nan)  # _last_time, NaN = never
             self._cfg_arr = _cfg_array(self.config)
@@ -196,8 +199,6 @@ class EchoMemory:
                          times: Sequence[float | None]) -> int:
         """The rest of :meth:`update`, and the gathering of :meth:`points`, as one call of
         :func:`navfusion.safety.compiled_echoes.update` (the same points)."""
-        from navfusion.safety.compiled_echoes import update
-
         sx, sy, sh = self._pose_arrays()
         rng, tms = self._in
         n_s = len(self.poses)
@@ -211,9 +212,10 @@ class EchoMemory:
             rng[:m] = ranges[:m]
             tms[:m] = times[:m]
         counts = self._counts
-        update(self._xy, self._slack, self._t, self._sonar, self._used, self._keys, self._s,
-               self._last_arr, sx, sy, sh, rng, tms, self._cfg_arr, t, pose[0], pose[1],
-               pose[2], vel[0], vel[1], self._travel, self._reach, *self._out, counts)
+        self._kernel(self._xy, self._slack, self._t, self._sonar, self._used, self._keys,
+                     self._s, self._last_arr, sx, sy, sh, rng, tms, self._cfg_arr, t, pose[0],
+                     pose[1], pose[2], vel[0], vel[1], self._travel, self._reach, *self._out,
+                     counts)
         _, self.carved, self.evicted, _ = counts.tolist()  # compiled_echoes: ADDED, ...
         return int(counts[0])
 
