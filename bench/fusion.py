@@ -10,7 +10,10 @@ sonars reading every cycle and the echo memory full (its capacity), split into c
 the fused command was admitted and cycles where the filter replaced it, for three kernels side
 by side in one run, each fed every cycle in turn: ``legacy`` (the filter before the refuter
 search, kept in tests/safety/legacy_admissible.py), ``numpy`` and ``compiled`` (the ``fast``
-extra, numba, the default where it is installed; skipped when it is not).
+extra, numba, the default where it is installed; skipped when it is not). Under the table it
+prints the compiled guard's work per cycle (``SafetyGuard.work``: candidates skipped, swept and
+fully tested, poses integrated, halfspace distances evaluated), counted, so a busy machine
+does not change it.
 
 ``python bench/fusion.py --safety-only --compare DIR [--rounds R] [cycles]`` times the safety
 section on this tree and on another source tree (e.g. the revision before an optimisation,
