@@ -51,16 +51,22 @@ class Trace:
 
 
 def drive(world: World, mcl: MonteCarloLocaliser | None, *, start=(2.0, 7.0, 0.0),
-          route=ROUTE, drift=DRIFT, seed=0, max_cycles=2000, on_cycle=None) -> Trace:
-    """Follow ``route`` (m) from ``start`` on the true pose; returns the trace."""
+          route=ROUTE, drift=DRIFT, seed=0, max_cycles=2000, on_cycle=None,
+          kidnap=None) -> Trace:
+    """Follow ``route`` (m) from ``start`` on the true pose; returns the trace. ``kidnap``
+    (cycle, dx m, dy m, dtheta rad): at that cycle the robot is carried by so much, unseen by
+    its odometry (the kidnapped robot)."""
     d = Drive(world=world, start=Pose(*start), noise=odometry_error(drift), seed=seed)
     ring = SonarRing(model_params("p2dx").sonar_poses)
     every = tuple(range(ring.count))
     c0, s0 = math.cos(start[2]), math.sin(start[2])
     tr, wp, dist = Trace(), 0, 0.0
-    for _ in range(max_cycles):
+    for k in range(max_cycles):
         if wp == len(route):
             break
+        if kidnap is not None and k == kidnap[0]:
+            d.x, d.y = d.x + kidnap[1], d.y + kidnap[2]
+            d.theta = math.remainder(d.theta + kidnap[3], math.tau)
         gx, gy = route[wp]
         dx, dy = gx - d.x, gy - d.y
         if math.hypot(dx, dy) < 0.15:
