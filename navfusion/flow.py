@@ -53,10 +53,12 @@ def require_cv2() -> Any:
 @dataclass(frozen=True, slots=True)
 class FlowRegions:
     """Where flow is measured: bearings ``b_min_rad`` .. ``b_max_rad`` off the optical axis
-    on each side, rows ``row_lo`` .. ``row_hi`` (fractions of the height, 0 = top)."""
+    on each side, rows ``row_lo`` .. ``row_hi`` (fractions of the height, 0 = top). The
+    defaults are the flow controller's (its ``b_min_deg`` 30, ``b_max_deg`` 58: inside the
+    half field of view of the 120 deg camera, docs/flow.md)."""
 
-    b_min_rad: float = math.radians(18.0)
-    b_max_rad: float = math.radians(43.0)
+    b_min_rad: float = math.radians(30.0)
+    b_max_rad: float = math.radians(58.0)
     row_lo: float = 0.1
     row_hi: float = 0.9
 

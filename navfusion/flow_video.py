@@ -14,11 +14,18 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from navfusion.controllers.flow import FlowController
 from navfusion.observations import Observations
-from navfusion.sources.camera import CAMERA, CameraObservation, open_capture, to_grey
+from navfusion.sources.camera import (
+    CAMERA,
+    CameraError,
+    CameraObservation,
+    open_capture,
+    to_grey,
+)
 from navfusion.spec import ControllerSpec, LawSpec
 from p2dx.state import RobotState
 
@@ -45,7 +52,15 @@ def video_proposals(
 ) -> Iterator[FlowRow]:
     """Rows of the flow controller's proposals over the video at ``path`` (see the module
     doc). Raises :class:`~navfusion.sources.camera.CameraError` if the file cannot be read."""
-    cap = open_capture(path)  # before the first row: a bad path fails at the call
+    if not Path(path).is_file():
+        raise CameraError(f"no such video file: {path}")
+    try:
+        cap = open_capture(path)  # before the first row: a bad file fails at the call
+    except CameraError as exc:
+        if "OpenCV" in str(exc):  # the vision extra is missing: say so as it is
+            raise
+        raise CameraError(f"cannot read {path} as a video: not a format OpenCV decodes "
+                          "(try an .avi or .mp4)") from None
     return _rows(cap, hfov_rad, speed, turn_rate, width, height, fps, x_m, max_frames)
 
 

@@ -146,3 +146,31 @@ def test_source_keeps_the_newest_frame_counts_drops_and_marks_stale():
 def test_a_camera_that_does_not_open_is_a_clear_error(tmp_path):
     with pytest.raises(CameraError, match="cannot open the camera"):
         open_capture(str(tmp_path / "none.avi"))
+
+
+def test_the_opencv_feed_reads_a_video_keeps_the_newest_and_counts_the_rest(tmp_path):
+    import cv2
+
+    w = corridor()
+    path = tmp_path / "v.avi"
+    vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10, (160, 120), False)
+    for k in range(6):
+        vw.write(frame(w, 0.05 * k, 0.0, 0.0, seed=k))
+    vw.release()
+    from navfusion.sources.camera import OpenCvFeed
+
+    feed = OpenCvFeed(CameraSettings(device=str(path), latency_s=0.05), clock=lambda: 10.0)
+    feed._thread.join(timeout=10.0)  # a file ends: the reader stops by itself
+    assert not feed._thread.is_alive()
+    assert feed.failed == "the camera stopped delivering frames"
+    got = feed.poll()
+    feed.close()
+    assert [(f.seq, f.t) for f in got] == [(5, pytest.approx(9.95))]  # clock minus latency
+    assert got[0].image.shape == (120, 160)
+    assert feed.dropped == 5  # overwritten before anyone polled
+    assert feed.poll() == []
+
+
+def test_the_default_flow_regions_are_the_controllers():
+    ctl = FlowController(ControllerSpec("flow", LawSpec("flow_quality")))
+    assert ctl.regions == FlowRegions()

@@ -102,4 +102,30 @@ def test_navfusion_flow_prints_the_proposals_of_a_recorded_video(tmp_path):
     assert "silent" in r.output.splitlines()[1]
     r = CliRunner().invoke(cli, ["flow", str(tmp_path / "missing.avi")])
     assert r.exit_code == 2
-    assert "cannot open the camera" in r.output
+    assert f"no such video file: {tmp_path / 'missing.avi'}" in r.output
+    (tmp_path / "notes.txt").write_text("not a video\n")
+    r = CliRunner().invoke(cli, ["flow", str(tmp_path / "notes.txt")])
+    assert r.exit_code == 2
+    assert f"cannot read {tmp_path / 'notes.txt'} as a video" in r.output
+
+
+def test_without_opencv_a_camera_mission_and_the_video_command_name_the_extra(tmp_path,
+                                                                             monkeypatch):
+    import importlib.util
+    import sys
+
+    (tmp_path / "w.yaml").write_text(WORLD)
+    (tmp_path / "m.yaml").write_text(MISSION)
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "cv2" else real(name, *a))
+    monkeypatch.setitem(sys.modules, "cv2", None)  # `import cv2` raises ImportError
+    with pytest.raises(MissionError) as exc:
+        load_mission(tmp_path / "m.yaml")
+    line = MISSION.splitlines().index("camera: {}") + 1
+    assert any(e.startswith(f"{tmp_path / 'm.yaml'}:{line}:") and
+               "pip install 'navfusion[vision]'" in e for e in exc.value.errors), exc.value.errors
+    (tmp_path / "v.avi").write_bytes(b"\0" * 16)
+    r = CliRunner().invoke(cli, ["flow", str(tmp_path / "v.avi")])
+    assert r.exit_code == 2
+    assert "pip install 'navfusion[vision]'" in r.output
