@@ -112,9 +112,12 @@ def latency_effect(worlds: int, latencies: list[float]) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=300)
-    ap.add_argument("--worlds", type=int, default=4)
-    ap.add_argument("--latencies", default="0,0.1,0.2,0.4")
+    ap.add_argument("--frames", type=int, default=300,
+                    help="frame pairs timed for the per-frame cost (default 300)")
+    ap.add_argument("--worlds", type=int, default=4,
+                    help="textured corridors for the latency runs (default 4)")
+    ap.add_argument("--latencies", default="0,0.1,0.2,0.4",
+                    help="camera latencies (s), comma separated (default 0,0.1,0.2,0.4)")
     args = ap.parse_args()
     costs(args.frames)
     latency_effect(args.worlds, [float(x) for x in args.latencies.split(",")])

@@ -69,8 +69,9 @@ def cell(s: dict) -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=0)
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap.add_argument("--seed", type=int, default=0,
+                    help="the mission seed: sonar noise and drift draws (default 0)")
     ap.add_argument("--goals", help="comma-separated place names (default: every Goal place)")
     a = ap.parse_args()
     places = load_map(map_path("office")).places().values()

@@ -61,7 +61,8 @@ def run(fld, world, particles: int, cycles: int) -> tuple[float, float, float, f
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--cycles", type=int, default=300)
+    ap.add_argument("--cycles", type=int, default=300,
+                    help="updates timed per particle count (default 300)")
     args = ap.parse_args()
     print(machine_info())
     world = map_world(load_map(DENSE))
