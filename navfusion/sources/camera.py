@@ -10,7 +10,8 @@ them, and frames the feed itself lost, are counted as dropped (:attr:`CameraSour
 Feeds:
 
 * :class:`OpenCvFeed` opens ``cv2.VideoCapture(device)`` (a device index, a video file or an
-  RTSP/HTTP URL) and reads it in a background thread, stamping each frame with
+  RTSP/HTTP URL) and reads it in a background thread (a file at its own frame rate, as a
+  camera would deliver it), stamping each frame with
   :func:`time.monotonic` (the real robot's clock) minus the camera's ``latency_s``; it keeps
   only the newest frame, counting the ones it overwrote. A camera that cannot be opened, or a
   missing ``vision`` extra, raises :class:`CameraError` naming the device.
@@ -141,11 +142,17 @@ class OpenCvFeed:
 
     def _run(self) -> None:
         s = self.settings
+        period = _file_period(self.cap, s.device)
+        t0, k = time.monotonic(), 0
         while not self._stop.is_set():
             ok, img = self.cap.read()
             if not ok:
                 self.failed = "the camera stopped delivering frames"
                 return
+            if period:  # a video file: delivered at its own frame rate, not as fast as it decodes
+                if self._stop.wait(max(0.0, t0 + k * period - time.monotonic())):
+                    return
+                k += 1
             t = self.clock() - s.latency_s
             frame = Frame(t, self._seq, to_grey(img, s.width, s.height))
             self._seq += 1
@@ -163,6 +170,15 @@ class OpenCvFeed:
         self._stop.set()
         self._thread.join(timeout=2.0)
         self.cap.release()
+
+
+def _file_period(cap: Any, device: int | str) -> float:
+    """Seconds between frames for a video file (its frame rate), 0 for a device or a stream
+    (those deliver in real time by themselves)."""
+    if isinstance(device, int) or "://" in device:
+        return 0.0
+    fps = float(cap.get(5) or 0.0)  # cv2.CAP_PROP_FPS
+    return 1.0 / fps if 0.0 < fps < 1000.0 else 0.0
 
 
 _SIM_FEEDS: dict[str, Any] = {}

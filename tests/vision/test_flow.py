@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -159,9 +160,11 @@ def test_the_opencv_feed_reads_a_video_keeps_the_newest_and_counts_the_rest(tmp_
     vw.release()
     from navfusion.sources.camera import OpenCvFeed
 
+    t0 = time.monotonic()
     feed = OpenCvFeed(CameraSettings(device=str(path), latency_s=0.05), clock=lambda: 10.0)
     feed._thread.join(timeout=10.0)  # a file ends: the reader stops by itself
     assert not feed._thread.is_alive()
+    assert time.monotonic() - t0 >= 0.5 - 0.02  # 6 frames at the file's 10 frames/s, not at once
     assert feed.failed == "the camera stopped delivering frames"
     got = feed.poll()
     feed.close()
