@@ -177,3 +177,42 @@ def test_the_opencv_feed_reads_a_video_keeps_the_newest_and_counts_the_rest(tmp_
 def test_the_default_flow_regions_are_the_controllers():
     ctl = FlowController(ControllerSpec("flow", LawSpec("flow_quality")))
     assert ctl.regions == FlowRegions()
+
+
+@pytest.mark.tcp
+def test_the_opencv_feed_reads_an_http_stream(tmp_path):
+    """A URL (here HTTP from 127.0.0.1) is opened by OpenCV as a stream: its frames arrive, the
+    newest is kept, the others counted as dropped."""
+    import functools
+    import http.server
+    import threading
+
+    import cv2
+
+    from navfusion.sources.camera import OpenCvFeed
+
+    vw = cv2.VideoWriter(str(tmp_path / "s.avi"), cv2.VideoWriter_fourcc(*"MJPG"), 10,
+                         (160, 120), False)
+    for k in range(4):
+        vw.write(frame(corridor(), 0.05 * k, 0.0, 0.0, seed=k))
+    vw.release()
+
+    class Quiet(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    srv = http.server.ThreadingHTTPServer(
+        ("127.0.0.1", 0), functools.partial(Quiet, directory=str(tmp_path)))
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    try:
+        url = f"http://127.0.0.1:{srv.server_address[1]}/s.avi"
+        feed = OpenCvFeed(CameraSettings(device=url), clock=lambda: 1.0)
+        feed._thread.join(timeout=10.0)
+        assert not feed._thread.is_alive()
+        got = feed.poll()
+        feed.close()
+    finally:
+        srv.shutdown()
+        srv.server_close()
+    assert [f.seq for f in got] == [3]
+    assert feed.dropped == 3
