@@ -8,8 +8,8 @@ and ``wall_height_m``; below is a flat grey floor, above a flat grey ceiling. Th
 seeded two-octave value noise over (along-wall m, height m) with the world file's cell size
 (:attr:`firmware_mock.world.World.seg_textures`), faded to its mean where a cell spans under two
 pixels (far away) so distant walls do not alias into fake flow; a blank surface is flat grey.
-Everything is numpy over (rows x columns) and (columns x obstacles): under 2 ms a frame at
-160 x 120 here (bench/flow.py).
+Everything is numpy over (rows x columns) and (columns x obstacles): 3 to 4 ms of CPU a frame
+at 160 x 120 here (bench/flow.py).
 
 :class:`SimCamera` is a peripheral of :class:`firmware_mock.MockRobot` (``robot.peripherals``):
 every ``1 / rate_hz`` of firmware time it renders the true pose, adds seeded Gaussian pixel
