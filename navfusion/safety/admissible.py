@@ -45,6 +45,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -110,9 +111,9 @@ class FilterParams:
     compiled: bool = False
 
 
-@dataclass(frozen=True, slots=True)
-class Verdict:
-    """The filter's answer for one cycle.
+class Verdict(NamedTuple):
+    """The filter's answer for one cycle (immutable; a named tuple, not a frozen dataclass:
+    built every cycle, it costs a fifth as much).
 
     Attributes:
         v, w: the command to send (m/s, rad/s).
@@ -721,16 +722,21 @@ def admit(
         info: the fused information (Yv, Yw) in (m/s)^-2, (rad/s)^-2 (the metric).
         vel: measured (v0, w0) at the SIP (m/s, rad/s).
         prev: the commands already sent, newest first (still acting or in flight during the
-            latency: :func:`schedule`); a single (v, w) pair means the last one only.
+            latency: :func:`schedule`); a single (v, w) pair means the last one only; or
+            those commands as a (k, 2) float array (the guard's, passed as it is).
         pts: (N, 2) echo points in the robot frame at the SIP (m); slack: (N,) m.
         fp: footprint; p: parameters; v_cap, w_cap: tighter caps (blind, bumper), m/s, rad/s.
         work: compiled path only, counters added to (int64,
             :data:`navfusion.safety.compiled.WORK_FIELDS`: a load-independent measure of the
             cycle's cost); the answer does not depend on it.
     """
-    if len(prev) == 2 and not isinstance(prev[0], (tuple, list)):
+    hist: np.ndarray | None = None
+    if isinstance(prev, np.ndarray):  # (k, 2): the compiled kernel takes it as it is
+        hist = prev
+    elif len(prev) == 2 and not isinstance(prev[0], (tuple, list)):
         prev = [(float(prev[0]), float(prev[1]))]  # type: ignore[index]
-    prev = list(prev)  # type: ignore[arg-type]
+    else:
+        prev = list(prev)  # type: ignore[arg-type]
     vc = p.v_max if v_cap is None else max(0.0, min(v_cap, p.v_max))
     wc = p.w_max if w_cap is None else max(0.0, min(w_cap, p.w_max))
     # the capped fused command, as candidates() makes its first row (the rest only if needed)
@@ -738,8 +744,12 @@ def admit(
     f_w = float(min(max(fused[1], -wc), wc))
     unchanged = f_v == fused[0] and f_w == fused[1]
     if p.compiled:
-        return _admit_compiled(f_v, f_w, unchanged, vc, wc, info, vel, prev, pts, slack, fp,
+        if hist is None:
+            hist = np.array(prev, dtype=float) if prev else np.zeros((0, 2))
+        return _admit_compiled(f_v, f_w, unchanged, vc, wc, info, vel, hist, pts, slack, fp,
                                p, work)
+    if hist is not None:
+        prev = [(a, b) for a, b in hist.tolist()]
     thr_all = p.margin_m + slack
     if len(pts):
         r = reach(vel, prev, vc, wc, fp, p)
@@ -825,14 +835,13 @@ def _edge_array(fp: Footprint) -> np.ndarray:
 
 def _admit_compiled(f_v: float, f_w: float, unchanged: bool, vc: float, wc: float,
                     info: tuple[float, float], vel: tuple[float, float],
-                    prev: list[tuple[float, float]], pts: np.ndarray, slack: np.ndarray,
+                    hist: np.ndarray, pts: np.ndarray, slack: np.ndarray,
                     fp: Footprint, p: FilterParams, work: np.ndarray | None = None) -> Verdict:
     """:func:`admit` from the capped fused command on, by one compiled call
     (:func:`navfusion.safety.compiled.admit_all`): the same cull, phase A, fused test,
     candidates in the same order, each admitted iff no point refuses it (the same test)."""
     admit_all, n_work, (prm, tb, uc, unit_v, unit_w, edges) = _compiled_args(p, fp)
     yv, yw = _metric(info[0], info[1], vc, wc)
-    hist = np.array(prev, dtype=float) if prev else np.zeros((0, 2))
     kind, v, w, clear, b, b_clear, c_clear, n_eval = admit_all(
         pts, slack, f_v, f_w, float(vel[0]), float(vel[1]), hist, prm,
         -vc if p.allow_reverse else 0.0, vc, wc, yv, yw, tb, uc, unit_v, unit_w, _SCALES,

@@ -115,6 +115,7 @@ class EchoMemory:
             self._last_arr = np.full(n_s, math.nan)  # _last_time, NaN = never
             self._cfg_arr = _cfg_array(self.config)
             self._counts = np.zeros(4, dtype=np.int64)
+            self._n = 0  # points gathered by the last update (counts[N_POINTS])
             self._out = (np.zeros((cap, 2)), np.zeros((cap, 2)), np.zeros(cap), np.zeros(cap),
                          np.zeros(cap, dtype=int))
             self._in = (np.full(n_s, math.nan), np.full(n_s, math.nan))
@@ -216,8 +217,8 @@ class EchoMemory:
                      self._s, self._last_arr, sx, sy, sh, rng, tms, self._cfg_arr, t, pose[0],
                      pose[1], pose[2], vel[0], vel[1], self._travel, self._reach, *self._out,
                      counts)
-        _, self.carved, self.evicted, _ = counts.tolist()  # compiled_echoes: ADDED, ...
-        return int(counts[0])
+        added, self.carved, self.evicted, self._n = counts.tolist()  # compiled_echoes' order
+        return added
 
     def _carve(self, pose: tuple[float, float, float], seen: list[tuple[int, float]]) -> None:
         """Drop remembered points that a new reading sees through (see the module docstring)."""
@@ -330,7 +331,7 @@ class EchoMemory:
     def points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(xy (n, 2) m odometry frame, slack (n,) m, time (n,) s, sonar index (n,))."""
         if self.compiled:  # gathered by the last update (views, valid until the next)
-            n = int(self._counts[3])
+            n = self._n
             o_xy, _, o_slack, o_t, o_sonar = self._out
             return o_xy[:n], o_slack[:n], o_t[:n], o_sonar[:n]
         k = self._used.nonzero()[0]
@@ -339,12 +340,16 @@ class EchoMemory:
     def local_points(self) -> tuple[np.ndarray, np.ndarray]:
         """Compiled path only: (xy (n, 2) m in the robot frame at the last update's pose, slack
         (n,) m), the points of :meth:`points` in its order (views, valid until the next)."""
-        n = int(self._counts[3])
+        n = self._n
         return self._out[1][:n], self._out[2][:n]
 
     def silent(self, t: float, max_age_s: float) -> tuple[int, ...]:
         """Transducers with no reading for more than ``max_age_s`` (s) at time ``t`` (or never)."""
         if self.compiled:  # NaN (never) compares False: silent
+            # t - ts only grows as ts falls (rounding is monotonic): the oldest decides for
+            # all, and a NaN (never) makes the minimum NaN, so the full test below
+            if not len(self._last_arr) or t - self._last_arr.min() <= max_age_s:
+                return ()
             return tuple(i for i, ts in enumerate(self._last_arr.tolist())
                          if not t - ts <= max_age_s)
         return tuple(

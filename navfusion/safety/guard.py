@@ -26,7 +26,6 @@ CAN board of :mod:`navfusion.sources.can_range`): each group gets its own :class
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -193,10 +192,14 @@ class SafetyGuard:
         self._held = False
         self._one = FilterParams(**{**_fields(self.params), "max_eval": 1})
         self.interventions = 0
-        self._sent: deque[tuple[float, float]] = deque(maxlen=HISTORY)
+        # the commands sent, newest first (rows of v m/s, w rad/s): one preallocated array
+        # shifted in place each cycle, passed to ``admit`` as it is (no list, no new array)
+        self._hist = np.zeros((HISTORY, 2))
+        self._n_sent = 0
         self.extra_memories: dict[str, EchoMemory] = {}
         """One memory per :class:`RangeEchoes` group seen (made at its first cycle)."""
         self._by_latency: dict[float, FilterParams] = {}
+        self._lat_of: dict[int, tuple[float, float]] = {}  # readings -> (latency, its key)
         self.work: np.ndarray | None = None
         """Compiled path: running totals of the filter's work
         (:data:`navfusion.safety.compiled.WORK_FIELDS`; bench/fusion.py prints them per
@@ -221,7 +224,7 @@ class SafetyGuard:
         """Forget the echoes, the commands sent and the intervention count."""
         self.memory.reset()
         self.extra_memories.clear()
-        self._sent.clear()
+        self._n_sent = 0
         self.interventions = 0
         self.recovery = RecoveryMemory()
         self._held = False
@@ -246,11 +249,14 @@ class SafetyGuard:
         mem.update(state.t, pose, (state.v, state.omega), state.sonar_range, state.sonar_time)
         p = self.params
         n_new = len(state.sonar_new) if state.sonar_new else 6
-        lat = cycle_latency(self.baud, n_new, self.host_s)
+        got = self._lat_of.get(n_new)
+        if got is None:
+            got = self._lat_of[n_new] = (lat := cycle_latency(self.baud, n_new, self.host_s),
+                                         round(lat, 4))
+        lat, key = got
         if lat != p.latency_s:
             # the latency moves only with the SIP's size: a few distinct values, one
             # parameter object (and so one cached plan) each
-            key = round(lat, 4)
             q = self._by_latency.get(key)
             if q is None:
                 q = self._by_latency[key] = FilterParams(**{**_fields(p), "latency_s": key})
@@ -302,8 +308,12 @@ class SafetyGuard:
             local = np.empty((len(dx), 2))
             np.add(c * dx, s * dy, out=local[:, 0])
             np.add(-s * dx, c * dy, out=local[:, 1])
-        self._sent.appendleft((float(prev[0]), float(prev[1])))
-        sent = list(self._sent)
+        hist = self._hist
+        hist[1:] = hist[:-1]  # numpy copies overlapping rows as if through a buffer
+        hist[0, 0] = float(prev[0])
+        hist[0, 1] = float(prev[1])
+        self._n_sent = min(self._n_sent + 1, HISTORY)
+        sent = hist[:self._n_sent]
         vel = (state.v, state.omega)
         ask, event = self._escape(state, fused, info, sent, local, slack, p, v_cap, w_cap, aim,
                                   stopped)
@@ -348,7 +358,7 @@ class SafetyGuard:
         )
 
     def _escape(self, state: RobotState, fused: tuple[float, float],
-                info: tuple[float, float], sent: list[tuple[float, float]],
+                info: tuple[float, float], sent: np.ndarray,
                 local: np.ndarray, slack: np.ndarray, p: FilterParams,
                 v_cap: float | None, w_cap: float | None,
                 aim: tuple[float, float] | None,

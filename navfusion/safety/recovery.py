@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 from p2dx.conventions import wrap_angle
 
@@ -81,9 +82,9 @@ class RecoveryParams:
     trail_len: int = 40
 
 
-@dataclass(frozen=True, slots=True)
-class RecoveryInput:
-    """What the machine sees each cycle (odometry frame, SI units).
+class RecoveryInput(NamedTuple):
+    """What the machine sees each cycle (odometry frame, SI units; immutable, a named tuple:
+    built every cycle, it costs a fifth of a frozen dataclass).
 
     Attributes:
         t: robot clock (s).
@@ -180,7 +181,10 @@ def step(mem: RecoveryMemory, inp: RecoveryInput, p: RecoveryParams
         if not (inp.held and standing):
             if trail is mem.trail and mem.hold_since is None:
                 return mem, None, None  # unchanged (the common cycle: no copy)
-            return replace(mem, trail=trail, hold_since=None), None, None
+            # replace(mem, trail=trail, hold_since=None), built directly: every cycle the
+            # robot moves a trail step, and replace() costs several times the constructor
+            return RecoveryMemory(mem.state, mem.since, None, mem.start, mem.refused_since,
+                                  trail, mem.count, mem.last_end, mem.backoff), None, None
         hold_since = mem.hold_since if mem.hold_since is not None else inp.t
         if inp.t - hold_since < p.after_s:
             return replace(mem, trail=trail, hold_since=hold_since), None, None
