@@ -105,13 +105,15 @@ def _insert(wx, wy, slack, sonar, t, travel, cfg, keys, used, xy, t_mem, s_mem, 
     """EchoMemory._insert, the same result: snap to the grid, keep per cell the largest slack
     (the first such point), refresh the cells already remembered, evict the oldest if full
     (stable: the lowest slot first among equally old), new cells into the free slots, lowest
-    first, in ascending key order. Cells are matched by hash tables instead of sorts (each key
-    maps to one cell either way). Returns the number of new cells stored."""
+    first, in ascending key order. Cells are matched by a hash table of this cycle's cells
+    instead of sorts (each key maps to one cell either way), which each remembered slot looks
+    its key up in: no table of the remembered cells is built. Returns the number of new cells
+    stored."""
     q = cfg[CELL]
     n = wx.shape[0]
     cap = used.shape[0]
     bits = 1
-    while (1 << bits) < 2 * max(n, cap):
+    while (1 << bits) < 2 * n:  # at most half full: short probes
         bits += 1
     tkeys = np.empty(1 << bits, dtype=np.int64)
     tvals = np.full(1 << bits, -1, dtype=np.int64)
@@ -135,24 +137,24 @@ def _insert(wx, wy, slack, sonar, t, travel, cfg, keys, used, xy, t_mem, s_mem, 
         elif slack[i] > uslack[u]:  # strictly: the first of equal slacks stays
             uslack[u] = slack[i]
             usonar[u] = sonar[i]
-    tvals.fill(-1)
+    # the remembered cells (their keys are distinct, as are the cycle's): each matches at
+    # most one of this cycle's cells, so refreshing slot by slot is refreshing cell by cell
+    matched = np.zeros(m, dtype=np.bool_)
     n_used = 0
-    for s in range(cap):  # the remembered cells (their keys are distinct)
+    for s in range(cap):
         if used[s]:
             n_used += 1
-            h = _find(tkeys, tvals, keys[s], bits)
-            tkeys[h] = keys[s]
-            tvals[h] = s
+            u = tvals[_find(tkeys, tvals, keys[s], bits)]
+            if u >= 0:
+                matched[u] = True
+                t_mem[s] = t
+                s_mem[s] = travel
+                sonar_mem[s] = usonar[u]
+                slack_mem[s] = max(slack_mem[s], uslack[u])
     newk = np.empty(m, dtype=np.int64)
     n_new = 0
-    for u in range(m):
-        sl = tvals[_find(tkeys, tvals, ukey[u], bits)]
-        if sl >= 0:
-            t_mem[sl] = t
-            s_mem[sl] = travel
-            sonar_mem[sl] = usonar[u]
-            slack_mem[sl] = max(slack_mem[sl], uslack[u])
-        else:
+    for u in range(m):  # the new cells, in the cycle's order
+        if not matched[u]:
             newk[n_new] = u
             n_new += 1
     if n_new == 0:
