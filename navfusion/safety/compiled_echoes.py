@@ -36,9 +36,7 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
     Cheap exact pre-tests first (no square root), each skipping only pairs the test itself
     refuses, with margins (1e-9 m, 1e-9 relative) far above the rounding of either: a point
     farther from the robot than the reading's range plus the transducers' reach, behind the
-    transducer, or outside the wider of the two cones. Which reading carves a point does not
-    matter (any one removes it), so the readings are tried farthest bound first, and a point
-    beyond one reading's bound is beyond all the rest: the loop ends there."""
+    transducer, or outside the wider of the two cones."""
     n_s = wx.shape[0]
     r_top = -math.inf
     for i in range(n_s):
@@ -58,13 +56,6 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
         bnd2[i] = b * b if b > 0.0 else -1.0
         b = rng[i] - tol + 1e-9
         lim2[i] = b * b if b > 0.0 else -1.0
-    order = np.empty(n_s, dtype=np.int64)  # by bnd2, largest first (insertion sort: <= 16)
-    for i in range(n_s):
-        k = i
-        while k > 0 and bnd2[order[k - 1]] < bnd2[i]:
-            order[k] = order[k - 1]
-            k -= 1
-        order[k] = i
     gone = 0
     for j in range(used.shape[0]):
         if not used[j]:
@@ -75,10 +66,9 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
         if not d2r < r2:
             continue
         stale = (t_now - t_mem[j]) >= cfg[STALE_S]
-        for k in range(n_s):
-            i = order[k]
+        for i in range(n_s):
             if pre and d2r > bnd2[i]:
-                break  # and beyond every reading after it
+                continue
             dx = xy[j, 0] - wx[i]
             dy = xy[j, 1] - wy[i]
             along = dx * cos_h[i] + dy * sin_h[i]
