@@ -94,6 +94,25 @@ def test_compiled_admit_answers_as_the_numpy_path(seed, n_walls, gap, v0, w0, pv
     assert (got.clearance_m >= P.margin_m) == (want.clearance_m >= P.margin_m)
 
 
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), n_walls=st.integers(1, 6), gap=st.floats(0.3, 0.6),
+       v0=st.floats(0.0, 0.5), w0=st.floats(-1.0, 1.0),
+       sent=st.lists(st.tuples(st.floats(0.0, 0.5), st.floats(-1.0, 1.0)), min_size=1,
+                     max_size=8), fv=st.floats(0.0, 0.5), fw=st.floats(-1.7, 1.7))
+def test_admit_answers_the_same_for_the_history_as_an_array_or_a_list(seed, n_walls, gap, v0,
+                                                                      w0, sent, fv, fw):
+    """The guard passes the commands sent as its preallocated (k, 2) array: the verdict is
+    the list's, on both paths (two rows are two commands, never one (v, w) pair)."""
+    xy = _cloud(seed, n_walls, gap)
+    sl = np.full(len(xy), 0.03)
+    hist = np.zeros((8, 2))
+    hist[:len(sent)] = sent
+    for p in (P, PC):
+        want = admit((fv, fw), (50.0, 20.0), (v0, w0), sent, xy, sl, FP, p)
+        got = admit((fv, fw), (50.0, 20.0), (v0, w0), hist[:len(sent)], xy, sl, FP, p)
+        assert got == want
+
+
 def test_compiled_admit_brakes_for_a_wall_ahead_as_the_numpy_path():
     u = np.arange(-1.0, 1.0, 0.04)
     wall = np.stack([np.full_like(u, 0.45), u], axis=1)
