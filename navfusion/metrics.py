@@ -262,7 +262,18 @@ def summarize(records: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "failure": why.reason if why else None,
         "failure_detail": why.detail if why else None,
         **localisation_error(cycles),  # the pose the loop used vs the truth (docs/localisation.md)
+        **camera_failure(events),
     }
+
+
+def camera_failure(events: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """``camera_failed_s`` (s, run time) and ``camera_failed`` (its sentence) of the run's
+    first ``camera_failed`` event (a camera that stopped delivering frames, docs/flow.md), or
+    both None."""
+    e = next((e for e in events if e.get("kind") == "camera_failed"), None)
+    if e is None:
+        return {"camera_failed_s": None, "camera_failed": None}
+    return {"camera_failed_s": float(e["t"]), "camera_failed": e.get("detail") or ""}
 
 
 def _safety_line(s: dict[str, Any]) -> str:
@@ -327,6 +338,9 @@ def format_summary(s: dict[str, Any]) -> str:
         f"mean speed:       {f(s['mean_speed_m_s'])} m/s",
         f"final distance:   {f(s['final_distance_to_goal_m'])} m to the goal",
     ]
+    if s.get("camera_failed_s") is not None:
+        out.append(f"camera:           failed at {s['camera_failed_s']:.1f} s "
+                   f"({s.get('camera_failed') or ''})")
     if s.get("pose_error_max_m") is not None:  # the truth is known (simulation)
         out.append(f"pose error:       mean {s['pose_error_mean_m']:.3f} m, max "
                    f"{s['pose_error_max_m']:.3f} m; heading mean "

@@ -3,8 +3,9 @@
 :func:`extra_sources` builds the loop's sources when the mission has a ``can:`` section;
 :meth:`CanStage.cycle` hands the board's events to the log and gives the cycle record's ``can``
 field (per sensor: the fresh range in m, or None). :class:`CameraStage` is the camera's
-(docs/flow.md): its source, and the cycle record's ``camera`` field (the frame used: number,
-age in s, frames dropped so far). :func:`loop_sources` joins them to the sonar ring.
+(docs/flow.md): its source, its ``camera_failed`` event to the log, and the cycle record's
+``camera`` field (the frame used: number, age in s, frames dropped so far).
+:func:`loop_sources` joins them to the sonar ring.
 """
 
 from __future__ import annotations
@@ -62,10 +63,15 @@ class CameraStage:
             self.source = CameraSource(mission.camera, open_feed(mission.camera, clock.now),
                                        mission.robot.baud)
 
-    def cycle(self, rec: Any) -> dict[str, Any]:
-        """The cycle record's ``camera`` field: the frame used (number, age s, drops so far)."""
+    def cycle(self, rec: Any, log_event: Callable[..., None],
+              rel: Callable[[float], float]) -> dict[str, Any]:
+        """Log the camera's new events (``camera_failed``; times through ``rel``: clock s ->
+        run s) and return the cycle record's ``camera`` field: the frame used (number, age s,
+        drops so far)."""
         if self.source is None:
             return {}
+        for e in self.source.events():
+            log_event(e.kind, rel(e.t), e.detail, **e.fields)
         o = rec.observations.get("camera")
         if o is None:
             return {}

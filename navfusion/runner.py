@@ -302,7 +302,7 @@ def run_loop(
             cont.last_cmd = (rec.cmd.v, rec.cmd.omega)
             extra: dict[str, Any] = {"waypoint": wp, **can.cycle(rec, log_event, rel),
                                      **(loc.fields() if loc is not None else {}),
-                                     **cam.cycle(rec)}
+                                     **cam.cycle(rec, log_event, rel)}
             tr = truth() if truth is not None else None
             if tr is not None and "true_pose" in tr:
                 extra["true_pose"] = tr["true_pose"]

@@ -14,7 +14,10 @@ Feeds:
   camera would deliver it), stamping each frame with
   :func:`time.monotonic` (the real robot's clock) minus the camera's ``latency_s``; it keeps
   only the newest frame, counting the ones it overwrote. A camera that cannot be opened, or a
-  missing ``vision`` extra, raises :class:`CameraError` naming the device.
+  missing ``vision`` extra, raises :class:`CameraError` naming the device. A camera that stops
+  delivering mid-run (unplugged, a stream cut, a file at its end) sets the feed's ``failed``;
+  the source reports it once as a ``camera_failed`` event (:meth:`CameraSource.events`; the
+  runner logs it, as it logs the CAN board's faults) and the camera then goes stale.
 * In simulation the mock's camera (:class:`firmware_mock.camera.SimCamera`) is the feed:
   :mod:`navfusion.sim` registers it under a ``sim://`` device name (:func:`register_sim_feed`),
   in process, the way a second USB device sits beside the robot's serial line. Its frames are
@@ -64,6 +67,8 @@ class Feed(Protocol):
     """Where frames come from."""
 
     dropped: int
+    failed: str | None
+    """Why the feed stopped delivering frames for good (None while it delivers)."""
 
     def poll(self) -> list[Frame]:
         """The frames arrived since the last call, oldest first."""
@@ -72,6 +77,15 @@ class Feed(Protocol):
     def close(self) -> None:
         """Release the device."""
         ...
+
+
+class CameraEvent(NamedTuple):
+    """A camera fault for the log: ``kind``, robot time ``t`` (s), a sentence, and fields."""
+
+    kind: str
+    t: float
+    detail: str
+    fields: dict[str, Any]
 
 
 class CameraObservation(NamedTuple):
@@ -201,6 +215,7 @@ class SimFeed:
     def __init__(self, camera: Any, clock: Any) -> None:
         self.camera = camera
         self.clock = clock
+        self.failed: str | None = None  # the mock's camera never stops
 
     @property
     def dropped(self) -> int:
@@ -240,6 +255,8 @@ class CameraSource:
         self.baud = int(baud)
         self.frames = 0
         self._skipped = 0
+        self._events: list[CameraEvent] = []
+        self._failure_reported = False  # a feed fails once: reset() does not re-arm it
         self.reset()
 
     @property
@@ -256,6 +273,12 @@ class CameraSource:
     def close(self) -> None:
         """Release the camera."""
         self.feed.close()
+
+    def events(self) -> list[CameraEvent]:
+        """The events since the last call (oldest first): ``camera_failed`` when the feed
+        stopped delivering (fields: ``device``, ``frames`` received until then)."""
+        out, self._events = self._events, []
+        return out
 
     def observe(self, state: RobotState) -> CameraObservation | None:
         """Take what arrived; the newest frame's observation at ``state.t`` (None before the
@@ -275,6 +298,16 @@ class CameraSource:
                 self._skipped += len(got) - 1
                 self._latest = newest
                 self._pose = self._pose_at(newest.t)
+        failed = self.feed.failed
+        if failed is not None and not self._failure_reported:
+            # after the poll: the frames delivered before the end are counted and used
+            self._failure_reported = True
+            dev = self.settings.device
+            what = f"device {dev}" if isinstance(dev, int) else repr(dev)
+            self._events.append(CameraEvent(
+                "camera_failed", now, f"camera {what}: {failed} after {self.frames} frames; "
+                "the camera goes stale and the flow controller falls silent",
+                {"device": str(dev), "frames": self.frames}))
         f = self._latest
         if f is None:
             return None

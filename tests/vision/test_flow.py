@@ -114,7 +114,7 @@ def test_late_frames_carry_less_information():
 
 class _Feed:
     def __init__(self):
-        self.queue, self.dropped = [], 0
+        self.queue, self.dropped, self.failed = [], 0, None
 
     def poll(self):
         out, self.queue = self.queue, []
@@ -142,6 +142,67 @@ def test_source_keeps_the_newest_frame_counts_drops_and_marks_stale():
     o = src.observe(make_state(t=0.3))
     assert (o.seq, src.dropped) == (1, 2)
     assert src.observe(make_state(t=0.5)).stale  # 0.38 s old
+
+
+def test_a_camera_that_stops_is_one_logged_event_and_then_stale():
+    feed = _Feed()
+    src = CameraSource(CameraSettings(device=2, stale_s=0.3), feed, baud=9600)
+    img = np.zeros((120, 160), np.uint8)
+    feed.queue = [Frame(0.05, 0, img)]
+    assert not src.observe(make_state(t=0.1)).stale
+    assert src.events() == []  # delivering: nothing to report
+    feed.queue, feed.failed = [Frame(0.15, 1, img)], "the camera stopped delivering frames"
+    o = src.observe(make_state(t=0.2))
+    assert o.seq == 1  # the last frame before the end is still used
+    (e,) = src.events()
+    assert (e.kind, e.t) == ("camera_failed", 0.2)
+    assert e.fields == {"device": "2", "frames": 2}
+    assert "device 2: the camera stopped delivering frames after 2 frames" in e.detail
+    assert src.observe(make_state(t=0.6)).stale  # no frame since: the flow falls silent
+    src.reset()  # a reset (a reconnect) does not report the same failure again
+    assert src.observe(make_state(t=0.7)) is None
+    assert src.events() == []
+
+
+def test_a_video_that_ends_is_a_camera_failed_event_in_the_log_and_the_summary(tmp_path):
+    import types
+
+    import cv2
+
+    from navfusion import metrics
+    from navfusion.run_sources import CameraStage
+
+    path = tmp_path / "v.avi"
+    vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10, (160, 120), False)
+    for k in range(3):
+        vw.write(frame(corridor(), 0.05 * k, 0.0, 0.0, seed=k))
+    vw.release()
+    mission = types.SimpleNamespace(camera=CameraSettings(device=str(path)),
+                                    robot=types.SimpleNamespace(baud=9600))
+    stage = CameraStage(mission, types.SimpleNamespace(now=lambda: 10.0))
+    try:
+        stage.source.feed._thread.join(timeout=10.0)  # the file ends: the reader gives up
+        assert not stage.source.feed._thread.is_alive()
+        logged = []
+
+        def log_event(kind, t, detail="", **fields):
+            logged.append({"type": "event", "t": t, "kind": kind, "detail": detail, **fields})
+
+        rec = types.SimpleNamespace(observations=Observations(10.0))
+        stage.source.observe(make_state(t=10.0))
+        stage.cycle(rec, log_event, lambda t: t - 4.0)  # clock s -> run s
+        stage.source.observe(make_state(t=10.1))
+        stage.cycle(rec, log_event, lambda t: t - 4.0)
+    finally:
+        stage.close()
+    assert [(e["kind"], e["t"], e["frames"]) for e in logged] == [("camera_failed", 6.0, 1)]
+    assert "the camera stopped delivering frames" in logged[0]["detail"]
+    header = {"type": "header", "waypoints": [{"x": 1.0, "y": 0.0}]}
+    s = metrics.summarize([header, *logged])
+    assert s["camera_failed_s"] == 6.0
+    text = metrics.format_summary(s)
+    assert f"camera:           failed at 6.0 s ({logged[0]['detail']})" in text
+    assert "camera:" not in metrics.format_summary(metrics.summarize([header]))
 
 
 def test_a_camera_that_does_not_open_is_a_clear_error(tmp_path):
