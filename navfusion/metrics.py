@@ -418,7 +418,32 @@ def centring_offset_rms(records: Iterable[dict[str, Any]]) -> float | None:
     """RMS (m) of the true position's lateral offset from the corridor's centre line: per
     cycle, half the difference of the distances to the walls across the corridor axis (the
     line from the header's start to its last waypoint), over the cycles with a wall on both
-    sides within :data:`CENTRING_RAY_M`. None without true poses, walls, or such cycles."""
+    sides within :data:`CENTRING_RAY_M`. None without true poses, walls, or such cycles.
+    The start offset is included: the figure is mostly the start transient's."""
+    track = _centring_track(records)
+    return None if track is None else _rms([off for _, off in track])
+
+
+CENTRING_STEADY_AFTER_M = 3.0
+"""Travel along the corridor axis (m) after which :func:`centring_offset_rms_steady` counts:
+past the start transient of a 0.3-0.6 m start offset (docs/results.md)."""
+
+
+def centring_offset_rms_steady(
+    records: Iterable[dict[str, Any]], after_m: float = CENTRING_STEADY_AFTER_M
+) -> float | None:
+    """RMS (m) of the same lateral offset as :func:`centring_offset_rms`, over the cycles whose
+    true position is at least ``after_m`` (m) along the corridor axis from the start: how well
+    a controller holds the centre line once there, without the start transient. None as for
+    :func:`centring_offset_rms`, or when no cycle is that far along."""
+    track = _centring_track(records)
+    return None if track is None else _rms([off for s, off in track if s >= after_m])
+
+
+def _centring_track(records: Iterable[dict[str, Any]]) -> list[tuple[float, float]] | None:
+    """Per counted cycle (a wall on both sides within :data:`CENTRING_RAY_M`): the true
+    position's distance along the corridor axis from the start (m) and its lateral offset
+    (m, + left). None without true poses, walls or an axis."""
     header: dict[str, Any] = {}
     pts = []
     for r in records:
@@ -441,9 +466,9 @@ def centring_offset_rms(records: Iterable[dict[str, Any]]) -> float | None:
     # every pose's two rays at once (~2 numpy calls per cycle of a run otherwise)
     dls = _ray_hits_batch(xy[:, 0], xy[:, 1], nx, ny, segs).tolist()
     drs = _ray_hits_batch(xy[:, 0], xy[:, 1], -nx, -ny, segs).tolist()
-    offs = [0.5 * (dr - dl) for dl, dr in zip(dls, drs, strict=True)
+    along = ((xy[:, 0] - start["x"]) * ax / n + (xy[:, 1] - start["y"]) * ay / n).tolist()
+    return [(s, 0.5 * (dr - dl)) for s, dl, dr in zip(along, dls, drs, strict=True)
             if dl <= CENTRING_RAY_M and dr <= CENTRING_RAY_M]
-    return _rms(offs)
 
 
 def rms_measured_angular_accel(records: Iterable[dict[str, Any]]) -> float | None:
