@@ -120,7 +120,11 @@ def measure_flow(
     if prev.shape != cur.shape or dt <= 0.0:
         return FlowMeasurement(UNMEASURED, UNMEASURED, dt, dtheta)
     ml, mr, f = _masks(prev.shape, hfov_rad, regions)
-    cx = 0.5 * prev.shape[1]
+    # the image centre in OpenCV's point coordinates, where pixel j's centre is u = j (the
+    # bearing model above and the mock's camera put it at j + 0.5): 0.5 * w here read every
+    # bearing half a pixel (0.011 rad at 160 px, 120 deg) to the left, which made the far
+    # side's flow look nearer by 2 cot(b) of that and biased omega by +0.022 rad/s
+    cx = 0.5 * prev.shape[1] - 0.5
     eig = cv2.cornerMinEigenVal(prev, 3)
     sides = []
     for mask in (ml, mr):

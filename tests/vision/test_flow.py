@@ -44,6 +44,19 @@ def test_known_translation_gives_each_walls_nearness(y):
     assert 0.0 < m.right.sigma < 0.05
 
 
+def test_on_the_centre_line_the_flow_law_does_not_steer():
+    """Both walls equally near: the flow balance is 0 on average over a drive, to 1 % of the
+    nearness (a bearing read half a pixel off once made it 4 %: omega +0.022 rad/s)."""
+    w = corridor()
+    bal = []
+    for k in range(12):
+        x = 0.3 * k
+        m = measure_flow(frame(w, x, 0.0, 0.0, seed=2 * k), frame(w, x + V * DT, 0.0, 0.0,
+                         seed=2 * k + 1), DT, 0.0, CAM.hfov_rad, REG)
+        bal.append((m.left.f - m.right.f) / (m.left.f + m.right.f))
+    assert abs(float(np.mean(bal))) < 0.01
+
+
 def test_rotation_is_taken_out_with_the_measured_turn():
     w = corridor()
     th = 0.04  # the robot turned 0.04 rad (0.4 rad/s) between the frames
