@@ -16,7 +16,11 @@ plus the de-rotation's share: an error e (rad) in the odometry's rotation betwee
 frames moves every bearing rate by e / dt, which adds e / (dt sin^2 b) to F_L and takes it
 from F_R: (2 k_of e_F / S)^2 with e_F = ``sigma_dtheta`` / (dt mean sin^2 b). On a Pioneer the
 odometry heading's quantum alone is 2 pi / 4096 = 0.0015 rad, which at 10 frames/s is already
-the size of the flow signal's differences near the centre line (docs/flow.md).
+the size of the flow signal's differences near the centre line (docs/flow.md). The default
+0.0008 rad is that quantum's error on the difference of two headings (2 pi / 4096 / sqrt(6) =
+0.0006 rad) plus a little timing; the flow's omega error measured against the law at the true
+pose in the ``textured`` corridors (0.03 rad/s RMS) bounds the whole de-rotation error at
+~0.0005 rad (docs/results.md), and 0.002 rad made the flow's sigma_w 4 to 5 times its error.
 Then the covariance law (``flow_quality`` by default) adds a floor and the frame's age. Silent
 when there is no fresh frame pair, the robot moves slower than ``v_min``, S < ``f_min`` or a
 side is unmeasured (a blank wall: no trackable points).
@@ -49,8 +53,9 @@ GAINS: tuple[Param, ...] = (
     Param("b_min_deg", 30.0, "deg", 1.0, 80.0, "flow regions: from this bearing off the axis"),
     Param("b_max_deg", 58.0, "deg", 2.0, 85.0,
           "flow regions: to this bearing (within the camera's half field of view)"),
-    Param("sigma_dtheta", 0.002, "rad", 0.0, 1.0,
-          "error of the odometry's rotation between two frames (de-rotation)"),
+    Param("sigma_dtheta", 0.0008, "rad", 0.0, 1.0,
+          "error of the odometry's rotation between two frames (de-rotation): the heading "
+          "quantum's 2 pi / 4096 / sqrt(6) plus timing"),
 )
 
 
