@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from navfusion.fusion import (
@@ -68,6 +68,8 @@ def test_dif_equals_centralized_and_kalman(obs, prior, q):
     pu=st.tuples(values, values),
     pv=st.tuples(st.floats(1e-4, 1.0), st.floats(1e-4, 1.0)),
 )
+# found by hypothesis: 1e-6 on v, 1e7 on w, correlated 0.75: the forms differ by 1.6e-9
+@example(obs=[(0.0, 1.5, 1e-6, 1e7, 0.75)], pu=(0.0, 0.0), pv=(1.0, 1.0))
 @pytest.mark.slow
 def test_matrix_dif_equals_centralized_and_kalman(obs, pu, pv):
     """Full 2x2 information (with correlation) : DIF == centralized IF == KF (matrix forms)."""
@@ -82,7 +84,12 @@ def test_matrix_dif_equals_centralized_and_kalman(obs, pu, pv):
     u_c, Y_c, _ = centralized_fuse_matrix(y_pr, Y_pr, mobs)
     x_k, P_k = kf_fuse_matrix(np.array(pu), P0 + Q, mobs)
     np.testing.assert_allclose(Y_d, Y_c, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(u_d, u_c, rtol=1e-9, atol=1e-9)
+    # Solving Y u = y loses digits in proportion to Y's condition number (an information of
+    # 1e-6 on v correlated with 1e7 on w gives ~1e13): the forward-error bound eps * cond,
+    # not a fixed 1e-9, is what two exact-in-theory forms can be asked to agree to.
+    scale = max([1.0] + [abs(z) for z, *_ in obs] + [abs(p) for p in pu])
+    tol = 1e-9 + np.finfo(float).eps * np.linalg.cond(Y_c) * scale
+    np.testing.assert_allclose(u_d, u_c, rtol=1e-9, atol=tol)
     # the KF's covariance form loses more digits when one observation dominates by 1e16
     np.testing.assert_allclose(x_k, u_c, rtol=1e-6, atol=1e-6)
 
