@@ -22,7 +22,10 @@ The proposal aims at a carrot: the point ``lookahead`` metres toward the goal wh
 straight segment to it crosses no evidence at all, else the farthest point in straight sight
 of the field's downhill trace over ``lookahead`` metres; bearing error alpha to it:
 omega = k_w alpha (clipped to w_max), v = v_max cos(alpha)^2
-(0 when abs(alpha) > 90 deg, so the robot turns in place toward the way out).
+(0 when abs(alpha) > 90 deg, so the robot turns in place toward the way out). In a tight
+passage the carrot first moves onto the middle of the free interval between the echo points
+the safety filter judges by (:mod:`navfusion.controllers.passage`; the controller keeps an
+:class:`~navfusion.safety.echoes.EchoMemory` fed as the filter's is).
 
 Its covariance law (:data:`PLAN_LAW`, registered here) reads the controller's *need* (m): how
 far the plan departs from the straight line to the goal, min(rho, 5 m) (1 - cos beta) with beta
@@ -45,11 +48,13 @@ import numpy as np
 
 from navfusion import pathfield as pf
 from navfusion.controllers.base import SILENT, Proposal
+from navfusion.controllers.passage import centred_aim, lane
 from navfusion.fields import Param
 from navfusion.laws import LAWS, VAR_MIN, make_law
 from navfusion.localmap import LocalMap, MapConfig
 from navfusion.observations import Observations
 from navfusion.registry import BuildContext, ControllerInfo, LawFn, LawInfo
+from navfusion.safety.echoes import EchoMemory
 from navfusion.sonar import SonarRing
 from navfusion.spec import ControllerSpec, resolved
 from p2dx.conventions import wrap_angle
@@ -79,6 +84,13 @@ GAINS: tuple[Param, ...] = (
     Param("stall_m", 0.3, "m", 0.01, 5.0, "progress toward the goal that resets the stall"),
     Param("stall_gain", 0.5, "m/s", 0.0, 10.0, "need (m) added per second of stall"),
     Param("log_every_s", 5.0, "s", 0.5, 3600.0, "map snapshot period in the log"),
+    Param("centre_width", 1.0, "m", 0.0, 3.0,
+          "a passage narrower than this between the echo points (grown by their slack) has "
+          "the aim moved onto its middle; 0 = never"),
+    Param("centre_reach", 1.5, "m", 0.1, 5.0, "how far ahead a passage is looked for"),
+    Param("centre_ahead", 0.8, "m", 0.1, 5.0,
+          "the centred aim lies at least this far ahead on the passage's middle line"),
+    Param("centre_shift", 0.3, "m", 0.0, 2.0, "largest sideways move of the aim"),
 )
 
 
@@ -285,8 +297,12 @@ class PlannerController:
         self.law = make_law(spec.law)
         self.ring = ring
         self.map = LocalMap(MapConfig())
+        # the safety filter's kind of memory, fed as the filter feeds its own: the points a
+        # tight passage is centred between are those the filter will judge the motion by
+        self.echoes = EchoMemory(params.sonar_poses, compiled=self.map.compiled)
         fp = footprint(params)
         half_width = float(np.max(np.abs(fp.vertices[:, 1])))
+        self.body_width = 2.0 * half_width
         cfg = self.map.config
         self.close_cells = (half_width + g["clearance"]) / cfg.cell_m
         self.coarse_cell = 2.0 * cfg.cell_m
@@ -305,8 +321,9 @@ class PlannerController:
         self._progress = None
 
     def reset(self) -> None:
-        """Forget the map, the plans and the progress record."""
+        """Forget the map, the echoes, the plans and the progress record."""
         self.map.reset()
+        self.echoes.reset()
         self.field: Plan | None = None
         self.pending: Plan | None = None
         self._plan_t: float | None = None
@@ -321,6 +338,9 @@ class PlannerController:
         reading counts as new every cycle) into the map, at their capture pose."""
         self.map.follow(state.x, state.y)
         here = (state.x, state.y, state.theta)
+        if self.g["centre_width"] > 0.0:
+            self.echoes.update(state.t, here, (state.v, state.omega), state.sonar_range,
+                               state.sonar_time)
         batch = []
         # other range sensors (the CAN board, docs/can.md) mark the map too: a kerb only they
         # see must not lie on the plan, or the plan leads into what the safety filter refuses
@@ -415,6 +435,19 @@ class PlannerController:
         if c is None:
             detail["plan"] = "unreached"
             return Proposal(0.0, 0.0, 0.0, 0.0, detail)
+        if g["centre_width"] > 0.0:
+            xy, slack, _, _ = self.echoes.points()
+            reach = min(g["centre_reach"], max(math.hypot(c[0] - state.x, c[1] - state.y),
+                                               g["centre_ahead"]))
+            ln = lane(xy, slack, state.x, state.y, c, reach, g["centre_width"])
+            centred = centred_aim(ln, state.x, state.y, c, width_m=g["centre_width"],
+                                  min_width_m=self.body_width, min_ahead_m=g["centre_ahead"],
+                                  max_shift_m=g["centre_shift"])
+            if ln is not None:
+                detail["lane"] = [round(ln.left, 3), round(ln.right, 3), round(ln.along, 3)]
+            if centred is not None:
+                c = centred
+                detail["centred"] = True
         alpha = wrap_angle(math.atan2(c[1] - state.y, c[0] - state.x) - state.theta)
         omega = max(-g["w_max"], min(g["w_max"], g["k_w"] * alpha))
         ca = math.cos(alpha)
