@@ -84,7 +84,7 @@ GAINS: tuple[Param, ...] = (
     Param("stall_m", 0.3, "m", 0.01, 5.0, "progress toward the goal that resets the stall"),
     Param("stall_gain", 0.5, "m/s", 0.0, 10.0, "need (m) added per second of stall"),
     Param("log_every_s", 5.0, "s", 0.5, 3600.0, "map snapshot period in the log"),
-    Param("centre_width", 1.0, "m", 0.0, 3.0,
+    Param("centre_width", 0.0, "m", 0.0, 3.0,
           "a passage narrower than this between the echo points (grown by their slack) has "
           "the aim moved onto its middle; 0 = never"),
     Param("centre_reach", 1.5, "m", 0.1, 5.0, "how far ahead a passage is looked for"),
@@ -324,6 +324,7 @@ class PlannerController:
         """Forget the map, the echoes, the plans and the progress record."""
         self.map.reset()
         self.echoes.reset()
+        self.extra_echoes: dict[str, EchoMemory] = {}
         self.field: Plan | None = None
         self.pending: Plan | None = None
         self._plan_t: float | None = None
@@ -339,8 +340,19 @@ class PlannerController:
         self.map.follow(state.x, state.y)
         here = (state.x, state.y, state.theta)
         if self.g["centre_width"] > 0.0:
-            self.echoes.update(state.t, here, (state.v, state.omega), state.sonar_range,
-                               state.sonar_time)
+            vel = (state.v, state.omega)
+            self.echoes.update(state.t, here, vel, state.sonar_range, state.sonar_time)
+            # other range-sensor groups (the CAN board) are judged by the filter too, each in
+            # a memory of its own: so are they here
+            for o in obs.items.values():
+                grp = getattr(o, "echoes", None)
+                if grp is None:
+                    continue
+                gm = self.extra_echoes.get(grp.name)
+                if gm is None:
+                    gm = self.extra_echoes[grp.name] = EchoMemory(grp.mounts, grp.config,
+                                                                  self.map.compiled)
+                gm.update(state.t, here, vel, grp.ranges, grp.times)
         batch = []
         # other range sensors (the CAN board, docs/can.md) mark the map too: a kerb only they
         # see must not lie on the plan, or the plan leads into what the safety filter refuses
@@ -437,6 +449,10 @@ class PlannerController:
             return Proposal(0.0, 0.0, 0.0, 0.0, detail)
         if g["centre_width"] > 0.0:
             xy, slack, _, _ = self.echoes.points()
+            if self.extra_echoes:
+                parts = [(xy, slack), *(m.points()[:2] for m in self.extra_echoes.values())]
+                xy = np.concatenate([a for a, _ in parts])
+                slack = np.concatenate([b for _, b in parts])
             reach = min(g["centre_reach"], max(math.hypot(c[0] - state.x, c[1] - state.y),
                                                g["centre_ahead"]))
             ln = lane(xy, slack, state.x, state.y, c, reach, g["centre_width"])
