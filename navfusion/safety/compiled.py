@@ -150,20 +150,28 @@ def _ramp_from(a: float, b: float, t: float, up: float, dn: float) -> float:
 
 
 @njit(cache=True)
-def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.ndarray,
-               uc: np.ndarray, prm: np.ndarray, v: np.ndarray, w: np.ndarray, t: np.ndarray,
-               th: np.ndarray) -> None:
-    """Phase B + C of one candidate (cv m/s, cw rad/s), admissible.sweep's first half: the
-    node velocities ``v``, ``w``, times ``t`` and headings ``th`` (n,), written in place."""
-    nb = tb.shape[0]
+def _row_hold(v1: float, w1: float, cv: float, cw: float, tb: np.ndarray, prm: np.ndarray,
+              v: np.ndarray, w: np.ndarray, t: np.ndarray) -> None:
+    """Phase B of one candidate (cv m/s, cw rad/s): the ramp nodes' v, w and t while it
+    holds (the first ``tb.shape[0]``), written in place (admissible.sweep)."""
+    decel_v = prm[DECEL_V]
+    decel_w = prm[DECEL_W]
+    for k in range(tb.shape[0]):
+        v[k] = _ramp_from(v1, cv, tb[k], prm[ACCEL_V], decel_v)
+        w[k] = _ramp_from(w1, cw, tb[k], prm[ACCEL_W], decel_w)
+        t[k] = tb[k]
+
+
+@njit(cache=True)
+def _row_brake(th1: float, nb: int, uc: np.ndarray, prm: np.ndarray, v: np.ndarray,
+               w: np.ndarray, t: np.ndarray, th: np.ndarray) -> None:
+    """Phase C after :func:`_row_hold`'s ``nb`` nodes: the braking nodes' v, w, t and every
+    node's heading ``th`` (from ``th1``), written in place. A function of phase B's nodes
+    alone: candidates whose hold ramps are the same numbers have the same sweep."""
     n = t.shape[0]
     hold_s = prm[HOLD]
     decel_v = prm[DECEL_V]
     decel_w = prm[DECEL_W]
-    for k in range(nb):
-        v[k] = _ramp_from(v1, cv, tb[k], prm[ACCEL_V], decel_v)
-        w[k] = _ramp_from(w1, cw, tb[k], prm[ACCEL_W], decel_w)
-        t[k] = tb[k]
     ev = v[nb - 1]
     ew = w[nb - 1]
     aev = abs(ev)
@@ -185,21 +193,41 @@ def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.nd
 
 
 @njit(cache=True)
+def _row_nodes(v1: float, w1: float, th1: float, cv: float, cw: float, tb: np.ndarray,
+               uc: np.ndarray, prm: np.ndarray, v: np.ndarray, w: np.ndarray, t: np.ndarray,
+               th: np.ndarray) -> None:
+    """Phase B + C of one candidate (cv m/s, cw rad/s), admissible.sweep's first half: the
+    node velocities ``v``, ``w``, times ``t`` and headings ``th`` (n,), written in place."""
+    _row_hold(v1, w1, cv, cw, tb, prm, v, w, t)
+    _row_brake(th1, tb.shape[0], uc, prm, v, w, t, th)
+
+
+@njit(cache=True)
+def _same(a: float, b: float) -> bool:
+    """``a`` and ``b`` are the same double (0.0 and -0.0 told apart: their sines differ, and
+    so may a product's sign)."""
+    return a == b and (a != 0.0 or math.copysign(1.0, a) == math.copysign(1.0, b))
+
+
+@njit(cache=True)
 def _row_infl(v: np.ndarray, w: np.ndarray, t: np.ndarray, r_max: float, slack: float,
               sub: int) -> float:
     """The inflation (m) of one candidate's sweep: half its largest checked interval's swing
     plus the integration slack (admissible.sweep, _swing_per_interval)."""
     top = -math.inf
     part = 0.0
+    j = 0  # the step's place in its checked interval: (k - 1) % sub, without a division
     for k in range(1, t.shape[0]):
         dt = t[k] - t[k - 1]
         ds = (abs(v[k]) + abs(v[k - 1])) * 0.5 * dt
         dth = (abs(w[k]) + abs(w[k - 1])) * 0.5 * dt
         s = ds + r_max * dth
-        j = (k - 1) % sub
         part = s if j == 0 else part + s
         if j == sub - 1:
             top = max(top, part)
+            j = 0
+        else:
+            j += 1
     return 0.5 * top + slack
 
 
@@ -209,16 +237,20 @@ def _row_poses(v: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
                y1: float, sub: int, k_from: int, k_to: int) -> None:
     """Checked poses ``k_from`` .. ``k_to`` - 1 of one candidate: x, y (m) and the heading's
     cos, sin, integrating the trapezoids on from node ``k_from * sub`` (``acc`` carries the
-    running sums: the same additions in the same order however the range is split)."""
+    running sums: the same additions in the same order however the range is split). A node
+    whose heading is the previous node's (w at rest while v still brakes) reuses its cos and
+    sin: the same double, the same numbers, without the C library's call."""
     if k_from == 0:
-        cos[0] = math.cos(th[0])
-        sin[0] = math.sin(th[0])
+        c0 = math.cos(th[0])
+        s0 = math.sin(th[0])
+        cos[0] = c0
+        sin[0] = s0
         x[0] = x1
         y[0] = y1
         acc[0] = 0.0
         acc[1] = 0.0
-        acc[2] = math.cos(th[0])  # cos and sin at the last node integrated
-        acc[3] = math.sin(th[0])
+        acc[2] = c0  # cos and sin at the last node integrated
+        acc[3] = s0
         k_from = 1
     ax = acc[0]
     ay = acc[1]
@@ -227,8 +259,12 @@ def _row_poses(v: np.ndarray, t: np.ndarray, th: np.ndarray, cos: np.ndarray,
     for kp in range(k_from, k_to):
         for k in range((kp - 1) * sub + 1, kp * sub + 1):
             dt = t[k] - t[k - 1]
-            ck = math.cos(th[k])
-            sk = math.sin(th[k])
+            if _same(th[k], th[k - 1]):
+                ck = c_prev
+                sk = s_prev
+            else:
+                ck = math.cos(th[k])
+                sk = math.sin(th[k])
             ax += (ck * v[k] + c_prev * v[k - 1]) * 0.5 * dt
             ay += (sk * v[k] + s_prev * v[k - 1]) * 0.5 * dt
             c_prev = ck
@@ -270,13 +306,20 @@ def _h(edges: np.ndarray, symmetric: bool, lx: float, ly: float) -> float:
 
 @njit(cache=True)
 def _point(px: float, py: float, need: float, x: np.ndarray, y: np.ndarray, cos: np.ndarray,
-           sin: np.ndarray, c: int, edges: np.ndarray, symmetric: bool):
-    """(min over poses of h - need, refused) of one point against candidate row ``c``."""
-    h0 = 0.0
+           sin: np.ndarray, c: int, edges: np.ndarray, symmetric: bool, skip2: float):
+    """(min over poses of h - need, refused, poses tested) of one point against candidate
+    row ``c``, skipping the poses farther than ``sqrt(skip2)`` (m) from the point, where h
+    exceeds the caller's bound (:func:`_skip2`): both answers are exact whenever the minimum
+    is below that bound (a skipped pose 0 is one the point is not within the margin of)."""
+    h0 = math.inf
     hmin = math.inf
+    n_h = 0
     for k in range(x.shape[1]):
         dx = px - x[c, k]
         dy = py - y[c, k]
+        if dx * dx + dy * dy > skip2:
+            continue
+        n_h += 1
         co = cos[c, k]
         si = sin[c, k]
         h = _h(edges, symmetric, co * dx + si * dy, dy * co - dx * si)
@@ -286,7 +329,19 @@ def _point(px: float, py: float, need: float, x: np.ndarray, y: np.ndarray, cos:
             hmin = h
     m = hmin - need
     refused = m < 0.0 and not (h0 < need and hmin >= h0)
-    return m, refused
+    return m, refused, n_h
+
+
+@njit(cache=True)
+def _skip2(bound: float, r_max: float, h_ratio: float) -> float:
+    """The squared distance (m^2) from a pose's axle centre beyond which a point's halfspace
+    distance h exceeds ``bound`` (m; inf: none): h >= h_ratio x (Euclidean distance) >=
+    h_ratio x (d - r_max) for a point outside the circle of radius r_max (so outside the
+    footprint), grown by 1e-9 m, far above the rounding of either."""
+    if bound == math.inf:
+        return math.inf
+    r = r_max + max(bound, 0.0) / h_ratio + 1e-9
+    return r * r
 
 
 @njit(cache=True)
@@ -320,22 +375,36 @@ def _bound(x: np.ndarray, y: np.ndarray, c: int, r_max: float):
 
 @njit(cache=True)
 def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
-               infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, edges: np.ndarray,
-               symmetric: bool, r_max: float, h_ratio: float):
+               infl: np.ndarray, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
+               edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float,
+               work: np.ndarray):
     """Every candidate row against every point it may reach: admissible (C,), clearance (C,;
-    inf when no point is near) and the worst point (C,; -1 when none)."""
+    inf when no point is near) and the worst point (C,; -1 when none; the lowest index
+    among equally near ones). ``work``: as :func:`_search`'s.
+
+    The points are tried in ``order`` (a permutation; nearest the robot first, so the worst
+    is met early), and a point's poses only where its halfspace distance may be below
+    ``need + clear`` (:func:`_point`, :func:`_skip2`): a point whose every pose is above
+    cannot lower the clearance, and while no point has refused and the clearance is >= 0,
+    cannot refuse either (above ``need``). With a clearance < 0 from an excused point and
+    no refusal yet, nothing is skipped. So ``ok``, ``clear`` and ``worst`` are the numbers a
+    test of every pose gives; only the work falls."""
     n_c = x.shape[0]
     ok = np.ones(n_c, dtype=np.bool_)
     clear = np.full(n_c, math.inf)
     worst = np.full(n_c, -1)
     for c in range(n_c):
         mx, my, base = _bound(x, y, c, r_max)
-        for j in range(pts.shape[0]):
+        for i in range(order.shape[0]):
+            j = order[i]
             if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl[c], mx, my, h_ratio):
                 continue
-            m, refused = _point(pts[j, 0], pts[j, 1], thr[j] + infl[c], x, y, cos, sin, c,
-                                edges, symmetric)
-            if m < clear[c]:
+            need = thr[j] + infl[c]
+            bound = need + clear[c] if (not ok[c] or clear[c] >= 0.0) else math.inf
+            m, refused, n_h = _point(pts[j, 0], pts[j, 1], need, x, y, cos, sin, c, edges,
+                                     symmetric, _skip2(bound, r_max, h_ratio))
+            work[W_H] += n_h
+            if m < clear[c] or (m == clear[c] and j < worst[c]):
                 clear[c] = m
                 worst[c] = j
             if refused:
@@ -343,8 +412,63 @@ def test_dense(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
     return ok, clear, worst
 
 
+@njit(cache=True)
+def committed_clearance(x: np.ndarray, y: np.ndarray, cos: np.ndarray, sin: np.ndarray,
+                        infl: float, pts: np.ndarray, thr: np.ndarray, order: np.ndarray,
+                        edges: np.ndarray, symmetric: bool, r_max: float, h_ratio: float,
+                        work: np.ndarray) -> float:
+    """Phase A's clearance (m, beyond the margin) over its poses (1, K): test_dense's
+    clearance where it is below 0 (the ``committed`` flag; the same number), and where it is
+    not, the least over the poses tested, >= 0 (what it is above 0 was never promised:
+    docs/safety.md). So a pose is tested only where h may be below ``need + min(clear, 0)``,
+    which after the first points tested skips most of them."""
+    mx, my, base = _bound(x, y, 0, r_max)
+    clear = math.inf
+    for i in range(order.shape[0]):
+        j = order[i]
+        if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl, mx, my, h_ratio):
+            continue
+        need = thr[j] + infl
+        m, _, n_h = _point(pts[j, 0], pts[j, 1], need, x, y, cos, sin, 0, edges, symmetric,
+                           _skip2(need + min(clear, 0.0), r_max, h_ratio))
+        work[W_H] += n_h
+        clear = min(clear, m)
+    return clear
+
+
 N_REFUTERS = 8
 """Points that refused earlier candidates, tried first on each next one (:func:`_search`)."""
+
+WORK_FIELDS = ("same_sweep", "swept", "fully_tested", "poses", "halfspace")
+"""What :func:`admit_all`'s ``work`` counts (int64, added to; a load-independent measure of
+a cycle's cost, printed by bench/fusion.py): candidates skipped because a refused sweep had
+their hold ramps, candidates swept, candidates tested against every point, checked poses
+integrated by the search, and halfspace distances (point x pose) evaluated in all."""
+W_SAME, W_SWEPT, W_FULL, W_POSES, W_H = range(5)
+
+
+@njit(cache=True)
+def _seen(v: np.ndarray, w: np.ndarray, nb: int, seen_v: np.ndarray, seen_w: np.ndarray,
+          n_seen: int) -> bool:
+    """The hold ramps ``v[:nb]``, ``w[:nb]`` are, double for double, one of the first
+    ``n_seen`` rows (the end values first: they differ soonest)."""
+    for r in range(n_seen):
+        if not (_same(v[nb - 1], seen_v[r, nb - 1]) and _same(w[nb - 1], seen_w[r, nb - 1])):
+            continue
+        k = 0
+        while k < nb - 1 and _same(v[k], seen_v[r, k]) and _same(w[k], seen_w[r, k]):
+            k += 1
+        if k == nb - 1:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _remember(v: np.ndarray, w: np.ndarray, nb: int, seen_v: np.ndarray, seen_w: np.ndarray,
+              row: int) -> None:
+    for k in range(nb):
+        seen_v[row, k] = v[k]
+        seen_w[row, k] = w[k]
 
 
 @njit(cache=True)
@@ -361,9 +485,9 @@ def _row_buffers(rows: int, tb: np.ndarray, uc: np.ndarray, sub: int):
 
 @njit(cache=True)
 def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.ndarray,
-            tb: np.ndarray, uc: np.ndarray, prm: np.ndarray, pts: np.ndarray, thr: np.ndarray,
-            order: np.ndarray, edges: np.ndarray, symmetric: bool, r_max: float,
-            h_ratio: float):
+            f_v: float, f_w: float, tb: np.ndarray, uc: np.ndarray, prm: np.ndarray,
+            pts: np.ndarray, thr: np.ndarray, order: np.ndarray, edges: np.ndarray,
+            symmetric: bool, r_max: float, h_ratio: float, work: np.ndarray):
     """The first candidate (in row order) no point refuses, and its clearance; (-1, -inf) if
     none. Each candidate is first tested against the (up to :data:`N_REFUTERS`) latest points
     that refused one, its poses integrated only as far as that test needs (refusing is cheap,
@@ -371,7 +495,16 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
     excuse it); if it survives, its whole sweep against every point it may reach, in
     ``order`` (nearest first), a refusal ending the test. The same verdicts as a full sweep
     and test of every candidate: the poses are the same numbers (:func:`_row_poses`) and the
-    refusal the same test."""
+    refusal the same test.
+
+    Most candidates are never integrated: a candidate's whole sweep (poses, inflation) is a
+    function of its hold ramps (:func:`_row_brake`), and the ramps saturate (in one hold
+    the firmware changes v by at most ``accel_v hold_s``, 0.03 m/s, and w by ``accel_w
+    hold_s``, 0.08 rad/s, less than the grid's steps), so every target beyond that reach on
+    the same side gives the same numbers. A candidate whose hold ramps are, double for
+    double, those of one already refused (the fused command ``(f_v, f_w)``, refused before
+    the search is called, or an earlier candidate) has that sweep and is refused by the same
+    point: it is skipped. ``work`` (:data:`WORK_FIELDS`) counts what was done."""
     n_c = cands.shape[0]
     sub = np.int64(prm[SUB])
     n_k, v, w, t, th, acc, x, y, co, si = _row_buffers(1, tb, uc, sub)
@@ -379,14 +512,28 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
     n_refs = 0
     h0 = np.empty(N_REFUTERS)
     hmin = np.empty(N_REFUTERS)
+    nb = tb.shape[0]
+    seen_v = np.empty((n_c + 1, nb))  # the hold ramps of the refused sweeps, one row each
+    seen_w = np.empty((n_c + 1, nb))
+    _row_hold(v1, w1, f_v, f_w, tb, prm, v, w, t)
+    seen_v[0] = v[:nb]
+    seen_w[0] = w[:nb]
+    n_seen = 1
     for c in range(n_c):
-        _row_nodes(v1, w1, th1, cands[c, 0], cands[c, 1], tb, uc, prm, v, w, t, th)
+        _row_hold(v1, w1, cands[c, 0], cands[c, 1], tb, prm, v, w, t)
+        if _seen(v, w, nb, seen_v, seen_w, n_seen):
+            work[W_SAME] += 1
+            continue
+        _row_brake(th1, nb, uc, prm, v, w, t, th)
+        work[W_SWEPT] += 1
         infl = _row_infl(v, w, t, r_max, prm[INT_SLACK], sub)
         done = 0  # checked poses integrated
         refused = False
         for kp in range(n_k if n_refs else 0):
             _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, kp, kp + 1)
             done = kp + 1
+            work[W_POSES] += 1
+            work[W_H] += n_refs
             for r in range(n_refs):
                 j = refs[r]
                 dx = pts[j, 0] - x[0, kp]
@@ -407,9 +554,13 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
             if refused:
                 break
         if refused:
+            _remember(v, w, nb, seen_v, seen_w, n_seen)
+            n_seen += 1
             continue
         if done < n_k:
             _row_poses(v, t, th, co[0], si[0], x[0], y[0], acc, x1, y1, sub, done, n_k)
+            work[W_POSES] += n_k - done
+        work[W_FULL] += 1
         mx, my, base = _bound(x, y, 0, r_max)
         best = math.inf
         good = True
@@ -417,10 +568,17 @@ def _search(v1: float, w1: float, th1: float, x1: float, y1: float, cands: np.nd
             j = order[q]
             if not _near(pts[j, 0], pts[j, 1], base, thr[j], infl, mx, my, h_ratio):
                 continue
-            m, bad = _point(pts[j, 0], pts[j, 1], thr[j] + infl, x, y, co, si, 0, edges,
-                            symmetric)
+            need = thr[j] + infl
+            # as test_dense: the poses where h may be below need + best (no point has
+            # refused this candidate yet; with best < 0, from an excused point, all of them)
+            m, bad, n_h = _point(pts[j, 0], pts[j, 1], need, x, y, co, si, 0, edges,
+                                 symmetric, _skip2(need + best if best >= 0.0 else math.inf,
+                                                   r_max, h_ratio))
+            work[W_H] += n_h
             if bad:
                 good = False
+                _remember(v, w, nb, seen_v, seen_w, n_seen)
+                n_seen += 1
                 # j joins the refuters (the oldest goes when they are full)
                 n_refs = min(n_refs + 1, N_REFUTERS)
                 for r in range(n_refs - 1, 0, -1):
@@ -646,12 +804,13 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
               w0: float, prev: np.ndarray, prm: np.ndarray, v_lo: float, vc: float, wc: float,
               yv: float, yw: float, tb: np.ndarray, uc: np.ndarray, unit_v: np.ndarray,
               unit_w: np.ndarray, scales: np.ndarray, edges: np.ndarray, symmetric: bool,
-              r_max: float, h_ratio: float):
+              r_max: float, h_ratio: float, work: np.ndarray):
     """admissible.admit from the capped fused command (f_v m/s, f_w rad/s) on, whole: the
     reach cull, phase A, the fused command's test, the candidate order and the search, one
     call. Returns (kind, v, w, clearance, binding, binding clearance, committed clearance,
     evaluated): kind 0 no point in reach, 1 the fused command admitted, 2 a replacement,
-    3 none admissible; binding -1 = none."""
+    3 none admissible; binding -1 = none. ``work`` (int64, :data:`WORK_FIELDS`) is added
+    to."""
     margin = prm[MARGIN]
     lat = prm[LATENCY]
     hold = prm[HOLD]
@@ -694,16 +853,17 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     cands[0, 0] = f_v
     cands[0, 1] = f_w
     x, y, co, si, infl = _sweep(v1, w1, th1, x1, y1, cands, tb, uc, prm, r_max)
-    ok, clear, worst = test_dense(x, y, co, si, infl, q, thr, edges, symmetric, r_max,
-                                  h_ratio)
+    # points nearest the axle first (by rings: a counting sort, no comparison sort): the
+    # likeliest to refuse and to bind, so most refusals end early and the dense tests meet
+    # their worst point soon (the order changes no answer: see test_dense)
+    order = _by_rings(q, r)
+    ok, clear, worst = test_dense(x, y, co, si, infl, q, thr, order, edges, symmetric, r_max,
+                                  h_ratio, work)
     ax = xs.reshape(1, k_a)
     ay = ys.reshape(1, k_a)
     ac, as_ = _trig(ths.reshape(1, k_a))
-    a_inf = np.empty(1)
-    a_inf[0] = a_infl
-    _, clear_a, _ = test_dense(ax, ay, ac, as_, a_inf, q, thr, edges, symmetric, r_max,
-                               h_ratio)
-    committed_clear = clear_a[0] + margin
+    committed_clear = committed_clearance(ax, ay, ac, as_, a_infl, q, thr, order, edges,
+                                          symmetric, r_max, h_ratio, work) + margin
     if ok[0]:
         return 1, f_v, f_w, clear[0] + margin, -1, math.nan, committed_clear, 1
     binding = idx[worst[0]]
@@ -715,12 +875,8 @@ def admit_all(pts: np.ndarray, slack: np.ndarray, f_v: float, f_w: float, v0: fl
     n_eval = 1 + rest.shape[0]
     if rest.shape[0] == 0:
         return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
-    # points nearest the axle first (by rings: a counting sort, no comparison sort): the
-    # likeliest to refuse, so most refusals end early (the order changes no verdict: an
-    # admission needs every point)
-    order = _by_rings(q, r)
-    j, c_clear = _search(v1, w1, th1, x1, y1, rest, tb, uc, prm, q, thr, order, edges,
-                         symmetric, r_max, h_ratio)
+    j, c_clear = _search(v1, w1, th1, x1, y1, rest, f_v, f_w, tb, uc, prm, q, thr, order,
+                         edges, symmetric, r_max, h_ratio, work)
     if j < 0:
         return 3, 0.0, 0.0, -math.inf, binding, b_clear, committed_clear, n_eval
     return 2, rest[j, 0], rest[j, 1], c_clear + margin, binding, b_clear, committed_clear, n_eval
