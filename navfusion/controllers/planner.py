@@ -292,6 +292,11 @@ class PlannerController:
         self.coarse_cell = 2.0 * cfg.cell_m
         self.soft_cells = g["soft_m"] / self.coarse_cell
         self.lines = pf.lines((cfg.size // 2, cfg.size // 2))
+        self._carrot, self._line_cost = carrot, line_cost
+        if self.lines.compiled:  # the same points, compiled (navfusion/planner_compiled.py)
+            from navfusion import planner_compiled as pc
+
+            self._carrot, self._line_cost = pc.carrot, pc.line_cost
         self.goal = (float(goal_xy[0]), float(goal_xy[1]))
         self.tolerance = float(tolerance_m)
         self.reset()
@@ -407,11 +412,11 @@ class PlannerController:
         la = max(2.0 * self.coarse_cell, g["lookahead"] / (1.0 + stall))
         ahead = min(la, dist)
         direct = (state.x + (gx - state.x) * ahead / dist, state.y + (gy - state.y) * ahead / dist)
-        if (line_cost(field, state.x, state.y, *direct) <= 1.0
+        if (self._line_cost(field, state.x, state.y, *direct) <= 1.0
                 and descends(field, state.x, state.y, *direct, ahead)):
             c: tuple[float, float] | None = direct  # nothing seen, and the plan goes that way
         else:
-            c = carrot(field, state.x, state.y, la)
+            c = self._carrot(field, state.x, state.y, la)
         if c is None:
             detail["plan"] = "unreached"
             return Proposal(0.0, 0.0, 0.0, 0.0, detail)

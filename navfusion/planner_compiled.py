@@ -1,0 +1,167 @@
+"""Compiled twins of the planner's carrot and sight line (optional: the ``fast`` extra, numba).
+
+:func:`navfusion.controllers.planner.carrot` walks the field downhill cell by cell in Python
+and tests every trace point's sight line in one numpy batch (~0.2 ms a cycle, about half the
+planner's own time, docs/benchmarks.md); :func:`carrot` here runs the same walk and the same
+sight lines as loops, and :func:`line_cost` the straight segment's test. The planner picks
+them when its grid's sweeps are compiled (``Lines.compiled``, the one switch
+:func:`navfusion.kernels.use_compiled`). The logic stays in the planner's module: these
+functions repeat it step by step and must change with it
+(``tests/navfusion/test_nf_planner_compiled.py`` compares both on random fields and on the
+fields of real runs).
+
+**Same carrot, bit for bit.** The walk reads the same float64 field in the same neighbour
+order (the planner's ``_NEIGH``, its weights passed in); the samples of a sight line are
+``np.linspace``'s (``k * (1 / (n - 1))``, the last exactly 1) and their cells the numpy
+path's ``floor((y0 + t (y1 - y0) - plan.y0) / cell)``; the costs' running maximum and the
+``+ 1e-9`` margin are taken in the costs' dtype (float32 for the planner's, as numpy 2 adds a
+Python float to a float32 array). The number of samples of each line is counted in Python
+with the planner's ``_sample_count`` (CPython's ``math.hypot``: the C library's, which numba
+would call, differs from it in the last bit in ~0.6 % of calls). numba compiles without
+``fastmath`` (no reassociation, no fused multiply-add). Units: m.
+
+Import :data:`AVAILABLE` to know whether numba is installed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from navfusion.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
+
+
+@njit(cache=True)
+def _value(d: np.ndarray, i: int, j: int) -> float:
+    if 0 <= i < d.shape[0] and 0 <= j < d.shape[1]:
+        return d[i, j]
+    return np.inf
+
+
+@njit(cache=True)
+def trace(d: np.ndarray, i: int, j: int, steps: int, lookahead: float, cell: float,
+          ndi: np.ndarray, ndj: np.ndarray, nw: np.ndarray, out: np.ndarray) -> int:
+    """The carrot's downhill trace on the field ``d`` (m) from cell (i, j): its cells in
+    ``out`` (rows (i, j)); returns their count, 0 if the neighbourhood is unreached.
+    ``steps``: the walk's bound (``ceil(lookahead / cell) + 1``); ``ndi``, ``ndj``, ``nw``:
+    the neighbours in the planner's order and their weights (cells)."""
+    best = _value(d, i, j)
+    if not np.isfinite(best):
+        for k in range(ndi.size):  # (i, j) moves with each better neighbour, as the planner's
+            v = _value(d, i + ndi[k], j + ndj[k])
+            if v < best:
+                best, i, j = v, i + ndi[k], j + ndj[k]
+        if not np.isfinite(best):
+            return 0
+    out[0, 0], out[0, 1] = i, j
+    n = 1
+    travelled = 0.0
+    for _ in range(steps):
+        cur = _value(d, i, j)
+        if cur <= 0.0 or travelled >= lookahead:
+            break
+        nk = -1
+        for k in range(ndi.size):
+            v = _value(d, i + ndi[k], j + ndj[k])
+            if v < cur:
+                cur, nk = v, k
+        if nk < 0:
+            break
+        i, j = i + ndi[nk], j + ndj[nk]
+        travelled += nw[nk] * cell
+        out[n, 0], out[n, 1] = i, j
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def line_max(cost: np.ndarray, n: int, x0: float, y0: float, x1: float, y1: float,
+             px0: float, py0: float, cell: float) -> float:
+    """The largest cost on ``n`` samples of the segment (x0, y0)-(x1, y1) (m) of the grid
+    with origin (px0, py0) and ``cell`` (m), as a float64 (exact: a float32 widens without
+    rounding); inf if a sample leaves the grid."""
+    step = 1.0 / (n - 1)
+    dy, dx = y1 - y0, x1 - x0
+    worst = -np.inf
+    for k in range(n):
+        t = 1.0 if k == n - 1 else k * step
+        ii = int(np.floor((y0 + t * dy - py0) / cell))
+        jj = int(np.floor((x0 + t * dx - px0) / cell))
+        if ii < 0 or jj < 0 or ii >= cost.shape[0] or jj >= cost.shape[1]:
+            return np.inf
+        c = float(cost[ii, jj])
+        if c > worst:
+            worst = c
+    return worst
+
+
+@njit(cache=True)
+def farthest_seen(cost: np.ndarray, cells: np.ndarray, counts: np.ndarray, x: float,
+                  y: float, px0: float, py0: float, cell: float, eps: Any) -> int:
+    """The index (1..) of the farthest trace cell in straight sight from (x, y) (m): whose
+    segment's largest cost is at most the running maximum of the trace's costs up to it plus
+    ``eps`` (the costs' dtype); 1 (the first step) if none. ``counts[k]``: samples of the
+    segment to cell k (k >= 1)."""
+    n = counts.size
+    worst = cost[cells[0, 0], cells[0, 1]]
+    best = 1
+    for k in range(1, n):
+        c = cost[cells[k, 0], cells[k, 1]]
+        if c > worst:
+            worst = c
+        ex = px0 + (cells[k, 1] + 0.5) * cell
+        ey = py0 + (cells[k, 0] + 0.5) * cell
+        # the margin added in the costs' dtype, then compared exactly (both widen to float64)
+        if line_max(cost, counts[k], x, y, ex, ey, px0, py0, cell) <= float(worst + eps):
+            best = k
+    return best
+
+
+def _neighbours() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from navfusion.controllers.planner import _NEIGH
+
+    ndi = np.array([n[0] for n in _NEIGH], dtype=np.int64)
+    ndj = np.array([n[1] for n in _NEIGH], dtype=np.int64)
+    return ndi, ndj, np.array([n[2] for n in _NEIGH], dtype=np.float64)
+
+
+_NB: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+_EPS: dict[Any, Any] = {}
+
+
+def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, float] | None:
+    """:func:`navfusion.controllers.planner.carrot` (m), the same point, compiled."""
+    global _NB
+    from navfusion.controllers.planner import _sample_count
+
+    if _NB is None:
+        _NB = _neighbours()
+    cell = plan.cell
+    i, j = plan.cell_of(x, y)
+    steps = int(math.ceil(lookahead / cell)) + 1
+    cells = np.empty((steps + 1, 2), dtype=np.int64)
+    n = trace(plan.d, i, j, steps, lookahead, cell, *_NB, cells)
+    if n == 0:
+        return None
+    if n == 1:
+        return plan.centre(int(cells[0, 0]), int(cells[0, 1]))
+    ends = [plan.centre(a, b) for a, b in cells[:n].tolist()]
+    counts = np.array([0] + [_sample_count(plan, x, y, ex, ey) for ex, ey in ends[1:]],
+                      dtype=np.int64)
+    cost = plan.cost
+    eps = _EPS.get(cost.dtype)
+    if eps is None:  # the margin in the costs' dtype, as numpy adds it
+        eps = _EPS[cost.dtype] = cost.dtype.type(1e-9)
+    k = farthest_seen(cost, cells[:n], counts, x, y, plan.x0, plan.y0, cell, eps)
+    return ends[k]
+
+
+def line_cost(plan: Any, x0: float, y0: float, x1: float, y1: float) -> float:
+    """:func:`navfusion.controllers.planner.line_cost` (the segment's largest cost multiplier;
+    inf if it leaves the grid), the same value, compiled."""
+    from navfusion.controllers.planner import _sample_count
+
+    return line_max(plan.cost, _sample_count(plan, x0, y0, x1, y1), x0, y0, x1, y1,
+                    plan.x0, plan.y0, plan.cell)

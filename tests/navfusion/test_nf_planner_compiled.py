@@ -1,0 +1,104 @@
+"""The compiled carrot and sight line (navfusion/planner_compiled.py) give the planner's own
+points and costs bit for bit: on random fields (float32 and float64 costs, goals inside and
+beyond the window, closed cells, robots on unreached cells and off the grid) and on every
+carrot of real runs of the default preset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from navfusion import pathfield as pf
+from navfusion.controllers import planner as pl
+
+pytest.importorskip("numba")
+
+from navfusion import planner_compiled as pc  # noqa: E402
+
+CELL = 0.2
+
+
+def _plan(seed: int) -> pl.Plan:
+    rng = np.random.default_rng(seed)
+    n = 64 if seed % 2 else int(rng.integers(8, 40))
+    shape = (n, n)
+    x0, y0 = rng.uniform(-8.0, 8.0, 2)
+    ev = rng.uniform(-2.0, 4.0, shape).astype(np.float32)
+    ev[rng.random(shape) < 0.6] = 0.0
+    cost = 1.0 + 10.0 * np.clip((ev - 0.5) / 2.0, 0.0, 1.0)  # float32, as the planner's
+    cost[ev >= 2.5] += 200.0
+    if seed % 3 == 0:
+        cost = cost.astype(np.float64)
+    closed = rng.random(shape) < (0.0 if seed % 4 == 0 else 0.15)
+    goal = (x0 + rng.uniform(-3.0, n * CELL + 3.0), y0 + rng.uniform(-3.0, n * CELL + 3.0))
+    d = pf.seeds(shape, CELL, x0, y0, goal, closed)
+    closed &= ~(d == 0.0)
+    plan = pl.Plan(d, cost, pf.prepare(cost * CELL, closed, d, pf.lines(shape)), CELL, x0, y0)
+    plan.step(200 if seed % 5 else 3)  # some fields cut short: unreached cells remain
+    return plan
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_the_carrot_is_the_planners_on_random_fields(seed):
+    plan = _plan(seed)
+    rng = np.random.default_rng(100 + seed)
+    n = plan.d.shape[0]
+    found = 0
+    for _ in range(300):
+        x = plan.x0 + rng.uniform(-0.5, n * CELL + 0.5)
+        y = plan.y0 + rng.uniform(-0.5, n * CELL + 0.5)
+        la = float(rng.choice([0.4, 1.0, 3.0, rng.uniform(0.3, 6.0)]))
+        want = pl.carrot(plan, x, y, la)
+        got = pc.carrot(plan, x, y, la)
+        assert got == want, (x, y, la)
+        found += want is not None
+    assert found > 50  # most starts reach a carrot: the comparison is not all None
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_sight_line_cost_is_the_planners(seed):
+    plan = _plan(seed)
+    rng = np.random.default_rng(200 + seed)
+    n = plan.d.shape[0]
+    values = set()
+    for _ in range(500):
+        x0, x1 = plan.x0 + rng.uniform(-1.0, n * CELL + 1.0, 2)
+        y0, y1 = plan.y0 + rng.uniform(-1.0, n * CELL + 1.0, 2)
+        want = pl.line_cost(plan, x0, y0, x1, y1)
+        got = pc.line_cost(plan, x0, y0, x1, y1)
+        assert got == want
+        assert type(got) is type(want)
+        values.add(want)
+    assert np.inf in values
+    assert len(values) > 3
+
+
+def test_every_carrot_of_real_runs_is_the_planners(monkeypatch, tmp_path):
+    """Door and trap worlds, the default preset: each cycle's carrot and straight-line test
+    computed both ways (the run itself follows the compiled answer)."""
+    from navfusion.sweep import expand
+    from navfusion.sweep.worker import execute
+
+    calls = {"carrot": 0, "line": 0}
+    fast_carrot, fast_line_cost = pc.carrot, pc.line_cost
+
+    def carrot(plan, x, y, la):
+        got = fast_carrot(plan, x, y, la)
+        assert got == pl.carrot(plan, x, y, la)
+        calls["carrot"] += 1
+        return got
+
+    def line_cost(plan, *seg):
+        got = fast_line_cost(plan, *seg)
+        assert got == pl.line_cost(plan, *seg)
+        calls["line"] += 1
+        return got
+
+    monkeypatch.setattr(pc, "carrot", carrot)
+    monkeypatch.setattr(pc, "line_cost", line_cost)
+    specs = expand(["door", "trap"], methods=["dif"], seeds=1, worlds_dir=tmp_path, count=1)
+    for spec in specs:
+        row = execute(spec)["row"]
+        assert row["outcome"] != "error", row.get("error")
+    assert calls["carrot"] > 100
+    assert calls["line"] > 100
