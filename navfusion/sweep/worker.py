@@ -97,7 +97,7 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
         "path_ratio": metrics.path_ratio(s["path_length_m"], spec.shortest_path_m)
         if reached else None,
         "min_clearance_m": s["min_clearance_m"],
-        "min_footprint_clearance_m": metrics.min_footprint_clearance(records),
+        "min_footprint_clearance_m": _footprint_clearance(s, records),
         "mean_speed_m_s": s["mean_speed_m_s"],
         "rms_ang_accel_meas_rad_s2": metrics.rms_measured_angular_accel(records),
         "rms_ang_accel_cmd_rad_s2": s["rms_angular_accel_rad_s2"],
@@ -107,6 +107,19 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
         "final_distance_m": s["final_distance_to_goal_m"],
         "cycles": s["cycles"],
     }
+
+
+def _footprint_clearance(summary: dict[str, Any], records: list[dict[str, Any]]) -> Any:
+    """:func:`navfusion.metrics.min_footprint_clearance` of the records (m): the summary's
+    ``min_clearance_m`` where that is the same computation (the world's, every cycle's true
+    pose, the header's footprint), else computed (a ~1 000-pose batch: ~5 % of a run)."""
+    from navfusion import metrics
+
+    header = records[0] if records and records[0].get("type") == "header" else {}
+    if (summary.get("clearance_source") == "world"
+            and (header.get("params") or {}).get("footprint")):
+        return summary["min_clearance_m"]
+    return metrics.min_footprint_clearance(records)
 
 
 def _why(records: list[dict[str, Any]], outcome: str) -> str:
