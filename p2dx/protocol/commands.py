@@ -228,6 +228,14 @@ def _check_cmd(cmd: int) -> None:
         raise ValueError(f"command number must be an int 0..255, got {cmd!r}")
 
 
+_ENCODED: dict[tuple[int, int | None], bytes] = {}
+"""Packets of int-argument (and bare) commands already built: a run sends VEL and RVEL every
+cycle, ~15 µs each to build and check here, from a few thousand distinct values."""
+
+_ENCODED_MAX = 8192
+"""Most packets kept in :data:`_ENCODED` (bytes objects of 6-9 bytes: well under 1 MB)."""
+
+
 def encode_command(cmd: int, arg: int | bytes | str | None = None) -> bytes:
     """Encode a command as a complete wire packet.
 
@@ -243,6 +251,18 @@ def encode_command(cmd: int, arg: int | bytes | str | None = None) -> bytes:
         ValueError: the argument is missing, of the wrong kind, or out of range; the message
             names the command and the range.
     """
+    if (type(arg) is int or arg is None) and isinstance(cmd, int) and type(cmd) is not bool:
+        key = (cmd, arg)  # an int (or Cmd) and an int or nothing: the key is the packet
+        pkt = _ENCODED.get(key)
+        if pkt is None:
+            pkt = _encode_command(cmd, arg)  # raises before anything is kept
+            if len(_ENCODED) < _ENCODED_MAX:
+                _ENCODED[key] = pkt
+        return pkt
+    return _encode_command(cmd, arg)
+
+
+def _encode_command(cmd: int, arg: int | bytes | str | None) -> bytes:
     _check_cmd(cmd)
     name = command_name(cmd)
     own = _OWN_ENCODER.get(cmd)

@@ -173,3 +173,26 @@ def test_sip_module_exports_only_its_own_names():
     for name in sipmod.__all__:  # classes and functions defined here (plus the type alias)
         obj = getattr(sipmod, name)
         assert getattr(obj, "__module__", sipmod.__name__) in (sipmod.__name__, "types"), name
+
+
+def test_encode_command_kept_packets_are_the_built_ones_and_errors_stay_errors():
+    """encode_command keeps int-argument packets (VEL and RVEL every cycle): a kept packet is
+    the one built anew, for Cmd members and plain ints alike; a refused argument is refused
+    again (nothing kept for it), and a float or bool command number is never served from it."""
+    from p2dx.protocol import commands as c
+
+    for cmd in (c.Cmd.VEL, c.Cmd.RVEL, c.Cmd.SETV, c.Cmd.SONAR, c.Cmd.ENABLE):
+        lo, hi = c.arg_range(cmd)
+        for arg in {lo, hi, 0, 1, -1 if lo < 0 else lo, 300 if hi >= 300 else hi}:
+            first = c.encode_command(cmd, arg)
+            assert first == c._encode_command(cmd, arg)
+            assert c.encode_command(int(cmd), arg) is first  # kept: the same object
+        for _ in range(2):
+            with pytest.raises(ValueError, match="out of range"):
+                c.encode_command(cmd, hi + 1)
+    c.encode_command(c.Cmd.VEL, 5)
+    with pytest.raises(ValueError, match="must be an int"):
+        c.encode_command(float(c.Cmd.VEL), 5)
+    with pytest.raises(ValueError, match="must be an int"):
+        c.encode_command(True, 5)
+    assert c.encode_command(c.Cmd.PULSE) == c._encode_command(c.Cmd.PULSE, None)
