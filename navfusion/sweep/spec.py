@@ -97,6 +97,38 @@ def measure_shortest(mission: str) -> float | None:
     return chk.length_m
 
 
+POOL_WORLDS = 20
+"""Fewest worlds to generate for which :func:`expand` starts a pool (a spawned worker costs
+~1 s to start; a world ~0.15 s to generate and check)."""
+
+
+def _family_missions(family: str, count: int, seed: int, out: str) -> list[str]:
+    """The mission files (paths) of ``count`` worlds of ``family`` generated into ``out``."""
+    from navfusion.worldgen import generate
+
+    return [str(g.mission_file) for g in generate(family, count, seed, Path(out))]
+
+
+def _generate(fams: Sequence[str], count: int, seed: int, worlds_dir: Path | None,
+              jobs: int | None) -> dict[str, list[Path]]:
+    """Each family's mission files, generated into ``worlds_dir/FAMILY``: on a pool of
+    ``jobs`` spawned processes (the sweep's kind) when that pays, else here, in order."""
+    assert worlds_dir is not None
+    if jobs is None:
+        from navfusion.sweep.run import default_jobs
+
+        jobs = default_jobs()
+    args = [(f, count, seed, str(worlds_dir / f)) for f in fams]
+    if jobs <= 1 or len(fams) < 2 or count * len(fams) < POOL_WORLDS:
+        return {f: [Path(m) for m in _family_missions(*a)] for f, a in zip(fams, args, strict=True)}
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(min(jobs, len(fams)), mp_context=mp.get_context("spawn")) as ex:
+        out = list(ex.map(_family_missions, *zip(*args, strict=True)))
+    return {f: [Path(m) for m in ms] for f, ms in zip(fams, out, strict=True)}
+
+
 def expand(
     targets: Sequence[str],
     *,
@@ -109,6 +141,7 @@ def expand(
     worlds_dir: Path | None = None,
     count: int = 20,
     world_seed: int = 0,
+    jobs: int | None = None,
 ) -> list[RunSpec]:
     """The run list of a sweep, in a fixed order that keeps a partial sweep balanced: seed,
     then the k-th mission of every target in turn, then preset, variant and method (so the
@@ -117,21 +150,24 @@ def expand(
     ``worlds_dir/FAMILY`` first; a map target ``MAP[:GOAL,...]`` gets one mission per goal
     in ``worlds_dir/<map>`` (:mod:`navfusion.sweep.map_family`).
 
+    ``jobs``: processes that generate the families' worlds, one family each at a time
+    (default: the cores), when there are at least :data:`POOL_WORLDS` worlds to generate; the
+    files are the same either way (each family's generator is seeded on its own).
+
     Raises:
         ValueError: a target that is none of these.
     """
-    from navfusion.worldgen import generate
-
+    fams = [t for t in dict.fromkeys(targets) if not Path(t).exists() and t in FAMILIES]
+    if fams and worlds_dir is None:
+        raise ValueError(f"family {fams[0]!r} needs a folder to generate its worlds into")
+    generated = _generate(fams, count, world_seed, worlds_dir, jobs) if fams else {}
     per_target: list[list[Path]] = []
     for t in targets:
         p = Path(t)
         if p.exists():
             per_target.append(mission_files(t))
         elif t in FAMILIES:
-            if worlds_dir is None:
-                raise ValueError(f"family {t!r} needs a folder to generate its worlds into")
-            per_target.append([g.mission_file
-                               for g in generate(t, count, world_seed, worlds_dir / t)])
+            per_target.append(generated[t])
         elif split_target(t) is not None:  # MAP[:GOAL,...]: a map and its goals
             if worlds_dir is None:
                 raise ValueError(f"map target {t!r} needs a folder to write its missions into")

@@ -1,7 +1,7 @@
-"""The compiled kernels change a sweep's speed, never its rows: the same runs (door, trap,
-corridor and paper worlds x dif and switching) give the same row in every column but
-``wall_s`` with ``NAVFUSION_KERNELS=numpy`` and ``numba`` (the planner's carrot and field,
-the map, the safety filter, the mock's sonar)."""
+"""Speed never changes a sweep: the same runs (door, trap, corridor and paper worlds x dif
+and switching) give the same row in every column but ``wall_s`` with
+``NAVFUSION_KERNELS=numpy`` and ``numba`` (the planner's carrot and field, the map, the safety
+filter, the mock's sonar), and families generated on a pool are the same files and runs."""
 
 from __future__ import annotations
 
@@ -25,3 +25,21 @@ def test_numpy_and_compiled_kernels_give_the_same_rows(monkeypatch, tmp_path):
     assert rows["numba"] == rows["numpy"]
     assert all(r["outcome"] != "error" for r in rows["numba"])
     assert sum(r["outcome"] == "goal_reached" for r in rows["numba"]) >= 4  # runs that steer
+
+
+@pytest.mark.slow
+def test_families_generated_on_a_pool_are_the_files_and_runs_of_one_process(tmp_path):
+    from navfusion.sweep import spec
+
+    fams = ["offset", "door", "corridor"]
+    count = -(-spec.POOL_WORLDS // len(fams))  # enough worlds for the pool
+    one = expand(fams, methods=["dif"], seeds=1, worlds_dir=tmp_path / "a", count=count, jobs=1)
+    two = expand(fams, methods=["dif"], seeds=1, worlds_dir=tmp_path / "b", count=count, jobs=2)
+    files_a = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*.yaml"))
+    files_b = sorted(p.relative_to(tmp_path / "b") for p in (tmp_path / "b").rglob("*.yaml"))
+    assert files_a == files_b
+    assert len(files_a) == 2 * count * len(fams)  # a world and a mission each
+    for f in files_a:
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes()
+    assert [s.run_id for s in one] == [s.run_id for s in two]
+    assert [s.shortest_path_m for s in one] == [s.shortest_path_m for s in two]
