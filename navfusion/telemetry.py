@@ -103,10 +103,30 @@ def _back(v: Any) -> Any:
         raise ValueError("non-finite float")
     if t is str or t is int or t is bool or v is None:
         return v
+    # the containers' plain scalars are taken in place: a cycle's ~130 values are mostly
+    # floats, and a call per value was most of the cost
     if t is dict:
-        return {k if type(k) is str else _key(k): _back(x) for k, x in v.items()}
+        out: dict[str, Any] = {}
+        for k, x in v.items():
+            tx = type(x)
+            if tx is float:
+                if x - x != 0.0:
+                    raise ValueError("non-finite float")
+            elif not (tx is str or tx is int or tx is bool or x is None):
+                x = _back(x)
+            out[k if type(k) is str else _key(k)] = x
+        return out
     if t is list or t is tuple:
-        return [_back(x) for x in v]
+        seq: list[Any] = []
+        for x in v:
+            tx = type(x)
+            if tx is float:
+                if x - x != 0.0:
+                    raise ValueError("non-finite float")
+            elif not (tx is str or tx is int or tx is bool or x is None):
+                x = _back(x)
+            seq.append(x)
+        return seq
     if isinstance(v, str):  # subclasses, as the encoder writes them
         return str(v)
     if isinstance(v, int):
