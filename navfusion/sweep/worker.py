@@ -11,10 +11,13 @@ small trace (the path, the world, where it ended) for the contact sheet.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import gc
 import math
 import time
 import traceback
+from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
 
@@ -139,6 +142,21 @@ def _trace(records: list[dict[str, Any]]) -> dict[str, Any]:
             "path": [[round(x, 3), round(y, 3)] for x, y in kept]}
 
 
+@contextlib.contextmanager
+def _no_cyclic_gc() -> Iterator[None]:
+    """The cyclic garbage collector off for one run (on again after it, as it was): a run
+    makes no reference cycles (a collection after one finds none), but the log it keeps in
+    memory (~100 objects a cycle) is traversed again by every collection of the oldest
+    generation, ~3 % of a run's CPU. Reference counting still frees everything else."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 def execute(spec: RunSpec) -> dict[str, Any]:
     """Run ``spec``; return ``{"row": {...}, "trace": {...} or None}``. Never raises: a run
     that crashes is a row with outcome ``error`` and the exception in ``error``."""
@@ -160,7 +178,8 @@ def execute(spec: RunSpec) -> dict[str, Any]:
 
         records = None
         try:
-            res = simulate(m, progress=progress, kept=kept)
+            with _no_cyclic_gc():
+                res = simulate(m, progress=progress, kept=kept)
             outcome, records = res.outcome, res.records
         except WallCapExceeded:
             outcome = "wall_cap"

@@ -43,3 +43,24 @@ def test_families_generated_on_a_pool_are_the_files_and_runs_of_one_process(tmp_
         assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes()
     assert [s.run_id for s in one] == [s.run_id for s in two]
     assert [s.shortest_path_m for s in one] == [s.shortest_path_m for s in two]
+
+
+def test_a_run_leaves_no_cyclic_garbage_and_the_collector_as_it_was():
+    """execute runs with the cyclic collector off (navfusion/sweep/worker.py): safe only while
+    a run makes no reference cycles, and it must hand the collector back as it found it."""
+    import gc
+    from pathlib import Path
+
+    tiny = str(Path(__file__).parent / "data" / "tiny.yaml")
+    spec = expand([tiny], methods=["dif"], seeds=1)[0]
+    execute(spec)  # imports and caches: whatever they leave is not the run's
+    gc.collect()
+    for enabled in (True, False):
+        (gc.enable if enabled else gc.disable)()
+        try:
+            row = execute(spec)["row"]
+            assert gc.isenabled() is enabled
+        finally:
+            gc.enable()
+        assert row["outcome"] == "goal_reached"
+        assert gc.collect() == 0
