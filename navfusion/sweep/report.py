@@ -234,7 +234,11 @@ def contact_sheet(traces: Sequence[dict[str, Any]], path: str | Path, limit: int
     n_all = sum(1 for t in traces if "path" in t)
     fig.suptitle(f"failed runs: {len(chosen)} of {n_all} shown (red x: where the run ended)",
                  fontsize=11)
-    fig.tight_layout()
+    # fixed margins (inches) for the two-line titles and the small tick labels: tight_layout
+    # measured every tick label of every panel, ~9 s of a 48-panel sheet
+    h, w = 2.6 * rows_n, 3.0 * cols
+    fig.subplots_adjust(left=0.35 / w, right=1.0 - 0.1 / w, bottom=0.25 / h,
+                        top=1.0 - 1.0 / h, wspace=0.35, hspace=0.55)
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return len(chosen)
