@@ -2,8 +2,9 @@
 function as it is (the same source then runs as plain Python: slow, but the same answers).
 
 The compiled-kernel modules (navfusion/safety/compiled.py, compiled_echoes.py,
-pathfield_compiled.py, localmap_compiled.py) import it from here; which path runs is chosen by
-:mod:`navfusion.kernels`. Importing this module imports numba (~0.3 s) when it is installed.
+pathfield_compiled.py, localmap_compiled.py, planner_compiled.py) import it from here; which
+path runs is chosen by :mod:`navfusion.kernels`. Importing this module imports numba (~0.3 s)
+when it is installed.
 """
 
 from __future__ import annotations

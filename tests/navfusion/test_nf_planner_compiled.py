@@ -102,3 +102,14 @@ def test_every_carrot_of_real_runs_is_the_planners(monkeypatch, tmp_path):
         assert row["outcome"] != "error", row.get("error")
     assert calls["carrot"] > 100
     assert calls["line"] > 100
+
+
+@pytest.mark.parametrize(("choice", "compiled"), [("numpy", False), ("numba", True)])
+def test_the_one_switch_picks_the_carrot(monkeypatch, choice, compiled):
+    from tests.navfusion.test_nf_planner import _planner
+
+    monkeypatch.setenv("NAVFUSION_KERNELS", choice)
+    p = _planner()
+    assert p.lines.compiled is compiled
+    assert p._carrot is (pc.carrot if compiled else pl.carrot)
+    assert p._line_cost is (pc.line_cost if compiled else pl.line_cost)
