@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -146,3 +147,72 @@ def test_source_keeps_the_newest_frame_counts_drops_and_marks_stale():
 def test_a_camera_that_does_not_open_is_a_clear_error(tmp_path):
     with pytest.raises(CameraError, match="cannot open the camera"):
         open_capture(str(tmp_path / "none.avi"))
+
+
+def test_the_opencv_feed_reads_a_video_keeps_the_newest_and_counts_the_rest(tmp_path):
+    import cv2
+
+    w = corridor()
+    path = tmp_path / "v.avi"
+    vw = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10, (160, 120), False)
+    for k in range(6):
+        vw.write(frame(w, 0.05 * k, 0.0, 0.0, seed=k))
+    vw.release()
+    from navfusion.sources.camera import OpenCvFeed
+
+    t0 = time.monotonic()
+    feed = OpenCvFeed(CameraSettings(device=str(path), latency_s=0.05), clock=lambda: 10.0)
+    feed._thread.join(timeout=10.0)  # a file ends: the reader stops by itself
+    assert not feed._thread.is_alive()
+    assert time.monotonic() - t0 >= 0.5 - 0.02  # 6 frames at the file's 10 frames/s, not at once
+    assert feed.failed == "the camera stopped delivering frames"
+    got = feed.poll()
+    feed.close()
+    assert [(f.seq, f.t) for f in got] == [(5, pytest.approx(9.95))]  # clock minus latency
+    assert got[0].image.shape == (120, 160)
+    assert feed.dropped == 5  # overwritten before anyone polled
+    assert feed.poll() == []
+
+
+def test_the_default_flow_regions_are_the_controllers():
+    ctl = FlowController(ControllerSpec("flow", LawSpec("flow_quality")))
+    assert ctl.regions == FlowRegions()
+
+
+@pytest.mark.tcp
+def test_the_opencv_feed_reads_an_http_stream(tmp_path):
+    """A URL (here HTTP from 127.0.0.1) is opened by OpenCV as a stream: its frames arrive, the
+    newest is kept, the others counted as dropped."""
+    import functools
+    import http.server
+    import threading
+
+    import cv2
+
+    from navfusion.sources.camera import OpenCvFeed
+
+    vw = cv2.VideoWriter(str(tmp_path / "s.avi"), cv2.VideoWriter_fourcc(*"MJPG"), 10,
+                         (160, 120), False)
+    for k in range(4):
+        vw.write(frame(corridor(), 0.05 * k, 0.0, 0.0, seed=k))
+    vw.release()
+
+    class Quiet(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    srv = http.server.ThreadingHTTPServer(
+        ("127.0.0.1", 0), functools.partial(Quiet, directory=str(tmp_path)))
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    try:
+        url = f"http://127.0.0.1:{srv.server_address[1]}/s.avi"
+        feed = OpenCvFeed(CameraSettings(device=url), clock=lambda: 1.0)
+        feed._thread.join(timeout=10.0)
+        assert not feed._thread.is_alive()
+        got = feed.poll()
+        feed.close()
+    finally:
+        srv.shutdown()
+        srv.server_close()
+    assert [f.seq for f in got] == [3]
+    assert feed.dropped == 3
