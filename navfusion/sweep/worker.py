@@ -11,10 +11,13 @@ small trace (the path, the world, where it ended) for the contact sheet.
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import gc
 import math
 import time
 import traceback
+from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
 
@@ -97,7 +100,7 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
         "path_ratio": metrics.path_ratio(s["path_length_m"], spec.shortest_path_m)
         if reached else None,
         "min_clearance_m": s["min_clearance_m"],
-        "min_footprint_clearance_m": metrics.min_footprint_clearance(records),
+        "min_footprint_clearance_m": _footprint_clearance(s, records),
         "mean_speed_m_s": s["mean_speed_m_s"],
         "rms_ang_accel_meas_rad_s2": metrics.rms_measured_angular_accel(records),
         "rms_ang_accel_cmd_rad_s2": s["rms_angular_accel_rad_s2"],
@@ -107,6 +110,19 @@ def row_from_records(spec: RunSpec, records: list[dict[str, Any]], outcome: str,
         "final_distance_m": s["final_distance_to_goal_m"],
         "cycles": s["cycles"],
     }
+
+
+def _footprint_clearance(summary: dict[str, Any], records: list[dict[str, Any]]) -> Any:
+    """:func:`navfusion.metrics.min_footprint_clearance` of the records (m): the summary's
+    ``min_clearance_m`` where that is the same computation (the world's, every cycle's true
+    pose, the header's footprint), else computed (a ~1 000-pose batch: ~5 % of a run)."""
+    from navfusion import metrics
+
+    header = records[0] if records and records[0].get("type") == "header" else {}
+    if (summary.get("clearance_source") == "world"
+            and (header.get("params") or {}).get("footprint")):
+        return summary["min_clearance_m"]
+    return metrics.min_footprint_clearance(records)
 
 
 def _why(records: list[dict[str, Any]], outcome: str) -> str:
@@ -124,6 +140,21 @@ def _trace(records: list[dict[str, Any]]) -> dict[str, Any]:
     return {"world_geometry": header.get("world_geometry") or {},
             "start": header.get("start"), "waypoints": header.get("waypoints") or [],
             "path": [[round(x, 3), round(y, 3)] for x, y in kept]}
+
+
+@contextlib.contextmanager
+def _no_cyclic_gc() -> Iterator[None]:
+    """The cyclic garbage collector off for one run (on again after it, as it was): a run
+    makes no reference cycles (a collection after one finds none), but the log it keeps in
+    memory (~100 objects a cycle) is traversed again by every collection of the oldest
+    generation, ~3 % of a run's CPU. Reference counting still frees everything else."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 def execute(spec: RunSpec) -> dict[str, Any]:
@@ -147,7 +178,8 @@ def execute(spec: RunSpec) -> dict[str, Any]:
 
         records = None
         try:
-            res = simulate(m, progress=progress, kept=kept)
+            with _no_cyclic_gc():
+                res = simulate(m, progress=progress, kept=kept)
             outcome, records = res.outcome, res.records
         except WallCapExceeded:
             outcome = "wall_cap"
