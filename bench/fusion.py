@@ -174,8 +174,10 @@ def measure_kernels(n: int, only: tuple[str, ...] = ()) -> dict[str, dict]:
     spec = preset("default")
     params = model_params("p2dx")
     guards = {k: SafetyGuard(spec, params, compiled=(k == "compiled")) for k in kernels}
-    def legacy_admit(*a, work=None, **kw):  # the legacy filter counts no work
-        return legacy_admissible.admit(*a, **kw)
+    def legacy_admit(fused, info, vel, prev, *a, work=None, **kw):  # it counts no work
+        # the guard passes the commands sent as its (k, 2) array; the legacy filter takes pairs
+        return legacy_admissible.admit(fused, info, vel, [tuple(u) for u in prev.tolist()],
+                                       *a, **kw)
 
     admits = {k: (legacy_admit if k == "legacy" else guard_mod.admit) for k in kernels}
     new_admit = guard_mod.admit
