@@ -84,13 +84,16 @@ GAINS: tuple[Param, ...] = (
     Param("stall_m", 0.3, "m", 0.01, 5.0, "progress toward the goal that resets the stall"),
     Param("stall_gain", 0.5, "m/s", 0.0, 10.0, "need (m) added per second of stall"),
     Param("log_every_s", 5.0, "s", 0.5, 3600.0, "map snapshot period in the log"),
-    Param("centre_width", 0.0, "m", 0.0, 3.0,
+    Param("centre_width", 1.0, "m", 0.0, 3.0,
           "a passage narrower than this between the echo points (grown by their slack) has "
           "the aim moved onto its middle; 0 = never"),
     Param("centre_reach", 1.5, "m", 0.1, 5.0, "how far ahead a passage is looked for"),
     Param("centre_ahead", 0.8, "m", 0.1, 5.0,
           "the centred aim lies at least this far ahead on the passage's middle line"),
     Param("centre_shift", 0.3, "m", 0.0, 2.0, "largest sideways move of the aim"),
+    Param("centre_turn", 1.2, "rad", 0.0, 3.1416,
+          "centre only while the carrot lies within this of the heading (a robot still "
+          "turning toward its plan is not yet in the passage)"),
 )
 
 
@@ -452,7 +455,8 @@ class PlannerController:
         if c is None:
             detail["plan"] = "unreached"
             return Proposal(0.0, 0.0, 0.0, 0.0, detail)
-        if g["centre_width"] > 0.0:
+        if g["centre_width"] > 0.0 and abs(wrap_angle(
+                math.atan2(c[1] - state.y, c[0] - state.x) - state.theta)) <= g["centre_turn"]:
             xy, slack, _, _ = self.echoes.points()
             if self.extra_echoes:
                 parts = [(xy, slack), *(m.points()[:2] for m in self.extra_echoes.values())]

@@ -122,10 +122,6 @@ boxes:
 leaves 0.89 m to the wall (the 0.74 m below it is narrower than the filter admits)."""
 
 
-CENTRE_WIDTH = 1.0
-"""The centring's width as measured in docs/results.md (the planner's default is 0, off)."""
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_default_navigator_takes_the_gap_between_a_box_and_a_wall(tmp_path, seed):
@@ -141,7 +137,7 @@ def test_the_default_navigator_takes_the_gap_between_a_box_and_a_wall(tmp_path, 
         "world: w.world.yaml\nstart: {x: 0.0, y: 0.0, heading_deg: -10.116}\n"
         "goal: {x: 13.496, y: 0.0, tolerance: 0.3}\nlimits: {timeout_s: 120}\n"
         "fusion: {preset: default, method: dif, controllers: {goal: {}, avoid: {}, "
-        f"corridor: {{}}, planner: {{centre_width: {CENTRE_WIDTH}}}}}}}\nseed: {seed}\n")
+        f"corridor: {{}}, planner: {{}}}}}}\nseed: {seed}\n")
     log = tmp_path / "m.jsonl"
     r = simulate(load_mission(mission, log=str(log)))
     assert r.outcome == "goal_reached", r.summary
