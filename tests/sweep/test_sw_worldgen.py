@@ -36,6 +36,8 @@ def test_same_seed_same_bytes_other_seed_other_worlds(tmp_path):
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 @pytest.mark.slow
 def test_every_world_is_passable_and_a_valid_mission(tmp_path, family):
+    if family == "textured":  # its missions have a camera, refused without OpenCV (docs/flow.md)
+        pytest.importorskip("cv2")
     pass_r, turn_r = radii()
     for g in generate(family, 4, 0, tmp_path):
         m = load_mission(g.mission_file)  # raises MissionError if invalid
