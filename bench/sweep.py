@@ -29,13 +29,15 @@ are the same. The first round of a choice compiles numba's cache if it is cold.
 ``--compare DIR`` (another source tree, e.g. the revision before an optimisation unpacked with
 ``git archive REV | tar -x -C DIR``) measures only the in-process way, on this tree and on DIR in
 subprocesses, alternating ``--rounds`` times so that load changes hit both alike, and prints
-the CPU time per run of each side by side (the figure to compare on a busy machine) and the
-1 800-run time it implies on ``--jobs`` idle cores.
+the CPU time per run of each side by side (the figure to compare on a busy machine), the
+1 800-run time it implies on ``--jobs`` idle cores, and whether both trees gave the same rows
+(every column but ``wall_s``) in every round.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import statistics
@@ -76,8 +78,9 @@ def _in_process(fams: list[str], count: int) -> dict:
         t0, c0 = time.perf_counter(), time.process_time()
         run_sweep(specs, tmp / "inproc", jobs=1)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        rows = (tmp / "inproc" / "results.csv").read_text().splitlines()
-    return {"n": len(specs), "cpu": cpu, "wall": wall, "rows": len(rows) - 1}
+        rows = _rows(tmp / "inproc" / "results.csv")
+    digest = hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest()
+    return {"n": len(specs), "cpu": cpu, "wall": wall, "rows": len(rows), "digest": digest}
 
 
 PARTS = (
@@ -230,6 +233,9 @@ def compare(other: str, fams: list[str], count: int, rounds: int, jobs: int) -> 
     b = {nm: min(r["cpu"] / r["n"] for r in res[nm]) for nm in trees}
     names = list(trees)
     print(f"CPU per run, compared / this tree (best rounds): {b[names[1]] / b[names[0]]:.2f}x")
+    digests = {r["digest"] for rs in res.values() for r in rs}
+    print(f"rows (every column but wall_s) the same in both trees, every round: "
+          f"{len(digests) == 1}")
 
 
 def main() -> None:
