@@ -29,6 +29,7 @@ import numpy as np
 from firmware_mock import replies
 from firmware_mock.link import Faults, Uart
 from firmware_mock.physics import Drive, MotionLimits, OdometryNoise, odometry_error
+from firmware_mock.plain_ticks import plain, run_plain_ticks
 from firmware_mock.profiles import PROFILES, Profile, get_profile
 from firmware_mock.sonar import SONAR_PERIOD_S, SonarRing
 from firmware_mock.world import Pose, World, load_world
@@ -603,10 +604,18 @@ class MockRobot:
             self.counters.tx_dropped += 1
 
     # ------------------------------------------------------------------ time
+    fast_ticks = True
+    """Run the common ticks in :func:`firmware_mock.plain_ticks.run_plain_ticks` (the same
+    floats and bytes as the general path; False forces the general path, for tests)."""
+
     def advance_to(self, t_s: float) -> None:
         """Run the firmware up to time ``t_s`` (s): physics, sonar, SIP cycle, watchdog."""
         n = int(math.floor((t_s - self._t0) / TICK_S + 1e-9))
         while self._tick < n:
+            if plain(self):
+                run_plain_ticks(self, n, TICK_S, _TICKS_PER_SONAR, _TICKS_PER_SIP)
+                if self._tick >= n:
+                    return
             self._tick += 1
             self._run_tick()
 
