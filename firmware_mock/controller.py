@@ -24,8 +24,6 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from firmware_mock import replies
 from firmware_mock.link import Faults, Uart
 from firmware_mock.physics import Drive, MotionLimits, OdometryNoise, odometry_error
@@ -664,11 +662,10 @@ class MockRobot:
             firings, self._fired = self._fired, []
         readings: tuple[tuple[int, int], ...] = ()
         if firings:
-            ranges = self.sonar.ranges(self.world, firings)
-            # raw units: round(m * 1000 / RangeConvFactor), half to even as round() does
-            raw = np.minimum(np.rint(ranges * 1000.0 / self.params.range_conv_factor), 0xFFFF)
+            # raw units: round(m * 1000 / RangeConvFactor), half to even
+            raw = self.sonar.raw_ranges(self.world, firings, self.params.range_conv_factor)
             nums = [n for f in firings for n in f[0]]
-            readings = tuple(zip(nums, raw.astype(int).tolist(), strict=True))
+            readings = tuple(zip(nums, raw, strict=True))
         if self._req.simstat:  # before the SIP, as AMRISim sends it
             self._emit(replies.simstat_packet(self))
         self._emit(replies.sip_packet(self, readings))

@@ -47,6 +47,19 @@ EDGE_CANDIDATES = 4
 """Edge echoes checked per firing, nearest first (see :meth:`SonarRing._edge_echoes`)."""
 
 
+_KERNEL: list = []
+
+
+def _compiled_kernel():  # numba's dispatcher
+    """:func:`firmware_mock.sonar_compiled.cast_firings`, imported on first use (numba's
+    import costs about a second; a ring that never casts compiled never pays it)."""
+    if not _KERNEL:
+        from firmware_mock.sonar_compiled import cast_firings
+
+        _KERNEL.append(cast_firings)
+    return _KERNEL[0]
+
+
 class SonarRing:
     """Geometry and noise of the ring; :meth:`measure` casts a batch of firings."""
 
@@ -146,22 +159,7 @@ class SonarRing:
         n = sum(len(g[0]) for g in groups)
         if n == 0:
             return np.zeros(0)
-        if world is None or (len(world.segments) == 0 and len(world.circles) == 0):
-            d = np.full(n, math.inf)
-        elif self.compiled:
-            d = self._cast_compiled(world, groups, n)
-        else:
-            parts = [self._pose_matrix(x, y, th) @ self._rays(idx) for idx, x, y, th in groups]
-            rows = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
-            x0, y0 = groups[0][1], groups[0][2]
-            cell = world.cell(x0, y0)
-            near = None
-            if all(world.cell(g[1], g[2]) == cell for g in groups[1:]):
-                near = world.near(x0, y0, self.max_range_m + self.reach_m)
-            ks, kc = near if near is not None else (world._k_seg, world._k_circ)
-            hits = world.cast_rows(rows, ks, kc, self.max_range_m)
-            d = hits.reshape(n, self._offsets.size).min(axis=1)
-            d = self._edge_echoes(world, groups, d, ks, kc, near)
+        d = self._echoes(world, groups, n)
         if self.noise_sigma_m > 0:
             d = d + self.rng.normal(0.0, self.noise_sigma_m, n)
         if self.dropout > 0:
@@ -169,25 +167,85 @@ class SonarRing:
         d = np.where(d > self.max_range_m, self.max_range_m, d)
         return np.maximum(d, self.min_range_m)
 
+    def raw_ranges(
+        self, world: World | None, groups: Sequence[tuple[tuple[int, ...], float, float, float]],
+        range_conv_factor: float,
+    ) -> list[int]:
+        """:meth:`ranges` as the SIP carries them: ``round(m * 1000 / range_conv_factor)``
+        (half to even), at most 0xFFFF.
+
+        The SIP cycle's path: the same echoes, the same draws from the generator in the same
+        order, and the same IEEE operations on each value as :meth:`ranges` followed by
+        numpy's ``rint``, in Python floats (a SIP carries a handful of readings: a dozen numpy
+        calls on arrays that small cost more than the arithmetic).
+        ``tests/firmware_mock/test_sonar_raw.py`` holds both to the same integers.
+        """
+        n = sum(len(g[0]) for g in groups)
+        if n == 0:
+            return []
+        d = self._echoes(world, groups, n).tolist()
+        if self.noise_sigma_m > 0:
+            d = [a + b for a, b in zip(d, self.rng.normal(0.0, self.noise_sigma_m, n).tolist(),
+                                       strict=True)]
+        if self.dropout > 0:
+            drop = (self.rng.random(n) < self.dropout).tolist()
+            d = [math.inf if k else a for a, k in zip(d, drop, strict=True)]
+        hi, lo = self.max_range_m, self.min_range_m
+        out = []
+        for a in d:
+            if a > hi:
+                a = hi
+            if a < lo:
+                a = lo
+            r = round(a * 1000.0 / range_conv_factor)
+            out.append(r if r < 0xFFFF else 0xFFFF)
+        return out
+
+    def _echoes(
+        self, world: World | None, groups: Sequence[tuple[tuple[int, ...], float, float, float]],
+        n: int,
+    ) -> np.ndarray:
+        """The nearest echo (m, inf if none) of each of the ``n`` firings, before noise."""
+        if world is None or (len(world.segments) == 0 and len(world.circles) == 0):
+            return np.full(n, math.inf)
+        if self.compiled:
+            return self._cast_compiled(world, groups, n)
+        parts = [self._pose_matrix(x, y, th) @ self._rays(idx) for idx, x, y, th in groups]
+        rows = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
+        x0, y0 = groups[0][1], groups[0][2]
+        cell = world.cell(x0, y0)
+        near = None
+        if all(world.cell(g[1], g[2]) == cell for g in groups[1:]):
+            near = world.near(x0, y0, self.max_range_m + self.reach_m)
+        ks, kc = near if near is not None else (world._k_seg, world._k_circ)
+        hits = world.cast_rows(rows, ks, kc, self.max_range_m)
+        d = hits.reshape(n, self._offsets.size).min(axis=1)
+        return self._edge_echoes(world, groups, d, ks, kc, near)
+
     def _cast_compiled(
         self, world: World, groups: Sequence[tuple[tuple[int, ...], float, float, float]], n: int
     ) -> np.ndarray:
         """The nearest echo of each firing (m, inf if none) by the compiled kernel, against
         the same obstacles and edge points as the numpy path."""
-        from firmware_mock.sonar_compiled import cast_firings
-
-        poses = np.array([(x, y, th) for idx, x, y, th in groups for _ in idx], dtype=float)
-        sonar = np.array([i for idx, *_ in groups for i in idx], dtype=np.int64)
+        kernel = _compiled_kernel()
+        flat: list[float] = []
+        sonar: list[int] = []
         x0, y0 = groups[0][1], groups[0][2]
         cell = world.cell(x0, y0)
-        radius = self.max_range_m + self.reach_m
-        if all(world.cell(g[1], g[2]) == cell for g in groups[1:]):
-            ks, kc = world.near(x0, y0, radius)
-            pts = world.near_edges(x0, y0, radius)
+        one_cell = True
+        for idx, x, y, th in groups:
+            if one_cell and (x != x0 or y != y0) and world.cell(x, y) != cell:
+                one_cell = False
+            for i in idx:
+                flat += (x, y, th)
+                sonar.append(i)
+        if one_cell:
+            ks, kc, pts = world.near_view(x0, y0, self.max_range_m + self.reach_m)
         else:
             ks, kc, pts = world._k_seg, world._k_circ, world.edge_points
-        return cast_firings(poses, sonar, self._px, self._py, self._ph, self._offsets, ks, kc,
-                            pts, self.max_range_m, self.beam_width_rad / 2, EDGE_CANDIDATES)
+        return kernel(np.array(flat).reshape(n, 3), np.array(sonar, dtype=np.int64), self._px,
+                      self._py, self._ph, self._offsets, ks, kc, pts, self.max_range_m,
+                      self.beam_width_rad / 2, EDGE_CANDIDATES)
 
     def _edge_echoes(
         self, world: World, groups: Sequence[tuple[tuple[int, ...], float, float, float]],

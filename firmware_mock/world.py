@@ -248,6 +248,20 @@ class World:
         self._near[key] = got  # type: ignore[index]
         return got
 
+    def near_view(self, x: float, y: float, radius: float) -> tuple[np.ndarray, ...]:
+        """(``k_seg``, ``k_circ``) of :meth:`near` and the rows of :meth:`near_edges`, in one
+        look-up (the compiled sonar asks for all three every SIP cycle). Cached per cell."""
+        i, j = self.cell(x, y)
+        key = (i, j, radius, "view")
+        got = self._near.get(key)  # type: ignore[call-overload]
+        if got is None:
+            ks, kc = self.near(x, y, radius)
+            got = (ks, kc, self.near_edges(x, y, radius))
+            if len(self._near) >= 4096:
+                self._near.clear()
+            self._near[key] = got  # type: ignore[index]
+        return got
+
     # ------------------------------------------------------------------ clearance
     def clearance(self, x: float, y: float) -> tuple[float, float, float]:
         """Distance (m) from the point to the nearest obstacle surface, and that surface point.
