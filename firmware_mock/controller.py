@@ -221,6 +221,18 @@ class MockRobot:
         return self._t0 + self._tick * TICK_S
 
     @property
+    def compiled(self) -> bool:
+        """Run the compiled kernels (numba, the ``fast`` extra): the sonar cast
+        (:attr:`SonarRing.compiled`, which the simulator sets from
+        ``navfusion.kernels.use_compiled``) and the plain ticks
+        (:mod:`firmware_mock.ticks_compiled`); the same bytes either way."""
+        return self.sonar.compiled
+
+    @compiled.setter
+    def compiled(self, on: bool) -> None:
+        self.sonar.compiled = on
+
+    @property
     def is_open(self) -> bool:
         """True between OPEN and CLOSE (SIPs are being sent)."""
         return self.state == "open"

@@ -24,12 +24,22 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from firmware_mock.physics import _approach
 
 if TYPE_CHECKING:
     from firmware_mock.controller import MockRobot
 
 _TAU = math.tau
+_PI = math.pi
+
+STOP_AT_N = 0
+"""The compiled kernel ran every tick up to ``n`` (or filled its firing buffer: call again)."""
+STOP_SIP = 1
+"""It ran a SIP tick: the caller runs the SIP cycle, then calls again."""
+STOP_PYTHON = 2
+"""The next tick is the Python path's (collision test, watchdog, a large turn)."""
 
 
 def plain(robot: MockRobot) -> bool:
@@ -55,8 +65,64 @@ def run_plain_ticks(robot: MockRobot, n: int, tick_s: float, ticks_per_sonar: in
     """Run the robot's ticks up to tick ``n`` (or until one needs the general path).
 
     ``tick_s`` (s) and the sonar / SIP periods (ticks) are the controller's constants. Call
-    only when :func:`plain` is True; on return ``robot._tick`` is the last tick run.
+    only when :func:`plain` is True; on return ``robot._tick`` is the last tick run. With
+    ``robot.compiled`` the stretches between SIPs run in
+    :func:`firmware_mock.ticks_compiled.plain_ticks`, the ticks it leaves (a collision test
+    due, the watchdog due) here.
     """
+    d = robot.drive
+    if not (robot.compiled and -_PI <= d.theta <= _PI and -_PI <= d.odo_th <= _PI):
+        _python_ticks(robot, n, tick_s, ticks_per_sonar, ticks_per_sip)
+        return
+    kernel = _kernel()
+    lim = d.limits
+    vmax, wmax = float(lim.trans_vel_max), float(lim.rot_vel_max)
+    vt = max(-vmax, min(vmax, d.v_set))
+    wt = max(-wmax, min(wmax, d.w_set))
+    fires = robot.sonar_on and robot._ring_fires and bool(robot._slots)
+    slots = robot._slots
+    buf = _FIRE_BUF
+    while robot._tick < n:
+        (tick, d.x, d.y, d.theta, d.v, d.w, d._free, d.odo_x, d.odo_y, d.odo_th, d.enc_left,
+         d.enc_right, d.stall_left, d.stall_right, nf, stop) = kernel(
+            robot._tick, n, robot._t0, tick_s, robot._last_cmd_t, robot.watchdog_s, d.x, d.y,
+            d.theta, d.v, d.w, d._free, d.odo_x, d.odo_y, d.odo_th, d.enc_left, d.enc_right,
+            d.stall_left, d.stall_right, vt, wt, float(lim.trans_accel),
+            float(lim.trans_decel), float(lim.rot_accel), float(lim.rot_decel), d.track_mm,
+            d.footprint.r_max, d._scale_l, d._scale_r, d.world is not None, fires,
+            ticks_per_sonar, ticks_per_sip, buf)
+        robot._tick = tick
+        if nf:
+            fired = robot._fired
+            for x, y, th in buf[:nf].tolist():
+                k = robot._slot
+                robot._slot = k + 1
+                fired.append((slots[k % len(slots)], x, y, th))
+        if stop == STOP_SIP:
+            robot._sip_cycle()
+        elif stop == STOP_PYTHON:
+            _python_ticks(robot, tick + 1, tick_s, ticks_per_sonar, ticks_per_sip)
+            if robot._tick == tick:
+                return  # the watchdog is due: the general path's tick
+
+
+_FIRE_BUF = np.empty((4, 3))
+"""The compiled kernel's firing poses (x, y, theta per firing; at most 3 between SIPs)."""
+_KERNEL: list = []
+
+
+def _kernel():  # numba's dispatcher
+    """:func:`firmware_mock.ticks_compiled.plain_ticks`, imported on first use."""
+    if not _KERNEL:
+        from firmware_mock.ticks_compiled import plain_ticks
+
+        _KERNEL.append(plain_ticks)
+    return _KERNEL[0]
+
+
+def _python_ticks(robot: MockRobot, n: int, tick_s: float, ticks_per_sonar: int,
+                  ticks_per_sip: int) -> None:
+    """The plain ticks up to ``n`` in Python (without numba, and the ticks the kernel leaves)."""
     d = robot.drive
     lim = d.limits
     vmax, wmax = float(lim.trans_vel_max), float(lim.rot_vel_max)

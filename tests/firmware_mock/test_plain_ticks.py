@@ -1,5 +1,6 @@
-"""The plain-tick loop (firmware_mock/plain_ticks.py) gives the general tick path's bytes and
-floats exactly, and leaves to the general path every tick it must not run."""
+"""The plain-tick loop (firmware_mock/plain_ticks.py, in Python and compiled:
+firmware_mock/ticks_compiled.py) gives the general tick path's bytes and floats exactly, and
+leaves to the general path every tick it must not run."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import firmware_mock.controller as controller
 from firmware_mock import MockRobot, Pose
 from firmware_mock.link import Faults
 from firmware_mock.physics import OdometryNoise
+from firmware_mock.ticks_compiled import AVAILABLE
 from p2dx.protocol.commands import Cmd, encode_command, encode_vel2
 
 SYNC = [encode_command(c) for c in (0, 1, 2)] + [encode_command(Cmd.OPEN)]
@@ -59,9 +61,11 @@ def drive_script(seed: int, steps: int, *, vel2: bool = False, modes: bool = Fal
 START = Pose(1.0, 1.0, 0.3)
 
 
-def play(fast: bool, script, world="paper", **kw) -> list:
-    r = MockRobot(world, start=START, seed=3, sonar_noise_m=0.01, **kw)
+def play(fast: bool, script, world="paper", compiled: bool = False, start: Pose = START,
+         **kw) -> list:
+    r = MockRobot(world, start=start, seed=3, sonar_noise_m=0.01, **kw)
     r.fast_ticks = fast
+    r.compiled = compiled  # the sonar's cast too: compare like with like
     for p in SYNC:
         r.receive(p)
         r.advance_to(r.now + 0.05)
@@ -77,39 +81,74 @@ def play(fast: bool, script, world="paper", **kw) -> list:
     return trace
 
 
+COMPILED = [False, pytest.param(True, marks=pytest.mark.skipif(
+    not AVAILABLE, reason="numba (the fast extra) is not installed"))]
+
+
+@pytest.mark.parametrize("compiled", COMPILED)
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_fast_and_general_ticks_send_the_same_bytes_and_reach_the_same_poses(seed):
+def test_fast_and_general_ticks_send_the_same_bytes_and_reach_the_same_poses(seed, compiled):
     script = drive_script(seed, 600)
-    fast, slow = play(True, script), play(False, script)
+    fast, slow = play(True, script, compiled=compiled), play(False, script, compiled=compiled)
     assert fast == slow
     last = fast[-1][1]
     assert last[16] > 0, "the script never hit a wall: the collision path went untested"
     assert sum(len(b) for b, _ in fast) > 10_000  # SIPs went out all along
 
 
-def test_wheel_commands_position_modes_motors_off_and_estop_agree():
+@pytest.mark.parametrize("compiled", COMPILED)
+def test_wheel_commands_position_modes_motors_off_and_estop_agree(compiled):
     script = drive_script(7, 800, vel2=True, modes=True)
-    assert play(True, script) == play(False, script)
+    assert play(True, script, compiled=compiled) == play(False, script, compiled=compiled)
 
 
-def test_the_watchdog_trips_at_the_same_tick_on_both_paths():
+@pytest.mark.parametrize("compiled", COMPILED)
+def test_the_watchdog_trips_at_the_same_tick_on_both_paths(compiled):
     script = drive_script(11, 400, pauses=True)
-    fast, slow = play(True, script), play(False, script)
+    fast, slow = play(True, script, compiled=compiled), play(False, script, compiled=compiled)
     assert fast == slow
     assert fast[-1][1][17]["watchdog_trips"] > 0
 
 
-def test_mobilesim_profile_agrees_all_sonar_each_cycle_and_a_warning_watchdog():
+@pytest.mark.parametrize("compiled", COMPILED)
+def test_mobilesim_profile_agrees_all_sonar_each_cycle_and_a_warning_watchdog(compiled):
     script = drive_script(5, 400, pauses=True)
-    fast = play(True, script, profile="mobilesim")
-    assert fast == play(False, script, profile="mobilesim")
+    fast = play(True, script, profile="mobilesim", compiled=compiled)
+    assert fast == play(False, script, profile="mobilesim", compiled=compiled)
     assert fast[-1][1][17]["watchdog_warnings"] > 0
 
 
-def test_an_empty_world_and_an_unpaced_uart_agree():
+@pytest.mark.parametrize("compiled", COMPILED)
+def test_an_empty_world_and_an_unpaced_uart_agree(compiled):
     script = drive_script(9, 300)
-    assert play(True, script, world=None, paced=False) == play(False, script, world=None,
-                                                                paced=False)
+    kw = dict(world=None, paced=False, compiled=compiled)
+    assert play(True, script, **kw) == play(False, script, **kw)
+
+
+@pytest.mark.parametrize("compiled", COMPILED)
+def test_a_start_heading_beyond_pi_and_whole_number_poses_agree(compiled):
+    # a start pose straight from YAML: ints, a heading past pi (the kernel waits until the
+    # first tick has wrapped it)
+    script = drive_script(4, 200)
+    kw = dict(compiled=compiled, start=Pose(1, 1, 4))
+    assert play(True, script, **kw) == play(False, script, **kw)
+
+
+@pytest.mark.skipif(not AVAILABLE, reason="numba (the fast extra) is not installed")
+def test_the_compiled_kernel_runs_most_ticks(monkeypatch):
+    import firmware_mock.plain_ticks as pt
+
+    ticks = []
+    kernel = pt._kernel()
+
+    def spy(tick, n, *a):
+        out = kernel(tick, n, *a)
+        ticks.append(out[0] - tick)
+        return out
+
+    monkeypatch.setattr(pt, "_KERNEL", [spy])
+    trace = play(True, drive_script(1, 100), compiled=True)
+    assert sum(ticks) > 0.85 * (trace[-1][1][0] - trace[0][1][0])
 
 
 def count_plain_ticks(monkeypatch) -> list[int]:
