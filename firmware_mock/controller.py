@@ -37,6 +37,7 @@ from p2dx.footprint import footprint
 from p2dx.params import ModelParams, params_for_subclass
 from p2dx.protocol.commands import BAUD_BY_CODE, Cmd, CommandPacket, parse_command
 from p2dx.protocol.framer import Framer
+from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.packet import frame
 from p2dx.protocol.sip import (
     Sip,
@@ -77,7 +78,7 @@ class Counters:
     collisions: int = 0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class LoggedCommand:
     """One command the firmware acted on: time (s), number, name and parsed argument."""
 
@@ -86,6 +87,9 @@ class LoggedCommand:
     name: str
     value: int | None
     data: bytes | None
+
+
+_logged = frozen_builder(LoggedCommand)  # a LoggedCommand from all five fields
 
 
 @dataclass
@@ -286,9 +290,13 @@ class MockRobot:
         """Bytes from the client, arriving at the current firmware time."""
         if not data:
             return
-        data2, _ = self.faults.apply("c2r", self.now, bytes(data))
-        if data2 is None:
-            return
+        f = self.faults
+        if f.faults or f.hook is not None:
+            data2, _ = f.apply("c2r", self.now, bytes(data))
+            if data2 is None:
+                return
+        else:
+            data2 = data  # nothing to inject: what apply() would return
         st = self.framer.stats
         b0, c0 = st.garbage_bytes, st.checksum_errors + st.bad_counts
         pkts = self.framer.feed(data2, self.now)
@@ -298,7 +306,7 @@ class MockRobot:
             self._handle(parse_command(p))
 
     def _log(self, cp: CommandPacket) -> None:
-        self.commands.append(LoggedCommand(self.now, cp.cmd, cp.name, cp.value, cp.data))
+        self.commands.append(_logged(self.now, cp.cmd, cp.name, cp.value, cp.data))
 
     def _handle(self, cp: CommandPacket) -> None:
         c = cp.cmd

@@ -78,6 +78,8 @@ class Uart:
     def pump(self, t: float) -> bytes:
         """Bytes fully transmitted by time ``t`` and not yet collected."""
         self._advance(t)
+        if not self._done:
+            return b""  # the common call: nothing finished since the last one
         out = bytes(self._done)
         self._done.clear()
         return out

@@ -11,6 +11,7 @@ import struct
 from dataclasses import dataclass
 from enum import Enum, IntEnum
 
+from p2dx.protocol.frozen import frozen_builder
 from p2dx.protocol.packet import MAX_BODY, Packet, frame
 
 
@@ -208,12 +209,14 @@ def arg_range(cmd: int) -> tuple[int, int]:
     return _RANGE.get(cmd, (lo, hi))
 
 
+_NAMES: dict[int, str] = {c.value: c.name for c in Cmd}
+"""``Cmd(n).name`` by number (the canonical member's, as ``Cmd(n)`` finds it)."""
+
+
 def command_name(cmd: int) -> str:
     """``Cmd`` name of ``cmd`` (e.g. ``VEL``), or ``CMD_<n>`` for numbers not in the table."""
-    try:
-        return Cmd(cmd).name
-    except ValueError:
-        return f"CMD_{cmd}"
+    name = _NAMES.get(cmd)
+    return name if name is not None else f"CMD_{cmd}"
 
 
 def _int_arg(cmd: int, value: int) -> bytes:
@@ -434,24 +437,27 @@ class CommandPacket:
         return x, y, th
 
 
+_build_command = frozen_builder(CommandPacket)  # a CommandPacket from all six fields
+
+
 def parse_command(pkt: Packet) -> CommandPacket:
     """Parse the argument of a command packet (never raises)."""
     p = pkt.payload
     if not p:
-        return CommandPacket(pkt.type)
+        return _build_command(pkt.type, None, None, None, b"", None)
     at = p[0]
     if at in (ArgType.INT, ArgType.NINT):
         if len(p) < 3:
             # "07 3B" (p2os SETO: an argument-type byte and no value) is not an error.
             problem = None if len(p) == 1 else "int argument of 1 byte"
-            return CommandPacket(pkt.type, at, None, None, p[1:], problem)
+            return _build_command(pkt.type, at, None, None, p[1:], problem)
         m = p[1] | (p[2] << 8)
-        return CommandPacket(pkt.type, at, m if at == ArgType.INT else -m, None, p[3:])
+        return _build_command(pkt.type, at, m if at == ArgType.INT else -m, None, p[3:], None)
     if at == ArgType.STR:
         if len(p) < 2:
-            return CommandPacket(pkt.type, at, None, b"", b"", "string without length")
+            return _build_command(pkt.type, at, None, b"", b"", "string without length")
         n = p[1]
         data = p[2 : 2 + n]
         problem = None if len(data) == n else f"string length {n} but {len(data)} bytes"
-        return CommandPacket(pkt.type, at, None, data, p[2 + n :], problem)
-    return CommandPacket(pkt.type, at, None, None, p[1:], f"unknown argument type 0x{at:02X}")
+        return _build_command(pkt.type, at, None, data, p[2 + n :], problem)
+    return _build_command(pkt.type, at, None, None, p[1:], f"unknown argument type 0x{at:02X}")
