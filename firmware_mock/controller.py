@@ -227,14 +227,16 @@ class MockRobot:
     @property
     def compiled(self) -> bool:
         """Run the compiled kernels (numba, the ``fast`` extra): the sonar cast
-        (:attr:`SonarRing.compiled`, which the simulator sets from
-        ``navfusion.kernels.use_compiled``) and the plain ticks
-        (:mod:`firmware_mock.ticks_compiled`); the same bytes either way."""
+        (:attr:`SonarRing.compiled`), the plain ticks (:mod:`firmware_mock.ticks_compiled`)
+        and the collision test (:mod:`firmware_mock.clearance_compiled`); the same bytes
+        either way but for the sonar's last-bit differences (firmware_mock/sonar_compiled.py).
+        The simulator sets it from ``navfusion.kernels.use_compiled``."""
         return self.sonar.compiled
 
     @compiled.setter
     def compiled(self, on: bool) -> None:
         self.sonar.compiled = on
+        self.drive.compiled = on
 
     @property
     def is_open(self) -> bool:

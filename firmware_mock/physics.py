@@ -158,6 +158,8 @@ class Drive:
     seed: int | None = None
 
     def __post_init__(self) -> None:
+        self.compiled = False
+        """Run the collision test compiled (numba; :meth:`clearance_at`)."""
         self.rng = random.Random(self.seed)
         self.x, self.y, self.theta = self.start.x, self.start.y, self.start.theta
         # odometry (mm, rad) relative to the origin set at OPEN / SETO
@@ -376,10 +378,17 @@ class Drive:
         return ods_mm, odth
 
     def clearance_at(self, x: float, y: float, theta: float) -> float:
-        """Distance (m) from the footprint at the pose to the nearest obstacle (inf if none)."""
+        """Distance (m) from the footprint at the pose to the nearest obstacle (inf if none).
+
+        With :attr:`compiled` set, by :mod:`firmware_mock.clearance_compiled` (the same float).
+        """
         world = self.world
         if world is None:
             return math.inf
+        if self.compiled:
+            from firmware_mock.clearance_compiled import distance_to_world as compiled
+
+            return compiled(self.footprint, x, y, theta, world.segments, world.circles)
         return distance_to_world(self.footprint, x, y, theta, world.segments, world.circles)
 
     def _blocked(self, nx: float, ny: float, nth: float) -> bool:

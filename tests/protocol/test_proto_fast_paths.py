@@ -196,3 +196,29 @@ def test_encode_command_kept_packets_are_the_built_ones_and_errors_stay_errors()
     with pytest.raises(ValueError, match="must be an int"):
         c.encode_command(True, 5)
     assert c.encode_command(c.Cmd.PULSE) == c._encode_command(c.Cmd.PULSE, None)
+
+
+def test_command_names_from_the_table_are_the_enums():
+    from p2dx.protocol.commands import Cmd, command_name
+
+    for n in range(-2, 300):
+        try:
+            want = Cmd(n).name
+        except ValueError:
+            want = f"CMD_{n}"
+        assert command_name(n) == want
+
+
+@given(st.integers(0, 255), st.binary(max_size=12))
+@FAST
+def test_parse_command_builds_what_the_constructor_builds(cmd, payload):
+    from p2dx.protocol.commands import CommandPacket, parse_command
+
+    got = parse_command(Packet(cmd, payload))
+    assert type(got) is CommandPacket
+    # the same fields as the dataclass's own constructor gives (and equal, and hashable)
+    fields = [getattr(got, f.name) for f in dataclasses.fields(CommandPacket)]
+    assert got == CommandPacket(*fields)
+    assert hash(got) == hash(CommandPacket(*fields))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        got.value = 1  # type: ignore[misc]
