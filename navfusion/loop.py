@@ -72,7 +72,14 @@ class FusedLoop:
             sources if sources is not None else (SonarSource(self.ring, spec.stale_sonar_s),)
         )
         self._goal = (float(goal_xy[0]), float(goal_xy[1]))
-        ctx = BuildContext(params, self.ring, self._goal, self.goal_tolerance_m)
+        # the last stage before the wire (docs/safety.md); off only explicitly. Built first:
+        # its echo memory is shared with the controllers that centre on echoes
+        self.safety: SafetyGuard | None = (
+            SafetyGuard(spec, params, baud) if spec.limits.safety else None
+        )
+        ctx = BuildContext(params, self.ring, self._goal, self.goal_tolerance_m,
+                           *((self.safety.memory, self.safety.extra_memories)
+                             if self.safety is not None else ()))
         self._ctrls: list[Controller] = []
         members: list[Member] = []
         for cs in spec.controllers:
@@ -91,10 +98,6 @@ class FusedLoop:
         )
         self._method = spec.method
         self._fuser: Fuser = METHODS[spec.method].build(spec, tuple(members))
-        # the last stage before the wire (docs/safety.md); off only explicitly
-        self.safety: SafetyGuard | None = (
-            SafetyGuard(spec, params, baud) if spec.limits.safety else None
-        )
         self.reset()
 
     # -- public API ---------------------------------------------------------------------------

@@ -22,6 +22,7 @@ from navfusion.fields import Param
 if TYPE_CHECKING:
     from navfusion.controllers.base import Controller
     from navfusion.fusers import Fuser
+    from navfusion.safety.echoes import EchoMemory
     from navfusion.sonar import SonarRing
     from navfusion.spec import ControllerSpec, FusionSpec
     from p2dx.params import ModelParams
@@ -102,12 +103,20 @@ class BuildContext:
         params: the robot model (speed caps, sonar poses, sizes).
         ring: the sonar ring's geometry and roles, from ``params``.
         goal_xy: the first goal (m, odometry frame); goal_tolerance_m: its radius (m).
+        echoes: the safety filter's sonar echo memory, when the loop has a filter (None
+            otherwise); a controller that wants the echoes reads this one rather than
+            folding the same readings into a copy (the filter and it then see the same points).
+        echo_groups: the filter's memories of the other range-sensor groups (the CAN board),
+            by group name, filled by whichever of them meets a group first (None with no
+            filter).
     """
 
     params: ModelParams
     ring: SonarRing
     goal_xy: tuple[float, float]
     goal_tolerance_m: float
+    echoes: EchoMemory | None = None
+    echo_groups: dict[str, EchoMemory] | None = None
 
 
 @dataclass(frozen=True, slots=True)

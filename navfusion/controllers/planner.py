@@ -24,8 +24,9 @@ of the field's downhill trace over ``lookahead`` metres; bearing error alpha to 
 omega = k_w alpha (clipped to w_max), v = v_max cos(alpha)^2
 (0 when abs(alpha) > 90 deg, so the robot turns in place toward the way out). In a tight
 passage the carrot first moves onto the middle of the free interval between the echo points
-the safety filter judges by (:mod:`navfusion.controllers.passage`; the controller keeps an
-:class:`~navfusion.safety.echoes.EchoMemory` fed as the filter's is).
+the safety filter judges by (:mod:`navfusion.controllers.passage`; the controller reads the
+filter's :class:`~navfusion.safety.echoes.EchoMemory`, or keeps one fed as the filter's is when
+the loop has no filter).
 
 Its covariance law (:data:`PLAN_LAW`, registered here) reads the controller's *need* (m): how
 far the plan departs from the straight line to the goal, min(rho, 5 m) (1 - cos beta) with beta
@@ -297,15 +298,21 @@ class PlannerController:
     name = "planner"
 
     def __init__(self, spec: ControllerSpec, ring: SonarRing, params: ModelParams,
-                 goal_xy: tuple[float, float], tolerance_m: float) -> None:
+                 goal_xy: tuple[float, float], tolerance_m: float,
+                 echoes: EchoMemory | None = None,
+                 echo_groups: dict[str, EchoMemory] | None = None) -> None:
         g = resolved(GAINS, spec.gains)
         self.g = g
         self.law = make_law(spec.law)
         self.ring = ring
         self.map = LocalMap(MapConfig())
-        # the safety filter's kind of memory, fed as the filter feeds its own: the points a
-        # tight passage is centred between are those the filter will judge the motion by
-        self.echoes = EchoMemory(params.sonar_poses, compiled=self.map.compiled)
+        # the points a tight passage is centred between are those the safety filter judges
+        # the motion by: its own memories when the loop has a filter (``echoes``,
+        # ``echo_groups``; each SIP is folded once, by whichever comes first: docs/planner.md
+        # "Centring in a tight passage"), else memories of that kind fed as the filter would
+        self.echoes = (echoes if echoes is not None
+                       else EchoMemory(params.sonar_poses, compiled=self.map.compiled))
+        self.extra_echoes: dict[str, EchoMemory] = echo_groups if echo_groups is not None else {}
         fp = footprint(params)
         half_width = float(np.max(np.abs(fp.vertices[:, 1])))
         self.body_width = 2.0 * half_width
@@ -335,7 +342,7 @@ class PlannerController:
         """Forget the map, the echoes, the plans and the progress record."""
         self.map.reset()
         self.echoes.reset()
-        self.extra_echoes: dict[str, EchoMemory] = {}
+        self.extra_echoes.clear()  # (shared with the filter: the same dict, emptied)
         self.field: Plan | None = None
         self.pending: Plan | None = None
         self._plan_t: float | None = None
@@ -490,7 +497,8 @@ class PlannerController:
 
 
 def _build(spec: ControllerSpec, ctx: BuildContext) -> PlannerController:
-    return PlannerController(spec, ctx.ring, ctx.params, ctx.goal_xy, ctx.goal_tolerance_m)
+    return PlannerController(spec, ctx.ring, ctx.params, ctx.goal_xy, ctx.goal_tolerance_m,
+                             ctx.echoes, ctx.echo_groups)
 
 
 INFO = ControllerInfo(

@@ -99,6 +99,7 @@ class EchoMemory:
         self._s = np.zeros(cap)  # robot travel (m) when the point was last seen
         self._travel = 0.0
         self._last_pose: tuple[float, float, float] | None = None
+        self._last_key: tuple | None = None  # update's arguments last time
         self._last_time: list[float | None] = [None] * len(self.poses)
         self._t_now = 0.0
         self._pa: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -145,8 +146,16 @@ class EchoMemory:
             vel: measured (v m/s, w rad/s) (sizes the firing-to-SIP motion slack).
             ranges: last range (m) of every transducer, None = never read.
             times: clock time (s) of each transducer's last reading, None = never.
-        Returns the number of points added.
+        Returns the number of points added. A second call with the same arguments (the
+        same SIP) adds, carves and forgets nothing and returns 0.
         """
+        # the planner and the filter share one memory (docs/planner.md "Centring in a tight
+        # passage"), and each folds the cycle's SIP: the second call, with the same
+        # arguments, would change nothing, so it does nothing
+        key = (t, pose, vel, tuple(ranges), tuple(times))
+        if key == self._last_key:
+            return 0
+        self._last_key = key
         cfg = self.config
         x, y, th = pose
         if self._last_pose is not None:

@@ -146,3 +146,58 @@ def test_the_default_navigator_takes_the_gap_between_a_box_and_a_wall(tmp_path, 
     cycles = [json.loads(line) for line in log.read_text().splitlines()]
     assert any((c.get("controllers", {}).get("planner", {}).get("detail") or {}).get("centred")
                for c in cycles if c["type"] == "cycle")
+
+
+def _planner(loop):
+    return next(c for c in loop._ctrls if c.name == "planner")
+
+
+def test_the_planner_reads_the_filters_own_echo_memories():
+    from dataclasses import replace
+
+    from navfusion.loop import build_loop
+    from navfusion.presets import preset
+    from p2dx.params import model_params
+
+    spec, params = preset("default"), model_params("p2dx")
+    loop = build_loop(spec, params, (5.0, 0.0), 0.3)
+    assert _planner(loop).echoes is loop.safety.memory
+    assert _planner(loop).extra_echoes is loop.safety.extra_memories
+    loop.reset()  # the planner's reset empties the filter's memories, never replaces them
+    assert _planner(loop).extra_echoes is loop.safety.extra_memories
+    # no filter: a memory of its own, fed the same way
+    off = build_loop(replace(spec, limits=replace(spec.limits, safety=False)), params,
+                     (5.0, 0.0), 0.3)
+    assert off.safety is None
+    assert _planner(off).echoes.config == loop.safety.memory.config
+
+
+def test_sharing_the_filters_memory_changes_no_command(tmp_path, monkeypatch):
+    # the planner folds each SIP before the filter does; a memory of its own, fed the same
+    # readings, gives the same points: the runs are the same cycle for cycle
+    from navfusion import loop as loop_mod
+    from navfusion.mission_loader import load_mission
+    from navfusion.sim import simulate
+
+    (tmp_path / "w.world.yaml").write_text(BOX_BESIDE_WALL)
+    mission = tmp_path / "m.yaml"
+    mission.write_text(
+        "mission: box-beside-wall\nrobot: {port: mock, baud: 9600, model: p2dx}\n"
+        "world: w.world.yaml\nstart: {x: 8.0, y: 0.0, heading_deg: -10.116}\n"
+        "goal: {x: 13.496, y: 0.0, tolerance: 0.3}\nlimits: {timeout_s: 12}\n"
+        "fusion: {preset: default, method: dif}\nseed: 0\n")
+
+    def commands(name: str) -> list:
+        log = tmp_path / f"{name}.jsonl"
+        simulate(load_mission(mission, log=str(log)))
+        cycles = [json.loads(line) for line in log.read_text().splitlines()]
+        return [(c["cmd"], (c["controllers"]["planner"].get("detail") or {}).get("lane"))
+                for c in cycles if c["type"] == "cycle"]
+
+    shared = commands("shared")
+    ctx = loop_mod.BuildContext
+    monkeypatch.setattr(loop_mod, "BuildContext", lambda *a: ctx(*a[:4]))
+    own = commands("own")
+    assert len(shared) > 50
+    assert any(lane is not None for _, lane in shared)  # the passage was in view
+    assert shared == own

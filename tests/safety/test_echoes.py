@@ -153,3 +153,34 @@ def test_standing_still_keeps_near_echoes_and_travel_forgets_them():
         th = math.remainder(th + 0.5, math.tau)
         mem.update(60.0 + 0.1 * k, (0, 0, th), (0, 5.0), _ranges(s0=0.2), [0.0] * 16)
     assert len(mem) == 0
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_the_same_sip_folded_twice_is_folded_once(compiled, monkeypatch):
+    # the planner and the safety filter share one memory and both fold each SIP into it
+    if compiled:
+        pytest.importorskip("numba")
+    once, twice = EchoMemory(POSES, compiled=compiled), EchoMemory(POSES, compiled=compiled)
+    calls = []
+    if compiled:
+        kernel = twice._kernel
+        twice._kernel = lambda *a: (calls.append(1), kernel(*a))[1]
+    else:
+        insert = twice._insert
+        monkeypatch.setattr(twice, "_insert", lambda *a: (calls.append(1), insert(*a))[1])
+    rng = np.random.default_rng(3)
+    for k in range(40):
+        t, pose = 0.1 * k, (0.05 * k, 0.01 * k, 0.02 * k)
+        ranges = list(rng.uniform(0.2, 3.0, 16))
+        times = [t] * 16
+        n = once.update(t, pose, (0.5, 0.2), ranges, times)
+        assert twice.update(t, pose, (0.5, 0.2), ranges, times) == n
+        before = len(calls)
+        assert twice.update(t, pose, (0.5, 0.2), tuple(ranges), tuple(times)) == 0
+        assert len(calls) == before  # nothing recomputed
+        for a, b in zip(once.points(), twice.points(), strict=True):
+            assert np.array_equal(a, b)
+    # a different SIP (a later time, or new ranges at the same time) is folded
+    assert twice.update(4.0, pose, (0.5, 0.2), _ranges(s0=1.0), [4.0] * 16) > 0
+    assert twice.update(4.0, pose, (0.5, 0.2), _ranges(s1=1.0), [4.0] * 15 + [4.05]) >= 0
+    assert twice._last_key[3] == tuple(_ranges(s1=1.0))
