@@ -172,26 +172,37 @@ def test_the_planner_reads_the_filters_own_echo_memories():
     assert _planner(off).echoes.config == loop.safety.memory.config
 
 
-def test_sharing_the_filters_memory_changes_no_command(tmp_path, monkeypatch):
-    # the planner folds each SIP before the filter does; a memory of its own, fed the same
-    # readings, gives the same points: the runs are the same cycle for cycle
+@pytest.mark.parametrize("case", ["box-beside-wall", "kerb-with-can-board"])
+def test_sharing_the_filters_memories_changes_no_command(case, tmp_path, monkeypatch):
+    # the planner folds each SIP before the filter does (the CAN board's groups too); a
+    # memory of its own, fed the same readings, gives the same points: the runs are the same
+    # cycle for cycle
+    import dataclasses
+    from pathlib import Path
+
     from navfusion import loop as loop_mod
     from navfusion.mission_loader import load_mission
     from navfusion.sim import simulate
 
-    (tmp_path / "w.world.yaml").write_text(BOX_BESIDE_WALL)
-    mission = tmp_path / "m.yaml"
-    mission.write_text(
-        "mission: box-beside-wall\nrobot: {port: mock, baud: 9600, model: p2dx}\n"
-        "world: w.world.yaml\nstart: {x: 8.0, y: 0.0, heading_deg: -10.116}\n"
-        "goal: {x: 13.496, y: 0.0, tolerance: 0.3}\nlimits: {timeout_s: 12}\n"
-        "fusion: {preset: default, method: dif}\nseed: 0\n")
+    if case == "box-beside-wall":
+        (tmp_path / "w.world.yaml").write_text(BOX_BESIDE_WALL)
+        mission = tmp_path / "m.yaml"
+        mission.write_text(
+            "mission: box-beside-wall\nrobot: {port: mock, baud: 9600, model: p2dx}\n"
+            "world: w.world.yaml\nstart: {x: 8.0, y: 0.0, heading_deg: -10.116}\n"
+            "goal: {x: 13.496, y: 0.0, tolerance: 0.3}\nlimits: {timeout_s: 12}\n"
+            "fusion: {preset: default, method: dif}\nseed: 0\n")
+    else:
+        mission = Path(__file__).resolve().parents[1] / "data" / "can" / "kerb_can.yaml"
 
     def commands(name: str) -> list:
         log = tmp_path / f"{name}.jsonl"
-        simulate(load_mission(mission, log=str(log)))
+        m = load_mission(mission, log=str(log))
+        m = dataclasses.replace(m, limits=dataclasses.replace(m.limits, timeout_s=12.0))
+        simulate(m)
         cycles = [json.loads(line) for line in log.read_text().splitlines()]
-        return [(c["cmd"], (c["controllers"]["planner"].get("detail") or {}).get("lane"))
+        return [(c["cmd"], (c["controllers"]["planner"].get("detail") or {}).get("lane"),
+                 c["safety"]["echoes"], (c["safety"]["binding"] or {}).get("group"))
                 for c in cycles if c["type"] == "cycle"]
 
     shared = commands("shared")
@@ -199,5 +210,8 @@ def test_sharing_the_filters_memory_changes_no_command(tmp_path, monkeypatch):
     monkeypatch.setattr(loop_mod, "BuildContext", lambda *a: ctx(*a[:4]))
     own = commands("own")
     assert len(shared) > 50
-    assert any(lane is not None for _, lane in shared)  # the passage was in view
+    if case == "box-beside-wall":
+        assert any(c[1] is not None for c in shared)  # a passage was in view
+    else:
+        assert any(c[3] == "can" for c in shared)  # the board's points bound the filter
     assert shared == own
