@@ -75,6 +75,12 @@ def test_the_simulator_sets_the_ring_from_the_switch(monkeypatch):
 
     m = load_mission("navfusion/data/missions/paper.yaml")
     monkeypatch.setenv("NAVFUSION_KERNELS", "numba")
-    assert make_mock(m).sonar.compiled
+    mock = make_mock(m)
+    assert mock.sonar.compiled
+    assert mock.compiled  # the plain ticks' kernel
+    assert mock.drive.compiled  # and the collision test's
     monkeypatch.setenv("NAVFUSION_KERNELS", "numpy")
-    assert not make_mock(m).sonar.compiled
+    mock = make_mock(m)
+    assert not mock.sonar.compiled
+    assert not mock.compiled
+    assert not mock.drive.compiled
