@@ -87,8 +87,8 @@ def run_plain_ticks(robot: MockRobot, n: int, tick_s: float, ticks_per_sonar: in
          d.enc_right, d.stall_left, d.stall_right, nf, stop) = kernel(
             robot._tick, n, robot._t0, tick_s, robot._last_cmd_t, robot.watchdog_s, d.x, d.y,
             d.theta, d.v, d.w, d._free, d.odo_x, d.odo_y, d.odo_th, d.enc_left, d.enc_right,
-            d.stall_left, d.stall_right, vt, wt, float(lim.trans_accel),
-            float(lim.trans_decel), float(lim.rot_accel), float(lim.rot_decel), d.track_mm,
+            d.stall_left, d.stall_right, vt, wt, lim.trans_accel, lim.trans_decel,
+            lim.rot_accel, lim.rot_decel, d.track_mm,
             d.footprint.r_max, d._scale_l, d._scale_r, d.world is not None, fires,
             ticks_per_sonar, ticks_per_sip, buf)
         robot._tick = tick
