@@ -259,17 +259,53 @@ def _line_col(text: str, position: int) -> tuple[int, int]:
     return line, position - (text.rfind("\n", 0, position) + 1) + 1
 
 
+PARSED_CACHE_SIZE = 64
+"""Most problem-free parses :func:`load_yaml_text` remembers (keyed by the text itself and the
+file name, so an edited file is parsed again): a sweep worker loads each mission file and its
+world 15 times (5 methods x 3 seeds), twice per run for the world, ~4 ms a parse."""
+
+_parsed: dict[tuple[str, str], tuple[Any, dict[PathKey, int]]] = {}
+
+
+def _fresh(v: Any) -> Any:
+    """A copy of parsed data with new containers: the walker builds only dicts and lists, and
+    every scalar it constructs (str, int, float, bool, None, bytes, date) is immutable."""
+    t = type(v)
+    if t is dict:
+        return {k: _fresh(x) for k, x in v.items()}
+    if t is list:
+        return [_fresh(x) for x in v]
+    return v
+
+
 def load_yaml_text(text: str, file: str = "<string>", *, keep_going: bool = False) -> YamlDoc:
     """Parse ``text`` (named ``file`` in errors) into a :class:`YamlDoc`.
 
     ``keep_going``: YAML 1.1 traps and duplicate keys go to ``doc.problems`` instead of being
     raised, so a caller can check the rest of the file too (a syntax error still raises).
 
+    A text parsed before without any problem (the last :data:`PARSED_CACHE_SIZE` such) is not
+    parsed again: the document is rebuilt from the remembered parse with new containers, so a
+    caller that changes its ``data`` or ``lines`` changes nobody else's.
+
     Raises:
         YamlSourceError: syntax error, control character, alias, nesting deeper than
             :data:`MAX_DEPTH`, YAML 1.1 trap, duplicate key, tags that are not plain data;
             :class:`YamlSourceErrors` (a subclass) when there are several.
     """
+    key = (text, file)
+    hit = _parsed.get(key)
+    if hit is not None:
+        return YamlDoc(data=_fresh(hit[0]), file=file, lines=dict(hit[1]))
+    doc = _parse(text, file, keep_going)
+    if not doc.problems:
+        if len(_parsed) >= PARSED_CACHE_SIZE:
+            del _parsed[next(iter(_parsed))]  # the oldest
+        _parsed[key] = (_fresh(doc.data), dict(doc.lines))
+    return doc
+
+
+def _parse(text: str, file: str, keep_going: bool) -> YamlDoc:
     doc = YamlDoc(data=None, file=file)
     deep = _flow_too_deep(text)
     if deep is not None:

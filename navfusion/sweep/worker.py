@@ -12,7 +12,6 @@ small trace (the path, the world, where it ended) for the contact sheet.
 from __future__ import annotations
 
 import contextlib
-import functools
 import gc
 import math
 import time
@@ -43,25 +42,16 @@ def init_worker() -> None:
     import p2dx.robot  # noqa: F401
 
 
-@functools.lru_cache(maxsize=512)
-def _mission_doc(path: str) -> Any:
-    """The parsed mission file, once per worker (a sweep runs each file methods x seeds
-    times; :func:`~navfusion.mission_loader.mission_from_doc` copies what it changes)."""
-    from p2dx.yamlsource import load_yaml
-
-    return load_yaml(path)
-
-
 def load_run_mission(spec: RunSpec, log: str | None) -> Any:
     """The spec's mission as ``navfusion sim`` would load it (same overrides, same checks:
     :func:`~navfusion.mission_loader.load_mission` is this with the file parsed anew)."""
     from pathlib import Path
 
     from navfusion.mission_loader import MissionError, mission_from_doc, parse_law
-    from p2dx.yamlsource import YamlSourceError
+    from p2dx.yamlsource import YamlSourceError, load_yaml
 
-    try:
-        doc = _mission_doc(spec.mission)
+    try:  # parsed once per worker: load_yaml remembers a file's text (p2dx/yamlsource.py)
+        doc = load_yaml(spec.mission)
     except YamlSourceError as exc:
         raise MissionError([str(e) for e in exc.errors]) from None
     return mission_from_doc(doc, base_dir=Path(spec.mission).resolve().parent,
