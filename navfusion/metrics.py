@@ -293,9 +293,14 @@ def footprint_clearance(
     segments: Sequence[Sequence[float]], circles: Sequence[Sequence[float]],
 ) -> float:
     """Smallest distance (m) from the footprint polygon (robot-frame vertices, m) placed at each
-    pose (x, y, theta) to the segments and circles; 0 on contact; inf without obstacles."""
+    pose (x, y, theta) to the segments and circles; 0 on contact; inf without obstacles.
+
+    With the compiled kernels (:func:`navfusion.kernels.use_compiled`) the pairs that cannot
+    hold the minimum are skipped, the same figure bit for bit (navfusion/footprint_compiled.py).
+    """
     import numpy as np
 
+    from navfusion.kernels import use_compiled
     from p2dx.footprint import distances_to_world, polygon
 
     fp = polygon(np.asarray(vertices, dtype=float))
@@ -303,6 +308,12 @@ def footprint_clearance(
     circs = np.asarray(circles, dtype=float).reshape(-1, 3)
     if not len(poses):
         return math.inf
+    if use_compiled():
+        from navfusion.footprint_compiled import footprint_min_clearance
+
+        d = footprint_min_clearance(fp, np.asarray(poses, dtype=float), segs, circs)
+        if d is not None:
+            return d
     # batched over the poses: the same values as distance_to_world pose by pose
     return float(distances_to_world(fp, np.asarray(poses, dtype=float), segs, circs).min())
 

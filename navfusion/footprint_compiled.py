@@ -1,0 +1,177 @@
+"""Compiled kernel for :func:`navfusion.metrics.footprint_clearance` (optional: the ``fast``
+extra, numba), the run's smallest footprint-to-world distance (m) over its true poses.
+
+The numpy path (:func:`p2dx.footprint.distances_to_world`) evaluates every (pose, body edge,
+segment) pair and every (pose, circle) pair in broadcast temporaries, ~30 ms for a run's
+~1 000 poses; this kernel walks the same pairs and skips the ones that cannot hold the
+minimum, selected by the one switch :func:`navfusion.kernels.use_compiled`.
+
+**Same figure, bit for bit.** The numpy path's value is the minimum of a set of candidates:
+each (pose, edge, segment) pair's distance (0 where they cross), 0 for a pose where a
+segment's first end lies inside the body, each (pose, circle) pair's ``max(d - r, 0)``. Each
+candidate is computed here with the numpy path's float64 arithmetic in its order (the pose's
+cos and sin are numpy's, computed by the caller on the same slices; ``hypot`` is the C
+library's in both; no ``fastmath``: no reassociation, no fused multiply-add), and a minimum
+does not depend on the order it is taken in. A segment (or circle) is skipped for a pose only
+when its distance from the axle centre, less the swing radius, exceeds the smallest
+candidate so far by more than :data:`SKIP_MARGIN_M`: every candidate it holds is then larger
+(a body point is at most the swing radius from the centre; the margin dwarfs the rounding of
+either), so the minimum is the same. The inside test sums its two products where numpy's
+matrix product may fuse them: the two differ only for a segment end within an ulp of the
+body's boundary plus 1e-12 m. ``tests/sweep/test_sw_footprint_compiled.py`` compares both on
+runs' poses and on random ones. Units: m, rad.
+
+Import :data:`AVAILABLE` to know whether numba is installed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from navfusion.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
+from p2dx.footprint import Footprint
+
+SKIP_MARGIN_M = 1e-9
+"""How much more than the smallest candidate so far (m) a pair's lower bound must be for the
+pair to be skipped (rounding of coordinates of tens of metres is ~1e-14 m)."""
+
+
+@njit(cache=True)
+def _pt_seg(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """p2dx.footprint's ``pt_seg``: distance (m) from (px, py) to the segment a-b."""
+    ex = bx - ax
+    ey = by - ay
+    l2 = ex * ex + ey * ey
+    if l2 < 1e-18:  # np.maximum(l2, 1e-18)
+        l2 = 1e-18
+    u = ((px - ax) * ex + (py - ay) * ey) / l2
+    if u < 0.0:  # np.clip(u, 0, 1)
+        u = 0.0
+    elif u > 1.0:
+        u = 1.0
+    return math.hypot(px - (ax + u * ex), py - (ay + u * ey))
+
+
+@njit(cache=True)
+def min_clearance(verts: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
+                  r_max: float, xy: np.ndarray, cs: np.ndarray, segs: np.ndarray,
+                  circs: np.ndarray) -> float:
+    """The smallest footprint-to-world distance (m) over the poses; inf without obstacles.
+
+    Args:
+        verts, normals, offsets: the footprint's (K, 2) vertices, (K, 2) outward normals and
+            (K,) offsets (:class:`p2dx.footprint.Footprint`, m).
+        r_max: its swing radius (m).
+        xy: (P, 2) pose positions (m); cs: (P, 2) cos and sin of the headings.
+        segs: (N, 4) segments (m); circs: (M, 3) circles (cx, cy, r; m).
+    """
+    k_n = verts.shape[0]
+    best = math.inf
+    cx = np.empty(k_n)
+    cy = np.empty(k_n)
+    for p in range(xy.shape[0]):
+        x = xy[p, 0]
+        y = xy[p, 1]
+        c = cs[p, 0]
+        s = cs[p, 1]
+        for k in range(k_n):  # placed(): x + c vx - s vy, y + s vx + c vy
+            cx[k] = x + c * verts[k, 0] - s * verts[k, 1]
+            cy[k] = y + s * verts[k, 0] + c * verts[k, 1]
+        inside_any = False
+        for j in range(segs.shape[0]):
+            b0x = segs[j, 0]
+            b0y = segs[j, 1]
+            b1x = segs[j, 2]
+            b1y = segs[j, 3]
+            lb = _pt_seg(x, y, b0x, b0y, b1x, b1y) - r_max
+            if lb > best + SKIP_MARGIN_M:
+                continue
+            for k in range(k_n):
+                k1 = k + 1 if k + 1 < k_n else 0
+                a0x = cx[k]
+                a0y = cy[k]
+                a1x = cx[k1]
+                a1y = cy[k1]
+                d1 = (a1x - a0x) * (b0y - a0y) - (a1y - a0y) * (b0x - a0x)
+                d2 = (a1x - a0x) * (b1y - a0y) - (a1y - a0y) * (b1x - a0x)
+                d3 = (b1x - b0x) * (a0y - b0y) - (b1y - b0y) * (a0x - b0x)
+                d4 = (b1x - b0x) * (a1y - b0y) - (b1y - b0y) * (a1x - b0x)
+                if d1 * d2 <= 0.0 and d3 * d4 <= 0.0 and (d1 != d2 or d3 != d4):
+                    v = 0.0
+                else:
+                    v = min(min(_pt_seg(a0x, a0y, b0x, b0y, b1x, b1y),
+                                _pt_seg(a1x, a1y, b0x, b0y, b1x, b1y)),
+                            min(_pt_seg(b0x, b0y, a0x, a0y, a1x, a1y),
+                                _pt_seg(b1x, b1y, a0x, a0y, a1x, a1y)))
+                if v < best:
+                    best = v
+            if not inside_any:  # the segment's first end inside the body (_to_local)
+                dx = b0x - x
+                dy = b0y - y
+                lx = c * dx + s * dy
+                ly = -s * dx + c * dy
+                inside_any = True
+                for k in range(k_n):
+                    if not (lx * normals[k, 0] + ly * normals[k, 1] <= offsets[k] + 1e-12):
+                        inside_any = False
+                        break
+        if inside_any and 0.0 < best:
+            best = 0.0
+        for m in range(circs.shape[0]):
+            ox = circs[m, 0]
+            oy = circs[m, 1]
+            r = circs[m, 2]
+            if math.hypot(ox - x, oy - y) - r_max - r > best + SKIP_MARGIN_M:
+                continue
+            dx = ox - x
+            dy = oy - y
+            lx = c * dx + s * dy
+            ly = -s * dx + c * dy
+            inside = True
+            dp = math.inf
+            for k in range(k_n):
+                if not (lx * normals[k, 0] + ly * normals[k, 1] <= offsets[k] + 1e-12):
+                    inside = False
+                k1 = k + 1 if k + 1 < k_n else 0
+                ex = verts[k1, 0] - verts[k, 0]
+                ey = verts[k1, 1] - verts[k, 1]
+                u = ((lx - verts[k, 0]) * ex + (ly - verts[k, 1]) * ey) / (ex * ex + ey * ey)
+                if u < 0.0:
+                    u = 0.0
+                elif u > 1.0:
+                    u = 1.0
+                dk = math.hypot(lx - (verts[k, 0] + u * ex), ly - (verts[k, 1] + u * ey))
+                if dk < dp:
+                    dp = dk
+            v = (0.0 if inside else dp) - r
+            if v < 0.0:
+                v = 0.0
+            if v < best:
+                best = v
+    return best
+
+
+def footprint_min_clearance(fp: Footprint, poses: np.ndarray, segs: np.ndarray,
+                            circs: np.ndarray, chunk: int = 256) -> float | None:
+    """:func:`min_clearance` of the footprint over (P, 3) poses (x m, y m, theta rad), the
+    headings' cos and sin taken by numpy on the numpy path's slices (``chunk``:
+    :func:`p2dx.footprint.distances_to_world`'s); None if a number is not finite (then the
+    numpy path decides)."""
+    ps = np.asarray(poses, dtype=float).reshape(-1, 3)
+    segs = np.asarray(segs, dtype=float).reshape(-1, 4)
+    circs = np.asarray(circs, dtype=float).reshape(-1, 3)
+    if not (np.isfinite(ps).all() and np.isfinite(segs).all() and np.isfinite(circs).all()):
+        return None
+    cs = np.empty((len(ps), 2))
+    for k in range(0, len(ps), chunk):
+        th = ps[k:k + chunk][:, 2]
+        cs[k:k + chunk, 0] = np.cos(th)
+        cs[k:k + chunk, 1] = np.sin(th)
+    return float(min_clearance(
+        np.ascontiguousarray(fp.vertices, dtype=float),
+        np.ascontiguousarray(fp.normals, dtype=float),
+        np.ascontiguousarray(fp.offsets, dtype=float), float(fp.r_max),
+        np.ascontiguousarray(ps[:, 0:2]), cs, np.ascontiguousarray(segs),
+        np.ascontiguousarray(circs)))

@@ -1,0 +1,120 @@
+"""The compiled footprint clearance (navfusion/footprint_compiled.py) gives the numpy path's
+figure bit for bit: pose by pose and over whole tracks, in random worlds where the body
+touches, crosses, swallows and clears segments and circles, and along generated worlds'
+shortest paths."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from navfusion.metrics import footprint_clearance
+from p2dx.footprint import distances_to_world, footprint
+from p2dx.params import model_params
+
+pytest.importorskip("numba")
+
+from navfusion.footprint_compiled import footprint_min_clearance  # noqa: E402
+
+FP = footprint(model_params("p2dx"))
+
+
+def _world(rng):
+    n = int(rng.integers(0, 25))
+    a = rng.uniform(-3, 3, (n, 2))
+    segs = np.concatenate([a, a + rng.normal(0, 1.0, (n, 2))], axis=1)
+    if n > 2:
+        segs[0, 2:] = segs[0, :2]  # a point-like segment
+        segs[1, 2:] = segs[1, :2] + [0.05, 0.0]  # a short one, swallowed near the centre
+    m = int(rng.integers(0, 6))
+    circs = np.concatenate([rng.uniform(-3, 3, (m, 2)), rng.uniform(0.02, 0.8, (m, 1))], axis=1)
+    return segs, circs
+
+
+def _track(rng, n):
+    xy = np.cumsum(rng.normal(0, 0.15, (n, 2)), axis=0)
+    th = rng.uniform(-4, 4) + np.cumsum(rng.normal(0, 0.3, n))
+    return np.column_stack([xy, th])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_each_pose_gives_the_numpy_value(seed):
+    rng = np.random.default_rng(seed)
+    values = set()
+    for _ in range(20):
+        segs, circs = _world(rng)
+        poses = _track(rng, 40)
+        want = distances_to_world(FP, poses, segs, circs)
+        for p, w in zip(poses, want, strict=True):
+            got = footprint_min_clearance(FP, p[None, :], segs, circs)
+            assert got == w or (math.isinf(got) and math.isinf(w))
+            assert math.copysign(1.0, got) == 1.0  # never -0.0
+        values.update(np.round(want, 2).tolist())
+    assert 0.0 in values  # contact and overlap were exercised
+    assert len(values) > 50  # and a spread of clearances
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_whole_tracks_give_the_numpy_minimum(seed, monkeypatch):
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(20):
+        segs, circs = _world(rng)
+        poses = _track(rng, int(rng.integers(1, 700)))
+        got = {}
+        for choice in ("numpy", "numba"):
+            monkeypatch.setenv("NAVFUSION_KERNELS", choice)
+            got[choice] = footprint_clearance(FP.to_list(), poses.tolist(), segs.tolist(),
+                                              circs.tolist())
+        assert got["numba"] == got["numpy"]
+        assert got["numpy"] == float(distances_to_world(FP, poses, segs, circs).min())
+
+
+def test_generated_worlds_along_their_shortest_paths(tmp_path, monkeypatch):
+    from firmware_mock.world import load_world
+    from navfusion.mission_loader import load_mission
+    from navfusion.worldgen import generate
+    from navfusion.worldgen.generate import radii
+    from navfusion.worldgen.grid import check_passage
+
+    rng = np.random.default_rng(7)
+    checked = 0
+    for fam in ("door", "trap", "corridor", "room"):
+        for g in generate(fam, 2, 0, tmp_path / fam):
+            m = load_mission(str(g.mission_file))
+            w = load_world(m.world)
+            pass_r, _ = radii("p2dx")
+            xs = [m.start.x, m.goal.x, *w.segments[:, 0], *w.segments[:, 2]]
+            ys = [m.start.y, m.goal.y, *w.segments[:, 1], *w.segments[:, 3]]
+            chk = check_passage(w.segments, w.circles, (m.start.x, m.start.y),
+                                (m.goal.x, m.goal.y), pass_radius=pass_r, turn_radius=0.0,
+                                bounds=(min(xs) - 1, min(ys) - 1, max(xs) + 1, max(ys) + 1))
+            pts = np.array(chk.points)
+            t = np.linspace(0.0, 1.0, 30)
+            path = np.concatenate([a + t[:, None] * (b - a)
+                                   for a, b in zip(pts[:-1], pts[1:], strict=True)])
+            path += rng.normal(0, 0.2, path.shape)  # off the path: some poses in the walls
+            th = rng.uniform(-math.pi, math.pi, len(path))
+            poses = np.column_stack([path, th])
+            got = {}
+            for choice in ("numpy", "numba"):
+                monkeypatch.setenv("NAVFUSION_KERNELS", choice)
+                got[choice] = footprint_clearance(FP.to_list(), poses.tolist(),
+                                                  w.segments.tolist(), w.circles.tolist())
+            assert got["numba"] == got["numpy"]
+            for k in range(0, len(poses), 7):
+                d = distances_to_world(FP, poses[k:k + 1], w.segments, w.circles)[0]
+                assert footprint_min_clearance(FP, poses[k:k + 1], w.segments, w.circles) == d
+            checked += 1
+    assert checked == 8
+
+
+def test_non_finite_input_is_left_to_the_numpy_path(monkeypatch):
+    segs = np.array([[0.0, 1.0, 2.0, 1.0]])
+    poses = np.array([[0.0, 0.0, 0.0], [math.nan, 0.0, 0.0]])
+    assert footprint_min_clearance(FP, poses, segs, np.zeros((0, 3))) is None
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numba")
+    got = footprint_clearance(FP.to_list(), poses.tolist(), segs.tolist(), [])
+    assert math.isnan(got) == math.isnan(distances_to_world(FP, poses, segs, np.zeros((0, 3)))
+                                         .min())
