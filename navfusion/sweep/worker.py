@@ -137,7 +137,10 @@ def _no_cyclic_gc() -> Iterator[None]:
     """The cyclic garbage collector off for one run (on again after it, as it was): a run
     makes no reference cycles (a collection after one finds none), but the log it keeps in
     memory (~100 objects a cycle) is traversed again by every collection of the oldest
-    generation, ~3 % of a run's CPU. Reference counting still frees everything else."""
+    generation, ~3 % of a run's CPU. Reference counting still frees everything else. The
+    caller drops the run's records before leaving: switched on again, the collector runs at
+    the next allocation over every object made while it was off that is still alive (~4 ms
+    for a 500-cycle log)."""
     was = gc.isenabled()
     gc.disable()
     try:
@@ -150,39 +153,44 @@ def _no_cyclic_gc() -> Iterator[None]:
 def execute(spec: RunSpec) -> dict[str, Any]:
     """Run ``spec``; return ``{"row": {...}, "trace": {...} or None}``. Never raises: a run
     that crashes is a row with outcome ``error`` and the exception in ``error``."""
-    from navfusion.sim import simulate
-
     t0 = time.perf_counter()
     row: dict[str, Any]
     trace = None
-    kept: list[dict[str, Any]] = []
     try:
-        m = load_run_mission(spec, None)
-        if spec.sim_cap_s < m.limits.timeout_s:
-            m = replace(m, limits=replace(m.limits, timeout_s=spec.sim_cap_s))
-        deadline = t0 + spec.wall_cap_s
-
-        def progress(_: dict[str, Any]) -> None:
-            if time.perf_counter() > deadline:
-                raise WallCapExceeded
-
-        records = None
-        try:
-            with _no_cyclic_gc():
-                res = simulate(m, progress=progress, kept=kept)
-            outcome, records = res.outcome, res.records
-        except WallCapExceeded:
-            outcome = "wall_cap"
-        if outcome == "interrupted":  # Ctrl-C of an in-process sweep: not a result, stop
-            raise KeyboardInterrupt("SIGINT")
-        if records is None:  # cut short by the wall cap: what was written up to the cap
-            records = kept
-        row = row_from_records(spec, records, outcome, m.limits.max_speed_m_s)
-        if outcome != "goal_reached":
-            trace = _trace(records)
+        with _no_cyclic_gc():
+            row, trace = _run(spec, t0)  # its records are freed on return, the collector off
     except Exception as exc:  # one broken run must never stop a sweep
         row = {**_base(spec), "outcome": "error",
                "error": f"{type(exc).__name__}: {exc}".replace("\n", " ")[:300]}
         trace = {"traceback": traceback.format_exc()}
     row["wall_s"] = time.perf_counter() - t0
     return {"row": row, "trace": trace}
+
+
+def _run(spec: RunSpec, t0: float) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """The row and the trace (None for a reached goal) of ``spec``'s run, started at ``t0``
+    (``time.perf_counter``); raises what the run raises."""
+    from navfusion.sim import simulate
+
+    kept: list[dict[str, Any]] = []
+    m = load_run_mission(spec, None)
+    if spec.sim_cap_s < m.limits.timeout_s:
+        m = replace(m, limits=replace(m.limits, timeout_s=spec.sim_cap_s))
+    deadline = t0 + spec.wall_cap_s
+
+    def progress(_: dict[str, Any]) -> None:
+        if time.perf_counter() > deadline:
+            raise WallCapExceeded
+
+    records = None
+    try:
+        res = simulate(m, progress=progress, kept=kept)
+        outcome, records = res.outcome, res.records
+    except WallCapExceeded:
+        outcome = "wall_cap"
+    if outcome == "interrupted":  # Ctrl-C of an in-process sweep: not a result, stop
+        raise KeyboardInterrupt("SIGINT")
+    if records is None:  # cut short by the wall cap: what was written up to the cap
+        records = kept
+    row = row_from_records(spec, records, outcome, m.limits.max_speed_m_s)
+    return row, (_trace(records) if outcome != "goal_reached" else None)

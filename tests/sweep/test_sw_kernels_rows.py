@@ -64,3 +64,31 @@ def test_a_run_leaves_no_cyclic_garbage_and_the_collector_as_it_was():
             gc.enable()
         assert row["outcome"] == "goal_reached"
         assert gc.collect() == 0
+
+
+def test_the_collector_switched_on_again_finds_the_runs_log_already_freed():
+    """execute drops the run's records before the collector is on again: its first collection
+    then traverses what survives the run, not the ~40 objects a cycle of the log."""
+    import gc
+    from pathlib import Path
+
+    tiny = str(Path(__file__).parent / "data" / "tiny.yaml")
+    spec = expand([tiny], methods=["dif"], seeds=1)[0]
+    execute(spec)
+    gc.collect()
+    young: list[int] = []
+
+    def seen(phase: str, info: dict) -> None:
+        if phase == "start":
+            young.append(len(gc.get_objects(generation=0)))
+
+    gc.callbacks.append(seen)
+    try:
+        row = execute(spec)["row"]
+        [[] for _ in range(10)]  # an allocation: the collection comes now at the latest
+    finally:
+        gc.callbacks.remove(seen)
+    assert row["outcome"] == "goal_reached"
+    assert row["cycles"] > 30
+    assert young  # a collection ran after the run
+    assert young[0] < 5 * row["cycles"]
