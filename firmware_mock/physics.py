@@ -147,6 +147,9 @@ class Drive:
         limits: firmware limits.
         noise: odometry noise model (off by default).
         seed: RNG seed for the noise.
+        compiled: test collisions with :func:`p2dx.footprint_compiled.distance_to_world`
+            (numba must be installed; the same distances bit for bit; the simulator sets it
+            from ``navfusion.kernels.use_compiled``).
     """
 
     world: World | None = None
@@ -156,6 +159,7 @@ class Drive:
     limits: MotionLimits = field(default_factory=MotionLimits)
     noise: OdometryNoise = field(default_factory=OdometryNoise)
     seed: int | None = None
+    compiled: bool = False
 
     def __post_init__(self) -> None:
         self.rng = random.Random(self.seed)
@@ -380,6 +384,10 @@ class Drive:
         world = self.world
         if world is None:
             return math.inf
+        if self.compiled:
+            from p2dx.footprint_compiled import distance_to_world as compiled_distance
+
+            return compiled_distance(self.footprint, x, y, theta, world.segments, world.circles)
         return distance_to_world(self.footprint, x, y, theta, world.segments, world.circles)
 
     def _blocked(self, nx: float, ny: float, nth: float) -> bool:

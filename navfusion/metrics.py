@@ -296,7 +296,7 @@ def footprint_clearance(
     pose (x, y, theta) to the segments and circles; 0 on contact; inf without obstacles.
 
     With the compiled kernels (:func:`navfusion.kernels.use_compiled`) the pairs that cannot
-    hold the minimum are skipped, the same figure bit for bit (navfusion/footprint_compiled.py).
+    hold the minimum are skipped, the same figure bit for bit (p2dx/footprint_compiled.py).
     """
     import numpy as np
 
@@ -309,11 +309,9 @@ def footprint_clearance(
     if not len(poses):
         return math.inf
     if use_compiled():
-        from navfusion.footprint_compiled import footprint_min_clearance
+        from p2dx.footprint_compiled import min_distance_to_world
 
-        d = footprint_min_clearance(fp, np.asarray(poses, dtype=float), segs, circs)
-        if d is not None:
-            return d
+        return min_distance_to_world(fp, np.asarray(poses, dtype=float), segs, circs)
     # batched over the poses: the same values as distance_to_world pose by pose
     return float(distances_to_world(fp, np.asarray(poses, dtype=float), segs, circs).min())
 

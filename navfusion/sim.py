@@ -53,10 +53,11 @@ def check_world(name_or_path: str) -> None:
 
 def make_mock(mission: Mission, **kw: Any) -> Any:
     """A MockRobot in the mission's world, at the mission's start pose (true pose); its sonar
-    ring casts with the compiled kernel when :func:`navfusion.kernels.use_compiled` says so
-    (the mock does not read the switch itself: firmware_mock imports nothing of navfusion)."""
+    ring casts and its drive tests collisions with the compiled kernels when
+    :func:`navfusion.kernels.use_compiled` says so (the mock does not read the switch itself:
+    firmware_mock imports nothing of navfusion)."""
     mock = mock_robot(SCHEME, mission.robot.baud, {**transport_options(mission), **kw})
-    mock.sonar.compiled = use_compiled()
+    mock.sonar.compiled = mock.drive.compiled = use_compiled()
     return mock
 
 

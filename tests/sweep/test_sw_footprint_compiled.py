@@ -1,7 +1,7 @@
-"""The compiled footprint clearance (navfusion/footprint_compiled.py) gives the numpy path's
-figure bit for bit: pose by pose and over whole tracks, in random worlds where the body
-touches, crosses, swallows and clears segments and circles, and along generated worlds'
-shortest paths."""
+"""The compiled footprint distances (p2dx/footprint_compiled.py) give the numpy path's
+figures bit for bit: one pose (the mock's collision test) and the minimum over whole tracks
+(the summary's clearance), in random worlds where the body touches, crosses, swallows and
+clears segments and circles, and along generated worlds' shortest paths."""
 
 from __future__ import annotations
 
@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 
 from navfusion.metrics import footprint_clearance
-from p2dx.footprint import distances_to_world, footprint
+from p2dx import footprint_compiled as compiled
+from p2dx.footprint import distance_to_world, distances_to_world, footprint
 from p2dx.params import model_params
 
 pytest.importorskip("numba")
-
-from navfusion.footprint_compiled import footprint_min_clearance  # noqa: E402
 
 FP = footprint(model_params("p2dx"))
 
@@ -48,9 +47,11 @@ def test_each_pose_gives_the_numpy_value(seed):
         poses = _track(rng, 40)
         want = distances_to_world(FP, poses, segs, circs)
         for p, w in zip(poses, want, strict=True):
-            got = footprint_min_clearance(FP, p[None, :], segs, circs)
-            assert got == w or (math.isinf(got) and math.isinf(w))
+            got = compiled.min_distance_to_world(FP, p[None, :], segs, circs)
+            assert got == w
             assert math.copysign(1.0, got) == 1.0  # never -0.0
+            one = distance_to_world(FP, *p, segs, circs)  # math's cos and sin
+            assert compiled.distance_to_world(FP, *p, segs, circs) == one
         values.update(np.round(want, 2).tolist())
     assert 0.0 in values  # contact and overlap were exercised
     assert len(values) > 50  # and a spread of clearances
@@ -103,18 +104,53 @@ def test_generated_worlds_along_their_shortest_paths(tmp_path, monkeypatch):
                 got[choice] = footprint_clearance(FP.to_list(), poses.tolist(),
                                                   w.segments.tolist(), w.circles.tolist())
             assert got["numba"] == got["numpy"]
-            for k in range(0, len(poses), 7):
-                d = distances_to_world(FP, poses[k:k + 1], w.segments, w.circles)[0]
-                assert footprint_min_clearance(FP, poses[k:k + 1], w.segments, w.circles) == d
+            for p in poses:
+                d = distance_to_world(FP, *p, w.segments, w.circles)
+                assert compiled.distance_to_world(FP, *p, w.segments, w.circles) == d
             checked += 1
     assert checked == 8
 
 
-def test_non_finite_input_is_left_to_the_numpy_path(monkeypatch):
+def _same(a: float, b: float) -> bool:
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # numpy's, on nan and inf
+def test_non_finite_input_is_left_to_the_numpy_path():
     segs = np.array([[0.0, 1.0, 2.0, 1.0]])
+    none = np.zeros((0, 3))
     poses = np.array([[0.0, 0.0, 0.0], [math.nan, 0.0, 0.0]])
-    assert footprint_min_clearance(FP, poses, segs, np.zeros((0, 3))) is None
-    monkeypatch.setenv("NAVFUSION_KERNELS", "numba")
-    got = footprint_clearance(FP.to_list(), poses.tolist(), segs.tolist(), [])
-    assert math.isnan(got) == math.isnan(distances_to_world(FP, poses, segs, np.zeros((0, 3)))
-                                         .min())
+    want = distances_to_world(FP, poses, segs, none).min()
+    assert math.isnan(want)
+    assert _same(compiled.min_distance_to_world(FP, poses, segs, none), want)
+    for far in ([[0.0, math.inf, 1.0, 1.0]], [[0.0, 0.5, 1.0, math.nan]]):
+        far = np.array(far)
+        assert _same(compiled.distance_to_world(FP, 0.0, 0.0, 0.0, far, none),
+                     distance_to_world(FP, 0.0, 0.0, 0.0, far, none))
+    assert _same(compiled.distance_to_world(FP, 0.0, math.nan, 0.0, segs, none),
+                 distance_to_world(FP, 0.0, math.nan, 0.0, segs, none))
+    assert compiled.min_distance_to_world(FP, np.zeros((0, 3)), segs, none) == math.inf
+
+
+def test_the_mocks_drive_moves_and_collides_the_same_with_the_compiled_test(tmp_path):
+    from firmware_mock.physics import Drive, Pose
+    from firmware_mock.world import load_world
+    from navfusion.mission_loader import load_mission
+    from navfusion.worldgen import generate
+
+    g = generate("door", 1, 0, tmp_path)[0]
+    m = load_mission(str(g.mission_file))
+    w = load_world(m.world)
+    start = Pose(m.start.x, m.start.y, m.start.theta)
+    drives = [Drive(world=w, start=start, compiled=c) for c in (False, True)]
+    rng = np.random.default_rng(3)
+    for k in range(8000):
+        if k % 400 == 0:  # a new command now and then: drives into walls, turns, backs off
+            v, om = float(rng.choice([600.0, 600.0, -300.0])), float(rng.uniform(-40, 40))
+        for d in drives:
+            d.v_set, d.w_set = v, om
+            d.step(0.01, True)
+        a, b = drives
+        assert (a.x, a.y, a.theta, a.collisions, a._free) == (b.x, b.y, b.theta,
+                                                               b.collisions, b._free)
+    assert drives[0].collisions > 10  # the walls were hit, and tested near and far
