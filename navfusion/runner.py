@@ -39,7 +39,7 @@ import contextlib
 import math
 from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -115,16 +115,25 @@ class RunResult:
     records: list[dict[str, Any]] | None = field(default=None, repr=False, compare=False)
 
 
+_STATE_SLOTS = tuple(getattr(RobotState, f.name) for f in fields(RobotState))
+"""RobotState's slot descriptors, for :func:`to_world`'s copy: ``dataclasses.replace`` costs
+twice as much (it rebuilds the keyword arguments and runs the frozen ``__init__``), once per
+cycle. RobotState has no ``__post_init__`` to skip (tests/navfusion/test_nf_to_world.py checks)."""
+_X, _Y, _THETA = RobotState.x, RobotState.y, RobotState.theta
+
+
 def to_world(state: RobotState, x0: float, y0: float, th0: float) -> RobotState:
     """``state`` with its odometry pose expressed in the world frame of a start pose
     (x0 m, y0 m, th0 rad)."""
     c, s = math.cos(th0), math.sin(th0)
-    return replace(
-        state,
-        x=x0 + c * state.x - s * state.y,
-        y=y0 + s * state.x + c * state.y,
-        theta=wrap_angle(th0 + state.theta),
-    )
+    x, y = state.x, state.y
+    out = object.__new__(RobotState)
+    for slot in _STATE_SLOTS:
+        slot.__set__(out, slot.__get__(state))
+    _X.__set__(out, x0 + c * x - s * y)
+    _Y.__set__(out, y0 + s * x + c * y)
+    _THETA.__set__(out, wrap_angle(th0 + state.theta))
+    return out
 
 
 def blind_sonars(rec: dict[str, Any], front: Sequence[int]) -> list[int] | None:
