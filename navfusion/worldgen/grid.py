@@ -86,7 +86,23 @@ def astar(
     """Cells of a shortest 8-connected path over ``free`` (bool grid) from start to goal
     (both free), or None if there is none. Diagonal moves may not cut a blocked corner.
     ``cost``: a per-cell factor >= 1 on each step (the mean of its two cells), None = 1; the
-    straight-line heuristic stays admissible."""
+    straight-line heuristic stays admissible.
+
+    With the compiled kernels (:func:`navfusion.kernels.use_compiled`; a float64 ``cost`` or
+    none) the search runs in navfusion/worldgen/grid_compiled.py: the same cells, ties
+    included."""
+    from navfusion.kernels import use_compiled
+
+    if use_compiled() and (cost is None or np.asarray(cost).dtype == np.float64):
+        from navfusion.worldgen.grid_compiled import astar_compiled
+
+        return astar_compiled(free, start, goal, _STEPS, cost)
+    return _astar_python(free, start, goal, cost)
+
+
+def _astar_python(
+    free: np.ndarray, start: tuple[int, int], goal: tuple[int, int], cost: np.ndarray | None,
+) -> list | None:
     ny, nx = free.shape
     gi, gj = goal
     g = {start: 0.0}
