@@ -72,6 +72,14 @@ def build_grid(segments: np.ndarray, circles: np.ndarray,
     ny = max(1, math.ceil((ymax - ymin) / cell))
     xs = xmin + (np.arange(nx) + 0.5) * cell
     ys = ymin + (np.arange(ny) + 0.5) * cell
+    from navfusion.kernels import use_compiled
+
+    if use_compiled():  # the same numbers (navfusion/worldgen/grid_compiled.py)
+        from navfusion.worldgen.grid_compiled import clearance_grid
+
+        return Grid(xmin, ymin, cell, clearance_grid(
+            xs, ys, np.ascontiguousarray(segments, dtype=float).reshape(-1, 4),
+            np.ascontiguousarray(circles, dtype=float).reshape(-1, 3)))
     X, Y = np.meshgrid(xs, ys)
     return Grid(xmin, ymin, cell, clearance_at(X, Y, segments, circles))
 
@@ -147,7 +155,14 @@ def line_free(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
 
 def shortcut(free: np.ndarray, path: list) -> list:
     """``path`` with every run of cells replaced by the farthest straight line of sight
-    (greedy string pulling): corners only where an obstacle forces one."""
+    (greedy string pulling): corners only where an obstacle forces one. Compiled (the same
+    corners) when :func:`navfusion.kernels.use_compiled` says so."""
+    from navfusion.kernels import use_compiled
+
+    if use_compiled():
+        from navfusion.worldgen.grid_compiled import shortcut_compiled
+
+        return shortcut_compiled(free, path)
     out = [path[0]]
     k = 0
     while k < len(path) - 1:

@@ -91,6 +91,79 @@ def search(free: np.ndarray, si: int, sj: int, gi: int, gj: int, steps: np.ndarr
     return np.empty((0, 2), dtype=np.int64)
 
 
+@njit(cache=True)
+def clearance_grid(xs: np.ndarray, ys: np.ndarray, segs: np.ndarray,
+                   circs: np.ndarray) -> np.ndarray:
+    """:func:`navfusion.worldgen.grid.clearance_at` over the grid of cell centres ``xs``
+    (columns) x ``ys`` (rows) (m): the numpy path's arithmetic per cell, segment by segment
+    then circle by circle."""
+    out = np.full((ys.shape[0], xs.shape[0]), np.inf)
+    for i in range(ys.shape[0]):
+        y = ys[i]
+        for j in range(xs.shape[0]):
+            x = xs[j]
+            best = out[i, j]
+            for k in range(segs.shape[0]):
+                x1 = segs[k, 0]
+                y1 = segs[k, 1]
+                ex = segs[k, 2] - x1
+                ey = segs[k, 3] - y1
+                l2 = max(ex * ex + ey * ey, 1e-18)
+                u = ((x - x1) * ex + (y - y1) * ey) / l2
+                if u < 0.0:  # np.clip(u, 0, 1)
+                    u = 0.0
+                elif u > 1.0:
+                    u = 1.0
+                d = math.hypot(x - (x1 + u * ex), y - (y1 + u * ey))
+                if d < best:
+                    best = d
+            for k in range(circs.shape[0]):
+                d = math.hypot(x - circs[k, 0], y - circs[k, 1]) - circs[k, 2]
+                if d < 0.0:
+                    d = 0.0
+                if d < best:
+                    best = d
+            out[i, j] = best
+    return out
+
+
+@njit(cache=True)
+def _line_free(free: np.ndarray, ai: int, aj: int, bi: int, bj: int,
+               hyp: np.ndarray) -> bool:
+    """:func:`navfusion.worldgen.grid.line_free` (``hyp``: CPython's hypot of the offsets;
+    the samples are ``np.linspace``'s: k x (1 / n), the last exactly 1)."""
+    n = max(1, int(4 * hyp[abs(bi - ai), abs(bj - aj)]))
+    step = 1.0 / n
+    for k in range(n + 1):
+        t = 1.0 if k == n else k * step
+        i = int(np.rint(ai + t * (bi - ai)))
+        j = int(np.rint(aj + t * (bj - aj)))
+        if not free[i, j]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def shortcut_indices(free: np.ndarray, path: np.ndarray, hyp: np.ndarray) -> np.ndarray:
+    """The indices into ``path`` ((n, 2) cells) that :func:`navfusion.worldgen.grid.shortcut`
+    keeps: the farthest line of sight from each kept cell, greedily."""
+    n = path.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    out[0] = 0
+    c = 1
+    k = 0
+    while k < n - 1:
+        nxt = k + 1
+        for m in range(n - 1, k + 1, -1):
+            if _line_free(free, path[k, 0], path[k, 1], path[m, 0], path[m, 1], hyp):
+                nxt = m
+                break
+        out[c] = nxt
+        c += 1
+        k = nxt
+    return out[:c]
+
+
 _HYPOT = np.zeros((0, 0))
 """The table :func:`hypot_table` slices, grown as grids need (one per process)."""
 
@@ -124,3 +197,12 @@ def astar_compiled(free: np.ndarray, start: tuple[int, int], goal: tuple[int, in
     if not len(cells):
         return None
     return [(i, j) for i, j in cells.tolist()]
+
+
+def shortcut_compiled(free: np.ndarray, path: list) -> list:
+    """:func:`navfusion.worldgen.grid.shortcut`'s corners (a list of path cells) by
+    :func:`shortcut_indices`."""
+    fr = np.ascontiguousarray(free, dtype=np.bool_)
+    cells = np.array(path, dtype=np.int64).reshape(-1, 2)
+    keep = shortcut_indices(fr, cells, hypot_table(fr.shape, (0, 0)))
+    return [path[k] for k in keep.tolist()]

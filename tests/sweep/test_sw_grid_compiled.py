@@ -1,6 +1,7 @@
-"""The compiled A* (navfusion/worldgen/grid_compiled.py) makes the Python search's every
-choice: the same cells on random grids full of ties (open ones, mazes, with and without a
-cost factor), and every family's generated files the same bytes with and without numba."""
+"""The compiled world check (navfusion/worldgen/grid_compiled.py) makes the Python one's
+every choice: A* gives the same cells on random grids full of ties (open ones, mazes, with and
+without a cost factor), the clearance grid the same numbers, the line-of-sight shortcut the
+same corners, and every family's generated files are the same bytes with and without numba."""
 
 from __future__ import annotations
 
@@ -11,7 +12,12 @@ from navfusion.worldgen import FAMILIES, generate, grid
 
 pytest.importorskip("numba")
 
-from navfusion.worldgen.grid_compiled import astar_compiled, hypot_table  # noqa: E402
+from navfusion.worldgen.grid_compiled import (  # noqa: E402
+    astar_compiled,
+    clearance_grid,
+    hypot_table,
+    shortcut_compiled,
+)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -33,6 +39,36 @@ def test_the_same_cells_on_random_grids(seed):
         none += want is None
     assert found > 100
     assert none > 5  # walled-off goals too
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_same_clearance_grid_and_shortcuts(seed, monkeypatch):
+    monkeypatch.setenv("NAVFUSION_KERNELS", "numpy")  # grid.shortcut: the Python one
+    rng = np.random.default_rng(10 + seed)
+    corners = 0
+    for _ in range(40):
+        n = int(rng.integers(0, 15))
+        a = rng.uniform(-2.5, 2.5, (n, 2))
+        segs = np.concatenate([a, a + rng.normal(0, 1.0, (n, 2))], axis=1)
+        m = int(rng.integers(0, 4))
+        circs = np.concatenate([rng.uniform(-2.5, 2.5, (m, 2)), rng.uniform(0, 0.6, (m, 1))],
+                               axis=1)
+        xs = -3.0 + (np.arange(int(rng.integers(1, 120))) + 0.5) * 0.05
+        ys = -3.0 + (np.arange(int(rng.integers(1, 120))) + 0.5) * 0.05
+        want = grid.clearance_at(*np.meshgrid(xs, ys), segs, circs)
+        got = clearance_grid(xs, ys, segs, circs)
+        assert np.array_equal(got, want)
+        free = want >= 0.25
+        cells = np.argwhere(free)
+        if len(cells) < 2:
+            continue
+        s, g = (tuple(int(v) for v in cells[k]) for k in rng.choice(len(cells), 2))
+        path = grid._astar_python(free, s, g, None)
+        if path is None:
+            continue
+        assert shortcut_compiled(free, path) == grid.shortcut(free, path)
+        corners += len(grid.shortcut(free, path)) - 2
+    assert corners > 10  # obstacles forced corners, not only straight lines
 
 
 def test_the_heuristic_table_is_cpythons_hypot():
