@@ -26,6 +26,14 @@ def _f(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _plain_floats(xs: tuple[Any, ...]) -> bool:
+    """Every value a finite ``float`` (not a subclass): read back from JSON, itself."""
+    for x in xs:
+        if type(x) is not float or x - x != 0.0:
+            return False
+    return True
+
+
 class ControllerRecord(NamedTuple):
     """One controller's proposal: u = (v m/s, omega rad/s), info = (I_v, I_omega) in (m/s)^-2,
     (rad/s)^-2; ``strength`` (method ``priority`` only): the effective ARIA strength
@@ -153,3 +161,79 @@ class CycleRecord(NamedTuple):
             },
             "safety": self.safety.to_json() if self.safety is not None else None,
         }
+
+    def stored_json(self, extra: dict[str, Any]) -> dict[str, Any] | None:
+        """:meth:`to_json` with the ``extra`` fields after it, as its log line reads back
+        (:func:`navfusion.telemetry.read_back` of it, for
+        :meth:`navfusion.telemetry.TelemetryWriter.write_read_back`), built directly: the
+        record's own numbers are placed once and checked (finite ``float``, ``int``, ``bool``,
+        ``str``, a sonar's None), the parts it does not own (controller details, the safety
+        record, ``extra``) read back; every container new. None where an own value is of
+        another kind (a numpy scalar, inf): then ``read_back(to_json())`` says what it reads
+        back as. Building this costs about half of ``to_json`` plus the read-back."""
+        from navfusion.telemetry import read_back
+
+        fz, cn, vel, cmd, pose, goal = (self.fused, self.counters, self.vel, self.cmd,
+                                        self.pose, self.goal)
+        nums: list[Any] = [self.t, self.clock_t, self.compute_s, *pose, *vel, *cmd, *goal,
+                           *fz.u, *fz.prior_u]
+        ctrl: dict[str, Any] = {}
+        for name, c in self.controllers.items():
+            if type(name) is not str:
+                return None
+            nums += c.u
+            e: dict[str, Any] = {"u": [c.u[0], c.u[1]], "info": [_f(c.info[0]), _f(c.info[1])]}
+            if c.detail:
+                e["detail"] = read_back(c.detail)
+            if c.strength is not None:
+                nums += c.strength
+                e["strength"] = [c.strength[0], c.strength[1]]
+            ctrl[name] = e
+        infos = [x for c in ctrl.values() for x in c["info"] if x is not None]
+        fused: dict[str, Any] = {
+            "method": self.method,
+            "u": list(fz.u),
+            "info": [_f(fz.info[0]), _f(fz.info[1])],
+            "prior": {"u": list(fz.prior_u), "info": [_f(x) for x in fz.prior_info]},
+        }
+        infos += [x for x in (*fused["info"], *fused["prior"]["info"]) if x is not None]
+        if fz.strength is not None:
+            nums += fz.strength
+            fused["strength"] = [fz.strength[0], fz.strength[1]]
+        ints = (self.seq, self.missed_sips, cn.cycles, cn.stale_readings, cn.missed_sips,
+                cn.overruns, *self.stale_sonars)
+        if not (_plain_floats(tuple(nums)) and _plain_floats(tuple(infos))
+                and all(type(i) is int for i in ints)
+                and type(self.goal_reached) is bool and type(self.overrun) is bool
+                and type(self.method) is str and all(type(x) is str for x in self.limits)
+                and _plain_floats(tuple(r for r in self.sonar if r is not None))):
+            return None
+        out: dict[str, Any] = {
+            "type": "cycle",
+            "t": self.t,
+            "clock_t": self.clock_t,
+            "seq": self.seq,
+            "pose": list(pose),
+            "vel": list(vel),
+            "sonar": list(self.sonar),
+            "controllers": ctrl,
+            "fused": fused,
+            "cmd": list(cmd),
+            "limits": list(self.limits),
+            "goal": list(goal),
+            "goal_reached": self.goal_reached,
+            "stale_sonars": list(self.stale_sonars),
+            "missed_sips": self.missed_sips,
+            "overrun": self.overrun,
+            "compute_s": self.compute_s,
+            "counters": {
+                "cycles": cn.cycles,
+                "stale_readings": cn.stale_readings,
+                "missed_sips": cn.missed_sips,
+                "overruns": cn.overruns,
+            },
+            "safety": read_back(self.safety.to_json()) if self.safety is not None else None,
+        }
+        for k, v in extra.items():
+            out[k] = read_back(v)
+        return out

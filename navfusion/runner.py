@@ -315,10 +315,16 @@ def run_loop(
             tr = truth() if truth is not None else None
             if tr is not None and "true_pose" in tr:
                 extra["true_pose"] = tr["true_pose"]
-            rec_json = rec.to_json()
-            if loc is not None and carrot is not None:  # the log's pose: the belief, map frame
-                rec_json.update(pose=[belief.x, belief.y, belief.theta], goal=list(carrot[:2]))
-            writer.cycle(rec_json, **extra)
+            # the record as the log holds it, built at once where it can be (the same line)
+            stored = rec.stored_json(extra) if loc is None else None
+            if stored is not None:
+                rec_json = writer.write_read_back(stored)
+            else:
+                rec_json = rec.to_json()
+                if loc is not None and carrot is not None:  # the log's pose: the belief
+                    rec_json.update(pose=[belief.x, belief.y, belief.theta],
+                                    goal=list(carrot[:2]))
+                writer.cycle(rec_json, **extra)
             if rec.safety is not None and rec.safety.recovery_event is not None:
                 _recovery_event(log_event, t, rec.safety)
             cycles += 1

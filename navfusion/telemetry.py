@@ -140,10 +140,10 @@ def _back(v: Any) -> Any:
     raise TypeError(f"Object of type {type(v).__name__} is not JSON serializable")
 
 
-def read_back(record: dict[str, Any]) -> dict[str, Any]:
-    """``json.loads(dumps(record))``, the record as its log line holds it, computed without
-    writing and parsing the text (a cycle's ~130 floats cost ~1 µs each to print and again
-    to parse here). Raises what :func:`dumps` raises."""
+def read_back(record: Any) -> Any:
+    """``json.loads(dumps(record))``, the record (or any value) as its log line holds it,
+    computed without writing and parsing the text (a cycle's ~130 floats cost ~1 µs each to
+    print and again to parse here). Raises what :func:`dumps` raises."""
     try:
         return _back(record)
     except (ValueError, TypeError):
@@ -174,19 +174,24 @@ class TelemetryWriter:
 
     def write(self, record: dict[str, Any]) -> dict[str, Any]:
         """Write one record (it must have a ``type``); return it as stored (JSON round trip)."""
+        return self._put(record, False)
+
+    def write_read_back(self, record: dict[str, Any]) -> dict[str, Any]:
+        """Write a record that is already as its line reads back (``read_back(record) ==
+        record``, with no container shared with anything that changes later:
+        :meth:`navfusion.records.CycleRecord.stored_json` builds one): the same line and the
+        same stored record as :meth:`write`, without copying it again: it is stored itself."""
+        return self._put(record, True)
+
+    def _put(self, record: dict[str, Any], as_read_back: bool) -> dict[str, Any]:
         if self.closed:
             raise ValueError("telemetry log is closed")
         if record.get("type") not in RECORD_TYPES:
             raise ValueError(
                 f"record type must be one of {RECORD_TYPES}, got {record.get('type')!r}"
             )
-        if self._f is None:  # nothing to write: the record as the line would read back
-            stored = read_back(record) if self.keep else record
-            if self.keep:
-                self.records.append(stored)
-            return stored
-        line = dumps(record)
         if self._f is not None:
+            line = dumps(record)
             try:
                 self._f.write(line + "\n")
                 self._f.flush()
@@ -200,9 +205,11 @@ class TelemetryWriter:
                     pass  # the buffered line fails again on close: already reported
                 assert self.path is not None
                 raise _write_failure(self.path, exc) from None
-        stored = read_back(record) if self.keep else record
-        if self.keep:
-            self.records.append(stored)
+        # without a file: the record as the line would read back
+        if not self.keep:
+            return record
+        stored = record if as_read_back else read_back(record)
+        self.records.append(stored)
         return stored
 
     def header(self, **fields: Any) -> dict[str, Any]:
