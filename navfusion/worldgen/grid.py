@@ -1,6 +1,9 @@
 """Passability and shortest path for a footprint: an occupancy grid, A*, line-of-sight shortcut.
 
-Pure numpy + heapq, no I/O. What is checked (docs/worlds.md, "What every world passes"):
+Pure numpy + heapq, no I/O; with numba installed the clearance grid, the search and the
+shortcut run as compiled twins with the same numbers and cells
+(:mod:`navfusion.worldgen.grid_compiled`, picked by :func:`navfusion.kernels.use_compiled`).
+What is checked (docs/worlds.md, "What every world passes"):
 
 * a cell is **free** if its centre is at least ``pass_radius`` (m) from every obstacle: half the
   robot's width plus a margin. A robot driving along its heading sweeps a band that wide, so a
@@ -21,6 +24,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from navfusion.kernels import use_compiled
 
 CELL_M = 0.05
 """Grid resolution (m)."""
@@ -72,8 +77,6 @@ def build_grid(segments: np.ndarray, circles: np.ndarray,
     ny = max(1, math.ceil((ymax - ymin) / cell))
     xs = xmin + (np.arange(nx) + 0.5) * cell
     ys = ymin + (np.arange(ny) + 0.5) * cell
-    from navfusion.kernels import use_compiled
-
     if use_compiled():  # the same numbers (navfusion/worldgen/grid_compiled.py)
         from navfusion.worldgen.grid_compiled import clearance_grid
 
@@ -99,8 +102,6 @@ def astar(
     With the compiled kernels (:func:`navfusion.kernels.use_compiled`; a float64 ``cost`` or
     none) the search runs in navfusion/worldgen/grid_compiled.py: the same cells, ties
     included."""
-    from navfusion.kernels import use_compiled
-
     if use_compiled() and (cost is None or np.asarray(cost).dtype == np.float64):
         from navfusion.worldgen.grid_compiled import astar_compiled
 
@@ -157,8 +158,6 @@ def shortcut(free: np.ndarray, path: list) -> list:
     """``path`` with every run of cells replaced by the farthest straight line of sight
     (greedy string pulling): corners only where an obstacle forces one. Compiled (the same
     corners) when :func:`navfusion.kernels.use_compiled` says so."""
-    from navfusion.kernels import use_compiled
-
     if use_compiled():
         from navfusion.worldgen.grid_compiled import shortcut_compiled
 
