@@ -19,6 +19,7 @@ from __future__ import annotations
 import os
 import re
 import stat
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -265,6 +266,7 @@ file name, so an edited file is parsed again): a sweep worker loads each mission
 world 15 times (5 methods x 3 seeds), twice per run for the world, ~4 ms a parse."""
 
 _parsed: dict[tuple[str, str], tuple[Any, dict[PathKey, int]]] = {}
+_parsed_lock = threading.Lock()  # a Dask worker runs its tasks in threads
 
 
 def _fresh(v: Any) -> Any:
@@ -299,9 +301,11 @@ def load_yaml_text(text: str, file: str = "<string>", *, keep_going: bool = Fals
         return YamlDoc(data=_fresh(hit[0]), file=file, lines=dict(hit[1]))
     doc = _parse(text, file, keep_going)
     if not doc.problems:
-        if len(_parsed) >= PARSED_CACHE_SIZE:
-            del _parsed[next(iter(_parsed))]  # the oldest
-        _parsed[key] = (_fresh(doc.data), dict(doc.lines))
+        kept = (_fresh(doc.data), dict(doc.lines))
+        with _parsed_lock:
+            while len(_parsed) >= PARSED_CACHE_SIZE:
+                del _parsed[next(iter(_parsed))]  # the oldest
+            _parsed[key] = kept
     return doc
 
 

@@ -174,11 +174,13 @@ def hypot_table(shape: tuple[int, int], goal: tuple[int, int]) -> np.ndarray:
     global _HYPOT
     na = max(goal[0], shape[0] - 1 - goal[0]) + 1
     nb = max(goal[1], shape[1] - 1 - goal[1]) + 1
-    if na > _HYPOT.shape[0] or nb > _HYPOT.shape[1]:
-        na2, nb2 = max(na, _HYPOT.shape[0]), max(nb, _HYPOT.shape[1])
+    table = _HYPOT  # this one: another thread may swap the module's for a bigger one
+    if na > table.shape[0] or nb > table.shape[1]:
+        na2, nb2 = max(na, table.shape[0]), max(nb, table.shape[1])
         hyp = math.hypot
-        _HYPOT = np.array([[hyp(a, b) for b in range(nb2)] for a in range(na2)], dtype=float)
-    return _HYPOT[:na, :nb]
+        table = np.array([[hyp(a, b) for b in range(nb2)] for a in range(na2)], dtype=float)
+        _HYPOT = table
+    return table[:na, :nb]
 
 
 def astar_compiled(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int],

@@ -86,3 +86,20 @@ def test_the_cache_is_bounded():
     assert len(yamlsource._parsed) == yamlsource.PARSED_CACHE_SIZE
     assert ("k: 0\n", "m.yaml") not in yamlsource._parsed
     assert load_yaml_text("k: 0\n", "m.yaml").data == {"k": 0}
+
+
+def test_threads_sharing_the_cache_each_get_their_own_right_document():
+    """A Dask worker runs tasks in threads: evictions from several at once must not fail."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    yamlsource._parsed.clear()
+    texts = [f"k: {k}\nv: [{k}, {k + 1}]\n" for k in range(3 * yamlsource.PARSED_CACHE_SIZE)]
+
+    def load(k: int) -> bool:
+        doc = load_yaml_text(texts[k % len(texts)], "m.yaml")
+        doc.data["v"].append(-1)  # a caller changing its copy
+        return doc.data == {"k": k % len(texts), "v": [k % len(texts), k % len(texts) + 1, -1]}
+
+    with ThreadPoolExecutor(8) as ex:
+        assert all(ex.map(load, range(4000)))
+    assert len(yamlsource._parsed) <= yamlsource.PARSED_CACHE_SIZE
