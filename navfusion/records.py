@@ -8,6 +8,7 @@ Every record is a named tuple: immutable like a frozen dataclass, built in a thi
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import Any, NamedTuple
 
 from navfusion.observations import Observations
@@ -26,7 +27,7 @@ def _f(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _plain_floats(xs: tuple[Any, ...]) -> bool:
+def _plain_floats(xs: Iterable[Any]) -> bool:
     """Every value a finite ``float`` (not a subclass): read back from JSON, itself."""
     for x in xs:
         if type(x) is not float or x - x != 0.0:
@@ -202,11 +203,11 @@ class CycleRecord(NamedTuple):
             fused["strength"] = [fz.strength[0], fz.strength[1]]
         ints = (self.seq, self.missed_sips, cn.cycles, cn.stale_readings, cn.missed_sips,
                 cn.overruns, *self.stale_sonars)
-        if not (_plain_floats(tuple(nums)) and _plain_floats(tuple(infos))
+        if not (_plain_floats(nums) and _plain_floats(infos)
                 and all(type(i) is int for i in ints)
                 and type(self.goal_reached) is bool and type(self.overrun) is bool
                 and type(self.method) is str and all(type(x) is str for x in self.limits)
-                and _plain_floats(tuple(r for r in self.sonar if r is not None))):
+                and _plain_floats(r for r in self.sonar if r is not None)):
             return None
         out: dict[str, Any] = {
             "type": "cycle",

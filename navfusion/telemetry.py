@@ -205,7 +205,7 @@ class TelemetryWriter:
                     pass  # the buffered line fails again on close: already reported
                 assert self.path is not None
                 raise _write_failure(self.path, exc) from None
-        # without a file: the record as the line would read back
+        # what is kept, file or not: the record as its line reads back
         if not self.keep:
             return record
         stored = record if as_read_back else read_back(record)
