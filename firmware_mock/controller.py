@@ -228,9 +228,9 @@ class MockRobot:
     def compiled(self) -> bool:
         """Run the compiled kernels (numba, the ``fast`` extra): the sonar cast
         (:attr:`SonarRing.compiled`), the plain ticks (:mod:`firmware_mock.ticks_compiled`)
-        and the collision test (:mod:`firmware_mock.clearance_compiled`); the same bytes
-        either way but for the sonar's last-bit differences (firmware_mock/sonar_compiled.py).
-        The simulator sets it from ``navfusion.kernels.use_compiled``."""
+        and the drive's collision test (:attr:`Drive.compiled`); the same bytes either way
+        but for the sonar's last-bit differences (firmware_mock/sonar_compiled.py). The
+        simulator switches them from ``navfusion.kernels.use_compiled``."""
         return self.sonar.compiled
 
     @compiled.setter

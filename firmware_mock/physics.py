@@ -147,6 +147,9 @@ class Drive:
         limits: firmware limits.
         noise: odometry noise model (off by default).
         seed: RNG seed for the noise.
+        compiled: test collisions with :func:`p2dx.footprint_compiled.distance_to_world`
+            (numba must be installed; the same distances bit for bit; the simulator sets it
+            from ``navfusion.kernels.use_compiled``).
     """
 
     world: World | None = None
@@ -156,10 +159,9 @@ class Drive:
     limits: MotionLimits = field(default_factory=MotionLimits)
     noise: OdometryNoise = field(default_factory=OdometryNoise)
     seed: int | None = None
+    compiled: bool = False
 
     def __post_init__(self) -> None:
-        self.compiled = False
-        """Run the collision test compiled (numba; :meth:`clearance_at`)."""
         self.rng = random.Random(self.seed)
         self.x, self.y, self.theta = self.start.x, self.start.y, self.start.theta
         # odometry (mm, rad) relative to the origin set at OPEN / SETO
@@ -378,17 +380,14 @@ class Drive:
         return ods_mm, odth
 
     def clearance_at(self, x: float, y: float, theta: float) -> float:
-        """Distance (m) from the footprint at the pose to the nearest obstacle (inf if none).
-
-        With :attr:`compiled` set, by :mod:`firmware_mock.clearance_compiled` (the same float).
-        """
+        """Distance (m) from the footprint at the pose to the nearest obstacle (inf if none)."""
         world = self.world
         if world is None:
             return math.inf
         if self.compiled:
-            from firmware_mock.clearance_compiled import distance_to_world as compiled
+            from p2dx.footprint_compiled import distance_to_world as compiled_distance
 
-            return compiled(self.footprint, x, y, theta, world.segments, world.circles)
+            return compiled_distance(self.footprint, x, y, theta, world.segments, world.circles)
         return distance_to_world(self.footprint, x, y, theta, world.segments, world.circles)
 
     def _blocked(self, nx: float, ny: float, nth: float) -> bool:
