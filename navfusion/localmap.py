@@ -132,37 +132,14 @@ class LocalMap:
         """Fold a cycle's readings ((pose, mount, range m) as for :meth:`add_reading`) into
         the grid in one batch (the cells of every cone's bounding box at once). Returns True
         if any cell changed."""
+        if self.compiled:
+            return self._add_compiled(readings)
         c = self.config
-        cell, n = c.cell_m, c.size
+        cell = c.cell_m
         half = c.cone_half_angle_rad
-        boxes: list[tuple[int, int, int, int]] = []
-        params: list[tuple[float, ...]] = []
-        for (x, y, th), mount, r in readings:
-            if not r > c.min_range_m:
-                continue  # blanked by the ringdown: says nothing about the cone
-            ct, st = math.cos(th), math.sin(th)
-            sx = x + ct * mount.x_m - st * mount.y_m
-            sy = y + st * mount.x_m + ct * mount.y_m
-            sh = th + mount.heading_rad
-            echo = r < c.max_range_m - c.no_echo_tol_m and r <= c.use_range_m
-            reach = min(r, c.use_range_m)
-            outer = reach + c.band_m if echo else reach
-            xs, ys = [sx], [sy]
-            for k in (-1.0, -0.5, 0.0, 0.5, 1.0):
-                xs.append(sx + outer * math.cos(sh + k * half))
-                ys.append(sy + outer * math.sin(sh + k * half))
-            j0 = max(int(math.floor((min(xs) - self.x0) / cell)), 0)
-            j1 = min(int(math.floor((max(xs) - self.x0) / cell)) + 1, n)
-            i0 = max(int(math.floor((min(ys) - self.y0) / cell)), 0)
-            i1 = min(int(math.floor((max(ys) - self.y0) / cell)) + 1, n)
-            if i0 >= i1 or j0 >= j1:
-                continue
-            boxes.append((i0, i1, j0, j1))
-            params.append((sx, sy, math.cos(sh), math.sin(sh), r, reach, 1.0 if echo else 0.0))
+        boxes, params = self._cones(readings)
         if not boxes:
             return False
-        if self.compiled:
-            return self._add_compiled(boxes, params)
         # the cells of every cone's bounding box, box after box, row-major within a box, as
         # (row, column) inside the union of the boxes (the only part of the grid that changes)
         bi0 = min(b[0] for b in boxes)
@@ -200,22 +177,61 @@ class LocalMap:
         self.version += 1
         return True
 
-    def _add_compiled(self, boxes: list[tuple[int, int, int, int]],
-                      params: list[tuple[float, ...]]) -> bool:
-        """The rest of :meth:`add_readings` by :func:`navfusion.localmap_compiled.add_cones`
-        (the same cells, the same float32 numbers)."""
-        from navfusion.localmap_compiled import add_cones
+    def _cones(self, readings: Sequence[tuple[tuple[float, float, float], SonarPose, float]]
+               ) -> tuple[list[tuple[int, int, int, int]], list[tuple[float, ...]]]:
+        """Each reading's cone: its bounding box (i0, i1, j0, j1) (cells, clipped to the
+        window) and its parameters (sensor x m, y m, cos and sin of its heading, range m,
+        reach m, 1 for an echo else 0); blanked readings and boxes outside are left out."""
+        c = self.config
+        cell, n = c.cell_m, c.size
+        half = c.cone_half_angle_rad
+        boxes: list[tuple[int, int, int, int]] = []
+        params: list[tuple[float, ...]] = []
+        for (x, y, th), mount, r in readings:
+            if not r > c.min_range_m:
+                continue  # blanked by the ringdown: says nothing about the cone
+            ct, st = math.cos(th), math.sin(th)
+            sx = x + ct * mount.x_m - st * mount.y_m
+            sy = y + st * mount.x_m + ct * mount.y_m
+            sh = th + mount.heading_rad
+            echo = r < c.max_range_m - c.no_echo_tol_m and r <= c.use_range_m
+            reach = min(r, c.use_range_m)
+            outer = reach + c.band_m if echo else reach
+            xs, ys = [sx], [sy]
+            for k in (-1.0, -0.5, 0.0, 0.5, 1.0):
+                xs.append(sx + outer * math.cos(sh + k * half))
+                ys.append(sy + outer * math.sin(sh + k * half))
+            j0 = max(int(math.floor((min(xs) - self.x0) / cell)), 0)
+            j1 = min(int(math.floor((max(xs) - self.x0) / cell)) + 1, n)
+            i0 = max(int(math.floor((min(ys) - self.y0) / cell)), 0)
+            i1 = min(int(math.floor((max(ys) - self.y0) / cell)) + 1, n)
+            if i0 >= i1 or j0 >= j1:
+                continue
+            boxes.append((i0, i1, j0, j1))
+            params.append((sx, sy, math.cos(sh), math.sin(sh), r, reach, 1.0 if echo else 0.0))
+        return boxes, params
 
+    def _add_compiled(
+        self, readings: Sequence[tuple[tuple[float, float, float], SonarPose, float]]
+    ) -> bool:
+        """:meth:`add_readings` by :func:`navfusion.localmap_compiled.add_readings` (the same
+        boxes, the same cells, the same float32 numbers)."""
+        from navfusion import localmap_compiled as lc
+
+        if not readings:
+            return False
         c = self.config
         if self._k32 is None:  # the Python constants as numpy rounds them (to float32)
             half = c.cone_half_angle_rad
             self._k32 = np.array([1e-6, 1.0 / math.tan(half), c.band_m, c.l_free, c.l_occ,
                                   1.0 - c.edge_weight, c.arc_ref_m, 2.0 * half],
                                  dtype=np.float32)
-        b = np.array(boxes, dtype=np.int64)
-        union = np.array([b[:, 0].min(), b[:, 1].max(), b[:, 2].min(), b[:, 3].max()])
-        if not add_cones(self.logodds, b, np.array(params, dtype=np.float32), self.x0,
-                         self.y0, c.cell_m, union, self._k32, c.l_clamp):
+            self._geo = np.array([c.cell_m, c.min_range_m, c.max_range_m - c.no_echo_tol_m,
+                                  c.use_range_m, c.band_m, half])
+        rows = np.array([(p[0], p[1], p[2], m.x_m, m.y_m, m.heading_rad, r)
+                         for p, m, r in readings], dtype=np.float64)
+        if not lc.add_readings(self.logodds, rows, self.x0, self.y0, self._geo, self._k32,
+                               c.l_clamp):
             return False
         self.version += 1
         return True

@@ -4,8 +4,12 @@
 The numpy update evaluates every cone on the union of the cycle's bounding boxes in a few
 dozen array calls on float32 temporaries (~0.3 ms per cycle, docs/benchmarks.md); this kernel
 walks the same cells of the same boxes once, selected by the one switch
-:func:`navfusion.kernels.use_compiled`. The cones' geometry (boxes, sensor poses) is still
-worked out by the numpy path's Python, so both read the same numbers.
+:func:`navfusion.kernels.use_compiled`. :func:`add_readings` also works out the cones'
+geometry (sensor poses, the five edge points, the bounding boxes) that the numpy path does
+in a Python loop, in the same float64 operations in the same order: numba's ``math.cos`` and
+``math.sin`` call the C library's, as CPython's do, so the boxes and the float32 parameters
+are the same numbers (``tests/navfusion/test_nf_localmap_compiled.py`` compares
+:func:`trig` with CPython's ``math`` on many angles).
 
 **Same grid, bit for bit.** Each cell's update is the numpy path's float32 arithmetic in its
 order, with each Python constant rounded to float32 where numpy rounds it (numpy 2 casts a
@@ -19,6 +23,8 @@ Import :data:`AVAILABLE` to know whether numba is installed.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -97,3 +103,74 @@ def add_cones(logodds: np.ndarray, boxes: np.ndarray, params: np.ndarray, x0: fl
                 v = l_clamp
             logodds[bi0 + i, bj0 + j] = np.float32(v)
     return True
+
+
+@njit(cache=True)
+def trig(a: float) -> tuple[float, float]:
+    """(cos a, sin a) (a in rad) as :func:`add_readings` computes them."""
+    return math.cos(a), math.sin(a)
+
+
+@njit(cache=True)
+def add_readings(logodds: np.ndarray, readings: np.ndarray, x0: float, y0: float,
+                 geo: np.ndarray, k32: np.ndarray, l_clamp: float) -> bool:
+    """:meth:`navfusion.localmap.LocalMap.add_readings` on ``logodds`` (float32, square) in
+    place: each reading's cone box and parameters as the numpy path's loop computes them,
+    then :func:`add_cones`.
+
+    Args:
+        readings: (n, 7) float64 rows (robot x m, y m, theta rad, mount x m, y m, heading
+            rad, range m).
+        x0, y0: the window's origin (m).
+        geo: float64 (cell m, min range m, the no-echo range m (max range - tolerance),
+            use range m, band m, cone half angle rad).
+        k32, l_clamp: as for :func:`add_cones`.
+
+    Returns:
+        True if any cell got a non-zero update (the grid changed).
+    """
+    cell, min_range, no_echo, use_range, band, half = (geo[0], geo[1], geo[2], geo[3],
+                                                       geo[4], geo[5])
+    n = logodds.shape[0]
+    m = readings.shape[0]
+    boxes = np.empty((m, 4), dtype=np.int64)
+    params = np.empty((m, 7), dtype=np.float32)
+    q = 0
+    for k in range(m):
+        x, y, th = readings[k, 0], readings[k, 1], readings[k, 2]
+        mx, my, mh, r = readings[k, 3], readings[k, 4], readings[k, 5], readings[k, 6]
+        if not r > min_range:
+            continue  # blanked by the ringdown: says nothing about the cone
+        ct, st = trig(th)
+        sx = x + ct * mx - st * my
+        sy = y + st * mx + ct * my
+        sh = th + mh
+        echo = r < no_echo and r <= use_range
+        reach = use_range if use_range < r else r
+        outer = reach + band if echo else reach
+        lx = hx = sx
+        ly = hy = sy
+        for e in (-1.0, -0.5, 0.0, 0.5, 1.0):
+            ce, se = trig(sh + e * half)
+            px = sx + outer * ce
+            py = sy + outer * se
+            lx = min(lx, px)
+            hx = max(hx, px)
+            ly = min(ly, py)
+            hy = max(hy, py)
+        j0 = max(int(math.floor((lx - x0) / cell)), 0)
+        j1 = min(int(math.floor((hx - x0) / cell)) + 1, n)
+        i0 = max(int(math.floor((ly - y0) / cell)), 0)
+        i1 = min(int(math.floor((hy - y0) / cell)) + 1, n)
+        if i0 >= i1 or j0 >= j1:
+            continue
+        boxes[q, 0], boxes[q, 1], boxes[q, 2], boxes[q, 3] = i0, i1, j0, j1
+        ch, sn = trig(sh)
+        params[q, 0], params[q, 1], params[q, 2], params[q, 3] = sx, sy, ch, sn
+        params[q, 4], params[q, 5], params[q, 6] = r, reach, 1.0 if echo else 0.0
+        q += 1
+    if q == 0:
+        return False
+    b = boxes[:q]
+    union = np.array([b[:, 0].min(), b[:, 1].max(), b[:, 2].min(), b[:, 3].max()])
+    return add_cones(logodds, b, params[:q], x0, y0, cell, union, k32, l_clamp)

@@ -130,6 +130,10 @@ class Prepared:
     packed: tuple[np.ndarray, np.ndarray] | None = None
 
 
+_NONE = np.zeros(0, dtype=np.intp)
+_NONE.flags.writeable = False
+
+
 def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) -> Prepared:
     """The sweep constants for a field of per-cell ``cost`` (m per cell step, >= 0), closed
     cells ``blocked`` and initial field ``d0`` (m)."""
@@ -137,7 +141,9 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     bf = blocked.reshape(-1)
     fin = d0[np.isfinite(d0)]
     top = float(fin.max()) if fin.size else 0.0
-    big = 2.0 * (float(cf[~bf].sum()) * math.sqrt(2.0) + top) + 1.0  # > any spread in a segment
+    none = not bf.any()  # the planner closes no cell: every cell's cost, in the same order
+    big = 2.0 * (float((cf if none else cf[~bf]).sum()) * math.sqrt(2.0) + top) + 1.0
+    # (big > any spread in a segment)
     if ln.packed is not None and cf.dtype in (np.float32, np.float64):
         from navfusion import pathfield_compiled as nb
 
@@ -145,8 +151,9 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
         bc = np.ascontiguousarray(bf)
         cc = np.ascontiguousarray(cf)
         offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big)
-        return Prepared(ln, tuple(offs), tuple(np.nonzero(bc[o])[0] for o in ln.orders),
-                        0.5 * big, (offs, bc))
+        at = ((_NONE,) * len(ln.orders) if none
+              else tuple(np.nonzero(bc[o])[0] for o in ln.orders))
+        return Prepared(ln, tuple(offs), at, 0.5 * big, (offs, bc))
     offsets: list[np.ndarray] = []
     blocked_at: list[np.ndarray] = []
     for k in range(0, len(ln.orders), 2):
@@ -302,7 +309,7 @@ def _disc_reduce(a: np.ndarray, radius_cells: float, op: np.ufunc) -> np.ndarray
 
 
 @functools.lru_cache(maxsize=64)
-def _disc_table(radius_cells: float) -> np.ndarray:
+def disc_table(radius_cells: float) -> np.ndarray:
     """:func:`_disc_rows` as an (rows, 2) int64 array for the compiled kernel (read-only)."""
     t = np.array(_disc_rows(radius_cells), dtype=np.int64).reshape(-1, 2)
     t.flags.writeable = False
@@ -312,7 +319,7 @@ def _disc_table(radius_cells: float) -> np.ndarray:
 def _compiled_disc_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
     from navfusion import pathfield_compiled as nb
 
-    return nb.disc_max(np.ascontiguousarray(a), _disc_table(float(radius_cells)))
+    return nb.disc_max(np.ascontiguousarray(a), disc_table(float(radius_cells)))
 
 
 def dilate(mask: np.ndarray, radius_cells: float, compiled: bool | None = None) -> np.ndarray:

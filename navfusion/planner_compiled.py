@@ -119,6 +119,80 @@ def farthest_seen(cost: np.ndarray, cells: np.ndarray, counts: np.ndarray, x: fl
     return best
 
 
+@njit(cache=True)
+def plan_cost(logodds: np.ndarray, lo: Any, hi: Any, span: Any, occ_cost: Any,
+              wall_cost: Any, disc: np.ndarray, soft_add: Any, soft_k: int) -> np.ndarray:
+    """The planner's coarse cost multiplier grid (float32, cells of 2 x 2 map cells) from the
+    map's float32 ``logodds``, in one pass instead of the numpy path's dozen (its
+    ``_start_plan``): the disc maximum over ``disc`` (rows (row offset, half-width) of
+    :func:`navfusion.pathfield._disc_rows`), its 2 x 2 block minimum ev, then
+    ``1 + occ_cost clip((ev - lo) / span, 0, 1)``, ``+ wall_cost`` where ev >= hi, and
+    ``+ soft_add`` once per ring r = 1 .. ``soft_k`` holding a coarse cell with an obstacle
+    within r cells (0: no rings). Every constant is a float32, as numpy rounds the Python
+    floats; needs lo < hi.
+
+    The disc maximum is stamped from the cells above ``lo`` onto a grid of ``lo`` (the
+    disc is symmetric, so stamping gives the same maxima): the cost reads ev only through
+    max(ev, lo) (below lo the clip gives 0 and ev < hi), and maxima and minima are exact in
+    any order, so every cell's cost is the numpy path's float32 sum, term by term."""
+    n0, n1 = logodds.shape
+    m0, m1 = n0 // 2, n1 // 2
+    top = np.full((n0, n1), lo, dtype=np.float32)  # max(disc maximum, lo)
+    occ = np.zeros((m0, m1), dtype=np.bool_)  # a coarse cell holding a cell above lo
+    for i in range(n0):
+        for j in range(n1):
+            v = logodds[i, j]
+            if not v > lo:
+                continue
+            if i < 2 * m0 and j < 2 * m1:
+                occ[i // 2, j // 2] = True
+            for q in range(disc.shape[0]):
+                a = i + disc[q, 0]
+                if a < 0 or a >= n0:
+                    continue
+                w = disc[q, 1]
+                row = top[a]
+                for b in range(max(j - w, 0), min(j + w + 1, n1)):
+                    if v > row[b]:
+                        row[b] = v
+    far = soft_k * soft_k + 1
+    near = np.full((m0, m1), far, dtype=np.int64)  # squared cells to the nearest obstacle
+    if soft_k > 0:
+        for i in range(m0):
+            for j in range(m1):
+                if not occ[i, j]:
+                    continue
+                for a in range(max(i - soft_k, 0), min(i + soft_k + 1, m0)):
+                    da = (a - i) * (a - i)
+                    for b in range(max(j - soft_k, 0), min(j + soft_k + 1, m1)):
+                        q = da + (b - j) * (b - j)
+                        if q < near[a, b]:
+                            near[a, b] = q
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    cost = np.empty((m0, m1), dtype=np.float32)
+    for i in range(m0):
+        for j in range(m1):
+            e = top[2 * i, 2 * j]
+            for v in (top[2 * i, 2 * j + 1], top[2 * i + 1, 2 * j], top[2 * i + 1, 2 * j + 1]):
+                if v < e:
+                    e = v
+            t = (e - lo) / span
+            if t < zero:
+                t = zero
+            if t > one:
+                t = one
+            c = one + occ_cost * t
+            if e >= hi:
+                c += wall_cost
+            q = near[i, j]
+            for r in range(1, soft_k + 1):
+                if q <= r * r:  # in the disc of radius r round an obstacle's coarse cell
+                    c += soft_add
+            cost[i, j] = c
+    return cost
+
+
 def _neighbours() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from navfusion.controllers.planner import _NEIGH
 

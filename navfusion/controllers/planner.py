@@ -392,6 +392,38 @@ class PlannerController:
 
     def _start_plan(self) -> Plan:
         m = self.map
+        cost = self._cost()
+        closed = np.zeros(cost.shape, dtype=bool)
+        d = pf.seeds(closed.shape, self.coarse_cell, m.x0, m.y0, self.goal, closed)
+        closed &= ~(d == 0.0)  # the goal's own cell is never closed
+        prep = pf.prepare(cost * self.coarse_cell, closed, d, self.lines)
+        return Plan(d, cost, prep, self.coarse_cell, m.x0, m.y0)
+
+    def _soft_rings(self) -> int:
+        """How many rings of soft cost surround an obstacle (0: none)."""
+        if self.g["soft_cost"] > 0.0 and self.soft_cells > 0.0:
+            return max(1, int(math.ceil(self.soft_cells)))
+        return 0
+
+    def _cost(self) -> np.ndarray:
+        """The coarse grid's cost multiplier (float32, >= 1) from the map: the evidence the
+        footprint would touch, the walls, and the soft rings round obstacles."""
+        g = self.g
+        lo, hi = g["occ_threshold"], g["hard_threshold"]
+        k = self._soft_rings()
+        if self.lines.compiled and lo < hi:  # one compiled pass, the same numbers
+            from navfusion import planner_compiled as pc
+
+            f32 = np.float32
+            return pc.plan_cost(self.map.logodds, f32(lo), f32(hi), f32(hi - lo),
+                                f32(g["occ_cost"]), f32(g["wall_cost"]),
+                                pf.disc_table(self.close_cells),
+                                f32(g["soft_cost"] / k) if k else f32(0.0), k)
+        return self._cost_numpy()
+
+    def _cost_numpy(self) -> np.ndarray:
+        """:meth:`_cost` by numpy calls (the reference the compiled pass is tested against)."""
+        m = self.map
         g = self.g
         occ = m.occupied(g["occ_threshold"])
         # the evidence the footprint would touch at each centre, optimistic over a coarse cell
@@ -399,17 +431,12 @@ class PlannerController:
         lo, hi = g["occ_threshold"], g["hard_threshold"]
         cost = 1.0 + g["occ_cost"] * np.clip((ev - lo) / (hi - lo), 0.0, 1.0)
         cost[ev >= hi] += g["wall_cost"]
-        closed = np.zeros(ev.shape, dtype=bool)
-        if g["soft_cost"] > 0.0 and self.soft_cells > 0.0:
+        k = self._soft_rings()
+        if k:
             occ_c = ~pf.pool_all(~occ, 2)  # a coarse cell holding any obstacle cell
-            k = max(1, int(math.ceil(self.soft_cells)))
             for r in range(1, k + 1):
-                ring = pf.dilate(occ_c, float(r)) & ~closed
-                cost[ring] += g["soft_cost"] / k
-        d = pf.seeds(closed.shape, self.coarse_cell, m.x0, m.y0, self.goal, closed)
-        closed &= ~(d == 0.0)  # the goal's own cell is never closed
-        prep = pf.prepare(cost * self.coarse_cell, closed, d, self.lines)
-        return Plan(d, cost, prep, self.coarse_cell, m.x0, m.y0)
+                cost[pf.dilate(occ_c, float(r))] += g["soft_cost"] / k
+        return cost
 
     def _plan(self, t: float, x: float, y: float) -> None:
         g = self.g

@@ -78,3 +78,53 @@ def test_the_switch_picks_the_kernel(monkeypatch):
     monkeypatch.setenv("NAVFUSION_KERNELS", "numpy")
     assert not LocalMap().compiled
     assert LocalMap(compiled=True).compiled
+
+
+def test_the_kernels_cos_and_sin_are_cpythons_bit_for_bit():
+    """The cone geometry runs in the kernel: its boxes and float32 parameters are the numpy
+    path's only if numba's math.cos and math.sin give CPython's bits, on every angle a
+    reading makes (heading + mount + a share of the half angle) and far beyond."""
+    from navfusion.localmap_compiled import trig
+
+    rng = np.random.default_rng(5)
+    half = MapConfig().cone_half_angle_rad
+    angles = [*rng.uniform(-8.0 * math.pi, 8.0 * math.pi, 20000),
+              *rng.uniform(-1e-3, 1e-3, 2000), 0.0, -0.0, math.pi, -math.pi, 1e6, 1e300]
+    for th in rng.uniform(-math.pi, math.pi, 500):
+        for m in MOUNTS:
+            for k in (-1.0, -0.5, 0.0, 0.5, 1.0):
+                angles.append(th + m.heading_rad + k * half)
+    for a in angles:
+        c, s = trig(float(a))
+        assert (c, s) == (math.cos(a), math.sin(a)), a
+        assert math.copysign(1.0, s) == math.copysign(1.0, math.sin(a))
+
+
+def test_readings_of_real_runs_give_the_same_grid(monkeypatch, tmp_path):
+    """Door and corridor worlds, the default preset: each cycle's readings folded both ways
+    into copies of the planner's map (the run itself follows the compiled map)."""
+    from navfusion.sweep import expand
+    from navfusion.sweep.worker import execute
+
+    fast = LocalMap.add_readings
+    calls = {"n": 0, "changed": 0}
+
+    def add_readings(self, readings):
+        slow = LocalMap(self.config, compiled=False)
+        slow.logodds[:] = self.logodds
+        slow.x0, slow.y0 = self.x0, self.y0
+        want = fast(slow, readings)
+        got = fast(self, readings)
+        assert got == want
+        assert np.array_equal(self.logodds.view(np.uint32), slow.logodds.view(np.uint32))
+        calls["n"] += 1
+        calls["changed"] += got
+        return got
+
+    monkeypatch.setattr(LocalMap, "add_readings", add_readings)
+    specs = expand(["door", "corridor"], methods=["dif"], seeds=1, worlds_dir=tmp_path,
+                   count=1)
+    for spec in specs:
+        row = execute(spec)["row"]
+        assert row["outcome"] != "error", row.get("error")
+    assert calls["changed"] > 200

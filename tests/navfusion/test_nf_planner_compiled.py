@@ -113,3 +113,78 @@ def test_the_one_switch_picks_the_carrot(monkeypatch, choice, compiled):
     assert p.lines.compiled is compiled
     assert p._carrot is (pc.carrot if compiled else pl.carrot)
     assert p._line_cost is (pc.line_cost if compiled else pl.line_cost)
+
+
+def _gained(**gains) -> pl.PlannerController:
+    from navfusion.spec import ControllerSpec, LawSpec
+    from p2dx.params import model_params
+    from tests.navfusion.nf_helpers import P2DX_RING
+
+    return pl.PlannerController(ControllerSpec("planner", LawSpec("plan", {}), gains=gains),
+                                P2DX_RING, model_params("p2dx"), (6.0, 0.0), 0.3)
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.dtype == b.dtype == np.float32 and np.array_equal(a.view(np.uint32),
+                                                               b.view(np.uint32))
+
+
+GAIN_SETS = [
+    {},  # the defaults: the sweep's
+    {"occ_threshold": 0.3, "hard_threshold": 1.7, "clearance": 0.23, "soft_m": 0.9,
+     "soft_cost": 7.3, "occ_cost": 13.1, "wall_cost": 77.7},  # constants float32 rounds
+    {"soft_m": 0.0},  # no soft rings
+    {"soft_cost": 0.0, "clearance": -0.2},
+    {"soft_m": 2.0, "clearance": 0.5, "occ_threshold": 0.0, "hard_threshold": 4.0},
+]
+
+
+@pytest.mark.parametrize("gains", GAIN_SETS)
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_cost_grid_is_the_numpy_one_on_random_maps(gains, seed):
+    p = _gained(**gains)
+    assert p.lines.compiled
+    rng = np.random.default_rng(seed)
+    logodds = rng.uniform(-4.0, 4.0, p.map.logodds.shape).astype(np.float32)
+    logodds[rng.random(logodds.shape) < rng.uniform(0.3, 0.99)] = 0.0
+    lo = np.float32(p.g["occ_threshold"])
+    logodds[rng.random(logodds.shape) < 0.01] = lo  # exactly at the threshold
+    wall = 2 * int(rng.integers(32, 63))
+    logodds[:, wall:wall + 2] = 4.0  # a wall across the window, a coarse cell thick
+    logodds[:48, :48] = -1.0  # seen free: cost 1 there
+    logodds[0, :3] = 3.9  # at the corner: the discs clipped by the border
+    p.map.logodds[:] = logodds
+    want, got = p._cost_numpy(), p._cost()
+    assert _same_bits(got, want)
+    assert (want > 1.0).any()
+    assert (want == 1.0).any()
+
+
+def test_every_cost_grid_of_real_runs_is_the_numpy_one(monkeypatch, tmp_path):
+    """Door and trap worlds, the default preset: each plan's cost grid computed both ways
+    (the run itself plans on the compiled one)."""
+    from navfusion.sweep import expand
+    from navfusion.sweep.worker import execute
+
+    fast = pl.PlannerController._cost
+    grids = []
+
+    def cost(self):
+        got = fast(self)
+        assert _same_bits(got, self._cost_numpy())
+        grids.append(float(got.max()))
+        return got
+
+    monkeypatch.setattr(pl.PlannerController, "_cost", cost)
+    specs = expand(["door", "trap"], methods=["dif"], seeds=1, worlds_dir=tmp_path, count=1)
+    for spec in specs:
+        row = execute(spec)["row"]
+        assert row["outcome"] != "error", row.get("error")
+    assert len(grids) > 50
+    assert max(grids) > 200.0  # walls were planned round
+
+
+def test_thresholds_out_of_order_take_the_numpy_path():
+    p = _gained(occ_threshold=2.0, hard_threshold=1.0)
+    p.map.logodds[40:50, 60] = 3.0
+    assert _same_bits(p._cost(), p._cost_numpy())
