@@ -193,6 +193,53 @@ def plan_cost(logodds: np.ndarray, lo: Any, hi: Any, span: Any, occ_cost: Any,
     return cost
 
 
+@njit(cache=True)
+def lane_bounds(xy: np.ndarray, slack: np.ndarray, x: float, y: float, ux: float, uy: float,
+                reach: float, width: float) -> tuple[bool, float, float, float]:
+    """:func:`navfusion.controllers.passage.lane`'s interval from the robot (x, y) along the
+    unit vector (ux, uy) (m): (found, left, right, along), the same float64 arithmetic per
+    point and the same first-best points as numpy's argmin / argmax."""
+    il = -1
+    ir = -1
+    best_lo = 0.0
+    best_hi = 0.0
+    al = 0.0
+    ar = 0.0
+    for k in range(xy.shape[0]):
+        px = xy[k, 0] - x
+        py = xy[k, 1] - y
+        along = px * ux + py * uy
+        across = py * ux - px * uy  # left of the line positive
+        if not (along >= 0.0 and along <= reach and abs(across) <= width):
+            continue
+        if across > 0.0:
+            lo = across - slack[k]
+            if il < 0 or lo < best_lo:
+                il, best_lo, al = k, lo, along
+        else:
+            hi = across + slack[k]
+            if ir < 0 or hi > best_hi:
+                ir, best_hi, ar = k, hi, along
+    if il < 0 or ir < 0:
+        return False, 0.0, 0.0, 0.0
+    return True, best_lo, best_hi, 0.5 * (al + ar)
+
+
+def lane(xy: np.ndarray, slack: np.ndarray, x: float, y: float, aim: tuple[float, float],
+         reach_m: float, width_m: float) -> Any:
+    """:func:`navfusion.controllers.passage.lane` (the free interval across the line toward
+    ``aim``, m; None when one side is empty), the same interval, compiled."""
+    from navfusion.controllers.passage import Lane
+
+    dx, dy = aim[0] - x, aim[1] - y
+    dist = math.hypot(dx, dy)
+    if dist < 1e-6 or len(xy) == 0:
+        return None
+    found, left, right, along = lane_bounds(xy, slack, x, y, dx / dist, dy / dist, reach_m,
+                                            width_m)
+    return Lane(left, right, along) if found else None
+
+
 def _neighbours() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from navfusion.controllers.planner import _NEIGH
 

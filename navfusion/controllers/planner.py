@@ -314,11 +314,11 @@ class PlannerController:
         self.coarse_cell = 2.0 * cfg.cell_m
         self.soft_cells = g["soft_m"] / self.coarse_cell
         self.lines = pf.lines((cfg.size // 2, cfg.size // 2))
-        self._carrot, self._line_cost = carrot, line_cost
+        self._carrot, self._line_cost, self._lane = carrot, line_cost, lane
         if self.lines.compiled:  # the same points, compiled (navfusion/planner_compiled.py)
             from navfusion import planner_compiled as pc
 
-            self._carrot, self._line_cost = pc.carrot, pc.line_cost
+            self._carrot, self._line_cost, self._lane = pc.carrot, pc.line_cost, pc.lane
         self.goal = (float(goal_xy[0]), float(goal_xy[1]))
         self.tolerance = float(tolerance_m)
         self.reset()
@@ -494,7 +494,7 @@ class PlannerController:
                 slack = np.concatenate([b for _, b in parts])
             reach = min(g["centre_reach"], max(math.hypot(c[0] - state.x, c[1] - state.y),
                                                g["centre_ahead"]))
-            ln = lane(xy, slack, state.x, state.y, c, reach, g["centre_width"])
+            ln = self._lane(xy, slack, state.x, state.y, c, reach, g["centre_width"])
             centred = centred_aim(ln, state.x, state.y, c, width_m=g["centre_width"],
                                   min_width_m=self.body_width, min_ahead_m=g["centre_ahead"],
                                   max_shift_m=g["centre_shift"])

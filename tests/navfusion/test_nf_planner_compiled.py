@@ -188,3 +188,51 @@ def test_thresholds_out_of_order_take_the_numpy_path():
     p = _gained(occ_threshold=2.0, hard_threshold=1.0)
     p.map.logodds[40:50, 60] = 3.0
     assert _same_bits(p._cost(), p._cost_numpy())
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_the_compiled_lane_is_the_passage_modules(seed):
+    """Random echo clouds round random lines (ties included: points repeated, slack 0):
+    the same interval, or None, as navfusion.controllers.passage.lane."""
+    from navfusion.controllers.passage import lane
+
+    rng = np.random.default_rng(300 + seed)
+    kinds = set()
+    for _ in range(400):
+        n = int(rng.integers(0, 60))
+        xy = rng.uniform(-2.0, 2.0, (n, 2))
+        if n > 4:
+            xy[n // 2:n // 2 + 2] = xy[1]  # the same point thrice: the first one wins
+        slack = rng.choice([0.0, 0.05, 0.11], n) * rng.random(n)
+        x, y = rng.uniform(-0.5, 0.5, 2)
+        aim = (x, y) if rng.random() < 0.05 else tuple(rng.uniform(-3.0, 3.0, 2))
+        reach, width = float(rng.uniform(0.2, 2.0)), float(rng.uniform(0.2, 1.5))
+        want = lane(xy, slack, x, y, aim, reach, width)
+        got = pc.lane(xy, slack, x, y, aim, reach, width)
+        assert got == want
+        assert got is None or all(type(v) is float for v in got)
+        kinds.add(want is None)
+    assert kinds == {True, False}
+
+
+def test_every_lane_of_real_runs_is_the_passage_modules(monkeypatch, tmp_path):
+    """Door worlds, the default preset (the centring is on): each cycle's lane both ways."""
+    from navfusion.controllers.passage import lane
+    from navfusion.sweep import expand
+    from navfusion.sweep.worker import execute
+
+    fast = pc.lane
+    found = []
+
+    def both(*args):
+        got = fast(*args)
+        assert got == lane(*args)
+        found.append(got is not None)
+        return got
+
+    monkeypatch.setattr(pc, "lane", both)
+    specs = expand(["door", "corridor"], methods=["dif"], seeds=1, worlds_dir=tmp_path, count=1)
+    for spec in specs:
+        row = execute(spec)["row"]
+        assert row["outcome"] != "error", row.get("error")
+    assert sum(found) > 50
