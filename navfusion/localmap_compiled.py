@@ -72,9 +72,30 @@ def add_cones(logodds: np.ndarray, boxes: np.ndarray, params: np.ndarray, x0: fl
         if one < share:
             share = one
         gain = l_occ * share
+        # the cone's two edges as half-planes n . (cell - sensor) >= 0 (float64), to skip
+        # the cells of a row that lie a cell or more outside both: only where an edge is
+        # steep enough (abs(nx) > 0.05) that rounding cannot move its crossing by a cell
+        t = 1.0 / np.float64(inv_tan) if inv_tan > zero else 0.0
+        c64, s64 = np.float64(cs), np.float64(sn)
+        nx1, ny1 = t * c64 + s64, t * s64 - c64
+        nx2, ny2 = t * c64 - s64, t * s64 + c64
+        narrow = t > 0.0
         for i in range(boxes[q, 0], boxes[q, 1]):
             dy = yc[i - bi0] - sy
-            for j in range(boxes[q, 2], boxes[q, 3]):
+            ja, jb = boxes[q, 2], boxes[q, 3]
+            if narrow:
+                dy64 = np.float64(yc[i - bi0]) - np.float64(sy)
+                lo_x, hi_x = -np.inf, np.inf
+                for nx, ny in ((nx1, ny1), (nx2, ny2)):
+                    if nx > 0.05:
+                        lo_x = max(lo_x, -ny * dy64 / nx)
+                    elif nx < -0.05:
+                        hi_x = min(hi_x, -ny * dy64 / nx)
+                if lo_x > -np.inf:
+                    ja = max(ja, int(np.floor((np.float64(sx) + lo_x - x0) / cell - 0.5)) - 1)
+                if hi_x < np.inf:
+                    jb = min(jb, int(np.floor((np.float64(sx) + hi_x - x0) / cell - 0.5)) + 2)
+            for j in range(ja, jb):
                 dx = xc[j - bj0] - sx
                 along = dx * cs + dy * sn
                 if not along > zero:
