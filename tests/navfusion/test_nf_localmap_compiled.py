@@ -128,3 +128,22 @@ def test_readings_of_real_runs_give_the_same_grid(monkeypatch, tmp_path):
         row = execute(spec)["row"]
         assert row["outcome"] != "error", row.get("error")
     assert calls["changed"] > 200
+
+
+def test_cones_at_every_heading_give_the_same_grid():
+    """The kernel scans a cone's rows only between its edges (plus a cell): cones whose
+    edges lie exactly on, or a hair off, the grid's axes and diagonals, from sensors
+    anywhere in a cell, mark the same cells as the numpy path's full box."""
+    rng = np.random.default_rng(11)
+    half = MapConfig().cone_half_angle_rad
+    ahead = MOUNTS[3]
+    special = [k * math.pi / 4 + s * half + e for k in range(8) for s in (-1, 0, 1)
+               for e in (0.0, 1e-9, -1e-9, 1e-4)]
+    headings = [*special, *rng.uniform(-math.pi, math.pi, 200)]
+    for th in headings:
+        slow, fast = LocalMap(compiled=False), LocalMap(compiled=True)
+        pose = (float(rng.uniform(-0.1, 0.1)), float(rng.uniform(-0.1, 0.1)),
+                th - ahead.heading_rad)
+        batch = [(pose, ahead, float(rng.choice([0.5, 1.7, 2.95, 5.0])))]
+        assert slow.add_readings(batch) == fast.add_readings(batch)
+        assert np.array_equal(slow.logodds.view(np.uint32), fast.logodds.view(np.uint32)), th
