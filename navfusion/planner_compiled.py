@@ -1,4 +1,5 @@
-"""Compiled twins of the planner's carrot and sight line (optional: the ``fast`` extra, numba).
+"""Compiled twins of the planner's carrot, sight line, cost grid and passage interval (optional:
+the ``fast`` extra, numba).
 
 :func:`navfusion.controllers.planner.carrot` walks the field downhill cell by cell in Python
 and tests every trace point's sight line in one numpy batch (~0.2 ms a cycle, about half the
@@ -15,10 +16,14 @@ order (the planner's ``_NEIGH``, its weights passed in); the samples of a sight 
 ``np.linspace``'s (``k * (1 / (n - 1))``, the last exactly 1) and their cells the numpy
 path's ``floor((y0 + t (y1 - y0) - plan.y0) / cell)``; the costs' running maximum and the
 ``+ 1e-9`` margin are taken in the costs' dtype (float32 for the planner's, as numpy 2 adds a
-Python float to a float32 array). The number of samples of each line is counted in Python
-with the planner's ``_sample_count`` (CPython's ``math.hypot``: the C library's, which numba
-would call, differs from it in the last bit in ~0.6 % of calls). numba compiles without
-``fastmath`` (no reassociation, no fused multiply-add). Units: m.
+Python float to a float32 array). The number of samples of each line is counted in Python,
+by the planner's ``_sample_count`` expression (CPython's ``math.hypot``: the C library's,
+which numba would call, differs from it in the last bit in ~0.6 % of calls). numba compiles
+without ``fastmath`` (no reassociation, no fused multiply-add). Units: m.
+
+:func:`plan_cost` is the planner's cost grid (its ``_cost_numpy``) in one pass, and
+:func:`lane` the passage's interval (:func:`navfusion.controllers.passage.lane`), each
+compared with its numpy twin in the same test file.
 
 Import :data:`AVAILABLE` to know whether numba is installed.
 """
@@ -255,8 +260,6 @@ _EPS: dict[Any, Any] = {}
 def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, float] | None:
     """:func:`navfusion.controllers.planner.carrot` (m), the same point, compiled."""
     global _NB
-    from navfusion.controllers.planner import _sample_count
-
     if _NB is None:
         _NB = _neighbours()
     cell = plan.cell
@@ -268,9 +271,12 @@ def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, floa
         return None
     if n == 1:
         return plan.centre(int(cells[0, 0]), int(cells[0, 1]))
-    ends = [plan.centre(a, b) for a, b in cells[:n].tolist()]
-    counts = np.array([0] + [_sample_count(plan, x, y, ex, ey) for ex, ey in ends[1:]],
-                      dtype=np.int64)
+    # Plan.centre and the planner's _sample_count, written out (a call each per trace cell
+    # cost more than the kernels): the same expressions, so the same numbers
+    px0, py0, h, hypot = plan.x0, plan.y0, 0.5 * cell, math.hypot
+    ends = [(px0 + (b + 0.5) * cell, py0 + (a + 0.5) * cell) for a, b in cells[:n].tolist()]
+    counts = np.array([0] + [max(2, int(hypot(ex - x, ey - y) / h) + 1)
+                             for ex, ey in ends[1:]], dtype=np.int64)
     cost = plan.cost
     eps = _EPS.get(cost.dtype)
     if eps is None:  # the margin in the costs' dtype, as numpy adds it
@@ -282,7 +288,5 @@ def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, floa
 def line_cost(plan: Any, x0: float, y0: float, x1: float, y1: float) -> float:
     """:func:`navfusion.controllers.planner.line_cost` (the segment's largest cost multiplier;
     inf if it leaves the grid), the same value, compiled."""
-    from navfusion.controllers.planner import _sample_count
-
-    return line_max(plan.cost, _sample_count(plan, x0, y0, x1, y1), x0, y0, x1, y1,
-                    plan.x0, plan.y0, plan.cell)
+    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / (0.5 * plan.cell)) + 1)  # _sample_count's
+    return line_max(plan.cost, n, x0, y0, x1, y1, plan.x0, plan.y0, plan.cell)
