@@ -216,12 +216,13 @@ class LocalMap:
     ) -> bool:
         """:meth:`add_readings` by :func:`navfusion.localmap_compiled.add_readings` (the same
         boxes, the same cells, the same float32 numbers)."""
-        from navfusion import localmap_compiled as lc
-
         if not readings:
             return False
         c = self.config
         if self._k32 is None:  # the Python constants as numpy rounds them (to float32)
+            from navfusion import localmap_compiled
+
+            self._lc = localmap_compiled  # kept: an import statement costs ~0.4 us a call
             half = c.cone_half_angle_rad
             self._k32 = np.array([1e-6, 1.0 / math.tan(half), c.band_m, c.l_free, c.l_occ,
                                   1.0 - c.edge_weight, c.arc_ref_m, 2.0 * half],
@@ -230,7 +231,7 @@ class LocalMap:
                                   c.use_range_m, c.band_m, half])
         rows = np.array([(p[0], p[1], p[2], m.x_m, m.y_m, m.heading_rad, r)
                          for p, m, r in readings], dtype=np.float64)
-        if not lc.add_readings(self.logodds, rows, self.x0, self.y0, self._geo, self._k32,
+        if not self._lc.add_readings(self.logodds, rows, self.x0, self.y0, self._geo, self._k32,
                                c.l_clamp):
             return False
         self.version += 1

@@ -33,6 +33,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
@@ -130,6 +131,20 @@ class Prepared:
     packed: tuple[np.ndarray, np.ndarray] | None = None
 
 
+_NB = None
+
+
+def _kernels() -> ModuleType:
+    """:mod:`navfusion.pathfield_compiled`, imported on first use (it imports numba) and kept:
+    an import statement costs ~0.4 us, in a call made every cycle."""
+    global _NB
+    if _NB is None:
+        from navfusion import pathfield_compiled
+
+        _NB = pathfield_compiled
+    return _NB
+
+
 _NONE = np.zeros(0, dtype=np.intp)
 _NONE.flags.writeable = False
 
@@ -145,8 +160,7 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     big = 2.0 * (float((cf if none else cf[~bf]).sum()) * math.sqrt(2.0) + top) + 1.0
     # (big > any spread in a segment)
     if ln.packed is not None and cf.dtype in (np.float32, np.float64):
-        from navfusion import pathfield_compiled as nb
-
+        nb = _kernels()
         orders, starts, steps = ln.packed
         bc = np.ascontiguousarray(bf)
         cc = np.ascontiguousarray(cf)
@@ -207,8 +221,7 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
     flat = d.reshape(-1)
     ln = prep.lines
     if prep.packed is not None and ln.packed is not None:
-        from navfusion import pathfield_compiled as nb
-
+        nb = _kernels()
         if not d.flags.c_contiguous:  # reshape would copy: the field would not change
             raise ValueError("relax: the field must be C-contiguous")
         n, conv = nb.relax(flat, ln.packed[0], prep.packed[0], prep.packed[1], prep.limit,

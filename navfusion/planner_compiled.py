@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from navfusion.controllers.passage import Lane
 from navfusion.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 
 
@@ -234,8 +235,6 @@ def lane(xy: np.ndarray, slack: np.ndarray, x: float, y: float, aim: tuple[float
          reach_m: float, width_m: float) -> Any:
     """:func:`navfusion.controllers.passage.lane` (the free interval across the line toward
     ``aim``, m; None when one side is empty), the same interval, compiled."""
-    from navfusion.controllers.passage import Lane
-
     dx, dy = aim[0] - x, aim[1] - y
     dist = math.hypot(dx, dy)
     if dist < 1e-6 or len(xy) == 0:

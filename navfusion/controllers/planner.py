@@ -319,6 +319,7 @@ class PlannerController:
             from navfusion import planner_compiled as pc
 
             self._carrot, self._line_cost, self._lane = pc.carrot, pc.line_cost, pc.lane
+            self._plan_cost = pc.plan_cost
         self.goal = (float(goal_xy[0]), float(goal_xy[1]))
         self.tolerance = float(tolerance_m)
         self.reset()
@@ -412,10 +413,8 @@ class PlannerController:
         lo, hi = g["occ_threshold"], g["hard_threshold"]
         k = self._soft_rings()
         if self.lines.compiled and lo < hi:  # one compiled pass, the same numbers
-            from navfusion import planner_compiled as pc
-
             f32 = np.float32
-            return pc.plan_cost(self.map.logodds, f32(lo), f32(hi), f32(hi - lo),
+            return self._plan_cost(self.map.logodds, f32(lo), f32(hi), f32(hi - lo),
                                 f32(g["occ_cost"]), f32(g["wall_cost"]),
                                 pf.disc_table(self.close_cells),
                                 f32(g["soft_cost"] / k) if k else f32(0.0), k)
