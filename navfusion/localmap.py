@@ -252,7 +252,10 @@ class LocalMap:
         return {
             "x0": round(self.x0, 4), "y0": round(self.y0, 4), "cell": self.config.cell_m,
             "size": self.config.size,
-            "occ": [[int(a), int(b), float(v)] for a, b, v in zip(ii, jj, vals, strict=True)],
+            # tolist: Python ints and floats (a float32 widens exactly) without a numpy
+            # scalar per cell
+            "occ": [[a, b, v] for a, b, v in zip(ii.tolist(), jj.tolist(), vals.tolist(),
+                                                 strict=True)],
         }
 
 

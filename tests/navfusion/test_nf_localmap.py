@@ -104,3 +104,21 @@ def test_the_snapshot_lists_the_marked_cells_where_they_are():
            for i, j, _ in snap["occ"]]
     assert pts
     assert all(abs(math.hypot(x, y) - 1.5) < 0.2 for x, y in pts)
+
+
+def test_the_snapshot_holds_plain_python_numbers_rounded_to_a_tenth():
+    """The log writes it as JSON: ints for the cells, each log-odds the float32 rounded to
+    0.1 by numpy and widened exactly (what the log carried before it was built by tolist)."""
+    import json
+
+    m = LocalMap()
+    for r in (0.9, 1.5, 2.2):
+        m.add_reading((0.0, 0.0, 0.3 * r), AHEAD, r)
+    occ = m.snapshot()["occ"]
+    assert len(occ) > 5
+    for i, j, v in occ:
+        assert type(i) is int
+        assert type(j) is int
+        assert type(v) is float
+        assert v == float(np.round(m.logodds[i, j], 1))
+    assert json.loads(json.dumps(occ)) == occ
