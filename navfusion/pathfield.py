@@ -122,13 +122,14 @@ class Prepared:
     plus the segment offset along its order (m), ``blocked_at[k]`` the positions of closed
     cells in it, and ``limit`` (m): a value above it came across a closed cell; for the
     compiled kernels also ``packed`` = (the offsets as one (sweeps, cells) array, the flat
-    closed mask)."""
+    closed mask) and ``any_closed`` (False: the mask holds no True, a faster sweep)."""
 
     lines: Lines
     offsets: tuple[np.ndarray, ...]
     blocked_at: tuple[np.ndarray, ...]
     limit: float
     packed: tuple[np.ndarray, np.ndarray] | None = None
+    any_closed: bool = True
 
 
 _NB = None
@@ -167,7 +168,7 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
         offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big)
         at = ((_NONE,) * len(ln.orders) if none
               else tuple(np.nonzero(bc[o])[0] for o in ln.orders))
-        return Prepared(ln, tuple(offs), at, 0.5 * big, (offs, bc))
+        return Prepared(ln, tuple(offs), at, 0.5 * big, (offs, bc), not none)
     offsets: list[np.ndarray] = []
     blocked_at: list[np.ndarray] = []
     for k in range(0, len(ln.orders), 2):
@@ -225,7 +226,7 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
         if not d.flags.c_contiguous:  # reshape would copy: the field would not change
             raise ValueError("relax: the field must be C-contiguous")
         n, conv = nb.relax(flat, ln.packed[0], prep.packed[0], prep.packed[1], prep.limit,
-                           int(max_rounds), TOL_M)
+                           int(max_rounds), TOL_M, prep.any_closed)
         return int(n), bool(conv)
     reached = np.count_nonzero(np.isfinite(flat))
     for r in range(max_rounds):

@@ -108,3 +108,35 @@ def test_costs_of_another_dtype_take_the_numpy_path():
     assert fast.packed is None
     for a, b in zip(slow.offsets, fast.offsets, strict=True):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_a_grid_with_no_closed_cell_takes_the_open_sweep_and_gives_the_same_field(seed):
+    """The planner closes no cell: its sweeps skip the closed test (any_closed False); every
+    round is still the numpy path's, and the kernel's closed loop gives the same too."""
+    from navfusion import pathfield_compiled as nb
+
+    cost, _, d0 = _problem(100 + seed, (64, 64) if seed < 4 else None)
+    none = np.zeros(cost.shape, dtype=bool)
+    slow_p = pf.prepare(cost, none, d0, pf.lines(cost.shape, compiled=False))
+    fast_p = pf.prepare(cost, none, d0, pf.lines(cost.shape, compiled=True))
+    assert fast_p.any_closed is False
+    some = none.copy()
+    some[0, 0] = d0[0, 0] != 0.0
+    assert pf.prepare(cost, some, d0, pf.lines(cost.shape, compiled=True)).any_closed is True
+    slow, fast, closed_loop = d0.copy(), d0.copy(), d0.copy()
+    orders = fast_p.lines.packed[0]
+    offs, bc = fast_p.packed
+    for _ in range(40):
+        rs = pf.relax(slow, slow_p, 1)
+        rf = pf.relax(fast, fast_p, 1)
+        rc = nb.relax(closed_loop.reshape(-1), orders, offs, bc, fast_p.limit, 1, pf.TOL_M,
+                      True)
+        assert rs == rf == (int(rc[0]), bool(rc[1]))
+        assert np.array_equal(slow.view(np.uint64), fast.view(np.uint64))
+        assert np.array_equal(fast.view(np.uint64), closed_loop.view(np.uint64))
+        if rs[1]:
+            break
+    else:
+        pytest.fail("no convergence")
+    assert np.isfinite(fast).all()
