@@ -165,7 +165,7 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
         orders, starts, steps = ln.packed
         bc = np.ascontiguousarray(bf)
         cc = np.ascontiguousarray(cf)
-        offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big)
+        offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big, not none)
         at = ((_NONE,) * len(ln.orders) if none
               else tuple(np.nonzero(bc[o])[0] for o in ln.orders))
         return Prepared(ln, tuple(offs), at, 0.5 * big, (offs, bc), not none)

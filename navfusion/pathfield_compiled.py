@@ -28,19 +28,27 @@ from navfusion.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 
 @njit(cache=True)
 def offsets(cf: np.ndarray, bf: np.ndarray, orders: np.ndarray, starts: np.ndarray,
-            steps: np.ndarray, big: float) -> np.ndarray:
+            steps: np.ndarray, big: float, any_closed: bool = True) -> np.ndarray:
     """``Prepared.offsets`` as one (sweeps, cells) float64 array: along sweep k, the running
     sum of the step costs ``cf * steps[k]`` (m; 0 on a closed cell) plus ``big`` times the
     running count of closed cells and line starts. ``cf``, ``bf``: flat cost (m per cell) and
     closed mask; ``steps`` in the dtype of ``cf`` (the numpy path multiplies and sums in that
     dtype, float32 for the planner's costs); ``orders``, ``starts``: (sweeps, cells) as
-    :class:`navfusion.pathfield.Lines`."""
+    :class:`navfusion.pathfield.Lines`. ``any_closed`` False: ``bf`` holds no True (the
+    planner's grids), a loop without the closed test."""
     ns, n = orders.shape
     out = np.empty((ns, n))
     for k in range(ns):
         step = steps[k]
         acc = step - step  # 0 in the dtype of the costs
         cnt = 0
+        if not any_closed:
+            order, start, row = orders[k], starts[k], out[k]
+            for p in range(n):
+                acc += cf[order[p]] * step
+                cnt += start[p]
+                row[p] = acc + cnt * big
+            continue
         for p in range(n):
             c = orders[k, p]
             if bf[c]:

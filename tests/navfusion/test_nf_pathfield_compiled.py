@@ -140,3 +140,19 @@ def test_a_grid_with_no_closed_cell_takes_the_open_sweep_and_gives_the_same_fiel
     else:
         pytest.fail("no convergence")
     assert np.isfinite(fast).all()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_sweep_constants_of_a_grid_with_no_closed_cell_are_the_same_numbers(seed):
+    cost, _, d0 = _problem(200 + seed, (64, 64) if seed % 2 else None)
+    if seed % 3 == 0:
+        cost = cost.astype(np.float32)
+    none = np.zeros(cost.shape, dtype=bool)
+    slow = pf.prepare(cost, none, d0, pf.lines(cost.shape, compiled=False))
+    fast = pf.prepare(cost, none, d0, pf.lines(cost.shape, compiled=True))
+    assert fast.limit == slow.limit
+    for a, b in zip(slow.offsets, fast.offsets, strict=True):
+        assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
+    for a, b in zip(slow.blocked_at, fast.blocked_at, strict=True):
+        assert np.array_equal(a, b)
+        assert b.size == 0
