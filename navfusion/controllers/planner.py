@@ -422,9 +422,9 @@ class PlannerController:
         if self.lines.compiled and lo < hi:  # one compiled pass, the same numbers
             f32 = np.float32
             return self._plan_cost(self.map.logodds, f32(lo), f32(hi), f32(hi - lo),
-                                f32(g["occ_cost"]), f32(g["wall_cost"]),
-                                pf.disc_table(self.close_cells),
-                                f32(g["soft_cost"] / k) if k else f32(0.0), k)
+                                   f32(g["occ_cost"]), f32(g["wall_cost"]),
+                                   pf.disc_table(self.close_cells),
+                                   f32(g["soft_cost"] / k) if k else f32(0.0), k)
         return self._cost_numpy()
 
     def _cost_numpy(self) -> np.ndarray:
