@@ -160,9 +160,13 @@ class Plan:
         return self._rows
 
     def value(self, i: int, j: int) -> float:
-        """Field value (m) at cell (i, j); inf outside or unreached."""
+        """Field value (m) at cell (i, j); inf outside or unreached. From the nested lists
+        once the trace has made them, else straight from the array (the compiled trace
+        never makes them, and the few cells read here do not pay for 4 096)."""
         n0, n1 = self.d.shape
-        return self.rows()[i][j] if 0 <= i < n0 and 0 <= j < n1 else math.inf
+        if not (0 <= i < n0 and 0 <= j < n1):
+            return math.inf
+        return self._rows[i][j] if self._rows is not None else self.d.item(i, j)
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """(row, column) holding (x, y) (m)."""

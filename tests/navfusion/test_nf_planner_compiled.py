@@ -236,3 +236,20 @@ def test_every_lane_of_real_runs_is_the_passage_modules(monkeypatch, tmp_path):
         row = execute(spec)["row"]
         assert row["outcome"] != "error", row.get("error")
     assert sum(found) > 50
+
+
+@pytest.mark.parametrize("seed", [1, 3, 6])
+def test_a_cell_value_read_from_the_array_is_the_one_read_from_the_lists(seed):
+    """Plan.value reads the array until the (numpy) trace has made the nested lists: every
+    cell, inside and out, reached or not, gives the same Python float either way."""
+    plan = _plan(seed)
+    n0, n1 = plan.d.shape
+    cells = [(i, j) for i in range(-2, n0 + 2) for j in range(-2, n1 + 2)]
+    before = [plan.value(i, j) for i, j in cells]
+    assert plan._rows is None  # no list made by reading
+    plan.rows()
+    after = [plan.value(i, j) for i, j in cells]
+    assert before == after
+    assert all(type(v) is float for v in before)
+    assert np.isinf(before).any()
+    assert np.isfinite(before).any()
