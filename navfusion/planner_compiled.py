@@ -256,6 +256,51 @@ _NB: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 _EPS: dict[Any, Any] = {}
 
 
+@njit(cache=True)
+def carrot_pick(d: np.ndarray, cost: np.ndarray, i: int, j: int, steps: int, lookahead: float,
+                cell: float, ndi: np.ndarray, ndj: np.ndarray, nw: np.ndarray, x: float,
+                y: float, px0: float, py0: float, eps: Any, cells: np.ndarray,
+                counts: np.ndarray) -> tuple[int, int]:
+    """:func:`trace` and :func:`farthest_seen` in one call: (trace length, index of the
+    carrot's cell in ``cells``). Each sight line's sample count is the planner's
+    ``max(2, int(hypot / (cell / 2)) + 1)`` with numba's hypot, which may differ from
+    CPython's in the last bit: where the quotient lies within 1e-12 (relative) of an
+    integer, so that a last bit could move it across, its count is left at -1 and the index
+    returned is -1, for the caller to count those in Python (:func:`_counted`)."""
+    n = trace(d, i, j, steps, lookahead, cell, ndi, ndj, nw, cells)
+    if n <= 1:
+        return n, 0
+    h = 0.5 * cell
+    sure = True
+    counts[0] = 0
+    for q in range(1, n):
+        ex = px0 + (cells[q, 1] + 0.5) * cell
+        ey = py0 + (cells[q, 0] + 0.5) * cell
+        f = math.hypot(ex - x, ey - y) / h
+        lo, hi = int(f * (1.0 - 1e-12)), int(f * (1.0 + 1e-12))
+        if lo == hi:
+            counts[q] = max(2, lo + 1)
+        else:
+            counts[q] = -1
+            sure = False
+    if not sure:
+        return n, -1
+    return n, farthest_seen(cost, cells[:n], counts[:n], x, y, px0, py0, cell, eps)
+
+
+def _counted(plan: Any, x: float, y: float, cells: np.ndarray, counts: np.ndarray,
+             n: int) -> None:
+    """The sample counts :func:`carrot_pick` left at -1, by CPython's hypot (the planner's
+    ``_sample_count`` expression)."""
+    cell = plan.cell
+    h = 0.5 * cell
+    for q in range(1, n):
+        if counts[q] < 0:
+            ex = plan.x0 + (int(cells[q, 1]) + 0.5) * cell
+            ey = plan.y0 + (int(cells[q, 0]) + 0.5) * cell
+            counts[q] = max(2, int(math.hypot(ex - x, ey - y) / h) + 1)
+
+
 def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, float] | None:
     """:func:`navfusion.controllers.planner.carrot` (m), the same point, compiled."""
     global _NB
@@ -265,23 +310,20 @@ def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, floa
     i, j = plan.cell_of(x, y)
     steps = int(math.ceil(lookahead / cell)) + 1
     cells = np.empty((steps + 1, 2), dtype=np.int64)
-    n = trace(plan.d, i, j, steps, lookahead, cell, *_NB, cells)
-    if n == 0:
-        return None
-    if n == 1:
-        return plan.centre(int(cells[0, 0]), int(cells[0, 1]))
-    # Plan.centre and the planner's _sample_count, written out (a call each per trace cell
-    # cost more than the kernels): the same expressions, so the same numbers
-    px0, py0, h, hypot = plan.x0, plan.y0, 0.5 * cell, math.hypot
-    ends = [(px0 + (b + 0.5) * cell, py0 + (a + 0.5) * cell) for a, b in cells[:n].tolist()]
-    counts = np.array([0] + [max(2, int(hypot(ex - x, ey - y) / h) + 1)
-                             for ex, ey in ends[1:]], dtype=np.int64)
+    counts = np.empty(steps + 1, dtype=np.int64)
     cost = plan.cost
     eps = _EPS.get(cost.dtype)
     if eps is None:  # the margin in the costs' dtype, as numpy adds it
         eps = _EPS[cost.dtype] = cost.dtype.type(1e-9)
-    k = farthest_seen(cost, cells[:n], counts, x, y, plan.x0, plan.y0, cell, eps)
-    return ends[k]
+    n, k = carrot_pick(plan.d, cost, i, j, steps, lookahead, cell, *_NB, x, y, plan.x0,
+                       plan.y0, eps, cells, counts)
+    if n == 0:
+        return None
+    if k < 0:  # a count too close to call with numba's hypot
+        _counted(plan, x, y, cells, counts, n)
+        k = farthest_seen(cost, cells[:n], counts[:n], x, y, plan.x0, plan.y0, cell, eps)
+    # Plan.centre's expression
+    return plan.x0 + (int(cells[k, 1]) + 0.5) * cell, plan.y0 + (int(cells[k, 0]) + 0.5) * cell
 
 
 def line_cost(plan: Any, x0: float, y0: float, x1: float, y1: float) -> float:

@@ -253,3 +253,31 @@ def test_a_cell_value_read_from_the_array_is_the_one_read_from_the_lists(seed):
     assert all(type(v) is float for v in before)
     assert np.isinf(before).any()
     assert np.isfinite(before).any()
+
+
+def test_a_sample_count_too_close_to_call_is_counted_by_cpythons_hypot(monkeypatch):
+    """Robots at cell centres, their traces along rows and columns: the sight lines' lengths
+    are whole multiples of the half cell, where numba's hypot and CPython's may round to
+    either side of the count. Those are handed to Python, and the carrot is the planner's."""
+    handed = []
+    counted = pc._counted
+
+    def spy(plan, x, y, cells, counts, n):
+        handed.append(int((counts[:n] < 0).sum()))
+        counted(plan, x, y, cells, counts, n)
+
+    monkeypatch.setattr(pc, "_counted", spy)
+    shape = (64, 64)
+    cost = np.ones(shape, dtype=np.float32)
+    x0 = y0 = 0.0
+    for goal in [(12.7, 6.5), (6.5, 12.7), (0.3, 6.5), (6.5, 0.3)]:
+        closed = np.zeros(shape, dtype=bool)
+        d = pf.seeds(shape, CELL, x0, y0, goal, closed)
+        plan = pl.Plan(d, cost, pf.prepare(cost * CELL, closed, d, pf.lines(shape)), CELL,
+                       x0, y0)
+        plan.step(200)
+        for i in range(20, 44, 3):
+            x, y = plan.centre(i, 32)
+            for la in (1.0, 2.2, 3.0):
+                assert pc.carrot(plan, x, y, la) == pl.carrot(plan, x, y, la)
+    assert sum(handed) > 0  # the fallback ran, and gave the planner's carrots
