@@ -16,10 +16,13 @@ order (the planner's ``_NEIGH``, its weights passed in); the samples of a sight 
 ``np.linspace``'s (``k * (1 / (n - 1))``, the last exactly 1) and their cells the numpy
 path's ``floor((y0 + t (y1 - y0) - plan.y0) / cell)``; the costs' running maximum and the
 ``+ 1e-9`` margin are taken in the costs' dtype (float32 for the planner's, as numpy 2 adds a
-Python float to a float32 array). The number of samples of each line is counted in Python,
-by the planner's ``_sample_count`` expression (CPython's ``math.hypot``: the C library's,
-which numba would call, differs from it in the last bit in ~0.6 % of calls). numba compiles
-without ``fastmath`` (no reassociation, no fused multiply-add). Units: m.
+Python float to a float32 array). The number of samples of each line is the planner's
+``_sample_count``, ``max(2, int(hypot / (cell / 2)) + 1)`` with CPython's ``math.hypot``;
+the C library's, which numba calls, differs from it in the last bit in ~0.6 % of calls, so
+:func:`carrot_pick` counts with numba's only where the quotient is more than 1e-12
+(relative) from a whole number, far beyond any last bit, and hands the rest to Python
+(:func:`_counted`); :func:`line_cost` counts in Python. numba compiles without
+``fastmath`` (no reassociation, no fused multiply-add). Units: m.
 
 :func:`plan_cost` is the planner's cost grid (its ``_cost_numpy``) in one pass, and
 :func:`lane` the passage's interval (:func:`navfusion.controllers.passage.lane`), each
