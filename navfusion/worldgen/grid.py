@@ -1,6 +1,9 @@
 """Passability and shortest path for a footprint: an occupancy grid, A*, line-of-sight shortcut.
 
-Pure numpy + heapq, no I/O. What is checked (docs/worlds.md, "What every world passes"):
+Pure numpy + heapq, no I/O; with numba installed the clearance grid, the search and the
+shortcut run as compiled twins with the same numbers and cells
+(:mod:`navfusion.worldgen.grid_compiled`, picked by :func:`navfusion.kernels.use_compiled`).
+What is checked (docs/worlds.md, "What every world passes"):
 
 * a cell is **free** if its centre is at least ``pass_radius`` (m) from every obstacle: half the
   robot's width plus a margin. A robot driving along its heading sweeps a band that wide, so a
@@ -21,6 +24,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from navfusion.kernels import use_compiled
 
 CELL_M = 0.05
 """Grid resolution (m)."""
@@ -72,6 +77,12 @@ def build_grid(segments: np.ndarray, circles: np.ndarray,
     ny = max(1, math.ceil((ymax - ymin) / cell))
     xs = xmin + (np.arange(nx) + 0.5) * cell
     ys = ymin + (np.arange(ny) + 0.5) * cell
+    if use_compiled():  # the same numbers (navfusion/worldgen/grid_compiled.py)
+        from navfusion.worldgen.grid_compiled import clearance_grid
+
+        return Grid(xmin, ymin, cell, clearance_grid(
+            xs, ys, np.ascontiguousarray(segments, dtype=float).reshape(-1, 4),
+            np.ascontiguousarray(circles, dtype=float).reshape(-1, 3)))
     X, Y = np.meshgrid(xs, ys)
     return Grid(xmin, ymin, cell, clearance_at(X, Y, segments, circles))
 
@@ -86,7 +97,21 @@ def astar(
     """Cells of a shortest 8-connected path over ``free`` (bool grid) from start to goal
     (both free), or None if there is none. Diagonal moves may not cut a blocked corner.
     ``cost``: a per-cell factor >= 1 on each step (the mean of its two cells), None = 1; the
-    straight-line heuristic stays admissible."""
+    straight-line heuristic stays admissible.
+
+    With the compiled kernels (:func:`navfusion.kernels.use_compiled`; a float64 ``cost`` or
+    none) the search runs in navfusion/worldgen/grid_compiled.py: the same cells, ties
+    included."""
+    if use_compiled() and (cost is None or np.asarray(cost).dtype == np.float64):
+        from navfusion.worldgen.grid_compiled import astar_compiled
+
+        return astar_compiled(free, start, goal, _STEPS, cost)
+    return _astar_python(free, start, goal, cost)
+
+
+def _astar_python(
+    free: np.ndarray, start: tuple[int, int], goal: tuple[int, int], cost: np.ndarray | None,
+) -> list | None:
     ny, nx = free.shape
     gi, gj = goal
     g = {start: 0.0}
@@ -131,7 +156,12 @@ def line_free(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
 
 def shortcut(free: np.ndarray, path: list) -> list:
     """``path`` with every run of cells replaced by the farthest straight line of sight
-    (greedy string pulling): corners only where an obstacle forces one."""
+    (greedy string pulling): corners only where an obstacle forces one. Compiled (the same
+    corners) when :func:`navfusion.kernels.use_compiled` says so."""
+    if use_compiled():
+        from navfusion.worldgen.grid_compiled import shortcut_compiled
+
+        return shortcut_compiled(free, path)
     out = [path[0]]
     k = 0
     while k < len(path) - 1:
