@@ -33,6 +33,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
@@ -121,13 +122,32 @@ class Prepared:
     plus the segment offset along its order (m), ``blocked_at[k]`` the positions of closed
     cells in it, and ``limit`` (m): a value above it came across a closed cell; for the
     compiled kernels also ``packed`` = (the offsets as one (sweeps, cells) array, the flat
-    closed mask)."""
+    closed mask) and ``any_closed`` (False: the mask holds no True, a faster sweep)."""
 
     lines: Lines
     offsets: tuple[np.ndarray, ...]
     blocked_at: tuple[np.ndarray, ...]
     limit: float
     packed: tuple[np.ndarray, np.ndarray] | None = None
+    any_closed: bool = True
+
+
+_NB = None
+
+
+def _kernels() -> ModuleType:
+    """:mod:`navfusion.pathfield_compiled`, imported on first use (it imports numba) and kept:
+    an import statement costs ~0.4 us, in a call made every cycle."""
+    global _NB
+    if _NB is None:
+        from navfusion import pathfield_compiled
+
+        _NB = pathfield_compiled
+    return _NB
+
+
+_NONE = np.zeros(0, dtype=np.intp)
+_NONE.flags.writeable = False
 
 
 def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) -> Prepared:
@@ -137,16 +157,18 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     bf = blocked.reshape(-1)
     fin = d0[np.isfinite(d0)]
     top = float(fin.max()) if fin.size else 0.0
-    big = 2.0 * (float(cf[~bf].sum()) * math.sqrt(2.0) + top) + 1.0  # > any spread in a segment
+    none = not bf.any()  # the planner closes no cell: every cell's cost, in the same order
+    big = 2.0 * (float((cf if none else cf[~bf]).sum()) * math.sqrt(2.0) + top) + 1.0
+    # (big > any spread in a segment)
     if ln.packed is not None and cf.dtype in (np.float32, np.float64):
-        from navfusion import pathfield_compiled as nb
-
+        nb = _kernels()
         orders, starts, steps = ln.packed
         bc = np.ascontiguousarray(bf)
         cc = np.ascontiguousarray(cf)
-        offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big)
-        return Prepared(ln, tuple(offs), tuple(np.nonzero(bc[o])[0] for o in ln.orders),
-                        0.5 * big, (offs, bc))
+        offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big, not none)
+        at = ((_NONE,) * len(ln.orders) if none
+              else tuple(np.nonzero(bc[o])[0] for o in ln.orders))
+        return Prepared(ln, tuple(offs), at, 0.5 * big, (offs, bc), not none)
     offsets: list[np.ndarray] = []
     blocked_at: list[np.ndarray] = []
     for k in range(0, len(ln.orders), 2):
@@ -200,12 +222,11 @@ def relax(d: np.ndarray, prep: Prepared, max_rounds: int) -> tuple[int, bool]:
     flat = d.reshape(-1)
     ln = prep.lines
     if prep.packed is not None and ln.packed is not None:
-        from navfusion import pathfield_compiled as nb
-
+        nb = _kernels()
         if not d.flags.c_contiguous:  # reshape would copy: the field would not change
             raise ValueError("relax: the field must be C-contiguous")
         n, conv = nb.relax(flat, ln.packed[0], prep.packed[0], prep.packed[1], prep.limit,
-                           int(max_rounds), TOL_M)
+                           int(max_rounds), TOL_M, prep.any_closed)
         return int(n), bool(conv)
     reached = np.count_nonzero(np.isfinite(flat))
     for r in range(max_rounds):
@@ -302,7 +323,7 @@ def _disc_reduce(a: np.ndarray, radius_cells: float, op: np.ufunc) -> np.ndarray
 
 
 @functools.lru_cache(maxsize=64)
-def _disc_table(radius_cells: float) -> np.ndarray:
+def disc_table(radius_cells: float) -> np.ndarray:
     """:func:`_disc_rows` as an (rows, 2) int64 array for the compiled kernel (read-only)."""
     t = np.array(_disc_rows(radius_cells), dtype=np.int64).reshape(-1, 2)
     t.flags.writeable = False
@@ -312,7 +333,7 @@ def _disc_table(radius_cells: float) -> np.ndarray:
 def _compiled_disc_max(a: np.ndarray, radius_cells: float) -> np.ndarray:
     from navfusion import pathfield_compiled as nb
 
-    return nb.disc_max(np.ascontiguousarray(a), _disc_table(float(radius_cells)))
+    return nb.disc_max(np.ascontiguousarray(a), disc_table(float(radius_cells)))
 
 
 def dilate(mask: np.ndarray, radius_cells: float, compiled: bool | None = None) -> np.ndarray:

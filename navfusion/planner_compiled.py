@@ -1,4 +1,5 @@
-"""Compiled twins of the planner's carrot and sight line (optional: the ``fast`` extra, numba).
+"""Compiled twins of the planner's carrot, sight line, cost grid and passage interval (optional:
+the ``fast`` extra, numba).
 
 :func:`navfusion.controllers.planner.carrot` walks the field downhill cell by cell in Python
 and tests every trace point's sight line in one numpy batch (~0.2 ms a cycle, about half the
@@ -15,10 +16,17 @@ order (the planner's ``_NEIGH``, its weights passed in); the samples of a sight 
 ``np.linspace``'s (``k * (1 / (n - 1))``, the last exactly 1) and their cells the numpy
 path's ``floor((y0 + t (y1 - y0) - plan.y0) / cell)``; the costs' running maximum and the
 ``+ 1e-9`` margin are taken in the costs' dtype (float32 for the planner's, as numpy 2 adds a
-Python float to a float32 array). The number of samples of each line is counted in Python
-with the planner's ``_sample_count`` (CPython's ``math.hypot``: the C library's, which numba
-would call, differs from it in the last bit in ~0.6 % of calls). numba compiles without
+Python float to a float32 array). The number of samples of each line is the planner's
+``_sample_count``, ``max(2, int(hypot / (cell / 2)) + 1)`` with CPython's ``math.hypot``;
+the C library's, which numba calls, differs from it in the last bit in ~0.6 % of calls, so
+:func:`carrot_pick` counts with numba's only where the quotient is more than 1e-12
+(relative) from a whole number, far beyond any last bit, and hands the rest to Python
+(:func:`_counted`); :func:`line_cost` counts in Python. numba compiles without
 ``fastmath`` (no reassociation, no fused multiply-add). Units: m.
+
+:func:`plan_cost` is the planner's cost grid (its ``_cost_numpy``) in one pass, and
+:func:`lane` the passage's interval (:func:`navfusion.controllers.passage.lane`), each
+compared with its numpy twin in the same test file.
 
 Import :data:`AVAILABLE` to know whether numba is installed.
 """
@@ -30,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from navfusion.controllers.passage import Lane
 from navfusion.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 
 
@@ -119,6 +128,125 @@ def farthest_seen(cost: np.ndarray, cells: np.ndarray, counts: np.ndarray, x: fl
     return best
 
 
+@njit(cache=True)
+def plan_cost(logodds: np.ndarray, lo: Any, hi: Any, span: Any, occ_cost: Any,
+              wall_cost: Any, disc: np.ndarray, soft_add: Any, soft_k: int) -> np.ndarray:
+    """The planner's coarse cost multiplier grid (float32, cells of 2 x 2 map cells) from the
+    map's float32 ``logodds``, in one pass instead of the numpy path's dozen (its
+    ``_start_plan``): the disc maximum over ``disc`` (rows (row offset, half-width) of
+    :func:`navfusion.pathfield._disc_rows`), its 2 x 2 block minimum ev, then
+    ``1 + occ_cost clip((ev - lo) / span, 0, 1)``, ``+ wall_cost`` where ev >= hi, and
+    ``+ soft_add`` once per ring r = 1 .. ``soft_k`` holding a coarse cell with an obstacle
+    within r cells (0: no rings). Every constant is a float32, as numpy rounds the Python
+    floats; needs lo < hi.
+
+    The disc maximum is stamped from the cells above ``lo`` onto a grid of ``lo`` (the
+    disc is symmetric, so stamping gives the same maxima): the cost reads ev only through
+    max(ev, lo) (below lo the clip gives 0 and ev < hi), and maxima and minima are exact in
+    any order, so every cell's cost is the numpy path's float32 sum, term by term."""
+    n0, n1 = logodds.shape
+    m0, m1 = n0 // 2, n1 // 2
+    top = np.full((n0, n1), lo, dtype=np.float32)  # max(disc maximum, lo)
+    occ = np.zeros((m0, m1), dtype=np.bool_)  # a coarse cell holding a cell above lo
+    for i in range(n0):
+        for j in range(n1):
+            v = logodds[i, j]
+            if not v > lo:
+                continue
+            if i < 2 * m0 and j < 2 * m1:
+                occ[i // 2, j // 2] = True
+            for q in range(disc.shape[0]):
+                a = i + disc[q, 0]
+                if a < 0 or a >= n0:
+                    continue
+                w = disc[q, 1]
+                row = top[a]
+                for b in range(max(j - w, 0), min(j + w + 1, n1)):
+                    if v > row[b]:
+                        row[b] = v
+    far = soft_k * soft_k + 1
+    near = np.full((m0, m1), far, dtype=np.int64)  # squared cells to the nearest obstacle
+    if soft_k > 0:
+        for i in range(m0):
+            for j in range(m1):
+                if not occ[i, j]:
+                    continue
+                for a in range(max(i - soft_k, 0), min(i + soft_k + 1, m0)):
+                    da = (a - i) * (a - i)
+                    for b in range(max(j - soft_k, 0), min(j + soft_k + 1, m1)):
+                        q = da + (b - j) * (b - j)
+                        if q < near[a, b]:
+                            near[a, b] = q
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    cost = np.empty((m0, m1), dtype=np.float32)
+    for i in range(m0):
+        for j in range(m1):
+            e = top[2 * i, 2 * j]
+            for v in (top[2 * i, 2 * j + 1], top[2 * i + 1, 2 * j], top[2 * i + 1, 2 * j + 1]):
+                if v < e:
+                    e = v
+            t = (e - lo) / span
+            if t < zero:
+                t = zero
+            if t > one:
+                t = one
+            c = one + occ_cost * t
+            if e >= hi:
+                c += wall_cost
+            q = near[i, j]
+            for r in range(1, soft_k + 1):
+                if q <= r * r:  # in the disc of radius r round an obstacle's coarse cell
+                    c += soft_add
+            cost[i, j] = c
+    return cost
+
+
+@njit(cache=True)
+def lane_bounds(xy: np.ndarray, slack: np.ndarray, x: float, y: float, ux: float, uy: float,
+                reach: float, width: float) -> tuple[bool, float, float, float]:
+    """:func:`navfusion.controllers.passage.lane`'s interval from the robot (x, y) along the
+    unit vector (ux, uy) (m): (found, left, right, along), the same float64 arithmetic per
+    point and the same first-best points as numpy's argmin / argmax."""
+    il = -1
+    ir = -1
+    best_lo = 0.0
+    best_hi = 0.0
+    al = 0.0
+    ar = 0.0
+    for k in range(xy.shape[0]):
+        px = xy[k, 0] - x
+        py = xy[k, 1] - y
+        along = px * ux + py * uy
+        across = py * ux - px * uy  # left of the line positive
+        if not (along >= 0.0 and along <= reach and abs(across) <= width):
+            continue
+        if across > 0.0:
+            lo = across - slack[k]
+            if il < 0 or lo < best_lo:
+                il, best_lo, al = k, lo, along
+        else:
+            hi = across + slack[k]
+            if ir < 0 or hi > best_hi:
+                ir, best_hi, ar = k, hi, along
+    if il < 0 or ir < 0:
+        return False, 0.0, 0.0, 0.0
+    return True, best_lo, best_hi, 0.5 * (al + ar)
+
+
+def lane(xy: np.ndarray, slack: np.ndarray, x: float, y: float, aim: tuple[float, float],
+         reach_m: float, width_m: float) -> Any:
+    """:func:`navfusion.controllers.passage.lane` (the free interval across the line toward
+    ``aim``, m; None when one side is empty), the same interval, compiled."""
+    dx, dy = aim[0] - x, aim[1] - y
+    dist = math.hypot(dx, dy)
+    if dist < 1e-6 or len(xy) == 0:
+        return None
+    found, left, right, along = lane_bounds(xy, slack, x, y, dx / dist, dy / dist, reach_m,
+                                            width_m)
+    return Lane(left, right, along) if found else None
+
+
 def _neighbours() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from navfusion.controllers.planner import _NEIGH
 
@@ -131,37 +259,78 @@ _NB: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 _EPS: dict[Any, Any] = {}
 
 
+@njit(cache=True)
+def carrot_pick(d: np.ndarray, cost: np.ndarray, i: int, j: int, steps: int, lookahead: float,
+                cell: float, ndi: np.ndarray, ndj: np.ndarray, nw: np.ndarray, x: float,
+                y: float, px0: float, py0: float, eps: Any, cells: np.ndarray,
+                counts: np.ndarray) -> tuple[int, int]:
+    """:func:`trace` and :func:`farthest_seen` in one call: (trace length, index of the
+    carrot's cell in ``cells``). Each sight line's sample count is the planner's
+    ``max(2, int(hypot / (cell / 2)) + 1)`` with numba's hypot, which may differ from
+    CPython's in the last bit: where the quotient lies within 1e-12 (relative) of an
+    integer, so that a last bit could move it across, its count is left at -1 and the index
+    returned is -1, for the caller to count those in Python (:func:`_counted`)."""
+    n = trace(d, i, j, steps, lookahead, cell, ndi, ndj, nw, cells)
+    if n <= 1:
+        return n, 0
+    h = 0.5 * cell
+    sure = True
+    counts[0] = 0
+    for q in range(1, n):
+        ex = px0 + (cells[q, 1] + 0.5) * cell
+        ey = py0 + (cells[q, 0] + 0.5) * cell
+        f = math.hypot(ex - x, ey - y) / h
+        lo, hi = int(f * (1.0 - 1e-12)), int(f * (1.0 + 1e-12))
+        if lo == hi:
+            counts[q] = max(2, lo + 1)
+        else:
+            counts[q] = -1
+            sure = False
+    if not sure:
+        return n, -1
+    return n, farthest_seen(cost, cells[:n], counts[:n], x, y, px0, py0, cell, eps)
+
+
+def _counted(plan: Any, x: float, y: float, cells: np.ndarray, counts: np.ndarray,
+             n: int) -> None:
+    """The sample counts :func:`carrot_pick` left at -1, by CPython's hypot (the planner's
+    ``_sample_count`` expression)."""
+    cell = plan.cell
+    h = 0.5 * cell
+    for q in range(1, n):
+        if counts[q] < 0:
+            ex = plan.x0 + (int(cells[q, 1]) + 0.5) * cell
+            ey = plan.y0 + (int(cells[q, 0]) + 0.5) * cell
+            counts[q] = max(2, int(math.hypot(ex - x, ey - y) / h) + 1)
+
+
 def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, float] | None:
     """:func:`navfusion.controllers.planner.carrot` (m), the same point, compiled."""
     global _NB
-    from navfusion.controllers.planner import _sample_count
-
     if _NB is None:
         _NB = _neighbours()
     cell = plan.cell
     i, j = plan.cell_of(x, y)
     steps = int(math.ceil(lookahead / cell)) + 1
     cells = np.empty((steps + 1, 2), dtype=np.int64)
-    n = trace(plan.d, i, j, steps, lookahead, cell, *_NB, cells)
-    if n == 0:
-        return None
-    if n == 1:
-        return plan.centre(int(cells[0, 0]), int(cells[0, 1]))
-    ends = [plan.centre(a, b) for a, b in cells[:n].tolist()]
-    counts = np.array([0] + [_sample_count(plan, x, y, ex, ey) for ex, ey in ends[1:]],
-                      dtype=np.int64)
+    counts = np.empty(steps + 1, dtype=np.int64)
     cost = plan.cost
     eps = _EPS.get(cost.dtype)
     if eps is None:  # the margin in the costs' dtype, as numpy adds it
         eps = _EPS[cost.dtype] = cost.dtype.type(1e-9)
-    k = farthest_seen(cost, cells[:n], counts, x, y, plan.x0, plan.y0, cell, eps)
-    return ends[k]
+    n, k = carrot_pick(plan.d, cost, i, j, steps, lookahead, cell, *_NB, x, y, plan.x0,
+                       plan.y0, eps, cells, counts)
+    if n == 0:
+        return None
+    if k < 0:  # a count too close to call with numba's hypot
+        _counted(plan, x, y, cells, counts, n)
+        k = farthest_seen(cost, cells[:n], counts[:n], x, y, plan.x0, plan.y0, cell, eps)
+    # Plan.centre's expression
+    return plan.x0 + (int(cells[k, 1]) + 0.5) * cell, plan.y0 + (int(cells[k, 0]) + 0.5) * cell
 
 
 def line_cost(plan: Any, x0: float, y0: float, x1: float, y1: float) -> float:
     """:func:`navfusion.controllers.planner.line_cost` (the segment's largest cost multiplier;
     inf if it leaves the grid), the same value, compiled."""
-    from navfusion.controllers.planner import _sample_count
-
-    return line_max(plan.cost, _sample_count(plan, x0, y0, x1, y1), x0, y0, x1, y1,
-                    plan.x0, plan.y0, plan.cell)
+    n = max(2, int(math.hypot(x1 - x0, y1 - y0) / (0.5 * plan.cell)) + 1)  # _sample_count's
+    return line_max(plan.cost, n, x0, y0, x1, y1, plan.x0, plan.y0, plan.cell)

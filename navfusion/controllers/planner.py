@@ -160,9 +160,13 @@ class Plan:
         return self._rows
 
     def value(self, i: int, j: int) -> float:
-        """Field value (m) at cell (i, j); inf outside or unreached."""
+        """Field value (m) at cell (i, j); inf outside or unreached. From the nested lists
+        once the trace has made them, else straight from the array (the compiled trace
+        never makes them, and the few cells read here do not pay for 4 096)."""
         n0, n1 = self.d.shape
-        return self.rows()[i][j] if 0 <= i < n0 and 0 <= j < n1 else math.inf
+        if not (0 <= i < n0 and 0 <= j < n1):
+            return math.inf
+        return self._rows[i][j] if self._rows is not None else self.d.item(i, j)
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """(row, column) holding (x, y) (m)."""
@@ -321,11 +325,12 @@ class PlannerController:
         self.coarse_cell = 2.0 * cfg.cell_m
         self.soft_cells = g["soft_m"] / self.coarse_cell
         self.lines = pf.lines((cfg.size // 2, cfg.size // 2))
-        self._carrot, self._line_cost = carrot, line_cost
+        self._carrot, self._line_cost, self._lane = carrot, line_cost, lane
         if self.lines.compiled:  # the same points, compiled (navfusion/planner_compiled.py)
             from navfusion import planner_compiled as pc
 
-            self._carrot, self._line_cost = pc.carrot, pc.line_cost
+            self._carrot, self._line_cost, self._lane = pc.carrot, pc.line_cost, pc.lane
+            self._plan_cost = pc.plan_cost
         self.goal = (float(goal_xy[0]), float(goal_xy[1]))
         self.tolerance = float(tolerance_m)
         self.reset()
@@ -399,6 +404,36 @@ class PlannerController:
 
     def _start_plan(self) -> Plan:
         m = self.map
+        cost = self._cost()
+        closed = np.zeros(cost.shape, dtype=bool)
+        d = pf.seeds(closed.shape, self.coarse_cell, m.x0, m.y0, self.goal, closed)
+        closed &= ~(d == 0.0)  # the goal's own cell is never closed
+        prep = pf.prepare(cost * self.coarse_cell, closed, d, self.lines)
+        return Plan(d, cost, prep, self.coarse_cell, m.x0, m.y0)
+
+    def _soft_rings(self) -> int:
+        """How many rings of soft cost surround an obstacle (0: none)."""
+        if self.g["soft_cost"] > 0.0 and self.soft_cells > 0.0:
+            return max(1, int(math.ceil(self.soft_cells)))
+        return 0
+
+    def _cost(self) -> np.ndarray:
+        """The coarse grid's cost multiplier (float32, >= 1) from the map: the evidence the
+        footprint would touch, the walls, and the soft rings round obstacles."""
+        g = self.g
+        lo, hi = g["occ_threshold"], g["hard_threshold"]
+        k = self._soft_rings()
+        if self.lines.compiled and lo < hi:  # one compiled pass, the same numbers
+            f32 = np.float32
+            return self._plan_cost(self.map.logodds, f32(lo), f32(hi), f32(hi - lo),
+                                   f32(g["occ_cost"]), f32(g["wall_cost"]),
+                                   pf.disc_table(self.close_cells),
+                                   f32(g["soft_cost"] / k) if k else f32(0.0), k)
+        return self._cost_numpy()
+
+    def _cost_numpy(self) -> np.ndarray:
+        """:meth:`_cost` by numpy calls (the reference the compiled pass is tested against)."""
+        m = self.map
         g = self.g
         occ = m.occupied(g["occ_threshold"])
         # the evidence the footprint would touch at each centre, optimistic over a coarse cell
@@ -406,17 +441,12 @@ class PlannerController:
         lo, hi = g["occ_threshold"], g["hard_threshold"]
         cost = 1.0 + g["occ_cost"] * np.clip((ev - lo) / (hi - lo), 0.0, 1.0)
         cost[ev >= hi] += g["wall_cost"]
-        closed = np.zeros(ev.shape, dtype=bool)
-        if g["soft_cost"] > 0.0 and self.soft_cells > 0.0:
+        k = self._soft_rings()
+        if k:
             occ_c = ~pf.pool_all(~occ, 2)  # a coarse cell holding any obstacle cell
-            k = max(1, int(math.ceil(self.soft_cells)))
             for r in range(1, k + 1):
-                ring = pf.dilate(occ_c, float(r)) & ~closed
-                cost[ring] += g["soft_cost"] / k
-        d = pf.seeds(closed.shape, self.coarse_cell, m.x0, m.y0, self.goal, closed)
-        closed &= ~(d == 0.0)  # the goal's own cell is never closed
-        prep = pf.prepare(cost * self.coarse_cell, closed, d, self.lines)
-        return Plan(d, cost, prep, self.coarse_cell, m.x0, m.y0)
+                cost[pf.dilate(occ_c, float(r))] += g["soft_cost"] / k
+        return cost
 
     def _plan(self, t: float, x: float, y: float) -> None:
         g = self.g
@@ -474,7 +504,7 @@ class PlannerController:
                 slack = np.concatenate([b for _, b in parts])
             reach = min(g["centre_reach"], max(math.hypot(c[0] - state.x, c[1] - state.y),
                                                g["centre_ahead"]))
-            ln = lane(xy, slack, state.x, state.y, c, reach, g["centre_width"])
+            ln = self._lane(xy, slack, state.x, state.y, c, reach, g["centre_width"])
             centred = centred_aim(ln, state.x, state.y, c, width_m=g["centre_width"],
                                   min_width_m=self.body_width, min_ahead_m=g["centre_ahead"],
                                   max_shift_m=g["centre_shift"])
