@@ -89,6 +89,9 @@ PARTS = (
     ("mock firmware", "firmware_mock.controller", "MockRobot", "advance_to"),
     ("mock firmware", "firmware_mock.controller", "MockRobot", "receive"),
     ("telemetry writing", "navfusion.telemetry", "TelemetryWriter", "write"),
+    # the cycle records' way since the record is built as its line reads back
+    ("telemetry writing", "navfusion.records", "CycleRecord", "stored_json"),
+    ("telemetry writing", "navfusion.telemetry", "TelemetryWriter", "write_read_back"),
     ("metrics", "navfusion.runner", None, "summarize"),
     ("metrics", "navfusion.sweep.worker", None, "row_from_records"),
 )
