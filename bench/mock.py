@@ -11,7 +11,10 @@ simulated seconds. Cases, printed side by side:
   the run (every physics step is a blocked step: the collision path, not the free-travel
   cache).
 
-Each case runs ``--repeat`` times; the best run is reported (the others measure the machine's
+Each case runs with the mock's numpy/Python paths and, where numba is installed, with its
+compiled kernels (``MockRobot.compiled``: the sonar cast, the plain ticks, the collision test;
+what ``navfusion sim`` and ``navfusion sweep`` run), side by side. Each case runs ``--repeat``
+times; the best run is reported (the others measure the machine's
 other load, not the mock), with the median next to it. Two ratios: simulated s per wall s,
 and per CPU s of this process (``time.process_time``: the one-core figure, less sensitive to
 other processes on a shared machine).
@@ -43,9 +46,11 @@ CASES = (
 )
 
 
-def run(profile: str, start: Pose | None, sim_s: float) -> tuple[float, float, int, MockRobot]:
+def run(profile: str, start: Pose | None, sim_s: float,
+        compiled: bool = False) -> tuple[float, float, int, MockRobot]:
     """One run: (simulated s per wall s, per CPU s, bytes read, the robot afterwards)."""
     robot = MockRobot("paper", profile, start=start)
+    robot.compiled = compiled
     clock = SimClock()
     link = SimLink(robot, clock)
     for k in (0, 1, 2):
@@ -77,17 +82,21 @@ def main(argv: list[str] | None = None) -> None:
     print(machine_info())
     print(f"paper world, 16 sonars, SimLink, {a.sim_s:g} simulated s per run, "
           f"best of {a.repeat}")
-    print(f"{'':18s} {'x real time (wall)':>18s} {'x real time (CPU)':>18s}")
-    print(f"{'case':18s} {'best':>8s} {'median':>9s} {'best':>8s} {'median':>9s}  {'bytes':>7s}"
+    print(f"{'':28s} {'x real time (wall)':>18s} {'x real time (CPU)':>18s}")
+    print(f"{'case':28s} {'best':>8s} {'median':>9s} {'best':>8s} {'median':>9s}  {'bytes':>7s}"
           "  stalled  collisions")
-    for label, profile, start in CASES:
+    from firmware_mock.sonar_compiled import AVAILABLE
+
+    kernels = (False, True) if AVAILABLE else (False,)
+    for (case, profile, start), compiled in ((c, k) for c in CASES for k in kernels):
+        label = f"{case}{', compiled' if compiled else ''}"
         wall, cpu = [], []
         for _ in range(a.repeat):
-            w, c, n, robot = run(profile, start, a.sim_s)
+            w, c, n, robot = run(profile, start, a.sim_s, compiled)
             wall.append(w)
             cpu.append(c)
         print(
-            f"{label:18s} {max(wall):7.0f}x {statistics.median(wall):8.0f}x "
+            f"{label:28s} {max(wall):7.0f}x {statistics.median(wall):8.0f}x "
             f"{max(cpu):7.0f}x {statistics.median(cpu):8.0f}x  {n:7d}  "
             f"{'yes' if robot.stalled else 'no ':3s}      {robot.counters.collisions}"
         )
