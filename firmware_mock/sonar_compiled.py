@@ -25,18 +25,7 @@ import math
 
 import numpy as np
 
-# the same stand-in as navfusion/jit.py, kept here: firmware_mock imports p2dx only
-try:  # the extra: pip install -e '.[fast]'
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        def wrap(f):
-            return f
-        return wrap if not args or not callable(args[0]) else args[0]
+from p2dx.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 
 
 @njit(cache=True)

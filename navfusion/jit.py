@@ -1,27 +1,13 @@
-"""numba's ``njit`` where the ``fast`` extra is installed, else a stand-in that leaves the
-function as it is (the same source then runs as plain Python: slow, but the same answers).
+"""numba's ``njit`` or its stand-in for navfusion's compiled kernels: :mod:`p2dx.jit`'s (one
+stand-in for the whole project), under the name navfusion's kernel modules import.
 
 The compiled-kernel modules (navfusion/safety/compiled.py, compiled_echoes.py,
-pathfield_compiled.py, localmap_compiled.py, planner_compiled.py) import it from here; which
-path runs is chosen by :mod:`navfusion.kernels`. Importing this module imports numba (~0.3 s)
-when it is installed.
+pathfield_compiled.py, localmap_compiled.py, planner_compiled.py, worldgen/grid_compiled.py)
+import it from here; which path runs is chosen by :mod:`navfusion.kernels`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
-
-try:  # the extra: pip install 'navfusion[fast]'
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    AVAILABLE = False
-
-    def njit(*args: Any, **kwargs: Any) -> Any:  # type: ignore[no-redef]
-        def wrap(f: Callable[..., Any]) -> Callable[..., Any]:
-            return f
-        return wrap if not args or not callable(args[0]) else args[0]
+from p2dx.jit import AVAILABLE, njit
 
 __all__ = ["AVAILABLE", "njit"]

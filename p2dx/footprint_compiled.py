@@ -38,19 +38,7 @@ import numpy as np
 
 from p2dx import footprint as numpy_path
 from p2dx.footprint import Footprint
-
-# the same stand-in as navfusion/jit.py, kept here: p2dx imports no other project package
-try:  # the extra: pip install -e '.[fast]'
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]  # noqa: ANN002, ANN003, ANN201
-        def wrap(f):  # noqa: ANN001, ANN202
-            return f
-        return wrap if not args or not callable(args[0]) else args[0]
+from p2dx.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 
 SKIP_MARGIN_M = 1e-9
 """How much more than the smallest candidate so far (m) a pair's lower bound must be for the
