@@ -21,11 +21,12 @@ in. A segment (circle) is skipped only when its distance from the axle centre, l
 radius (and the radius), exceeds the smallest candidate so far by more than
 :data:`SKIP_MARGIN_M`: every candidate it holds is then larger (a body point is at most the
 swing radius from the centre; the margin dwarfs the rounding of either), so the minimum is
-the same. The inside test sums its two products where numpy's matrix product may fuse them:
-the two can differ only for a segment end within an ulp of the body's boundary plus 1e-12 m.
-A number that is not finite makes the kernels answer ``-1`` and the caller take the numpy
-path. ``tests/sweep/test_sw_footprint_compiled.py`` compares both, pose by pose and over
-runs' tracks, in random and generated worlds.
+the same. The inside test sums its two products where numpy's matrix product may fuse them
+(on this machine the two sums differ in the last bit for about one point in six): a point
+whose test lies within :data:`INSIDE_MARGIN_M` of an edge's bound, where that could decide
+it, makes the kernels answer ``-1``, and so does a number that is not finite; the caller then
+takes the numpy path. ``tests/sweep/test_sw_footprint_compiled.py`` compares both, pose by
+pose and over runs' tracks, in random and generated worlds, and on a point on the body's edge.
 
 Import :data:`AVAILABLE` to know whether numba is installed.
 """
@@ -43,6 +44,10 @@ from p2dx.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 SKIP_MARGIN_M = 1e-9
 """How much more than the smallest candidate so far (m) a pair's lower bound must be for the
 pair to be skipped (the rounding of coordinates of tens of metres is ~1e-14 m)."""
+
+INSIDE_MARGIN_M = 1e-9
+"""A point whose inside test lies this near an edge's bound (m) is left to numpy (the kernels
+answer -1): numpy's matrix product may round the test's sum either way there."""
 
 
 @njit(cache=True)
@@ -113,7 +118,11 @@ def _pose_min(verts: np.ndarray, normals: np.ndarray, offsets: np.ndarray, r_max
             ly = -s * dx + c * dy
             inside_any = True
             for k in range(k_n):
-                if not (lx * normals[k, 0] + ly * normals[k, 1] <= offsets[k] + 1e-12):
+                side = lx * normals[k, 0] + ly * normals[k, 1]
+                lim = offsets[k] + 1e-12
+                if abs(side - lim) <= INSIDE_MARGIN_M:
+                    return -1.0  # numpy's matrix product may round it to either side
+                if not (side <= lim):
                     inside_any = False
                     break
     if inside_any and 0.0 < best:
@@ -131,7 +140,11 @@ def _pose_min(verts: np.ndarray, normals: np.ndarray, offsets: np.ndarray, r_max
         inside = True
         dp = math.inf
         for k in range(k_n):
-            if not (lx * normals[k, 0] + ly * normals[k, 1] <= offsets[k] + 1e-12):
+            side = lx * normals[k, 0] + ly * normals[k, 1]
+            lim = offsets[k] + 1e-12
+            if abs(side - lim) <= INSIDE_MARGIN_M:
+                return -1.0  # numpy's matrix product may round it to either side
+            if not (side <= lim):
                 inside = False
             k1 = k + 1 if k + 1 < k_n else 0
             ex = verts[k1, 0] - verts[k, 0]
@@ -174,6 +187,8 @@ def min_clearance(verts: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
     for p in range(xy.shape[0]):
         best = _pose_min(verts, normals, offsets, r_max, xy[p, 0], xy[p, 1], cs[p, 0],
                          cs[p, 1], segs, circs, best, cx, cy)
+        if best < 0.0:
+            return -1.0
     return best
 
 

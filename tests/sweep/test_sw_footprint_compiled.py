@@ -154,3 +154,28 @@ def test_the_mocks_drive_moves_and_collides_the_same_with_the_compiled_test(tmp_
         assert (a.x, a.y, a.theta, a.collisions, a._free) == (b.x, b.y, b.theta,
                                                                b.collisions, b._free)
     assert drives[0].collisions > 10  # the walls were hit, and tested near and far
+
+
+def test_a_point_on_the_bodys_edge_is_left_to_numpy():
+    # numpy's matrix product and the kernel's sum of two products round differently in the
+    # last bit (found by review: this segment end lies on an octagon's edge to within an
+    # ulp, numpy calls it inside, 0.0, the plain sum said 1e-12 away)
+    from p2dx.footprint import octagon
+
+    fp = octagon(0.21, 0.21, 0.38, 0.12)
+    seg = np.array([[-0.23056171035514397, 0.055485682611621415,
+                     -0.6880395665990481, 0.2572628147313982]])
+    none = np.zeros((0, 3))
+    want = distance_to_world(fp, 0.0, 0.0, 0.37, seg, none)
+    assert compiled.one_pose(fp.vertices, fp.normals, fp.offsets, fp.r_max, 0.0, 0.0,
+                             math.cos(0.37), math.sin(0.37), seg, none) == -1.0
+    assert compiled.distance_to_world(fp, 0.0, 0.0, 0.37, seg, none) == want
+    poses = np.array([[0.0, 0.0, 0.37], [1.0, 0.0, 0.0]])
+    assert compiled.min_distance_to_world(fp, poses, seg, none) == \
+        float(distances_to_world(fp, poses, seg, none).min())
+    # a circle whose centre lies on the edge's bound: the same
+    lx, ly = -0.23056171035514397, 0.055485682611621415
+    circ = np.array([[lx * math.cos(0.37) - ly * math.sin(0.37),
+                      lx * math.sin(0.37) + ly * math.cos(0.37), 0.01]])
+    assert compiled.distance_to_world(fp, 0.0, 0.0, 0.37, np.zeros((0, 4)), circ) == \
+        distance_to_world(fp, 0.0, 0.0, 0.37, np.zeros((0, 4)), circ)
