@@ -75,6 +75,21 @@ def _finite(a: np.ndarray) -> bool:
 
 
 @njit(cache=True)
+def _inside(lx: float, ly: float, normals: np.ndarray, offsets: np.ndarray) -> int:
+    """p2dx.footprint's ``inside`` for one robot-frame point (m): 1 inside, 0 outside, -1
+    where a test within :data:`INSIDE_MARGIN_M` of an edge's bound could decide it (numpy's
+    matrix product may round that sum to either side)."""
+    for k in range(normals.shape[0]):
+        side = lx * normals[k, 0] + ly * normals[k, 1]
+        lim = offsets[k] + 1e-12
+        if abs(side - lim) <= INSIDE_MARGIN_M:
+            return -1
+        if not (side <= lim):
+            return 0
+    return 1
+
+
+@njit(cache=True)
 def _pose_min(verts: np.ndarray, normals: np.ndarray, offsets: np.ndarray, r_max: float,
               x: float, y: float, c: float, s: float, segs: np.ndarray, circs: np.ndarray,
               best: float, cx: np.ndarray, cy: np.ndarray) -> float:
@@ -114,17 +129,10 @@ def _pose_min(verts: np.ndarray, normals: np.ndarray, offsets: np.ndarray, r_max
         if not inside_any:  # the segment's first end inside the body (_to_local)
             dx = b0x - x
             dy = b0y - y
-            lx = c * dx + s * dy
-            ly = -s * dx + c * dy
-            inside_any = True
-            for k in range(k_n):
-                side = lx * normals[k, 0] + ly * normals[k, 1]
-                lim = offsets[k] + 1e-12
-                if abs(side - lim) <= INSIDE_MARGIN_M:
-                    return -1.0  # numpy's matrix product may round it to either side
-                if not (side <= lim):
-                    inside_any = False
-                    break
+            got = _inside(c * dx + s * dy, -s * dx + c * dy, normals, offsets)
+            if got < 0:
+                return -1.0  # left to numpy
+            inside_any = got == 1
     if inside_any and 0.0 < best:
         best = 0.0
     for m in range(circs.shape[0]):
@@ -137,15 +145,12 @@ def _pose_min(verts: np.ndarray, normals: np.ndarray, offsets: np.ndarray, r_max
         dy = oy - y
         lx = c * dx + s * dy
         ly = -s * dx + c * dy
-        inside = True
+        got = _inside(lx, ly, normals, offsets)
+        if got < 0:
+            return -1.0  # left to numpy
+        inside = got == 1
         dp = math.inf
         for k in range(k_n):
-            side = lx * normals[k, 0] + ly * normals[k, 1]
-            lim = offsets[k] + 1e-12
-            if abs(side - lim) <= INSIDE_MARGIN_M:
-                return -1.0  # numpy's matrix product may round it to either side
-            if not (side <= lim):
-                inside = False
             k1 = k + 1 if k + 1 < k_n else 0
             ex = verts[k1, 0] - verts[k, 0]
             ey = verts[k1, 1] - verts[k, 1]
