@@ -216,6 +216,11 @@ def _stalls_after_seed_0(spec):
     return {"row": {"run_id": spec.run_id, "outcome": "goal_reached"}, "trace": None}
 
 
+def _drain_checking(rows, allowed: set[str]) -> None:
+    for r in rows:
+        assert r["row"]["run_id"] in allowed
+
+
 @pytest.mark.slow
 def test_sigint_terminates_the_workers_and_is_raised_again_between_steps():
     from navfusion.sweep.run import _local
@@ -226,8 +231,12 @@ def test_sigint_terminates_the_workers_and_is_raised_again_between_steps():
     first = next(rows)
     assert first["row"]["outcome"] == "goal_reached"
     signal.raise_signal(signal.SIGINT)  # while the consumer holds a row: only noted
+    # raised without waiting for the 600 s runs in flight; a run that had already finished
+    # when the signal came (both seed 0 runs can end in the same wait) may still come out
+    # first: it is kept, not lost
+    others = {s.run_id for s in specs if s.seed == 0} - {first["row"]["run_id"]}
     with pytest.raises(KeyboardInterrupt):
-        next(rows)  # returns without waiting for the 600 s runs in flight
+        _drain_checking(rows, others)
     assert signal.getsignal(signal.SIGINT) is before
 
 
