@@ -17,6 +17,18 @@ resolve either way between two values that agree to that precision. The SIP carr
 range in whole millimetres, so a reading the client sees differs only where a range lies
 within ~1e-12 m of a rounding boundary. ``tests/firmware_mock/test_sonar_compiled.py`` checks
 the ranges at thousands of poses in shipped and generated worlds and the millimetres sent.
+
+**Only the packed entries that can be non-zero.** ``World._pack`` fills each obstacle's rows
+of ``ks`` / ``kc`` in fixed columns (a segment's denominator in columns 0 and 1, its ``t``
+numerator in 2, 3 and 7, its ``u`` numerator in 0, 1 and 4; a circle's ``b`` in 0, 1 and 5,
+its ``c`` in 2, 3, 6 and 7) and leaves the others exactly 0. :func:`_cast` sums only those
+terms, in the same index order: a product with an exact zero is a signed zero (the rays are
+finite), and adding one leaves a non-zero partial sum unchanged, so every sum is the 8-term
+sum bit for bit (at most the sign of a zero result differs, which no comparison or division
+here can see: a zero denominator is skipped, and ``-0.0`` and ``0.0`` compare equal). The
+edge echoes test a point's range before its bearing (the same conjunction, the ``atan2``
+only for the points in range). ``tests/firmware_mock/test_sonar_compiled_exact.py`` holds
+both to the full 8-term kernel, bit for bit.
 """
 
 from __future__ import annotations
@@ -31,19 +43,24 @@ from p2dx.jit import AVAILABLE, njit  # noqa: F401 (AVAILABLE: for callers)
 @njit(cache=True)
 def _cast(row: np.ndarray, ks: np.ndarray, kc: np.ndarray) -> float:
     """Distance (m) along the ray ``row`` (the 8 quantities of World.cast_rows) to the first
-    packed obstacle of ``ks`` (3N, 8) and ``kc`` (2M, 8); inf if none."""
+    packed obstacle of ``ks`` (3N, 8) and ``kc`` (2M, 8) as ``World._pack`` lays them out;
+    inf if none.
+
+    Only the entries ``_pack`` can set are read (see the module docstring: the other terms
+    of the 8-term sums are exact zeros, and dropping them leaves every sum as it was)."""
+    r0, r1, r2, r3, r4, r5, r6, r7 = (row[0], row[1], row[2], row[3], row[4], row[5], row[6],
+                                      row[7])
     best = np.inf
     ns = ks.shape[0] // 3
     for k in range(ns):
-        den = 0.0
-        tn = 0.0
-        un = 0.0
-        for q in range(8):
-            den += ks[k, q] * row[q]
-            tn += ks[ns + k, q] * row[q]
-            un += ks[2 * ns + k, q] * row[q]
+        # den: columns 0, 1; t numerator: 2, 3, 7; u numerator: 0, 1, 4 (World._pack)
+        den = ks[k, 0] * r0 + ks[k, 1] * r1
         if not abs(den) > 1e-12:
             continue
+        j = ns + k
+        tn = ks[j, 2] * r2 + ks[j, 3] * r3 + ks[j, 7] * r7
+        j += ns
+        un = ks[j, 0] * r0 + ks[j, 1] * r1 + ks[j, 4] * r4
         t = tn / den
         u = un / den
         m = min(t, u, 1.0 - u)
@@ -51,11 +68,10 @@ def _cast(row: np.ndarray, ks: np.ndarray, kc: np.ndarray) -> float:
             best = t
     nc = kc.shape[0] // 2
     for k in range(nc):
-        b = 0.0
-        c = 0.0
-        for q in range(8):
-            b += kc[k, q] * row[q]
-            c += kc[nc + k, q] * row[q]
+        # b: columns 0, 1, 5; c: 2, 3, 6, 7 (World._pack)
+        b = kc[k, 0] * r0 + kc[k, 1] * r1 + kc[k, 5] * r5
+        j = nc + k
+        c = kc[j, 2] * r2 + kc[j, 3] * r3 + kc[j, 6] * r6 + kc[j, 7] * r7
         t1 = 0.0 if c <= 0.0 else -(math.sqrt(b * b - c) + b) if b * b - c >= 0.0 else -1.0
         if t1 >= 0.0 and t1 < best:
             best = t1
@@ -117,11 +133,14 @@ def cast_firings(poses: np.ndarray, sonar: np.ndarray, px: np.ndarray, py: np.nd
             dx = pts[e, 0] - ox
             dy = pts[e, 1] - oy
             r = math.hypot(dx, dy) - pts[e, 2]
-            bearing = math.atan2(dy, dx) - head
+            if not (r < best and r > 0.0):
+                continue  # the range test first: most points are behind the echo
+            ang = math.atan2(dy, dx)
+            bearing = ang - head
             bearing = (bearing + math.pi) % (2.0 * math.pi) - math.pi
-            if abs(bearing) <= half_beam and r < best and r > 0.0:
+            if abs(bearing) <= half_beam:
                 rs[nc] = r
-                angs[nc] = math.atan2(dy, dx)
+                angs[nc] = ang
                 nc += 1
         for q in range(min(nc, edge_candidates)):
             # the q-th nearest candidate, swapped to position q (a partial selection sort:
