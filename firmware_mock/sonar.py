@@ -184,9 +184,12 @@ class SonarRing:
         if n == 0:
             return []
         d = self._echoes(world, groups, n).tolist()
-        if self.noise_sigma_m > 0:
-            d = [a + b for a, b in zip(d, self.rng.normal(0.0, self.noise_sigma_m, n).tolist(),
-                                       strict=True)]
+        sigma = self.noise_sigma_m
+        if sigma > 0:
+            # rng.normal(0.0, sigma, n) is 0.0 + sigma * z for the same standard normal draws z
+            # (numpy's random_normal), so the same values from the same generator state
+            d = [a + sigma * z for a, z in zip(d, self.rng.standard_normal(n).tolist(),
+                                               strict=True)]
         if self.dropout > 0:
             drop = (self.rng.random(n) < self.dropout).tolist()
             d = [math.inf if k else a for a, k in zip(d, drop, strict=True)]

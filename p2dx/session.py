@@ -34,6 +34,8 @@ from p2dx.state import RobotState
 log = logging.getLogger("p2dx.session")
 
 PULSE = encode_command(Cmd.PULSE)
+_UNSET = object()
+"""No CONFIG looked at yet (``None`` is a CONFIG state: not received)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -197,20 +199,34 @@ class Session:
         self.user_max_w: float | None = None
 
     # ------------------------------------------------------------------ limits (SI)
+    _cfg_key: object = _UNSET
+    _cfg_values: tuple[float, float, float | None, float | None]
+
+    def _cfg(self) -> tuple[float, float, float | None, float | None]:
+        """(SIP cycle s, watchdog s, TRANSVELTOP m/s, ROTVELTOP rad/s) of :attr:`config`,
+        worked out again only when ``config`` is another object (a Config is frozen): the
+        pump asks for the watchdog and every SIP for the cycle, every velocity for both tops."""
+        c = self.config
+        if c is not self._cfg_key:
+            self._cfg_values = (sip_cycle_s(c), watchdog_s(c), config_value_si(c, "trans_vel_top"),
+                                config_value_si(c, "rot_vel_top"))
+            self._cfg_key = c  # kept alive with the values: no other object can take its id
+        return self._cfg_values
+
     @property
     def sip_cycle_s(self) -> float:
         """SIP period (s), from CONFIG when known."""
-        return sip_cycle_s(self.config)
+        return self._cfg()[0]
 
     @property
     def watchdog_s(self) -> float:
         """Firmware watchdog (s), from CONFIG when known (2 s default)."""
-        return watchdog_s(self.config)
+        return self._cfg()[1]
 
     def max_speed(self) -> tuple[float, str]:
         """Translational limit (m/s) and where it comes from."""
         lim, src = self.params.max_velocity_m_s, f"{self.params.name} MaxVelocity"
-        top = config_value_si(self.config, "trans_vel_top")
+        top = self._cfg()[2]
         if top is not None and top < lim:
             lim, src = top, "the robot's CONFIG TRANSVELTOP"
         if self.user_max_v is not None and self.user_max_v < lim:
@@ -220,7 +236,7 @@ class Session:
     def max_turn_rate(self) -> tuple[float, str]:
         """Rotational limit (rad/s) and where it comes from."""
         lim, src = self.params.max_rot_velocity_rad_s, f"{self.params.name} MaxRVelocity"
-        top = config_value_si(self.config, "rot_vel_top")
+        top = self._cfg()[3]
         if top is not None and top < lim:
             lim, src = top, "the robot's CONFIG ROTVELTOP"
         if self.user_max_w is not None and self.user_max_w < lim:
