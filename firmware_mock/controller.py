@@ -613,14 +613,19 @@ class MockRobot:
         return replies.sip_packet(self, sonar)
 
     def _emit(self, packet: bytes) -> None:
-        data, delay = self.faults.apply("r2c", self.now, packet)
-        if data is None:
-            return
-        if delay > 0:
-            self._seq += 1
-            heapq.heappush(self._delayed, (self.now + delay, self._seq, data))
-            return
-        if not self.uart.write(data, self.now):
+        now = self.now
+        f = self.faults
+        if f.faults or f.hook is not None:
+            data, delay = f.apply("r2c", now, packet)
+            if data is None:
+                return
+            if delay > 0:
+                self._seq += 1
+                heapq.heappush(self._delayed, (now + delay, self._seq, data))
+                return
+        else:
+            data = packet  # nothing to inject: what apply() would return (as in receive)
+        if not self.uart.write(data, now):
             self.counters.tx_dropped += 1
 
     # ------------------------------------------------------------------ time

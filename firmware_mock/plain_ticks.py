@@ -94,10 +94,11 @@ def run_plain_ticks(robot: MockRobot, n: int, tick_s: float, ticks_per_sonar: in
         robot._tick = tick
         if nf:
             fired = robot._fired
-            for x, y, th in buf[:nf].tolist():
-                k = robot._slot
-                robot._slot = k + 1
+            k = robot._slot
+            for x, y, th in buf.tolist()[:nf]:
                 fired.append((slots[k % len(slots)], x, y, th))
+                k += 1
+            robot._slot = k
         if stop == STOP_SIP:
             robot._sip_cycle()
         elif stop == STOP_PYTHON:

@@ -88,7 +88,7 @@ class SimLink(_HostPort):
         r.advance_to(now)
         out = r.read_output(now)
         if out:
-            self._rx += garble(out) if self._mismatch() else out
+            self._rx += garble(out) if self._baud != r.baud else out  # _mismatch()
         if r.link_down or r.session_ended:
             self._closed = True
 
@@ -103,20 +103,22 @@ class SimLink(_HostPort):
     def read(self, max_bytes: int, timeout_s: float) -> bytes:
         """Return up to ``max_bytes`` bytes, advancing simulated time by at most ``timeout_s``."""
         self._check()
-        deadline = self.clock.now() + max(0.0, timeout_s)
+        clock, robot = self.clock, self.robot
+        deadline = clock.now() + max(0.0, timeout_s)
         self._sync()
-        while len(self._rx) < 1:
+        while not self._rx:
             if self._closed:
                 raise LinkClosed(self._closed_reason())
-            if self.clock.now() >= deadline:
+            now = clock.now()  # only advance_to below moves it
+            if now >= deadline:
                 return b""
-            want = max(1, max_bytes - len(self._rx))
-            t_next = self.robot.next_output_time(min(want, max(1, self.robot.output_queued)))
+            want = max(1, max_bytes)  # nothing received yet
+            t_next = robot.next_output_time(min(want, max(1, robot.output_queued)))
             t = min(deadline, t_next if math.isfinite(t_next) else deadline)
             # step at least one firmware tick so time always moves
-            if t <= self.clock.now():
-                t = min(deadline, self.clock.now() + 1e-3)
-            self.clock.advance_to(t)
+            if t <= now:
+                t = min(deadline, now + 1e-3)
+            clock.advance_to(t)
             self._sync()
         n = min(max_bytes, len(self._rx))
         out = bytes(self._rx[:n])

@@ -154,7 +154,8 @@ class LinkIO:
         self.transport.write(data)
         self.bytes_out += len(data)
         self.last_tx = now
-        self._capture(HOST_TO_ROBOT, data, now)
+        if self.capture is not None:
+            self._capture(HOST_TO_ROBOT, data, now)
 
     # ------------------------------------------------------------------ read
     def read(self, timeout_s: float, max_bytes: int = 4096) -> list[Packet]:
@@ -173,7 +174,8 @@ class LinkIO:
         self.heard.extend(data)
         if wire.isEnabledFor(logging.DEBUG):
             wire.debug("rx %s", hexdump(data))
-        self._capture(ROBOT_TO_HOST, data, now)
+        if self.capture is not None:
+            self._capture(ROBOT_TO_HOST, data, now)
         return self.framer.feed(data, now)
 
     def read_until(self, deadline: float, slice_s: float = 0.05) -> list[Packet]:
