@@ -86,7 +86,8 @@ class Uart:
 
     def _advance(self, t: float) -> None:
         if not self._pending:
-            self._t = max(self._t, t)
+            if t > self._t:  # max(self._t, t)
+                self._t = t
             return
         if not self.baud:
             self._done += self._pending

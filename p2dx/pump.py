@@ -132,12 +132,12 @@ class LinkPump:
                 except TransportError as exc:
                     s.link_up = False
                     events.append(Event("link_lost", now, str(exc)))
-            lost_ev = [e for e in events if e.kind == "link_lost"]
+            lost_ev = [e for e in events if e.kind == "link_lost"] if events else None
             if lost_ev:
                 self._loss_reason = lost_ev[0].detail
                 self._on_lost(now)
-            if states or events:
-                self._cond.notify_all()
+            if (states or events) and self._threaded:
+                self._cond.notify_all()  # only threaded waits wait on it (Robot.wait_*)
         d = self._dispatch
         busy = d.busy if d is not None else None  # read once: the other thread replaces it
         if d is not None and busy is not None and d.stall_reported is not busy:
