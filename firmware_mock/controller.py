@@ -635,7 +635,7 @@ class MockRobot:
 
     def advance_to(self, t_s: float) -> None:
         """Run the firmware up to time ``t_s`` (s): physics, sonar, SIP cycle, watchdog."""
-        n = int(math.floor((t_s - self._t0) / TICK_S + 1e-9))
+        n = math.floor((t_s - self._t0) / TICK_S + 1e-9)  # an int (t_s is a float)
         while self._tick < n:
             if plain(self):
                 run_plain_ticks(self, n, TICK_S, _TICKS_PER_SONAR, _TICKS_PER_SIP)

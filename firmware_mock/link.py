@@ -77,7 +77,10 @@ class Uart:
 
     def pump(self, t: float) -> bytes:
         """Bytes fully transmitted by time ``t`` and not yet collected."""
-        self._advance(t)
+        if self._pending:
+            self._advance(t)
+        elif t > self._t:  # what _advance does with nothing to send (the common call)
+            self._t = t
         if not self._done:
             return b""  # the common call: nothing finished since the last one
         out = bytes(self._done)
