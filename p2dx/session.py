@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import deque
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 
 from p2dx.conventions import wrap_angle
 from p2dx.convert import SipConverter, config_value_si, simstat_si, sip_cycle_s, watchdog_s
@@ -81,8 +81,13 @@ class LinkStats:
     """Callback runs that took longer than the stall threshold (``callback_stalled`` events)."""
 
     def as_dict(self) -> dict[str, float]:
-        """The counters as a plain dict (JSON)."""
-        return asdict(self)
+        """The counters as a plain dict (JSON), in field order: ``dataclasses.asdict`` for
+        counters that are all numbers, without its recursive copy (the link watch asks for
+        it every control cycle)."""
+        return {name: getattr(self, name) for name in _LINK_STATS_FIELDS}
+
+
+_LINK_STATS_FIELDS = tuple(f.name for f in fields(LinkStats))
 
 
 class _Rate:
