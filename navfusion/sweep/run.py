@@ -11,7 +11,6 @@ run's row does not depend on where it ran (except ``wall_s``).
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import os
@@ -22,10 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from navfusion.sweep.pool import local_runs
 from navfusion.sweep.results import ResultsFile
 from navfusion.sweep.spec import RunSpec
-from navfusion.sweep.worker import _base as _base_row
-from navfusion.sweep.worker import execute, init_worker
+from navfusion.sweep.worker import execute
 
 
 def default_jobs() -> int:
@@ -36,138 +35,16 @@ def default_jobs() -> int:
         return os.cpu_count() or 1
 
 
-class _DeferredSignals:
-    """While active (main thread only), SIGINT, SIGTERM and SIGHUP only set :attr:`signum`;
-    :meth:`deliver` restores the old handlers and raises the signal again, so that the
-    command's own handler runs at a point where no lock of the pool is half taken.
-
-    An exception raised by a handler in the middle of ``concurrent.futures`` (between the
-    acquisitions of two futures' locks in ``wait``) can leave a lock held that the pool's
-    manager thread then waits on for ever: the interrupted sweep hung instead of exiting.
-    """
-
-    def __init__(self) -> None:
-        self.signum: int | None = None
-        self._old: dict[int, Any] = {}
-
-    def __enter__(self) -> _DeferredSignals:
-        import signal
-        import threading
-
-        if threading.current_thread() is not threading.main_thread():
-            return self
-        for name in ("SIGINT", "SIGTERM", "SIGHUP"):
-            sig = getattr(signal, name, None)
-            if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
-                self._old[sig] = signal.signal(sig, self._note)
-        return self
-
-    def _note(self, signum: int, frame: Any) -> None:
-        if self.signum is None:
-            self.signum = signum
-
-    def restore(self) -> None:
-        import signal
-
-        for sig, h in self._old.items():
-            signal.signal(sig, h)
-        self._old.clear()
-
-    def deliver(self) -> None:
-        import signal
-
-        self.restore()
-        if self.signum is not None:
-            signal.raise_signal(self.signum)  # the restored handler raises here
-            raise KeyboardInterrupt(signal.Signals(self.signum).name)  # if it did not
-
-    def __exit__(self, *exc: object) -> None:
-        self.restore()
-
-
-def _terminate_workers(ex: Any) -> None:
-    """Stop a pool's worker processes now (their runs are discarded and run again on resume)."""
-    terminate = getattr(ex, "terminate_workers", None)  # Python 3.14+
-    if terminate is not None:
-        terminate()
-        return
-    for p in list((getattr(ex, "_processes", None) or {}).values()):
-        with contextlib.suppress(Exception):
-            p.terminate()
-
-
 def _local(specs: Sequence[RunSpec], jobs: int,
            fn: Callable[[RunSpec], dict[str, Any]] = execute) -> Iterator[dict[str, Any]]:
-    """``fn`` of each spec on a pool of ``jobs`` processes, in completion order.
-
-    At most 2 x jobs runs are handed out at a time. SIGINT, SIGTERM or SIGHUP stop it between
-    two steps: the workers are terminated (their runs are discarded) and the signal is raised
-    again once the pool is shut down. A worker process that dies (a crash of the
-    interpreter, an out-of-memory kill: not an exception, which ``execute`` turns into a row)
-    breaks the pool: the runs that were in flight become suspects and run again one at a time
-    on a new pool; a suspect that breaks the pool on its own comes back as an ``error`` row.
-    """
-    from collections import deque
-
-    if jobs <= 1:  # in-process: no pool to start (tests, profiling)
+    """``fn`` of each spec, in completion order: on ``jobs`` worker processes
+    (:func:`navfusion.sweep.pool.local_runs`: signals, a worker that dies), or in this
+    process for ``jobs`` <= 1 (tests, profiling)."""
+    if jobs <= 1:
         for s in specs:
             yield fn(s)
         return
-    queue: deque[RunSpec] = deque(specs)
-    suspects: deque[RunSpec] = deque()
-    with _DeferredSignals() as signals:
-        while queue or suspects:
-            yield from _pool_round(queue, suspects, jobs, fn, signals)
-            if signals.signum is not None:
-                break
-    signals.deliver()
-
-
-def _pool_round(queue: Any, suspects: Any, jobs: int, fn: Callable[[RunSpec], dict[str, Any]],
-                signals: _DeferredSignals) -> Iterator[dict[str, Any]]:
-    """One pool's life: hand out runs until all are done, the pool breaks, or a signal came."""
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
-
-    # spawn: a clean interpreter per worker (no fork of a threaded parent), as on every OS
-    ex = ProcessPoolExecutor(jobs, mp_context=mp.get_context("spawn"), initializer=init_worker)
-    inflight: dict[Any, tuple[RunSpec, bool]] = {}
-    broken = False
-    try:
-        while not broken and (queue or suspects or inflight):
-            if signals.signum is not None:
-                _terminate_workers(ex)  # the runs in flight are discarded: do not wait
-                return
-            if suspects and not inflight:
-                s = suspects.popleft()
-                inflight[ex.submit(fn, s)] = (s, True)
-            alone = any(a for _, a in inflight.values())
-            while not alone and not suspects and queue and len(inflight) < 2 * jobs:
-                s = queue.popleft()
-                inflight[ex.submit(fn, s)] = (s, False)
-            # a timeout: a signal only sets a flag, which this loop must come round to see
-            done, _ = wait(list(inflight), timeout=0.2, return_when=FIRST_COMPLETED)
-            for f in done:
-                s, alone = inflight.pop(f)
-                try:
-                    res = f.result()
-                except BrokenProcessPool:
-                    broken = True
-                    if alone:
-                        yield {"row": {**_base_row(s), "outcome": "error", "error":
-                                       "the worker process died running it alone"},
-                               "trace": None}
-                    else:
-                        suspects.append(s)
-                    continue
-                yield res
-        if broken:
-            for s, _ in inflight.values():
-                suspects.append(s)
-            inflight.clear()
-    finally:
-        ex.shutdown(wait=True, cancel_futures=True)
+    yield from local_runs(specs, jobs, fn)
 
 
 def _dask(specs: Sequence[RunSpec], address: str) -> Iterator[dict[str, Any]]:

@@ -197,16 +197,34 @@ def _dies_on_seed_1(spec):
     return {"row": {"run_id": spec.run_id, "outcome": "goal_reached"}, "trace": None}
 
 
+def _dies_mid_message_on_seed_1(spec):
+    """A run function whose run with seed 1 dies halfway through writing its result to the
+    parent (as a worker terminated while it sends does): a message header promising 1 MiB,
+    a few bytes of it, then the end of the process."""
+    import gc
+    import struct
+    from multiprocessing.connection import Connection
+
+    if spec.seed == 1:
+        (conn,) = [o for o in gc.get_objects() if isinstance(o, Connection)]  # the worker's end
+        os.write(conn.fileno(), struct.pack("!i", 1 << 20) + b"half a res")
+        os._exit(3)
+    return {"row": {"run_id": spec.run_id, "outcome": "goal_reached"}, "trace": None}
+
+
 @pytest.mark.slow
-def test_a_worker_that_dies_is_an_error_row_and_the_others_still_run():
+@pytest.mark.parametrize("fn", [_dies_on_seed_1, _dies_mid_message_on_seed_1])
+def test_a_worker_that_dies_is_an_error_row_and_the_others_still_run(fn):
     from navfusion.sweep.run import _local
 
     specs = expand([TINY], methods=METHODS, seeds=2)  # 5 runs with seed 1 among 10
-    got = {r["row"]["run_id"]: r["row"] for r in _local(specs, 2, _dies_on_seed_1)}
-    assert set(got) == {s.run_id for s in specs}
+    got = {r["row"]["run_id"]: r["row"] for r in _local(specs, 2, fn)}
+    assert set(got) == {s.run_id for s in specs}  # each exactly once: none lost, none twice
     for s in specs:
         want = "error" if s.seed == 1 else "goal_reached"
         assert got[s.run_id]["outcome"] == want, s.run_id
+        if s.seed == 1:  # the run that killed its worker is known exactly
+            assert "exit code 3" in got[s.run_id]["error"]
 
 
 def _stalls_after_seed_0(spec):
