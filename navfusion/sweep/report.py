@@ -211,10 +211,14 @@ def contact_sheet(traces: Sequence[dict[str, Any]], path: str | Path, limit: int
     fig, axes = plt.subplots(rows_n, cols, figsize=(3.0 * cols, 2.6 * rows_n), squeeze=False)
     for ax in axes.flat:
         ax.set_axis_off()
+    from matplotlib.collections import LineCollection
+
     for ax, t in zip(axes.flat, chosen, strict=False):
         w = t.get("world_geometry") or {}
-        for x1, y1, x2, y2 in w.get("segments") or []:
-            ax.plot([x1, x2], [y1, y2], color="0.2", lw=1)
+        segs = w.get("segments") or []
+        if segs:  # one artist for the walls, not one per segment
+            ax.add_collection(LineCollection([((x1, y1), (x2, y2)) for x1, y1, x2, y2 in segs],
+                                             colors="0.2", linewidths=1))
         for cx, cy, r in w.get("circles") or []:
             ax.add_patch(plt.Circle((cx, cy), r, color="0.4"))
         p = t["path"]
@@ -226,19 +230,25 @@ def contact_sheet(traces: Sequence[dict[str, Any]], path: str | Path, limit: int
         for g in t.get("waypoints") or []:
             ax.plot(g["x"], g["y"], "*", color="tab:orange", ms=10)
         r = t["row"]
-        ax.set_title(f"{r['world']} {r['method']} s{r['seed']} {r['preset']}\n{r['outcome']}",
-                     fontsize=8)
         ax.set_aspect("equal")
+        ax.autoscale_view()
+        x0, x1 = ax.get_xlim()
+        y0, y1 = ax.get_ylim()
+        # the panel's size in the title instead of tick labels: laying out and drawing every
+        # tick of every panel was half of the sheet's time
+        ax.set_title(f"{r['world']} {r['method']} s{r['seed']} {r['preset']}\n{r['outcome']}"
+                     f"  ({x1 - x0:.1f} x {y1 - y0:.1f} m)", fontsize=8)
         ax.set_axis_on()
-        ax.tick_params(labelsize=6)
+        ax.set_xticks([])
+        ax.set_yticks([])
     n_all = sum(1 for t in traces if "path" in t)
     fig.suptitle(f"failed runs: {len(chosen)} of {n_all} shown (red x: where the run ended)",
                  fontsize=11)
-    # fixed margins (inches) for the two-line titles and the small tick labels: tight_layout
-    # measured every tick label of every panel, ~9 s of a 48-panel sheet
+    # fixed margins (inches) for the two-line titles: tight_layout measured every label of
+    # every panel, ~9 s of a 48-panel sheet
     h, w = 2.6 * rows_n, 3.0 * cols
-    fig.subplots_adjust(left=0.35 / w, right=1.0 - 0.1 / w, bottom=0.25 / h,
-                        top=1.0 - 1.0 / h, wspace=0.35, hspace=0.55)
+    fig.subplots_adjust(left=0.1 / w, right=1.0 - 0.1 / w, bottom=0.1 / h,
+                        top=1.0 - 1.0 / h, wspace=0.15, hspace=0.45)
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return len(chosen)
