@@ -99,6 +99,8 @@ class _Rate:
         self._sum = 0
 
     def add(self, t: float, n: int) -> None:
+        if not n:
+            return  # nothing to count (an empty read): rate() trims before it sums
         self._q.append((t, n))
         self._sum += n
         self.trim(t)

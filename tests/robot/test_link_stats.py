@@ -36,3 +36,17 @@ def test_stats_is_a_snapshot_of_the_counters():
         assert b.as_dict() == robot.stats().as_dict()
     finally:
         robot.close()
+
+
+def test_the_link_use_rate_counts_the_bytes_of_the_last_second():
+    from p2dx.session import _Rate
+
+    r = _Rate(1.0)
+    for t, n in ((0.0, 50), (0.1, 0), (0.4, 30), (0.9, 0), (1.2, 20), (1.3, 0)):
+        r.add(t, n)
+    assert r.rate(1.3) == 50.0  # 30 + 20: the bytes at 0.0 left the window at 1.0
+    assert r.rate(1.45) == 20.0
+    assert r.rate(2.3) == 0.0
+    r.add(2.4, 0)
+    r.add(2.5, 7)
+    assert r.rate(2.5) == 7.0
