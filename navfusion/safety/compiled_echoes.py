@@ -36,7 +36,11 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
     Cheap exact pre-tests first (no square root), each skipping only pairs the test itself
     refuses, with margins (1e-9 m, 1e-9 relative) far above the rounding of either: a point
     farther from the robot than the reading's range plus the transducers' reach, behind the
-    transducer, or outside the wider of the two cones."""
+    transducer, or outside the wider of the two cones. Those pre-tests run first for every
+    (point, reading) pair as one branch-free pass per reading over the kept points packed
+    into contiguous arrays (vectorised); only the points some reading keeps go through the
+    test, in slot order as before (a point goes iff some reading sees through it: which one
+    first changes nothing)."""
     n_s = wx.shape[0]
     r_top = -math.inf
     for i in range(n_s):
@@ -56,8 +60,15 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
         bnd2[i] = b * b if b > 0.0 else -1.0
         b = rng[i] - tol + 1e-9
         lim2[i] = b * b if b > 0.0 else -1.0
-    gone = 0
-    for j in range(used.shape[0]):
+    # the kept points that pass the robot-distance test, packed (a contiguous loop per
+    # reading below, which LLVM vectorises)
+    cap = used.shape[0]
+    slot = np.empty(cap, dtype=np.int64)
+    cx = np.empty(cap)
+    cy = np.empty(cap)
+    cd2 = np.empty(cap)
+    m = 0
+    for j in range(cap):
         if not used[j]:
             continue
         ex = xy[j, 0] - x
@@ -65,6 +76,33 @@ def _carve(xy, used, t_mem, t_now, wx, wy, cos_h, sin_h, rng, x, y, reach, cfg):
         d2r = ex * ex + ey * ey
         if not d2r < r2:
             continue
+        slot[m] = j
+        cx[m] = xy[j, 0]
+        cy[m] = xy[j, 1]
+        cd2[m] = d2r
+        m += 1
+    # the pre-tests of every pair, reading by reading, branch-free: a point stays a candidate
+    # if some reading's pre-tests keep it (exactly the pairs the test below does not skip)
+    cand = np.zeros(m, dtype=np.bool_)
+    if pre:
+        for i in range(n_s):
+            b2, l2, wxi, wyi, ci, si = bnd2[i], lim2[i], wx[i], wy[i], cos_h[i], sin_h[i]
+            for k in range(m):
+                dx = cx[k] - wxi
+                dy = cy[k] - wyi
+                along = dx * ci + dy * si
+                d2 = dx * dx + dy * dy
+                skip = ((cd2[k] > b2) | (along <= 0.0) | (d2 > l2)
+                        | (along * along < d2 * cone2))
+                cand[k] |= not skip
+    else:
+        cand[:] = True
+    gone = 0
+    for k in range(m):
+        if not cand[k]:
+            continue
+        j = slot[k]
+        d2r = cd2[k]
         stale = (t_now - t_mem[j]) >= cfg[STALE_S]
         for i in range(n_s):
             if pre and d2r > bnd2[i]:
