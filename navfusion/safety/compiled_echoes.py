@@ -247,13 +247,15 @@ def _insert(wx, wy, slack, sonar, t, travel, cfg, keys, used, xy, t_mem, s_mem, 
 @njit(cache=True)
 def update(xy, slack_mem, t_mem, sonar_mem, used, keys, s_mem, last_time, sx, sy, sh, ranges,
            times, cfg, t, x, y, th, v, w, travel, reach, out_xy, out_local, out_slack, out_t,
-           out_sonar, counts) -> None:
+           out_sonar, counts) -> float:
     """EchoMemory.update whole, then EchoMemory.points, in the odometry frame (``out_xy``) and
     in the robot frame at this pose (``out_local``), into the ``out_*`` buffers.
 
     ``ranges``, ``times``: per transducer (m, s), NaN = None; ``last_time``: each transducer's
     last reading time (s, NaN = never), advanced in place. ``counts``: added this cycle,
-    carved and evicted (running), points gathered."""
+    carved and evicted (running), points gathered. Returns the oldest ``last_time`` as
+    ``np.min`` gives it (NaN if a transducer never read, inf if there is none):
+    :meth:`~navfusion.safety.echoes.EchoMemory.silent`'s quick test."""
     n_s = sx.shape[0]
     c = math.cos(th)
     s = math.sin(th)
@@ -364,6 +366,14 @@ def update(xy, slack_mem, t_mem, sonar_mem, used, keys, s_mem, last_time, sx, sy
             out_sonar[n] = sonar_mem[j]
             n += 1
     counts[N_POINTS] = n
+    oldest = math.inf
+    for i in range(n_s):
+        ts = last_time[i]
+        if math.isnan(ts):
+            return ts
+        if ts < oldest:
+            oldest = ts
+    return oldest
 
 
 @njit(cache=True)

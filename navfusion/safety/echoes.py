@@ -114,6 +114,8 @@ class EchoMemory:
             self._kernel = update  # looked up once, not at every cycle (it imports numba)
             n_s = len(self.poses)
             self._last_arr = np.full(n_s, math.nan)  # _last_time, NaN = never
+            # its minimum (NaN: some transducer never read), handed back by the kernel
+            self._oldest = math.nan if n_s else math.inf
             self._cfg_arr = _cfg_array(self.config)
             self._counts = np.zeros(4, dtype=np.int64)
             self._n = 0  # points gathered by the last update (counts[N_POINTS])
@@ -209,7 +211,8 @@ class EchoMemory:
                          times: Sequence[float | None]) -> int:
         """The rest of :meth:`update`, and the gathering of :meth:`points`, as one call of
         :func:`navfusion.safety.compiled_echoes.update` (the same points)."""
-        sx, sy, sh = self._pose_arrays()
+        pa = self._pa
+        sx, sy, sh = pa if pa is not None else self._pose_arrays()
         rng, tms = self._in
         n_s = len(self.poses)
         if len(ranges) == n_s and len(times) == n_s:
@@ -222,10 +225,10 @@ class EchoMemory:
             rng[:m] = ranges[:m]
             tms[:m] = times[:m]
         counts = self._counts
-        self._kernel(self._xy, self._slack, self._t, self._sonar, self._used, self._keys,
-                     self._s, self._last_arr, sx, sy, sh, rng, tms, self._cfg_arr, t, pose[0],
-                     pose[1], pose[2], vel[0], vel[1], self._travel, self._reach, *self._out,
-                     counts)
+        self._oldest = self._kernel(
+            self._xy, self._slack, self._t, self._sonar, self._used, self._keys, self._s,
+            self._last_arr, sx, sy, sh, rng, tms, self._cfg_arr, t, pose[0], pose[1], pose[2],
+            vel[0], vel[1], self._travel, self._reach, *self._out, counts)
         added, self.carved, self.evicted, self._n = counts.tolist()  # compiled_echoes' order
         return added
 
@@ -356,8 +359,9 @@ class EchoMemory:
         """Transducers with no reading for more than ``max_age_s`` (s) at time ``t`` (or never)."""
         if self.compiled:  # NaN (never) compares False: silent
             # t - ts only grows as ts falls (rounding is monotonic): the oldest decides for
-            # all, and a NaN (never) makes the minimum NaN, so the full test below
-            if not len(self._last_arr) or t - self._last_arr.min() <= max_age_s:
+            # all, and a NaN (never) makes the minimum NaN, so the full test below (the
+            # update kernel hands the minimum back: no numpy call here)
+            if t - self._oldest <= max_age_s:
                 return ()
             return tuple(i for i, ts in enumerate(self._last_arr.tolist())
                          if not t - ts <= max_age_s)

@@ -156,9 +156,36 @@ def test_compiled_memory_keeps_the_same_points(seed, p_none, capacity):
             assert np.array_equal(u, z)
         assert a.carved == b.carved
         assert a.evicted == b.evicted
+        for age in (0.0, 0.1, 0.35, 2.0):  # the kernel's oldest time decides as the full test
+            assert a.silent(t, age) == b.silent(t, age)
+            assert a.silent(t + 1.0, age) == b.silent(t + 1.0, age)
     assert a.carved > 0  # the carving ran
     if capacity < 100:
         assert a.evicted > 0  # and the eviction
+
+
+def test_compiled_memory_tells_silent_transducers_as_the_numpy_memory():
+    """Before any reading every transducer is silent, after one reading of each none is until
+    the oldest ages out, one never read stays silent, and a memory without transducers has
+    none silent: the same answers from the kernel's oldest time as from the numpy test."""
+    from navfusion.safety.echoes import EchoMemory
+
+    poses = model_params("p2dx").sonar_poses
+    a, b = EchoMemory(poses), EchoMemory(poses, compiled=True)
+    assert a.silent(0.0, 1.0) == b.silent(0.0, 1.0) == tuple(range(16))
+    times = [0.1 * i for i in range(16)]
+    for m in (a, b):
+        m.update(1.6, (0.0, 0.0, 0.0), (0.0, 0.0), [1.0] * 16, times)
+    for t in (1.6, 2.0, 2.05, 2.5, 3.0):
+        assert a.silent(t, 2.0) == b.silent(t, 2.0)
+    assert b.silent(2.0, 2.0) == ()
+    assert b.silent(2.05, 2.0) == (0,)
+    times[3] = None  # transducer 3 never read
+    a, b = EchoMemory(poses), EchoMemory(poses, compiled=True)
+    for m in (a, b):
+        m.update(1.7, (0.0, 0.0, 0.0), (0.0, 0.0), [1.0] * 16, times)
+    assert a.silent(1.7, 2.0) == b.silent(1.7, 2.0) == (3,)
+    assert EchoMemory((), compiled=True).silent(5.0, 1.0) == EchoMemory(()).silent(5.0, 1.0) == ()
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
