@@ -15,7 +15,9 @@ are the same numbers (``tests/navfusion/test_nf_localmap_compiled.py`` compares
 order, with each Python constant rounded to float32 where numpy rounds it (numpy 2 casts a
 Python float to the array's float32 in arithmetic and in comparisons); the updates of a cell
 are summed in float64 in the readings' order, as ``np.bincount`` does, added to the float32
-log-odds in float64, clipped, and stored as float32. numba compiles without ``fastmath`` (no
+log-odds in float64, clipped, and stored as float32; only the cells some cone updated are
+written back (numpy's clip of any other cell's value plus 0.0 gives the value back: the grid
+only ever holds values within the clamp, and no -0.0). numba compiles without ``fastmath`` (no
 reassociation, no fused multiply-add). ``tests/navfusion/test_nf_localmap_compiled.py``
 replays runs' readings through both and compares the grids.
 
@@ -64,6 +66,9 @@ def add_cones(logodds: np.ndarray, boxes: np.ndarray, params: np.ndarray, x0: fl
     zero = np.float32(0.0)
     one = np.float32(1.0)
     changed = False
+    # per row of the union, the columns that got an update (the write-back visits only those)
+    touch_lo = np.full(bi1 - bi0, bw, dtype=np.int64)
+    touch_hi = np.zeros(bi1 - bi0, dtype=np.int64)
     for q in range(boxes.shape[0]):
         sx, sy, cs, sn = params[q, 0], params[q, 1], params[q, 2], params[q, 3]
         r, reach, echo = params[q, 4], params[q, 5], params[q, 6]
@@ -113,10 +118,15 @@ def add_cones(logodds: np.ndarray, boxes: np.ndarray, params: np.ndarray, x0: fl
                 if upd != zero:
                     total[i - bi0, j - bj0] += np.float64(upd)
                     changed = True
+                    touch_lo[i - bi0] = min(touch_lo[i - bi0], j - bj0)
+                    touch_hi[i - bi0] = max(touch_hi[i - bi0], j - bj0 + 1)
     if not changed:
         return False
+    # a cell without an update keeps its value: numpy's clip of its value plus 0.0 gives it
+    # back, as every value the grid holds is within the clamp (only clipped sums, shifted
+    # values and zeros are stored) and none is -0.0 (a sum with +0.0 is never -0.0)
     for i in range(bi1 - bi0):
-        for j in range(bw):
+        for j in range(touch_lo[i], touch_hi[i]):
             v = np.float64(logodds[bi0 + i, bj0 + j]) + total[i, j]
             if v < -l_clamp:
                 v = -l_clamp

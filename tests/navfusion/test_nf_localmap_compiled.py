@@ -147,3 +147,26 @@ def test_cones_at_every_heading_give_the_same_grid():
         batch = [(pose, ahead, float(rng.choice([0.5, 1.7, 2.95, 5.0])))]
         assert slow.add_readings(batch) == fast.add_readings(batch)
         assert np.array_equal(slow.logodds.view(np.uint32), fast.logodds.view(np.uint32)), th
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_grid_of_any_values_within_the_clamp_gets_the_same_update(seed):
+    """The kernel writes back only the cells a cone updated; on a grid holding any values the
+    map can hold (within the clamp, some exactly at it, zeros) both paths leave every other
+    cell as it was and give the same grid."""
+    rng = np.random.default_rng(seed)
+    slow, fast = LocalMap(compiled=False), LocalMap(compiled=True)
+    grid = rng.uniform(-4.0, 4.0, slow.logodds.shape).astype(np.float32)
+    grid[rng.random(grid.shape) < 0.2] = 0.0
+    grid[rng.random(grid.shape) < 0.05] = 4.0
+    grid[rng.random(grid.shape) < 0.05] = -4.0
+    changed = 0
+    for _pos, batch in _cycles(seed + 10, 60):
+        slow.logodds[:] = grid
+        fast.logodds[:] = grid
+        a = slow.add_readings(batch)
+        assert fast.add_readings(batch) == a
+        assert np.array_equal(slow.logodds, fast.logodds)
+        changed += int(not np.array_equal(slow.logodds, grid))
+        grid = slow.logodds.copy()
+    assert changed > 30
