@@ -229,8 +229,11 @@ class LocalMap:
                                  dtype=np.float32)
             self._geo = np.array([c.cell_m, c.min_range_m, c.max_range_m - c.no_echo_tol_m,
                                   c.use_range_m, c.band_m, half])
-        rows = np.array([(p[0], p[1], p[2], m.x_m, m.y_m, m.heading_rad, r)
-                         for p, m, r in readings], dtype=np.float64)
+        # one flat list read by fromiter: no nested-sequence discovery (a quarter of the cost)
+        flat: list[float] = []
+        for (x, y, th), m, r in readings:
+            flat += (x, y, th, m.x_m, m.y_m, m.heading_rad, r)
+        rows = np.fromiter(flat, np.float64, len(flat)).reshape(-1, 7)
         if not self._lc.add_readings(self.logodds, rows, self.x0, self.y0, self._geo, self._k32,
                                c.l_clamp):
             return False
