@@ -146,6 +146,19 @@ def _kernels() -> ModuleType:
     return _NB
 
 
+_STEPS_AS: dict[np.dtype, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _steps_as(steps: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """``steps.astype(dtype)``, kept while ``steps`` is the same array (every :class:`Lines`
+    has its own; the cast of 8 floats costs more than the look-up)."""
+    hit = _STEPS_AS.get(dtype)
+    if hit is None or hit[0] is not steps:
+        cast = steps.astype(dtype)  # (writable: a read-only array is another numba type)
+        hit = _STEPS_AS[dtype] = (steps, cast)
+    return hit[1]
+
+
 _NONE = np.zeros(0, dtype=np.intp)
 _NONE.flags.writeable = False
 
@@ -165,7 +178,7 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
         orders, starts, steps = ln.packed
         bc = np.ascontiguousarray(bf)
         cc = np.ascontiguousarray(cf)
-        offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big, not none)
+        offs = nb.offsets(cc, bc, orders, starts, _steps_as(steps, cc.dtype), big, not none)
         at = ((_NONE,) * len(ln.orders) if none
               else tuple(np.nonzero(bc[o])[0] for o in ln.orders))
         return Prepared(ln, tuple(offs), at, 0.5 * big, (offs, bc), not none)
@@ -273,14 +286,33 @@ def seeds(shape: tuple[int, int], cell_m: float, x0: float, y0: float,
     if 0 <= gi < n0 and 0 <= gj < n1:
         d[gi, gj] = 0.0
         return d
-    border = np.zeros(shape, dtype=bool)
-    border[0, :] = border[-1, :] = border[:, 0] = border[:, -1] = True
-    border &= ~blocked
-    ii, jj = np.nonzero(border)
-    cx = x0 + (jj + 0.5) * cell_m
-    cy = y0 + (ii + 0.5) * cell_m
+    if blocked.any():
+        ii, jj = np.nonzero(_border_mask(shape) & ~blocked)
+        hi, hj = ii + 0.5, jj + 0.5
+    else:  # every border cell (the planner closes none): the same cells, listed once
+        ii, jj, hi, hj = _border(shape)
+    cx = x0 + hj * cell_m
+    cy = y0 + hi * cell_m
     d[ii, jj] = np.hypot(goal[0] - cx, goal[1] - cy)
     return d
+
+
+def _border_mask(shape: tuple[int, int]) -> np.ndarray:
+    """True on the border cells of a grid of ``shape``."""
+    border = np.zeros(shape, dtype=bool)
+    border[0, :] = border[-1, :] = border[:, 0] = border[:, -1] = True
+    return border
+
+
+@functools.lru_cache(maxsize=8)
+def _border(shape: tuple[int, int]) -> tuple[np.ndarray, ...]:
+    """The border cells of a grid of ``shape`` in :func:`numpy.nonzero`'s order: (rows,
+    columns, rows + 0.5, columns + 0.5), read-only, made once per shape."""
+    ii, jj = np.nonzero(_border_mask(shape))
+    out = (ii, jj, ii + 0.5, jj + 0.5)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def _disc_rows(radius_cells: float) -> list[tuple[int, int]]:

@@ -73,10 +73,6 @@ def relax(flat: np.ndarray, orders: np.ndarray, offs: np.ndarray, bf: np.ndarray
     ns, n = orders.shape
     inf = np.inf
     before = np.empty(n)
-    reached = 0
-    for i in range(n):
-        if np.isfinite(flat[i]):
-            reached += 1
     for r in range(max_rounds):
         before[:] = flat
         for k in range(ns):
@@ -112,15 +108,16 @@ def relax(flat: np.ndarray, orders: np.ndarray, offs: np.ndarray, bf: np.ndarray
                     if dv < y:
                         y = dv
                     flat[c] = y
-        was = reached
-        reached = 0
+        # the numpy path's test is "as many reached cells and none lowered by more than
+        # tol"; a sweep never raises a cell, so a cell newly reached went from inf to a
+        # finite value, a lowering of inf: "none lowered" alone decides, and the first
+        # cell lowered ends the scan
         lowered = False
         for i in range(n):
-            if np.isfinite(flat[i]):
-                reached += 1
             if before[i] - flat[i] > tol:
                 lowered = True
-        if reached == was and not lowered:
+                break
+        if not lowered:
             return r + 1, True
     return max_rounds, False
 

@@ -331,6 +331,7 @@ class PlannerController:
 
             self._carrot, self._line_cost, self._lane = pc.carrot, pc.line_cost, pc.lane
             self._plan_cost = pc.plan_cost
+        self._cost_args = self._compiled_cost_args()
         self.goal = (float(goal_xy[0]), float(goal_xy[1]))
         self.tolerance = float(tolerance_m)
         self.reset()
@@ -405,9 +406,8 @@ class PlannerController:
     def _start_plan(self) -> Plan:
         m = self.map
         cost = self._cost()
-        closed = np.zeros(cost.shape, dtype=bool)
+        closed = np.zeros(cost.shape, dtype=bool)  # the plan closes no cell (costs instead)
         d = pf.seeds(closed.shape, self.coarse_cell, m.x0, m.y0, self.goal, closed)
-        closed &= ~(d == 0.0)  # the goal's own cell is never closed
         prep = pf.prepare(cost * self.coarse_cell, closed, d, self.lines)
         return Plan(d, cost, prep, self.coarse_cell, m.x0, m.y0)
 
@@ -420,16 +420,23 @@ class PlannerController:
     def _cost(self) -> np.ndarray:
         """The coarse grid's cost multiplier (float32, >= 1) from the map: the evidence the
         footprint would touch, the walls, and the soft rings round obstacles."""
+        args = self._cost_args
+        if args is not None:  # one compiled pass, the same numbers
+            return self._plan_cost(self.map.logodds, *args)
+        return self._cost_numpy()
+
+    def _compiled_cost_args(self) -> tuple | None:
+        """The compiled cost pass's constants after the log-odds (float32, as numpy rounds
+        the gains), made once: they depend on the gains and the footprint only. None: the
+        numpy path (no compiled sweeps, or thresholds out of order)."""
         g = self.g
         lo, hi = g["occ_threshold"], g["hard_threshold"]
+        if not (self.lines.compiled and lo < hi):
+            return None
         k = self._soft_rings()
-        if self.lines.compiled and lo < hi:  # one compiled pass, the same numbers
-            f32 = np.float32
-            return self._plan_cost(self.map.logodds, f32(lo), f32(hi), f32(hi - lo),
-                                   f32(g["occ_cost"]), f32(g["wall_cost"]),
-                                   pf.disc_table(self.close_cells),
-                                   f32(g["soft_cost"] / k) if k else f32(0.0), k)
-        return self._cost_numpy()
+        f32 = np.float32
+        return (f32(lo), f32(hi), f32(hi - lo), f32(g["occ_cost"]), f32(g["wall_cost"]),
+                pf.disc_table(self.close_cells), f32(g["soft_cost"] / k) if k else f32(0.0), k)
 
     def _cost_numpy(self) -> np.ndarray:
         """:meth:`_cost` by numpy calls (the reference the compiled pass is tested against)."""

@@ -86,6 +86,31 @@ def test_a_goal_beyond_the_window_is_reached_through_the_border():
     assert d[i, j] == pytest.approx(math.hypot(10.0 - 0.5, 2.0 - 2.1), rel=0.1)
 
 
+@pytest.mark.parametrize("shape", [(20, 20), (7, 12), (64, 64)])
+def test_the_border_listed_once_gives_the_border_masks_seeds(shape):
+    """A grid with no closed cell takes the border cells listed once per shape; a closed cell
+    off the border changes no seed, so the mask's path must give the same bits, and a closed
+    border cell is left unseeded."""
+    rng = np.random.default_rng(sum(shape))
+    n0, n1 = shape
+    for _ in range(20):
+        x0, y0 = rng.uniform(-9.0, 9.0, 2)
+        goal = tuple(rng.uniform(-20.0, 20.0, 2))
+        open_ = pf.seeds(shape, 0.2, x0, y0, goal, np.zeros(shape, dtype=bool))
+        inner = np.zeros(shape, dtype=bool)
+        inner[n0 // 2, n1 // 2] = True  # not on the border: the mask's path, the same cells
+        assert open_.tobytes() == pf.seeds(shape, 0.2, x0, y0, goal, inner).tobytes()
+        edge = np.zeros(shape, dtype=bool)
+        edge[0, n1 // 2] = True
+        gone = pf.seeds(shape, 0.2, x0, y0, goal, edge)
+        if np.isfinite(open_).sum() > 1:  # the goal lies beyond the window
+            assert np.isinf(gone[0, n1 // 2])
+            assert np.isfinite(open_[0, n1 // 2])
+            gone[0, n1 // 2] = open_[0, n1 // 2]
+            assert gone.tobytes() == open_.tobytes()
+    assert all(not a.flags.writeable for a in pf._border(shape))
+
+
 def test_a_goal_inside_the_window_is_the_only_seed():
     d0 = pf.seeds((10, 10), 0.5, 0.0, 0.0, (2.2, 1.1), np.zeros((10, 10), dtype=bool))
     assert d0[2, 4] == 0.0
