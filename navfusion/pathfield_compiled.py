@@ -35,9 +35,28 @@ def offsets(cf: np.ndarray, bf: np.ndarray, orders: np.ndarray, starts: np.ndarr
     closed mask; ``steps`` in the dtype of ``cf`` (the numpy path multiplies and sums in that
     dtype, float32 for the planner's costs); ``orders``, ``starts``: (sweeps, cells) as
     :class:`navfusion.pathfield.Lines`. ``any_closed`` False: ``bf`` holds no True (the
-    planner's grids), a loop without the closed test."""
+    planner's grids), a loop without the closed test, over two sweeps at a time (each sum
+    still added in its own order)."""
     ns, n = orders.shape
     out = np.empty((ns, n))
+    if not any_closed and ns % 2 == 0:
+        # two sweeps side by side: each running sum is a chain of dependent adds, so two
+        # chains in one loop take little more time than one (~20 % less for the 8 sweeps)
+        for k in range(0, ns, 2):
+            s0, s1 = steps[k], steps[k + 1]
+            a0, a1 = s0 - s0, s1 - s1  # 0 in the dtype of the costs
+            c0 = 0
+            c1 = 0
+            o0, o1, t0, t1 = orders[k], orders[k + 1], starts[k], starts[k + 1]
+            r0, r1 = out[k], out[k + 1]
+            for p in range(n):
+                a0 += cf[o0[p]] * s0
+                a1 += cf[o1[p]] * s1
+                c0 += t0[p]
+                c1 += t1[p]
+                r0[p] = a0 + c0 * big
+                r1[p] = a1 + c1 * big
+        return out
     for k in range(ns):
         step = steps[k]
         acc = step - step  # 0 in the dtype of the costs

@@ -143,7 +143,9 @@ def plan_cost(logodds: np.ndarray, lo: Any, hi: Any, span: Any, occ_cost: Any,
     The disc maximum is stamped from the cells above ``lo`` onto a grid of ``lo`` (the
     disc is symmetric, so stamping gives the same maxima): the cost reads ev only through
     max(ev, lo) (below lo the clip gives 0 and ev < hi), and maxima and minima are exact in
-    any order, so every cell's cost is the numpy path's float32 sum, term by term."""
+    any order, so every cell's cost is the numpy path's float32 sum, term by term; a cell
+    whose ev is lo (no evidence, most of them) takes the clip's value at 0 made once, and its
+    soft rings are counted from a table of the squared distance (the same adds, in number)."""
     n0, n1 = logodds.shape
     m0, m1 = n0 // 2, n1 // 2
     top = np.full((n0, n1), lo, dtype=np.float32)  # max(disc maximum, lo)
@@ -177,8 +179,17 @@ def plan_cost(logodds: np.ndarray, lo: Any, hi: Any, span: Any, occ_cost: Any,
                         q = da + (b - j) * (b - j)
                         if q < near[a, b]:
                             near[a, b] = q
+    # rings[q]: how many rings r = 1 .. soft_k hold a cell q squared cells from an obstacle
+    # (in the disc of radius r round its coarse cell: q <= r^2)
+    rings = np.zeros(far + 1, dtype=np.int64)
+    for q in range(far + 1):
+        for r in range(1, soft_k + 1):
+            if q <= r * r:
+                rings[q] += 1
     zero = np.float32(0.0)
     one = np.float32(1.0)
+    # ev at lo (no evidence: most cells): the clip's t is (lo - lo) / span = 0 and ev < hi
+    free = one + occ_cost * zero
     cost = np.empty((m0, m1), dtype=np.float32)
     for i in range(m0):
         for j in range(m1):
@@ -186,18 +197,19 @@ def plan_cost(logodds: np.ndarray, lo: Any, hi: Any, span: Any, occ_cost: Any,
             for v in (top[2 * i, 2 * j + 1], top[2 * i + 1, 2 * j], top[2 * i + 1, 2 * j + 1]):
                 if v < e:
                     e = v
-            t = (e - lo) / span
-            if t < zero:
-                t = zero
-            if t > one:
-                t = one
-            c = one + occ_cost * t
-            if e >= hi:
-                c += wall_cost
-            q = near[i, j]
-            for r in range(1, soft_k + 1):
-                if q <= r * r:  # in the disc of radius r round an obstacle's coarse cell
-                    c += soft_add
+            if e == lo:
+                c = free
+            else:
+                t = (e - lo) / span
+                if t < zero:
+                    t = zero
+                if t > one:
+                    t = one
+                c = one + occ_cost * t
+                if e >= hi:
+                    c += wall_cost
+            for _ in range(rings[near[i, j]]):  # one float32 add per ring, as in numpy
+                c += soft_add
             cost[i, j] = c
     return cost
 
