@@ -324,9 +324,14 @@ def carrot(plan: Any, x: float, y: float, lookahead: float) -> tuple[float, floa
     cell = plan.cell
     i, j = plan.cell_of(x, y)
     steps = int(math.ceil(lookahead / cell)) + 1
-    cells = np.empty((steps + 1, 2), dtype=np.int64)
-    counts = np.empty(steps + 1, dtype=np.int64)
     cost = plan.cost
+    # the trace's and the counts' arrays, kept with the plan while the walk's bound is the
+    # same (the kernels write every entry they read back)
+    kept = getattr(plan, "_carrot_scratch", None)
+    if kept is None or kept[0] != steps:
+        kept = plan._carrot_scratch = (steps, np.empty((steps + 1, 2), dtype=np.int64),
+                                       np.empty(steps + 1, dtype=np.int64))
+    _, cells, counts = kept
     eps = _EPS.get(cost.dtype)
     if eps is None:  # the margin in the costs' dtype, as numpy adds it
         eps = _EPS[cost.dtype] = cost.dtype.type(1e-9)

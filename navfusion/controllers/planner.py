@@ -354,7 +354,9 @@ class PlannerController:
         self._plan_t: float | None = None
         self._log_t: float | None = None
         self._progress: tuple[float, float] | None = None  # (best distance m, its time s)
-        self._seen: dict[int, float | None] = {}  # transducer -> time stamp already mapped
+        # per transducer, the time stamp already mapped (None: none, or unstamped, which
+        # counts as new every cycle)
+        self._seen: list[float | None] = []
 
     # -- the map and the plan ----------------------------------------------------------------
 
@@ -392,14 +394,27 @@ class PlannerController:
             return
         mounts = self.ring.mounts
         seen = self._seen
-        for i, r in enumerate(sonar.fresh):
+        fresh, times, poses = sonar.fresh, sonar.times, sonar.capture_poses
+        n = len(fresh)
+        if len(seen) < n:
+            seen.extend([None] * (n - len(seen)))
+        if len(times) >= n and len(poses) >= n and len(mounts) >= n:  # the usual reading
+            for i, (r, ts) in enumerate(zip(fresh, times, strict=False)):  # (times may be longer)
+                if r is None or (ts is not None and seen[i] == ts):
+                    continue
+                seen[i] = ts
+                pose = poses[i]
+                batch.append((pose if pose is not None else here, mounts[i], r))
+            self.map.add_readings(batch)
+            return
+        for i, r in enumerate(fresh):
             if r is None or i >= len(mounts):
                 continue
-            ts = sonar.times[i] if i < len(sonar.times) else None
-            if ts is not None and seen.get(i) == ts:
+            ts = times[i] if i < len(times) else None
+            if ts is not None and seen[i] == ts:
                 continue
             seen[i] = ts
-            pose = sonar.capture_poses[i] if i < len(sonar.capture_poses) else None
+            pose = poses[i] if i < len(poses) else None
             batch.append((pose if pose is not None else here, mounts[i], r))
         self.map.add_readings(batch)
 
@@ -479,9 +494,10 @@ class PlannerController:
     def propose(self, state: RobotState, obs: Observations) -> Proposal:
         g = self.g
         self._observe(state, obs)
-        self._plan(state.t, state.x, state.y)
+        x, y = state.x, state.y
+        self._plan(state.t, x, y)
         gx, gy = self.goal
-        dist = math.hypot(gx - state.x, gy - state.y)
+        dist = math.hypot(gx - x, gy - y)
         stall = self._stall(state.t, dist)
         detail: dict[str, object] = {}
         if self._log_t is None or state.t - self._log_t >= g["log_every_s"]:
@@ -493,43 +509,44 @@ class PlannerController:
         # stalled (the filter or the others hold the robot): follow the field more closely
         la = max(2.0 * self.coarse_cell, g["lookahead"] / (1.0 + stall))
         ahead = min(la, dist)
-        direct = (state.x + (gx - state.x) * ahead / dist, state.y + (gy - state.y) * ahead / dist)
-        if (self._line_cost(field, state.x, state.y, *direct) <= 1.0
-                and descends(field, state.x, state.y, *direct, ahead)):
+        direct = (x + (gx - x) * ahead / dist, y + (gy - y) * ahead / dist)
+        if (self._line_cost(field, x, y, *direct) <= 1.0
+                and descends(field, x, y, *direct, ahead)):
             c: tuple[float, float] | None = direct  # nothing seen, and the plan goes that way
         else:
-            c = self._carrot(field, state.x, state.y, la)
+            c = self._carrot(field, x, y, la)
         if c is None:
             detail["plan"] = "unreached"
             return Proposal(0.0, 0.0, 0.0, 0.0, detail)
-        if g["centre_width"] > 0.0 and abs(wrap_angle(
-                math.atan2(c[1] - state.y, c[0] - state.x) - state.theta)) <= g["centre_turn"]:
+        bearing = math.atan2(c[1] - y, c[0] - x)  # the carrot's (rad)
+        if g["centre_width"] > 0.0 and abs(wrap_angle(bearing - state.theta)) <= g["centre_turn"]:
             xy, slack, _, _ = self.echoes.points()
             if self.extra_echoes:
                 parts = [(xy, slack), *(m.points()[:2] for m in self.extra_echoes.values())]
                 xy = np.concatenate([a for a, _ in parts])
                 slack = np.concatenate([b for _, b in parts])
-            reach = min(g["centre_reach"], max(math.hypot(c[0] - state.x, c[1] - state.y),
+            reach = min(g["centre_reach"], max(math.hypot(c[0] - x, c[1] - y),
                                                g["centre_ahead"]))
-            ln = self._lane(xy, slack, state.x, state.y, c, reach, g["centre_width"])
-            centred = centred_aim(ln, state.x, state.y, c, width_m=g["centre_width"],
+            ln = self._lane(xy, slack, x, y, c, reach, g["centre_width"])
+            centred = centred_aim(ln, x, y, c, width_m=g["centre_width"],
                                   min_width_m=self.body_width, min_ahead_m=g["centre_ahead"],
                                   max_shift_m=g["centre_shift"])
             if ln is not None:
                 detail["lane"] = [round(ln.left, 3), round(ln.right, 3), round(ln.along, 3)]
             if centred is not None:
                 c = centred
+                bearing = math.atan2(c[1] - y, c[0] - x)
                 detail["centred"] = True
-        alpha = wrap_angle(math.atan2(c[1] - state.y, c[0] - state.x) - state.theta)
+        alpha = wrap_angle(bearing - state.theta)
         omega = max(-g["w_max"], min(g["w_max"], g["k_w"] * alpha))
         ca = math.cos(alpha)
         v = g["v_max"] * ca * ca if ca > 0.0 else 0.0
-        beta = wrap_angle(math.atan2(c[1] - state.y, c[0] - state.x)
-                          - math.atan2(gy - state.y, gx - state.x))
+        beta = wrap_angle(bearing - math.atan2(gy - y, gx - x))
         need = min(dist, NEED_RANGE_M) * (1.0 - math.cos(beta)) + g["stall_gain"] * stall
         info_v, info_omega = self.law(need, None, None)
-        detail.update({"carrot": [round(c[0], 3), round(c[1], 3)], "need": round(need, 3),
-                       "alpha": round(alpha, 4)})
+        detail["carrot"] = [round(c[0], 3), round(c[1], 3)]
+        detail["need"] = round(need, 3)
+        detail["alpha"] = round(alpha, 4)
         return Proposal(v, omega, info_v, info_omega, detail)
 
 

@@ -101,3 +101,31 @@ def test_stalled_in_a_pocket_it_follows_the_way_out_not_the_clear_floor_toward_t
     assert p.detail["carrot"][0] < 2.0  # back toward the opening
     assert abs(p.detail["alpha"]) > math.radians(90.0)
     assert p.v == 0.0  # it turns in place toward the way out
+
+
+@pytest.mark.parametrize("short_times", [False, True])
+def test_each_stamped_reading_is_mapped_once_and_an_unstamped_one_every_cycle(short_times):
+    """A reading whose time stamp has not changed is not mapped again; one without a stamp
+    counts as new every cycle (also where the observation lists fewer stamps than readings:
+    the rest are unstamped)."""
+    from navfusion.observations import Observations
+
+    p = _planner()
+    sizes = []
+    add = p.map.add_readings
+    p.map.add_readings = lambda batch: (sizes.append(len(batch)), add(batch))[1]
+
+    def cycle(t, times):
+        obs = observe(make_state(t=t, ranges=[2.0] * 16, sonar_time=times))
+        if short_times:
+            obs = Observations(obs.t, obs.items, obs.sonar._replace(times=obs.sonar.times[:8]))
+        p.propose(make_state(t=t, ranges=[2.0] * 16, sonar_time=times), obs)
+
+    times = [0.0] * 16
+    times[3] = None
+    cycle(0.1, times)
+    cycle(0.2, times)
+    times[5] = 0.15
+    cycle(0.3, times)
+    unstamped = 1 + (8 if short_times else 0)
+    assert sizes == [16, unstamped, unstamped + 1]
