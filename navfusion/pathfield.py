@@ -168,8 +168,11 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     cells ``blocked`` and initial field ``d0`` (m)."""
     cf = cost.reshape(-1)
     bf = blocked.reshape(-1)
-    fin = d0[np.isfinite(d0)]
-    top = float(fin.max()) if fin.size else 0.0
+    if ln.packed is not None:  # the largest finite value by one loop (a maximum is exact)
+        top = float(_kernels().finite_max(d0.reshape(-1)))
+    else:
+        fin = d0[np.isfinite(d0)]
+        top = float(fin.max()) if fin.size else 0.0
     none = not bf.any()  # the planner closes no cell: every cell's cost, in the same order
     big = 2.0 * (float((cf if none else cf[~bf]).sum()) * math.sqrt(2.0) + top) + 1.0
     # (big > any spread in a segment)

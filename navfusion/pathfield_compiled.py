@@ -81,6 +81,20 @@ def offsets(cf: np.ndarray, bf: np.ndarray, orders: np.ndarray, starts: np.ndarr
 
 
 @njit(cache=True)
+def finite_max(a: np.ndarray) -> float:
+    """The largest finite value of the 1-D ``a`` (0.0 if it has none): ``prepare``'s top of
+    the initial field (m), as its numpy path takes it."""
+    top = -np.inf
+    found = False
+    for i in range(a.size):
+        v = a[i]
+        if np.isfinite(v) and (not found or v > top):
+            top = v
+            found = True
+    return top if found else 0.0
+
+
+@njit(cache=True)
 def relax(flat: np.ndarray, orders: np.ndarray, offs: np.ndarray, bf: np.ndarray,
           limit: float, max_rounds: int, tol: float, any_closed: bool = True
           ) -> tuple[int, bool]:

@@ -156,3 +156,21 @@ def test_the_sweep_constants_of_a_grid_with_no_closed_cell_are_the_same_numbers(
     for a, b in zip(slow.blocked_at, fast.blocked_at, strict=True):
         assert np.array_equal(a, b)
         assert b.size == 0
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_initial_fields_top_is_the_numpy_one(seed):
+    """``prepare``'s largest finite value of the initial field, by the kernel's loop: the
+    numpy path's (0.0 when nothing is finite; inf, -inf and NaN left out)."""
+    rng = np.random.default_rng(300 + seed)
+    a = rng.uniform(-5.0, 50.0, int(rng.integers(1, 300)))
+    a[rng.random(a.size) < 0.5] = np.inf
+    a[rng.random(a.size) < 0.1] = -np.inf
+    a[rng.random(a.size) < 0.1] = np.nan
+    if seed == 0:
+        a[:] = np.inf
+    fin = a[np.isfinite(a)]
+    want = float(fin.max()) if fin.size else 0.0
+    from navfusion import pathfield_compiled as nb
+
+    assert float(nb.finite_max(a)) == want
