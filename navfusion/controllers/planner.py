@@ -365,12 +365,15 @@ class PlannerController:
         reading counts as new every cycle) into the map, at their capture pose."""
         self.map.follow(state.x, state.y)
         here = (state.x, state.y, state.theta)
+        sonar = obs.sonar
         if self.g["centre_width"] > 0.0:
             vel = (state.v, state.omega)
             self.echoes.update(state.t, here, vel, state.sonar_range, state.sonar_time)
             # other range-sensor groups (the CAN board) are judged by the filter too, each in
             # a memory of its own: so are they here
             for o in obs.items.values():
+                if o is sonar:  # (a sonar observation has no echo group: no failed look-up)
+                    continue
                 grp = getattr(o, "echoes", None)
                 if grp is None:
                     continue
@@ -383,12 +386,13 @@ class PlannerController:
         # other range sensors (the CAN board, docs/can.md) mark the map too: a kerb only they
         # see must not lie on the plan, or the plan leads into what the safety filter refuses
         for name, o in obs.items.items():
+            if name == "sonar":
+                continue
             fresh = getattr(o, "fresh_ranges", None)
-            if name == "sonar" or fresh is None:
+            if fresh is None:
                 continue
             for mount, r in fresh():
                 batch.append((here, SonarPose(mount.x_m, mount.y_m, mount.heading_rad), r))
-        sonar = obs.sonar
         if sonar is None:
             self.map.add_readings(batch)
             return

@@ -129,3 +129,15 @@ def test_each_stamped_reading_is_mapped_once_and_an_unstamped_one_every_cycle(sh
     cycle(0.3, times)
     unstamped = 1 + (8 if short_times else 0)
     assert sizes == [16, unstamped, unstamped + 1]
+
+
+def test_the_sonar_observation_carries_no_echo_group():
+    """The planner skips the sonar's observation when it looks for other sensors' echo groups
+    and readings (``echoes``, ``fresh_ranges``): right only while it has neither."""
+    from navfusion.sonar import SonarObservation
+
+    obs = observe(make_state(ranges=[2.0] * 16))
+    assert isinstance(obs.items["sonar"], SonarObservation)
+    assert obs.sonar is obs.items["sonar"]
+    assert not hasattr(obs.sonar, "echoes")
+    assert not hasattr(obs.sonar, "fresh_ranges")
