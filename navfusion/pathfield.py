@@ -73,8 +73,15 @@ class Lines:
 
 def lines(shape: tuple[int, int], compiled: bool | None = None) -> Lines:
     """The sweep orders of a grid of ``shape`` (rows, columns). ``compiled``: run the
-    compiled kernels on them (None: :func:`navfusion.kernels.use_compiled` decides)."""
-    n0, n1 = shape
+    compiled kernels on them (None: :func:`navfusion.kernels.use_compiled` decides).
+
+    Made once per shape and choice and shared (every planner builds the same; their arrays
+    are read-only): ~1 ms of argsorts per run otherwise."""
+    return _lines(int(shape[0]), int(shape[1]), use_compiled(compiled))
+
+
+@functools.lru_cache(maxsize=16)
+def _lines(n0: int, n1: int, fast: bool) -> Lines:
     ii, jj = np.mgrid[0:n0, 0:n1]
     flat = (ii * n1 + jj).ravel()
     orders: list[np.ndarray] = []
@@ -103,8 +110,9 @@ def lines(shape: tuple[int, int], compiled: bool | None = None) -> Lines:
             starts.append(s)
             steps.append(step)
     layouts = tuple(_layout(orders[k], (n0, n1)) for k in range(0, len(orders), 2))
-    fast = use_compiled(compiled)
     packed = (np.stack(orders), np.stack(starts), np.array(steps)) if fast else None
+    for a in (*orders, *starts, *(packed or ())):
+        a.flags.writeable = False
     return Lines((n0, n1), tuple(orders), tuple(starts), tuple(steps), layouts, fast, packed)
 
 

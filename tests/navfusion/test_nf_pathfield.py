@@ -187,3 +187,24 @@ def test_a_round_equals_eight_single_sweeps():
             pf.sweep(plain, o, off, b, prep.limit)
         assert np.array_equal(fast.reshape(-1), plain)
     assert np.isfinite(fast).sum() > 1
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_the_sweep_orders_are_made_once_per_shape_and_read_only(compiled):
+    """Every planner shares one :class:`Lines` per shape and choice: the same orders as a
+    fresh build, and none of its arrays can be written (a write would reach every planner)."""
+    if compiled:
+        pytest.importorskip("numba")
+    ln = pf.lines((64, 64), compiled=compiled)
+    assert pf.lines((64, 64), compiled=compiled) is ln
+    assert pf.lines((64, 64), compiled=not compiled) is not ln
+    fresh = pf._lines.__wrapped__(64, 64, compiled)
+    assert fresh is not ln
+    assert fresh.layouts == ln.layouts
+    assert fresh.steps == ln.steps
+    arrays = [*ln.orders, *ln.starts, *(ln.packed or ())]
+    for a, b in zip(arrays, [*fresh.orders, *fresh.starts, *(fresh.packed or ())], strict=True):
+        assert np.array_equal(a, b)
+    assert (ln.packed is not None) == compiled
+    for a in arrays:
+        assert not a.flags.writeable
