@@ -14,7 +14,8 @@ poolings take maxima and minima, which are exact in any order. numba compiles wi
 ``fastmath`` (no reassociation, no fused multiply-add). The inputs hold no NaN (log-odds,
 costs, distances): a NaN would propagate through numpy's ``maximum`` and not through these
 comparisons. ``tests/navfusion/test_nf_pathfield_compiled.py`` checks every kernel against
-the numpy path.
+the numpy path. :func:`finite_max` is ``prepare``'s largest finite value of the initial
+field (a maximum: exact in any order).
 
 Import :data:`AVAILABLE` to know whether numba is installed.
 """
