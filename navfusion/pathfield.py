@@ -26,6 +26,9 @@ The sweeps, their constants, the dilations and the pooling have compiled twins
 picked by the one switch :func:`navfusion.kernels.use_compiled`: when :func:`lines` builds
 the sweep orders (they carry the choice to :func:`prepare` and :func:`relax`) and on each
 call of the dilations and poolings.
+
+About 440 lines: each compiled kernel's numpy reference stays here beside the call that picks
+it (the tests compare the two), and the sweep orders and seeds are made once per shape.
 """
 
 from __future__ import annotations

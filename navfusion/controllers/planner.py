@@ -39,7 +39,7 @@ trapped, and stays a quiet voice where the goal controller is right.
 The map is logged at a low rate: every ``log_every_s`` (s) the proposal's detail carries
 ``map`` (:meth:`LocalMap.snapshot`), which ``navfusion plot`` draws (docs/planner.md).
 
-About 500 lines: the gains table (~30 documented parameters) and the law are most of it; the
+About 570 lines: the gains table (~30 documented parameters) and the law are most of it; the
 map, the field, the carrot and the passage geometry already live in modules of their own.
 """
 
