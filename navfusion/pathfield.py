@@ -26,6 +26,9 @@ The sweeps, their constants, the dilations and the pooling have compiled twins
 picked by the one switch :func:`navfusion.kernels.use_compiled`: when :func:`lines` builds
 the sweep orders (they carry the choice to :func:`prepare` and :func:`relax`) and on each
 call of the dilations and poolings.
+
+About 440 lines: each compiled kernel's numpy reference stays here beside the call that picks
+it (the tests compare the two), and the sweep orders and seeds are made once per shape.
 """
 
 from __future__ import annotations
@@ -73,8 +76,15 @@ class Lines:
 
 def lines(shape: tuple[int, int], compiled: bool | None = None) -> Lines:
     """The sweep orders of a grid of ``shape`` (rows, columns). ``compiled``: run the
-    compiled kernels on them (None: :func:`navfusion.kernels.use_compiled` decides)."""
-    n0, n1 = shape
+    compiled kernels on them (None: :func:`navfusion.kernels.use_compiled` decides).
+
+    Made once per shape and choice and shared (every planner builds the same; their arrays
+    are read-only): ~1 ms of argsorts per run otherwise."""
+    return _lines(int(shape[0]), int(shape[1]), use_compiled(compiled))
+
+
+@functools.lru_cache(maxsize=16)
+def _lines(n0: int, n1: int, fast: bool) -> Lines:
     ii, jj = np.mgrid[0:n0, 0:n1]
     flat = (ii * n1 + jj).ravel()
     orders: list[np.ndarray] = []
@@ -103,8 +113,9 @@ def lines(shape: tuple[int, int], compiled: bool | None = None) -> Lines:
             starts.append(s)
             steps.append(step)
     layouts = tuple(_layout(orders[k], (n0, n1)) for k in range(0, len(orders), 2))
-    fast = use_compiled(compiled)
     packed = (np.stack(orders), np.stack(starts), np.array(steps)) if fast else None
+    for a in (*orders, *starts, *(packed or ())):
+        a.flags.writeable = False
     return Lines((n0, n1), tuple(orders), tuple(starts), tuple(steps), layouts, fast, packed)
 
 
@@ -146,6 +157,19 @@ def _kernels() -> ModuleType:
     return _NB
 
 
+_STEPS_AS: dict[np.dtype, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _steps_as(steps: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """``steps.astype(dtype)``, kept while ``steps`` is the same array (every :class:`Lines`
+    has its own; the cast of 8 floats costs more than the look-up)."""
+    hit = _STEPS_AS.get(dtype)
+    if hit is None or hit[0] is not steps:
+        cast = steps.astype(dtype)  # (writable: a read-only array is another numba type)
+        hit = _STEPS_AS[dtype] = (steps, cast)
+    return hit[1]
+
+
 _NONE = np.zeros(0, dtype=np.intp)
 _NONE.flags.writeable = False
 
@@ -155,8 +179,11 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
     cells ``blocked`` and initial field ``d0`` (m)."""
     cf = cost.reshape(-1)
     bf = blocked.reshape(-1)
-    fin = d0[np.isfinite(d0)]
-    top = float(fin.max()) if fin.size else 0.0
+    if ln.packed is not None:  # the largest finite value by one loop (a maximum is exact)
+        top = float(_kernels().finite_max(d0.reshape(-1)))
+    else:
+        fin = d0[np.isfinite(d0)]
+        top = float(fin.max()) if fin.size else 0.0
     none = not bf.any()  # the planner closes no cell: every cell's cost, in the same order
     big = 2.0 * (float((cf if none else cf[~bf]).sum()) * math.sqrt(2.0) + top) + 1.0
     # (big > any spread in a segment)
@@ -165,7 +192,7 @@ def prepare(cost: np.ndarray, blocked: np.ndarray, d0: np.ndarray, ln: Lines) ->
         orders, starts, steps = ln.packed
         bc = np.ascontiguousarray(bf)
         cc = np.ascontiguousarray(cf)
-        offs = nb.offsets(cc, bc, orders, starts, steps.astype(cc.dtype), big, not none)
+        offs = nb.offsets(cc, bc, orders, starts, _steps_as(steps, cc.dtype), big, not none)
         at = ((_NONE,) * len(ln.orders) if none
               else tuple(np.nonzero(bc[o])[0] for o in ln.orders))
         return Prepared(ln, tuple(offs), at, 0.5 * big, (offs, bc), not none)
@@ -273,14 +300,33 @@ def seeds(shape: tuple[int, int], cell_m: float, x0: float, y0: float,
     if 0 <= gi < n0 and 0 <= gj < n1:
         d[gi, gj] = 0.0
         return d
-    border = np.zeros(shape, dtype=bool)
-    border[0, :] = border[-1, :] = border[:, 0] = border[:, -1] = True
-    border &= ~blocked
-    ii, jj = np.nonzero(border)
-    cx = x0 + (jj + 0.5) * cell_m
-    cy = y0 + (ii + 0.5) * cell_m
+    if blocked.any():
+        ii, jj = np.nonzero(_border_mask(shape) & ~blocked)
+        hi, hj = ii + 0.5, jj + 0.5
+    else:  # every border cell (the planner closes none): the same cells, listed once
+        ii, jj, hi, hj = _border(shape)
+    cx = x0 + hj * cell_m
+    cy = y0 + hi * cell_m
     d[ii, jj] = np.hypot(goal[0] - cx, goal[1] - cy)
     return d
+
+
+def _border_mask(shape: tuple[int, int]) -> np.ndarray:
+    """True on the border cells of a grid of ``shape``."""
+    border = np.zeros(shape, dtype=bool)
+    border[0, :] = border[-1, :] = border[:, 0] = border[:, -1] = True
+    return border
+
+
+@functools.lru_cache(maxsize=8)
+def _border(shape: tuple[int, int]) -> tuple[np.ndarray, ...]:
+    """The border cells of a grid of ``shape`` in :func:`numpy.nonzero`'s order: (rows,
+    columns, rows + 0.5, columns + 0.5), read-only, made once per shape."""
+    ii, jj = np.nonzero(_border_mask(shape))
+    out = (ii, jj, ii + 0.5, jj + 0.5)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def _disc_rows(radius_cells: float) -> list[tuple[int, int]]:

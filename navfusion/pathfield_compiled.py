@@ -14,7 +14,8 @@ poolings take maxima and minima, which are exact in any order. numba compiles wi
 ``fastmath`` (no reassociation, no fused multiply-add). The inputs hold no NaN (log-odds,
 costs, distances): a NaN would propagate through numpy's ``maximum`` and not through these
 comparisons. ``tests/navfusion/test_nf_pathfield_compiled.py`` checks every kernel against
-the numpy path.
+the numpy path. :func:`finite_max` is ``prepare``'s largest finite value of the initial
+field (a maximum: exact in any order).
 
 Import :data:`AVAILABLE` to know whether numba is installed.
 """
@@ -35,9 +36,28 @@ def offsets(cf: np.ndarray, bf: np.ndarray, orders: np.ndarray, starts: np.ndarr
     closed mask; ``steps`` in the dtype of ``cf`` (the numpy path multiplies and sums in that
     dtype, float32 for the planner's costs); ``orders``, ``starts``: (sweeps, cells) as
     :class:`navfusion.pathfield.Lines`. ``any_closed`` False: ``bf`` holds no True (the
-    planner's grids), a loop without the closed test."""
+    planner's grids), a loop without the closed test, over two sweeps at a time (each sum
+    still added in its own order)."""
     ns, n = orders.shape
     out = np.empty((ns, n))
+    if not any_closed and ns % 2 == 0:
+        # two sweeps side by side: each running sum is a chain of dependent adds, so two
+        # chains in one loop take little more time than one (~20 % less for the 8 sweeps)
+        for k in range(0, ns, 2):
+            s0, s1 = steps[k], steps[k + 1]
+            a0, a1 = s0 - s0, s1 - s1  # 0 in the dtype of the costs
+            c0 = 0
+            c1 = 0
+            o0, o1, t0, t1 = orders[k], orders[k + 1], starts[k], starts[k + 1]
+            r0, r1 = out[k], out[k + 1]
+            for p in range(n):
+                a0 += cf[o0[p]] * s0
+                a1 += cf[o1[p]] * s1
+                c0 += t0[p]
+                c1 += t1[p]
+                r0[p] = a0 + c0 * big
+                r1[p] = a1 + c1 * big
+        return out
     for k in range(ns):
         step = steps[k]
         acc = step - step  # 0 in the dtype of the costs
@@ -62,6 +82,20 @@ def offsets(cf: np.ndarray, bf: np.ndarray, orders: np.ndarray, starts: np.ndarr
 
 
 @njit(cache=True)
+def finite_max(a: np.ndarray) -> float:
+    """The largest finite value of the 1-D ``a`` (0.0 if it has none): ``prepare``'s top of
+    the initial field (m), as its numpy path takes it."""
+    top = -np.inf
+    found = False
+    for i in range(a.size):
+        v = a[i]
+        if np.isfinite(v) and (not found or v > top):
+            top = v
+            found = True
+    return top if found else 0.0
+
+
+@njit(cache=True)
 def relax(flat: np.ndarray, orders: np.ndarray, offs: np.ndarray, bf: np.ndarray,
           limit: float, max_rounds: int, tol: float, any_closed: bool = True
           ) -> tuple[int, bool]:
@@ -73,10 +107,6 @@ def relax(flat: np.ndarray, orders: np.ndarray, offs: np.ndarray, bf: np.ndarray
     ns, n = orders.shape
     inf = np.inf
     before = np.empty(n)
-    reached = 0
-    for i in range(n):
-        if np.isfinite(flat[i]):
-            reached += 1
     for r in range(max_rounds):
         before[:] = flat
         for k in range(ns):
@@ -112,15 +142,16 @@ def relax(flat: np.ndarray, orders: np.ndarray, offs: np.ndarray, bf: np.ndarray
                     if dv < y:
                         y = dv
                     flat[c] = y
-        was = reached
-        reached = 0
+        # the numpy path's test is "as many reached cells and none lowered by more than
+        # tol"; a sweep never raises a cell, so a cell newly reached went from inf to a
+        # finite value, a lowering of inf: "none lowered" alone decides, and the first
+        # cell lowered ends the scan
         lowered = False
         for i in range(n):
-            if np.isfinite(flat[i]):
-                reached += 1
             if before[i] - flat[i] > tol:
                 lowered = True
-        if reached == was and not lowered:
+                break
+        if not lowered:
             return r + 1, True
     return max_rounds, False
 
