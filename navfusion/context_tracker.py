@@ -5,10 +5,10 @@ with the state, the observation bundle and the current goal. It keeps the little
 context needs (the goal-distance history for ``progress_m_s``, the corridor confidence's
 average) and forgets it on :meth:`reset` and, for progress, on a goal change.
 
-The corridor part re-runs the corridor controller's estimator
-(:func:`navfusion.controllers.corridor.estimate_corridor`) with its default gates: the context
+The corridor part runs the corridor controller's estimator
+(:func:`navfusion.controllers.corridor.observed_corridor`) with its default gates: the context
 describes the corridor as the default controller would see it, whatever gains a mission gives
-the controller itself.
+the controller itself (with the default gains the two share one estimate per cycle).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from collections import deque
 
 from navfusion.context import LawContext
 from navfusion.controllers.corridor import GAINS as CORRIDOR_GAINS
-from navfusion.controllers.corridor import CorridorGeometry, estimate_corridor
+from navfusion.controllers.corridor import GATES, CorridorGeometry, observed_corridor
 from navfusion.observations import Observations
 from navfusion.sonar import SonarRing
 from navfusion.spec import resolved
@@ -74,6 +74,7 @@ class ContextTracker:
         self.sides = ring.side_pairs
         self.geom = CorridorGeometry.from_ring(ring) if ring.side_pairs is not None else None
         self.g = resolved(CORRIDOR_GAINS, {})
+        self.gates = tuple(self.g[k] for k in GATES)
         self.reset()
 
     def reset(self) -> None:
@@ -90,21 +91,8 @@ class ContextTracker:
         sonar = obs.sonar
         if sonar is None or self.sides is None or self.geom is None:
             return False, 0.0, 0.0
-        g = self.g
-        ages = []
-        for i in self.sides:
-            ts = sonar.times[i]
-            a = 0.0 if ts is None else sonar.now - ts
-            if a > g["max_age"]:
-                return False, 0.0, 0.0
-            ages.append(a if a > 0.0 else 0.0)
-        r = sonar.fresh
-        s = self.sides
-        est = estimate_corridor(
-            r[s[0]], r[s[1]], r[s[2]], r[s[3]], self.geom, g["max_side_range"],
-            g["max_heading"], g["max_disagree"], g["sigma_r0"], g["sigma_r_rel"],
-            ages=ages, v=state.v, omega=state.omega, sigma_t=g["sigma_t"],
-        )
+        # the corridor controller asks the same this cycle: computed once (observed_corridor)
+        est = observed_corridor(state, sonar, self.sides, self.geom, self.gates)
         if est is None:
             return False, 0.0, 0.0
         return True, est.x_t, est.th_t

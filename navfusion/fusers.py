@@ -33,13 +33,10 @@ import numpy as np
 from navfusion import baselines
 from navfusion.controllers.base import Proposal
 from navfusion.fusion import (
-    NO_INFO,
-    Info,
-    dif_fuse,
+    dif_channel,
     dif_fuse_matrix,
     kf_fuse,
     kf_fuse_matrix,
-    predict_random_walk,
     predict_random_walk_matrix,
 )
 from navfusion.records import FusedRecord
@@ -127,22 +124,18 @@ class InformationFuser:
         pri_Y = [0.0, 0.0]
         p_post = [math.inf, math.inf]
         for c, (obs, q) in enumerate(((obs_v, qv), (obs_omega, q_omega))):
-            if self._use_prior:
-                prior = predict_random_walk(self._u_prev[c], self._p_prev[c], q)
-            else:
-                prior = NO_INFO
-            pri_u[c] = prior.mean
-            pri_Y[c] = prior.Y
+            # the prior and the DIF in plain floats (fusion.dif_channel: the same numbers as
+            # predict_random_walk + dif_fuse, without an Info per node); kf: the prior only
+            pm, pY, u, Y = dif_channel(self._u_prev[c], self._p_prev[c], q,
+                                       obs if not self.kalman else (), self._use_prior)
+            pri_u[c] = pm
+            pri_Y[c] = pY
             s_info = 0.0
             for _, i in obs:
                 s_info += i
-            if not self.kalman:
-                post: Info = dif_fuse(prior, obs)
-                Y = post.Y
-                u = post.mean
-            else:
-                var0 = 1.0 / prior.Y if prior.Y > 0.0 else math.inf
-                u, var = kf_fuse(prior.mean, var0, obs)
+            if self.kalman:
+                var0 = 1.0 / pY if pY > 0.0 else math.inf
+                u, var = kf_fuse(pm, var0, obs)
                 Y = 1.0 / var if var > 0.0 and math.isfinite(var) else 0.0
             if s_info <= 0.0:
                 u = 0.0

@@ -99,6 +99,39 @@ def centralized_fuse(prior: Info, obs: Sequence[tuple[float, float]]) -> Info:
     return Info(y, Y)
 
 
+def dif_channel(
+    u_prev: float, p_prev: float, q: float, obs: Sequence[tuple[float, float]],
+    use_prior: bool = True,
+) -> tuple[float, float, float, float]:
+    """One channel of the fused loop's DIF in plain floats: :func:`predict_random_walk` (or
+    no prior), then :func:`dif_fuse`, with the same operations in the same order (so the same
+    floats, bit for bit: tests/navfusion/test_nf_fusion_filter.py compares them) and no
+    :class:`Info` built on the way (the loop runs it twice a cycle).
+
+    Returns (prior mean, prior Y, posterior mean, posterior Y): means in the channel's unit
+    (m/s or rad/s), Y its information (1/variance).
+    """
+    py = pY = 0.0
+    if use_prior:
+        s = p_prev + q
+        if not math.isinf(s):
+            if s <= 0.0:
+                raise ValueError("prior variance + process noise must be > 0")
+            pY = 1.0 / s
+            py = pY * u_prev
+    n = len(obs)
+    if n == 0:
+        y, Y = py, pY
+    else:
+        sy = 0.0
+        sY = 0.0
+        for z, i in obs:
+            sy += py + i * z
+            sY += pY + i
+        y, Y = sy - (n - 1) * py, sY - (n - 1) * pY
+    return (py / pY if pY > 0.0 else 0.0), pY, (y / Y if Y > 0.0 else 0.0), Y
+
+
 def kf_fuse(mean: float, var: float, obs: Sequence[tuple[float, float]]) -> tuple[float, float]:
     """Kalman filter (covariance form, eqs. 5-7 with H = 1) of one channel, observations applied
     sequentially. ``var`` may be inf (no prior). Returns (mean, variance); variance inf if no

@@ -39,7 +39,7 @@ class LinkWatch:
 
     def __init__(self, robot: Any) -> None:
         self._stats: Callable[[], Any] | None = getattr(robot, "stats", None)
-        self._seen: dict[str, float] = self._stats().as_dict() if self._stats else {}
+        self._seen: dict[str, float] = _counters(self._stats()) if self._stats else {}
         self._next = LINK_CHECK_S
 
     def check(self, t: float) -> tuple[str, dict[str, float]] | None:
@@ -48,13 +48,20 @@ class LinkWatch:
         if self._stats is None or t < self._next:
             return None
         self._next = t + LINK_CHECK_S
-        counters = self._stats().as_dict()
+        counters = _counters(self._stats())
         what = link_errors(self._seen, counters)
         self._seen = counters
         if what is None:
             return None
         return (f"{what} since t = {max(0.0, t - LINK_CHECK_S):.1f} s",
                 {k: counters[k] for k, _ in LINK_COUNTERS})
+
+
+def _counters(stats: Any) -> dict[str, float]:
+    """The :data:`LINK_COUNTERS` of a ``LinkStats`` snapshot, read as attributes: its
+    ``as_dict`` (``dataclasses.asdict``, ~20 fields copied recursively) costs more than the
+    four values this watch compares and logs."""
+    return {k: getattr(stats, k) for k, _ in LINK_COUNTERS}
 
 
 @dataclass

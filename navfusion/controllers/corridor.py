@@ -68,7 +68,7 @@ from navfusion.fields import Param
 from navfusion.laws import make_law
 from navfusion.observations import Observations
 from navfusion.registry import BuildContext, ControllerInfo
-from navfusion.sonar import SonarRing
+from navfusion.sonar import SonarObservation, SonarRing
 from navfusion.spec import ControllerSpec, resolved
 from p2dx.params import ModelParams
 from p2dx.state import RobotState
@@ -234,6 +234,69 @@ def estimate_corridor(
     return CorridorEstimate(x_t, th, var_x, var_th, d_l, d_r, th_l, th_r)
 
 
+GATES: tuple[str, ...] = ("max_age", "max_side_range", "max_heading", "max_disagree",
+                          "sigma_r0", "sigma_r_rel", "sigma_t")
+"""The gains :func:`observed_corridor` reads (its ``gates``, in this order)."""
+
+_LAST: tuple = (None,) * 6
+"""The last :func:`observed_corridor` call: (state, sonar, sides, geom, gates, estimate). One
+tuple, replaced whole, so that a thread reads a consistent entry."""
+
+
+def observed_corridor(
+    state: RobotState,
+    sonar: SonarObservation,
+    sides: tuple[int, int, int, int],
+    geom: CorridorGeometry,
+    gates: tuple[float, ...],
+) -> CorridorEstimate | None:
+    """:func:`estimate_corridor` of one cycle's side readings (sonar numbers ``sides``: left
+    front, left rear, right front, right rear), each brought to the cycle time with the state's
+    (v m/s, omega rad/s); None when a reading is older than ``max_age`` (s) or no corridor is
+    seen. ``gates``: the gains named in :data:`GATES`, in that order.
+
+    Both the context tracker and the corridor controller ask this once per cycle, with the same
+    state and observation: the second call with the same ``state`` and ``sonar`` objects
+    (immutable, and held by the memo so that no other object can take their identity) and
+    equal ``sides``, ``geom`` and ``gates`` returns the first's estimate (the same function of
+    the same values). Equal gates give the same numbers: each is only compared or squared, so
+    not even the sign of a zero matters; a NaN gate never matches."""
+    last = _LAST
+    if (last[0] is state and last[1] is sonar and last[2] == sides and last[3] == geom
+            and last[4] == gates):
+        return last[5]
+    est = _observed_corridor(state, sonar, sides, geom, gates)
+    _remember((state, sonar, sides, geom, gates, est))
+    return est
+
+
+def _remember(entry: tuple) -> None:
+    global _LAST
+    _LAST = entry
+
+
+def _observed_corridor(
+    state: RobotState, sonar: SonarObservation, sides: tuple[int, int, int, int],
+    geom: CorridorGeometry, gates: tuple[float, ...],
+) -> CorridorEstimate | None:
+    max_age, max_side_range, max_heading, max_disagree, sigma_r0, sigma_r_rel, sigma_t = gates
+    times = sonar.times
+    now = sonar.now
+    ages = []
+    for i in sides:
+        ts = times[i]
+        a = 0.0 if ts is None else now - ts
+        if a > max_age:
+            return None
+        ages.append(a if a > 0.0 else 0.0)
+    r = sonar.fresh
+    return estimate_corridor(
+        r[sides[0]], r[sides[1]], r[sides[2]], r[sides[3]], geom, max_side_range,
+        max_heading, max_disagree, sigma_r0, sigma_r_rel,
+        ages=ages, v=state.v, omega=state.omega, sigma_t=sigma_t,
+    )
+
+
 def corridor_law(x_t: float, th_t: float, v: float, k_theta: float, k_x: float) -> float:
     """omega (rad/s) = -k_theta tanh(th_t) - k_x v x_t sinc(th_t); x_t m, th_t rad, v m/s."""
     sinc = math.sin(th_t) / th_t if abs(th_t) > 1e-9 else 1.0
@@ -258,6 +321,7 @@ class CorridorController:
         ring = SonarRing.from_params(params)
         self.geom = CorridorGeometry.from_ring(ring)
         self.sides = ring.side_pairs
+        self.gates = tuple(g[k] for k in GATES)
         self.law = make_law(spec.law, self.name)
         self.i_ref = (1.0 / g["strength_sigma_v"] ** 2, 1.0 / g["strength_sigma_w"] ** 2)
 
@@ -266,23 +330,8 @@ class CorridorController:
         sonar = obs.sonar
         if sonar is None:
             return SILENT
-        idx = self.sides
-        times = sonar.times
-        now = sonar.now
-        ages = []
-        for i in idx:
-            ts = times[i]
-            a = 0.0 if ts is None else now - ts
-            if a > g["max_age"]:
-                return SILENT
-            ages.append(a if a > 0.0 else 0.0)
-        r = sonar.fresh
-        est = estimate_corridor(
-            r[idx[0]], r[idx[1]], r[idx[2]], r[idx[3]],
-            self.geom, g["max_side_range"], g["max_heading"], g["max_disagree"],
-            g["sigma_r0"], g["sigma_r_rel"],
-            ages=ages, v=state.v, omega=state.omega, sigma_t=g["sigma_t"],
-        )
+        # the context tracker asked the same this cycle (with default gains): shared
+        est = observed_corridor(state, sonar, self.sides, self.geom, self.gates)
         if est is None:
             return SILENT
         v = state.v if state.v > 0.0 else 0.0

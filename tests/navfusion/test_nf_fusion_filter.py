@@ -14,6 +14,7 @@ from navfusion.fusion import (
     Info,
     centralized_fuse,
     centralized_fuse_matrix,
+    dif_channel,
     dif_fuse,
     dif_fuse_matrix,
     global_step,
@@ -180,3 +181,26 @@ def test_matrix_handles_a_channel_without_information():
     u, Y, _ = dif_fuse_matrix(np.zeros(2), np.zeros((2, 2)), obs)
     assert u[0] == pytest.approx(0.3)
     assert u[1] == 0.0
+
+
+def _same(a: float, b: float) -> bool:
+    """Bit for bit (the sign of a zero included)."""
+    return math.copysign(1.0, a) == math.copysign(1.0, b) and (a == b or a != a and b != b)
+
+
+@settings(max_examples=300, deadline=None)
+@given(obs=obs_lists, prior=priors, q=st.floats(1e-6, 1.0), use_prior=st.booleans())
+@example(obs=[(0.3, 2.0), (-0.0, 0.0)], prior=(-0.0, 1e-3), q=1e-3, use_prior=True)
+def test_dif_channel_is_the_info_path_bit_for_bit(obs, prior, q, use_prior):
+    """The fuser's float path gives the Info path's numbers exactly (rows stay the same)."""
+    u_prev, p_prev = prior
+    pr = predict_random_walk(u_prev, p_prev, q) if use_prior else NO_INFO
+    post = dif_fuse(pr, obs)
+    got = dif_channel(u_prev, p_prev, q, obs, use_prior)
+    want = (pr.mean, pr.Y, post.mean, post.Y)
+    assert all(_same(a, b) for a, b in zip(got, want, strict=True)), (got, want)
+
+
+def test_dif_channel_rejects_a_non_positive_prior_variance():
+    with pytest.raises(ValueError, match="must be > 0"):
+        dif_channel(0.0, -1.0, 0.5, [(0.1, 1.0)])
