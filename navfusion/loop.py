@@ -154,8 +154,9 @@ class FusedLoop:
         t_start = self.timer()
         missed, dt = self._sip_gap(state)
         obs = collect(self.sources, state)
-        if self._context is not None:
-            obs = obs._replace(context=self._context.update(state, obs, self._goal))
+        if self._context is not None:  # built directly: _replace costs three times as much
+            obs = Observations(obs.t, obs.items, obs.sonar,
+                               self._context.update(state, obs, self._goal))
         props: list[Proposal] = [c.propose(state, obs) for c in self._ctrls]
         fused, strengths = self._fuser.fuse(props, dt)
         cmd, active, reached, safety_rec = self._command(fused.u, fused.info, obs, state,

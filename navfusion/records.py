@@ -8,10 +8,10 @@ Every record is a named tuple: immutable like a frozen dataclass, built in a thi
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from typing import Any, NamedTuple
 
 from navfusion.observations import Observations
+from navfusion.telemetry import read_back
 
 
 class Twist(NamedTuple):
@@ -27,12 +27,14 @@ def _f(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _plain_floats(xs: Iterable[Any]) -> bool:
-    """Every value a finite ``float`` (not a subclass): read back from JSON, itself."""
-    for x in xs:
-        if type(x) is not float or x - x != 0.0:
-            return False
-    return True
+_FLOAT, _INT, _STR = frozenset((float,)), frozenset((int,)), frozenset((str,))
+
+
+def _finite_floats(xs: list[Any]) -> bool:
+    """Every value a finite ``float`` (not a subclass: read back from JSON, itself), checked
+    in C: the set of the types, then the sum (a NaN or an infinity makes it non-finite; so does
+    an overflow of finite values, a false alarm that only sends the record the slow way)."""
+    return not xs or ({*map(type, xs)} == _FLOAT and math.isfinite(sum(xs)))
 
 
 class ControllerRecord(NamedTuple):
@@ -167,48 +169,57 @@ class CycleRecord(NamedTuple):
         """:meth:`to_json` with the ``extra`` fields after it, as its log line reads back
         (:func:`navfusion.telemetry.read_back` of it, for
         :meth:`navfusion.telemetry.TelemetryWriter.write_read_back`), built directly: the
-        record's own numbers are placed once and checked (finite ``float``, ``int``, ``bool``,
-        ``str``, a sonar's None), the parts it does not own (controller details, the safety
-        record, ``extra``) read back; every container new. None where an own value is of
-        another kind (a numpy scalar, inf): then ``read_back(to_json())`` says what it reads
-        back as. Building this costs about half of ``to_json`` plus the read-back."""
-        from navfusion.telemetry import read_back
-
+        record's own numbers are placed once and checked (finite ``float``, an information
+        any ``float``, ``int``, ``bool``, ``str``, a sonar's None), the parts it does not own
+        (controller details, ``extra``) read back, the safety record's own
+        ``stored_json`` where it has one; every container new. None where an own value is of
+        another kind (a numpy scalar, an int where a float belongs, inf): then
+        ``read_back(to_json())`` says what it reads back as. Building this costs about half of
+        ``to_json`` plus the read-back."""
         fz, cn, vel, cmd, pose, goal = (self.fused, self.counters, self.vel, self.cmd,
                                         self.pose, self.goal)
         nums: list[Any] = [self.t, self.clock_t, self.compute_s, *pose, *vel, *cmd, *goal,
                            *fz.u, *fz.prior_u]
+        infos: list[Any] = [*fz.info, *fz.prior_info]
         ctrl: dict[str, Any] = {}
         for name, c in self.controllers.items():
             if type(name) is not str:
                 return None
-            nums += c.u
-            e: dict[str, Any] = {"u": [c.u[0], c.u[1]], "info": [_f(c.info[0]), _f(c.info[1])]}
+            u0, u1 = c.u
+            i0, i1 = c.info
+            nums += (u0, u1)
+            infos += (i0, i1)
+            e: dict[str, Any] = {"u": [u0, u1], "info": [_f(i0), _f(i1)]}
             if c.detail:
                 e["detail"] = read_back(c.detail)
             if c.strength is not None:
-                nums += c.strength
-                e["strength"] = [c.strength[0], c.strength[1]]
+                st0, st1 = c.strength
+                nums += (st0, st1)
+                e["strength"] = [st0, st1]
             ctrl[name] = e
-        infos = [x for c in ctrl.values() for x in c["info"] if x is not None]
+        if fz.strength is not None:
+            nums += fz.strength
+        sonar = [r for r in self.sonar if r is not None]
+        if not (_finite_floats(nums) and _finite_floats(sonar)
+                and {*map(type, infos)} <= _FLOAT
+                and {*map(type, (self.seq, self.missed_sips, *cn, *self.stale_sonars))} == _INT
+                and type(self.goal_reached) is bool and type(self.overrun) is bool
+                and type(self.method) is str and {*map(type, self.limits)} <= _STR):
+            return None
         fused: dict[str, Any] = {
             "method": self.method,
             "u": list(fz.u),
             "info": [_f(fz.info[0]), _f(fz.info[1])],
             "prior": {"u": list(fz.prior_u), "info": [_f(x) for x in fz.prior_info]},
         }
-        infos += [x for x in (*fused["info"], *fused["prior"]["info"]) if x is not None]
         if fz.strength is not None:
-            nums += fz.strength
             fused["strength"] = [fz.strength[0], fz.strength[1]]
-        ints = (self.seq, self.missed_sips, cn.cycles, cn.stale_readings, cn.missed_sips,
-                cn.overruns, *self.stale_sonars)
-        if not (_plain_floats(nums) and _plain_floats(infos)
-                and all(type(i) is int for i in ints)
-                and type(self.goal_reached) is bool and type(self.overrun) is bool
-                and type(self.method) is str and all(type(x) is str for x in self.limits)
-                and _plain_floats(r for r in self.sonar if r is not None)):
-            return None
+        safety = self.safety
+        if safety is not None:
+            stored = getattr(safety, "stored_json", None)
+            safety = stored() if stored is not None else None
+            if safety is None:
+                safety = read_back(self.safety.to_json())
         out: dict[str, Any] = {
             "type": "cycle",
             "t": self.t,
@@ -233,7 +244,7 @@ class CycleRecord(NamedTuple):
                 "missed_sips": cn.missed_sips,
                 "overruns": cn.overruns,
             },
-            "safety": read_back(self.safety.to_json()) if self.safety is not None else None,
+            "safety": safety,
         }
         for k, v in extra.items():
             out[k] = read_back(v)

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import operator
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
@@ -115,11 +116,13 @@ class RunResult:
     records: list[dict[str, Any]] | None = field(default=None, repr=False, compare=False)
 
 
-_STATE_SLOTS = tuple(getattr(RobotState, f.name) for f in fields(RobotState))
-"""RobotState's slot descriptors, for :func:`to_world`'s copy: ``dataclasses.replace`` costs
-twice as much (it rebuilds the keyword arguments and runs the frozen ``__init__``), once per
-cycle. RobotState has no ``__post_init__`` to skip (tests/navfusion/test_nf_to_world.py checks)."""
-_X, _Y, _THETA = RobotState.x, RobotState.y, RobotState.theta
+_STATE_FIELDS = tuple(f.name for f in fields(RobotState))
+_STATE_VALUES = operator.attrgetter(*_STATE_FIELDS)
+"""Every field of a RobotState at once, in the order of its ``__init__``'s arguments, for
+:func:`to_world`'s copy: ``dataclasses.replace`` costs a third more (it rebuilds the keyword
+arguments), and copying slot by slot in Python as much. RobotState has no ``__post_init__``
+that a positional call would run differently (tests/navfusion/test_nf_to_world.py checks)."""
+_IX, _IY, _ITH = (_STATE_FIELDS.index(k) for k in ("x", "y", "theta"))
 
 
 def to_world(state: RobotState, x0: float, y0: float, th0: float) -> RobotState:
@@ -127,13 +130,11 @@ def to_world(state: RobotState, x0: float, y0: float, th0: float) -> RobotState:
     (x0 m, y0 m, th0 rad)."""
     c, s = math.cos(th0), math.sin(th0)
     x, y = state.x, state.y
-    out = object.__new__(RobotState)
-    for slot in _STATE_SLOTS:
-        slot.__set__(out, slot.__get__(state))
-    _X.__set__(out, x0 + c * x - s * y)
-    _Y.__set__(out, y0 + s * x + c * y)
-    _THETA.__set__(out, wrap_angle(th0 + state.theta))
-    return out
+    vals = list(_STATE_VALUES(state))
+    vals[_IX] = x0 + c * x - s * y
+    vals[_IY] = y0 + s * x + c * y
+    vals[_ITH] = wrap_angle(th0 + state.theta)
+    return RobotState(*vals)
 
 
 def blind_sonars(rec: dict[str, Any], front: Sequence[int]) -> list[int] | None:

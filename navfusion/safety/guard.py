@@ -38,6 +38,7 @@ from navfusion.safety.admissible import Dynamics, FilterParams, Verdict, admit
 from navfusion.safety.echoes import EchoConfig, EchoMemory
 from navfusion.safety.recovery import IDLE, RecoveryInput, RecoveryMemory, RecoveryParams
 from navfusion.safety.recovery import step as recovery_step
+from navfusion.telemetry import read_back
 from p2dx.conventions import SIP_CYCLE_S
 from p2dx.footprint import Footprint, footprint
 from p2dx.params import ModelParams, SonarPose
@@ -121,6 +122,43 @@ class SafetyRecord:
             "evaluated": self.evaluated, "recovery": self.recovery,
             "recovery_event": self.recovery_event,
         }
+
+    def stored_json(self) -> dict[str, Any] | None:
+        """:meth:`to_json` as its log line reads it back (``telemetry.read_back`` of it: the
+        cycle record's :meth:`~navfusion.records.CycleRecord.stored_json` asks), built
+        directly with new containers; None where a value is not of the kind that reads back
+        as itself (a numpy scalar, an infinity where it is not turned into None): then
+        ``read_back(to_json())`` says what it reads back as."""
+        fused, cmd, delta, clr = self.fused, self.cmd, self.delta, self.clearance_m
+        if not (_stored_floats((*fused, *cmd, *delta, self.latency_s))
+                and type(clr) is float and type(self.echoes) is int
+                and type(self.evaluated) is int and type(self.changed) is bool
+                and type(self.admissible) is bool and {*map(type, self.flags)} <= _STR
+                and type(self.recovery) in _TEXT
+                and type(self.recovery_event) in _TEXT):
+            return None
+        binding = self.binding
+        if binding is not None:  # the generic read-back: it is built from kernel values
+            binding = read_back(binding)
+        return {
+            "fused": list(fused), "cmd": list(cmd), "changed": self.changed,
+            "delta": list(delta), "admissible": self.admissible,
+            "clearance_m": clr if clr - clr == 0.0 else None, "binding": binding,
+            "flags": list(self.flags), "latency_s": self.latency_s, "echoes": self.echoes,
+            "evaluated": self.evaluated, "recovery": self.recovery,
+            "recovery_event": self.recovery_event,
+        }
+
+
+_PLAIN, _STR = frozenset((float,)), frozenset((str,))
+_TEXT = frozenset((str, type(None)))
+
+
+def _stored_floats(xs: tuple[Any, ...]) -> bool:
+    """Every value a finite ``float`` (not a subclass), checked in C: the set of the types,
+    then the sum (NaN or an infinity, or an overflow of finite values: a false alarm that
+    only takes the slow way, is non-finite)."""
+    return {*map(type, xs)} == _PLAIN and math.isfinite(sum(xs))
 
 
 def cycle_latency(baud: int, sonar_readings: int, host_s: float) -> float:

@@ -124,5 +124,55 @@ def test_every_cycle_of_real_runs_takes_the_direct_path(tmp_path, monkeypatch):
         for rec, logged in zip(seen, cycles, strict=True):
             extra = {k: v for k, v in logged.items() if k not in rec.to_json()}
             assert rec.stored_json(extra) == logged == json.loads(_line(rec, extra))
+            assert rec.safety.stored_json() == logged["safety"]  # its direct path too
             checked += 1
     assert checked > 400
+
+
+def _safety(**over):
+    from navfusion.safety.guard import SafetyRecord
+
+    base = dict(fused=(0.4, -0.2), cmd=(0.3, -0.2), changed=True, delta=(-0.1, 0.0),
+                admissible=True, clearance_m=0.25, binding=None, flags=("committed",),
+                latency_s=0.2229, echoes=40, evaluated=7, recovery="idle", recovery_event=None)
+    base.update(over)
+    return SafetyRecord(**base)
+
+
+@pytest.mark.parametrize("over", [
+    {}, {"clearance_m": math.inf}, {"recovery": None, "flags": ()},
+    {"binding": {"x": 1.0, "y": np.float64(2.0), "sonar": 3, "age_s": 0.1,
+                 "clearance_m": math.inf}},
+    {"recovery_event": "recovery", "recovery": "back_off"},
+])
+def test_the_safety_record_is_what_its_json_reads_back(over):
+    from navfusion.telemetry import read_back
+
+    rec = _safety(**over)
+    got = rec.stored_json()
+    assert got == read_back(rec.to_json()) == json.loads(dumps(rec.to_json()))
+    assert list(got) == list(rec.to_json())
+    assert got["fused"] is not rec.to_json()["fused"]
+
+
+@pytest.mark.parametrize("over", [
+    {"cmd": (math.nan, 0.0)}, {"fused": (np.float64(0.4), 0.0)}, {"latency_s": math.inf},
+    {"echoes": np.int64(3)}, {"clearance_m": np.float32(0.5)}, {"changed": 1},
+    {"flags": (np.str_("blind:1"),)}, {"recovery": np.str_("idle")}, {"delta": (0, 0.0)},
+])
+def test_a_safety_value_that_needs_converting_takes_the_read_back_path(over):
+    from navfusion.telemetry import read_back
+
+    rec = _safety(**over)
+    assert rec.stored_json() is None
+    cyc = _rec(safety=rec)
+    assert cyc.stored_json(EXTRA)["safety"] == read_back(rec.to_json())
+
+
+def test_a_sum_that_overflows_is_only_a_false_alarm():
+    """Finite values whose sum overflows take the read-back way (the runner's other branch),
+    which stores what the line reads back."""
+    rec = _rec(pose=(1e308, 1e308, 0.0))
+    assert rec.stored_json(EXTRA) is None
+    mem = TelemetryWriter(None)
+    assert mem.cycle(rec.to_json(), **EXTRA) == json.loads(_line(rec, EXTRA))
