@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -50,6 +50,8 @@ COMMAND_BYTES = 2 * 9
 """VEL and RVEL with a 2-byte argument, framing included (bytes)."""
 HISTORY = 8
 """Commands remembered (newest first): enough for a latency of 7 cycles."""
+HISTORY_SLACK = 56
+"""Rows of the command history's buffer beyond :data:`HISTORY` (cycles between two slides)."""
 DEFAULT_BAUD = 9600
 """The P2OS HOST-port default: the slowest link, so the safe default."""
 @dataclass(frozen=True, slots=True)
@@ -73,9 +75,10 @@ class RangeEchoes:
     blind: tuple[str, ...] = ()
 
 
-@dataclass(frozen=True, slots=True)
-class SafetyRecord:
+class SafetyRecord(NamedTuple):
     """What the filter did this cycle (SI units). :meth:`to_json` goes into the cycle record.
+    A named tuple, as the loop's records (:mod:`navfusion.records`): immutable, and built once
+    per cycle in a third of a frozen dataclass's time.
 
     Attributes:
         fused: the command it was given (after the hard limits), m/s and rad/s.
@@ -209,6 +212,7 @@ class SafetyGuard:
         self.host_s = lim.safety_latency_s
         self.silent_s = lim.safety_silent_s
         self.blind_speed = lim.blind_speed_m_s
+        self._slow_w = self.blind_speed / self.fp.r_max  # no body point faster (rad/s)
         self.params = FilterParams(
             margin_m=lim.safety_margin_m,
             latency_s=cycle_latency(self.baud, 6, self.host_s),
@@ -230,9 +234,12 @@ class SafetyGuard:
         self._held = False
         self._one = FilterParams(**{**_fields(self.params), "max_eval": 1})
         self.interventions = 0
-        # the commands sent, newest first (rows of v m/s, w rad/s): one preallocated array
-        # shifted in place each cycle, passed to ``admit`` as it is (no list, no new array)
-        self._hist = np.zeros((HISTORY, 2))
+        # the commands sent, newest first (rows of v m/s, w rad/s): a view of one preallocated
+        # array, passed to ``admit`` as it is (no list, no new array). Each cycle's command
+        # goes one row up (self._k); the newest HISTORY - 1 rows slide back to the bottom only
+        # when the top is reached, once in HISTORY_SLACK cycles instead of a shift each cycle
+        self._hist = np.zeros((HISTORY + HISTORY_SLACK, 2))
+        self._k = HISTORY_SLACK + 1
         self._n_sent = 0
         self.extra_memories: dict[str, EchoMemory] = {}
         """One memory per :class:`RangeEchoes` group seen (made at its first cycle)."""
@@ -303,7 +310,7 @@ class SafetyGuard:
         flags: list[str] = []
         v_cap: float | None = None
         w_cap: float | None = None
-        slow_w = self.blind_speed / self.fp.r_max
+        slow_w = self._slow_w
         silent = mem.silent(state.t, self.silent_s)
         if silent:
             flags.append("blind:" + ",".join(map(str, silent)))
@@ -334,24 +341,29 @@ class SafetyGuard:
                 parts.append(gm.points())
                 groups.append((g.name, len(parts[-1][0])))
             xy, slack, t_pts, sonar = (np.concatenate(a) for a in zip(*parts, strict=True))
-        c, s = math.cos(state.theta), math.sin(state.theta)
         if self.params.compiled and not extra:
             local = mem.local_points()[0]  # the memory kernel's, at this pose
         elif self.params.compiled:
             from navfusion.safety.compiled_echoes import to_robot
 
+            c, s = math.cos(state.theta), math.sin(state.theta)
             local = to_robot(xy, state.x, state.y, c, s)
         else:
+            c, s = math.cos(state.theta), math.sin(state.theta)
             dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
             local = np.empty((len(dx), 2))
             np.add(c * dx, s * dy, out=local[:, 0])
             np.add(-s * dx, c * dy, out=local[:, 1])
         hist = self._hist
-        hist[1:] = hist[:-1]  # numpy copies overlapping rows as if through a buffer
-        hist[0, 0] = float(prev[0])
-        hist[0, 1] = float(prev[1])
+        k = self._k - 1
+        if k < 0:  # the top: the newest HISTORY - 1 rows back to the bottom
+            k = HISTORY_SLACK
+            hist[k + 1:] = hist[:HISTORY - 1]
+        hist[k, 0] = float(prev[0])
+        hist[k, 1] = float(prev[1])
+        self._k = k
         self._n_sent = min(self._n_sent + 1, HISTORY)
-        sent = hist[:self._n_sent]
+        sent = hist[k:k + self._n_sent]
         vel = (state.v, state.omega)
         ask, event = self._escape(state, fused, info, sent, local, slack, p, v_cap, w_cap, aim,
                                   stopped)
@@ -362,7 +374,8 @@ class SafetyGuard:
             f_v = 0.0
         verdict: Verdict = admit((f_v, f_w), info, vel, sent, local, slack, self.fp, p,
                                  v_cap, w_cap, work=self.work)
-        self._held = (verdict.v, verdict.w) != (float(ask[0]), float(ask[1]))  # next cycle's
+        asked = (float(ask[0]), float(ask[1]))
+        self._held = (verdict.v, verdict.w) != asked  # next cycle's
         if not verdict.admissible:
             flags.append("no_admissible")
         if verdict.committed_clearance_m < p.margin_m:
@@ -383,7 +396,6 @@ class SafetyGuard:
                         break
                     k += n
         cmd = (verdict.v, verdict.w)
-        asked = (float(ask[0]), float(ask[1]))
         changed = cmd != asked
         self.interventions += int(changed)
         return SafetyRecord(

@@ -178,3 +178,34 @@ def test_the_loop_tells_the_filter_when_the_stop_distance_holds_the_robot():
         assert "stop" in rec.limits
     assert seen
     assert all(seen)
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_the_commands_in_flight_are_the_last_ones_sent_newest_first(monkeypatch, compiled):
+    """The guard's command history (a view of a buffer that slides back once in
+    HISTORY_SLACK cycles) is, every cycle, the last HISTORY commands sent, newest first,
+    across several slides and a reset."""
+    import navfusion.safety.guard as guard_mod
+
+    seen: list[list[list[float]]] = []
+    real = guard_mod.admit
+
+    def spy(fused, info, vel, prev, *a, **kw):
+        seen.append(np.asarray(prev).tolist())
+        return real(fused, info, vel, prev, *a, **kw)
+
+    monkeypatch.setattr(guard_mod, "admit", spy)
+    g = SafetyGuard(SPEC, PARAMS, compiled=compiled)
+    sent: list[list[float]] = []
+    n = 3 * (guard_mod.HISTORY + guard_mod.HISTORY_SLACK) + 5
+    for k in range(n):
+        if k == n - 20:  # a reset forgets what was sent
+            g.reset()
+            sent.clear()
+        prev = (0.001 * k, -0.002 * k)
+        seen.clear()
+        g.filter(state(t=0.1 * k, ranges=[5.0] * 16, times=[0.1 * k] * 16, new=range(16)),
+                 (0.1, 0.0), (1.0, 1.0), prev)
+        sent.insert(0, [prev[0], prev[1]])
+        assert seen, "admit was called"
+        assert seen[-1] == sent[:guard_mod.HISTORY], k
