@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 from navfusion.observations import Observations
 from p2dx.state import RobotState
 
 
-@dataclass(frozen=True, slots=True)
-class Proposal:
-    """One controller's output for one cycle.
+class Proposal(NamedTuple):
+    """One controller's output for one cycle (a named tuple: immutable, and built in a third
+    of a frozen dataclass's time; every controller makes one per cycle).
 
     Attributes:
         v: proposed translational velocity (m/s).
