@@ -162,7 +162,7 @@ def avoid_law(
     act3 = lit3 and d3 is not None and d3 < tie_break_range
     act4 = lit4 and d4 is not None and d4 < tie_break_range
     forced = 0
-    act_x = any(
+    act_x = bool(extra) and any(  # no generator built for the sonar ring alone
         r.ahead and (r.info_v > 0.0 or r.info_omega > 0.0) and r.range_m < tie_break_range
         for r in extra
     )
@@ -208,9 +208,13 @@ def avoid_law(
     omega = sum_omega / info_omega if info_omega > 0.0 else 0.0
     st_v = st_omega = None
     if full_info is not None:
-        st_v = _ramp_strength(max([*infos_v, *(r.info_v for r in extra)]), full_info[0])
-        st_omega = _ramp_strength(max([*infos_omega, *(r.info_omega for r in extra)]),
-                                  full_info[1])
+        if extra:
+            st_v = _ramp_strength(max([*infos_v, *(r.info_v for r in extra)]), full_info[0])
+            st_omega = _ramp_strength(max([*infos_omega, *(r.info_omega for r in extra)]),
+                                      full_info[1])
+        else:  # the same maxima, without the copies
+            st_v = _ramp_strength(max(infos_v), full_info[0])
+            st_omega = _ramp_strength(max(infos_omega), full_info[1])
     detail: dict = {"turn": forced, "iw": infos_omega}  # "iw": the log's key, for old logs
     if extra:
         detail["extra_iw"] = [r.info_omega for r in extra]
