@@ -197,11 +197,12 @@ class SonarSource:
         max_age = self.max_age_s
         now = state.t
         n_fresh = 0
-        for i in range(min(n_raw, n)):
-            r = raw[i]
+        m = min(n_raw, n)
+        # times padded with None to the readings' count (a shorter tuple: no time stamp)
+        padded = times if n_t >= m else (*times, *([None] * (m - n_t)))
+        for i, r, ts in zip(range(m), raw, padded, strict=False):  # stops at m
             if r is None:
                 continue
-            ts = times[i] if i < n_t else None
             if ts is not None and now - ts > max_age:
                 stale.append(i)
                 continue

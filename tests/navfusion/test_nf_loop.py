@@ -13,7 +13,14 @@ from navfusion import ControllerSpec, FusionSpec, LawSpec, LimitsSpec, build_loo
 from navfusion.baselines import average, priority_resolve, switching
 from navfusion.limits import apply_limits
 from p2dx.params import model_params
-from tests.navfusion.nf_helpers import World, make_state, observe, ranges_with, run_closed_loop
+from tests.navfusion.nf_helpers import (
+    P2DX_RING,
+    World,
+    make_state,
+    observe,
+    ranges_with,
+    run_closed_loop,
+)
 
 P = model_params("p2dx")
 
@@ -257,3 +264,32 @@ def test_set_goal_with_tolerance_sets_loop_and_goal_controller():
     assert far.controllers["goal"].u == (0.0, 0.0)
     with pytest.raises(ValueError, match="tolerance"):
         loop.set_goal(1.0, 1.0, tolerance_m=-0.1)
+
+
+@pytest.mark.parametrize(("n_raw", "n_t"), [(16, 16), (16, 10), (10, 16), (20, 5), (16, 0),
+                                            (0, 16)])
+def test_sonar_fresh_and_stale_for_readings_and_times_of_any_length(n_raw, n_t):
+    """Reading i is fresh when it has a range and no time stamp (a missing or short
+    ``sonar_time`` counts as none) or one within the stale age; stale when older; only the
+    ring's own transducers count."""
+    from navfusion.sonar import SonarSource
+
+    rnd = random.Random(n_raw * 31 + n_t)
+    now, max_age = 5.0, 0.5
+    raw = tuple(None if rnd.random() < 0.2 else rnd.uniform(0.2, 4.0) for _ in range(n_raw))
+    times = tuple(None if rnd.random() < 0.2 else now - rnd.uniform(0.0, 1.0)
+                  for _ in range(n_t))
+    st = make_state(t=now, ranges=raw, sonar_time=times)
+    o = SonarSource(P2DX_RING, max_age).observe(st)
+    want_fresh, want_stale = [None] * 16, []
+    for i in range(min(n_raw, 16)):
+        ts = times[i] if i < n_t else None
+        if raw[i] is None:
+            continue
+        if ts is not None and now - ts > max_age:
+            want_stale.append(i)
+        else:
+            want_fresh[i] = raw[i]
+    assert o.fresh == tuple(want_fresh)
+    assert o.stale_indices == tuple(want_stale)
+    assert o.stale == (not any(r is not None for r in want_fresh))
