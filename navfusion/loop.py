@@ -35,7 +35,7 @@ from navfusion.observations import Observations, ObservationSource, collect
 from navfusion.records import ControllerRecord, CycleRecord, FusedRecord, LoopCounters, Twist
 from navfusion.registry import BuildContext, Member
 from navfusion.safety.guard import DEFAULT_BAUD, SafetyGuard, SafetyRecord
-from navfusion.sonar import SonarRing, SonarSource
+from navfusion.sonar import SonarObservation, SonarRing, SonarSource
 from navfusion.spec import FusionSpec
 from navfusion.validate import check_spec
 from p2dx.params import ModelParams
@@ -247,8 +247,10 @@ class FusedLoop:
         safety_rec: SafetyRecord | None = None
         if self.safety is not None:
             # other range-sensor groups (the CAN board) feed the guard their echoes
-            extra = tuple(e for o in obs.items.values()
-                          if (e := getattr(o, "echoes", None)) is not None)
+            # (the sonar ring's own observation has none: a named tuple without the field,
+            # skipped by type, as a failed getattr costs an exception each cycle)
+            extra = [e for o in obs.items.values() if type(o) is not SonarObservation
+                     and (e := getattr(o, "echoes", None)) is not None]
             # the stop distance holding a robot that wants forward is a hold like a refusal:
             # without this the escape never starts where avoid and planner cancel in front
             # of a wall (docs/safety.md "Escape")

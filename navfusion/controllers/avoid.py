@@ -45,7 +45,7 @@ from navfusion.fields import Param
 from navfusion.laws import make_law
 from navfusion.observations import Observations
 from navfusion.registry import BuildContext, ControllerInfo, LawFn
-from navfusion.sonar import SonarRing
+from navfusion.sonar import SonarObservation, SonarRing
 from navfusion.spec import ControllerSpec, LawSpec, resolved
 from p2dx.state import RobotState
 
@@ -253,7 +253,10 @@ class AvoidController:
         sonar = obs.sonar
         ranges = sonar.fresh if sonar is not None else ()
         extra: tuple[ExtraRow, ...] = ()
-        groups = [o for o in obs.items.values() if hasattr(o, "fresh_ranges")]
+        # the sonar ring's own observation is not one (a named tuple without the method:
+        # skipped by type, as a failed hasattr costs an exception each cycle)
+        groups = [o for o in obs.items.values()
+                  if type(o) is not SonarObservation and hasattr(o, "fresh_ranges")]
         if groups:
             readings = []
             for o in groups:
