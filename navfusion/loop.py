@@ -175,35 +175,36 @@ class FusedLoop:
 
         names = self._names
         t0 = self._t0 if self._t0 is not None else state.t
+        # positional, in the record's field order (named beside): a keyword call of a named
+        # tuple this wide costs three times as much, once per cycle
         return CycleRecord(
-            t=state.t - t0,
-            clock_t=state.t,
-            seq=state.seq,
-            pose=(state.x, state.y, state.theta),
-            vel=Twist(state.v, state.omega),
-            sonar=tuple(sonar.ranges) if sonar is not None else (),
-            controllers={
+            state.t - t0,  # t
+            state.t,  # clock_t
+            state.seq,  # seq
+            (state.x, state.y, state.theta),  # pose
+            Twist(state.v, state.omega),  # vel
+            tuple(sonar.ranges) if sonar is not None else (),  # sonar
+            {  # controllers
                 names[k]: ControllerRecord(
                     (p.v, p.omega), (p.info_v, p.info_omega), p.detail,
                     strengths[k] if strengths is not None else None,
                 )
                 for k, p in enumerate(props)
             },
-            fused=fused,
-            method=self._method,
-            cmd=cmd,
-            limits=active,
-            goal=self._goal,
-            goal_reached=reached,
-            stale_sonars=stale,
-            missed_sips=missed,
-            overrun=overrun,
-            compute_s=compute,
-            counters=LoopCounters(
-                self._cycles, self._stale_total, self._missed_total, self._overruns
-            ),
-            observations=obs,
-            safety=safety_rec,
+            fused,  # fused
+            self._method,  # method
+            cmd,  # cmd
+            active,  # limits
+            self._goal,  # goal
+            reached,  # goal_reached
+            stale,  # stale_sonars
+            missed,  # missed_sips
+            overrun,  # overrun
+            compute,  # compute_s
+            LoopCounters(self._cycles, self._stale_total, self._missed_total,
+                         self._overruns),  # counters
+            obs,  # observations
+            safety_rec,  # safety
         )
 
     # -- the stages ---------------------------------------------------------------------------

@@ -398,13 +398,21 @@ class SafetyGuard:
         cmd = (verdict.v, verdict.w)
         changed = cmd != asked
         self.interventions += int(changed)
+        # positional, in field order (named beside): a keyword call costs three times as much
         return SafetyRecord(
-            fused=asked, cmd=cmd, changed=changed, delta=(cmd[0] - asked[0], cmd[1] - asked[1]),
-            admissible=verdict.admissible,
-            clearance_m=verdict.clearance_m, binding=binding, flags=tuple(flags),
-            latency_s=p.latency_s, echoes=len(xy), evaluated=verdict.evaluated,
-            recovery=self.recovery.state if self.recovery_params is not None else None,
-            recovery_event=event,
+            asked,  # fused
+            cmd,  # cmd
+            changed,  # changed
+            (cmd[0] - asked[0], cmd[1] - asked[1]),  # delta
+            verdict.admissible,  # admissible
+            verdict.clearance_m,  # clearance_m
+            binding,  # binding
+            tuple(flags),  # flags
+            p.latency_s,  # latency_s
+            len(xy),  # echoes
+            verdict.evaluated,  # evaluated
+            self.recovery.state if self.recovery_params is not None else None,  # recovery
+            event,  # recovery_event
         )
 
     def _escape(self, state: RobotState, fused: tuple[float, float],
