@@ -247,13 +247,13 @@ class BaselineFuser:
         """Memoryless."""
 
     def fuse(self, props: Sequence[Proposal], dt: float) -> tuple[FusedRecord, None]:
-        out = [0.0, 0.0]
-        for c in (0, 1):
-            vals_u = [p.v if c == 0 else p.omega for p in props]
-            vals_i = [p.info_v if c == 0 else p.info_omega for p in props]
-            out[c] = self._combine(list(zip(vals_u, vals_i, self._keys, strict=True)))
+        keys = self._keys
+        # per channel, (u, information, key) per controller in run order
+        u_v = self._combine([(p.v, p.info_v, k) for p, k in zip(props, keys, strict=True)])
+        u_w = self._combine([(p.omega, p.info_omega, k)
+                             for p, k in zip(props, keys, strict=True)])
         info = (sum(p.info_v for p in props), sum(p.info_omega for p in props))
-        return FusedRecord((out[0], out[1]), info, (0.0, 0.0), (0.0, 0.0), None), None
+        return FusedRecord((u_v, u_w), info, (0.0, 0.0), (0.0, 0.0), None), None
 
 
 METHODS: Registry[FusionMethodInfo] = Registry("fusion method")
