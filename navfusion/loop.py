@@ -35,7 +35,7 @@ from navfusion.observations import Observations, ObservationSource, collect
 from navfusion.records import ControllerRecord, CycleRecord, FusedRecord, LoopCounters, Twist
 from navfusion.registry import BuildContext, Member
 from navfusion.safety.guard import DEFAULT_BAUD, SafetyGuard, SafetyRecord
-from navfusion.sonar import SonarRing, SonarSource
+from navfusion.sonar import SonarObservation, SonarRing, SonarSource
 from navfusion.spec import FusionSpec
 from navfusion.validate import check_spec
 from p2dx.params import ModelParams
@@ -154,8 +154,9 @@ class FusedLoop:
         t_start = self.timer()
         missed, dt = self._sip_gap(state)
         obs = collect(self.sources, state)
-        if self._context is not None:
-            obs = obs._replace(context=self._context.update(state, obs, self._goal))
+        if self._context is not None:  # built directly: _replace costs three times as much
+            obs = Observations(obs.t, obs.items, obs.sonar,
+                               self._context.update(state, obs, self._goal))
         props: list[Proposal] = [c.propose(state, obs) for c in self._ctrls]
         fused, strengths = self._fuser.fuse(props, dt)
         cmd, active, reached, safety_rec = self._command(fused.u, fused.info, obs, state,
@@ -174,35 +175,36 @@ class FusedLoop:
 
         names = self._names
         t0 = self._t0 if self._t0 is not None else state.t
+        # positional, in the record's field order (named beside): a keyword call of a named
+        # tuple this wide costs three times as much, once per cycle
         return CycleRecord(
-            t=state.t - t0,
-            clock_t=state.t,
-            seq=state.seq,
-            pose=(state.x, state.y, state.theta),
-            vel=Twist(state.v, state.omega),
-            sonar=tuple(sonar.ranges) if sonar is not None else (),
-            controllers={
+            state.t - t0,  # t
+            state.t,  # clock_t
+            state.seq,  # seq
+            (state.x, state.y, state.theta),  # pose
+            Twist(state.v, state.omega),  # vel
+            tuple(sonar.ranges) if sonar is not None else (),  # sonar
+            {  # controllers
                 names[k]: ControllerRecord(
                     (p.v, p.omega), (p.info_v, p.info_omega), p.detail,
                     strengths[k] if strengths is not None else None,
                 )
                 for k, p in enumerate(props)
             },
-            fused=fused,
-            method=self._method,
-            cmd=cmd,
-            limits=active,
-            goal=self._goal,
-            goal_reached=reached,
-            stale_sonars=stale,
-            missed_sips=missed,
-            overrun=overrun,
-            compute_s=compute,
-            counters=LoopCounters(
-                self._cycles, self._stale_total, self._missed_total, self._overruns
-            ),
-            observations=obs,
-            safety=safety_rec,
+            fused,  # fused
+            self._method,  # method
+            cmd,  # cmd
+            active,  # limits
+            self._goal,  # goal
+            reached,  # goal_reached
+            stale,  # stale_sonars
+            missed,  # missed_sips
+            overrun,  # overrun
+            compute,  # compute_s
+            LoopCounters(self._cycles, self._stale_total, self._missed_total,
+                         self._overruns),  # counters
+            obs,  # observations
+            safety_rec,  # safety
         )
 
     # -- the stages ---------------------------------------------------------------------------
@@ -246,8 +248,10 @@ class FusedLoop:
         safety_rec: SafetyRecord | None = None
         if self.safety is not None:
             # other range-sensor groups (the CAN board) feed the guard their echoes
-            extra = tuple(e for o in obs.items.values()
-                          if (e := getattr(o, "echoes", None)) is not None)
+            # (the sonar ring's own observation has none: a named tuple without the field,
+            # skipped by type, as a failed getattr costs an exception each cycle)
+            extra = [e for o in obs.items.values() if type(o) is not SonarObservation
+                     and (e := getattr(o, "echoes", None)) is not None]
             # the stop distance holding a robot that wants forward is a hold like a refusal:
             # without this the escape never starts where avoid and planner cancel in front
             # of a wall (docs/safety.md "Escape")

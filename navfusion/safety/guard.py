@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -38,6 +38,7 @@ from navfusion.safety.admissible import Dynamics, FilterParams, Verdict, admit
 from navfusion.safety.echoes import EchoConfig, EchoMemory
 from navfusion.safety.recovery import IDLE, RecoveryInput, RecoveryMemory, RecoveryParams
 from navfusion.safety.recovery import step as recovery_step
+from navfusion.telemetry import read_back
 from p2dx.conventions import SIP_CYCLE_S
 from p2dx.footprint import Footprint, footprint
 from p2dx.params import ModelParams, SonarPose
@@ -49,6 +50,8 @@ COMMAND_BYTES = 2 * 9
 """VEL and RVEL with a 2-byte argument, framing included (bytes)."""
 HISTORY = 8
 """Commands remembered (newest first): enough for a latency of 7 cycles."""
+HISTORY_SLACK = 56
+"""Rows of the command history's buffer beyond :data:`HISTORY` (cycles between two slides)."""
 DEFAULT_BAUD = 9600
 """The P2OS HOST-port default: the slowest link, so the safe default."""
 @dataclass(frozen=True, slots=True)
@@ -72,9 +75,10 @@ class RangeEchoes:
     blind: tuple[str, ...] = ()
 
 
-@dataclass(frozen=True, slots=True)
-class SafetyRecord:
+class SafetyRecord(NamedTuple):
     """What the filter did this cycle (SI units). :meth:`to_json` goes into the cycle record.
+    A named tuple, as the loop's records (:mod:`navfusion.records`): immutable, and built once
+    per cycle in a third of a frozen dataclass's time.
 
     Attributes:
         fused: the command it was given (after the hard limits), m/s and rad/s.
@@ -121,6 +125,43 @@ class SafetyRecord:
             "evaluated": self.evaluated, "recovery": self.recovery,
             "recovery_event": self.recovery_event,
         }
+
+    def stored_json(self) -> dict[str, Any] | None:
+        """:meth:`to_json` as its log line reads it back (``telemetry.read_back`` of it: the
+        cycle record's :meth:`~navfusion.records.CycleRecord.stored_json` asks), built
+        directly with new containers; None where a value is not of the kind that reads back
+        as itself (a numpy scalar, an infinity where it is not turned into None): then
+        ``read_back(to_json())`` says what it reads back as."""
+        fused, cmd, delta, clr = self.fused, self.cmd, self.delta, self.clearance_m
+        if not (_stored_floats((*fused, *cmd, *delta, self.latency_s))
+                and type(clr) is float and type(self.echoes) is int
+                and type(self.evaluated) is int and type(self.changed) is bool
+                and type(self.admissible) is bool and {*map(type, self.flags)} <= _STR
+                and type(self.recovery) in _TEXT
+                and type(self.recovery_event) in _TEXT):
+            return None
+        binding = self.binding
+        if binding is not None:  # the generic read-back: it is built from kernel values
+            binding = read_back(binding)
+        return {
+            "fused": list(fused), "cmd": list(cmd), "changed": self.changed,
+            "delta": list(delta), "admissible": self.admissible,
+            "clearance_m": clr if clr - clr == 0.0 else None, "binding": binding,
+            "flags": list(self.flags), "latency_s": self.latency_s, "echoes": self.echoes,
+            "evaluated": self.evaluated, "recovery": self.recovery,
+            "recovery_event": self.recovery_event,
+        }
+
+
+_PLAIN, _STR = frozenset((float,)), frozenset((str,))
+_TEXT = frozenset((str, type(None)))
+
+
+def _stored_floats(xs: tuple[Any, ...]) -> bool:
+    """Every value a finite ``float`` (not a subclass), checked in C: the set of the types,
+    then the sum (NaN or an infinity, or an overflow of finite values: a false alarm that
+    only takes the slow way, is non-finite)."""
+    return {*map(type, xs)} == _PLAIN and math.isfinite(sum(xs))
 
 
 def cycle_latency(baud: int, sonar_readings: int, host_s: float) -> float:
@@ -171,6 +212,7 @@ class SafetyGuard:
         self.host_s = lim.safety_latency_s
         self.silent_s = lim.safety_silent_s
         self.blind_speed = lim.blind_speed_m_s
+        self._slow_w = self.blind_speed / self.fp.r_max  # no body point faster (rad/s)
         self.params = FilterParams(
             margin_m=lim.safety_margin_m,
             latency_s=cycle_latency(self.baud, 6, self.host_s),
@@ -192,9 +234,12 @@ class SafetyGuard:
         self._held = False
         self._one = FilterParams(**{**_fields(self.params), "max_eval": 1})
         self.interventions = 0
-        # the commands sent, newest first (rows of v m/s, w rad/s): one preallocated array
-        # shifted in place each cycle, passed to ``admit`` as it is (no list, no new array)
-        self._hist = np.zeros((HISTORY, 2))
+        # the commands sent, newest first (rows of v m/s, w rad/s): a view of one preallocated
+        # array, passed to ``admit`` as it is (no list, no new array). Each cycle's command
+        # goes one row up (self._k); the newest HISTORY - 1 rows slide back to the bottom only
+        # when the top is reached, once in HISTORY_SLACK cycles instead of a shift each cycle
+        self._hist = np.zeros((HISTORY + HISTORY_SLACK, 2))
+        self._k = HISTORY_SLACK + 1
         self._n_sent = 0
         self.extra_memories: dict[str, EchoMemory] = {}
         """One memory per :class:`RangeEchoes` group seen (made at its first cycle)."""
@@ -265,7 +310,7 @@ class SafetyGuard:
         flags: list[str] = []
         v_cap: float | None = None
         w_cap: float | None = None
-        slow_w = self.blind_speed / self.fp.r_max
+        slow_w = self._slow_w
         silent = mem.silent(state.t, self.silent_s)
         if silent:
             flags.append("blind:" + ",".join(map(str, silent)))
@@ -296,24 +341,29 @@ class SafetyGuard:
                 parts.append(gm.points())
                 groups.append((g.name, len(parts[-1][0])))
             xy, slack, t_pts, sonar = (np.concatenate(a) for a in zip(*parts, strict=True))
-        c, s = math.cos(state.theta), math.sin(state.theta)
         if self.params.compiled and not extra:
             local = mem.local_points()[0]  # the memory kernel's, at this pose
         elif self.params.compiled:
             from navfusion.safety.compiled_echoes import to_robot
 
+            c, s = math.cos(state.theta), math.sin(state.theta)
             local = to_robot(xy, state.x, state.y, c, s)
         else:
+            c, s = math.cos(state.theta), math.sin(state.theta)
             dx, dy = xy[:, 0] - state.x, xy[:, 1] - state.y
             local = np.empty((len(dx), 2))
             np.add(c * dx, s * dy, out=local[:, 0])
             np.add(-s * dx, c * dy, out=local[:, 1])
         hist = self._hist
-        hist[1:] = hist[:-1]  # numpy copies overlapping rows as if through a buffer
-        hist[0, 0] = float(prev[0])
-        hist[0, 1] = float(prev[1])
+        k = self._k - 1
+        if k < 0:  # the top: the newest HISTORY - 1 rows back to the bottom
+            k = HISTORY_SLACK
+            hist[k + 1:] = hist[:HISTORY - 1]
+        hist[k, 0] = float(prev[0])
+        hist[k, 1] = float(prev[1])
+        self._k = k
         self._n_sent = min(self._n_sent + 1, HISTORY)
-        sent = hist[:self._n_sent]
+        sent = hist[k:k + self._n_sent]
         vel = (state.v, state.omega)
         ask, event = self._escape(state, fused, info, sent, local, slack, p, v_cap, w_cap, aim,
                                   stopped)
@@ -324,7 +374,8 @@ class SafetyGuard:
             f_v = 0.0
         verdict: Verdict = admit((f_v, f_w), info, vel, sent, local, slack, self.fp, p,
                                  v_cap, w_cap, work=self.work)
-        self._held = (verdict.v, verdict.w) != (float(ask[0]), float(ask[1]))  # next cycle's
+        asked = (float(ask[0]), float(ask[1]))
+        self._held = (verdict.v, verdict.w) != asked  # next cycle's
         if not verdict.admissible:
             flags.append("no_admissible")
         if verdict.committed_clearance_m < p.margin_m:
@@ -345,16 +396,23 @@ class SafetyGuard:
                         break
                     k += n
         cmd = (verdict.v, verdict.w)
-        asked = (float(ask[0]), float(ask[1]))
         changed = cmd != asked
         self.interventions += int(changed)
+        # positional, in field order (named beside): a keyword call costs three times as much
         return SafetyRecord(
-            fused=asked, cmd=cmd, changed=changed, delta=(cmd[0] - asked[0], cmd[1] - asked[1]),
-            admissible=verdict.admissible,
-            clearance_m=verdict.clearance_m, binding=binding, flags=tuple(flags),
-            latency_s=p.latency_s, echoes=len(xy), evaluated=verdict.evaluated,
-            recovery=self.recovery.state if self.recovery_params is not None else None,
-            recovery_event=event,
+            asked,  # fused
+            cmd,  # cmd
+            changed,  # changed
+            (cmd[0] - asked[0], cmd[1] - asked[1]),  # delta
+            verdict.admissible,  # admissible
+            verdict.clearance_m,  # clearance_m
+            binding,  # binding
+            tuple(flags),  # flags
+            p.latency_s,  # latency_s
+            len(xy),  # echoes
+            verdict.evaluated,  # evaluated
+            self.recovery.state if self.recovery_params is not None else None,  # recovery
+            event,  # recovery_event
         )
 
     def _escape(self, state: RobotState, fused: tuple[float, float],
