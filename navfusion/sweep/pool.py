@@ -108,13 +108,25 @@ class _Worker:
         self.conn, child = ctx.Pipe(duplex=True)
         self.proc = ctx.Process(target=_serve, args=(child, fn), daemon=True,
                                 name="navfusion-sweep-worker")
-        self.proc.start()
-        child.close()  # only the worker holds its end now: its death is end-of-file here
+        try:
+            self.proc.start()
+        except BaseException:
+            self.conn.close()
+            raise
+        finally:
+            child.close()  # only the worker holds its end now: its death is end-of-file here
         self.spec: RunSpec | None = None
 
-    def give(self, spec: RunSpec) -> None:
-        self.conn.send(spec)
+    def give(self, spec: RunSpec) -> bool:
+        """Hand ``spec`` over; False if the worker's end is closed (it died since its last
+        reply: the run never reached it). The spec is held either way, so that a worker
+        that died is seen (end-of-file) even if the caller does not replace it."""
         self.spec = spec
+        try:
+            self.conn.send(spec)
+        except OSError:  # EPIPE / ECONNRESET: the process is gone
+            return False
+        return True
 
     def stop(self, at_once: bool) -> None:
         """End the worker: at once (SIGTERM; its run is discarded) or after its run."""
@@ -147,7 +159,8 @@ def local_runs(specs: Sequence[RunSpec], jobs: int,
     at_once = True
     with DeferredSignals() as signals:
         try:
-            workers = [_Worker(ctx, fn) for _ in range(min(jobs, len(queue)))]
+            for _ in range(min(jobs, len(queue))):  # one by one: a failed start stops those up
+                workers.append(_Worker(ctx, fn))
             for w in workers:
                 if queue:
                     w.give(queue.popleft())
@@ -168,7 +181,12 @@ def local_runs(specs: Sequence[RunSpec], jobs: int,
                         if not ok:
                             raise RuntimeError(f"run {spec.run_id} raised in its worker:\n{res}")
                     if queue:  # before the row goes out: the worker is not left waiting
-                        w.give(queue.popleft())
+                        nxt = queue.popleft()
+                        if not w.give(nxt):  # it died after its reply: nxt never reached it
+                            w.spec = None
+                            w.stop(at_once=True)
+                            workers[workers.index(w)] = w = _Worker(ctx, fn)
+                            w.give(nxt)  # (if this one is gone too: its end-of-file says so)
                     yield res
             at_once = signals.signum is not None
         finally:

@@ -227,6 +227,37 @@ def test_a_worker_that_dies_is_an_error_row_and_the_others_still_run(fn):
             assert "exit code 3" in got[s.run_id]["error"]
 
 
+def _replies_then_dies_on_seed_1(spec):
+    """A run function whose run with seed 1 sends its whole reply, then its worker process
+    ends (an out-of-memory kill of an idle worker): the parent reads a complete result from a
+    worker that is already gone when the next run is handed to it."""
+    import gc
+    from multiprocessing.connection import Connection
+
+    row = {"row": {"run_id": spec.run_id, "outcome": "goal_reached"}, "trace": None}
+    if spec.seed == 1:
+        time.sleep(0.5)  # while the parent is away (the consumer holds another row)
+        (conn,) = [o for o in gc.get_objects() if isinstance(o, Connection)]
+        conn.send((True, row))
+        os._exit(3)
+    return row
+
+
+@pytest.mark.slow
+def test_a_worker_gone_after_its_reply_keeps_its_row_and_the_next_run_goes_elsewhere():
+    from navfusion.sweep.run import _local
+
+    specs = expand([TINY], methods=METHODS, seeds=2)
+    specs = [s for s in specs if s.seed == 1][:1] + [s for s in specs if s.seed == 0][:4]
+    got = {}
+    for r in _local(specs, 2, _replies_then_dies_on_seed_1):
+        assert r["row"]["run_id"] not in got
+        got[r["row"]["run_id"]] = r["row"]
+        time.sleep(1.0)  # the consumer holds the row (fsync, progress)
+    assert set(got) == {s.run_id for s in specs}  # none lost (the sweep did not crash)
+    assert all(r["outcome"] == "goal_reached" for r in got.values())
+
+
 def _stalls_after_seed_0(spec):
     """A run function whose runs other than seed 0 stall far longer than the test may last."""
     if spec.seed != 0:
