@@ -189,6 +189,13 @@ def local_runs(specs: Sequence[RunSpec], jobs: int,
                             w.give(nxt)  # (if this one is gone too: its end-of-file says so)
                     yield res
             at_once = signals.signum is not None
+        except GeneratorExit:  # closed by the consumer (at a ``yield``)
+            if signals.signum is not None:  # a signal noted while it held the row: not lost
+                for w in workers:
+                    w.stop(at_once=True)
+                workers = []
+                signals.deliver()
+            raise
         finally:
             for w in workers:
                 w.stop(at_once)

@@ -289,6 +289,23 @@ def test_sigint_terminates_the_workers_and_is_raised_again_between_steps():
     assert signal.getsignal(signal.SIGINT) is before
 
 
+@pytest.mark.slow
+def test_a_signal_noted_before_the_consumer_closes_the_rows_is_still_raised():
+    import multiprocessing as mp
+
+    from navfusion.sweep.run import _local
+
+    specs = sorted(expand([TINY], methods=METHODS[:2], seeds=2), key=lambda s: s.seed)
+    before = signal.getsignal(signal.SIGINT)
+    rows = _local(specs, 2, _stalls_after_seed_0)
+    next(rows)
+    signal.raise_signal(signal.SIGINT)  # while the consumer holds a row: only noted
+    with pytest.raises(KeyboardInterrupt):
+        rows.close()  # the consumer stops early (an error of its own, a break)
+    assert signal.getsignal(signal.SIGINT) is before
+    assert not [p for p in mp.active_children() if p.name == "navfusion-sweep-worker"]
+
+
 def test_folder_targets_take_sub_folders_and_skip_world_files(tmp_path):
     r = CliRunner().invoke(cli, ["worlds", "all", "--count", "1", "--out", str(tmp_path / "w")])
     assert r.exit_code == 0, r.output
