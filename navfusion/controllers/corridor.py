@@ -260,7 +260,8 @@ def observed_corridor(
     (immutable, and held by the memo so that no other object can take their identity) and
     equal ``sides``, ``geom`` and ``gates`` returns the first's estimate (the same function of
     the same values). Equal gates give the same numbers: each is only compared or squared, so
-    not even the sign of a zero matters; a NaN gate never matches."""
+    not even the sign of a zero matters (a NaN gate matches only the very same float object,
+    tuple equality testing identity first: the same NaN, the same result)."""
     last = _LAST
     if (last[0] is state and last[1] is sonar and last[2] == sides and last[3] == geom
             and last[4] == gates):
